@@ -1,0 +1,1 @@
+//! Evaluation: Hausdorff and surface distances between meshes, distortion of labelled meshes.

@@ -1,0 +1,46 @@
+//! # vsamesh — Variational Shape Approximation
+//!
+//! An implementation of *Variational Shape Approximation* (D. Cohen-Steiner, P. Alliez,
+//! M. Desbrun, SIGGRAPH 2004): partition a triangle mesh into `k` connected regions, each with a
+//! best-fitting planar proxy, by Lloyd iterations of distortion-minimizing flooding and proxy
+//! fitting, under the L² or L²,¹ metric; then build a concise polygonal mesh from the proxies.
+//!
+//! Modules follow the pipeline:
+//! * [`mesh`] — the input surface: validated [`TriMesh`], file IO, topology, repair, stats.
+//! * [`metric`] — L²,¹ and L² errors and best fits from additive moments.
+//! * [`partition`] — distortion-minimizing flooding and per-region statistics.
+//! * [`lloyd`] — the stateful [`Approximator`]: seeding, iterations, insert/merge/split/teleport.
+//! * [`smoothing`] — normal-field smoothing.
+//! * [`meshing`] — anchors, chords, discrete constrained Delaunay triangulation, polygons.
+//! * [`eval`] — Hausdorff and surface distances, distortion of labelled meshes.
+//!
+//! ```
+//! use vsamesh::{mesh::TriMesh, PartitionOptions};
+//! // a unit cube, 12 triangles
+//! let p = vec![[0.,0.,0.],[1.,0.,0.],[1.,1.,0.],[0.,1.,0.],[0.,0.,1.],[1.,0.,1.],[1.,1.,1.],[0.,1.,1.]];
+//! let t = vec![[0,2,1],[0,3,2],[4,5,6],[4,6,7],[0,1,5],[0,5,4],[1,2,6],[1,6,5],[2,3,7],[2,7,6],[3,0,4],[3,4,7]];
+//! let mesh = TriMesh::new(p, t).unwrap();
+//! let options = PartitionOptions { k: Some(6), ..Default::default() };
+//! let (result, _engine) = vsamesh::partition(&mesh, &options).unwrap();
+//! assert_eq!(result.k(), 6);
+//! assert!(result.error < 1e-12);
+//! ```
+
+pub mod eval;
+pub mod geometry;
+pub mod lloyd;
+pub mod mesh;
+pub mod meshing;
+pub mod metric;
+pub mod partition;
+pub mod proxy;
+pub mod shapes;
+pub mod smoothing;
+
+pub use lloyd::{
+    partition, ApproxError, Approximator, MergeCandidate, ModelOptions, Partition,
+    PartitionOptions, Seeding,
+};
+pub use mesh::TriMesh;
+pub use metric::MetricKind;
+pub use proxy::Proxy;

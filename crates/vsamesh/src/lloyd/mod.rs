@@ -1,0 +1,619 @@
+//! The Lloyd loop (paper §3): seeding, alternating flooding and fitting, and the interactive
+//! proxy operations of §3.5 (insertion, deletion by merging, splitting, teleportation).
+//!
+//! [`Approximator`] is the stateful engine — build it once per mesh, then `seed`, `run`,
+//! `add_proxies`, `merge_best`, `teleport`… in any order; [`partition`] is the one-call
+//! pipeline driven by [`PartitionOptions`].
+//!
+//! Invariant between calls: every face carries a label `< k`, regions are edge-connected and
+//! non-empty, each proxy is the best fit of its region, and the per-region statistics (error,
+//! next seed, worst face) are those of the current labels and proxies.
+//!
+//! Internally faces are stored in Morton order (see [`crate::partition::order`]); every face id
+//! and array crossing the public API is in input order.
+
+mod operations;
+pub use operations::MergeCandidate;
+pub mod options;
+mod seeding;
+
+pub use options::{ModelOptions, PartitionOptions, Seeding, UnknownSeeding};
+
+use crate::geometry::{self, Vec3};
+use crate::mesh::topology::{Topology, NO_FACE};
+use crate::mesh::{MeshError, TriMesh};
+use crate::metric::{self, FaceData, MetricKind, Moments, Plane};
+use crate::partition::{self, order, FloodGraph, FloodQueue, RegionStats, UNASSIGNED};
+use crate::proxy::Proxy;
+use crate::smoothing;
+use crate::with_metric;
+use rayon::prelude::*;
+use std::time::Instant;
+use thiserror::Error;
+
+/// Why an approximation request cannot be carried out.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum ApproxError {
+    /// The mesh is not usable as is.
+    #[error(transparent)]
+    Mesh(#[from] MeshError),
+    /// `k = 0` was requested.
+    #[error("k must be at least 1")]
+    ZeroK,
+    /// More proxies than faces were requested.
+    #[error("k = {k} exceeds the number of faces ({faces})")]
+    KExceedsFaces {
+        /// Requested k.
+        k: usize,
+        /// Number of faces.
+        faces: usize,
+    },
+    /// Fewer proxies than connected components were requested.
+    #[error(
+        "k = {k} is below the number of connected components ({components}): every component \
+         needs its own proxy (use k >= {components}, or --raise-k / raise_k to raise k)"
+    )]
+    KBelowComponents {
+        /// Requested k.
+        k: usize,
+        /// Number of components.
+        components: usize,
+    },
+    /// The weights array does not have one entry per face.
+    #[error("expected {expected} weights (one per face), got {got}")]
+    WeightsLength {
+        /// Number of faces.
+        expected: usize,
+        /// Number of weights given.
+        got: usize,
+    },
+    /// A weight is negative or not finite.
+    #[error("weight of face {face} is {value}; weights must be finite and >= 0")]
+    InvalidWeight {
+        /// Face index (input order).
+        face: usize,
+        /// The offending value.
+        value: f64,
+    },
+    /// A numeric option is out of its range.
+    #[error("{name} = {value} is invalid: {expected}")]
+    InvalidOption {
+        /// Option name.
+        name: &'static str,
+        /// The offending value.
+        value: f64,
+        /// What is expected.
+        expected: &'static str,
+    },
+    /// A proxy index is out of range.
+    #[error("no proxy {index}: there are {count}")]
+    NoSuchProxy {
+        /// The index given.
+        index: usize,
+        /// Number of proxies.
+        count: usize,
+    },
+    /// A face index is out of range.
+    #[error("no face {index}: there are {count}")]
+    NoSuchFace {
+        /// The index given.
+        index: usize,
+        /// Number of faces.
+        count: usize,
+    },
+    /// Explicit seeds leave a component without a proxy, or repeat a face.
+    #[error("invalid seeds: {0}")]
+    InvalidSeeds(String),
+    /// The two regions to merge do not touch, so their union would not be connected.
+    #[error("regions {0} and {1} are not adjacent")]
+    NotAdjacent(usize, usize),
+    /// The region cannot be split (it has a single face).
+    #[error("region {0} has a single face and cannot be split")]
+    CannotSplit(usize),
+    /// An operation needs a partition but `seed` has not been called.
+    #[error("no partition yet: call seed first")]
+    NotSeeded,
+}
+
+/// A finished partition, in input face order.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Partition {
+    /// `#F` region labels in `0..k`.
+    pub labels: Vec<u32>,
+    /// `k` proxies; `proxies[l]` belongs to the faces labelled `l`.
+    pub proxies: Vec<Proxy>,
+    /// Total distortion `Σ E(R_i, P_i)`.
+    pub error: f64,
+    /// Distortion right after seeding (before the first Lloyd iteration).
+    pub seeding_error: f64,
+    /// Distortion after each Lloyd iteration since seeding.
+    pub history: Vec<f64>,
+    /// The metric used.
+    pub metric: MetricKind,
+    /// `Some(k)` when the requested k was raised to the number of components.
+    pub k_raised_from: Option<usize>,
+    /// Wall-clock seconds spent seeding.
+    pub seeding_s: f64,
+    /// Wall-clock seconds spent in Lloyd iterations after seeding.
+    pub iterations_s: f64,
+}
+
+impl Partition {
+    /// Number of proxies.
+    pub fn k(&self) -> usize {
+        self.proxies.len()
+    }
+}
+
+/// The stateful VSA engine for one mesh.
+#[derive(Debug, Clone)]
+pub struct Approximator {
+    metric: MetricKind,
+    data: FaceData,
+    /// Unweighted face areas, internal order.
+    raw_area: Vec<f64>,
+    /// Unsmoothed unit normals, internal order.
+    raw_normal: Vec<Vec3>,
+    graph: FloodGraph,
+    component: Vec<u32>,
+    num_components: usize,
+    /// Internal position → input face index.
+    perm: Vec<u32>,
+    /// Input face index → internal position.
+    inv: Vec<u32>,
+    labels: Vec<u32>,
+    planes: Vec<Plane>,
+    moments: Vec<Moments>,
+    stats: Vec<RegionStats>,
+    seeding_error: f64,
+    history: Vec<f64>,
+    queue: FloodQueue,
+    teleport_every: usize,
+}
+
+impl Approximator {
+    /// Prepares the per-face data of `mesh` (areas, normals, centroids, adjacency, Morton
+    /// order, weights, optional normal smoothing). O(F log F).
+    ///
+    /// Fails on faces that repeat a vertex ([`MeshError::RepeatedIndex`]; the load-time repair
+    /// removes them) and on invalid weights.
+    pub fn new(mesh: &TriMesh, options: &ModelOptions) -> Result<Self, ApproxError> {
+        let nf = mesh.num_faces();
+        for (face, t) in mesh.triangles().iter().enumerate() {
+            if t[0] == t[1] || t[1] == t[2] || t[0] == t[2] {
+                return Err(MeshError::RepeatedIndex { face, indices: *t }.into());
+            }
+        }
+        if let Some(w) = &options.weights {
+            validate_weights(w, nf)?;
+        }
+        let topo = Topology::new(mesh);
+        let (lo, hi) = mesh.bounding_box();
+        let origin = geometry::scale(geometry::add(lo, hi), 0.5);
+
+        // per-face geometry in input order
+        let centroids_in: Vec<Vec3> = (0..nf)
+            .map(|f| {
+                let [a, b, c] = mesh.corners(f);
+                geometry::scale(geometry::add(geometry::add(a, b), c), 1.0 / 3.0)
+            })
+            .collect();
+        let perm = order::morton_order(&centroids_in);
+        let mut inv = vec![0u32; nf];
+        for (i, &f) in perm.iter().enumerate() {
+            inv[f as usize] = i as u32;
+        }
+
+        // gather in internal order
+        let mut corners = Vec::with_capacity(nf);
+        let mut raw_area = Vec::with_capacity(nf);
+        let mut raw_normal = Vec::with_capacity(nf);
+        let mut centroid = Vec::with_capacity(nf);
+        let mut neighbors = Vec::with_capacity(nf);
+        let mut component = Vec::with_capacity(nf);
+        for &f in &perm {
+            let f = f as usize;
+            let c = mesh.corners(f).map(|p| geometry::sub(p, origin));
+            let av = geometry::triangle_area_vector(c[0], c[1], c[2]);
+            let area = geometry::norm(av);
+            raw_area.push(area);
+            raw_normal.push(if area > 0.0 {
+                geometry::normalize(av).unwrap_or([0.0; 3])
+            } else {
+                [0.0; 3]
+            });
+            centroid.push(geometry::sub(centroids_in[f], origin));
+            corners.push(c);
+            neighbors.push(topo.neighbors[f].map(|g| {
+                if g == NO_FACE {
+                    NO_FACE
+                } else {
+                    inv[g as usize]
+                }
+            }));
+            component.push(topo.component[f]);
+        }
+        // renumber components by their first face in internal order
+        let mut remap = vec![u32::MAX; topo.num_components];
+        let mut next = 0u32;
+        for c in component.iter_mut() {
+            if remap[*c as usize] == u32::MAX {
+                remap[*c as usize] = next;
+                next += 1;
+            }
+            *c = remap[*c as usize];
+        }
+
+        let mut ap = Self {
+            metric: options.metric,
+            data: FaceData {
+                origin,
+                area: Vec::new(),
+                normal: Vec::new(),
+                centroid,
+                corners,
+            },
+            raw_area,
+            raw_normal,
+            graph: FloodGraph::new(neighbors),
+            component,
+            num_components: topo.num_components,
+            perm,
+            inv,
+            labels: Vec::new(),
+            planes: Vec::new(),
+            moments: Vec::new(),
+            stats: Vec::new(),
+            seeding_error: 0.0,
+            history: Vec::new(),
+            queue: FloodQueue::new(),
+            teleport_every: 0,
+        };
+        ap.apply_weights(options.weights.as_deref());
+        ap.data.normal = match &options.smoothing {
+            Some(s) => {
+                smoothing::smooth_normals(&ap.raw_normal, &ap.raw_area, &ap.graph.neighbors, s)
+            }
+            None => ap.raw_normal.clone(),
+        };
+        Ok(ap)
+    }
+
+    fn apply_weights(&mut self, weights: Option<&[f64]>) {
+        self.data.area = match weights {
+            Some(w) => self
+                .perm
+                .iter()
+                .zip(&self.raw_area)
+                .map(|(&f, &a)| a * w[f as usize])
+                .collect(),
+            None => self.raw_area.clone(),
+        };
+    }
+
+    /// Replaces the per-face weights (`#F`, input order, finite, ≥ 0; `None` = all 1). The
+    /// current partition is kept; its proxies and statistics are refitted.
+    pub fn set_weights(&mut self, weights: Option<&[f64]>) -> Result<(), ApproxError> {
+        if let Some(w) = weights {
+            validate_weights(w, self.num_faces())?;
+        }
+        self.apply_weights(weights);
+        if self.is_seeded() {
+            self.refit();
+        }
+        Ok(())
+    }
+
+    /// Sets how often [`Approximator::run`] attempts a teleportation: after every `n`
+    /// iterations (0 = never, the default).
+    pub fn set_teleport_every(&mut self, n: usize) {
+        self.teleport_every = n;
+    }
+
+    /// The metric.
+    pub fn metric(&self) -> MetricKind {
+        self.metric
+    }
+
+    /// Number of faces.
+    pub fn num_faces(&self) -> usize {
+        self.labels_len()
+    }
+
+    fn labels_len(&self) -> usize {
+        self.perm.len()
+    }
+
+    /// Number of connected components (the smallest possible k).
+    pub fn num_components(&self) -> usize {
+        self.num_components
+    }
+
+    /// Current number of proxies (0 before seeding).
+    pub fn num_proxies(&self) -> usize {
+        self.planes.len()
+    }
+
+    /// Whether a partition exists.
+    pub fn is_seeded(&self) -> bool {
+        !self.planes.is_empty()
+    }
+
+    /// Current total distortion.
+    pub fn error(&self) -> f64 {
+        self.stats.iter().map(|s| s.error).sum()
+    }
+
+    /// Distortion after each Lloyd iteration since the last seeding.
+    pub fn history(&self) -> &[f64] {
+        &self.history
+    }
+
+    /// Distortion right after the last seeding.
+    pub fn seeding_error(&self) -> f64 {
+        self.seeding_error
+    }
+
+    /// Current labels, `#F` in input face order.
+    pub fn labels(&self) -> Vec<u32> {
+        let mut out = vec![0u32; self.labels.len()];
+        for (i, &l) in self.labels.iter().enumerate() {
+            out[self.perm[i] as usize] = l;
+        }
+        out
+    }
+
+    /// Current proxies, in label order.
+    pub fn proxies(&self) -> Vec<Proxy> {
+        let mut area = vec![0.0; self.planes.len()];
+        for (i, &l) in self.labels.iter().enumerate() {
+            area[l as usize] += self.raw_area[i];
+        }
+        self.planes
+            .iter()
+            .zip(&self.stats)
+            .zip(area)
+            .map(|((p, s), area)| Proxy {
+                center: geometry::add(p.point, self.data.origin),
+                normal: p.normal,
+                area,
+                error: s.error,
+                faces: s.faces as usize,
+            })
+            .collect()
+    }
+
+    /// The face normals the metric sees (smoothed if smoothing is on), `#F` in input order.
+    pub fn face_normals(&self) -> Vec<Vec3> {
+        let mut out = vec![[0.0; 3]; self.labels_len()];
+        for (i, &n) in self.data.normal.iter().enumerate() {
+            out[self.perm[i] as usize] = n;
+        }
+        out
+    }
+
+    /// Snapshot of the current state as a [`Partition`] (timings zero).
+    pub fn partition(&self) -> Partition {
+        Partition {
+            labels: self.labels(),
+            proxies: self.proxies(),
+            error: self.error(),
+            seeding_error: self.seeding_error,
+            history: self.history.clone(),
+            metric: self.metric,
+            k_raised_from: None,
+            seeding_s: 0.0,
+            iterations_s: 0.0,
+        }
+    }
+
+    /// One Lloyd iteration: re-seed each region at its face of least error, flood with the
+    /// current proxies, refit. Returns the new total distortion.
+    pub fn iterate(&mut self) -> Result<f64, ApproxError> {
+        if !self.is_seeded() {
+            return Err(ApproxError::NotSeeded);
+        }
+        let seeds: Vec<(u32, u32)> = self
+            .stats
+            .iter()
+            .enumerate()
+            .map(|(l, s)| (s.best_face, l as u32))
+            .collect();
+        self.reflood(&seeds);
+        self.refit();
+        let e = self.error();
+        self.history.push(e);
+        Ok(e)
+    }
+
+    /// Runs `n` Lloyd iterations (with teleportation attempts if enabled) and returns the
+    /// final distortion.
+    pub fn run(&mut self, n: usize) -> Result<f64, ApproxError> {
+        for i in 0..n {
+            self.iterate()?;
+            if self.teleport_every > 0 && (i + 1) % self.teleport_every == 0 && i + 1 < n {
+                self.teleport()?;
+            }
+        }
+        if self.is_seeded() {
+            Ok(self.error())
+        } else {
+            Err(ApproxError::NotSeeded)
+        }
+    }
+
+    /// Runs Lloyd iterations until one lowers the distortion by less than the fraction
+    /// `tolerance` of its previous value (or the distortion is zero), at most
+    /// `max_iterations`. Returns the final distortion.
+    pub fn run_to_convergence(
+        &mut self,
+        tolerance: f64,
+        max_iterations: usize,
+    ) -> Result<f64, ApproxError> {
+        check_nonneg("tolerance", tolerance)?;
+        let mut prev = self.current_error()?;
+        for i in 0..max_iterations {
+            let e = self.iterate()?;
+            if self.teleport_every > 0 && (i + 1) % self.teleport_every == 0 {
+                self.teleport()?;
+            }
+            if prev <= 0.0 || (prev - e) / prev < tolerance {
+                break;
+            }
+            prev = e;
+        }
+        Ok(self.error())
+    }
+
+    fn current_error(&self) -> Result<f64, ApproxError> {
+        if self.is_seeded() {
+            Ok(self.error())
+        } else {
+            Err(ApproxError::NotSeeded)
+        }
+    }
+
+    /// Floods from `seeds` (internal face, label) with the current planes, over all faces.
+    fn reflood(&mut self, seeds: &[(u32, u32)]) {
+        self.labels.clear();
+        self.labels.resize(self.perm.len(), UNASSIGNED);
+        let (data, graph, planes) = (&self.data, &self.graph, &self.planes);
+        let (labels, queue) = (&mut self.labels, &mut self.queue);
+        with_metric!(self.metric, M => partition::flood::<M>(data, graph, planes, seeds, labels, queue));
+        debug_assert!(self.labels.iter().all(|&l| l != UNASSIGNED));
+    }
+
+    /// Refits every proxy to its region and recomputes the region statistics.
+    fn refit(&mut self) {
+        let k = self.planes.len();
+        self.moments = partition::region_moments(&self.data, &self.labels, k);
+        let metric = self.metric;
+        let fitted: Vec<Plane> = self
+            .moments
+            .par_iter()
+            .zip(self.planes.par_iter())
+            .map(|(m, old)| metric::fit(metric, m, old).plane)
+            .collect();
+        self.planes = fitted;
+        self.update_stats();
+    }
+
+    /// Recomputes the region statistics against the current planes (no refit).
+    fn update_stats(&mut self) {
+        let (data, labels, planes) = (&self.data, &self.labels, &self.planes);
+        self.stats =
+            with_metric!(self.metric, M => partition::region_stats::<M>(data, labels, planes));
+    }
+
+    /// The plane of internal face `f` (seed proxy).
+    fn face_plane(&self, f: usize) -> Plane {
+        self.data.face_plane(f, [0.0, 0.0, 1.0])
+    }
+
+    fn check_k(&self, k: usize) -> Result<(), ApproxError> {
+        if k == 0 {
+            return Err(ApproxError::ZeroK);
+        }
+        if k > self.num_faces() {
+            return Err(ApproxError::KExceedsFaces {
+                k,
+                faces: self.num_faces(),
+            });
+        }
+        if k < self.num_components {
+            return Err(ApproxError::KBelowComponents {
+                k,
+                components: self.num_components,
+            });
+        }
+        Ok(())
+    }
+}
+
+fn validate_weights(w: &[f64], nf: usize) -> Result<(), ApproxError> {
+    if w.len() != nf {
+        return Err(ApproxError::WeightsLength {
+            expected: nf,
+            got: w.len(),
+        });
+    }
+    if let Some((face, &value)) = w
+        .iter()
+        .enumerate()
+        .find(|(_, v)| !(v.is_finite() && **v >= 0.0))
+    {
+        return Err(ApproxError::InvalidWeight { face, value });
+    }
+    Ok(())
+}
+
+fn check_nonneg(name: &'static str, value: f64) -> Result<(), ApproxError> {
+    if value.is_finite() && value >= 0.0 {
+        Ok(())
+    } else {
+        Err(ApproxError::InvalidOption {
+            name,
+            value,
+            expected: "a finite number >= 0",
+        })
+    }
+}
+
+/// One-call pipeline: builds an [`Approximator`], seeds it and runs the Lloyd iterations that
+/// `options` ask for. Returns the partition and the engine (for meshing or further edits).
+pub fn partition(
+    mesh: &TriMesh,
+    options: &PartitionOptions,
+) -> Result<(Partition, Approximator), ApproxError> {
+    let mut ap = Approximator::new(mesh, &options.model)?;
+    if let Some(t) = options.convergence {
+        check_nonneg("convergence", t)?;
+    }
+    if let Some(e) = options.max_error {
+        check_nonneg("max_error", e)?;
+    }
+    ap.set_teleport_every(options.teleport_every);
+    let mut k = options.k.unwrap_or(if options.max_error.is_some() {
+        ap.num_components()
+    } else {
+        50
+    });
+    let mut raised = None;
+    if options.max_error.is_some() {
+        // the search starts at the smallest possible k
+        k = ap.num_components().max(1);
+    } else if options.raise_k && k < ap.num_components() {
+        raised = Some(k);
+        k = ap.num_components();
+    }
+    let t0 = Instant::now();
+    ap.seed(k, options.seeding, options.seed)?;
+    let seeding_s = t0.elapsed().as_secs_f64();
+    let t1 = Instant::now();
+    match options.max_error {
+        Some(target) => {
+            let max_k = options.k.unwrap_or(ap.num_faces()).min(ap.num_faces());
+            ap.run(options.refine_iterations)?;
+            while ap.error() > target && ap.num_proxies() < max_k {
+                if ap.add_proxies(1)? == 0 {
+                    break;
+                }
+                ap.run(options.refine_iterations)?;
+            }
+        }
+        None => match options.convergence {
+            Some(t) => {
+                ap.run_to_convergence(t, options.iterations)?;
+            }
+            None => {
+                ap.run(options.iterations)?;
+            }
+        },
+    }
+    let iterations_s = t1.elapsed().as_secs_f64();
+    let mut p = ap.partition();
+    p.k_raised_from = raised;
+    p.seeding_s = seeding_s;
+    p.iterations_s = iterations_s;
+    Ok((p, ap))
+}

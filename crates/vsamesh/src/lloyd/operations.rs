@@ -1,0 +1,211 @@
+//! Proxy deletion (merge), splitting and teleportation (paper §3.5).
+
+use super::{ApproxError, Approximator};
+use crate::mesh::topology::NO_FACE;
+use crate::metric;
+use crate::partition::{self, UNASSIGNED};
+use crate::with_metric;
+use rayon::prelude::*;
+
+/// A candidate merge of two adjacent regions.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MergeCandidate {
+    /// The lower label.
+    pub i: usize,
+    /// The higher label.
+    pub j: usize,
+    /// Distortion added by the merge: `E(R_i ∪ R_j) − E(R_i) − E(R_j)`, from moments.
+    pub cost: f64,
+}
+
+impl Approximator {
+    /// Pairs `(i, j)`, `i < j`, of regions sharing at least one edge, sorted.
+    pub fn adjacent_regions(&self) -> Vec<(usize, usize)> {
+        let mut pairs: Vec<u64> = self
+            .labels
+            .par_iter()
+            .enumerate()
+            .flat_map_iter(|(f, &l)| {
+                self.graph.neighbors[f].into_iter().filter_map(move |g| {
+                    if g == NO_FACE {
+                        return None;
+                    }
+                    let m = self.labels[g as usize];
+                    (l < m).then_some((u64::from(l) << 32) | u64::from(m))
+                })
+            })
+            .collect();
+        pairs.par_sort_unstable();
+        pairs.dedup();
+        pairs
+            .into_iter()
+            .map(|p| ((p >> 32) as usize, (p & 0xffff_ffff) as usize))
+            .collect()
+    }
+
+    /// The merge of two adjacent regions that adds the least distortion (simulated with
+    /// additive moments: O(1) per pair), or `None` when no two regions touch.
+    pub fn best_merge(&self) -> Option<MergeCandidate> {
+        let metric = self.metric;
+        let own: Vec<f64> = self
+            .moments
+            .iter()
+            .zip(&self.planes)
+            .map(|(m, p)| metric::fit(metric, m, p).error)
+            .collect();
+        self.adjacent_regions()
+            .into_par_iter()
+            .map(|(i, j)| {
+                let merged = self.moments[i].merged(&self.moments[j]);
+                let e = metric::fit(metric, &merged, &self.planes[i]).error;
+                MergeCandidate {
+                    i,
+                    j,
+                    cost: e - own[i] - own[j],
+                }
+            })
+            .min_by(|a, b| {
+                a.cost
+                    .total_cmp(&b.cost)
+                    .then(a.i.cmp(&b.i))
+                    .then(a.j.cmp(&b.j))
+            })
+    }
+
+    /// Merges regions `i` and `j` (which must be adjacent) into one proxy: the merged region
+    /// takes label `min(i, j)`, labels above `max(i, j)` shift down by one. O(F).
+    pub fn merge(&mut self, i: usize, j: usize) -> Result<(), ApproxError> {
+        let k = self.num_proxies();
+        if !self.is_seeded() {
+            return Err(ApproxError::NotSeeded);
+        }
+        for index in [i, j] {
+            if index >= k {
+                return Err(ApproxError::NoSuchProxy { index, count: k });
+            }
+        }
+        if i == j || !self.regions_touch(i, j) {
+            return Err(ApproxError::NotAdjacent(i, j));
+        }
+        let (keep, gone) = (i.min(j) as u32, i.max(j) as u32);
+        for l in self.labels.iter_mut() {
+            if *l == gone {
+                *l = keep;
+            } else if *l > gone {
+                *l -= 1;
+            }
+        }
+        self.planes.remove(gone as usize);
+        self.refit();
+        Ok(())
+    }
+
+    fn regions_touch(&self, i: usize, j: usize) -> bool {
+        let (i, j) = (i as u32, j as u32);
+        self.labels.par_iter().enumerate().any(|(f, &l)| {
+            l == i
+                && self.graph.neighbors[f]
+                    .iter()
+                    .any(|&g| g != NO_FACE && self.labels[g as usize] == j)
+        })
+    }
+
+    /// Deletes one proxy by the least-cost merge (§3.5 deletion). Returns the merged pair
+    /// and its cost, or `None` if no two regions are adjacent.
+    pub fn merge_best(&mut self) -> Result<Option<MergeCandidate>, ApproxError> {
+        if !self.is_seeded() {
+            return Err(ApproxError::NotSeeded);
+        }
+        let Some(c) = self.best_merge() else {
+            return Ok(None);
+        };
+        self.merge(c.i, c.j)?;
+        Ok(Some(c))
+    }
+
+    /// Splits region `i` in two: its face of least error keeps proxy `i`, its worst face
+    /// seeds a new proxy (label `k`), and the two flood the region's faces only. The region
+    /// must have at least two faces.
+    pub fn split(&mut self, i: usize) -> Result<(), ApproxError> {
+        let k = self.num_proxies();
+        if !self.is_seeded() {
+            return Err(ApproxError::NotSeeded);
+        }
+        if i >= k {
+            return Err(ApproxError::NoSuchProxy { index: i, count: k });
+        }
+        let s = self.stats[i];
+        if s.faces < 2 {
+            return Err(ApproxError::CannotSplit(i));
+        }
+        let best = s.best_face;
+        let worst = if s.worst_face != best {
+            s.worst_face
+        } else {
+            // all faces equally bad: take any other face of the region
+            self.labels
+                .iter()
+                .enumerate()
+                .find(|&(f, &l)| l as usize == i && f as u32 != best)
+                .map(|(f, _)| f as u32)
+                .ok_or(ApproxError::CannotSplit(i))?
+        };
+        for l in self.labels.iter_mut() {
+            if *l as usize == i {
+                *l = UNASSIGNED;
+            }
+        }
+        self.planes.push(self.face_plane(worst as usize));
+        let seeds = [(best, i as u32), (worst, k as u32)];
+        let (data, graph, planes) = (&self.data, &self.graph, &self.planes);
+        let (labels, queue) = (&mut self.labels, &mut self.queue);
+        with_metric!(self.metric, M => partition::flood::<M>(data, graph, planes, &seeds, labels, queue));
+        debug_assert!(self.labels.iter().all(|&l| l != UNASSIGNED));
+        self.refit();
+        Ok(())
+    }
+
+    /// Region teleportation (§3.5): if the cheapest merge adds less than half the error of the
+    /// worst region, merge that pair and re-insert the freed proxy at the worst face of the
+    /// worst region. Returns whether a teleportation happened. k is unchanged.
+    pub fn teleport(&mut self) -> Result<bool, ApproxError> {
+        if !self.is_seeded() {
+            return Err(ApproxError::NotSeeded);
+        }
+        let Some(c) = self.best_merge() else {
+            return Ok(false);
+        };
+        let worst = (0..self.num_proxies()).max_by(|&a, &b| {
+            self.stats[a]
+                .error
+                .total_cmp(&self.stats[b].error)
+                .then(b.cmp(&a))
+        });
+        let Some(w) = worst else { return Ok(false) };
+        let ws = self.stats[w];
+        let target = ws.worst_face;
+        // the test of §3.5: teleport only if the merge costs less than half the worst error
+        if w == c.i
+            || w == c.j
+            || ws.faces < 2
+            || target == ws.best_face
+            || !(ws.error > 0.0 && c.cost < 0.5 * ws.error)
+        {
+            return Ok(false);
+        }
+        self.merge(c.i, c.j)?;
+        // `w` is untouched by the merge, so `target` is still its worst face and no seed
+        let mut seeds: Vec<(u32, u32)> = self
+            .stats
+            .iter()
+            .enumerate()
+            .map(|(l, s)| (s.best_face, l as u32))
+            .collect();
+        debug_assert!(seeds.iter().all(|&(f, _)| f != target));
+        seeds.push((target, self.planes.len() as u32));
+        self.planes.push(self.face_plane(target as usize));
+        self.reflood(&seeds);
+        self.refit();
+        Ok(true)
+    }
+}

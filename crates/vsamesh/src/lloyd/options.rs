@@ -1,0 +1,117 @@
+//! Options of the Lloyd pipeline.
+
+use crate::metric::MetricKind;
+use crate::smoothing::SmoothingOptions;
+use std::fmt;
+use std::str::FromStr;
+
+/// How the first `k` seeds are placed (paper §3.3 and §3.5).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum Seeding {
+    /// `k` faces drawn at random (area-weighted, one per component first), each starting with
+    /// its own plane. O(F log F).
+    Random,
+    /// Farthest-point (§3.5): one region at a time, the next seed at the face of maximum error
+    /// against its region's seed plane, with no fitting in between. O(k · F log F).
+    Incremental,
+    /// Batches that double the count: after each flood and fit, the worst face of each of the
+    /// worst regions becomes a seed, followed by one Lloyd iteration. O(F log F · log k). The
+    /// default: lowest error after a fixed iteration budget in our measurements (README).
+    #[default]
+    Hierarchical,
+}
+
+impl Seeding {
+    /// Canonical lower-case name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Seeding::Random => "random",
+            Seeding::Incremental => "incremental",
+            Seeding::Hierarchical => "hierarchical",
+        }
+    }
+}
+
+impl fmt::Display for Seeding {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// The error of parsing an unknown seeding name.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("unknown seeding {0:?}: expected \"random\", \"incremental\" (or \"farthest\") or \"hierarchical\"")]
+pub struct UnknownSeeding(pub String);
+
+impl FromStr for Seeding {
+    type Err = UnknownSeeding;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s.to_ascii_lowercase().as_str() {
+            "random" => Ok(Seeding::Random),
+            "incremental" | "farthest" | "farthest-point" => Ok(Seeding::Incremental),
+            "hierarchical" => Ok(Seeding::Hierarchical),
+            _ => Err(UnknownSeeding(s.to_string())),
+        }
+    }
+}
+
+/// Options fixed when an [`crate::Approximator`] is built: they change the per-face data.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct ModelOptions {
+    /// Distortion metric. Default L²,¹.
+    pub metric: MetricKind,
+    /// Per-face weights (`#F`, in input face order, each finite and ≥ 0) multiplying the face
+    /// areas in every metric — the paper's "painting". Default: none (all 1).
+    pub weights: Option<Vec<f64>>,
+    /// Normal-field smoothing before partitioning (§3.5); affects L²,¹ only. Default: off.
+    pub smoothing: Option<SmoothingOptions>,
+}
+
+/// Everything [`crate::partition`] needs: model options, target, seeding, iterations.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PartitionOptions {
+    /// Model options (metric, weights, smoothing).
+    pub model: ModelOptions,
+    /// Target number of proxies. Default 50. With `max_error` set, the upper bound of the
+    /// search (`None`: up to the number of faces).
+    pub k: Option<usize>,
+    /// Absolute distortion tolerance: when set, proxies are inserted one at a time (each
+    /// followed by `refine_iterations` Lloyd iterations) until the distortion is at most this
+    /// — the smallest k found by insertion. Default: none. Range ≥ 0.
+    pub max_error: Option<f64>,
+    /// Lloyd iterations run during the `max_error` search after each insertion. Default 3.
+    pub refine_iterations: usize,
+    /// Seeding method. Default [`Seeding::Hierarchical`].
+    pub seeding: Seeding,
+    /// Random seed (used by every seeding method to choose the first face of each component
+    /// and by random seeding). Default 0.
+    pub seed: u64,
+    /// Lloyd iterations after seeding (the maximum when `convergence` is set). Default 20.
+    pub iterations: usize,
+    /// Stop early once an iteration lowers the distortion by less than this fraction.
+    /// Default: none (run all `iterations`). Range ≥ 0.
+    pub convergence: Option<f64>,
+    /// Attempt a teleportation (§3.5) after every this many iterations; 0 = never. Default 5.
+    pub teleport_every: usize,
+    /// When `k` is below the number of connected components, raise it to that number (and
+    /// report it) instead of failing. Default false.
+    pub raise_k: bool,
+}
+
+impl Default for PartitionOptions {
+    fn default() -> Self {
+        Self {
+            model: ModelOptions::default(),
+            k: Some(50),
+            max_error: None,
+            refine_iterations: 3,
+            seeding: Seeding::default(),
+            seed: 0,
+            iterations: 20,
+            convergence: None,
+            teleport_every: 5,
+            raise_k: false,
+        }
+    }
+}

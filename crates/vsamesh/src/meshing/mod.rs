@@ -1,0 +1,1 @@
+//! Meshing (paper §4): anchors, chords, discrete constrained Delaunay triangulation, polygons.

@@ -1,0 +1,40 @@
+//! The L²,¹ metric (paper eq. 2 and 4): `E(T, P) = |T| · ‖n_T − N‖²`.
+//!
+//! Best fit: `N = Σ|T| n_T / ‖Σ|T| n_T‖` (the area-weighted mean normal); `X`, irrelevant to the
+//! error, is the barycenter. With unit normals the region error is `2A − 2‖Σ|T| n_T‖`, which is
+//! what the moments give for merge costs.
+
+use super::{FaceData, Fit, Metric, MetricKind, Moments, Plane};
+use crate::geometry;
+
+/// The L²,¹ (normal deviation) metric.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct L21;
+
+impl Metric for L21 {
+    const KIND: MetricKind = MetricKind::L21;
+
+    #[inline]
+    fn face_error(data: &FaceData, f: usize, plane: &Plane) -> f64 {
+        let n = data.normal[f];
+        let d = geometry::sub(n, plane.normal);
+        data.area[f] * geometry::norm2(d)
+    }
+
+    fn fit(m: &Moments, fallback: &Plane) -> Fit {
+        let len = geometry::norm(m.normal_sum);
+        // Below this the direction of the normal sum is rounding noise (e.g. a whole closed
+        // surface, whose normals sum to zero): every unit normal is then equally good.
+        let normal = if len > 1e-12 * m.area {
+            geometry::scale(m.normal_sum, 1.0 / len)
+        } else {
+            fallback.normal
+        };
+        let point = m.barycenter().unwrap_or(fallback.point);
+        let error = (2.0 * m.area - 2.0 * geometry::dot(m.normal_sum, normal)).max(0.0);
+        Fit {
+            plane: Plane { point, normal },
+            error,
+        }
+    }
+}

@@ -1,0 +1,80 @@
+//! Procedural shapes with known answers.
+
+use vsamesh::{shapes, Approximator, MetricKind, ModelOptions, PartitionOptions, Seeding};
+
+fn options(k: usize, metric: MetricKind, seeding: Seeding) -> PartitionOptions {
+    PartitionOptions {
+        k: Some(k),
+        seeding,
+        model: ModelOptions {
+            metric,
+            ..Default::default()
+        },
+        ..Default::default()
+    }
+}
+
+#[test]
+fn cube_k6_gives_six_zero_error_planes() {
+    let mesh = shapes::cube(4);
+    for metric in [MetricKind::L21, MetricKind::L2] {
+        for seeding in [Seeding::Random, Seeding::Incremental, Seeding::Hierarchical] {
+            for seed in 0..5 {
+                let mut o = options(6, metric, seeding);
+                o.seed = seed;
+                let (p, _) = vsamesh::partition(&mesh, &o).unwrap();
+                assert_eq!(p.k(), 6, "{metric} {seeding} seed {seed}");
+                assert!(
+                    p.error < 1e-12,
+                    "{metric} {seeding} seed {seed}: error {}",
+                    p.error
+                );
+                // one region per side: all faces of a region share the normal
+                for proxy in &p.proxies {
+                    assert_eq!(proxy.faces, 32, "{metric} {seeding} {seed}");
+                    assert!((proxy.area - 1.0).abs() < 1e-12);
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn plane_k1_is_exact() {
+    let mesh = shapes::grid(8);
+    for metric in [MetricKind::L21, MetricKind::L2] {
+        let (p, _) = vsamesh::partition(&mesh, &options(1, metric, Seeding::Random)).unwrap();
+        assert!(p.error < 1e-14);
+        assert!((p.proxies[0].normal[2].abs() - 1.0).abs() < 1e-12);
+    }
+}
+
+#[test]
+fn sphere_error_decreases_with_k() {
+    let mesh = shapes::icosphere(3);
+    for metric in [MetricKind::L21, MetricKind::L2] {
+        let mut last = f64::INFINITY;
+        for k in [4, 8, 16, 32, 64] {
+            let (p, _) =
+                vsamesh::partition(&mesh, &options(k, metric, Seeding::Hierarchical)).unwrap();
+            assert!(p.error < last, "{metric} k={k}: {} !< {last}", p.error);
+            last = p.error;
+        }
+    }
+}
+
+#[test]
+fn lloyd_error_never_rises_on_the_sphere_l21() {
+    // convex object + L2,1: k-means on the Gauss map, where the paper guarantees descent
+    let mesh = shapes::icosphere(3);
+    for seed in 0..5 {
+        let mut ap = Approximator::new(&mesh, &ModelOptions::default()).unwrap();
+        ap.seed(20, Seeding::Random, seed).unwrap();
+        let mut prev = ap.error();
+        for _ in 0..15 {
+            let e = ap.iterate().unwrap();
+            assert!(e <= prev * (1.0 + 1e-12), "seed {seed}: {e} > {prev}");
+            prev = e;
+        }
+    }
+}
