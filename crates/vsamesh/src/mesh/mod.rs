@@ -10,9 +10,12 @@
 //! * [`stats`] — the numbers `vsamesh info` prints.
 
 pub mod io;
+pub mod poly;
 pub mod repair;
 pub mod stats;
 pub mod topology;
+
+pub use poly::PolyMesh;
 
 use crate::geometry::{self, Vec3};
 use thiserror::Error;
