@@ -1,0 +1,243 @@
+//! The stateful approximator and the one-call pipeline, with the GIL released during work.
+
+use crate::convert::{self, ProxyArrays};
+use crate::errors::Error;
+use numpy::ndarray::Array2;
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use vsamesh::smoothing::SmoothingOptions;
+use vsamesh::{Approximator, MetricKind, ModelOptions, PartitionOptions, Seeding};
+
+fn model_options(
+    metric: &str,
+    weights: Option<PyReadonlyArray1<'_, f64>>,
+    smooth_normals: bool,
+) -> Result<ModelOptions, Error> {
+    Ok(ModelOptions {
+        metric: metric.parse::<MetricKind>()?,
+        weights: convert::weights(weights),
+        smoothing: smooth_normals.then(SmoothingOptions::default),
+    })
+}
+
+/// `vsamesh.Approximator`'s engine: a core [`Approximator`] (see `vsamesh/_api.py` for the
+/// documented Python surface).
+#[pyclass(module = "vsamesh._vsamesh", name = "Engine")]
+pub(crate) struct Engine {
+    inner: Approximator,
+}
+
+#[pymethods]
+impl Engine {
+    #[new]
+    #[pyo3(signature = (vertices, faces, metric, weights, smooth_normals))]
+    fn new(
+        py: Python<'_>,
+        vertices: PyReadonlyArray2<'_, f64>,
+        faces: PyReadonlyArray2<'_, u32>,
+        metric: &str,
+        weights: Option<PyReadonlyArray1<'_, f64>>,
+        smooth_normals: bool,
+    ) -> Result<Self, Error> {
+        let mesh = convert::mesh(&vertices, &faces)?;
+        let options = model_options(metric, weights, smooth_normals)?;
+        let inner = py.detach(move || Approximator::new(&mesh, &options))?;
+        Ok(Self { inner })
+    }
+
+    fn seed(&mut self, py: Python<'_>, k: usize, method: &str, seed: u64) -> Result<(), Error> {
+        let method = method.parse::<Seeding>()?;
+        let inner = &mut self.inner;
+        Ok(py.detach(move || inner.seed(k, method, seed))?)
+    }
+
+    fn seed_faces(&mut self, py: Python<'_>, faces: Vec<usize>) -> Result<(), Error> {
+        let inner = &mut self.inner;
+        Ok(py.detach(move || inner.seed_faces(&faces))?)
+    }
+
+    fn iterate(&mut self, py: Python<'_>) -> Result<f64, Error> {
+        let inner = &mut self.inner;
+        Ok(py.detach(move || inner.iterate())?)
+    }
+
+    fn run(&mut self, py: Python<'_>, n: usize) -> Result<f64, Error> {
+        let inner = &mut self.inner;
+        Ok(py.detach(move || inner.run(n))?)
+    }
+
+    fn run_to_convergence(
+        &mut self,
+        py: Python<'_>,
+        tolerance: f64,
+        max_iterations: usize,
+    ) -> Result<f64, Error> {
+        let inner = &mut self.inner;
+        Ok(py.detach(move || inner.run_to_convergence(tolerance, max_iterations))?)
+    }
+
+    fn add_proxies(&mut self, py: Python<'_>, n: usize) -> Result<usize, Error> {
+        let inner = &mut self.inner;
+        Ok(py.detach(move || inner.add_proxies(n))?)
+    }
+
+    fn merge(&mut self, py: Python<'_>, i: usize, j: usize) -> Result<(), Error> {
+        let inner = &mut self.inner;
+        Ok(py.detach(move || inner.merge(i, j))?)
+    }
+
+    fn best_merge(&self, py: Python<'_>) -> Option<(usize, usize, f64)> {
+        let inner = &self.inner;
+        py.detach(move || inner.best_merge())
+            .map(|c| (c.i, c.j, c.cost))
+    }
+
+    fn merge_best(&mut self, py: Python<'_>) -> Result<Option<(usize, usize, f64)>, Error> {
+        let inner = &mut self.inner;
+        Ok(py
+            .detach(move || inner.merge_best())?
+            .map(|c| (c.i, c.j, c.cost)))
+    }
+
+    fn split(&mut self, py: Python<'_>, i: usize) -> Result<(), Error> {
+        let inner = &mut self.inner;
+        Ok(py.detach(move || inner.split(i))?)
+    }
+
+    fn teleport(&mut self, py: Python<'_>) -> Result<bool, Error> {
+        let inner = &mut self.inner;
+        Ok(py.detach(move || inner.teleport())?)
+    }
+
+    #[pyo3(signature = (weights))]
+    fn set_weights(
+        &mut self,
+        py: Python<'_>,
+        weights: Option<PyReadonlyArray1<'_, f64>>,
+    ) -> Result<(), Error> {
+        let weights = convert::weights(weights);
+        let inner = &mut self.inner;
+        Ok(py.detach(move || inner.set_weights(weights.as_deref()))?)
+    }
+
+    fn set_teleport_every(&mut self, n: usize) {
+        self.inner.set_teleport_every(n);
+    }
+
+    fn adjacent_regions<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<i64>>> {
+        let inner = &self.inner;
+        let pairs = py.detach(move || inner.adjacent_regions());
+        let flat: Vec<i64> = pairs
+            .iter()
+            .flat_map(|&(i, j)| [i as i64, j as i64])
+            .collect();
+        let array = Array2::from_shape_vec((pairs.len(), 2), flat)
+            .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?;
+        Ok(array.into_pyarray(py))
+    }
+
+    #[getter]
+    fn labels<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<i32>> {
+        convert::labels(py, self.inner.labels())
+    }
+
+    #[getter]
+    fn proxies<'py>(&self, py: Python<'py>) -> PyResult<ProxyArrays<'py>> {
+        convert::proxies(py, &self.inner.proxies())
+    }
+
+    #[getter]
+    fn face_normals<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        convert::vec3s(py, &self.inner.face_normals())
+    }
+
+    #[getter]
+    fn error(&self) -> f64 {
+        self.inner.error()
+    }
+
+    #[getter]
+    fn history<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, self.inner.history())
+    }
+
+    #[getter]
+    fn seeding_error(&self) -> f64 {
+        self.inner.seeding_error()
+    }
+
+    #[getter]
+    fn num_proxies(&self) -> usize {
+        self.inner.num_proxies()
+    }
+
+    #[getter]
+    fn num_faces(&self) -> usize {
+        self.inner.num_faces()
+    }
+
+    #[getter]
+    fn num_components(&self) -> usize {
+        self.inner.num_components()
+    }
+
+    #[getter]
+    fn metric(&self) -> &'static str {
+        self.inner.metric().name()
+    }
+}
+
+/// `vsamesh.approximate`'s core: [`vsamesh::partition`] with the options of the CLI. Returns
+/// the engine and a dict with `labels`, `proxies`, `error`, `seeding_error`, `history`,
+/// `k_raised_from`, `seeding_s`, `iterations_s`.
+#[pyfunction]
+#[pyo3(signature = (
+    vertices, faces, *, k, metric, seeding, seed, iterations, convergence, max_error,
+    refine_iterations, teleport_every, smooth_normals, weights, raise_k
+))]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn partition<'py>(
+    py: Python<'py>,
+    vertices: PyReadonlyArray2<'py, f64>,
+    faces: PyReadonlyArray2<'py, u32>,
+    k: Option<usize>,
+    metric: &str,
+    seeding: &str,
+    seed: u64,
+    iterations: usize,
+    convergence: Option<f64>,
+    max_error: Option<f64>,
+    refine_iterations: usize,
+    teleport_every: usize,
+    smooth_normals: bool,
+    weights: Option<PyReadonlyArray1<'py, f64>>,
+    raise_k: bool,
+) -> PyResult<(Engine, Bound<'py, PyDict>)> {
+    let mesh = convert::mesh(&vertices, &faces)?;
+    let options = PartitionOptions {
+        model: model_options(metric, weights, smooth_normals)?,
+        k,
+        max_error,
+        refine_iterations,
+        seeding: seeding.parse::<Seeding>().map_err(Error::from)?,
+        seed,
+        iterations,
+        convergence,
+        teleport_every,
+        raise_k,
+    };
+    let (result, inner) = py
+        .detach(move || vsamesh::partition(&mesh, &options))
+        .map_err(Error::from)?;
+    let out = PyDict::new(py);
+    out.set_item("labels", convert::labels(py, result.labels))?;
+    out.set_item("proxies", convert::proxies(py, &result.proxies)?)?;
+    out.set_item("error", result.error)?;
+    out.set_item("seeding_error", result.seeding_error)?;
+    out.set_item("history", result.history.into_pyarray(py))?;
+    out.set_item("k_raised_from", result.k_raised_from)?;
+    out.set_item("seeding_s", result.seeding_s)?;
+    out.set_item("iterations_s", result.iterations_s)?;
+    Ok((Engine { inner }, out))
+}
