@@ -1,9 +1,10 @@
 # Types of the compiled module (src/*.rs). Private: use the documented wrappers in vsamesh.
-from typing import Any, Optional, Tuple
+from typing import Any, Optional, Tuple, final
 
 import numpy as np
 from numpy.typing import NDArray
 
+__all__ = ["Engine", "__version__", "partition"]
 __version__: str
 
 _ProxyArrays = Tuple[
@@ -14,6 +15,7 @@ _ProxyArrays = Tuple[
     NDArray[np.int64],
 ]
 
+@final
 class Engine:
     def __new__(
         cls,
