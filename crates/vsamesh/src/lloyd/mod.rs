@@ -465,6 +465,57 @@ impl Approximator {
         Ok(self.error())
     }
 
+    /// The current labels and proxies (internal order), to return to with `restore`.
+    fn snapshot(&self) -> (Vec<u32>, Vec<Plane>) {
+        (self.labels.clone(), self.planes.clone())
+    }
+
+    /// Returns to a snapshot taken by `snapshot` (the history is kept).
+    fn restore(&mut self, snap: (Vec<u32>, Vec<Plane>)) {
+        (self.labels, self.planes) = snap;
+        self.refit();
+    }
+
+    /// Like [`Approximator::run`] / [`Approximator::run_to_convergence`], but ends in the
+    /// state of least distortion met on the way (Lloyd steps with flooding are not guaranteed
+    /// to descend, notably with L² on curved surfaces). `tolerance = None` runs all
+    /// `max_iterations`.
+    pub fn run_keep_best(
+        &mut self,
+        max_iterations: usize,
+        tolerance: Option<f64>,
+    ) -> Result<f64, ApproxError> {
+        if let Some(t) = tolerance {
+            check_nonneg("tolerance", t)?;
+        }
+        let mut best_error = self.current_error()?;
+        let mut best = self.snapshot();
+        let mut prev = best_error;
+        for i in 0..max_iterations {
+            let e = self.iterate()?;
+            if e < best_error {
+                best_error = e;
+                best = self.snapshot();
+            }
+            if self.teleport_every > 0
+                && (i + 1) % self.teleport_every == 0
+                && i + 1 < max_iterations
+            {
+                self.teleport()?;
+            }
+            if let Some(t) = tolerance {
+                if prev <= 0.0 || (prev - e) / prev < t {
+                    break;
+                }
+            }
+            prev = e;
+        }
+        if self.error() > best_error {
+            self.restore(best);
+        }
+        Ok(self.error())
+    }
+
     fn current_error(&self) -> Result<f64, ApproxError> {
         if self.is_seeded() {
             Ok(self.error())
@@ -601,14 +652,9 @@ pub fn partition(
                 ap.run(options.refine_iterations)?;
             }
         }
-        None => match options.convergence {
-            Some(t) => {
-                ap.run_to_convergence(t, options.iterations)?;
-            }
-            None => {
-                ap.run(options.iterations)?;
-            }
-        },
+        None => {
+            ap.run_keep_best(options.iterations, options.convergence)?;
+        }
     }
     let iterations_s = t1.elapsed().as_secs_f64();
     let mut p = ap.partition();
