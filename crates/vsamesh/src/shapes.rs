@@ -1,5 +1,9 @@
 //! Small procedural test shapes with known answers (closed, manifold, outward-oriented unless
 //! said otherwise).
+//!
+//! The constructors build their arrays themselves, so `TriMesh::new` cannot fail on them: the
+//! `expect`s below state that invariant (no user input reaches them).
+#![allow(clippy::expect_used)]
 
 use crate::geometry::Vec3;
 use crate::mesh::TriMesh;

@@ -61,9 +61,9 @@ fn check_partition(mesh: &TriMesh, labels: &[u32], k: usize) {
         }
     }
     let mut root_of_label = vec![usize::MAX; k];
-    for f in 0..labels.len() {
+    for (f, &l) in labels.iter().enumerate() {
         let r = find(&mut parent, f);
-        let l = labels[f] as usize;
+        let l = l as usize;
         if root_of_label[l] == usize::MAX {
             root_of_label[l] = r;
         }

@@ -23,7 +23,8 @@ use crate::geometry::{self, Vec3};
 use crate::mesh::topology::{Topology, NO_FACE};
 use crate::mesh::{MeshError, TriMesh};
 use crate::metric::{self, FaceData, MetricKind, Moments, Plane};
-use crate::partition::{self, order, FloodGraph, FloodQueue, RegionStats, UNASSIGNED};
+use crate::metric::{L2Face, L2, L21};
+use crate::partition::{self, order, FloodQueue, Node, RegionStats, UNASSIGNED};
 use crate::proxy::Proxy;
 use crate::smoothing;
 use crate::with_metric;
@@ -145,6 +146,13 @@ impl Partition {
     }
 }
 
+/// The flood records, by metric.
+#[derive(Debug, Clone)]
+enum Nodes {
+    L21(Vec<Node<[f32; 4]>>),
+    L2(Vec<Node<L2Face>>),
+}
+
 /// The stateful VSA engine for one mesh.
 #[derive(Debug, Clone)]
 pub struct Approximator {
@@ -154,7 +162,10 @@ pub struct Approximator {
     raw_area: Vec<f64>,
     /// Unsmoothed unit normals, internal order.
     raw_normal: Vec<Vec3>,
-    graph: FloodGraph,
+    /// `#F` neighbour triples (internal ids, [`NO_FACE`] across barriers).
+    neighbors: Vec<[u32; 3]>,
+    /// The flood's per-face records (rebuilt when weights or normals change).
+    nodes: Nodes,
     component: Vec<u32>,
     num_components: usize,
     /// Internal position → input face index.
@@ -255,7 +266,8 @@ impl Approximator {
             },
             raw_area,
             raw_normal,
-            graph: FloodGraph::new(neighbors),
+            neighbors,
+            nodes: Nodes::L21(Vec::new()),
             component,
             num_components: topo.num_components,
             perm,
@@ -271,12 +283,30 @@ impl Approximator {
         };
         ap.apply_weights(options.weights.as_deref());
         ap.data.normal = match &options.smoothing {
-            Some(s) => {
-                smoothing::smooth_normals(&ap.raw_normal, &ap.raw_area, &ap.graph.neighbors, s)
-            }
+            Some(s) => smoothing::smooth_normals(&ap.raw_normal, &ap.raw_area, &ap.neighbors, s),
             None => ap.raw_normal.clone(),
         };
+        ap.rebuild_nodes();
         Ok(ap)
+    }
+
+    fn rebuild_nodes(&mut self) {
+        self.nodes = match self.metric {
+            MetricKind::L21 => {
+                Nodes::L21(partition::build_nodes::<L21>(&self.data, &self.neighbors))
+            }
+            MetricKind::L2 => Nodes::L2(partition::build_nodes::<L2>(&self.data, &self.neighbors)),
+        };
+    }
+
+    /// Floods with the current planes: `labels` has [`UNASSIGNED`] on the faces to flood.
+    fn flood_labels(&mut self, seeds: &[(u32, u32)]) {
+        let (planes, labels, queue) = (&self.planes, &mut self.labels, &mut self.queue);
+        match &mut self.nodes {
+            Nodes::L21(n) => partition::flood::<L21>(n, planes, seeds, labels, queue),
+            Nodes::L2(n) => partition::flood::<L2>(n, planes, seeds, labels, queue),
+        }
+        debug_assert!(self.labels.iter().all(|&l| l != UNASSIGNED));
     }
 
     fn apply_weights(&mut self, weights: Option<&[f64]>) {
@@ -298,6 +328,7 @@ impl Approximator {
             validate_weights(w, self.num_faces())?;
         }
         self.apply_weights(weights);
+        self.rebuild_nodes();
         if self.is_seeded() {
             self.refit();
         }
@@ -480,10 +511,12 @@ impl Approximator {
     /// state of least distortion met on the way (Lloyd steps with flooding are not guaranteed
     /// to descend, notably with L² on curved surfaces). `tolerance = None` runs all
     /// `max_iterations`.
+    /// `on_iteration(i, error)` is called after each iteration `i` (from 1).
     pub fn run_keep_best(
         &mut self,
         max_iterations: usize,
         tolerance: Option<f64>,
+        on_iteration: &mut dyn FnMut(usize, f64),
     ) -> Result<f64, ApproxError> {
         if let Some(t) = tolerance {
             check_nonneg("tolerance", t)?;
@@ -493,6 +526,7 @@ impl Approximator {
         let mut prev = best_error;
         for i in 0..max_iterations {
             let e = self.iterate()?;
+            on_iteration(i + 1, e);
             if e < best_error {
                 best_error = e;
                 best = self.snapshot();
@@ -528,10 +562,7 @@ impl Approximator {
     fn reflood(&mut self, seeds: &[(u32, u32)]) {
         self.labels.clear();
         self.labels.resize(self.perm.len(), UNASSIGNED);
-        let (data, graph, planes) = (&self.data, &self.graph, &self.planes);
-        let (labels, queue) = (&mut self.labels, &mut self.queue);
-        with_metric!(self.metric, M => partition::flood::<M>(data, graph, planes, seeds, labels, queue));
-        debug_assert!(self.labels.iter().all(|&l| l != UNASSIGNED));
+        self.flood_labels(seeds);
     }
 
     /// Refits every proxy to its region and recomputes the region statistics.
@@ -610,11 +641,50 @@ fn check_nonneg(name: &'static str, value: f64) -> Result<(), ApproxError> {
     }
 }
 
+/// Progress of [`partition_with_progress`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Progress {
+    /// Seeding is done; `k` proxies.
+    Seeded {
+        /// Number of proxies.
+        k: usize,
+        /// Distortion after seeding.
+        error: f64,
+    },
+    /// Lloyd iteration `iteration` (from 1) of at most `of` is done.
+    Iteration {
+        /// Iteration number, from 1.
+        iteration: usize,
+        /// Maximum number of iterations.
+        of: usize,
+        /// Distortion after it.
+        error: f64,
+    },
+    /// During a `max_error` search: a proxy was inserted.
+    Inserted {
+        /// Number of proxies now.
+        k: usize,
+        /// Distortion now.
+        error: f64,
+    },
+}
+
 /// One-call pipeline: builds an [`Approximator`], seeds it and runs the Lloyd iterations that
-/// `options` ask for. Returns the partition and the engine (for meshing or further edits).
+/// `options` ask for, ending in the state of least distortion met (see
+/// [`Approximator::run_keep_best`]). Returns the partition and the engine (for meshing or
+/// further edits).
 pub fn partition(
     mesh: &TriMesh,
     options: &PartitionOptions,
+) -> Result<(Partition, Approximator), ApproxError> {
+    partition_with_progress(mesh, options, &mut |_| {})
+}
+
+/// [`partition`] with a progress callback (called on the calling thread).
+pub fn partition_with_progress(
+    mesh: &TriMesh,
+    options: &PartitionOptions,
+    progress: &mut dyn FnMut(Progress),
 ) -> Result<(Partition, Approximator), ApproxError> {
     let mut ap = Approximator::new(mesh, &options.model)?;
     if let Some(t) = options.convergence {
@@ -640,6 +710,10 @@ pub fn partition(
     let t0 = Instant::now();
     ap.seed(k, options.seeding, options.seed)?;
     let seeding_s = t0.elapsed().as_secs_f64();
+    progress(Progress::Seeded {
+        k: ap.num_proxies(),
+        error: ap.error(),
+    });
     let t1 = Instant::now();
     match options.max_error {
         Some(target) => {
@@ -650,10 +724,21 @@ pub fn partition(
                     break;
                 }
                 ap.run(options.refine_iterations)?;
+                progress(Progress::Inserted {
+                    k: ap.num_proxies(),
+                    error: ap.error(),
+                });
             }
         }
         None => {
-            ap.run_keep_best(options.iterations, options.convergence)?;
+            let of = options.iterations;
+            ap.run_keep_best(of, options.convergence, &mut |iteration, error| {
+                progress(Progress::Iteration {
+                    iteration,
+                    of,
+                    error,
+                })
+            })?;
         }
     }
     let iterations_s = t1.elapsed().as_secs_f64();

@@ -3,8 +3,7 @@
 use super::{ApproxError, Approximator};
 use crate::mesh::topology::NO_FACE;
 use crate::metric;
-use crate::partition::{self, UNASSIGNED};
-use crate::with_metric;
+use crate::partition::UNASSIGNED;
 use rayon::prelude::*;
 
 /// A candidate merge of two adjacent regions.
@@ -26,7 +25,7 @@ impl Approximator {
             .par_iter()
             .enumerate()
             .flat_map_iter(|(f, &l)| {
-                self.graph.neighbors[f].into_iter().filter_map(move |g| {
+                self.neighbors[f].into_iter().filter_map(move |g| {
                     if g == NO_FACE {
                         return None;
                     }
@@ -104,7 +103,7 @@ impl Approximator {
         let (i, j) = (i as u32, j as u32);
         self.labels.par_iter().enumerate().any(|(f, &l)| {
             l == i
-                && self.graph.neighbors[f]
+                && self.neighbors[f]
                     .iter()
                     .any(|&g| g != NO_FACE && self.labels[g as usize] == j)
         })
@@ -157,10 +156,7 @@ impl Approximator {
         }
         self.planes.push(self.face_plane(worst as usize));
         let seeds = [(best, i as u32), (worst, k as u32)];
-        let (data, graph, planes) = (&self.data, &self.graph, &self.planes);
-        let (labels, queue) = (&mut self.labels, &mut self.queue);
-        with_metric!(self.metric, M => partition::flood::<M>(data, graph, planes, &seeds, labels, queue));
-        debug_assert!(self.labels.iter().all(|&l| l != UNASSIGNED));
+        self.flood_labels(&seeds);
         self.refit();
         Ok(())
     }

@@ -9,6 +9,19 @@ use super::{FaceData, Fit, Metric, MetricKind, Moments, Plane};
 use crate::geometry;
 use nalgebra::{Matrix3, SymmetricEigen};
 
+/// Packed L² face: with corner offsets `e_i = v_i − g` from the barycenter `g` (so `Σ e_i = 0`)
+/// and `d_i = a + δ_i` (`a` the barycenter's signed distance, `δ_i = N·e_i`), the exact
+/// integral reduces to `E = |T| (a² + Σδ_i²/12) = |T| a² + Nᵀ q N` with `q = |T|/12 Σ e_i e_iᵀ`.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct L2Face {
+    /// Barycenter (relative to [`FaceData::origin`]).
+    pub g: [f32; 3],
+    /// Weighted area.
+    pub area: f32,
+    /// `|T|/12 Σ e_i e_iᵀ` as `[xx, xy, xz, yy, yz, zz]`.
+    pub q: [f32; 6],
+}
+
 /// The L² (squared distance) metric.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct L2;
@@ -24,6 +37,48 @@ impl Metric for L2 {
         let d3 = plane.signed_distance(r);
         // the quadratic form is positive semi-definite; clamp rounding below zero
         (data.area[f] / 6.0 * (d1 * d1 + d2 * d2 + d3 * d3 + d1 * d2 + d1 * d3 + d2 * d3)).max(0.0)
+    }
+
+    type Packed = L2Face;
+    /// `[nx, ny, nz, N·X]`.
+    type PackedProxy = [f32; 4];
+
+    #[inline]
+    fn pack_face(data: &FaceData, f: usize) -> L2Face {
+        let g = data.centroid[f];
+        let a = data.area[f];
+        let e = data.corners[f].map(|p| geometry::sub(p, g));
+        let c = a / 12.0;
+        let m = |i: usize, j: usize| {
+            (c * (e[0][i] * e[0][j] + e[1][i] * e[1][j] + e[2][i] * e[2][j])) as f32
+        };
+        L2Face {
+            g: g.map(|x| x as f32),
+            area: a as f32,
+            q: [m(0, 0), m(0, 1), m(0, 2), m(1, 1), m(1, 2), m(2, 2)],
+        }
+    }
+
+    #[inline]
+    fn pack_proxy(plane: &Plane) -> [f32; 4] {
+        let n = plane.normal;
+        [
+            n[0] as f32,
+            n[1] as f32,
+            n[2] as f32,
+            geometry::dot(n, plane.point) as f32,
+        ]
+    }
+
+    #[inline]
+    fn packed_error(face: &L2Face, p: &[f32; 4]) -> f32 {
+        let (g, q) = (face.g, face.q);
+        let a = p[0] * g[0] + p[1] * g[1] + p[2] * g[2] - p[3];
+        let quad = q[0] * p[0] * p[0]
+            + q[3] * p[1] * p[1]
+            + q[5] * p[2] * p[2]
+            + 2.0 * (q[1] * p[0] * p[1] + q[2] * p[0] * p[2] + q[4] * p[1] * p[2]);
+        (face.area * a * a + quad).max(0.0)
     }
 
     fn fit(m: &Moments, fallback: &Plane) -> Fit {

@@ -21,6 +21,28 @@ impl Metric for L21 {
         data.area[f] * geometry::norm2(d)
     }
 
+    /// `[nx, ny, nz, area]`.
+    type Packed = [f32; 4];
+    /// The proxy normal.
+    type PackedProxy = [f32; 3];
+
+    #[inline]
+    fn pack_face(data: &FaceData, f: usize) -> [f32; 4] {
+        let n = data.normal[f];
+        [n[0] as f32, n[1] as f32, n[2] as f32, data.area[f] as f32]
+    }
+
+    #[inline]
+    fn pack_proxy(plane: &Plane) -> [f32; 3] {
+        plane.normal.map(|c| c as f32)
+    }
+
+    #[inline]
+    fn packed_error(face: &[f32; 4], proxy: &[f32; 3]) -> f32 {
+        let (x, y, z) = (face[0] - proxy[0], face[1] - proxy[1], face[2] - proxy[2]);
+        face[3] * (x * x + y * y + z * z)
+    }
+
     fn fit(m: &Moments, fallback: &Plane) -> Fit {
         let len = geometry::norm(m.normal_sum);
         // Below this the direction of the normal sum is rounding noise (e.g. a whole closed

@@ -11,7 +11,7 @@
 mod l2;
 mod l21;
 
-pub use l2::L2;
+pub use l2::{L2Face, L2};
 pub use l21::L21;
 
 use crate::geometry::{self, Vec3};
@@ -164,6 +164,19 @@ pub trait Metric: Send + Sync + 'static {
     /// moments do not determine a plane (zero area, or a normal sum that vanishes); it is
     /// typically the region's previous proxy or its seed face's plane.
     fn fit(m: &Moments, fallback: &Plane) -> Fit;
+
+    /// Compact per-face record the flood reads. Single precision: flood priorities are `f32`
+    /// keys anyway, and reported errors are always recomputed in `f64` by
+    /// [`Metric::face_error`].
+    type Packed: Copy + Send + Sync + Default + 'static;
+    /// Compact proxy the flood compares packed faces against.
+    type PackedProxy: Copy + Send + Sync + 'static;
+    /// Packs face `f`.
+    fn pack_face(data: &FaceData, f: usize) -> Self::Packed;
+    /// Packs a proxy.
+    fn pack_proxy(plane: &Plane) -> Self::PackedProxy;
+    /// The face's error against the proxy, from packed data (≥ 0).
+    fn packed_error(face: &Self::Packed, proxy: &Self::PackedProxy) -> f32;
 }
 
 /// Runtime choice of metric.

@@ -3,7 +3,9 @@
 //!
 //! * [`flood`] — the global priority-queue region growing. Every popped face joins the region
 //!   that pushed it; regions are therefore connected and disjoint, and every face reachable
-//!   from a seed is labelled. O(F log F).
+//!   from a seed is labelled. O(F log F). It runs over [`Node`] records (neighbours, label and
+//!   the metric's packed `f32` data in one struct, in Morton order) with a 4-ary heap of `u64`
+//!   keys: the data layout, not the algorithm, is what makes it fast.
 //! * [`region_moments`] / [`region_stats`] — deterministic parallel reductions over faces
 //!   (fixed chunking, partial results summed in chunk order, so the result does not depend on
 //!   the number of threads).
@@ -24,93 +26,118 @@ pub const UNASSIGNED: u32 = u32::MAX;
 /// Faces per chunk of the parallel reductions (fixed, so results do not depend on threads).
 const CHUNK: usize = 1 << 14;
 
-/// The adjacency the flood walks: neighbour faces and, for each, the slot of the edge that
-/// points back (so a queue entry can name the face that pushed it in two bits).
-#[derive(Debug, Clone, Default)]
-pub struct FloodGraph {
-    /// `neighbors[f][i]`: face across edge `i` of `f`, or [`NO_FACE`].
-    pub neighbors: Vec<[u32; 3]>,
-    /// `back[f][i]`: the slot `j` with `neighbors[neighbors[f][i]][j] == f` (0 if none).
-    pub back: Vec<[u8; 3]>,
+/// "No neighbour" in a [`Node`]'s 30-bit neighbour field.
+pub const NO_NODE: u32 = (1 << 30) - 1;
+
+/// One face as the flood sees it: neighbours (30-bit face id, and in the top 2 bits the slot
+/// of the neighbour's edge that points back here), the current label, and the metric's packed
+/// data — one record, so that visiting a face touches one or two cache lines.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Node<P> {
+    /// `face | back_slot << 30`, or [`NO_NODE`] across a barrier edge.
+    pub nbr: [u32; 3],
+    /// Region label, or [`UNASSIGNED`].
+    pub label: u32,
+    /// The metric's packed face data.
+    pub data: P,
 }
 
-impl FloodGraph {
-    /// Builds the graph from neighbour triples.
-    pub fn new(neighbors: Vec<[u32; 3]>) -> Self {
-        let back = neighbors
-            .iter()
-            .enumerate()
-            .map(|(f, nb)| {
-                let mut b = [0u8; 3];
-                for (i, &g) in nb.iter().enumerate() {
-                    if g != NO_FACE {
-                        let j = neighbors[g as usize]
-                            .iter()
-                            .position(|&h| h as usize == f)
-                            .unwrap_or(0);
-                        b[i] = j as u8;
-                    }
+/// Builds the flood records of every face from neighbour triples (with [`NO_FACE`]) and the
+/// face data.
+pub fn build_nodes<M: Metric>(data: &FaceData, neighbors: &[[u32; 3]]) -> Vec<Node<M::Packed>> {
+    neighbors
+        .par_iter()
+        .enumerate()
+        .map(|(f, nb)| {
+            let mut packed = [NO_NODE; 3];
+            for (i, &g) in nb.iter().enumerate() {
+                if g != NO_FACE {
+                    let back = neighbors[g as usize]
+                        .iter()
+                        .position(|&h| h as usize == f)
+                        .unwrap_or(0) as u32;
+                    packed[i] = g | (back << 30);
                 }
-                b
-            })
-            .collect();
-        Self { neighbors, back }
-    }
-
-    /// Number of faces.
-    pub fn len(&self) -> usize {
-        self.neighbors.len()
-    }
-
-    /// Whether the graph has no faces.
-    pub fn is_empty(&self) -> bool {
-        self.neighbors.is_empty()
-    }
+            }
+            Node {
+                nbr: packed,
+                label: UNASSIGNED,
+                data: M::pack_face(data, f),
+            }
+        })
+        .collect()
 }
 
 /// Distortion-minimizing flooding.
 ///
 /// `labels` holds, on entry, [`UNASSIGNED`] for every face to be flooded and a fixed label for
-/// faces that must not change (this is how a split floods inside a single region). `seeds` are
-/// `(face, label)` pairs: each seed face is given its label and grows region `label` with
-/// proxy `planes[label]`. A face reached by no seed stays [`UNASSIGNED`].
+/// faces that must not change (this is how a split floods inside a single region); on exit the
+/// flooded labels. `seeds` are `(face, label)` pairs: each seed face is given its label and
+/// grows region `label` with proxy `planes[label]`. A face reached by no seed stays
+/// [`UNASSIGNED`].
 pub fn flood<M: Metric>(
-    data: &FaceData,
-    graph: &FloodGraph,
+    nodes: &mut [Node<M::Packed>],
     planes: &[Plane],
     seeds: &[(u32, u32)],
     labels: &mut [u32],
     queue: &mut FloodQueue,
 ) {
-    queue.clear();
-    let nb = &graph.neighbors;
-    let back = &graph.back;
-    for &(f, l) in seeds {
-        if labels[f as usize] == UNASSIGNED {
-            labels[f as usize] = l;
-        }
+    for (n, &l) in nodes.iter_mut().zip(labels.iter()) {
+        n.label = l;
     }
-    let push_neighbors = |f: usize, labels: &[u32], queue: &mut FloodQueue| {
-        let plane = &planes[labels[f] as usize];
-        for i in 0..3 {
-            let g = nb[f][i];
-            if g != NO_FACE && labels[g as usize] == UNASSIGNED {
-                let e = M::face_error(data, g as usize, plane);
-                queue.push(e, g, back[f][i]);
+    let proxies: Vec<M::PackedProxy> = planes.iter().map(M::pack_proxy).collect();
+    flood_nodes::<M>(nodes, &proxies, seeds, queue);
+    for (l, n) in labels.iter_mut().zip(nodes.iter()) {
+        *l = n.label;
+    }
+}
+
+/// The flood proper, over node labels.
+fn flood_nodes<M: Metric>(
+    nodes: &mut [Node<M::Packed>],
+    proxies: &[M::PackedProxy],
+    seeds: &[(u32, u32)],
+    queue: &mut FloodQueue,
+) {
+    queue.clear();
+    #[inline(always)]
+    fn push_neighbors<M: Metric>(
+        nodes: &[Node<M::Packed>],
+        f: usize,
+        proxy: &M::PackedProxy,
+        label_unassigned: u32,
+        queue: &mut FloodQueue,
+    ) {
+        for &packed in &nodes[f].nbr {
+            if packed == NO_NODE {
+                continue;
+            }
+            let g = packed & NO_NODE;
+            let node = &nodes[g as usize];
+            if node.label == label_unassigned {
+                queue.push(M::packed_error(&node.data, proxy), g, (packed >> 30) as u8);
             }
         }
-    };
+    }
+    for &(f, l) in seeds {
+        if nodes[f as usize].label == UNASSIGNED {
+            nodes[f as usize].label = l;
+        }
+    }
     for &(f, _) in seeds {
-        push_neighbors(f as usize, labels, queue);
+        let l = nodes[f as usize].label as usize;
+        push_neighbors::<M>(nodes, f as usize, &proxies[l], UNASSIGNED, queue);
     }
     while let Some((g, slot)) = queue.pop() {
         let g = g as usize;
-        if labels[g] != UNASSIGNED {
+        if nodes[g].label != UNASSIGNED {
             continue;
         }
-        let from = nb[g][slot as usize] as usize;
-        labels[g] = labels[from];
-        push_neighbors(g, labels, queue);
+        let from = (nodes[g].nbr[slot as usize] & NO_NODE) as usize;
+        let l = nodes[from].label;
+        nodes[g].label = l;
+        push_neighbors::<M>(nodes, g, &proxies[l as usize], UNASSIGNED, queue);
     }
 }
 
