@@ -1,1 +1,0 @@
-//! Mesh statistics for `vsamesh info`.

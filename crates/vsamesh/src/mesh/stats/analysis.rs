@@ -1,0 +1,281 @@
+//! Combinatorial building blocks shared by [`MeshInfo`](super::MeshInfo) and
+//! [`repair`](crate::mesh::repair): sorted half-edges, vertex fans, orientation parity.
+//!
+//! Everything here ignores *degenerate* faces (a repeated vertex index): they have no
+//! well-defined edges or corners to reason about and are counted separately. All passes are
+//! sorts or union-find over flat arrays — O(F log F), no recursion.
+
+use crate::geometry::Vec3;
+
+/// Whether a triangle repeats a vertex index.
+#[inline]
+pub(crate) fn is_degenerate(t: [u32; 3]) -> bool {
+    t[0] == t[1] || t[1] == t[2] || t[2] == t[0]
+}
+
+/// Exact-equality key of a position; `+ 0.0` maps `-0.0` to `0.0` so that both weld.
+#[inline]
+pub(crate) fn position_key(p: Vec3) -> [u64; 3] {
+    p.map(|c| (c + 0.0).to_bits())
+}
+
+/// Undirected key of the edge `(a, b)`.
+#[inline]
+fn edge_key(a: u32, b: u32) -> u64 {
+    let (lo, hi) = if a < b { (a, b) } else { (b, a) };
+    (u64::from(lo) << 32) | u64::from(hi)
+}
+
+/// Disjoint sets over `0..n` with path halving; the smaller id becomes the root, so roots are
+/// deterministic.
+#[derive(Debug, Clone)]
+pub(crate) struct UnionFind {
+    parent: Vec<u32>,
+}
+
+impl UnionFind {
+    pub(crate) fn new(n: usize) -> Self {
+        Self {
+            parent: (0..n as u32).collect(),
+        }
+    }
+
+    pub(crate) fn find(&mut self, mut x: u32) -> u32 {
+        while self.parent[x as usize] != x {
+            let grand = self.parent[self.parent[x as usize] as usize];
+            self.parent[x as usize] = grand;
+            x = grand;
+        }
+        x
+    }
+
+    /// Joins the sets of `a` and `b`; `true` if they were different.
+    pub(crate) fn union(&mut self, a: u32, b: u32) -> bool {
+        let (ra, rb) = (self.find(a), self.find(b));
+        if ra == rb {
+            return false;
+        }
+        let (lo, hi) = if ra < rb { (ra, rb) } else { (rb, ra) };
+        self.parent[hi as usize] = lo;
+        true
+    }
+}
+
+/// The half-edges of the non-degenerate faces, sorted by undirected edge: each run of equal
+/// keys is one edge, its length the number of faces using it (1 boundary, 2 manifold, ≥ 3
+/// non-manifold). A half-edge `h = 3 f + s` goes from corner `s` to corner `s + 1 mod 3` of
+/// face `f`.
+#[derive(Debug, Clone)]
+pub(crate) struct HalfEdges {
+    half: Vec<(u64, u32)>,
+}
+
+impl HalfEdges {
+    pub(crate) fn new(tris: &[[u32; 3]]) -> Self {
+        let mut half = Vec::with_capacity(3 * tris.len());
+        for (f, &t) in tris.iter().enumerate() {
+            if is_degenerate(t) {
+                continue;
+            }
+            for s in 0..3 {
+                half.push((edge_key(t[s], t[(s + 1) % 3]), (3 * f + s) as u32));
+            }
+        }
+        half.sort_unstable();
+        Self { half }
+    }
+
+    /// The edges, each as the slice of its `(key, half-edge)` entries (sorted by half-edge).
+    pub(crate) fn edges(&self) -> impl Iterator<Item = &[(u64, u32)]> {
+        self.half.chunk_by(|a, b| a.0 == b.0)
+    }
+}
+
+/// `(face, slot)` of half-edge or corner `h`.
+#[inline]
+fn split(h: u32) -> (usize, usize) {
+    ((h / 3) as usize, (h % 3) as usize)
+}
+
+/// Corner `3 f + (s + 1) mod 3`: the corner at the far end of half-edge `3 f + s`.
+#[inline]
+fn next_corner(h: u32) -> u32 {
+    let (f, s) = split(h);
+    (3 * f + (s + 1) % 3) as u32
+}
+
+/// Whether the two half-edges `h0`, `h1` of one manifold edge run in the same direction
+/// (the faces disagree in orientation).
+#[inline]
+fn same_direction(tris: &[[u32; 3]], h0: u32, h1: u32) -> bool {
+    let ((f0, s0), (f1, s1)) = (split(h0), split(h1));
+    tris[f0][s0] == tris[f1][s1]
+}
+
+/// Vertex fans: corners `3 f + s` (the use of vertex `tris[f][s]` by face `f`) joined when the
+/// two faces share a manifold edge at that vertex. Each class of corners is one fan — the
+/// faces around a vertex reachable from each other without crossing a boundary or non-manifold
+/// edge. A manifold vertex has exactly one fan.
+#[derive(Debug, Clone)]
+pub(crate) struct Fans {
+    /// Union-find over the `3F` corners (corners of degenerate faces stay singletons).
+    pub(crate) corners: UnionFind,
+    /// `#V` fan counts (0 for a vertex no non-degenerate face uses).
+    pub(crate) per_vertex: Vec<u32>,
+}
+
+impl Fans {
+    pub(crate) fn new(tris: &[[u32; 3]], edges: &HalfEdges, num_vertices: usize) -> Self {
+        let mut per_vertex = vec![0u32; num_vertices];
+        for &t in tris {
+            if !is_degenerate(t) {
+                for v in t {
+                    per_vertex[v as usize] += 1;
+                }
+            }
+        }
+        let mut corners = UnionFind::new(3 * tris.len());
+        for edge in edges.edges() {
+            let &[(_, h0), (_, h1)] = edge else { continue };
+            let (a0, b0) = (h0, next_corner(h0));
+            let (a1, b1) = if same_direction(tris, h0, h1) {
+                (h1, next_corner(h1))
+            } else {
+                (next_corner(h1), h1)
+            };
+            // every successful union merges two fans of one vertex
+            for (c, d) in [(a0, a1), (b0, b1)] {
+                if corners.union(c, d) {
+                    let (f, s) = split(c);
+                    per_vertex[tris[f][s] as usize] -= 1;
+                }
+            }
+        }
+        Self {
+            corners,
+            per_vertex,
+        }
+    }
+
+    /// Number of boundary loops: boundary edges chained at each end to the other boundary edge
+    /// of the same fan (so two loops touching at a bow-tie vertex stay two loops). A chain
+    /// interrupted by a non-manifold edge counts as one loop.
+    pub(crate) fn boundary_loops(&mut self, edges: &HalfEdges) -> usize {
+        // (fan of one end, boundary edge id)
+        let mut ends: Vec<(u32, u32)> = Vec::new();
+        let mut count = 0u32;
+        for edge in edges.edges() {
+            let &[(_, h)] = edge else { continue };
+            ends.push((self.corners.find(h), count));
+            ends.push((self.corners.find(next_corner(h)), count));
+            count += 1;
+        }
+        ends.sort_unstable();
+        let mut loops = UnionFind::new(count as usize);
+        let mut merged = 0;
+        // a fan is a path of faces with at most two free ends, so at most two entries per fan
+        for run in ends.chunk_by(|a, b| a.0 == b.0) {
+            if let &[(_, e0), (_, e1)] = run {
+                if loops.union(e0, e1) {
+                    merged += 1;
+                }
+            }
+        }
+        count as usize - merged
+    }
+}
+
+/// Face adjacency across manifold edges with the relative orientation of each pair.
+#[derive(Debug, Clone)]
+pub(crate) struct Adjacency {
+    /// `#F` triples: the face across edge `s` of `f`, or `u32::MAX`.
+    pub(crate) neighbors: Vec<[u32; 3]>,
+    /// `#F` bit masks: bit `s` set when the neighbour across edge `s` runs it the same way.
+    pub(crate) inconsistent: Vec<u8>,
+    /// Number of manifold edges whose faces disagree in orientation.
+    pub(crate) inconsistent_edges: usize,
+}
+
+impl Adjacency {
+    pub(crate) fn new(tris: &[[u32; 3]], edges: &HalfEdges) -> Self {
+        let mut neighbors = vec![[u32::MAX; 3]; tris.len()];
+        let mut inconsistent = vec![0u8; tris.len()];
+        let mut inconsistent_edges = 0;
+        for edge in edges.edges() {
+            let &[(_, h0), (_, h1)] = edge else { continue };
+            let ((f0, s0), (f1, s1)) = (split(h0), split(h1));
+            neighbors[f0][s0] = f1 as u32;
+            neighbors[f1][s1] = f0 as u32;
+            if same_direction(tris, h0, h1) {
+                inconsistent[f0] |= 1 << s0;
+                inconsistent[f1] |= 1 << s1;
+                inconsistent_edges += 1;
+            }
+        }
+        Self {
+            neighbors,
+            inconsistent,
+            inconsistent_edges,
+        }
+    }
+}
+
+/// Orientation parity of every non-degenerate face relative to the lowest face of its
+/// component (breadth-first over manifold edges with an explicit queue).
+#[derive(Debug, Clone)]
+pub(crate) struct Orientation {
+    /// `#F` component ids (numbered by lowest face; `u32::MAX` for degenerate faces).
+    pub(crate) component: Vec<u32>,
+    /// `#F` flags: the face must be flipped to agree with its component's first face.
+    pub(crate) parity: Vec<bool>,
+    /// Per component: `false` when some cycle of faces forces a face to be flipped and not
+    /// flipped at once (a Möbius band); its parities are then meaningless.
+    pub(crate) orientable: Vec<bool>,
+}
+
+impl Orientation {
+    pub(crate) fn new(tris: &[[u32; 3]], adjacency: &Adjacency) -> Self {
+        let nf = tris.len();
+        let mut component = vec![u32::MAX; nf];
+        let mut parity = vec![false; nf];
+        let mut orientable = Vec::new();
+        let mut queue = std::collections::VecDeque::new();
+        for root in 0..nf {
+            if component[root] != u32::MAX || is_degenerate(tris[root]) {
+                continue;
+            }
+            let id = orientable.len() as u32;
+            let mut ok = true;
+            component[root] = id;
+            queue.push_back(root);
+            while let Some(f) = queue.pop_front() {
+                for s in 0..3 {
+                    let g = adjacency.neighbors[f][s];
+                    if g == u32::MAX {
+                        continue;
+                    }
+                    let g = g as usize;
+                    let want = parity[f] ^ (adjacency.inconsistent[f] >> s & 1 == 1);
+                    if component[g] == u32::MAX {
+                        component[g] = id;
+                        parity[g] = want;
+                        queue.push_back(g);
+                    } else if parity[g] != want {
+                        ok = false;
+                    }
+                }
+            }
+            orientable.push(ok);
+        }
+        Self {
+            component,
+            parity,
+            orientable,
+        }
+    }
+
+    /// Number of components of non-degenerate faces.
+    pub(crate) fn num_components(&self) -> usize {
+        self.orientable.len()
+    }
+}

@@ -1,0 +1,260 @@
+//! `MeshInfo` against the figures of ../shared/meshes/MANIFEST.tsv, and `repair` on every
+//! shared mesh (OFF and OBJ only until the readers of `mesh::io` land: a throwaway loader is
+//! below).
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+use std::path::{Path, PathBuf};
+use vsamesh::mesh::repair::{repair, RepairOptions};
+use vsamesh::mesh::stats::MeshInfo;
+use vsamesh::mesh::topology::Topology;
+use vsamesh::TriMesh;
+
+/// The shared meshes: `$VSAMESH_MESHES`, or `../shared/meshes` beside the repository (or beside
+/// the worktree folder).
+fn shared() -> Option<PathBuf> {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    std::env::var_os("VSAMESH_MESHES")
+        .map(PathBuf::from)
+        .into_iter()
+        .chain([
+            root.join("../shared/meshes"),
+            root.join("../../shared/meshes"),
+        ])
+        .find(|d| d.join("MANIFEST.tsv").is_file())
+}
+
+/// Minimal OFF / OBJ reader for these test files only (fan-triangulates polygons; OBJ indices
+/// may be negative or carry `/vt/vn`).
+fn load(path: &Path) -> Option<TriMesh> {
+    let ext = path.extension()?.to_str()?;
+    if ext != "off" && ext != "obj" {
+        return None;
+    }
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut positions = Vec::new();
+    let mut tris = Vec::new();
+    let fan = |poly: &[u32], tris: &mut Vec<[u32; 3]>| {
+        for i in 1..poly.len().saturating_sub(1) {
+            tris.push([poly[0], poly[i], poly[i + 1]]);
+        }
+    };
+    match ext {
+        "off" => {
+            let mut tokens = text
+                .lines()
+                .map(|l| l.split('#').next().unwrap())
+                .flat_map(str::split_whitespace);
+            assert_eq!(tokens.next(), Some("OFF"));
+            let mut num = || tokens.next().unwrap().parse::<f64>().unwrap();
+            let (nv, nf, _) = (num() as usize, num() as usize, num());
+            for _ in 0..nv {
+                positions.push([num(), num(), num()]);
+            }
+            for _ in 0..nf {
+                let n = num() as usize;
+                let poly: Vec<u32> = (0..n).map(|_| num() as u32).collect();
+                fan(&poly, &mut tris);
+            }
+        }
+        "obj" => {
+            for line in text.lines() {
+                let mut it = line.split_whitespace();
+                match it.next() {
+                    Some("v") => {
+                        let c: Vec<f64> = it.take(3).map(|s| s.parse().unwrap()).collect();
+                        positions.push([c[0], c[1], c[2]]);
+                    }
+                    Some("f") => {
+                        let poly: Vec<u32> = it
+                            .map(|s| {
+                                let i: i64 = s.split('/').next().unwrap().parse().unwrap();
+                                if i < 0 {
+                                    (positions.len() as i64 + i) as u32
+                                } else {
+                                    (i - 1) as u32
+                                }
+                            })
+                            .collect();
+                        fan(&poly, &mut tris);
+                    }
+                    _ => {}
+                }
+            }
+        }
+        _ => return None,
+    }
+    Some(TriMesh::new(positions, tris).unwrap())
+}
+
+/// Plain union-find for the brute-force figures below.
+fn find(parent: &mut [usize], mut x: usize) -> usize {
+    while parent[x] != x {
+        parent[x] = parent[parent[x]];
+        x = parent[x];
+    }
+    x
+}
+
+/// The manifest's other definitions, brute force: components of faces sharing a *vertex*, and
+/// boundary loops as connected pieces of the graph of boundary edges. They agree with `info`
+/// whenever there is no non-manifold vertex.
+fn vertex_connected(mesh: &TriMesh) -> (usize, usize) {
+    let nv = mesh.num_vertices();
+    let mut parent: Vec<usize> = (0..nv).collect();
+    for t in mesh.triangles() {
+        for i in 0..2 {
+            let (a, b) = (find(&mut parent, t[i] as usize), find(&mut parent, t[i + 1] as usize));
+            parent[a.max(b)] = a.min(b);
+        }
+    }
+    let mut roots: Vec<usize> = mesh
+        .triangles()
+        .iter()
+        .map(|t| find(&mut parent, t[0] as usize))
+        .collect();
+    roots.sort_unstable();
+    roots.dedup();
+    let components = roots.len();
+
+    let mut count = std::collections::HashMap::new();
+    for t in mesh.triangles() {
+        for i in 0..3 {
+            let (a, b) = (t[i], t[(i + 1) % 3]);
+            *count.entry((a.min(b), a.max(b))).or_insert(0) += 1;
+        }
+    }
+    let mut parent: Vec<usize> = (0..nv).collect();
+    let mut on_boundary = vec![false; nv];
+    for (&(a, b), &n) in &count {
+        if n == 1 {
+            on_boundary[a as usize] = true;
+            on_boundary[b as usize] = true;
+            let (ra, rb) = (find(&mut parent, a as usize), find(&mut parent, b as usize));
+            parent[ra.max(rb)] = ra.min(rb);
+        }
+    }
+    let loops = (0..nv).filter(|&v| on_boundary[v] && find(&mut parent, v) == v).count();
+    (components, loops)
+}
+
+/// Checks every figure the manifest's notes state. Components and boundary loops are compared
+/// with `info` where no vertex is non-manifold, and with the vertex-connected definitions the
+/// manifest uses otherwise.
+fn check_notes(name: &str, notes: &str, info: &MeshInfo, mesh: &TriMesh) -> Vec<String> {
+    let (vertex_components, vertex_loops) = if info.nonmanifold_vertices == 0 {
+        (info.components, info.boundary_loops)
+    } else {
+        vertex_connected(mesh)
+    };
+    let mut bad = Vec::new();
+    let mut expect = |what: &str, want: i64, got: i64| {
+        if want != got {
+            bad.push(format!("{name}: {what}: manifest {want}, info {got}"));
+        }
+    };
+    for part in notes.split("; ") {
+        let words: Vec<&str> = part.split_whitespace().collect();
+        let num = |i: usize| {
+            words
+                .get(i)
+                .and_then(|w| w.trim_end_matches(',').parse::<i64>().ok())
+        };
+        match words.as_slice() {
+            ["closed"] => expect("boundary edges", 0, info.boundary_edges as i64),
+            ["open:", _, "boundary", "edges", "in", _, "loops"] => {
+                expect(
+                    "boundary edges",
+                    num(1).unwrap(),
+                    info.boundary_edges as i64,
+                );
+                expect(
+                    "boundary loops",
+                    num(5).unwrap(),
+                    vertex_loops as i64,
+                );
+            }
+            ["manifold"] => {
+                expect("non-manifold edges", 0, info.nonmanifold_edges as i64);
+                expect("non-manifold vertices", 0, info.nonmanifold_vertices as i64);
+            }
+            ["NON-MANIFOLD:", _, "edges,", _, "vertices"] => {
+                expect(
+                    "non-manifold edges",
+                    num(1).unwrap(),
+                    info.nonmanifold_edges as i64,
+                );
+                expect(
+                    "non-manifold vertices",
+                    num(3).unwrap(),
+                    info.nonmanifold_vertices as i64,
+                );
+            }
+            [_, "component" | "components"] => {
+                expect("components", num(0).unwrap(), vertex_components as i64)
+            }
+            ["consistently", "oriented"] => {
+                expect("inconsistent edges", 0, info.inconsistent_edges as i64)
+            }
+            ["euler", _] => expect("euler", num(1).unwrap(), info.euler),
+            ["genus", _] => expect(
+                "genus",
+                num(1).unwrap(),
+                info.genus.map_or(-1, |g| g as i64),
+            ),
+            [_, "unreferenced", "vertices"] => expect(
+                "unreferenced vertices",
+                num(0).unwrap(),
+                info.unreferenced_vertices as i64,
+            ),
+            [_, "duplicate", "vertex", "positions"] => expect(
+                "duplicate vertices",
+                num(0).unwrap(),
+                info.duplicate_vertices as i64,
+            ),
+            [_, "zero-area", "faces"] => expect(
+                "zero-area faces",
+                num(0).unwrap(),
+                info.zero_area_faces as i64,
+            ),
+            _ => {}
+        }
+    }
+    bad
+}
+
+#[test]
+fn info_matches_manifest_and_repair_cleans_every_shared_mesh() {
+    let Some(dir) = shared() else {
+        eprintln!("shared meshes not found: skipped");
+        return;
+    };
+    let manifest = std::fs::read_to_string(dir.join("MANIFEST.tsv")).unwrap();
+    let mut bad = Vec::new();
+    let mut checked = 0;
+    for line in manifest.lines().skip(1) {
+        let cols: Vec<&str> = line.split('\t').collect();
+        let (name, file, notes) = (cols[0], cols[1], cols[7]);
+        let Some(mesh) = load(&dir.join(file)) else {
+            continue;
+        };
+        let info = MeshInfo::compute(&mesh);
+        eprintln!("{name}: {info:?}");
+        bad.extend(check_notes(name, notes, &info, &mesh));
+        assert_eq!(info.vertices.to_string(), cols[2], "{name}");
+        assert_eq!(info.faces.to_string(), cols[3], "{name}");
+
+        let fixed = repair(&mesh, &RepairOptions::default()).unwrap();
+        eprintln!("{name}: {}", fixed.report);
+        let after = MeshInfo::compute(&fixed.mesh);
+        assert!(after.is_manifold(), "{name}: {after:?}");
+        assert_eq!(after.duplicate_faces + after.degenerate_faces, 0, "{name}");
+        let topo = Topology::new(&fixed.mesh);
+        assert_eq!(topo.nonmanifold_edges, 0, "{name}");
+        if fixed.report.non_orientable_components == 0 {
+            assert_eq!(topo.inconsistent_edges, 0, "{name}");
+        }
+        checked += 1;
+    }
+    assert!(checked >= 15, "only {checked} meshes read");
+    assert!(bad.is_empty(), "{}", bad.join("\n"));
+}
