@@ -103,7 +103,10 @@ fn vertex_connected(mesh: &TriMesh) -> (usize, usize) {
     let mut parent: Vec<usize> = (0..nv).collect();
     for t in mesh.triangles() {
         for i in 0..2 {
-            let (a, b) = (find(&mut parent, t[i] as usize), find(&mut parent, t[i + 1] as usize));
+            let (a, b) = (
+                find(&mut parent, t[i] as usize),
+                find(&mut parent, t[i + 1] as usize),
+            );
             parent[a.max(b)] = a.min(b);
         }
     }
@@ -133,7 +136,9 @@ fn vertex_connected(mesh: &TriMesh) -> (usize, usize) {
             parent[ra.max(rb)] = ra.min(rb);
         }
     }
-    let loops = (0..nv).filter(|&v| on_boundary[v] && find(&mut parent, v) == v).count();
+    let loops = (0..nv)
+        .filter(|&v| on_boundary[v] && find(&mut parent, v) == v)
+        .count();
     (components, loops)
 }
 
@@ -167,11 +172,7 @@ fn check_notes(name: &str, notes: &str, info: &MeshInfo, mesh: &TriMesh) -> Vec<
                     num(1).unwrap(),
                     info.boundary_edges as i64,
                 );
-                expect(
-                    "boundary loops",
-                    num(5).unwrap(),
-                    vertex_loops as i64,
-                );
+                expect("boundary loops", num(5).unwrap(), vertex_loops as i64);
             }
             ["manifold"] => {
                 expect("non-manifold edges", 0, info.nonmanifold_edges as i64);

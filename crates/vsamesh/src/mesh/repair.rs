@@ -383,9 +383,8 @@ pub fn repair(mesh: &TriMesh, options: &RepairOptions) -> Result<Repaired, Repai
         out_positions.push(positions[v as usize]);
     }
     for (f, t) in tris.iter_mut().enumerate() {
-        for s in 0..3 {
-            let r = corners.find((3 * f + s) as u32);
-            t[s] = id[r as usize];
+        for (s, v) in t.iter_mut().enumerate() {
+            *v = id[corners.find((3 * f + s) as u32) as usize];
         }
     }
     let distinct_sources = classes.chunk_by(|a, b| a.0 == b.0).count();
