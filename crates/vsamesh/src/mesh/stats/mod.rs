@@ -26,11 +26,11 @@ use super::TriMesh;
 use crate::geometry::{self, Vec3};
 use analysis::{is_degenerate, position_key, Adjacency, Fans, HalfEdges, Orientation};
 
-/// A face with distinct indices counts as zero-area when
-/// `|(b − a) × (c − a)| ≤ ZERO_AREA_EPS · ℓ²`, `ℓ` its longest edge — i.e. its height is below
-/// `1e-12 ℓ`. That is ~5000× the rounding error of the cross product of an exactly collinear
-/// triple in `f64`, and far below the resolution of coordinates read from `f32` files, so it
-/// catches collinear and coincident corners without flagging genuine slivers.
+/// A face with distinct indices counts as zero-area when its area is at most
+/// `ZERO_AREA_EPS · d²`, `d` the bounding-box diagonal: a face whose extent is about `1e-6 d`
+/// or less, below the resolution of coordinates read from `f32` files. This includes every
+/// exactly-zero and every collinear face (their computed area is rounding noise, ~`1e-16 ℓ²`
+/// for an edge `ℓ ≤ d`), and agrees with the figures of the shared test meshes' manifest.
 pub const ZERO_AREA_EPS: f64 = 1e-12;
 
 /// What `vsamesh info` reports about a mesh. Plain data: the CLI serialises it.
@@ -132,8 +132,10 @@ impl MeshInfo {
         face_keys.sort_unstable();
         let duplicate_faces = face_keys.chunk_by(|a, b| a == b).map(|r| r.len() - 1).sum();
 
+        let (bbox_min, bbox_max) = mesh.bounding_box();
+        let diagonal = geometry::distance(bbox_min, bbox_max);
         let zero_area_faces = (0..nf)
-            .filter(|&f| !is_degenerate(tris[f]) && is_zero_area(mesh.corners(f)))
+            .filter(|&f| !is_degenerate(tris[f]) && is_zero_area(mesh.corners(f), diagonal))
             .count();
 
         // edges, fans, orientation
@@ -165,7 +167,6 @@ impl MeshInfo {
                 .then_some((twice / 2) as u64)
         };
 
-        let (bbox_min, bbox_max) = mesh.bounding_box();
         Self {
             vertices: nv,
             faces: nf,
@@ -173,7 +174,7 @@ impl MeshInfo {
             unreferenced_vertices: nv - referenced_vertices,
             bbox_min,
             bbox_max,
-            diagonal: geometry::distance(bbox_min, bbox_max),
+            diagonal,
             area: mesh.area(),
             edges,
             components: Topology::new(mesh).num_components,
@@ -200,13 +201,10 @@ impl MeshInfo {
     }
 }
 
-/// The zero-area test of [`ZERO_AREA_EPS`] for a triangle's three corners.
-pub fn is_zero_area([a, b, c]: [Vec3; 3]) -> bool {
-    let twice_area = geometry::norm(geometry::cross(geometry::sub(b, a), geometry::sub(c, a)));
-    let longest = geometry::norm2(geometry::sub(b, a))
-        .max(geometry::norm2(geometry::sub(c, b)))
-        .max(geometry::norm2(geometry::sub(a, c)));
-    twice_area <= ZERO_AREA_EPS * longest
+/// The zero-area test of [`ZERO_AREA_EPS`] for a triangle's three corners in a mesh whose
+/// bounding-box diagonal is `diagonal`.
+pub fn is_zero_area([a, b, c]: [Vec3; 3], diagonal: f64) -> bool {
+    geometry::norm(geometry::triangle_area_vector(a, b, c)) <= ZERO_AREA_EPS * diagonal * diagonal
 }
 
 #[cfg(test)]
@@ -262,9 +260,17 @@ mod tests {
 
     #[test]
     fn zero_area_threshold() {
-        assert!(is_zero_area([[0.0; 3], [1.0, 0.0, 0.0], [2.0, 0.0, 0.0]]));
-        assert!(is_zero_area([[1.0; 3], [1.0; 3], [1.0; 3]]));
-        assert!(is_zero_area([[0.0; 3], [1.0, 0.0, 0.0], [0.5, 1e-13, 0.0]]));
-        assert!(!is_zero_area([[0.0; 3], [1.0, 0.0, 0.0], [0.5, 1e-9, 0.0]]));
+        assert!(is_zero_area([[0.0; 3], [1.0, 0.0, 0.0], [2.0, 0.0, 0.0]], 2.0));
+        assert!(is_zero_area([[1.0; 3], [1.0; 3], [1.0; 3]], 0.0));
+        // collinear up to rounding, at any scale
+        let (a, b) = ([0.1, 0.2, 0.3], [0.7, 0.5, 0.9]);
+        let mid = [0.4, 0.35, 0.6];
+        assert!(is_zero_area([a, b, mid], 1.0));
+        assert!(is_zero_area([[0.0; 3], [1.0, 0.0, 0.0], [0.5, 1e-13, 0.0]], 1.0));
+        assert!(!is_zero_area([[0.0; 3], [1.0, 0.0, 0.0], [0.5, 1e-9, 0.0]], 1.0));
+        // a well-shaped face 1e-7 the size of the model is negligible
+        let s = 1e-7;
+        assert!(is_zero_area([[0.0; 3], [s, 0.0, 0.0], [0.0, s, 0.0]], 1.0));
+        assert!(!is_zero_area([[0.0; 3], [1e-5, 0.0, 0.0], [0.0, 1e-5, 0.0]], 1.0));
     }
 }
