@@ -1,0 +1,818 @@
+//! PLY reader (G. Turk, "The PLY Polygon File Format", 1994; the variants written by rply,
+//! VCG/MeshLab, Blender, VTK and the Stanford scanners).
+//!
+//! * `format ascii | binary_little_endian | binary_big_endian 1.0`, `comment`, `obj_info`.
+//! * Scalar types `char uchar short ushort int uint float double` and their sized aliases
+//!   `int8 uint8 int16 uint16 int32 uint32 float32 float64`; lists with any integer count type
+//!   and any item type. Properties may come in any order; unknown properties and unknown
+//!   elements are skipped (binary: by their sizes; ASCII: by their tokens).
+//! * `vertex` with scalar `x y z`; `face` with a `vertex_indices` (or `vertex_index`) list of
+//!   integers, polygons of any size, and an optional integer `proxy` property (written by
+//!   vsamesh, exposed as [`super::LoadedMesh::face_proxy`]); `tristrips` with a
+//!   `vertex_indices` list where `-1` restarts the strip (triangle `i` of a run is
+//!   `(sᵢ, sᵢ₊₁, sᵢ₊₂)`, its two first corners swapped when `i` is odd, so all keep one
+//!   orientation). Each strip triangle counts as one file face.
+//! * ASCII data: one element per line; blank lines are skipped.
+//!
+//! Before any data is read, the element counts are checked against what the bytes after the
+//! header could hold (each element's smallest encoding: its scalar sizes plus list counts in
+//! binary, two bytes per property in ASCII), so a lying header is [`IoError::Truncated`] or
+//! [`IoError::AbsurdCount`] before anything is allocated.
+
+use super::text::{self, Lines, NumError};
+use super::{check_count, Encoding, IoError, Location, RawMesh};
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Scalar {
+    I8,
+    U8,
+    I16,
+    U16,
+    I32,
+    U32,
+    F32,
+    F64,
+}
+
+impl Scalar {
+    fn parse(tok: &[u8]) -> Option<Self> {
+        Some(match tok {
+            b"char" | b"int8" => Self::I8,
+            b"uchar" | b"uint8" => Self::U8,
+            b"short" | b"int16" => Self::I16,
+            b"ushort" | b"uint16" => Self::U16,
+            b"int" | b"int32" => Self::I32,
+            b"uint" | b"uint32" => Self::U32,
+            b"float" | b"float32" => Self::F32,
+            b"double" | b"float64" => Self::F64,
+            _ => return None,
+        })
+    }
+
+    fn size(self) -> usize {
+        match self {
+            Self::I8 | Self::U8 => 1,
+            Self::I16 | Self::U16 => 2,
+            Self::I32 | Self::U32 | Self::F32 => 4,
+            Self::F64 => 8,
+        }
+    }
+
+    fn is_int(self) -> bool {
+        !matches!(self, Self::F32 | Self::F64)
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Kind {
+    Scalar(Scalar),
+    List { count: Scalar, item: Scalar },
+}
+
+/// What a property is used for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Role {
+    Skip,
+    Coord(usize),
+    Indices,
+    Strip,
+    Proxy,
+}
+
+#[derive(Debug)]
+struct Property {
+    name: Vec<u8>,
+    kind: Kind,
+    role: Role,
+}
+
+/// What an element is to vsamesh.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Use {
+    Vertices,
+    Faces,
+    Strips,
+    Skip,
+}
+
+#[derive(Debug)]
+struct Element {
+    name: String,
+    used: Use,
+    count: u64,
+    props: Vec<Property>,
+    /// Header line declaring it.
+    line: usize,
+}
+
+impl Element {
+    /// Smallest number of bytes one element can take.
+    fn min_bytes(&self, encoding: Encoding) -> u64 {
+        if encoding == Encoding::Ascii {
+            return 2 * self.props.len() as u64;
+        }
+        self.props
+            .iter()
+            .map(|p| match p.kind {
+                Kind::Scalar(s) => s.size() as u64,
+                Kind::List { count, .. } => count.size() as u64,
+            })
+            .sum()
+    }
+}
+
+struct Header {
+    encoding: Encoding,
+    elements: Vec<Element>,
+    /// Offset of the first data byte.
+    body: usize,
+    /// Number of the first data line (ASCII).
+    body_line: usize,
+}
+
+fn parse_header(bytes: &[u8], name: &str) -> Result<Header, IoError> {
+    let file = || name.to_owned();
+    let malformed = |line: usize, detail: String| IoError::Malformed {
+        file: file(),
+        at: Location::line(line),
+        detail,
+    };
+    let mut lines = Lines::new(bytes);
+    match lines.next() {
+        Some((_, l)) if text::tokens(l).eq([&b"ply"[..]]) => {}
+        _ => {
+            return Err(malformed(
+                1,
+                "not a PLY file: the first line is not `ply`".into(),
+            ))
+        }
+    }
+    let mut encoding = None;
+    let mut elements: Vec<Element> = Vec::new();
+    loop {
+        let Some((no, line)) = lines.next() else {
+            return Err(IoError::Truncated {
+                file: file(),
+                at: Location::line(lines.line()),
+                detail: "the header has no `end_header` line".into(),
+            });
+        };
+        let mut toks = text::tokens(line);
+        let Some(key) = toks.next() else { continue };
+        match key {
+            b"comment" | b"obj_info" => {}
+            b"format" => {
+                encoding = Some(match toks.next() {
+                    Some(b"ascii") => Encoding::Ascii,
+                    Some(b"binary_little_endian") => Encoding::BinaryLittleEndian,
+                    Some(b"binary_big_endian") => Encoding::BinaryBigEndian,
+                    other => {
+                        return Err(IoError::UnsupportedProperty {
+                            file: file(),
+                            at: Location::line(no),
+                            detail: format!(
+                                "PLY format {:?}",
+                                text::show(other.unwrap_or_default())
+                            ),
+                        })
+                    }
+                });
+            }
+            b"element" => {
+                let (Some(elem), Some(count)) = (toks.next(), toks.next()) else {
+                    return Err(malformed(no, "`element` needs a name and a count".into()));
+                };
+                let count = text::parse_u64(count).ok_or_else(|| IoError::BadNumber {
+                    file: file(),
+                    at: Location::line(no),
+                    token: text::show(count),
+                    expected: "an element count",
+                })?;
+                elements.push(Element {
+                    name: String::from_utf8_lossy(elem).into_owned(),
+                    used: Use::Skip,
+                    count,
+                    props: Vec::new(),
+                    line: no,
+                });
+            }
+            b"property" => {
+                let Some(elem) = elements.last_mut() else {
+                    return Err(malformed(no, "`property` before any `element`".into()));
+                };
+                let unsupported = |tok: &[u8]| IoError::UnsupportedProperty {
+                    file: file(),
+                    at: Location::line(no),
+                    detail: format!("property type {:?}", text::show(tok)),
+                };
+                let ty = toks.next().unwrap_or_default();
+                let kind = if ty == b"list" {
+                    let ct = toks.next().unwrap_or_default();
+                    let it = toks.next().unwrap_or_default();
+                    let count = Scalar::parse(ct)
+                        .filter(|s| s.is_int())
+                        .ok_or_else(|| unsupported(ct))?;
+                    let item = Scalar::parse(it).ok_or_else(|| unsupported(it))?;
+                    Kind::List { count, item }
+                } else {
+                    Kind::Scalar(Scalar::parse(ty).ok_or_else(|| unsupported(ty))?)
+                };
+                let Some(pname) = toks.next() else {
+                    return Err(malformed(no, "`property` without a name".into()));
+                };
+                elem.props.push(Property {
+                    name: pname.to_vec(),
+                    kind,
+                    role: Role::Skip,
+                });
+            }
+            b"end_header" => break,
+            other => {
+                return Err(malformed(
+                    no,
+                    format!(
+                        "unknown PLY header line starting with {:?}",
+                        text::show(other)
+                    ),
+                ))
+            }
+        }
+    }
+    let Some(encoding) = encoding else {
+        return Err(malformed(1, "the header has no `format` line".into()));
+    };
+    Ok(Header {
+        encoding,
+        elements,
+        body: lines.offset(),
+        body_line: lines.line() + 1,
+    })
+}
+
+/// Assigns roles to the properties of the elements vsamesh reads; checks their types.
+fn assign_roles(header: &mut Header, name: &str) -> Result<(), IoError> {
+    let file = || name.to_owned();
+    let mut seen_vertex = false;
+    for elem in &mut header.elements {
+        let at = Location::line(elem.line);
+        match elem.name.as_str() {
+            "vertex" if !seen_vertex => {
+                seen_vertex = true;
+                elem.used = Use::Vertices;
+                for (d, axis) in [&b"x"[..], b"y", b"z"].into_iter().enumerate() {
+                    let Some(p) = elem.props.iter_mut().find(|p| p.name == axis) else {
+                        return Err(IoError::Malformed {
+                            file: file(),
+                            at,
+                            detail: format!(
+                                "the vertex element has no `{}` property",
+                                char::from(axis[0])
+                            ),
+                        });
+                    };
+                    if !matches!(p.kind, Kind::Scalar(_)) {
+                        return Err(IoError::UnsupportedProperty {
+                            file: file(),
+                            at,
+                            detail: "a vertex coordinate declared as a list".into(),
+                        });
+                    }
+                    p.role = Role::Coord(d);
+                }
+            }
+            "face" | "tristrips" => {
+                let strips = elem.name == "tristrips";
+                elem.used = if strips { Use::Strips } else { Use::Faces };
+                let Some(p) = elem
+                    .props
+                    .iter_mut()
+                    .find(|p| p.name == b"vertex_indices" || p.name == b"vertex_index")
+                else {
+                    return Err(IoError::Malformed {
+                        file: file(),
+                        at,
+                        detail: format!("the {} element has no `vertex_indices` list", elem.name),
+                    });
+                };
+                match p.kind {
+                    Kind::List { item, .. } if item.is_int() => {}
+                    _ => {
+                        return Err(IoError::UnsupportedProperty {
+                            file: file(),
+                            at,
+                            detail: "vertex indices that are not a list of integers".into(),
+                        })
+                    }
+                }
+                p.role = if strips { Role::Strip } else { Role::Indices };
+                if !strips {
+                    if let Some(p) = elem.props.iter_mut().find(|p| p.name == b"proxy") {
+                        if !matches!(p.kind, Kind::Scalar(s) if s.is_int()) {
+                            return Err(IoError::UnsupportedProperty {
+                                file: file(),
+                                at,
+                                detail: "a face `proxy` property that is not an integer".into(),
+                            });
+                        }
+                        p.role = Role::Proxy;
+                    }
+                }
+            }
+            _ => {}
+        }
+    }
+    Ok(())
+}
+
+pub(crate) fn read(bytes: &[u8], name: &str) -> Result<RawMesh, IoError> {
+    let file = || name.to_owned();
+    let mut header = parse_header(bytes, name)?;
+    assign_roles(&mut header, name)?;
+    let remaining = bytes.len().saturating_sub(header.body);
+
+    // counts against limits and against what the remaining bytes can hold
+    let mut least: u128 = 0;
+    let mut nv = None;
+    let (mut cap_v, mut cap_f) = (0, 0);
+    for elem in &header.elements {
+        let at = Location::line(elem.line);
+        let min = elem.min_bytes(header.encoding);
+        match elem.used {
+            Use::Vertices => {
+                let (n, cap) = check_count(name, &at, "vertices", elem.count, min, remaining)?;
+                nv = Some(n);
+                cap_v = cap;
+            }
+            Use::Faces | Use::Strips => {
+                let (_, cap) = check_count(name, &at, "faces", elem.count, min, remaining)?;
+                cap_f += cap;
+            }
+            Use::Skip => {}
+        }
+        least += u128::from(elem.count) * u128::from(min);
+        let slack = u128::from(header.encoding == Encoding::Ascii);
+        if least > remaining as u128 + slack {
+            return Err(IoError::Truncated {
+                file: file(),
+                at,
+                detail: format!(
+                    "the header declares {} `{}` elements; with those before it they need at \
+                     least {least} bytes, but only {remaining} bytes follow the header",
+                    elem.count, elem.name
+                ),
+            });
+        }
+    }
+    let Some(nv) = nv else {
+        return Err(IoError::Malformed {
+            file: file(),
+            at: Location::line(1),
+            detail: "the header declares no `vertex` element".into(),
+        });
+    };
+    let mut raw = RawMesh::with_capacity(cap_v, cap_f);
+    raw.encoding = header.encoding;
+    let mut sink = Sink {
+        raw,
+        nv,
+        proxy: None,
+        strip: Strip::default(),
+    };
+    let body = bytes.get(header.body..).unwrap_or_default();
+    match header.encoding {
+        Encoding::Ascii => read_ascii(&header, body, name, &mut sink)?,
+        Encoding::BinaryLittleEndian | Encoding::BinaryBigEndian => {
+            read_binary(&header, bytes, name, &mut sink)?
+        }
+    }
+    let mut raw = sink.raw;
+    raw.face_proxy = sink.proxy;
+    Ok(raw)
+}
+
+/// Where element values go, shared by the ASCII and binary paths.
+struct Sink {
+    raw: RawMesh,
+    /// Declared vertex count, which every index is checked against.
+    nv: usize,
+    proxy: Option<Vec<u32>>,
+    strip: Strip,
+}
+
+/// The last two indices of the current triangle strip and the parity of the next triangle.
+#[derive(Default)]
+struct Strip {
+    a: Option<u32>,
+    b: Option<u32>,
+    odd: bool,
+}
+
+impl Sink {
+    /// A polygon index; `Err(())` when out of range.
+    #[inline]
+    fn index(&mut self, v: i64) -> Result<(), ()> {
+        if v < 0 || v >= self.nv as i64 {
+            return Err(());
+        }
+        self.raw.indices.push(v as u32);
+        Ok(())
+    }
+
+    /// Closes a face (polygon or strip triangle) with its proxy id.
+    #[inline]
+    fn end_face(&mut self, proxy: u32) -> Result<(), ()> {
+        self.raw.end_face().ok_or(())?;
+        if let Some(p) = &mut self.proxy {
+            p.push(proxy);
+        }
+        Ok(())
+    }
+
+    /// A tristrip index; `-1` restarts the strip.
+    fn strip(&mut self, v: i64) -> Result<(), ()> {
+        if v == -1 {
+            self.strip = Strip::default();
+            return Ok(());
+        }
+        if v < 0 || v >= self.nv as i64 {
+            return Err(());
+        }
+        let v = v as u32;
+        let s = &mut self.strip;
+        if let (Some(a), Some(b)) = (s.a, s.b) {
+            let tri = if s.odd { [b, a, v] } else { [a, b, v] };
+            s.odd = !s.odd;
+            self.raw.indices.extend_from_slice(&tri);
+            self.end_face(0)?;
+        }
+        let s = &mut self.strip;
+        s.a = s.b;
+        s.b = Some(v);
+        Ok(())
+    }
+
+    /// Starts an element that carries proxies: faces read before get proxy 0.
+    fn start_proxies(&mut self) {
+        if self.proxy.is_none() {
+            self.proxy = Some(vec![0; self.raw.num_faces()]);
+        }
+    }
+}
+
+fn index_error(name: &str, at: Location, index: i64, nv: usize) -> IoError {
+    IoError::IndexOutOfRange {
+        file: name.to_owned(),
+        at,
+        index,
+        vertices: nv,
+    }
+}
+
+fn too_many_corners(name: &str, at: Location) -> IoError {
+    IoError::AbsurdCount {
+        file: name.to_owned(),
+        at,
+        what: "face corners",
+        count: u64::from(u32::MAX) + 1,
+        max: u64::from(u32::MAX),
+    }
+}
+
+fn read_ascii(header: &Header, body: &[u8], name: &str, sink: &mut Sink) -> Result<(), IoError> {
+    let file = || name.to_owned();
+    let mut lines = Lines::starting_at(body, header.body_line);
+    for elem in &header.elements {
+        if elem.props.is_empty() {
+            continue;
+        }
+        if elem.props.iter().any(|p| p.role == Role::Proxy) {
+            sink.start_proxies();
+        }
+        // bounded by the check against the remaining bytes
+        let count = elem.count as usize;
+        for i in 0..count {
+            let Some((no, line)) = lines.next_content(false) else {
+                return Err(IoError::Truncated {
+                    file: file(),
+                    at: Location::line(lines.line()),
+                    detail: format!(
+                        "the file ends after {i} of the {count} `{}` elements",
+                        elem.name
+                    ),
+                });
+            };
+            let at = || Location::text(&elem.name, i, no);
+            let mut toks = text::tokens(line);
+            let mut p = [0.0; 3];
+            let mut proxy = 0;
+            for prop in &elem.props {
+                let mut next = || {
+                    toks.next().ok_or_else(|| IoError::CountMismatch {
+                        file: file(),
+                        at: at(),
+                        detail: format!(
+                            "the line ends before property `{}`",
+                            String::from_utf8_lossy(&prop.name)
+                        ),
+                    })
+                };
+                let int = |tok: &[u8], expected| {
+                    text::parse_i64(tok).ok_or_else(|| IoError::BadNumber {
+                        file: file(),
+                        at: at(),
+                        token: text::show(tok),
+                        expected,
+                    })
+                };
+                match (prop.kind, prop.role) {
+                    (Kind::Scalar(_), Role::Coord(d)) => {
+                        let tok = next()?;
+                        p[d] = match text::parse_f64(tok) {
+                            Ok(v) => v,
+                            Err(NumError::NonFinite(value)) => {
+                                return Err(IoError::NonFinite {
+                                    file: file(),
+                                    at: at(),
+                                    value,
+                                })
+                            }
+                            Err(NumError::Bad) => {
+                                return Err(IoError::BadNumber {
+                                    file: file(),
+                                    at: at(),
+                                    token: text::show(tok),
+                                    expected: "a coordinate",
+                                })
+                            }
+                        };
+                    }
+                    (Kind::Scalar(_), Role::Proxy) => {
+                        let tok = next()?;
+                        proxy = u32::try_from(int(tok, "a proxy id")?).map_err(|_| {
+                            IoError::BadNumber {
+                                file: file(),
+                                at: at(),
+                                token: text::show(tok),
+                                expected: "a proxy id in 0..2³²",
+                            }
+                        })?;
+                    }
+                    (Kind::Scalar(_), _) => {
+                        next()?;
+                    }
+                    (Kind::List { .. }, role) => {
+                        let tok = next()?;
+                        let n = int(tok, "a list count")?;
+                        let n = u64::try_from(n).map_err(|_| IoError::BadNumber {
+                            file: file(),
+                            at: at(),
+                            token: text::show(tok),
+                            expected: "a non-negative list count",
+                        })?;
+                        for j in 0..n {
+                            let tok = toks.next().ok_or_else(|| IoError::CountMismatch {
+                                file: file(),
+                                at: at(),
+                                detail: format!(
+                                    "the list declares {n} entries, the line holds {j}"
+                                ),
+                            })?;
+                            match role {
+                                Role::Indices => {
+                                    let v = int(tok, "a vertex index")?;
+                                    sink.index(v)
+                                        .map_err(|()| index_error(name, at(), v, sink.nv))?;
+                                }
+                                Role::Strip => {
+                                    let v = int(tok, "a vertex index")?;
+                                    sink.strip(v)
+                                        .map_err(|()| index_error(name, at(), v, sink.nv))?;
+                                }
+                                _ => {}
+                            }
+                        }
+                    }
+                }
+            }
+            if toks.next().is_some() {
+                return Err(IoError::CountMismatch {
+                    file: file(),
+                    at: at(),
+                    detail: format!(
+                        "more values than the {} properties of `{}`",
+                        elem.props.len(),
+                        elem.name
+                    ),
+                });
+            }
+            finish_element(elem, sink, p, proxy).map_err(|()| too_many_corners(name, at()))?;
+        }
+    }
+    if let Some((no, _)) = lines.next_content(false) {
+        return Err(IoError::CountMismatch {
+            file: file(),
+            at: Location::line(no),
+            detail: "data after the last element the header declares".into(),
+        });
+    }
+    Ok(())
+}
+
+/// Stores a finished vertex or face.
+#[inline]
+fn finish_element(elem: &Element, sink: &mut Sink, p: [f64; 3], proxy: u32) -> Result<(), ()> {
+    match elem.used {
+        Use::Vertices => sink.raw.positions.push(p),
+        Use::Faces => sink.end_face(proxy)?,
+        Use::Strips => sink.strip = Strip::default(),
+        Use::Skip => {}
+    }
+    Ok(())
+}
+
+/// Bounds-checked reading of binary scalars.
+struct Reader<'a> {
+    bytes: &'a [u8],
+    pos: usize,
+    big: bool,
+}
+
+impl Reader<'_> {
+    #[inline]
+    fn take<const N: usize>(&mut self) -> Option<[u8; N]> {
+        let end = self.pos.checked_add(N)?;
+        let b: [u8; N] = self.bytes.get(self.pos..end)?.try_into().ok()?;
+        self.pos = end;
+        Some(b)
+    }
+
+    #[inline]
+    fn f64(&mut self, s: Scalar) -> Option<f64> {
+        Some(match s {
+            Scalar::F32 => {
+                let b = self.take::<4>()?;
+                f64::from(if self.big {
+                    f32::from_be_bytes(b)
+                } else {
+                    f32::from_le_bytes(b)
+                })
+            }
+            Scalar::F64 => {
+                let b = self.take::<8>()?;
+                if self.big {
+                    f64::from_be_bytes(b)
+                } else {
+                    f64::from_le_bytes(b)
+                }
+            }
+            _ => self.int(s)? as f64,
+        })
+    }
+
+    /// An integer scalar; floats are truncated (only called for integer types).
+    #[inline]
+    fn int(&mut self, s: Scalar) -> Option<i64> {
+        macro_rules! read {
+            ($t:ty, $n:literal) => {{
+                let b = self.take::<$n>()?;
+                i64::from(if self.big {
+                    <$t>::from_be_bytes(b)
+                } else {
+                    <$t>::from_le_bytes(b)
+                })
+            }};
+        }
+        Some(match s {
+            Scalar::I8 => read!(i8, 1),
+            Scalar::U8 => read!(u8, 1),
+            Scalar::I16 => read!(i16, 2),
+            Scalar::U16 => read!(u16, 2),
+            Scalar::I32 => read!(i32, 4),
+            Scalar::U32 => read!(u32, 4),
+            Scalar::F32 | Scalar::F64 => self.f64(s)? as i64,
+        })
+    }
+
+    /// Skips `n` items of `size` bytes.
+    fn skip(&mut self, n: u64, size: usize) -> Option<()> {
+        let len = usize::try_from(n).ok()?.checked_mul(size)?;
+        let end = self.pos.checked_add(len)?;
+        if end > self.bytes.len() {
+            return None;
+        }
+        self.pos = end;
+        Some(())
+    }
+
+    fn left(&self) -> usize {
+        self.bytes.len().saturating_sub(self.pos)
+    }
+}
+
+fn read_binary(header: &Header, bytes: &[u8], name: &str, sink: &mut Sink) -> Result<(), IoError> {
+    let file = || name.to_owned();
+    let mut r = Reader {
+        bytes,
+        pos: header.body,
+        big: header.encoding == Encoding::BinaryBigEndian,
+    };
+    for elem in &header.elements {
+        if elem.props.is_empty() {
+            continue;
+        }
+        if elem.props.iter().any(|p| p.role == Role::Proxy) {
+            sink.start_proxies();
+        }
+        let count = elem.count as usize;
+        for i in 0..count {
+            let at = |pos: usize| Location::binary(&elem.name, i, pos);
+            let truncated = |pos: usize| IoError::Truncated {
+                file: file(),
+                at: at(pos),
+                detail: format!(
+                    "the file ends inside element {i} of the {count} `{}` elements",
+                    elem.name
+                ),
+            };
+            let mut p = [0.0; 3];
+            let mut proxy = 0;
+            for prop in &elem.props {
+                let start = r.pos;
+                match (prop.kind, prop.role) {
+                    (Kind::Scalar(s), Role::Coord(d)) => {
+                        let v = r.f64(s).ok_or_else(|| truncated(start))?;
+                        if !v.is_finite() {
+                            return Err(IoError::NonFinite {
+                                file: file(),
+                                at: at(start),
+                                value: v,
+                            });
+                        }
+                        p[d] = v;
+                    }
+                    (Kind::Scalar(s), Role::Proxy) => {
+                        let v = r.int(s).ok_or_else(|| truncated(start))?;
+                        proxy = u32::try_from(v).map_err(|_| IoError::Malformed {
+                            file: file(),
+                            at: at(start),
+                            detail: format!("negative proxy id {v}"),
+                        })?;
+                    }
+                    (Kind::Scalar(s), _) => {
+                        r.skip(1, s.size()).ok_or_else(|| truncated(start))?;
+                    }
+                    (Kind::List { count, item }, role) => {
+                        let n = r.int(count).ok_or_else(|| truncated(start))?;
+                        let n = u64::try_from(n).map_err(|_| IoError::Malformed {
+                            file: file(),
+                            at: at(start),
+                            detail: format!("negative list count {n}"),
+                        })?;
+                        if n.saturating_mul(item.size() as u64) > r.left() as u64 {
+                            return Err(IoError::Truncated {
+                                file: file(),
+                                at: at(start),
+                                detail: format!(
+                                    "a list of {n} entries, but only {} bytes remain",
+                                    r.left()
+                                ),
+                            });
+                        }
+                        match role {
+                            Role::Indices | Role::Strip => {
+                                for _ in 0..n {
+                                    let pos = r.pos;
+                                    let v = r.int(item).ok_or_else(|| truncated(pos))?;
+                                    let ok = if role == Role::Indices {
+                                        sink.index(v)
+                                    } else {
+                                        sink.strip(v)
+                                    };
+                                    ok.map_err(|()| index_error(name, at(pos), v, sink.nv))?;
+                                }
+                            }
+                            _ => r.skip(n, item.size()).ok_or_else(|| truncated(start))?,
+                        }
+                    }
+                }
+            }
+            let pos = r.pos;
+            finish_element(elem, sink, p, proxy).map_err(|()| too_many_corners(name, at(pos)))?;
+        }
+    }
+    let rest = bytes.get(r.pos..).unwrap_or_default();
+    if !rest.iter().all(|&b| text::is_space(b)) {
+        return Err(IoError::CountMismatch {
+            file: file(),
+            at: Location {
+                byte: Some(r.pos),
+                ..Location::default()
+            },
+            detail: format!(
+                "{} bytes after the last element the header declares",
+                rest.len()
+            ),
+        });
+    }
+    Ok(())
+}
