@@ -458,6 +458,13 @@ pub fn read_mesh_bytes(
     format: Option<Format>,
     name: &str,
 ) -> Result<LoadedMesh, IoError> {
+    if bytes.iter().all(|&b| text::is_space(b)) {
+        return Err(IoError::Empty {
+            file: name.to_owned(),
+            vertices: 0,
+            faces: 0,
+        });
+    }
     let format = match format {
         Some(f) => f,
         None => Format::sniff(bytes).ok_or_else(|| IoError::UnknownFormat {

@@ -1,0 +1,100 @@
+//! Every mesh of the shared collection loads, with the counts MANIFEST.tsv states.
+//!
+//! The collection lives in `shared/meshes` beside the repository (`<repo>/../shared/meshes`);
+//! `VSAMESH_MESHES` overrides the folder. Without it the test prints a note and passes.
+//! Run in release mode for the timings (`cargo test --release -p vsamesh --test
+//! io_shared_meshes -- --nocapture`).
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use std::path::PathBuf;
+use std::time::Instant;
+use vsamesh::mesh::io::{read_mesh, Format};
+
+fn meshes_dir() -> Option<PathBuf> {
+    let dir = match std::env::var_os("VSAMESH_MESHES") {
+        Some(d) => PathBuf::from(d),
+        None => PathBuf::from(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../../shared/meshes"
+        )),
+    };
+    if dir.join("MANIFEST.tsv").is_file() {
+        Some(dir)
+    } else {
+        eprintln!(
+            "note: shared meshes not found at {} (set VSAMESH_MESHES); skipping",
+            dir.display()
+        );
+        None
+    }
+}
+
+/// `name → (file, vertices, faces, notes)` from the manifest.
+fn manifest(dir: &std::path::Path) -> Vec<(String, usize, usize, String)> {
+    let text = std::fs::read_to_string(dir.join("MANIFEST.tsv")).unwrap();
+    let mut lines = text.lines();
+    let head: Vec<&str> = lines.next().unwrap().split('\t').collect();
+    let col = |name: &str| head.iter().position(|h| *h == name).unwrap();
+    let (file, v, f, notes) = (col("file"), col("vertices"), col("faces"), col("notes"));
+    lines
+        .filter(|l| !l.trim().is_empty())
+        .map(|l| {
+            let c: Vec<&str> = l.split('\t').collect();
+            (
+                c[file].to_owned(),
+                c[v].parse().unwrap(),
+                c[f].parse().unwrap(),
+                c[notes].to_owned(),
+            )
+        })
+        .collect()
+}
+
+/// "…, 1796 unique positions …" in the notes of an STL soup.
+fn unique_positions(notes: &str) -> Option<usize> {
+    let i = notes.find(" unique positions")?;
+    notes[..i].rsplit(' ').next()?.parse().ok()
+}
+
+#[test]
+fn every_shared_mesh_loads_with_the_manifest_counts() {
+    let Some(dir) = meshes_dir() else { return };
+    let entries = manifest(&dir);
+    assert_eq!(entries.len(), 21, "the manifest lists 21 meshes");
+    for (file, vertices, faces, notes) in entries {
+        let path = dir.join(&file);
+        let t = Instant::now();
+        let loaded = read_mesh(&path).unwrap_or_else(|e| panic!("{file}: {e}"));
+        let secs = t.elapsed().as_secs_f64();
+        let m = &loaded.mesh;
+        println!(
+            "{file:28} {:?}/{:?} {:>7} V {:>7} F {:>7} T  welded {:>5}  skipped {}  {:.3} s",
+            loaded.format,
+            loaded.encoding,
+            m.num_vertices(),
+            loaded.file_faces,
+            m.num_faces(),
+            loaded.welded_vertices,
+            loaded.skipped_faces,
+            secs
+        );
+        assert_eq!(loaded.file_vertices, vertices, "{file}: vertices");
+        assert_eq!(loaded.file_faces, faces, "{file}: faces");
+        assert_eq!(loaded.source_face.len(), m.num_faces(), "{file}");
+        assert!(
+            loaded.source_face.windows(2).all(|w| w[0] <= w[1]),
+            "{file}: source faces in file order"
+        );
+        if loaded.format == Format::Stl {
+            // STL counts in the manifest are the soup: 3 corners per triangle
+            assert_eq!(vertices, 3 * faces, "{file}");
+            let unique = unique_positions(&notes).expect("STL notes state unique positions");
+            assert_eq!(m.num_vertices(), unique, "{file}: welded vertices");
+            assert_eq!(loaded.welded_vertices, vertices - unique, "{file}");
+        } else {
+            assert_eq!(m.num_vertices(), vertices, "{file}");
+            assert_eq!(loaded.welded_vertices, 0, "{file}");
+        }
+        assert!(m.positions().iter().flatten().all(|c| c.is_finite()));
+    }
+}
