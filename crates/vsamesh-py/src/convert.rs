@@ -20,7 +20,7 @@ pub(crate) fn mesh(
     Ok(TriMesh::new(positions, triangles)?)
 }
 
-fn rows3<T: numpy::Element + Copy>(
+pub(crate) fn rows3<T: numpy::Element + Copy>(
     what: &str,
     array: &PyReadonlyArray2<'_, T>,
 ) -> Result<Vec<[T; 3]>, Error> {

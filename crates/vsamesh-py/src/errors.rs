@@ -8,6 +8,8 @@ use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
 use pyo3::types::PyType;
 use vsamesh::lloyd::UnknownSeeding;
+use vsamesh::mesh::io::IoError;
+use vsamesh::mesh::repair::RepairError;
 use vsamesh::mesh::MeshError;
 use vsamesh::metric::UnknownMetric;
 use vsamesh::ApproxError;
@@ -21,6 +23,10 @@ pub(crate) enum Kind {
     Option,
     /// An operation the current state of the approximator does not allow.
     Approx,
+    /// A mesh file cannot be read or written ([`IoError`]).
+    Io,
+    /// Load-time repair leaves no mesh ([`RepairError`]).
+    Repair,
 }
 
 impl Kind {
@@ -29,6 +35,8 @@ impl Kind {
             Kind::Mesh => "MeshError",
             Kind::Option => "OptionError",
             Kind::Approx => "ApproxError",
+            Kind::Io => "IoError",
+            Kind::Repair => "RepairError",
         }
     }
 }
@@ -52,6 +60,22 @@ impl Error {
 impl From<MeshError> for Error {
     fn from(e: MeshError) -> Self {
         Self::new(Kind::Mesh, e.to_string())
+    }
+}
+
+impl From<IoError> for Error {
+    fn from(e: IoError) -> Self {
+        Self::new(Kind::Io, e.to_string())
+    }
+}
+
+impl From<RepairError> for Error {
+    fn from(e: RepairError) -> Self {
+        let kind = match &e {
+            RepairError::AllFacesDegenerate { .. } => Kind::Repair,
+            RepairError::Mesh(_) => Kind::Mesh,
+        };
+        Self::new(kind, e.to_string())
     }
 }
 

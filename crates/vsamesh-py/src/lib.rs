@@ -9,6 +9,7 @@
 mod convert;
 mod engine;
 mod errors;
+mod io;
 
 use pyo3::prelude::*;
 
@@ -17,5 +18,8 @@ fn _vsamesh(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add_class::<engine::Engine>()?;
     m.add_function(wrap_pyfunction!(engine::partition, m)?)?;
+    m.add_function(wrap_pyfunction!(io::load, m)?)?;
+    m.add_function(wrap_pyfunction!(io::save, m)?)?;
+    m.add_function(wrap_pyfunction!(io::repair_mesh, m)?)?;
     Ok(())
 }

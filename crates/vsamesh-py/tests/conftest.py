@@ -79,11 +79,13 @@ def concat(*meshes: Mesh) -> Mesh:
 
 @pytest.fixture(scope="session")
 def reference_bin() -> Path:
-    """Path of the `partition_reference` example, built with cargo on first use.
-
-    It gets a target directory of its own: its pyo3 dependency is configured differently
-    from maturin's build of the extension, and sharing one directory would rebuild pyo3 on
-    every alternation."""
+    """Path of the `partition_reference` example, built with cargo on first use (in the
+    workspace's target directory, where `cargo test --workspace --release` already built it)."""
+    subprocess.run(
+        ["cargo", "build", "-q", "--release", "-p", "vsamesh-py", "--example", "partition_reference"],
+        cwd=REPO,
+        check=True,
+    )
     meta = subprocess.run(
         ["cargo", "metadata", "-q", "--format-version", "1", "--no-deps"],
         cwd=REPO,
@@ -91,13 +93,7 @@ def reference_bin() -> Path:
         capture_output=True,
         text=True,
     )
-    target = Path(json.loads(meta.stdout)["target_directory"]) / "python-reference"
-    subprocess.run(
-        ["cargo", "build", "-q", "--release", "-p", "vsamesh-py", "--example", "partition_reference"],
-        cwd=REPO,
-        check=True,
-        env={**os.environ, "CARGO_TARGET_DIR": str(target)},
-    )
+    target = Path(json.loads(meta.stdout)["target_directory"])
     exe = target / "release" / "examples" / ("partition_reference" + (".exe" if os.name == "nt" else ""))
     assert exe.is_file(), exe
     return exe

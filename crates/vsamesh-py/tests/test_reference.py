@@ -12,7 +12,7 @@ import pytest
 import trimesh
 
 import vsamesh
-from conftest import bumpy_sphere, concat, cube
+from conftest import REPO, bumpy_sphere, concat, cube
 
 CASES: list[dict[str, Any]] = [
     {"k": 20},
@@ -68,3 +68,17 @@ def test_same_as_rust_on_trimesh_and_components(reference_bin: Path) -> None:
     assert r.k_raised_from == 1 and r.k == 2
     assert r.labels.tolist() == expected["labels"]
     assert r.error == expected["error"]
+
+
+@pytest.mark.parametrize(
+    "options",
+    [{}, {"k": 200, "metric": "l2", "seeding": "incremental"}, {"k": 120, "seeding": "random", "seed": 9}],
+    ids=["defaults", "l2-incremental", "random"],
+)
+def test_same_as_rust_on_fandisk(reference_bin: Path, options: dict[str, Any]) -> None:
+    m = vsamesh.load(REPO / "data" / "fandisk.obj")
+    expected = reference(reference_bin, m.vertices, m.faces, options)
+    r = vsamesh.approximate(m, **options)
+    assert r.labels.tolist() == expected["labels"]
+    assert r.error == expected["error"]
+    assert r.history.tolist() == expected["history"]

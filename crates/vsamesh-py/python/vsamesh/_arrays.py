@@ -113,6 +113,23 @@ def as_weights(x: Any) -> Optional[NDArray[np.float64]]:
     return a.astype(np.float64, copy=False)
 
 
+def as_labels(name: str, x: Any, num_faces: int) -> Optional[NDArray[np.uint32]]:
+    """``(F,)`` uint32 per-face ids from non-negative integers, or ``None``."""
+    if x is None:
+        return None
+    try:
+        a = np.asarray(x)
+    except (TypeError, ValueError) as e:
+        raise OptionError(f"{name} is not an array: {e}") from e
+    if a.dtype.kind not in "iu":
+        raise OptionError(f"{name} must be an integer array, got dtype {a.dtype}")
+    if a.shape != (num_faces,):
+        raise OptionError(f"{name} must have shape ({num_faces},) (one per face), got {a.shape}")
+    if a.size and (a.min() < 0 or a.max() > _U32_MAX):
+        raise OptionError(f"{name} values must be in [0, {_U32_MAX}]")
+    return a.astype(np.uint32)
+
+
 def as_int(name: str, value: Any, minimum: int = 0, maximum: int = _U64_MAX) -> int:
     """``value`` as a Python int in ``minimum..=maximum`` (bools are refused)."""
     if isinstance(value, (bool, np.bool_)):

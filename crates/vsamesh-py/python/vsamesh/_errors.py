@@ -3,7 +3,7 @@
 The compiled module raises these by name (see ``src/errors.rs``), with the core's message.
 """
 
-__all__ = ["ApproxError", "MeshError", "OptionError", "VsameshError"]
+__all__ = ["ApproxError", "IoError", "MeshError", "OptionError", "RepairError", "VsameshError"]
 
 
 class VsameshError(Exception):
@@ -33,4 +33,18 @@ class OptionError(ApproxError):
     Examples: an unknown metric or seeding name, ``k = 0``, ``k`` above the number of faces
     or below the number of connected components (without ``raise_k``), weights of the wrong
     length or negative, a negative tolerance.
+    """
+
+
+class RepairError(MeshError):
+    """Load-time repair leaves nothing to work with (every face repeats a vertex index)."""
+
+
+class IoError(VsameshError, OSError):
+    """A mesh file cannot be read or written.
+
+    The message names the file and, for malformed content, the line, element or byte offset:
+    missing or unreadable files, unknown formats, truncated files, malformed numbers or
+    records, counts that do not match, out-of-range indices, non-finite coordinates,
+    unsupported PLY properties, empty meshes.
     """

@@ -4,7 +4,7 @@ from typing import Any, Optional, Tuple, final
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["Engine", "__version__", "partition"]
+__all__ = ["Engine", "__version__", "load", "partition", "repair", "save"]
 __version__: str
 
 _ProxyArrays = Tuple[
@@ -77,3 +77,26 @@ def partition(
     weights: Optional[NDArray[np.float64]],
     raise_k: bool,
 ) -> Tuple[Engine, dict[str, Any]]: ...
+
+def load(path: str, repair: bool) -> dict[str, Any]: ...
+def repair(
+    vertices: NDArray[np.float64],
+    faces: NDArray[np.uint32],
+    *,
+    weld_vertices: bool,
+    drop_degenerate_faces: bool,
+    drop_duplicate_faces: bool,
+    orient: bool,
+    cut_nonmanifold: bool,
+) -> dict[str, Any]: ...
+def save(
+    path: str,
+    vertices: NDArray[np.float64],
+    indices: NDArray[np.uint32],
+    offsets: NDArray[np.uint32],
+    face_proxy: Optional[NDArray[np.uint32]],
+    *,
+    ply_encoding: str,
+    obj_groups: bool,
+    colors: bool,
+) -> str: ...

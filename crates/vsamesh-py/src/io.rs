@@ -1,0 +1,190 @@
+//! Mesh files and load-time repair: `vsamesh.load`, `vsamesh.save`, `vsamesh.repair`.
+
+use crate::convert;
+use crate::errors::{Error, Kind};
+use numpy::{IntoPyArray, PyReadonlyArray1, PyReadonlyArray2};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use std::path::PathBuf;
+use vsamesh::mesh::io::{self, Encoding, WriteOptions};
+use vsamesh::mesh::repair::{RepairOptions, RepairReport, Repaired};
+use vsamesh::mesh::PolyMesh;
+use vsamesh::TriMesh;
+
+/// Index arrays are handed to Python as int64, numpy's (and trimesh's) native index type.
+fn indices<'py>(py: Python<'py>, v: impl Iterator<Item = u32>) -> Bound<'py, numpy::PyArray1<i64>> {
+    v.map(i64::from).collect::<Vec<_>>().into_pyarray(py)
+}
+
+fn triangles<'py>(py: Python<'py>, mesh: &TriMesh) -> PyResult<Bound<'py, numpy::PyArray2<i64>>> {
+    let flat: Vec<i64> = mesh
+        .triangles()
+        .iter()
+        .flatten()
+        .map(|&i| i64::from(i))
+        .collect();
+    let array = numpy::ndarray::Array2::from_shape_vec((mesh.num_faces(), 3), flat)
+        .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?;
+    Ok(array.into_pyarray(py))
+}
+
+fn report<'py>(py: Python<'py>, r: &RepairReport) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("welded_vertices", r.welded_vertices)?;
+    d.set_item("degenerate_faces", r.degenerate_faces)?;
+    d.set_item("duplicate_faces", r.duplicate_faces)?;
+    d.set_item("flipped_faces", r.flipped_faces)?;
+    d.set_item("non_orientable_components", r.non_orientable_components)?;
+    d.set_item("nonmanifold_edges_cut", r.nonmanifold_edges_cut)?;
+    d.set_item("nonmanifold_vertices_split", r.nonmanifold_vertices_split)?;
+    d.set_item("vertices_added", r.vertices_added)?;
+    d.set_item("unreferenced_vertices", r.unreferenced_vertices)?;
+    d.set_item("summary", r.to_string())?;
+    Ok(d)
+}
+
+/// Reads a mesh file and (with `repair`) applies the default load-time repair. Returns a dict
+/// with `vertices` (V, 3) float64, `faces` (F, 3) int64, `source_face` (F,) int64 (the file
+/// face each triangle comes from), `face_proxy` (F,) int32 or None, `format`, `file_vertices`,
+/// `file_faces`, `skipped_faces` and `repair` (a report dict, or None).
+#[pyfunction]
+#[pyo3(signature = (path, repair))]
+pub(crate) fn load(py: Python<'_>, path: PathBuf, repair: bool) -> PyResult<Bound<'_, PyDict>> {
+    let (loaded, repaired) = py.detach(move || -> Result<_, Error> {
+        let loaded = io::read_mesh(&path)?;
+        let repaired = if repair {
+            Some(vsamesh::mesh::repair::repair(
+                &loaded.mesh,
+                &RepairOptions::default(),
+            )?)
+        } else {
+            None
+        };
+        Ok((loaded, repaired))
+    })?;
+    let proxies = loaded.triangle_proxies();
+    // per output face: the loaded triangle it comes from
+    let (mesh, from): (&TriMesh, Vec<u32>) = match &repaired {
+        Some(r) => (&r.mesh, r.face_map.clone()),
+        None => (&loaded.mesh, (0..loaded.mesh.num_faces() as u32).collect()),
+    };
+    let out = PyDict::new(py);
+    out.set_item("vertices", convert::vec3s(py, mesh.positions())?)?;
+    out.set_item("faces", triangles(py, mesh)?)?;
+    out.set_item(
+        "source_face",
+        indices(py, from.iter().map(|&t| loaded.source_face[t as usize])),
+    )?;
+    out.set_item(
+        "face_proxy",
+        proxies.map(|p| convert::labels(py, from.iter().map(|&t| p[t as usize]).collect())),
+    )?;
+    out.set_item("format", loaded.format.name())?;
+    out.set_item("file_vertices", loaded.file_vertices)?;
+    out.set_item("file_faces", loaded.file_faces)?;
+    out.set_item("skipped_faces", loaded.skipped_faces)?;
+    out.set_item(
+        "repair",
+        repaired
+            .as_ref()
+            .map(|r| report(py, &r.report))
+            .transpose()?,
+    )?;
+    Ok(out)
+}
+
+/// Repairs arrays with the given steps. Returns a dict with `vertices`, `faces`, `face_map`
+/// (F_out,), `input_face` (F_in,; -1 for dropped degenerate faces), `vertex_source` (V_out,)
+/// — all int64 but the vertices — and `report`.
+#[pyfunction(name = "repair")]
+#[pyo3(signature = (
+    vertices, faces, *, weld_vertices, drop_degenerate_faces, drop_duplicate_faces, orient,
+    cut_nonmanifold
+))]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn repair_mesh<'py>(
+    py: Python<'py>,
+    vertices: PyReadonlyArray2<'py, f64>,
+    faces: PyReadonlyArray2<'py, u32>,
+    weld_vertices: bool,
+    drop_degenerate_faces: bool,
+    drop_duplicate_faces: bool,
+    orient: bool,
+    cut_nonmanifold: bool,
+) -> PyResult<Bound<'py, PyDict>> {
+    let mesh = convert::mesh(&vertices, &faces)?;
+    let options = RepairOptions {
+        weld_vertices,
+        drop_degenerate_faces,
+        drop_duplicate_faces,
+        orient,
+        cut_nonmanifold,
+    };
+    let r: Repaired = py
+        .detach(move || vsamesh::mesh::repair::repair(&mesh, &options))
+        .map_err(Error::from)?;
+    let out = PyDict::new(py);
+    out.set_item("vertices", convert::vec3s(py, r.mesh.positions())?)?;
+    out.set_item("faces", triangles(py, &r.mesh)?)?;
+    out.set_item("face_map", indices(py, r.face_map.iter().copied()))?;
+    out.set_item(
+        "input_face",
+        r.input_face
+            .iter()
+            .map(|&o| if o == u32::MAX { -1 } else { i64::from(o) })
+            .collect::<Vec<_>>()
+            .into_pyarray(py),
+    )?;
+    out.set_item(
+        "vertex_source",
+        indices(py, r.vertex_source.iter().copied()),
+    )?;
+    out.set_item("report", report(py, &r.report)?)?;
+    Ok(out)
+}
+
+/// Writes a polygon mesh (`vertices` (V, 3) float64, flat uint32 `indices` and `offsets`
+/// (F + 1,), optional uint32 `face_proxy` (F,)) in the format of the path's extension. Returns
+/// the format's name.
+#[pyfunction]
+#[pyo3(signature = (path, vertices, indices, offsets, face_proxy, *, ply_encoding, obj_groups, colors))]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn save(
+    py: Python<'_>,
+    path: PathBuf,
+    vertices: PyReadonlyArray2<'_, f64>,
+    indices: PyReadonlyArray1<'_, u32>,
+    offsets: PyReadonlyArray1<'_, u32>,
+    face_proxy: Option<PyReadonlyArray1<'_, u32>>,
+    ply_encoding: &str,
+    obj_groups: bool,
+    colors: bool,
+) -> Result<&'static str, Error> {
+    let ply_encoding = match ply_encoding {
+        "binary_little_endian" => Encoding::BinaryLittleEndian,
+        "binary_big_endian" => Encoding::BinaryBigEndian,
+        "ascii" => Encoding::Ascii,
+        other => {
+            return Err(Error::new(
+                Kind::Option,
+                format!(
+                    "unknown ply_encoding {other:?}: expected \"binary_little_endian\", \
+                     \"binary_big_endian\" or \"ascii\""
+                ),
+            ))
+        }
+    };
+    let mesh = PolyMesh {
+        positions: convert::rows3("vertices", &vertices)?,
+        indices: indices.as_array().to_vec(),
+        offsets: offsets.as_array().to_vec(),
+        face_proxy: face_proxy.map(|p| p.as_array().to_vec()),
+    };
+    let options = WriteOptions {
+        ply_encoding,
+        obj_groups,
+        colors,
+    };
+    let format = py.detach(move || io::write_mesh(&path, &mesh, &options))?;
+    Ok(format.name())
+}
