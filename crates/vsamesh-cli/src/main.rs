@@ -1,1 +1,80 @@
-fn main() {}
+//! `vsamesh` — command-line front end of the vsamesh library (Variational Shape
+//! Approximation). Subcommands: `info`, `partition`, `approximate`, `eval`.
+//!
+//! Data goes to stdout (`--json`) or files; progress and logs go to stderr. Exit codes:
+//! 0 success, 1 internal error (a bug), 2 usage error (bad flags or option values),
+//! 3 input error (unreadable or invalid mesh, weights or labels file), 4 output error (cannot
+//! write), 5 meshing failed. Nothing is printed to stdout on failure, and output files are
+//! written atomically.
+
+mod args;
+mod commands;
+mod report;
+
+use clap::Parser;
+use std::process::ExitCode;
+
+/// A failure, classified for the exit code.
+#[derive(Debug)]
+pub enum CliError {
+    /// Bad option values (exit 2).
+    Usage(String),
+    /// Bad input (exit 3).
+    Input(String),
+    /// Cannot write output (exit 4).
+    Output(String),
+    /// Meshing failed (exit 5).
+    Meshing(String),
+}
+
+impl CliError {
+    fn code(&self) -> u8 {
+        match self {
+            CliError::Usage(_) => 2,
+            CliError::Input(_) => 3,
+            CliError::Output(_) => 4,
+            CliError::Meshing(_) => 5,
+        }
+    }
+
+    fn message(&self) -> &str {
+        match self {
+            CliError::Usage(m)
+            | CliError::Input(m)
+            | CliError::Output(m)
+            | CliError::Meshing(m) => m,
+        }
+    }
+}
+
+fn main() -> ExitCode {
+    let cli = args::Cli::parse();
+    if let Some(n) = cli.threads() {
+        if n == 0 {
+            eprintln!("error: --threads must be at least 1");
+            return ExitCode::from(2);
+        }
+        if let Err(e) = rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build_global()
+        {
+            eprintln!("error: cannot start {n} threads: {e}");
+            return ExitCode::from(1);
+        }
+    }
+    let quiet = cli.quiet;
+    // A panic is a bug: report it as an internal error, not as a crash with a backtrace.
+    std::panic::set_hook(Box::new(|info| {
+        eprintln!("internal error (please report): {info}");
+    }));
+    match std::panic::catch_unwind(|| commands::run(cli)) {
+        Ok(Ok(())) => ExitCode::SUCCESS,
+        Ok(Err(e)) => {
+            if !quiet || e.code() != 0 {
+                eprintln!("error: {}", e.message());
+            }
+            ExitCode::from(e.code())
+        }
+        Err(_) => ExitCode::from(1),
+    }
+}

@@ -1,0 +1,436 @@
+//! The subcommands: each parses files, calls the library, and reports.
+
+use crate::args::{
+    Cli, Command, EvalArgs, InfoArgs, MetricArg, PartitionArgs, PartitionOpts, RepairArgs,
+    SeedingArg,
+};
+use crate::report::{progress_bar, write_text_atomic};
+use crate::CliError;
+use serde_json::{json, Value};
+use std::path::Path;
+use std::time::Instant;
+use vsamesh::mesh::io::{read_mesh, LoadedMesh};
+use vsamesh::mesh::repair::{repair, RepairOptions, RepairReport, Repaired};
+use vsamesh::mesh::stats::MeshInfo;
+use vsamesh::mesh::PolyMesh;
+use vsamesh::smoothing::SmoothingOptions;
+use vsamesh::{
+    ApproxError, MetricKind, ModelOptions, Partition, PartitionOptions, Progress, Seeding,
+};
+
+/// Runs the parsed command line.
+pub fn run(cli: Cli) -> Result<(), CliError> {
+    let (quiet, verbose) = (cli.quiet, cli.verbose);
+    match cli.command {
+        Command::Info(a) => info(&a),
+        Command::Partition(a) => partition_cmd(&a, quiet, verbose),
+        Command::Approximate(a) => crate::commands::approximate::run(&a, quiet, verbose),
+        Command::Eval(a) => eval_cmd(&a, quiet),
+    }
+}
+
+mod approximate;
+
+/// A loaded and repaired input.
+pub struct Input {
+    /// The mesh as read.
+    pub loaded: LoadedMesh,
+    /// The repaired mesh and its correspondence to the loaded one.
+    pub repaired: Repaired,
+    /// Seconds spent reading.
+    pub load_s: f64,
+    /// Seconds spent repairing.
+    pub repair_s: f64,
+}
+
+fn repair_options(a: &RepairArgs) -> RepairOptions {
+    if a.no_repair {
+        return RepairOptions::none();
+    }
+    RepairOptions {
+        weld_vertices: !a.no_weld,
+        drop_duplicate_faces: !a.keep_duplicates,
+        orient: !a.no_orient,
+        cut_nonmanifold: !a.keep_nonmanifold,
+        ..RepairOptions::default()
+    }
+}
+
+/// Reads and repairs `path`.
+pub fn load(path: &Path, repair_args: &RepairArgs) -> Result<Input, CliError> {
+    let t = Instant::now();
+    let loaded = read_mesh(path).map_err(|e| CliError::Input(e.to_string()))?;
+    let load_s = t.elapsed().as_secs_f64();
+    let t = Instant::now();
+    let repaired = repair(&loaded.mesh, &repair_options(repair_args))
+        .map_err(|e| CliError::Input(format!("{}: {e}", path.display())))?;
+    let repair_s = t.elapsed().as_secs_f64();
+    Ok(Input {
+        loaded,
+        repaired,
+        load_s,
+        repair_s,
+    })
+}
+
+fn info_json(i: &MeshInfo) -> Value {
+    json!({
+        "vertices": i.vertices,
+        "faces": i.faces,
+        "referenced_vertices": i.referenced_vertices,
+        "unreferenced_vertices": i.unreferenced_vertices,
+        "bbox_min": i.bbox_min,
+        "bbox_max": i.bbox_max,
+        "diagonal": i.diagonal,
+        "area": i.area,
+        "edges": i.edges,
+        "components": i.components,
+        "boundary_edges": i.boundary_edges,
+        "boundary_loops": i.boundary_loops,
+        "nonmanifold_edges": i.nonmanifold_edges,
+        "nonmanifold_vertices": i.nonmanifold_vertices,
+        "duplicate_vertices": i.duplicate_vertices,
+        "duplicate_faces": i.duplicate_faces,
+        "degenerate_faces": i.degenerate_faces,
+        "zero_area_faces": i.zero_area_faces,
+        "inconsistent_edges": i.inconsistent_edges,
+        "consistently_oriented": i.consistently_oriented,
+        "non_orientable_components": i.non_orientable_components,
+        "closed": i.closed,
+        "manifold": i.is_manifold(),
+        "euler": i.euler,
+        "genus": i.genus,
+    })
+}
+
+fn repair_json(r: &RepairReport) -> Value {
+    json!({
+        "welded_vertices": r.welded_vertices,
+        "degenerate_faces": r.degenerate_faces,
+        "duplicate_faces": r.duplicate_faces,
+        "flipped_faces": r.flipped_faces,
+        "non_orientable_components": r.non_orientable_components,
+        "nonmanifold_edges_cut": r.nonmanifold_edges_cut,
+        "nonmanifold_vertices_split": r.nonmanifold_vertices_split,
+        "vertices_added": r.vertices_added,
+        "unreferenced_vertices": r.unreferenced_vertices,
+        "faces_dropped": r.faces_dropped(),
+    })
+}
+
+fn info(a: &InfoArgs) -> Result<(), CliError> {
+    let input = load(&a.mesh, &RepairArgs::default())?;
+    let info = MeshInfo::compute(&input.loaded.mesh);
+    let after = MeshInfo::compute(&input.repaired.mesh);
+    if a.json {
+        let mut v = info_json(&info);
+        v["file"] = json!(a.mesh.display().to_string());
+        v["format"] = json!(format!("{:?}", input.loaded.format).to_lowercase());
+        v["file_faces"] = json!(input.loaded.file_faces);
+        v["file_vertices"] = json!(input.loaded.file_vertices);
+        v["stl_welded_vertices"] = json!(input.loaded.welded_vertices);
+        v["repair"] = repair_json(&input.repaired.report);
+        v["after_repair"] = info_json(&after);
+        v["timings"] = json!({"load_s": input.load_s, "repair_s": input.repair_s});
+        println!("{v}");
+        return Ok(());
+    }
+    let i = &info;
+    println!("file            {}", a.mesh.display());
+    println!(
+        "format          {:?} ({} faces in file)",
+        input.loaded.format, input.loaded.file_faces
+    );
+    println!(
+        "vertices        {} ({} unreferenced)",
+        i.vertices, i.unreferenced_vertices
+    );
+    println!("faces           {} (triangles)", i.faces);
+    println!(
+        "bbox            {:?} .. {:?} (diagonal {:.6})",
+        i.bbox_min, i.bbox_max, i.diagonal
+    );
+    println!("area            {:.6}", i.area);
+    println!("components      {}", i.components);
+    println!(
+        "boundary        {} edges in {} loops{}",
+        i.boundary_edges,
+        i.boundary_loops,
+        if i.closed { " (closed)" } else { "" }
+    );
+    println!(
+        "non-manifold    {} edges, {} vertices",
+        i.nonmanifold_edges, i.nonmanifold_vertices
+    );
+    println!(
+        "duplicates      {} vertex positions, {} faces",
+        i.duplicate_vertices, i.duplicate_faces
+    );
+    println!(
+        "degenerate      {} repeated-index faces, {} zero-area faces",
+        i.degenerate_faces, i.zero_area_faces
+    );
+    println!(
+        "orientation     {} ({} inconsistent edges, {} non-orientable components)",
+        if i.consistently_oriented {
+            "consistent"
+        } else {
+            "inconsistent"
+        },
+        i.inconsistent_edges,
+        i.non_orientable_components
+    );
+    match i.genus {
+        Some(g) => println!("euler           {} (genus {g})", i.euler),
+        None => println!("euler           {}", i.euler),
+    }
+    println!("repair on load  {}", input.repaired.report);
+    Ok(())
+}
+
+fn metric(m: MetricArg) -> MetricKind {
+    match m {
+        MetricArg::L21 => MetricKind::L21,
+        MetricArg::L2 => MetricKind::L2,
+    }
+}
+
+fn seeding(s: SeedingArg) -> Seeding {
+    match s {
+        SeedingArg::Hierarchical => Seeding::Hierarchical,
+        SeedingArg::Random => Seeding::Random,
+        SeedingArg::Incremental => Seeding::Incremental,
+    }
+}
+
+/// Reads a weights file: one finite number ≥ 0 per line (blank lines and `#` comments
+/// ignored), one per loaded triangle; returned per repaired face.
+fn read_weights(path: &Path, input: &Input) -> Result<Vec<f64>, CliError> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| CliError::Input(format!("{}: {e}", path.display())))?;
+    let mut w = Vec::new();
+    for (n, line) in text.lines().enumerate() {
+        let s = line.split('#').next().unwrap_or("").trim();
+        if s.is_empty() {
+            continue;
+        }
+        let v: f64 = s.parse().map_err(|_| {
+            CliError::Input(format!("{}:{}: not a number: {s:?}", path.display(), n + 1))
+        })?;
+        if !(v.is_finite() && v >= 0.0) {
+            return Err(CliError::Input(format!(
+                "{}:{}: weight {v} is invalid: weights must be finite and >= 0",
+                path.display(),
+                n + 1
+            )));
+        }
+        w.push(v);
+    }
+    let expected = input.loaded.mesh.num_faces();
+    if w.len() != expected {
+        return Err(CliError::Input(format!(
+            "{}: {} weights for {expected} faces (one per triangle, in input order)",
+            path.display(),
+            w.len()
+        )));
+    }
+    Ok(input
+        .repaired
+        .face_map
+        .iter()
+        .map(|&f| w[f as usize])
+        .collect())
+}
+
+/// Builds the library options from the command line.
+pub fn partition_options(o: &PartitionOpts, input: &Input) -> Result<PartitionOptions, CliError> {
+    for (name, v) in [("--tolerance", o.tolerance), ("--max-error", o.max_error)] {
+        if let Some(v) = v {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(CliError::Usage(format!(
+                    "{name} {v} is invalid: expected a finite number >= 0"
+                )));
+            }
+        }
+    }
+    if o.smooth_normals && !(o.smooth_angle > 0.0 && o.smooth_angle <= 180.0) {
+        return Err(CliError::Usage(format!(
+            "--smooth-angle {} is out of range (0, 180]",
+            o.smooth_angle
+        )));
+    }
+    if o.smooth_normals && o.smooth_faces == 0 {
+        return Err(CliError::Usage("--smooth-faces must be at least 1".into()));
+    }
+    let weights = match &o.weights {
+        Some(p) => Some(read_weights(p, input)?),
+        None => None,
+    };
+    Ok(PartitionOptions {
+        model: ModelOptions {
+            metric: metric(o.metric),
+            weights,
+            smoothing: o.smooth_normals.then_some(SmoothingOptions {
+                angle_degrees: o.smooth_angle,
+                max_faces: o.smooth_faces,
+            }),
+        },
+        k: o.k.or(if o.max_error.is_some() {
+            None
+        } else {
+            Some(50)
+        }),
+        max_error: o.max_error,
+        seeding: seeding(o.seeding),
+        seed: o.seed,
+        iterations: o.iterations,
+        convergence: o.tolerance,
+        teleport_every: o.teleport_every,
+        raise_k: o.raise_k,
+        ..PartitionOptions::default()
+    })
+}
+
+fn approx_error(e: ApproxError) -> CliError {
+    match e {
+        ApproxError::Mesh(_) => CliError::Input(format!("{e} (enable load-time repair)")),
+        ApproxError::WeightsLength { .. } | ApproxError::InvalidWeight { .. } => {
+            CliError::Input(e.to_string())
+        }
+        _ => CliError::Usage(e.to_string()),
+    }
+}
+
+/// Runs the partition with a progress bar.
+pub fn run_partition(
+    o: &PartitionOpts,
+    input: &Input,
+    quiet: bool,
+    verbose: bool,
+) -> Result<(Partition, vsamesh::Approximator), CliError> {
+    let options = partition_options(o, input)?;
+    let bar = progress_bar(quiet, options.iterations as u64, "seeding");
+    let result =
+        vsamesh::partition_with_progress(&input.repaired.mesh, &options, &mut |p| match p {
+            Progress::Seeded { k, error } => {
+                bar.set_message("iterating");
+                if verbose {
+                    bar.println(format!("seeded {k} proxies, error {error:.6e}"));
+                }
+            }
+            Progress::Iteration {
+                iteration, error, ..
+            } => {
+                bar.set_position(iteration as u64);
+                if verbose {
+                    bar.println(format!("iteration {iteration}: error {error:.6e}"));
+                }
+            }
+            Progress::Inserted { k, error } => {
+                bar.set_message(format!("k = {k}"));
+                if verbose {
+                    bar.println(format!("inserted proxy {k}: error {error:.6e}"));
+                }
+            }
+        });
+    bar.finish_and_clear();
+    let (p, ap) = result.map_err(approx_error)?;
+    if let Some(from) = p.k_raised_from {
+        if !quiet {
+            eprintln!(
+                "note: k raised from {from} to {} (one proxy per connected component)",
+                p.k()
+            );
+        }
+    }
+    Ok((p, ap))
+}
+
+/// Labels in input (loaded triangle) order, `-1` for faces dropped by repair.
+pub fn input_labels(p: &Partition, input: &Input) -> Vec<i64> {
+    let labels: Vec<i64> = p.labels.iter().map(|&l| i64::from(l)).collect();
+    input.repaired.to_input_faces(&labels, -1)
+}
+
+/// Writes the labels file if asked.
+pub fn write_labels(path: Option<&Path>, p: &Partition, input: &Input) -> Result<(), CliError> {
+    let Some(path) = path else { return Ok(()) };
+    let mut text = String::with_capacity(p.labels.len() * 4);
+    for l in input_labels(p, input) {
+        text.push_str(&l.to_string());
+        text.push('\n');
+    }
+    write_text_atomic(path, &text).map_err(|e| CliError::Output(format!("{}: {e}", path.display())))
+}
+
+/// The partition part of the JSON report.
+pub fn partition_json(o: &PartitionOpts, p: &Partition, input: &Input) -> Value {
+    json!({
+        "file": o.mesh.display().to_string(),
+        "faces": input.repaired.mesh.num_faces(),
+        "input_faces": input.loaded.mesh.num_faces(),
+        "proxies": p.k(),
+        "metric": p.metric.name(),
+        "seeding": seeding(o.seeding).name(),
+        "seed": o.seed,
+        "error": p.error,
+        "seeding_error": p.seeding_error,
+        "history": p.history,
+        "iterations": p.history.len(),
+        "k_raised_from": p.k_raised_from,
+        "repair": repair_json(&input.repaired.report),
+        "regions": p.proxies.iter().map(|q| json!({
+            "center": q.center, "normal": q.normal, "area": q.area, "error": q.error, "faces": q.faces,
+        })).collect::<Vec<_>>(),
+    })
+}
+
+fn partition_cmd(a: &PartitionArgs, quiet: bool, verbose: bool) -> Result<(), CliError> {
+    let t0 = Instant::now();
+    let o = &a.partition;
+    let input = load(&o.mesh, &o.repair)?;
+    if verbose && !quiet {
+        eprintln!("repair: {}", input.repaired.report);
+    }
+    let (p, _) = run_partition(o, &input, quiet, verbose)?;
+    if let Some(out) = &a.output {
+        let m = &input.repaired.mesh;
+        let poly = PolyMesh::from_triangles(
+            m.positions().to_vec(),
+            m.triangles(),
+            Some(p.labels.clone()),
+        );
+        vsamesh::mesh::io::write_mesh(out, &poly, &vsamesh::mesh::io::WriteOptions::default())
+            .map(|_| ())
+            .map_err(|e| CliError::Output(e.to_string()))?;
+    }
+    write_labels(o.labels.as_deref(), &p, &input)?;
+    let total_s = t0.elapsed().as_secs_f64();
+    if o.json {
+        let mut v = partition_json(o, &p, &input);
+        v["timings"] = json!({
+            "load_s": input.load_s,
+            "repair_s": input.repair_s,
+            "seeding_s": p.seeding_s,
+            "iterations_s": p.iterations_s,
+            "total_s": total_s,
+        });
+        println!("{v}");
+    } else if !quiet {
+        eprintln!(
+            "{} faces, k = {}, {} error {:.6e} (seeding {:.6e}), {} iterations, {:.3} s",
+            input.repaired.mesh.num_faces(),
+            p.k(),
+            p.metric,
+            p.error,
+            p.seeding_error,
+            p.history.len(),
+            total_s
+        );
+    }
+    Ok(())
+}
+
+fn eval_cmd(_a: &EvalArgs, _quiet: bool) -> Result<(), CliError> {
+    Err(CliError::Usage("eval is not available yet".into()))
+}
