@@ -80,7 +80,7 @@ pub(crate) fn read(bytes: &[u8], name: &str) -> Result<RawMesh, IoError> {
                             vertices: raw.positions.len(),
                         });
                     }
-                    if resolved >= nv && forward.map_or(true, |(_, i)| index > i) {
+                    if resolved >= nv && forward.is_none_or(|(_, i)| index > i) {
                         forward = Some((line_no, index));
                     }
                     raw.indices.push(resolved as u32);

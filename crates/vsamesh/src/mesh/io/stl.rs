@@ -33,7 +33,7 @@ pub(crate) fn looks_binary(bytes: &[u8]) -> bool {
 pub(crate) fn looks_ascii(bytes: &[u8]) -> bool {
     let start = bytes.iter().position(|&b| !text::is_space(b)).unwrap_or(0);
     let b = &bytes[start..];
-    let keyword = b.starts_with(b"solid") && b.get(5).map_or(true, |&c| text::is_space(c));
+    let keyword = b.starts_with(b"solid") && b.get(5).is_none_or(|&c| text::is_space(c));
     let head = &b[..b.len().min(1024)];
     keyword && head.iter().all(|&c| c >= 0x20 || text::is_space(c))
 }
