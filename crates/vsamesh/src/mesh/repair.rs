@@ -31,7 +31,7 @@ use super::stats::analysis::{
     is_degenerate, position_key, Adjacency, Fans, HalfEdges, Orientation,
 };
 use super::{MeshError, TriMesh};
-use crate::geometry;
+use crate::geometry::{self, Vec3};
 use std::fmt;
 use thiserror::Error;
 
@@ -247,13 +247,41 @@ impl Repaired {
 /// # Errors
 /// [`RepairError::AllFacesDegenerate`] when no face survives.
 pub fn repair(mesh: &TriMesh, options: &RepairOptions) -> Result<Repaired, RepairError> {
-    let positions = mesh.positions();
-    let (nv, nf) = (mesh.num_vertices(), mesh.num_faces());
     let mut report = RepairReport::default();
+    let weld = weld_map(mesh.positions(), options.weld_vertices, &mut report);
+    let welded: Vec<[u32; 3]> = mesh
+        .triangles()
+        .iter()
+        .map(|t| t.map(|v| weld[v as usize]))
+        .collect();
+    let Selection {
+        mut tris,
+        face_map,
+        input_face,
+    } = select_faces(&welded, options, &mut report)?;
+    drop(welded);
+    let vertex_source = renumber_vertices(&mut tris, mesh.num_vertices(), options, &mut report);
+    let positions: Vec<Vec3> = vertex_source
+        .iter()
+        .map(|&v| mesh.positions()[v as usize])
+        .collect();
+    if options.orient {
+        orient(&mut tris, &positions, &mut report);
+    }
+    Ok(Repaired {
+        mesh: TriMesh::new(positions, tris)?,
+        face_map,
+        input_face,
+        vertex_source,
+        report,
+    })
+}
 
-    // weld: every vertex onto the lowest-numbered vertex at the same position
-    let mut weld: Vec<u32> = (0..nv as u32).collect();
-    if options.weld_vertices {
+/// `#V` entries: the vertex each vertex is welded onto, the lowest-numbered one at exactly the
+/// same position (itself when `weld` is off).
+fn weld_map(positions: &[Vec3], weld: bool, report: &mut RepairReport) -> Vec<u32> {
+    let mut map: Vec<u32> = (0..positions.len() as u32).collect();
+    if weld {
         let mut keys: Vec<([u64; 3], u32)> = positions
             .iter()
             .enumerate()
@@ -261,32 +289,43 @@ pub fn repair(mesh: &TriMesh, options: &RepairOptions) -> Result<Repaired, Repai
             .collect();
         keys.sort_unstable();
         for run in keys.chunk_by(|a, b| a.0 == b.0) {
-            let first = run[0].1;
             for &(_, v) in &run[1..] {
-                weld[v as usize] = first;
+                map[v as usize] = run[0].1;
             }
             report.welded_vertices += run.len() - 1;
         }
     }
-    let welded: Vec<[u32; 3]> = mesh
-        .triangles()
-        .iter()
-        .map(|t| t.map(|v| weld[v as usize]))
-        .collect();
+    map
+}
 
-    // degenerate and duplicate faces
+/// The faces that survive the degenerate and duplicate tests, with the face correspondences.
+struct Selection {
+    tris: Vec<[u32; 3]>,
+    face_map: Vec<u32>,
+    input_face: Vec<u32>,
+}
+
+/// Drops degenerate faces and later copies of a face, as configured; keeps input order.
+fn select_faces(
+    welded: &[[u32; 3]],
+    options: &RepairOptions,
+    report: &mut RepairReport,
+) -> Result<Selection, RepairError> {
+    let nf = welded.len();
     const KEEP: u32 = u32::MAX;
     const DROP: u32 = u32::MAX - 1;
-    // per input face: KEEP, DROP, or the input face it duplicates
+    // per input face: KEEP, DROP, or the (lower) input face it duplicates
     let mut fate = vec![KEEP; nf];
-    for (f, &t) in welded.iter().enumerate() {
-        if options.drop_degenerate_faces && is_degenerate(t) {
-            fate[f] = DROP;
-            report.degenerate_faces += 1;
+    if options.drop_degenerate_faces {
+        for (f, &t) in welded.iter().enumerate() {
+            if is_degenerate(t) {
+                fate[f] = DROP;
+                report.degenerate_faces += 1;
+            }
         }
-    }
-    if fate.iter().all(|&x| x == DROP) {
-        return Err(RepairError::AllFacesDegenerate { faces: nf });
+        if report.degenerate_faces == nf {
+            return Err(RepairError::AllFacesDegenerate { faces: nf });
+        }
     }
     if options.drop_duplicate_faces {
         let mut keys: Vec<([u32; 3], u32)> = welded
@@ -310,24 +349,36 @@ pub fn repair(mesh: &TriMesh, options: &RepairOptions) -> Result<Repaired, Repai
     let mut face_map = Vec::with_capacity(nf);
     let mut input_face = vec![u32::MAX; nf];
     let mut tris = Vec::with_capacity(nf);
-    for f in 0..nf {
-        if fate[f] == KEEP {
-            input_face[f] = face_map.len() as u32;
-            face_map.push(f as u32);
-            tris.push(welded[f]);
-        }
-    }
-    for f in 0..nf {
-        if fate[f] != KEEP && fate[f] != DROP {
+    for (f, &t) in welded.iter().enumerate() {
+        match fate[f] {
+            KEEP => {
+                input_face[f] = face_map.len() as u32;
+                face_map.push(f as u32);
+                tris.push(t);
+            }
+            DROP => {}
             // the kept face precedes its copies, so it is already numbered
-            input_face[f] = input_face[fate[f] as usize];
+            kept => input_face[f] = input_face[kept as usize],
         }
     }
-    drop(welded);
+    Ok(Selection {
+        tris,
+        face_map,
+        input_face,
+    })
+}
 
-    // vertex classes: one per fan when cutting, one per vertex otherwise
-    let half = HalfEdges::new(&tris);
-    let mut fans = Fans::new(&tris, &half, nv);
+/// Gives every output vertex a number — one per fan of each vertex when cutting, one per used
+/// vertex otherwise — and rewrites `tris` with them. Output vertices are sorted by the vertex
+/// they copy, then by the lowest corner of their fan. Returns the source vertex of each.
+fn renumber_vertices(
+    tris: &mut [[u32; 3]],
+    num_vertices: usize,
+    options: &RepairOptions,
+    report: &mut RepairReport,
+) -> Vec<u32> {
+    let half = HalfEdges::new(tris);
+    let mut fans = Fans::new(tris, &half, num_vertices);
     if options.cut_nonmanifold {
         report.nonmanifold_edges_cut = half.edges().filter(|e| e.len() > 2).count();
         for &n in &fans.per_vertex {
@@ -339,8 +390,11 @@ pub fn repair(mesh: &TriMesh, options: &RepairOptions) -> Result<Repaired, Repai
     }
     drop(half);
     let corners = &mut fans.corners;
-    // a vertex's anchor: its lowest non-degenerate corner, else its lowest corner
-    let mut lowest = vec![[u32::MAX; 2]; nv];
+
+    // join corners that must share a vertex beyond the fans: all corners of a vertex when not
+    // cutting; a degenerate face's corner with its vertex's anchor, the lowest non-degenerate
+    // corner (its first fan), else the lowest corner
+    let mut lowest = vec![[u32::MAX; 2]; num_vertices];
     for (f, &t) in tris.iter().enumerate() {
         let kind = usize::from(is_degenerate(t));
         for (s, &v) in t.iter().enumerate() {
@@ -348,93 +402,82 @@ pub fn repair(mesh: &TriMesh, options: &RepairOptions) -> Result<Repaired, Repai
             *l = (*l).min((3 * f + s) as u32);
         }
     }
-    let corner_count = 3 * tris.len();
-    for c in 0..corner_count {
-        let (f, s) = (c / 3, c % 3);
-        let t = tris[f];
-        if !options.cut_nonmanifold || is_degenerate(t) {
-            let [regular, degenerate] = lowest[t[s] as usize];
+    for (f, &t) in tris.iter().enumerate() {
+        if options.cut_nonmanifold && !is_degenerate(t) {
+            continue;
+        }
+        for (s, &v) in t.iter().enumerate() {
+            let [regular, degenerate] = lowest[v as usize];
             let anchor = if regular == u32::MAX {
                 degenerate
             } else {
                 regular
             };
-            corners.union(c as u32, anchor);
+            corners.union((3 * f + s) as u32, anchor);
         }
     }
+
     // number the classes by (source vertex, lowest corner)
-    let mut first = vec![u32::MAX; corner_count];
+    let corner_count = 3 * tris.len();
+    let mut id = vec![u32::MAX; corner_count];
     let mut classes: Vec<(u32, u32)> = Vec::new();
     for c in 0..corner_count as u32 {
         let r = corners.find(c);
-        if first[r as usize] == u32::MAX {
-            first[r as usize] = c;
+        if id[r as usize] == u32::MAX {
+            id[r as usize] = 0; // seen; numbered below
             classes.push((tris[c as usize / 3][c as usize % 3], c));
         }
     }
     classes.sort_unstable();
-    let mut id = first; // reuse: class root → output vertex
-    let mut vertex_source = Vec::with_capacity(classes.len());
-    let mut out_positions = Vec::with_capacity(classes.len());
-    for (i, &(v, c)) in classes.iter().enumerate() {
+    for (i, &(_, c)) in classes.iter().enumerate() {
         let r = corners.find(c);
         id[r as usize] = i as u32;
-        vertex_source.push(v);
-        out_positions.push(positions[v as usize]);
     }
     for (f, t) in tris.iter_mut().enumerate() {
         for (s, v) in t.iter_mut().enumerate() {
             *v = id[corners.find((3 * f + s) as u32) as usize];
         }
     }
-    let distinct_sources = classes.chunk_by(|a, b| a.0 == b.0).count();
-    report.unreferenced_vertices = nv - report.welded_vertices - distinct_sources;
-    drop(fans);
+    let vertex_source: Vec<u32> = classes.iter().map(|&(v, _)| v).collect();
+    let distinct = vertex_source.chunk_by(|a, b| a == b).count();
+    report.unreferenced_vertices = num_vertices - report.welded_vertices - distinct;
+    vertex_source
+}
 
-    // orientation: flip the minority parity class of every orientable component
-    if options.orient {
-        let half = HalfEdges::new(&tris);
-        let adjacency = Adjacency::new(&tris, &half);
-        let orientation = Orientation::new(&tris, &adjacency);
-        let nc = orientation.num_components();
-        // per component and parity: (faces, area)
-        let mut tally = vec![[(0usize, 0.0f64); 2]; nc];
-        for (f, t) in tris.iter().enumerate() {
-            let comp = orientation.component[f];
-            if comp == u32::MAX {
-                continue;
-            }
-            let [a, b, c] = t.map(|v| out_positions[v as usize]);
-            let area = geometry::norm(geometry::triangle_area_vector(a, b, c));
+/// Orients every orientable component consistently, flipping its minority parity class:
+/// fewer faces, then smaller area; on a full tie the class of the component's lowest face is
+/// kept. Non-orientable components are counted and left as they are.
+fn orient(tris: &mut [[u32; 3]], positions: &[Vec3], report: &mut RepairReport) {
+    let half = HalfEdges::new(tris);
+    let adjacency = Adjacency::new(tris, &half);
+    drop(half);
+    let orientation = Orientation::new(tris, &adjacency);
+    // per component and parity class (class `false` holds the lowest face): (faces, area)
+    let mut tally = vec![[(0usize, 0.0f64); 2]; orientation.num_components()];
+    for (f, t) in tris.iter().enumerate() {
+        let comp = orientation.component[f];
+        if comp != u32::MAX {
+            let [a, b, c] = t.map(|v| positions[v as usize]);
             let entry = &mut tally[comp as usize][usize::from(orientation.parity[f])];
             entry.0 += 1;
-            entry.1 += area;
-        }
-        // per component: the parity class to flip, the smaller one (the even class holds the
-        // component's lowest face and is kept on ties); none for non-orientable components
-        let flip: Vec<Option<bool>> = tally
-            .iter()
-            .zip(&orientation.orientable)
-            .map(|(&[even, odd], &orientable)| {
-                (orientable && odd.0 > 0)
-                    .then(|| odd.0.cmp(&even.0).then(odd.1.total_cmp(&even.1)).is_le())
-            })
-            .collect();
-        report.non_orientable_components = orientation.orientable.iter().filter(|&&o| !o).count();
-        for (f, t) in tris.iter_mut().enumerate() {
-            let comp = orientation.component[f];
-            if comp != u32::MAX && flip[comp as usize] == Some(orientation.parity[f]) {
-                t.swap(1, 2);
-                report.flipped_faces += 1;
-            }
+            entry.1 += geometry::norm(geometry::triangle_area_vector(a, b, c));
         }
     }
-
-    Ok(Repaired {
-        mesh: TriMesh::new(out_positions, tris)?,
-        face_map,
-        input_face,
-        vertex_source,
-        report,
-    })
+    // per component: the parity class to flip, if any
+    let flip: Vec<Option<bool>> = tally
+        .iter()
+        .zip(&orientation.orientable)
+        .map(|(&[even, odd], &orientable)| {
+            (orientable && odd.0 > 0)
+                .then(|| odd.0.cmp(&even.0).then(odd.1.total_cmp(&even.1)).is_le())
+        })
+        .collect();
+    report.non_orientable_components = orientation.orientable.iter().filter(|&&o| !o).count();
+    for (f, t) in tris.iter_mut().enumerate() {
+        let comp = orientation.component[f];
+        if comp != u32::MAX && flip[comp as usize] == Some(orientation.parity[f]) {
+            t.swap(1, 2);
+            report.flipped_faces += 1;
+        }
+    }
 }

@@ -260,17 +260,29 @@ mod tests {
 
     #[test]
     fn zero_area_threshold() {
-        assert!(is_zero_area([[0.0; 3], [1.0, 0.0, 0.0], [2.0, 0.0, 0.0]], 2.0));
+        assert!(is_zero_area(
+            [[0.0; 3], [1.0, 0.0, 0.0], [2.0, 0.0, 0.0]],
+            2.0
+        ));
         assert!(is_zero_area([[1.0; 3], [1.0; 3], [1.0; 3]], 0.0));
         // collinear up to rounding, at any scale
         let (a, b) = ([0.1, 0.2, 0.3], [0.7, 0.5, 0.9]);
         let mid = [0.4, 0.35, 0.6];
         assert!(is_zero_area([a, b, mid], 1.0));
-        assert!(is_zero_area([[0.0; 3], [1.0, 0.0, 0.0], [0.5, 1e-13, 0.0]], 1.0));
-        assert!(!is_zero_area([[0.0; 3], [1.0, 0.0, 0.0], [0.5, 1e-9, 0.0]], 1.0));
+        assert!(is_zero_area(
+            [[0.0; 3], [1.0, 0.0, 0.0], [0.5, 1e-13, 0.0]],
+            1.0
+        ));
+        assert!(!is_zero_area(
+            [[0.0; 3], [1.0, 0.0, 0.0], [0.5, 1e-9, 0.0]],
+            1.0
+        ));
         // a well-shaped face 1e-7 the size of the model is negligible
         let s = 1e-7;
         assert!(is_zero_area([[0.0; 3], [s, 0.0, 0.0], [0.0, s, 0.0]], 1.0));
-        assert!(!is_zero_area([[0.0; 3], [1e-5, 0.0, 0.0], [0.0, 1e-5, 0.0]], 1.0));
+        assert!(!is_zero_area(
+            [[0.0; 3], [1e-5, 0.0, 0.0], [0.0, 1e-5, 0.0]],
+            1.0
+        ));
     }
 }
