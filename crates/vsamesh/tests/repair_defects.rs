@@ -499,15 +499,15 @@ fn zero_area_faces_with_distinct_indices_are_kept() {
         [0.5, 0.0, 0.0],
     ];
     let (a, b, c, d, mid) = (0, 1, 2, 3, 4);
-    let t = vec![
-        [a, c, b], // replaced below by the split pair
+    // the tetrahedron is [a, c, b], [a, b, d], [b, c, d], [c, a, d]; its first face is split
+    let t2 = vec![
+        [a, c, mid],
+        [mid, c, b],
         [a, b, d],
         [b, c, d],
         [c, a, d],
+        [a, mid, b],
     ];
-    let mut t2 = vec![[a, c, mid], [mid, c, b]];
-    t2.extend_from_slice(&t[1..]);
-    t2.push([a, mid, b]);
     let m = mesh(p, t2);
     let i = MeshInfo::compute(&m);
     assert_eq!((i.zero_area_faces, i.degenerate_faces), (1, 0));
