@@ -1,0 +1,267 @@
+//! Chords (paper §4, "Edge Extraction"): the boundary arcs between consecutive anchors, split
+//! recursively until each arc is close enough to its straight chord.
+//!
+//! An *arc* is a stretch of a boundary loop from one anchor to the next; it separates its patch
+//! from one other side (a patch, or the mesh boundary). Every arc between two patches exists
+//! twice, once in each patch's loop, running opposite ways over the same vertices; it is
+//! subdivided once, from the side of the lower patch, so both copies get the same anchors.
+//!
+//! Subdivision: with `a`, `b` the arc's end anchors and `d` the largest distance of an arc vertex
+//! to the segment `ab` (input positions), the arc is split at that vertex while
+//! * [`ChordCriterion::Paper`]: `d · sin(N_i, N_j) / |ab|` exceeds the threshold, with `N_i`,
+//!   `N_j` the normals of the proxies on both sides. An arc on the mesh boundary has no second
+//!   proxy; it uses `sin = 1`, i.e. the boundary curve is treated like a sharp crease, because
+//!   it is a silhouette of the output whose shape matters as much as any feature line;
+//! * [`ChordCriterion::Distance`]: `d / diagonal` exceeds the threshold (diagonal of the input's
+//!   bounding box).
+//!
+//! The subdivision uses an explicit stack of sub-arcs (no recursion).
+//!
+//! Validity fix-up: two chords over different arcs may join the same two anchors (two regions
+//! sharing two anchors through two separate arcs), and an arc may start and end at the same
+//! anchor (a loop pinched at an anchor). Either would make a degenerate polygon edge, so such
+//! arcs are split at their arc-length midpoint until no pair repeats.
+
+use super::anchors::{self, Loops};
+use super::surface::{Surface, NONE};
+use super::{ChordCriterion, FastMap};
+use crate::geometry::{self, Vec3};
+use crate::proxy::Proxy;
+use rayon::prelude::*;
+
+/// The arcs of all loops between consecutive anchor occurrences.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Arcs {
+    /// Arc → loop.
+    pub lp: Vec<u32>,
+    /// Arc → loop position of its first half-edge.
+    pub start: Vec<u32>,
+    /// Arc → number of half-edges.
+    pub len: Vec<u32>,
+    /// Loop → arcs, CSR offsets (`#loops + 1`).
+    pub loop_off: Vec<u32>,
+}
+
+impl Arcs {
+    /// Builds the arcs of `loops` given the anchor marks. A loop without anchors gets no arc.
+    pub fn new(surf: &Surface, loops: &Loops, is_anchor: &[bool]) -> Self {
+        let mut arcs = Arcs {
+            loop_off: vec![0],
+            ..Default::default()
+        };
+        let mut at = Vec::new();
+        for l in 0..loops.len() {
+            let hes = loops.of(l);
+            let n = hes.len();
+            at.clear();
+            at.extend((0..n).filter(|&i| is_anchor[surf.from(hes[i]) as usize]));
+            for (j, &a) in at.iter().enumerate() {
+                let b = at[(j + 1) % at.len()];
+                let len = if b > a { b - a } else { b + n - a };
+                arcs.lp.push(l as u32);
+                arcs.start.push(a as u32);
+                arcs.len.push(len as u32);
+            }
+            arcs.loop_off.push(arcs.lp.len() as u32);
+        }
+        arcs
+    }
+
+    /// Number of arcs.
+    pub fn count(&self) -> usize {
+        self.lp.len()
+    }
+
+    /// Half-edge `t` (`0 ≤ t < len`) of arc `a`.
+    #[inline]
+    pub fn he(&self, loops: &Loops, a: usize, t: usize) -> u32 {
+        let hes = loops.of(self.lp[a] as usize);
+        hes[(self.start[a] as usize + t) % hes.len()]
+    }
+
+    /// Vertex `t` (`0 ≤ t ≤ len`) of arc `a`.
+    #[inline]
+    pub fn vertex(&self, surf: &Surface, loops: &Loops, a: usize, t: usize) -> u32 {
+        if t == self.len[a] as usize {
+            surf.to(self.he(loops, a, t - 1))
+        } else {
+            surf.from(self.he(loops, a, t))
+        }
+    }
+
+    /// The end anchors (cut vertices) of arc `a`.
+    pub fn ends(&self, surf: &Surface, loops: &Loops, a: usize) -> (u32, u32) {
+        (
+            self.vertex(surf, loops, a, 0),
+            self.vertex(surf, loops, a, self.len[a] as usize),
+        )
+    }
+
+    /// Patch across arc `a` ([`NONE`] for the mesh boundary).
+    pub fn across(&self, surf: &Surface, loops: &Loops, a: usize) -> u32 {
+        surf.across(self.he(loops, a, 0))
+    }
+
+    /// Whether arc `a` is the copy that is processed: on the mesh boundary, or in the lower of
+    /// its two patches.
+    pub fn is_canonical(&self, surf: &Surface, loops: &Loops, a: usize) -> bool {
+        let other = self.across(surf, loops, a);
+        other == NONE || loops.patch[self.lp[a] as usize] < other
+    }
+}
+
+/// Splits arcs by the chord criterion (marking new anchors), then applies the validity fix-up.
+/// Returns the final arcs and the numbers of anchors added by subdivision and by the fix-up.
+pub(crate) fn subdivide(
+    surf: &Surface,
+    loops: &Loops,
+    is_anchor: &mut [bool],
+    proxies: &[Proxy],
+    criterion: ChordCriterion,
+    diagonal: f64,
+) -> (Arcs, usize, usize) {
+    let arcs = Arcs::new(surf, loops, is_anchor);
+    let new: Vec<Vec<u32>> = (0..arcs.count())
+        .into_par_iter()
+        .map(|a| {
+            if !arcs.is_canonical(surf, loops, a) {
+                return Vec::new();
+            }
+            let other = arcs.across(surf, loops, a);
+            let sin = if other == NONE {
+                1.0
+            } else {
+                let ni = proxies[surf.patch_label[loops.patch[arcs.lp[a] as usize] as usize]
+                    as usize]
+                    .normal;
+                let nj = proxies[surf.patch_label[other as usize] as usize].normal;
+                geometry::norm(geometry::cross(ni, nj)).min(1.0)
+            };
+            split_arc(surf, loops, &arcs, a, criterion, sin, diagonal)
+        })
+        .collect();
+    let mut by_criterion = 0;
+    for v in new.into_iter().flatten() {
+        if !is_anchor[v as usize] {
+            is_anchor[v as usize] = true;
+            by_criterion += 1;
+        }
+    }
+
+    // validity fix-up: no arc from an anchor to itself, no two arcs over one anchor pair
+    let mut by_fixup = 0;
+    let mut cum = Vec::new();
+    for _round in 0..64 {
+        let arcs = Arcs::new(surf, loops, is_anchor);
+        let mut pairs: FastMap<u64, u32> = FastMap::default();
+        let mut split: Vec<u32> = Vec::new();
+        for a in 0..arcs.count() {
+            if !arcs.is_canonical(surf, loops, a) {
+                continue;
+            }
+            let (u, v) = arcs.ends(surf, loops, a);
+            if u == v {
+                split.push(a as u32);
+                continue;
+            }
+            let key = super::edge_key(u, v);
+            if let Some(&b) = pairs.get(&key) {
+                split.push(a as u32);
+                split.push(b);
+            } else {
+                pairs.insert(key, a as u32);
+            }
+        }
+        let mut changed = false;
+        split.sort_unstable();
+        split.dedup();
+        for &a in &split {
+            let a = a as usize;
+            let l = arcs.lp[a] as usize;
+            anchors::arc_lengths(surf, loops, l, &mut cum);
+            if let Some(m) = anchors::midpoint(&cum, arcs.start[a] as usize, arcs.len[a] as usize)
+            {
+                let v = surf.from(loops.of(l)[m]) as usize;
+                if !is_anchor[v] {
+                    is_anchor[v] = true;
+                    by_fixup += 1;
+                    changed = true;
+                }
+            }
+        }
+        if !changed {
+            return (arcs, by_criterion, by_fixup);
+        }
+    }
+    (Arcs::new(surf, loops, is_anchor), by_criterion, by_fixup)
+}
+
+/// Recursive chord subdivision of one arc by an explicit stack; returns the vertices to anchor.
+fn split_arc(
+    surf: &Surface,
+    loops: &Loops,
+    arcs: &Arcs,
+    a: usize,
+    criterion: ChordCriterion,
+    sin: f64,
+    diagonal: f64,
+) -> Vec<u32> {
+    let len = arcs.len[a] as usize;
+    if len < 2 {
+        return Vec::new();
+    }
+    let verts: Vec<u32> = (0..=len).map(|t| arcs.vertex(surf, loops, a, t)).collect();
+    let mut out = Vec::new();
+    let mut stack = vec![(0usize, len)];
+    while let Some((s, e)) = stack.pop() {
+        if e - s < 2 {
+            continue;
+        }
+        let (pa, pb) = (surf.pos[verts[s] as usize], surf.pos[verts[e] as usize]);
+        let (mut far, mut d) = (s + 1, -1.0);
+        for (t, &v) in verts.iter().enumerate().take(e).skip(s + 1) {
+            let dt = point_segment_distance(surf.pos[v as usize], pa, pb);
+            if dt > d {
+                d = dt;
+                far = t;
+            }
+        }
+        let value = match criterion {
+            ChordCriterion::Paper { .. } => {
+                let ab = geometry::distance(pa, pb);
+                if ab > 0.0 {
+                    d * sin / ab
+                } else if d > 0.0 {
+                    f64::INFINITY
+                } else {
+                    0.0
+                }
+            }
+            ChordCriterion::Distance { .. } => {
+                if diagonal > 0.0 {
+                    d / diagonal
+                } else {
+                    0.0
+                }
+            }
+        };
+        if value > criterion.threshold() {
+            out.push(verts[far]);
+            stack.push((s, far));
+            stack.push((far, e));
+        }
+    }
+    out
+}
+
+/// Distance from `p` to the segment `ab`.
+pub(crate) fn point_segment_distance(p: Vec3, a: Vec3, b: Vec3) -> f64 {
+    let ab = geometry::sub(b, a);
+    let l2 = geometry::norm2(ab);
+    let ap = geometry::sub(p, a);
+    if l2 <= 0.0 {
+        return geometry::norm(ap);
+    }
+    let t = (geometry::dot(ap, ab) / l2).clamp(0.0, 1.0);
+    geometry::distance(p, geometry::add(a, geometry::scale(ab, t)))
+}

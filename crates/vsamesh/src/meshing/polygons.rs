@@ -1,0 +1,301 @@
+//! Polygons (paper §4, "Polygons"): remove the interior edges that do not contribute to the
+//! shape, in two greedy passes.
+//!
+//! 1. **Quads.** Every interior edge (between two triangles of one region, never a chord) is a
+//!    candidate when removing it leaves a strictly convex quad that faces the proxy ("no normal
+//!    flips") and whose two triangles' normals are within the polygon angle of each other.
+//!    Candidates are sorted by the quad's *scaled Jacobian* (Pébay 2002: the smallest
+//!    `sin` of a corner angle, 1 for a rectangle), best first, and removed while both
+//!    triangles are still unmerged.
+//! 2. **Polygons.** Every remaining interior edge is a candidate when removing it leaves a
+//!    polygon that is convex (no reflex corner; straight corners allowed, since an anchor on a
+//!    straight chord is shared with the neighbour region), faces the proxy, and keeps the
+//!    normal of every triangle it is made of within `polygon_angle_degrees` of its own (Newell)
+//!    normal — a bound on the whole polygon, not only on the last merge, so repeated merges
+//!    cannot drift. Candidates are taken by decreasing area of the merged polygon, largest
+//!    first, from a priority queue re-evaluated lazily when a side has changed.
+//!
+//! Cost: O(T log T) for T triangles.
+
+use super::validate::{area_vector, face_state, FaceState};
+use super::{edge_key, FastMap, FastSet};
+use crate::geometry::{self, Vec3};
+use std::collections::BinaryHeap;
+
+#[inline]
+fn directed(a: u32, b: u32) -> u64 {
+    (u64::from(a) << 32) | u64::from(b)
+}
+
+/// The faces after merging: polygons (anchor ids) with the patch of each.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Polygons {
+    /// Vertex cycles.
+    pub faces: Vec<Vec<u32>>,
+    /// Patch of each face.
+    pub patch: Vec<u32>,
+}
+
+/// Unit normal of a polygon, or `None` if degenerate.
+fn unit_normal(pos: &[Vec3], face: &[u32], buf: &mut Vec<Vec3>) -> Option<Vec3> {
+    buf.clear();
+    buf.extend(face.iter().map(|&v| pos[v as usize]));
+    geometry::normalize(area_vector(buf))
+}
+
+/// Smallest corner `sin` of a polygon around `n` (negative at a reflex corner).
+fn min_corner_sin(pos: &[Vec3], face: &[u32], n: Vec3) -> f64 {
+    let k = face.len();
+    let mut worst = f64::INFINITY;
+    for i in 0..k {
+        let p = pos[face[(i + k - 1) % k] as usize];
+        let c = pos[face[i] as usize];
+        let q = pos[face[(i + 1) % k] as usize];
+        let (e1, e2) = (geometry::sub(c, p), geometry::sub(q, c));
+        let l = geometry::norm(e1) * geometry::norm(e2);
+        let s = if l > 0.0 {
+            geometry::dot(geometry::cross(e1, e2), n) / l
+        } else {
+            -1.0
+        };
+        worst = worst.min(s);
+    }
+    worst
+}
+
+/// Merges faces `f` (containing the directed edge `a → b`) and `g` (containing `b → a`) into
+/// one cycle, or `None` when they share more than that edge.
+fn merged(fa: &[u32], fb: &[u32], a: u32, b: u32) -> Option<Vec<u32>> {
+    let ia = fa.iter().position(|&v| v == a)?;
+    let ib = fb.iter().position(|&v| v == b)?;
+    let (n, m) = (fa.len(), fb.len());
+    if fa[(ia + 1) % n] != b || fb[(ib + 1) % m] != a {
+        return None;
+    }
+    // fa from b around to a, then fb from a (exclusive) around to b (exclusive)
+    let mut out = Vec::with_capacity(n + m - 2);
+    for t in 0..n {
+        out.push(fa[(ia + 1 + t) % n]);
+    }
+    for t in 1..m - 1 {
+        out.push(fb[(ib + 1 + t) % m]);
+    }
+    let mut s = out.clone();
+    s.sort_unstable();
+    if s.windows(2).any(|w| w[0] == w[1]) {
+        return None;
+    }
+    Some(out)
+}
+
+/// Runs both passes over the triangles `tris` (anchor ids) of regions `patch` with proxy
+/// normals `normal[patch]`; `chords` are the undirected chord keys, `max_angle` the polygon
+/// angle in radians.
+pub(crate) fn merge(
+    tris: &[[u32; 3]],
+    patch: &[u32],
+    normal: &[Vec3],
+    pos: &[Vec3],
+    chords: &FastSet<u64>,
+    max_angle: f64,
+) -> Polygons {
+    let cos_max = max_angle.cos();
+    let mut faces: Vec<Vec<u32>> = tris.iter().map(|t| t.to_vec()).collect();
+    let mut members: Vec<Vec<u32>> = (0..tris.len() as u32).map(|t| vec![t]).collect();
+    let mut alive = vec![true; tris.len()];
+    let mut version = vec![0u32; tris.len()];
+    let mut edge_face: FastMap<u64, u32> = FastMap::default();
+    edge_face.reserve(3 * tris.len());
+    for (t, tri) in tris.iter().enumerate() {
+        for i in 0..3 {
+            edge_face.insert(directed(tri[i], tri[(i + 1) % 3]), t as u32);
+        }
+    }
+    let mut buf = Vec::new();
+    let tri_normal: Vec<Vec3> = tris
+        .iter()
+        .map(|t| unit_normal(pos, t, &mut buf).unwrap_or([0.0; 3]))
+        .collect();
+    let mut interior: Vec<(u32, u32)> = Vec::new();
+    for (t, tri) in tris.iter().enumerate() {
+        for i in 0..3 {
+            let (a, b) = (tri[i], tri[(i + 1) % 3]);
+            if a < b && !chords.contains(&edge_key(a, b)) {
+                if let Some(&g) = edge_face.get(&directed(b, a)) {
+                    if patch[g as usize] == patch[t] {
+                        interior.push((a, b));
+                    }
+                }
+            }
+        }
+    }
+
+    // pass 1: quads by scaled Jacobian
+    let mut quads: Vec<(f64, u32, u32)> = Vec::new();
+    for &(a, b) in &interior {
+        let (f, g) = (edge_face[&directed(a, b)], edge_face[&directed(b, a)]);
+        if geometry::dot(tri_normal[f as usize], tri_normal[g as usize]) < cos_max {
+            continue;
+        }
+        let Some(q) = merged(&faces[f as usize], &faces[g as usize], a, b) else {
+            continue;
+        };
+        let n = normal[patch[f as usize] as usize];
+        buf.clear();
+        buf.extend(q.iter().map(|&v| pos[v as usize]));
+        if face_state(&buf, Some(n)) != FaceState::Ok {
+            continue;
+        }
+        let Some(qn) = geometry::normalize(area_vector(&buf)) else {
+            continue;
+        };
+        let score = min_corner_sin(pos, &q, qn);
+        if score > 1e-6 {
+            quads.push((score, a, b));
+        }
+    }
+    quads.sort_by(|x, y| y.0.total_cmp(&x.0).then((x.1, x.2).cmp(&(y.1, y.2))));
+    for &(_, a, b) in &quads {
+        let (f, g) = (edge_face[&directed(a, b)], edge_face[&directed(b, a)]);
+        if faces[f as usize].len() != 3 || faces[g as usize].len() != 3 {
+            continue;
+        }
+        if let Some(q) = merged(&faces[f as usize], &faces[g as usize], a, b) {
+            absorb(&mut faces, &mut members, &mut alive, &mut version, &mut edge_face, f, g, q);
+        }
+    }
+
+    // pass 2: largest convex polygons within the angle bound
+    let eval = |faces: &[Vec<u32>], members: &[Vec<u32>], f: u32, g: u32, a: u32, b: u32| {
+        let m = merged(&faces[f as usize], &faces[g as usize], a, b)?;
+        let mut buf = Vec::with_capacity(m.len());
+        buf.extend(m.iter().map(|&v| pos[v as usize]));
+        let n = normal[patch[f as usize] as usize];
+        if face_state(&buf, Some(n)) != FaceState::Ok {
+            return None;
+        }
+        let av = area_vector(&buf);
+        let mn = geometry::normalize(av)?;
+        let within = members[f as usize]
+            .iter()
+            .chain(&members[g as usize])
+            .all(|&t| geometry::dot(tri_normal[t as usize], mn) >= cos_max);
+        if !within || min_corner_sin(pos, &m, mn) < -1e-9 {
+            return None;
+        }
+        // at least three strictly convex corners
+        let k = m.len();
+        let convex = (0..k)
+            .filter(|&i| {
+                let p = pos[m[(i + k - 1) % k] as usize];
+                let c = pos[m[i] as usize];
+                let q = pos[m[(i + 1) % k] as usize];
+                let (e1, e2) = (geometry::sub(c, p), geometry::sub(q, c));
+                let l = geometry::norm(e1) * geometry::norm(e2);
+                l > 0.0 && geometry::dot(geometry::cross(e1, e2), mn) / l > 1e-6
+            })
+            .count();
+        if convex < 3 {
+            return None;
+        }
+        Some((geometry::norm(av), m))
+    };
+    let mut heap: BinaryHeap<(OrdF64, u64, u32, u32)> = BinaryHeap::new();
+    for &(a, b) in &interior {
+        let (Some(&f), Some(&g)) = (edge_face.get(&directed(a, b)), edge_face.get(&directed(b, a)))
+        else {
+            continue;
+        };
+        if f == g {
+            continue;
+        }
+        if let Some((area, _)) = eval(&faces, &members, f, g, a, b) {
+            heap.push((OrdF64(area), stamp(&version, f, g), a, b));
+        }
+    }
+    while let Some((_, st, a, b)) = heap.pop() {
+        let (Some(&f), Some(&g)) = (edge_face.get(&directed(a, b)), edge_face.get(&directed(b, a)))
+        else {
+            continue;
+        };
+        if f == g || !alive[f as usize] || !alive[g as usize] {
+            continue;
+        }
+        let Some((area, m)) = eval(&faces, &members, f, g, a, b) else {
+            continue;
+        };
+        if st != stamp(&version, f, g) {
+            // a side changed since this entry was scored: score again
+            heap.push((OrdF64(area), stamp(&version, f, g), a, b));
+            continue;
+        }
+        absorb(&mut faces, &mut members, &mut alive, &mut version, &mut edge_face, f, g, m);
+    }
+
+    let mut out = Polygons::default();
+    for (f, face) in faces.into_iter().enumerate() {
+        if alive[f] {
+            out.faces.push(face);
+            out.patch.push(patch[f]);
+        }
+    }
+    out
+}
+
+/// Version stamp of a pair of faces.
+fn stamp(version: &[u32], f: u32, g: u32) -> u64 {
+    (u64::from(version[f as usize]) << 32) | u64::from(version[g as usize])
+}
+
+/// Replaces face `f` by the merged cycle `m` and retires `g`.
+#[allow(clippy::too_many_arguments)]
+fn absorb(
+    faces: &mut [Vec<u32>],
+    members: &mut [Vec<u32>],
+    alive: &mut [bool],
+    version: &mut [u32],
+    edge_face: &mut FastMap<u64, u32>,
+    f: u32,
+    g: u32,
+    m: Vec<u32>,
+) {
+    let (fi, gi) = (f as usize, g as usize);
+    // the removed edge
+    let fa = &faces[fi];
+    for i in 0..fa.len() {
+        let (a, b) = (fa[i], fa[(i + 1) % fa.len()]);
+        if edge_face.get(&directed(b, a)) == Some(&g) {
+            edge_face.remove(&directed(a, b));
+            edge_face.remove(&directed(b, a));
+            break;
+        }
+    }
+    for i in 0..m.len() {
+        edge_face.insert(directed(m[i], m[(i + 1) % m.len()]), f);
+    }
+    faces[fi] = m;
+    faces[gi].clear();
+    let moved = std::mem::take(&mut members[gi]);
+    members[fi].extend(moved);
+    alive[gi] = false;
+    version[fi] += 1;
+    version[gi] += 1;
+}
+
+/// `f64` ordered by `total_cmp`, for the priority queue.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct OrdF64(f64);
+
+impl Eq for OrdF64 {}
+
+impl PartialOrd for OrdF64 {
+    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(other))
+    }
+}
+
+impl Ord for OrdF64 {
+    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
+        self.0.total_cmp(&other.0)
+    }
+}
