@@ -1,0 +1,180 @@
+//! Area-uniform, stratified, deterministic sampling of a triangle mesh surface.
+//!
+//! Stratification by triangle (systematic sampling along the cumulative area): with one random
+//! offset `u ∈ [0, 1)`, face `f` receives the number of points `(i + u) · A / n` that fall in its
+//! slice `[C_{f−1}, C_f)` of the cumulative area, i.e. `⌊n a_f / A⌋` or `⌈n a_f / A⌉` samples —
+//! exactly `n` in total, and every face with more than `A / n` of area is hit. Inside a face the
+//! points are uniform (the parallelogram fold of two uniform numbers).
+//!
+//! The random numbers come from a counter-based generator (SplitMix64 of `seed`, face and sample
+//! index), so the samples are the same whatever the number of threads and are generated in
+//! parallel; it is a few lines, and a crate RNG would need one stream per face to do the same.
+
+use super::EvalError;
+use crate::geometry::{self, Vec3};
+use crate::mesh::TriMesh;
+use rayon::prelude::*;
+
+/// Points sampled on a surface, with the face each lies on.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Samples {
+    /// `n` points on the surface.
+    pub points: Vec<Vec3>,
+    /// `n` input face indices, `faces[i]` holding `points[i]`; non-decreasing.
+    pub faces: Vec<u32>,
+}
+
+/// Samples `count` points area-uniformly on `mesh`, stratified by triangle, deterministic in
+/// `seed`. Fails with [`EvalError::ZeroArea`] when the mesh has no area. O(F + n).
+pub fn sample_surface(mesh: &TriMesh, count: usize, seed: u64) -> Result<Samples, EvalError> {
+    let nf = mesh.num_faces();
+    let areas: Vec<f64> = (0..nf).into_par_iter().map(|f| mesh.face_area(f)).collect();
+    let total: f64 = areas.iter().sum();
+    if !(total > 0.0 && total.is_finite()) {
+        return Err(EvalError::ZeroArea {
+            mesh: "input",
+            area: total,
+        });
+    }
+    // samples before cumulative area C: ⌊C n / A + u⌋ (strata of width A / n, offset by u)
+    let u = uniform(mix(seed, u64::MAX, 0));
+    let per_area = count as f64 / total;
+    let mut offsets = Vec::with_capacity(nf + 1);
+    offsets.push(0usize);
+    let mut cumulative = 0.0;
+    let mut taken = 0usize;
+    for &a in &areas {
+        cumulative += a;
+        let upto = ((cumulative * per_area + u).floor() as usize).min(count);
+        taken = taken.max(upto);
+        offsets.push(taken);
+    }
+    // rounding may leave the last stratum unassigned: give it to the last face with area
+    if taken < count {
+        if let Some(last) = areas.iter().rposition(|&a| a > 0.0) {
+            for o in &mut offsets[last + 1..] {
+                *o = count;
+            }
+        }
+    }
+    let mut points = vec![[0.0; 3]; count];
+    let mut faces = vec![0u32; count];
+    // split the output at face boundaries so each face writes its own slice in parallel
+    let mut jobs = Vec::with_capacity(nf);
+    let mut rest_p: &mut [Vec3] = &mut points;
+    let mut rest_f: &mut [u32] = &mut faces;
+    for f in 0..nf {
+        let n = offsets[f + 1] - offsets[f];
+        if n == 0 {
+            continue;
+        }
+        let (p, tail_p) = rest_p.split_at_mut(n);
+        let (q, tail_f) = rest_f.split_at_mut(n);
+        rest_p = tail_p;
+        rest_f = tail_f;
+        jobs.push((f, p, q));
+    }
+    jobs.into_par_iter().for_each(|(f, p, q)| {
+        let [a, b, c] = mesh.corners(f);
+        let ab = geometry::sub(b, a);
+        let ac = geometry::sub(c, a);
+        for (j, (pt, face)) in p.iter_mut().zip(q.iter_mut()).enumerate() {
+            let mut s = uniform(mix(seed, f as u64, 2 * j as u64));
+            let mut t = uniform(mix(seed, f as u64, 2 * j as u64 + 1));
+            if s + t > 1.0 {
+                s = 1.0 - s;
+                t = 1.0 - t;
+            }
+            *pt = geometry::add(a, geometry::add(geometry::scale(ab, s), geometry::scale(ac, t)));
+            *face = f as u32;
+        }
+    });
+    Ok(Samples { points, faces })
+}
+
+/// The distinct vertices referenced by a face, in increasing index order.
+pub fn referenced_vertices(mesh: &TriMesh) -> Vec<Vec3> {
+    let mut used = vec![false; mesh.num_vertices()];
+    for t in mesh.triangles() {
+        for &v in t {
+            used[v as usize] = true;
+        }
+    }
+    mesh.positions()
+        .iter()
+        .zip(used)
+        .filter_map(|(&p, u)| u.then_some(p))
+        .collect()
+}
+
+/// SplitMix64 finalizer over a combination of the three inputs.
+#[inline]
+fn mix(seed: u64, a: u64, b: u64) -> u64 {
+    let mut z = seed
+        .wrapping_add(a.wrapping_mul(0x9E37_79B9_7F4A_7C15))
+        .wrapping_add(b.wrapping_mul(0xD1B5_4A32_D192_ED03))
+        .wrapping_add(0x632B_E59B_D9B4_E019);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// Uniform in `[0, 1)` from 53 random bits.
+#[inline]
+fn uniform(bits: u64) -> f64 {
+    (bits >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+    use crate::shapes;
+
+    #[test]
+    fn counts_are_exact_and_stratified() {
+        let mesh = shapes::icosphere(2);
+        let total = mesh.area();
+        for n in [1usize, 7, 1000, 12345] {
+            let s = sample_surface(&mesh, n, 3).unwrap();
+            assert_eq!(s.points.len(), n);
+            let mut per_face = vec![0usize; mesh.num_faces()];
+            for &f in &s.faces {
+                per_face[f as usize] += 1;
+            }
+            for (f, &k) in per_face.iter().enumerate() {
+                let share = n as f64 * mesh.face_area(f) / total;
+                assert!(
+                    k as f64 >= share.floor() - 1e-9 && k as f64 <= share.ceil() + 1e-9,
+                    "face {f}: {k} samples for a share of {share}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn points_lie_on_their_face_and_are_deterministic() {
+        let mesh = shapes::torus(2.0, 0.5, 16, 8);
+        let s = sample_surface(&mesh, 5000, 11).unwrap();
+        for (p, &f) in s.points.iter().zip(&s.faces) {
+            let [a, b, c] = mesh.corners(f as usize);
+            let d2 = super::super::distance::point_triangle_distance2(*p, a, b, c);
+            assert!(d2 < 1e-24);
+        }
+        assert_eq!(s, sample_surface(&mesh, 5000, 11).unwrap());
+        assert_ne!(s.points, sample_surface(&mesh, 5000, 12).unwrap().points);
+    }
+
+    #[test]
+    fn zero_area_is_an_error_and_degenerate_faces_get_nothing() {
+        let p = vec![[0.0; 3], [1.0, 0.0, 0.0], [2.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
+        let flat = TriMesh::new(p.clone(), vec![[0, 1, 2]]).unwrap();
+        assert!(matches!(
+            sample_surface(&flat, 10, 0),
+            Err(EvalError::ZeroArea { .. })
+        ));
+        let mixed = TriMesh::new(p, vec![[0, 1, 2], [0, 1, 3], [1, 1, 2]]).unwrap();
+        let s = sample_surface(&mixed, 100, 0).unwrap();
+        assert!(s.faces.iter().all(|&f| f == 1));
+    }
+}
