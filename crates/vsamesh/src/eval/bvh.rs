@@ -358,8 +358,11 @@ mod tests {
             let hinted = bvh.closest(p, Some(i));
             assert_eq!(hinted.distance2, c.distance2);
         }
-        let one = TriMesh::new(vec![[0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]], vec![[0, 1, 2]])
-            .unwrap();
+        let one = TriMesh::new(
+            vec![[0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]],
+            vec![[0, 1, 2]],
+        )
+        .unwrap();
         let bvh = Bvh::new(&one);
         assert_eq!(bvh.closest([0.2, 0.2, 1.0], None).distance2, 1.0);
         assert_eq!(bvh.closest([0.2, 0.2, 1.0], Some(7)).face, 0);

@@ -38,7 +38,9 @@ pub fn closest_point_on_triangle(p: Vec3, a: Vec3, b: Vec3, c: Vec3) -> Vec3 {
     let ac2 = geometry::norm2(ac);
     let abac = geometry::dot(ab, ac);
     let gram = ab2 * ac2 - abac * abac;
-    if !(gram > DEGENERATE_SIN2 * ab2 * ac2) {
+    // written so that a NaN (overflowing coordinates) also takes the fallback
+    let proper = gram > DEGENERATE_SIN2 * ab2 * ac2;
+    if !proper {
         return closest_on_edges(p, a, b, c);
     }
 
@@ -85,7 +87,10 @@ pub fn closest_point_on_triangle(p: Vec3, a: Vec3, b: Vec3, c: Vec3) -> Vec3 {
     let denom = 1.0 / (va + vb + vc);
     let v = vb * denom;
     let w = vc * denom;
-    geometry::add(a, geometry::add(geometry::scale(ab, v), geometry::scale(ac, w)))
+    geometry::add(
+        a,
+        geometry::add(geometry::scale(ab, v), geometry::scale(ac, w)),
+    )
 }
 
 /// Squared distance from `p` to the closed triangle `(a, b, c)`.

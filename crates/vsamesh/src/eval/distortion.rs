@@ -157,8 +157,10 @@ fn face_data(mesh: &TriMesh) -> FaceData {
         } else {
             [0.0; 3]
         });
-        data.centroid
-            .push(geometry::scale(geometry::add(geometry::add(c[0], c[1]), c[2]), 1.0 / 3.0));
+        data.centroid.push(geometry::scale(
+            geometry::add(geometry::add(c[0], c[1]), c[2]),
+            1.0 / 3.0,
+        ));
         data.corners.push(c);
     }
     data

@@ -116,8 +116,8 @@ pub fn hausdorff(
     let ba = one_sided(b, &bvh_a, options, diagonal).map_err(|e| e.on_mesh("B"))?;
     let n = (ab.samples + ba.samples) as f64;
     let mean = (ab.mean * ab.samples as f64 + ba.mean * ba.samples as f64) / n;
-    let rms = ((ab.rms * ab.rms * ab.samples as f64 + ba.rms * ba.rms * ba.samples as f64) / n)
-        .sqrt();
+    let rms =
+        ((ab.rms * ab.rms * ab.samples as f64 + ba.rms * ba.rms * ba.samples as f64) / n).sqrt();
     let hausdorff = ab.max.max(ba.max);
     let rel = |x: f64| relative(x, diagonal);
     Ok(DistanceReport {
@@ -195,7 +195,10 @@ pub fn one_sided(
             })
             .collect::<Vec<_>>()
             .into_iter()
-            .fold((f64::NEG_INFINITY, 0usize), |b, x| if x.0 > b.0 { x } else { b });
+            .fold(
+                (f64::NEG_INFINITY, 0usize),
+                |b, x| if x.0 > b.0 { x } else { b },
+            );
         let d = best.0.sqrt();
         if d > max {
             max = d;

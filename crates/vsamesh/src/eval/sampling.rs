@@ -85,7 +85,10 @@ pub fn sample_surface(mesh: &TriMesh, count: usize, seed: u64) -> Result<Samples
                 s = 1.0 - s;
                 t = 1.0 - t;
             }
-            *pt = geometry::add(a, geometry::add(geometry::scale(ab, s), geometry::scale(ac, t)));
+            *pt = geometry::add(
+                a,
+                geometry::add(geometry::scale(ab, s), geometry::scale(ac, t)),
+            );
             *face = f as u32;
         }
     });
