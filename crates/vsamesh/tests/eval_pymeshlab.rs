@@ -1,0 +1,179 @@
+//! Cross-check of `eval::hausdorff` against MeshLab's Hausdorff filter (PyPI `pymeshlab`),
+//! issue 4: on the meshes in `data/` against their quadric-decimated version (pymeshlab's own
+//! `meshing_decimation_quadric_edge_collapse`, to 10 % of the faces), both directions, at equal
+//! sampling density (face samples only), the one-sided max, mean and RMS agree within 2 %.
+//!
+//! The Python side (run with `python3 -c`) loads the mesh, decimates it, writes both meshes as
+//! OFF with round-trip float precision and measures them with pymeshlab from exactly those
+//! arrays; this side reads the same files. Sampled maxima are noisy estimates from below, so
+//! both tools sample densely (`SAMPLES`) and each tool's figure is the largest over `RUNS` sampling seeds —
+//! a tighter estimate of the same supremum, obtained the same way on both sides.
+//!
+//! Skipped (with a message) when `python3 -c "import pymeshlab"` fails, unless
+//! `VSAMESH_REQUIRE_PYMESHLAB=1` is set, which makes that a failure. Ignored in debug builds
+//! (minutes there, ≈ 40 s in release): `cargo test --release -p vsamesh --test eval_pymeshlab`.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use vsamesh::eval::{self, DistanceOptions};
+use vsamesh::TriMesh;
+
+/// Face samples per direction, for both tools.
+const SAMPLES: usize = 1_000_000;
+/// Runs per tool (different sampling seeds) whose largest maximum is kept.
+const RUNS: usize = 3;
+const TOLERANCE: f64 = 0.02;
+
+const MESHES: [&str; 3] = ["fandisk.obj", "bunny-small.off", "anchor.off"];
+
+const PYTHON: &str = r#"
+import json, sys, pymeshlab
+src, out, n, runs = sys.argv[1], sys.argv[2], int(sys.argv[3]), int(sys.argv[4])
+ms = pymeshlab.MeshSet()
+ms.load_new_mesh(src)
+m = ms.current_mesh()
+v0, f0 = m.vertex_matrix().copy(), m.face_matrix().copy()
+ms.add_mesh(pymeshlab.Mesh(v0, f0))
+ms.meshing_decimation_quadric_edge_collapse(targetfacenum=len(f0) // 10)
+d = ms.current_mesh()
+v1, f1 = d.vertex_matrix().copy(), d.face_matrix().copy()
+def write(path, v, f):
+    with open(path, "w") as fh:
+        fh.write("OFF\n%d %d 0\n" % (len(v), len(f)))
+        for x in v:
+            fh.write("%r %r %r\n" % tuple(float(c) for c in x))
+        for t in f:
+            fh.write("3 %d %d %d\n" % tuple(int(i) for i in t))
+write(out + "_a.off", v0, f0)
+write(out + "_b.off", v1, f1)
+ms = pymeshlab.MeshSet()
+ms.add_mesh(pymeshlab.Mesh(v0, f0))
+ms.add_mesh(pymeshlab.Mesh(v1, f1))
+res = {}
+for name, s, t in (("a_to_b", 0, 1), ("b_to_a", 1, 0)):
+    rs = [ms.get_hausdorff_distance(sampledmesh=s, targetmesh=t, samplevert=False,
+                                    sampleface=True, samplenum=n,
+                                    maxdist=pymeshlab.PercentageValue(100))
+          for _ in range(runs)]
+    res[name] = {"max": max(r["max"] for r in rs), "mean": rs[0]["mean"],
+                 "rms": rs[0]["RMS"], "samples": rs[0]["n_samples"]}
+print(json.dumps(res))
+"#;
+
+fn python_has_pymeshlab() -> bool {
+    Command::new("python3")
+        .args(["-c", "import pymeshlab"])
+        .output()
+        .map(|o| o.status.success())
+        .unwrap_or(false)
+}
+
+/// The meshes shipped in the repository's `data/`.
+fn data_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../data")
+}
+
+/// Reads the OFF files the Python side writes (`OFF`, counts, `x y z` lines, `3 i j k` lines).
+fn read_off(path: &Path) -> TriMesh {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut tok = text.split_whitespace();
+    assert_eq!(tok.next(), Some("OFF"));
+    let mut next = || tok.next().unwrap();
+    let nv: usize = next().parse().unwrap();
+    let nf: usize = next().parse().unwrap();
+    let _edges = next();
+    let positions = (0..nv)
+        .map(|_| [0; 3].map(|_| next().parse::<f64>().unwrap()))
+        .collect();
+    let triangles = (0..nf)
+        .map(|_| {
+            assert_eq!(next(), "3");
+            [0; 3].map(|_| next().parse::<u32>().unwrap())
+        })
+        .collect();
+    TriMesh::new(positions, triangles).unwrap()
+}
+
+fn json_number(json: &str, side: &str, key: &str) -> f64 {
+    let start = json.find(&format!("\"{side}\"")).unwrap();
+    let rest = &json[start..];
+    let k = rest.find(&format!("\"{key}\": ")).unwrap() + key.len() + 4;
+    let end = rest[k..].find([',', '}']).unwrap();
+    rest[k..k + end].trim().parse().unwrap()
+}
+
+#[test]
+#[cfg_attr(
+    debug_assertions,
+    ignore = "minutes in a debug build: cargo test --release -p vsamesh --test eval_pymeshlab"
+)]
+fn hausdorff_agrees_with_pymeshlab() {
+    if !python_has_pymeshlab() {
+        assert!(
+            std::env::var_os("VSAMESH_REQUIRE_PYMESHLAB").is_none(),
+            "VSAMESH_REQUIRE_PYMESHLAB is set but python3 cannot import pymeshlab"
+        );
+        eprintln!("skipped: python3 cannot import pymeshlab (pip install pymeshlab)");
+        return;
+    }
+    let dir = data_dir();
+    let tmp = std::env::temp_dir().join(format!("vsamesh-eval-pymeshlab-{}", std::process::id()));
+    std::fs::create_dir_all(&tmp).unwrap();
+    let mut failures = Vec::new();
+    for name in MESHES {
+        let stem = tmp.join(name.split('.').next().unwrap());
+        let out = Command::new("python3")
+            .args(["-c", PYTHON])
+            .arg(dir.join(name))
+            .arg(&stem)
+            .arg(SAMPLES.to_string())
+            .arg(RUNS.to_string())
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{name}: pymeshlab script failed: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let json = String::from_utf8(out.stdout).unwrap();
+        let a = read_off(&PathBuf::from(format!("{}_a.off", stem.display())));
+        let b = read_off(&PathBuf::from(format!("{}_b.off", stem.display())));
+        let t0 = std::time::Instant::now();
+        let runs: Vec<_> = (1..=RUNS as u64)
+            .map(|seed| {
+                let o = DistanceOptions {
+                    samples: SAMPLES,
+                    seed,
+                    include_vertices: false,
+                };
+                eval::hausdorff(&a, &b, &o).unwrap()
+            })
+            .collect();
+        eprintln!(
+            "{name}: vsamesh {:.2} s for {RUNS} runs",
+            t0.elapsed().as_secs_f64()
+        );
+        // maxima over the runs, means and RMS from the first
+        let mut r = runs[0];
+        for x in &runs[1..] {
+            r.a_to_b.max = r.a_to_b.max.max(x.a_to_b.max);
+            r.b_to_a.max = r.b_to_a.max.max(x.b_to_a.max);
+        }
+        for (side, ours) in [("a_to_b", r.a_to_b), ("b_to_a", r.b_to_a)] {
+            for (key, value) in [("max", ours.max), ("mean", ours.mean), ("rms", ours.rms)] {
+                let theirs = json_number(&json, side, key);
+                let rel = (value - theirs).abs() / theirs.abs().max(1e-300);
+                eprintln!(
+                    "{name} {side} {key}: vsamesh {value:.6e} pymeshlab {theirs:.6e} ({:+.2} %)",
+                    100.0 * (value - theirs) / theirs
+                );
+                if rel > TOLERANCE {
+                    failures.push(format!("{name} {side} {key}: {value} vs {theirs}"));
+                }
+            }
+        }
+    }
+    std::fs::remove_dir_all(&tmp).ok();
+    assert!(failures.is_empty(), "disagreements over 2 %: {failures:#?}");
+}
