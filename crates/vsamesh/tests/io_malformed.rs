@@ -1,6 +1,6 @@
 //! The malformed-file corpus: each file gives the error variant, and the location, listed in
 //! `tests/data/malformed/EXPECTED.tsv` (files made by `generate.py` there).
-#![allow(clippy::unwrap_used, clippy::expect_used)]
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use std::collections::BTreeSet;
 use std::path::Path;

@@ -4,7 +4,7 @@
 //! `VSAMESH_MESHES` overrides the folder. Without it the test prints a note and passes.
 //! Run in release mode for the timings (`cargo test --release -p vsamesh --test
 //! io_shared_meshes -- --nocapture`).
-#![allow(clippy::unwrap_used, clippy::expect_used)]
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use std::path::PathBuf;
 use std::time::Instant;

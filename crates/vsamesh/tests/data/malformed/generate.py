@@ -152,8 +152,8 @@ vn 0 0 1
 g lshape
 usemtl red
 s off
-# an L-shaped hexagon, non-convex at vertex 4 (1-based)
-f 1/1/1 2/2/1 3//1 4 5/1 6//1
+# an L-shaped hexagon, non-convex at vertex 4 (1-based), starting where a fan would fold over
+f 3//1 4 5/1 6//1 1/1/1 2/2/1
 g tail
 v 3 0 0
 v 3 1 0

@@ -1,0 +1,186 @@
+//! Valid files in the dialects real exporters write (`tests/data/ok`, made by
+//! `tests/data/malformed/generate.py`): each loads with the exact vertices and faces expected.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+use std::path::Path;
+use vsamesh::geometry::{self, Vec3};
+use vsamesh::mesh::io::{read_mesh, read_mesh_bytes, Encoding, Format, LoadedMesh};
+
+fn load(name: &str) -> LoadedMesh {
+    let path = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/ok")).join(name);
+    read_mesh(&path).unwrap_or_else(|e| panic!("{e}"))
+}
+
+const CUBE: [Vec3; 8] = [
+    [0., 0., 0.],
+    [1., 0., 0.],
+    [1., 1., 0.],
+    [0., 1., 0.],
+    [0., 0., 1.],
+    [1., 0., 1.],
+    [1., 1., 1.],
+    [0., 1., 1.],
+];
+
+/// Every triangle's normal points away from the centre of the unit cube.
+fn assert_outward_cube(m: &LoadedMesh) {
+    let mesh = &m.mesh;
+    let area: f64 = (0..mesh.num_faces()).map(|f| mesh.face_area(f)).sum();
+    assert!((area - 6.0).abs() < 1e-12, "area {area}");
+    for f in 0..mesh.num_faces() {
+        let [a, b, c] = mesh.corners(f);
+        let n = geometry::triangle_area_vector(a, b, c);
+        let centroid = geometry::scale(geometry::add(geometry::add(a, b), c), 1.0 / 3.0);
+        let out = geometry::sub(centroid, [0.5; 3]);
+        assert!(geometry::dot(n, out) > 0.0, "face {f} points inward");
+    }
+}
+
+#[test]
+fn ply_big_endian_with_shuffled_extra_properties_and_elements() {
+    let m = load("cube_big_endian_extras.ply");
+    assert_eq!(m.format, Format::Ply);
+    assert_eq!(m.encoding, Encoding::BinaryBigEndian);
+    assert_eq!(m.mesh.positions(), &CUBE);
+    assert_eq!(m.file_faces, 6);
+    assert_eq!(m.mesh.num_faces(), 12);
+    assert_eq!(m.source_face, vec![0, 0, 1, 1, 2, 2, 3, 3, 4, 4, 5, 5]);
+    assert_eq!(m.face_proxy, None);
+    assert_outward_cube(&m);
+}
+
+#[test]
+fn ply_tristrips_with_restart_keep_one_orientation() {
+    let m = load("strips.ply");
+    assert_eq!(m.mesh.num_vertices(), 6);
+    assert_eq!(
+        m.mesh.triangles(),
+        &[[3, 0, 4], [4, 0, 1], [4, 1, 5], [5, 1, 2], [0, 1, 3]]
+    );
+    assert_eq!(m.file_faces, 5);
+    assert_eq!(m.source_face, vec![0, 1, 2, 3, 4]);
+    for f in 0..m.mesh.num_faces() {
+        let [a, b, c] = m.mesh.corners(f);
+        assert!(
+            geometry::triangle_area_vector(a, b, c)[2] > 0.0,
+            "strip triangle {f}"
+        );
+    }
+}
+
+#[test]
+fn ply_ascii_extra_elements_vertex_index_and_proxy() {
+    let m = load("extra_elements.ply");
+    assert_eq!(m.encoding, Encoding::Ascii);
+    assert_eq!(m.mesh.num_vertices(), 5);
+    assert_eq!(m.mesh.triangles(), &[[0, 1, 2], [0, 2, 3], [0, 1, 4]]);
+    assert_eq!(m.source_face, vec![0, 0, 1]);
+    assert_eq!(m.face_proxy, Some(vec![7, 2]));
+    assert_eq!(m.triangle_proxies(), Some(vec![7, 7, 2]));
+}
+
+#[test]
+fn off_variants() {
+    let m = load("colored.off");
+    assert_eq!(m.mesh.num_vertices(), 5);
+    assert_eq!(m.file_faces, 2);
+    assert_eq!(m.source_face, vec![0, 0, 1, 1, 1]);
+    // square + (square + roof triangle of area 1/4)
+    assert!((m.mesh.area() - 2.25).abs() < 1e-12);
+    assert_eq!(m.mesh.positions()[4], [0.5, 1.5, 0.0]);
+
+    for name in ["normals_sameline.off", "headerless.off"] {
+        let m = load(name);
+        assert_eq!(m.mesh.triangles(), &[[0, 1, 2]], "{name}");
+        assert_eq!(m.mesh.positions()[1], [1.0, 0.0, 0.0], "{name}");
+    }
+}
+
+#[test]
+fn obj_slashes_negative_indices_and_non_convex_polygon() {
+    let m = load("dialect.obj");
+    assert_eq!(m.mesh.num_vertices(), 8);
+    assert_eq!(m.file_faces, 2);
+    assert_eq!(m.mesh.num_faces(), 4 + 2);
+    assert_eq!(m.source_face, vec![0, 0, 0, 0, 1, 1]);
+    // the L-shaped hexagon (area 3) must not be fanned across its notch
+    let l_area: f64 = (0..4).map(|f| m.mesh.face_area(f)).sum();
+    assert!((l_area - 3.0).abs() < 1e-12, "L area {l_area}");
+    for f in 0..m.mesh.num_faces() {
+        let [a, b, c] = m.mesh.corners(f);
+        assert!(
+            geometry::triangle_area_vector(a, b, c)[2] > 0.0,
+            "triangle {f} flipped"
+        );
+    }
+    // `f -7 -2 -1 3/2` after 8 vertices is the quad 2 7 8 3 (1-based)
+    let quad: Vec<u32> = m.mesh.triangles()[4..].iter().flatten().copied().collect();
+    for v in [1, 6, 7, 2] {
+        assert!(quad.contains(&v), "quad uses vertex {v}: {quad:?}");
+    }
+}
+
+#[test]
+fn obj_with_bom_and_crlf() {
+    let m = load("bom_crlf.obj");
+    assert_eq!(m.mesh.triangles(), &[[0, 1, 2]]);
+    assert_eq!(m.mesh.positions()[2], [0.0, 1.0, 0.0]);
+}
+
+#[test]
+fn stl_ascii_and_binary_with_solid_header_weld_to_the_cube() {
+    for (name, enc) in [
+        ("cube_ascii.stl", Encoding::Ascii),
+        ("cube_solid_header.stl", Encoding::BinaryLittleEndian),
+    ] {
+        let m = load(name);
+        assert_eq!(m.encoding, enc, "{name}");
+        assert_eq!(m.mesh.num_vertices(), 8, "{name}");
+        assert_eq!(m.file_vertices, 36, "{name}");
+        assert_eq!(m.welded_vertices, 28, "{name}");
+        assert_eq!(m.file_faces, 12, "{name}");
+        assert_outward_cube(&m);
+    }
+}
+
+#[test]
+fn repeated_index_faces_are_kept_and_short_faces_skipped() {
+    let obj = b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 2\nf 1 2\nf 1 2 3\n";
+    let m = read_mesh_bytes(obj, Some(Format::Obj), "mem.obj").unwrap();
+    assert_eq!(m.mesh.triangles(), &[[0, 1, 1], [0, 1, 2]]);
+    assert_eq!(m.file_faces, 3);
+    assert_eq!(m.skipped_faces, 1);
+    assert_eq!(m.source_face, vec![0, 2]);
+}
+
+#[test]
+fn stl_welds_negative_zero_with_zero() {
+    let stl =
+        b"solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 0\n\
+endloop\nendfacet\nfacet normal 0 0 1\nouter loop\nvertex -0.0 0 0\nvertex 0 -1 0\nvertex 1 0 0\n\
+endloop\nendfacet\nendsolid t\n";
+    let m = read_mesh_bytes(stl, Some(Format::Stl), "mem.stl").unwrap();
+    assert_eq!(m.mesh.num_vertices(), 4);
+    assert_eq!(m.welded_vertices, 2);
+    assert_eq!(m.mesh.triangles(), &[[0, 1, 2], [0, 3, 1]]);
+}
+
+#[test]
+fn format_from_extension_is_case_insensitive_and_content_is_sniffed() {
+    assert_eq!(Format::from_path(Path::new("a/B.PlY")), Some(Format::Ply));
+    assert_eq!(Format::from_path(Path::new("x.Obj")), Some(Format::Obj));
+    assert_eq!(Format::from_path(Path::new("noext")), None);
+    let ok = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/ok"));
+    for (name, f) in [
+        ("cube_big_endian_extras.ply", Format::Ply),
+        ("colored.off", Format::Off),
+        ("dialect.obj", Format::Obj),
+        ("cube_ascii.stl", Format::Stl),
+        ("cube_solid_header.stl", Format::Stl),
+    ] {
+        let bytes = std::fs::read(ok.join(name)).unwrap();
+        assert_eq!(Format::sniff(&bytes), Some(f), "{name}");
+        let m = read_mesh_bytes(&bytes, None, name).unwrap();
+        assert_eq!(m.format, f);
+    }
+}
