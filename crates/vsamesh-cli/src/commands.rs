@@ -1,8 +1,7 @@
 //! The subcommands: each parses files, calls the library, and reports.
 
 use crate::args::{
-    Cli, Command, EvalArgs, InfoArgs, MetricArg, PartitionArgs, PartitionOpts, RepairArgs,
-    SeedingArg,
+    Cli, Command, InfoArgs, MetricArg, PartitionArgs, PartitionOpts, RepairArgs, SeedingArg,
 };
 use crate::report::{progress_bar, write_text_atomic};
 use crate::CliError;
@@ -25,11 +24,12 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Command::Info(a) => info(&a),
         Command::Partition(a) => partition_cmd(&a, quiet, verbose),
         Command::Approximate(a) => crate::commands::approximate::run(&a, quiet, verbose),
-        Command::Eval(a) => eval_cmd(&a, quiet),
+        Command::Eval(a) => eval::run(&a, quiet),
     }
 }
 
 mod approximate;
+mod eval;
 
 /// A loaded and repaired input.
 pub struct Input {
@@ -429,8 +429,4 @@ fn partition_cmd(a: &PartitionArgs, quiet: bool, verbose: bool) -> Result<(), Cl
         );
     }
     Ok(())
-}
-
-fn eval_cmd(_a: &EvalArgs, _quiet: bool) -> Result<(), CliError> {
-    Err(CliError::Usage("eval is not available yet".into()))
 }

@@ -1,0 +1,111 @@
+//! `vsamesh eval`: distances between two meshes, or the distortion of a labelled mesh.
+
+use crate::args::{EvalArgs, MetricArg};
+use crate::CliError;
+use serde_json::{json, Value};
+use vsamesh::eval::{distortion, hausdorff, parse_labels, DistanceOptions, OneSided};
+use vsamesh::mesh::io::read_mesh;
+use vsamesh::MetricKind;
+
+fn one_sided(s: &OneSided) -> Value {
+    json!({
+        "max": s.max, "mean": s.mean, "rms": s.rms,
+        "max_relative": s.max_relative, "mean_relative": s.mean_relative, "rms_relative": s.rms_relative,
+        "samples": s.samples, "vertex_samples": s.vertex_samples, "max_at": s.max_at,
+    })
+}
+
+/// Runs `eval`.
+pub fn run(a: &EvalArgs, quiet: bool) -> Result<(), CliError> {
+    let read = |p: &std::path::Path| read_mesh(p).map_err(|e| CliError::Input(e.to_string()));
+    let ma = read(&a.a)?;
+    match &a.b {
+        Some(b) => {
+            let mb = read(b)?;
+            let options = DistanceOptions {
+                samples: a.samples,
+                seed: a.seed,
+                ..DistanceOptions::default()
+            };
+            let r = hausdorff(&ma.mesh, &mb.mesh, &options)
+                .map_err(|e| CliError::Usage(e.to_string()))?;
+            if a.json {
+                println!(
+                    "{}",
+                    json!({
+                        "a": a.a.display().to_string(), "b": b.display().to_string(),
+                        "hausdorff": r.hausdorff, "mean": r.mean, "rms": r.rms,
+                        "hausdorff_relative": r.hausdorff_relative, "mean_relative": r.mean_relative,
+                        "rms_relative": r.rms_relative, "diagonal": r.diagonal,
+                        "a_to_b": one_sided(&r.a_to_b), "b_to_a": one_sided(&r.b_to_a),
+                        "samples_a": r.a_to_b.samples, "samples_b": r.b_to_a.samples,
+                    })
+                );
+            } else if !quiet {
+                println!(
+                    "hausdorff  {:.6e} ({:.4} % of A's diagonal {:.6})",
+                    r.hausdorff,
+                    100.0 * r.hausdorff_relative,
+                    r.diagonal
+                );
+                println!(
+                    "mean       {:.6e} ({:.4} %)",
+                    r.mean,
+                    100.0 * r.mean_relative
+                );
+                println!("rms        {:.6e} ({:.4} %)", r.rms, 100.0 * r.rms_relative);
+                println!(
+                    "A -> B     max {:.6e}, mean {:.6e}, rms {:.6e} ({} samples)",
+                    r.a_to_b.max, r.a_to_b.mean, r.a_to_b.rms, r.a_to_b.samples
+                );
+                println!(
+                    "B -> A     max {:.6e}, mean {:.6e}, rms {:.6e} ({} samples)",
+                    r.b_to_a.max, r.b_to_a.mean, r.b_to_a.rms, r.b_to_a.samples
+                );
+            }
+        }
+        None => {
+            let labels = match &a.labels {
+                Some(p) => {
+                    let text = std::fs::read_to_string(p)
+                        .map_err(|e| CliError::Input(format!("{}: {e}", p.display())))?;
+                    parse_labels(&text)
+                        .map_err(|e| CliError::Input(format!("{}: {e}", p.display())))?
+                }
+                None => ma.triangle_proxies().ok_or_else(|| {
+                    CliError::Usage(format!(
+                        "{} has no per-face `proxy` property: give a second mesh, or --labels FILE",
+                        a.a.display()
+                    ))
+                })?,
+            };
+            let metrics: Vec<MetricKind> = match a.metric {
+                Some(MetricArg::L21) => vec![MetricKind::L21],
+                Some(MetricArg::L2) => vec![MetricKind::L2],
+                None => vec![MetricKind::L21, MetricKind::L2],
+            };
+            let mut out = serde_json::Map::new();
+            for m in metrics {
+                let r =
+                    distortion(&ma.mesh, &labels, m).map_err(|e| CliError::Input(e.to_string()))?;
+                if !a.json && !quiet {
+                    println!(
+                        "{} distortion {:.6e} over {} regions (area {:.6})",
+                        m,
+                        r.error,
+                        r.regions.len(),
+                        r.area
+                    );
+                }
+                out.insert(
+                    m.name().to_string(),
+                    json!({"error": r.error, "regions": r.regions.len(), "area": r.area}),
+                );
+            }
+            if a.json {
+                println!("{}", Value::Object(out));
+            }
+        }
+    }
+    Ok(())
+}
