@@ -1,49 +1,71 @@
 //! The stateful approximator and the one-call pipeline, with the GIL released during work.
 
 use crate::convert::{self, ProxyArrays};
-use crate::errors::Error;
+use crate::errors::{Error, Kind};
+use crate::meshing;
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use vsamesh::smoothing::SmoothingOptions;
-use vsamesh::{Approximator, MetricKind, ModelOptions, PartitionOptions, Seeding};
+use vsamesh::{Approximator, MetricKind, ModelOptions, PartitionOptions, Seeding, TriMesh};
 
+/// `smoothing`: `(angle_degrees, max_faces)` when normal smoothing is on.
 fn model_options(
     metric: &str,
     weights: Option<PyReadonlyArray1<'_, f64>>,
-    smooth_normals: bool,
+    smoothing: Option<(f64, usize)>,
 ) -> Result<ModelOptions, Error> {
+    if let Some((angle, faces)) = smoothing {
+        if !(angle > 0.0 && angle <= 180.0) {
+            return Err(Error::new(
+                Kind::Option,
+                format!("smooth_angle = {angle} is invalid: expected a number in (0, 180]"),
+            ));
+        }
+        if faces == 0 {
+            return Err(Error::new(
+                Kind::Option,
+                "smooth_faces = 0 is invalid: expected an integer >= 1",
+            ));
+        }
+    }
     Ok(ModelOptions {
         metric: metric.parse::<MetricKind>()?,
         weights: convert::weights(weights),
-        smoothing: smooth_normals.then(SmoothingOptions::default),
+        smoothing: smoothing.map(|(angle_degrees, max_faces)| SmoothingOptions {
+            angle_degrees,
+            max_faces,
+        }),
     })
 }
 
-/// `vsamesh.Approximator`'s engine: a core [`Approximator`] (see `vsamesh/_api.py` for the
-/// documented Python surface).
+/// `vsamesh.Approximator`'s engine: a core [`Approximator`] and the mesh it partitions (for
+/// meshing). See `vsamesh/_api.py` for the documented Python surface.
 #[pyclass(module = "vsamesh._vsamesh", name = "Engine")]
 pub(crate) struct Engine {
     inner: Approximator,
+    mesh: TriMesh,
 }
 
 #[pymethods]
 impl Engine {
     #[new]
-    #[pyo3(signature = (vertices, faces, metric, weights, smooth_normals))]
+    #[pyo3(signature = (vertices, faces, metric, weights, smoothing))]
     fn new(
         py: Python<'_>,
         vertices: PyReadonlyArray2<'_, f64>,
         faces: PyReadonlyArray2<'_, u32>,
         metric: &str,
         weights: Option<PyReadonlyArray1<'_, f64>>,
-        smooth_normals: bool,
+        smoothing: Option<(f64, usize)>,
     ) -> Result<Self, Error> {
         let mesh = convert::mesh(&vertices, &faces)?;
-        let options = model_options(metric, weights, smooth_normals)?;
-        let inner = py.detach(move || Approximator::new(&mesh, &options))?;
-        Ok(Self { inner })
+        let options = model_options(metric, weights, smoothing)?;
+        py.detach(move || {
+            let inner = Approximator::new(&mesh, &options)?;
+            Ok(Self { inner, mesh })
+        })
     }
 
     fn seed(&mut self, py: Python<'_>, k: usize, method: &str, seed: u64) -> Result<(), Error> {
@@ -75,6 +97,17 @@ impl Engine {
     ) -> Result<f64, Error> {
         let inner = &mut self.inner;
         Ok(py.detach(move || inner.run_to_convergence(tolerance, max_iterations))?)
+    }
+
+    #[pyo3(signature = (max_iterations, tolerance))]
+    fn run_keep_best(
+        &mut self,
+        py: Python<'_>,
+        max_iterations: usize,
+        tolerance: Option<f64>,
+    ) -> Result<f64, Error> {
+        let inner = &mut self.inner;
+        Ok(py.detach(move || inner.run_keep_best(max_iterations, tolerance, &mut |_, _| ()))?)
     }
 
     fn add_proxies(&mut self, py: Python<'_>, n: usize) -> Result<usize, Error> {
@@ -119,6 +152,21 @@ impl Engine {
         let weights = convert::weights(weights);
         let inner = &mut self.inner;
         Ok(py.detach(move || inner.set_weights(weights.as_deref()))?)
+    }
+
+    #[pyo3(signature = (chord_criterion, chord_threshold, polygon_angle, flip_edges))]
+    fn extract_mesh<'py>(
+        &self,
+        py: Python<'py>,
+        chord_criterion: &str,
+        chord_threshold: Option<f64>,
+        polygon_angle: f64,
+        flip_edges: bool,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let options =
+            meshing::options(chord_criterion, chord_threshold, polygon_angle, flip_edges)?;
+        let m = meshing::run(py, &self.mesh, &self.inner, &options)?;
+        meshing::to_dict(py, m)
     }
 
     fn set_teleport_every(&mut self, n: usize) {
@@ -194,7 +242,7 @@ impl Engine {
 #[pyfunction]
 #[pyo3(signature = (
     vertices, faces, *, k, metric, seeding, seed, iterations, convergence, max_error,
-    refine_iterations, teleport_every, smooth_normals, weights, raise_k
+    refine_iterations, teleport_every, smoothing, weights, raise_k
 ))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn partition<'py>(
@@ -210,13 +258,13 @@ pub(crate) fn partition<'py>(
     max_error: Option<f64>,
     refine_iterations: usize,
     teleport_every: usize,
-    smooth_normals: bool,
+    smoothing: Option<(f64, usize)>,
     weights: Option<PyReadonlyArray1<'py, f64>>,
     raise_k: bool,
 ) -> PyResult<(Engine, Bound<'py, PyDict>)> {
     let mesh = convert::mesh(&vertices, &faces)?;
     let options = PartitionOptions {
-        model: model_options(metric, weights, smooth_normals)?,
+        model: model_options(metric, weights, smoothing)?,
         k,
         max_error,
         refine_iterations,
@@ -227,8 +275,8 @@ pub(crate) fn partition<'py>(
         teleport_every,
         raise_k,
     };
-    let (result, inner) = py
-        .detach(move || vsamesh::partition(&mesh, &options))
+    let (result, inner, mesh) = py
+        .detach(move || vsamesh::partition(&mesh, &options).map(|(p, ap)| (p, ap, mesh)))
         .map_err(Error::from)?;
     let out = PyDict::new(py);
     out.set_item("labels", convert::labels(py, result.labels))?;
@@ -239,5 +287,5 @@ pub(crate) fn partition<'py>(
     out.set_item("k_raised_from", result.k_raised_from)?;
     out.set_item("seeding_s", result.seeding_s)?;
     out.set_item("iterations_s", result.iterations_s)?;
-    Ok((Engine { inner }, out))
+    Ok((Engine { inner, mesh }, out))
 }

@@ -7,10 +7,12 @@
 use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
 use pyo3::types::PyType;
+use vsamesh::eval::EvalError;
 use vsamesh::lloyd::UnknownSeeding;
 use vsamesh::mesh::io::IoError;
 use vsamesh::mesh::repair::RepairError;
 use vsamesh::mesh::MeshError;
+use vsamesh::meshing::MeshingError;
 use vsamesh::metric::UnknownMetric;
 use vsamesh::ApproxError;
 
@@ -19,7 +21,7 @@ use vsamesh::ApproxError;
 pub(crate) enum Kind {
     /// Invalid mesh arrays ([`MeshError`]).
     Mesh,
-    /// An option out of its range or of the wrong size.
+    /// An option out of its range or of the wrong size (from any core error enum).
     Option,
     /// An operation the current state of the approximator does not allow.
     Approx,
@@ -27,6 +29,10 @@ pub(crate) enum Kind {
     Io,
     /// Load-time repair leaves no mesh ([`RepairError`]).
     Repair,
+    /// The partition cannot be meshed ([`MeshingError`]).
+    Meshing,
+    /// An evaluation cannot be carried out ([`EvalError`]).
+    Eval,
 }
 
 impl Kind {
@@ -37,6 +43,8 @@ impl Kind {
             Kind::Approx => "ApproxError",
             Kind::Io => "IoError",
             Kind::Repair => "RepairError",
+            Kind::Meshing => "MeshingError",
+            Kind::Eval => "EvalError",
         }
     }
 }
@@ -74,6 +82,33 @@ impl From<RepairError> for Error {
         let kind = match &e {
             RepairError::AllFacesDegenerate { .. } => Kind::Repair,
             RepairError::Mesh(_) => Kind::Mesh,
+        };
+        Self::new(kind, e.to_string())
+    }
+}
+
+impl From<MeshingError> for Error {
+    fn from(e: MeshingError) -> Self {
+        let kind = match &e {
+            MeshingError::InvalidOption { .. } => Kind::Option,
+            MeshingError::LabelsLength { .. }
+            | MeshingError::LabelOutOfRange { .. }
+            | MeshingError::InvalidProxy { .. }
+            | MeshingError::ClosedRegion { .. }
+            | MeshingError::NoUsableFace
+            | MeshingError::Internal { .. } => Kind::Meshing,
+        };
+        Self::new(kind, e.to_string())
+    }
+}
+
+impl From<EvalError> for Error {
+    fn from(e: EvalError) -> Self {
+        let kind = match &e {
+            EvalError::InvalidOption { .. } => Kind::Option,
+            EvalError::ZeroArea { .. }
+            | EvalError::LabelCount { .. }
+            | EvalError::BadLabel { .. } => Kind::Eval,
         };
         Self::new(kind, e.to_string())
     }

@@ -43,30 +43,49 @@ fn report<'py>(py: Python<'py>, r: &RepairReport) -> PyResult<Bound<'py, PyDict>
     Ok(d)
 }
 
-/// Reads a mesh file and (with `repair`) applies the default load-time repair. Returns a dict
-/// with `vertices` (V, 3) float64, `faces` (F, 3) int64, `source_face` (F,) int64 (the file
-/// face each triangle comes from), `face_proxy` (F,) int32 or None, `format`, `file_vertices`,
+/// Reads a mesh file and (with `repair`) applies the load-time repair with the given steps
+/// (degenerate faces are always dropped, as on the command line). Returns a dict with
+/// `vertices` (V, 3) float64, `faces` (F, 3) int64, `source_face` (F,) int64 (the file face
+/// each triangle comes from), `face_proxy` (F,) int32 or None, `input_face` (T,) int64 (per
+/// triangle read: the face carrying its label, -1 if dropped), `format`, `file_vertices`,
 /// `file_faces`, `skipped_faces` and `repair` (a report dict, or None).
 #[pyfunction]
-#[pyo3(signature = (path, repair))]
-pub(crate) fn load(py: Python<'_>, path: PathBuf, repair: bool) -> PyResult<Bound<'_, PyDict>> {
+#[pyo3(signature = (path, *, repair, weld_vertices, drop_duplicate_faces, orient, cut_nonmanifold))]
+pub(crate) fn load(
+    py: Python<'_>,
+    path: PathBuf,
+    repair: bool,
+    weld_vertices: bool,
+    drop_duplicate_faces: bool,
+    orient: bool,
+    cut_nonmanifold: bool,
+) -> PyResult<Bound<'_, PyDict>> {
+    let options = RepairOptions {
+        weld_vertices,
+        drop_duplicate_faces,
+        orient,
+        cut_nonmanifold,
+        ..RepairOptions::default()
+    };
     let (loaded, repaired) = py.detach(move || -> Result<_, Error> {
         let loaded = io::read_mesh(&path)?;
         let repaired = if repair {
-            Some(vsamesh::mesh::repair::repair(
-                &loaded.mesh,
-                &RepairOptions::default(),
-            )?)
+            Some(vsamesh::mesh::repair::repair(&loaded.mesh, &options)?)
         } else {
             None
         };
         Ok((loaded, repaired))
     })?;
     let proxies = loaded.triangle_proxies();
-    // per output face: the loaded triangle it comes from
-    let (mesh, from): (&TriMesh, Vec<u32>) = match &repaired {
-        Some(r) => (&r.mesh, r.face_map.clone()),
-        None => (&loaded.mesh, (0..loaded.mesh.num_faces() as u32).collect()),
+    let identity = || (0..loaded.mesh.num_faces() as u32).collect::<Vec<_>>();
+    // per output face: the loaded triangle it comes from, and back
+    let (mesh, from, input_face): (&TriMesh, Vec<u32>, Vec<i64>) = match &repaired {
+        Some(r) => (&r.mesh, r.face_map.clone(), input_faces(&r.input_face)),
+        None => (
+            &loaded.mesh,
+            identity(),
+            identity().into_iter().map(i64::from).collect(),
+        ),
     };
     let out = PyDict::new(py);
     out.set_item("vertices", convert::vec3s(py, mesh.positions())?)?;
@@ -79,6 +98,7 @@ pub(crate) fn load(py: Python<'_>, path: PathBuf, repair: bool) -> PyResult<Boun
         "face_proxy",
         proxies.map(|p| convert::labels(py, from.iter().map(|&t| p[t as usize]).collect())),
     )?;
+    out.set_item("input_face", input_face.into_pyarray(py))?;
     out.set_item("format", loaded.format.name())?;
     out.set_item("file_vertices", loaded.file_vertices)?;
     out.set_item("file_faces", loaded.file_faces)?;
@@ -91,6 +111,14 @@ pub(crate) fn load(py: Python<'_>, path: PathBuf, repair: bool) -> PyResult<Boun
             .transpose()?,
     )?;
     Ok(out)
+}
+
+/// [`Repaired::input_face`] with `-1` for dropped faces.
+fn input_faces(input_face: &[u32]) -> Vec<i64> {
+    input_face
+        .iter()
+        .map(|&o| if o == u32::MAX { -1 } else { i64::from(o) })
+        .collect()
 }
 
 /// Repairs arrays with the given steps. Returns a dict with `vertices`, `faces`, `face_map`
@@ -127,14 +155,7 @@ pub(crate) fn repair_mesh<'py>(
     out.set_item("vertices", convert::vec3s(py, r.mesh.positions())?)?;
     out.set_item("faces", triangles(py, &r.mesh)?)?;
     out.set_item("face_map", indices(py, r.face_map.iter().copied()))?;
-    out.set_item(
-        "input_face",
-        r.input_face
-            .iter()
-            .map(|&o| if o == u32::MAX { -1 } else { i64::from(o) })
-            .collect::<Vec<_>>()
-            .into_pyarray(py),
-    )?;
+    out.set_item("input_face", input_faces(&r.input_face).into_pyarray(py))?;
     out.set_item(
         "vertex_source",
         indices(py, r.vertex_source.iter().copied()),

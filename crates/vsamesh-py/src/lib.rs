@@ -9,7 +9,9 @@
 mod convert;
 mod engine;
 mod errors;
+mod eval;
 mod io;
+mod meshing;
 
 use pyo3::prelude::*;
 
@@ -21,5 +23,7 @@ fn _vsamesh(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(io::load, m)?)?;
     m.add_function(wrap_pyfunction!(io::save, m)?)?;
     m.add_function(wrap_pyfunction!(io::repair_mesh, m)?)?;
+    m.add_function(wrap_pyfunction!(eval::hausdorff, m)?)?;
+    m.add_function(wrap_pyfunction!(eval::distortion, m)?)?;
     Ok(())
 }

@@ -1,4 +1,4 @@
-"""Procedural test meshes (numpy only) and the Rust reference binary."""
+"""Procedural test meshes (numpy only) and the command-line program to compare against."""
 
 from __future__ import annotations
 
@@ -78,14 +78,10 @@ def concat(*meshes: Mesh) -> Mesh:
 
 
 @pytest.fixture(scope="session")
-def reference_bin() -> Path:
-    """Path of the `partition_reference` example, built with cargo on first use (in the
-    workspace's target directory, where `cargo test --workspace --release` already built it)."""
-    subprocess.run(
-        ["cargo", "build", "-q", "--release", "-p", "vsamesh-py", "--example", "partition_reference"],
-        cwd=REPO,
-        check=True,
-    )
+def cli() -> Path:
+    """Path of the `vsamesh` command-line program, built with cargo on first use (in the
+    workspace's target directory, where the repository's test command already built it)."""
+    subprocess.run(["cargo", "build", "-q", "--release", "-p", "vsamesh-cli"], cwd=REPO, check=True)
     meta = subprocess.run(
         ["cargo", "metadata", "-q", "--format-version", "1", "--no-deps"],
         cwd=REPO,
@@ -94,6 +90,6 @@ def reference_bin() -> Path:
         text=True,
     )
     target = Path(json.loads(meta.stdout)["target_directory"])
-    exe = target / "release" / "examples" / ("partition_reference" + (".exe" if os.name == "nt" else ""))
+    exe = target / "release" / ("vsamesh" + (".exe" if os.name == "nt" else ""))
     assert exe.is_file(), exe
     return exe

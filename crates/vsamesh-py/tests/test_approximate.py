@@ -1,294 +1,184 @@
-"""`vsamesh.approximate`: arrays in and out, every option, determinism, trimesh."""
+"""`vsamesh.approximate` and `Approximator.extract_mesh`: the output mesh (paper §4)."""
 
 from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
 
 import numpy as np
 import pytest
 import trimesh
 
 import vsamesh
-from conftest import bumpy_sphere, concat, cube, grid
+import vsamesh._api
+from conftest import REPO, bumpy_sphere, concat, cube, grid
 
-METRICS = ["l21", "l2"]
-SEEDINGS = ["hierarchical", "incremental", "random"]
-
-
-def check_result(r: vsamesh.Approximation, num_faces: int) -> None:
-    k = r.k
-    assert r.labels.dtype == np.int32 and r.labels.shape == (num_faces,)
-    assert r.labels.min() == 0 and r.labels.max() == k - 1
-    assert set(np.unique(r.labels)) == set(range(k))
-    p = r.proxies
-    assert len(p) == k
-    assert p.centers.dtype == np.float64 and p.centers.shape == (k, 3)
-    assert p.normals.dtype == np.float64 and p.normals.shape == (k, 3)
-    np.testing.assert_allclose(np.linalg.norm(p.normals, axis=1), 1.0, rtol=1e-12)
-    for a in (p.areas, p.errors):
-        assert a.dtype == np.float64 and a.shape == (k,)
-    assert p.faces.dtype == np.int64 and p.faces.shape == (k,)
-    np.testing.assert_array_equal(p.faces, np.bincount(r.labels, minlength=k))
-    assert p.faces.sum() == num_faces
-    assert np.isfinite(r.error) and r.error >= 0
-    assert r.error == pytest.approx(p.errors.sum(), rel=1e-9, abs=1e-12)
-    assert r.history.dtype == np.float64
-    if len(r.history):
-        assert r.history[-1] == pytest.approx(r.error, rel=1e-12, abs=1e-15)
+FANDISK = REPO / "data" / "fandisk.obj"
 
 
-@pytest.mark.parametrize("metric", METRICS)
-@pytest.mark.parametrize("seeding", SEEDINGS)
-def test_cube_k6_six_planes_zero_error(metric: str, seeding: str) -> None:
-    v, f = cube(4)
-    r = vsamesh.approximate(v, f, k=6, metric=metric, seeding=seeding)
-    check_result(r, len(f))
-    assert r.error < 1e-12
-    assert r.metric == metric
-    # one proxy per side: normals are the six axis directions, areas 1
-    np.testing.assert_allclose(np.sort(np.abs(r.proxies.normals).max(axis=1)), 1.0, atol=1e-12)
-    np.testing.assert_allclose(r.proxies.areas, 1.0, rtol=1e-12)
-    np.testing.assert_array_equal(r.proxies.faces, 32)
+@pytest.fixture(scope="module")
+def fandisk() -> vsamesh.Mesh:
+    return vsamesh.load(FANDISK)
 
 
-def test_proxy_areas_sum_to_mesh_area() -> None:
-    v, f = bumpy_sphere(8)
-    r = vsamesh.approximate(v, f, k=30)
-    check_result(r, len(f))
-    area = trimesh.Trimesh(v, f, process=False).area
-    assert r.proxies.areas.sum() == pytest.approx(area, rel=1e-12)
+def check_output(m: vsamesh.OutputMesh, k: int) -> None:
+    v = m.validation
+    assert v.ok and v.problems == ()
+    assert m.vertices.dtype == np.float64 and m.vertices.ndim == 2 and m.vertices.shape[1] == 3
+    assert m.anchors == len(m.vertices) == v.vertices
+    assert m.indices.dtype == np.int64 and m.offsets.dtype == np.int64
+    assert m.offsets[0] == 0 and m.offsets[-1] == len(m.indices)
+    assert (np.diff(m.offsets) >= 3).all()
+    assert m.num_polygons == len(m.face_proxy) == v.faces
+    assert m.face_proxy.dtype == np.int32 and m.face_proxy.min() >= 0 and m.face_proxy.max() < k
+    assert m.triangles.dtype == np.int64 and m.triangles.shape == (m.num_triangles, 3)
+    assert m.triangle_proxy.dtype == np.int32 and m.triangle_proxy.shape == (m.num_triangles,)
+    assert m.indices.min() >= 0 and m.indices.max() < len(m.vertices)
+    assert m.triangles.max() < len(m.vertices)
+    polys = m.polygons()
+    assert len(polys) == m.num_polygons
+    np.testing.assert_array_equal(np.concatenate(polys), m.indices)
+    # every proxy has polygons and triangles
+    assert set(np.unique(m.face_proxy)) == set(range(k)) == set(np.unique(m.triangle_proxy))
+    assert m.meshing_s >= 0 and m.max_anchor_displacement >= 0
 
 
-def test_plane_k1_zero_error() -> None:
-    v, f = grid(6)
-    r = vsamesh.approximate(v, f, k=1)
-    check_result(r, len(f))
-    assert r.error == 0.0
-    np.testing.assert_allclose(np.abs(r.proxies.normals[0]), [0, 0, 1], atol=1e-15)
+def test_approximate_fandisk(fandisk: vsamesh.Mesh) -> None:
+    r = vsamesh.approximate(fandisk, k=50)
+    assert isinstance(r, vsamesh.Approximation) and isinstance(r, vsamesh.Partition)
+    check_output(r.mesh, 50)
+    v = r.mesh.validation
+    assert v.closed and v.manifold and v.oriented and v.components == 1 and v.boundary_loops == 0
+    assert v.signed_volume > 0
+    # the partition part is exactly partition()'s
+    p = vsamesh.partition(fandisk, k=50)
+    np.testing.assert_array_equal(r.labels, p.labels)
+    assert r.error == p.error
+    # a concise mesh: far fewer faces than the input, close to it
+    assert r.mesh.num_polygons < 150
+    d = vsamesh.eval.hausdorff(fandisk, r.mesh, samples=20_000)
+    assert d.hausdorff_relative < 0.05
+    t = r.to_trimesh()
+    assert t.is_watertight and t.is_winding_consistent
+    np.testing.assert_array_equal(t.face_attributes["proxy"], r.mesh.triangle_proxy)
+    # the validator measures the (slightly non-planar) polygons, trimesh the triangles
+    assert t.volume == pytest.approx(v.signed_volume, rel=1e-2)
+    assert "valid=True" in repr(r) and "polygons=" in repr(r.mesh)
 
 
-@pytest.mark.parametrize("metric", METRICS)
-def test_error_decreases_with_k(metric: str) -> None:
-    m = trimesh.creation.icosphere(3)
-    errors = [vsamesh.approximate(m, k=k, metric=metric).error for k in (4, 16, 64)]
-    assert errors[0] > errors[1] > errors[2] > 0
+def test_more_proxies_finer_mesh(fandisk: vsamesh.Mesh) -> None:
+    coarse = vsamesh.approximate(fandisk, k=20)
+    fine = vsamesh.approximate(fandisk, k=200)
+    assert fine.mesh.anchors > coarse.mesh.anchors
+    a = vsamesh.eval.hausdorff(fandisk, coarse.mesh, samples=20_000)
+    b = vsamesh.eval.hausdorff(fandisk, fine.mesh, samples=20_000)
+    assert b.mean < a.mean
 
 
-def test_input_forms_agree() -> None:
-    v, f = bumpy_sphere(6)
-    mesh = trimesh.Trimesh(v, f, process=False)
-    a = vsamesh.approximate(v, f, k=12)
-    for other in (
-        vsamesh.approximate(mesh, k=12),
-        vsamesh.approximate((v, f), k=12),
-        vsamesh.approximate(v.tolist(), f.tolist(), k=12),
-        vsamesh.approximate(np.asfortranarray(v), np.asfortranarray(f), k=12),
-    ):
-        np.testing.assert_array_equal(other.labels, a.labels)
-        assert other.error == a.error
+def test_meshing_options(fandisk: vsamesh.Mesh) -> None:
+    ap = vsamesh.partition(fandisk, k=40).approximator
+    base = ap.extract_mesh()
+    finer = ap.extract_mesh(chord_threshold=0.05)
+    assert finer.anchors > base.anchors
+    dist = ap.extract_mesh(chord_criterion="distance", chord_threshold=0.001)
+    assert dist.anchors > base.anchors
+    strict = ap.extract_mesh(polygon_angle=1.0)
+    assert strict.num_polygons > base.num_polygons
+    no_flips = ap.extract_mesh(flip_edges=False)
+    assert no_flips.repairs.flips == 0 and base.repairs.flips > 0
+    for m in (base, finer, dist, strict, no_flips):
+        check_output(m, 40)
 
 
-@pytest.mark.parametrize(
-    "vdtype", [np.float64, np.float32, np.float16, np.int32, np.int64, np.uint16, np.int8]
-)
-@pytest.mark.parametrize("fdtype", [np.int64, np.int32, np.uint32, np.uint16, np.int16, np.float64, np.float32])
-def test_dtypes_converted_without_loss(vdtype: type, fdtype: type) -> None:
-    v, f = cube(2)
-    vi = (v * 2).astype(vdtype)  # integral coordinates survive every dtype
-    r = vsamesh.approximate(vi, f.astype(fdtype), k=6)
-    ref = vsamesh.approximate(v * 2, f, k=6)
-    np.testing.assert_array_equal(r.labels, ref.labels)
-    assert r.error == ref.error
+def test_extract_mesh_after_edits() -> None:
+    ap = vsamesh.Approximator(trimesh.creation.icosphere(4), metric="l2")
+    with pytest.raises(vsamesh.ApproxError, match="call seed first"):
+        ap.extract_mesh()
+    ap.seed(30)
+    ap.run(5)
+    ap.merge_best()
+    ap.split(0)
+    ap.add_proxies(4)
+    check_output(ap.extract_mesh(), ap.num_proxies)
+    assert ap.num_proxies == 34
 
 
-def test_strided_views() -> None:
-    v, f = bumpy_sphere(6)
-    wide = np.zeros((len(v), 6))
-    wide[:, ::2] = v
-    faces_rev = np.ascontiguousarray(f[::-1])[::-1]
-    r = vsamesh.approximate(wide[:, ::2], faces_rev, k=10)
-    ref = vsamesh.approximate(v, f, k=10)
-    np.testing.assert_array_equal(r.labels, ref.labels)
+def test_open_and_disconnected_inputs() -> None:
+    r = vsamesh.approximate(*grid(8), k=4)
+    check_output(r.mesh, 4)
+    assert r.mesh.validation.boundary_loops == 1 and not r.mesh.validation.closed
+    two = vsamesh.approximate(*concat(bumpy_sphere(6), cube(3)), k=20)
+    check_output(two.mesh, 20)
+    assert two.mesh.validation.components == 2
 
 
-def test_inputs_not_modified() -> None:
+def test_cube_k6_is_a_box() -> None:
+    r = vsamesh.approximate(*cube(4), k=6)
+    check_output(r.mesh, 6)
+    assert r.mesh.num_polygons == 6 and len(r.mesh.vertices) == 8
+    np.testing.assert_array_equal(np.diff(r.mesh.offsets), 4)
+    np.testing.assert_allclose(np.sort(np.unique(r.mesh.vertices)), [0.0, 1.0], atol=1e-12)
+
+
+def test_meshing_errors() -> None:
+    with pytest.raises(vsamesh.MeshingError, match="covers a whole closed component"):
+        vsamesh.approximate(*cube(2), k=1)
     v, f = bumpy_sphere(4)
-    v0, f0 = v.copy(), f.copy()
-    w = np.linspace(0.5, 2.0, len(f))
-    w0 = w.copy()
-    vsamesh.approximate(v, f, k=5, weights=w)
-    np.testing.assert_array_equal(v, v0)
-    np.testing.assert_array_equal(f, f0)
-    np.testing.assert_array_equal(w, w0)
+    with pytest.raises(vsamesh.OptionError, match="unknown chord_criterion"):
+        vsamesh.approximate(v, f, k=10, chord_criterion="angle")
+    with pytest.raises(vsamesh.OptionError, match="chord threshold = -1 is invalid"):
+        vsamesh.approximate(v, f, k=10, chord_threshold=-1.0)
+    with pytest.raises(vsamesh.OptionError, match=r"polygon angle = 95 is invalid: degrees in \[0, 90\)"):
+        vsamesh.approximate(v, f, k=10, polygon_angle=95.0)
+    with pytest.raises(vsamesh.OptionError, match="polygon_angle must be a number"):
+        vsamesh.approximate(v, f, k=10, polygon_angle="wide")
 
 
-@pytest.mark.parametrize("metric", METRICS)
-@pytest.mark.parametrize("seeding", SEEDINGS)
-def test_deterministic(metric: str, seeding: str) -> None:
-    v, f = bumpy_sphere(6)
-    runs = [vsamesh.approximate(v, f, k=17, metric=metric, seeding=seeding, seed=7) for _ in range(3)]
-    for r in runs[1:]:
-        np.testing.assert_array_equal(r.labels, runs[0].labels)
-        assert r.error == runs[0].error
-        np.testing.assert_array_equal(r.history, runs[0].history)
-        np.testing.assert_array_equal(r.proxies.centers, runs[0].proxies.centers)
+def test_invalid_output_is_refused_unless_allowed(monkeypatch: pytest.MonkeyPatch) -> None:
+    real = vsamesh._api.OutputMesh._from_dict
+
+    def broken(d: dict) -> vsamesh.OutputMesh:  # type: ignore[type-arg]
+        m = real(d)
+        return dataclasses.replace(m, validation=dataclasses.replace(m.validation, ok=False, problems=("2 flipped faces",)))
+
+    monkeypatch.setattr(vsamesh._api.OutputMesh, "_from_dict", staticmethod(broken))
+    v, f = bumpy_sphere(4)
+    with pytest.raises(vsamesh.MeshingError, match=r"failed validation \(2 flipped faces\)"):
+        vsamesh.approximate(v, f, k=10)
+    r = vsamesh.approximate(v, f, k=10, allow_invalid=True)
+    assert not r.mesh.validation.ok
 
 
-def test_seed_changes_random_seeding() -> None:
-    v, f = bumpy_sphere(6)
-    labels = {vsamesh.approximate(v, f, k=17, seeding="random", seed=s).labels.tobytes() for s in range(4)}
-    assert len(labels) > 1
+def test_deterministic(fandisk: vsamesh.Mesh) -> None:
+    a = vsamesh.approximate(fandisk, k=60, seeding="random", seed=4)
+    b = vsamesh.approximate(fandisk, k=60, seeding="random", seed=4)
+    for name in ("vertices", "indices", "offsets", "face_proxy", "triangles", "triangle_proxy"):
+        np.testing.assert_array_equal(getattr(a.mesh, name), getattr(b.mesh, name))
 
 
-def test_iterations_and_history() -> None:
-    v, f = bumpy_sphere(6)
-    for n in (0, 1, 7):
-        r = vsamesh.approximate(v, f, k=10, iterations=n)
-        assert len(r.history) == n
-    r = vsamesh.approximate(v, f, k=10, iterations=0)
-    assert r.error == r.seeding_error
+@pytest.mark.parametrize("suffix", [".ply", ".obj", ".off"])
+def test_save_output_mesh(fandisk: vsamesh.Mesh, tmp_path: Path, suffix: str) -> None:
+    m = vsamesh.approximate(fandisk, k=30).mesh
+    path = tmp_path / f"out{suffix}"
+    assert m.save(path) == suffix[1:]
+    back = vsamesh.load(path, repair=False)
+    np.testing.assert_array_equal(back.vertices, m.vertices)
+    assert back.file_faces == m.num_polygons
+    if suffix == ".ply":
+        assert back.face_proxy is not None
+        np.testing.assert_array_equal(back.face_proxy, m.face_proxy[back.source_face])
+    tri = tmp_path / f"tri{suffix}"
+    m.save(tri, triangles=True, ply_encoding="ascii")
+    back = vsamesh.load(tri, repair=False)
+    np.testing.assert_array_equal(back.faces, m.triangles)
+    if suffix == ".ply":
+        np.testing.assert_array_equal(back.face_proxy, m.triangle_proxy)
 
 
-def test_history_never_rises_much() -> None:
-    r = vsamesh.approximate(trimesh.creation.icosphere(3), k=25, teleport_every=0, iterations=30)
-    steps = np.diff(np.concatenate([[r.seeding_error], r.history]))
-    assert steps.max() <= 1e-9 * r.seeding_error
-
-
-def test_convergence_stops_early() -> None:
-    v, f = bumpy_sphere(8)
-    full = vsamesh.approximate(v, f, k=20, iterations=50, teleport_every=0)
-    early = vsamesh.approximate(v, f, k=20, iterations=50, convergence=0.05, teleport_every=0)
-    assert 1 <= len(early.history) < len(full.history) == 50
-
-
-def test_max_error_finds_small_k() -> None:
-    v, f = bumpy_sphere(8)
-    target = vsamesh.approximate(v, f, k=30).error
-    r = vsamesh.approximate(v, f, k=None, max_error=target)
-    assert r.error <= target
-    assert 1 <= r.k <= len(f)
-    bounded = vsamesh.approximate(v, f, k=5, max_error=0.0)
-    assert bounded.k == 5
-
-
-def test_refine_iterations_change_max_error_search() -> None:
-    v, f = bumpy_sphere(8)
-    target = vsamesh.approximate(v, f, k=20).error
-    a = vsamesh.approximate(v, f, k=None, max_error=target, refine_iterations=0)
-    b = vsamesh.approximate(v, f, k=None, max_error=target, refine_iterations=5)
-    assert a.error <= target and b.error <= target
-    assert not np.array_equal(a.labels, b.labels) or a.k != b.k
-
-
-def test_teleport_every_is_used() -> None:
-    v, f = bumpy_sphere(10)
-    results = {vsamesh.approximate(v, f, k=40, teleport_every=t).labels.tobytes() for t in (0, 1, 5)}
-    assert len(results) > 1
-
-
-def noisy_sphere() -> tuple[np.ndarray, np.ndarray]:
-    v, f = bumpy_sphere(10)
-    return v + np.random.default_rng(1).normal(scale=2e-3, size=v.shape), f
-
-
-def test_smooth_normals_changes_l21() -> None:
-    v, f = noisy_sphere()
-    plain = vsamesh.approximate(v, f, k=20)
-    smooth = vsamesh.approximate(v, f, k=20, smooth_normals=True)
-    check_result(smooth, len(f))
-    assert smooth.error != plain.error
-    # the smoothed normals are what the metric sees
-    ap = vsamesh.Approximator(v, f, smooth_normals=True)
-    raw = vsamesh.Approximator(v, f).face_normals
-    assert np.abs(ap.face_normals - raw).max() > 1e-3
-    np.testing.assert_allclose(np.linalg.norm(ap.face_normals, axis=1), 1.0, rtol=1e-12)
-
-
-@pytest.mark.xfail(
-    strict=True,
-    reason="core: seed planes (Approximator::face_plane) and the L2 normal orientation use the "
-    "smoothed normals, so smoothing also changes L2 results although ModelOptions::smoothing "
-    "documents 'affects L2,1 only'",
-)
-def test_smooth_normals_does_not_change_l2() -> None:
-    v, f = noisy_sphere()
-    l2 = vsamesh.approximate(v, f, k=20, metric="l2")
-    l2s = vsamesh.approximate(v, f, k=20, metric="l2", smooth_normals=True)
-    np.testing.assert_array_equal(l2.labels, l2s.labels)
-
-
-def test_weights() -> None:
-    v, f = bumpy_sphere(8)
-    ones = vsamesh.approximate(v, f, k=15, weights=np.ones(len(f)))
-    none = vsamesh.approximate(v, f, k=15)
-    np.testing.assert_array_equal(ones.labels, none.labels)
-    assert ones.error == none.error
-    # uniform scaling of the weights scales the error and keeps the partition
-    twice = vsamesh.approximate(v, f, k=15, weights=np.full(len(f), 2, dtype=np.int32))
-    np.testing.assert_array_equal(twice.labels, none.labels)
-    assert twice.error == pytest.approx(2 * none.error, rel=1e-9)
-    # painting one half heavier moves proxies there
-    w = np.where(v[f].mean(axis=1)[:, 2] > 0, 10.0, 1.0)
-    painted = vsamesh.approximate(v, f, k=15, weights=w.tolist())
-    top = v[f].mean(axis=1)[:, 2] > 0
-    assert len(np.unique(painted.labels[top])) > len(np.unique(none.labels[top]))
-
-
-def test_raise_k_with_components() -> None:
-    v, f = concat(cube(2), cube(2), cube(2))
-    with pytest.raises(vsamesh.OptionError, match="connected components"):
-        vsamesh.approximate(v, f, k=2)
-    r = vsamesh.approximate(v, f, k=2, raise_k=True)
-    assert r.k == 3 and r.k_raised_from == 2
-    # every component gets its own regions
-    for c in range(3):
-        assert len(np.unique(r.labels[c * 48 : (c + 1) * 48])) == 1
-    assert vsamesh.approximate(v, f, k=18).k_raised_from is None
-
-
-def test_result_keeps_the_engine() -> None:
-    v, f = bumpy_sphere(6)
-    r = vsamesh.approximate(v, f, k=12)
-    ap = r.approximator
-    assert ap.num_proxies == 12 and ap.error == r.error
-    np.testing.assert_array_equal(ap.labels, r.labels)
-    ap.add_proxies(3)
-    ap.run(2)
-    assert ap.num_proxies == 15
-    assert r.k == 12  # the result is a snapshot
-
-
-def test_timings_and_repr() -> None:
-    r = vsamesh.approximate(trimesh.creation.icosphere(2), k=8)
-    assert r.seeding_s >= 0 and r.iterations_s >= 0
-    assert "k=8" in repr(r) and "Proxies(k=8)" == repr(r.proxies)
-
-
-def test_trimesh_round_trip() -> None:
-    mesh = trimesh.creation.icosphere(3)
-    r = vsamesh.approximate(mesh, k=12, metric="l2")
-    # the labels index trimesh's faces: color the partition and rebuild per-region meshes
-    palette = np.random.default_rng(0).integers(0, 256, size=(r.k, 4), dtype=np.uint8)
-    colored = mesh.copy()
-    colored.visual.face_colors = palette[r.labels]
-    np.testing.assert_array_equal(colored.visual.face_colors, palette[r.labels])
-    parts = [mesh.submesh([np.flatnonzero(r.labels == l)], append=True) for l in range(r.k)]
-    assert sum(len(p.faces) for p in parts) == len(mesh.faces)
-    for l, part in enumerate(parts):
-        assert part.area == pytest.approx(r.proxies.areas[l], rel=1e-12)
-    assert region_pieces(mesh, r.labels) == r.k
-
-
-def region_pieces(mesh: trimesh.Trimesh, labels: np.ndarray) -> int:
-    """Number of edge-connected pieces of all regions (== k when every region is connected)."""
-    parent = np.arange(len(labels))
-
-    def find(x: int) -> int:
-        while parent[x] != x:
-            parent[x] = parent[parent[x]]
-            x = parent[x]
-        return int(x)
-
-    for a, b in mesh.face_adjacency:
-        if labels[a] == labels[b]:
-            parent[find(a)] = find(b)
-    return len({find(x) for x in range(len(labels))})
+def test_output_mesh_is_a_mesh(fandisk: vsamesh.Mesh) -> None:
+    m = vsamesh.approximate(fandisk, k=30).mesh
+    # its triangles can be fed back anywhere a mesh goes
+    again = vsamesh.partition(m, k=10)
+    assert again.labels.shape == (m.num_triangles,)
+    d = vsamesh.eval.hausdorff(m, (m.vertices, m.triangles), samples=1000)
+    assert d.hausdorff_relative < 1e-12

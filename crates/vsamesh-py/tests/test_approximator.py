@@ -28,12 +28,12 @@ def test_same_as_approximate() -> None:
     v, f = bumpy_sphere(8)
     for metric in ("l21", "l2"):
         for seeding in ("hierarchical", "incremental", "random"):
-            r = vsamesh.approximate(v, f, k=20, metric=metric, seeding=seeding, seed=3, iterations=12)
+            r = vsamesh.partition(v, f, k=20, metric=metric, seeding=seeding, seed=3, iterations=12)
             ap = vsamesh.Approximator(v, f, metric=metric)
             ap.set_teleport_every(5)
             ap.seed(20, method=seeding, seed=3)
             assert ap.seeding_error == r.seeding_error
-            assert ap.run(12) == r.error
+            assert ap.run_keep_best(12) == r.error
             np.testing.assert_array_equal(ap.labels, r.labels)
             np.testing.assert_array_equal(ap.history, r.history)
             np.testing.assert_array_equal(ap.proxies.normals, r.proxies.normals)
@@ -87,6 +87,12 @@ def test_interactive_sequence() -> None:
 
     e = ap.run_to_convergence(1e-4, 50)
     assert e == ap.error and ap.num_proxies == 12
+    assert_valid(ap)
+
+    n = len(ap.history)
+    e = ap.run_keep_best(6, tolerance=None)
+    assert len(ap.history) == n + 6
+    assert e == ap.error and e <= min(ap.history[n:]) * (1 + 1e-12)
     assert_valid(ap)
     assert "proxies=12" in repr(ap)
 
@@ -170,16 +176,22 @@ def test_add_proxies_reports_how_many() -> None:
     assert ap.num_proxies <= ap.num_faces
 
 
-def test_gil_released_during_work() -> None:
+@pytest.mark.parametrize("call", ["partition", "approximate", "hausdorff"])
+def test_gil_released_during_work(call: str) -> None:
     mesh = trimesh.creation.icosphere(6)  # 81,920 faces
+    work = {
+        "partition": lambda: vsamesh.partition(mesh, k=200, iterations=10),
+        "approximate": lambda: vsamesh.approximate(mesh, k=200, iterations=2),
+        "hausdorff": lambda: vsamesh.eval.hausdorff(mesh, mesh, samples=400_000),
+    }[call]
     done = threading.Event()
     ticks = 0
 
-    def work() -> None:
-        vsamesh.approximate(mesh, k=200, iterations=10)
+    def run() -> None:
+        work()
         done.set()
 
-    t = threading.Thread(target=work)
+    t = threading.Thread(target=run)
     start = time.perf_counter()
     t.start()
     while not done.is_set():
@@ -188,5 +200,5 @@ def test_gil_released_during_work() -> None:
     t.join()
     elapsed = time.perf_counter() - start
     # with the GIL held the main thread could not tick at all until the call returned
-    assert elapsed > 0.05, "the mesh is too small to measure"
+    assert elapsed > 0.05, "the work is too small to measure"
     assert ticks > 10

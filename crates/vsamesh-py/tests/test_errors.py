@@ -16,13 +16,29 @@ def mesh() -> tuple[np.ndarray, np.ndarray]:
     return cube(2)
 
 
+ERRORS = [
+    vsamesh.MeshError,
+    vsamesh.RepairError,
+    vsamesh.OptionError,
+    vsamesh.ApproxError,
+    vsamesh.MeshingError,
+    vsamesh.EvalError,
+    vsamesh.IoError,
+]
+
+
 def test_hierarchy() -> None:
-    for cls in (vsamesh.MeshError, vsamesh.ApproxError, vsamesh.OptionError):
+    for cls in ERRORS:
         assert issubclass(cls, vsamesh.VsameshError)
-        assert issubclass(cls, ValueError)
-    assert issubclass(vsamesh.OptionError, vsamesh.ApproxError)
+        assert issubclass(cls, OSError if cls is vsamesh.IoError else ValueError)
+    assert issubclass(vsamesh.RepairError, vsamesh.MeshError)
     assert not issubclass(vsamesh.VsameshError, ValueError)
     assert issubclass(vsamesh.VsameshError, Exception)
+    # one class per kind: none of the others is a subclass of another
+    kinds = [c for c in ERRORS if c is not vsamesh.RepairError]
+    for a in kinds:
+        for b in kinds:
+            assert a is b or not issubclass(a, b)
 
 
 @pytest.mark.parametrize(
@@ -41,7 +57,7 @@ def test_hierarchy() -> None:
 )
 def test_bad_vertices(mesh: Any, vertices: Any, match: str) -> None:
     with pytest.raises(vsamesh.MeshError, match=match):
-        vsamesh.approximate(vertices, mesh[1], k=6)
+        vsamesh.partition(vertices, mesh[1], k=6)
 
 
 def test_longdouble_vertices_refused(mesh: Any) -> None:
@@ -49,7 +65,7 @@ def test_longdouble_vertices_refused(mesh: Any) -> None:
     if np.finfo(np.longdouble).eps == np.finfo(np.float64).eps:
         pytest.skip("longdouble is float64 on this platform")
     with pytest.raises(vsamesh.MeshError, match="without loss"):
-        vsamesh.approximate(v, mesh[1], k=6)
+        vsamesh.partition(v, mesh[1], k=6)
 
 
 @pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf])
@@ -57,7 +73,7 @@ def test_non_finite_vertices(mesh: Any, bad: float) -> None:
     v = mesh[0].copy()
     v[5, 2] = bad
     with pytest.raises(vsamesh.MeshError, match="vertex 5 has a non-finite coordinate"):
-        vsamesh.approximate(v, mesh[1], k=6)
+        vsamesh.partition(v, mesh[1], k=6)
     with pytest.raises(vsamesh.MeshError, match="vertex 5"):
         vsamesh.Approximator(v, mesh[1])
 
@@ -78,30 +94,30 @@ def test_non_finite_vertices(mesh: Any, bad: float) -> None:
 )
 def test_bad_faces(mesh: Any, faces: Any, match: str) -> None:
     with pytest.raises(vsamesh.MeshError, match=match):
-        vsamesh.approximate(mesh[0], faces, k=1)
+        vsamesh.partition(mesh[0], faces, k=1)
     with pytest.raises(vsamesh.MeshError, match=match):
         vsamesh.Approximator(mesh[0], faces)
 
 
 def test_empty_mesh() -> None:
     with pytest.raises(vsamesh.MeshError, match="empty"):
-        vsamesh.approximate(np.zeros((3, 3)), np.zeros((0, 3), dtype=np.int64), k=1)
+        vsamesh.partition(np.zeros((3, 3)), np.zeros((0, 3), dtype=np.int64), k=1)
     with pytest.raises(vsamesh.MeshError, match="empty"):
-        vsamesh.approximate(np.zeros((0, 3)), np.zeros((0, 3), dtype=np.int64), k=1)
+        vsamesh.partition(np.zeros((0, 3)), np.zeros((0, 3), dtype=np.int64), k=1)
 
 
 def test_repeated_vertex_in_face(mesh: Any) -> None:
     f = mesh[1].copy()
     f[3] = [4, 4, 7]
     with pytest.raises(vsamesh.MeshError, match=r"face 3 repeats a vertex: \[4, 4, 7\]"):
-        vsamesh.approximate(mesh[0], f, k=6)
+        vsamesh.partition(mesh[0], f, k=6)
 
 
 def test_not_a_mesh() -> None:
     with pytest.raises(vsamesh.MeshError, match=r"\.vertices and \.faces"):
-        vsamesh.approximate(object())
+        vsamesh.partition(object())
     with pytest.raises(vsamesh.MeshError, match=r"\.vertices and \.faces"):
-        vsamesh.approximate(np.zeros((3, 3)))
+        vsamesh.partition(np.zeros((3, 3)))
 
 
 @pytest.mark.parametrize(
@@ -135,24 +151,24 @@ def test_not_a_mesh() -> None:
 )
 def test_bad_options(mesh: Any, options: dict[str, Any], match: str) -> None:
     with pytest.raises(vsamesh.OptionError, match=match):
-        vsamesh.approximate(mesh[0], mesh[1], **options)
+        vsamesh.partition(mesh[0], mesh[1], **options)
 
 
 def test_numpy_integers_accepted(mesh: Any) -> None:
-    r = vsamesh.approximate(mesh[0], mesh[1], k=np.int64(6), seed=np.uint64(3), iterations=np.int8(2))
+    r = vsamesh.partition(mesh[0], mesh[1], k=np.int64(6), seed=np.uint64(3), iterations=np.int8(2))
     assert r.k == 6 and len(r.history) == 2
 
 
 def test_unknown_keyword(mesh: Any) -> None:
     with pytest.raises(TypeError):
-        vsamesh.approximate(mesh[0], mesh[1], kk=3)  # type: ignore[call-arg]
+        vsamesh.partition(mesh[0], mesh[1], kk=3)  # type: ignore[call-arg]
 
 
 def test_option_names_are_case_insensitive(mesh: Any) -> None:
-    r = vsamesh.approximate(mesh[0], mesh[1], k=6, metric="L2", seeding="Random")
+    r = vsamesh.partition(mesh[0], mesh[1], k=6, metric="L2", seeding="Random")
     assert r.metric == "l2"
-    assert vsamesh.approximate(*grid(2), k=1, metric="L2,1").metric == "l21"
-    assert vsamesh.approximate(*grid(2), k=1, seeding="farthest").k == 1
+    assert vsamesh.partition(*grid(2), k=1, metric="L2,1").metric == "l21"
+    assert vsamesh.partition(*grid(2), k=1, seeding="farthest").k == 1
 
 
 def test_approximator_state_errors(mesh: Any) -> None:

@@ -39,7 +39,7 @@ def test_load_accepts_str_and_path() -> None:
 
 def test_loaded_mesh_is_a_mesh_everywhere() -> None:
     m = vsamesh.load(FANDISK)
-    r = vsamesh.approximate(m, k=30, iterations=5)
+    r = vsamesh.partition(m, k=30, iterations=5)
     assert r.labels.shape == (len(m.faces),)
     ap = vsamesh.Approximator(m)
     ap.seed(30)
@@ -47,7 +47,7 @@ def test_loaded_mesh_is_a_mesh_everywhere() -> None:
     assert isinstance(t, trimesh.Trimesh)
     np.testing.assert_array_equal(t.faces, m.faces)
     np.testing.assert_array_equal(t.vertices, m.vertices)
-    np.testing.assert_array_equal(vsamesh.approximate(t, k=30, iterations=5).labels, r.labels)
+    np.testing.assert_array_equal(vsamesh.partition(t, k=30, iterations=5).labels, r.labels)
 
 
 @pytest.mark.parametrize(
@@ -62,7 +62,7 @@ def test_loaded_mesh_is_a_mesh_everywhere() -> None:
 )
 def test_save_load_round_trip(tmp_path: Path, name: str, encoding: str) -> None:
     m = vsamesh.load(FANDISK)
-    r = vsamesh.approximate(m, k=40, iterations=3)
+    r = vsamesh.partition(m, k=40, iterations=3)
     path = tmp_path / name
     assert vsamesh.save(path, m, face_proxy=r.labels, ply_encoding=encoding) == path.suffix[1:].lower()
     back = vsamesh.load(path, repair=False)
@@ -98,9 +98,9 @@ def test_repair_on_load_welds_a_soup(tmp_path: Path) -> None:
     assert "welded" in fixed.repair_report.summary
     assert len(fixed.vertices) == len(v)
     # the welded soup is one closed component again: k = 6 gives the six sides exactly
-    assert vsamesh.approximate(fixed, k=6).error < 1e-12
+    assert vsamesh.partition(fixed, k=6).error < 1e-12
     with pytest.raises(vsamesh.OptionError, match="connected components"):
-        vsamesh.approximate(raw, k=6)
+        vsamesh.partition(raw, k=6)
 
 
 def test_polygons_are_triangulated_with_source_faces(tmp_path: Path) -> None:
@@ -121,7 +121,7 @@ def test_repair_arrays() -> None:
     np.testing.assert_array_equal(rep.face_map, np.arange(len(f)))
     assert rep.input_face[len(f)] == -1
     np.testing.assert_array_equal(rep.input_face[len(f) + 1 :], [0, 1, 0])
-    labels = vsamesh.approximate(rep.vertices, rep.faces, k=2).labels
+    labels = vsamesh.partition(rep.vertices, rep.faces, k=2).labels
     back = rep.to_input_faces(labels)
     assert back.shape == (len(bad),) and back[len(f)] == -1
     np.testing.assert_array_equal(back[: len(f)], labels)

@@ -1,40 +1,63 @@
 """vsamesh — Variational Shape Approximation (Cohen-Steiner, Alliez, Desbrun 2004).
 
 Partition a triangle mesh into ``k`` connected regions, each with a best-fitting plane,
-under the L2,1 (normals) or L2 (distances) metric — numpy arrays in and out, a
-``trimesh.Trimesh`` accepted directly, the GIL released during the work.
+under the L2,1 (normals) or L2 (distances) metric, and build a concise polygon mesh from
+them — numpy arrays in and out, a ``trimesh.Trimesh`` accepted directly, the GIL released
+during the work.
 
-* :func:`approximate` — the one-call pipeline (options as in ``vsamesh partition``).
+* :func:`partition` — the Lloyd pipeline (options as in ``vsamesh partition``).
+* :func:`approximate` — partition + meshing (as ``vsamesh approximate``).
 * :class:`Approximator` — the stateful engine: ``seed``, ``run``, ``add_proxies``,
-  ``merge_best``, ``split``, ``teleport``... in any order.
+  ``merge_best``, ``split``, ``teleport``, ``extract_mesh``... in any order.
 * :func:`load`, :func:`save` — OBJ, OFF, PLY, STL files; :func:`repair` — the load-time
   clean-up (weld, degenerate and duplicate faces, non-manifold cuts, orientation).
+* :mod:`vsamesh.eval` — Hausdorff distances and the distortion of labelled meshes.
 * Errors: :class:`VsameshError` and its subclasses :class:`MeshError` (and
-  :class:`RepairError`), :class:`ApproxError` (and :class:`OptionError`), :class:`IoError`.
+  :class:`RepairError`), :class:`OptionError`, :class:`ApproxError`,
+  :class:`MeshingError`, :class:`EvalError`, :class:`IoError`.
 """
 
-from ._api import Approximation, Approximator, Merge, Proxies, approximate
-from ._errors import ApproxError, IoError, MeshError, OptionError, RepairError, VsameshError
+from . import eval
+from ._api import Approximation, Approximator, Merge, Partition, Proxies, approximate, partition
+from ._errors import (
+    ApproxError,
+    EvalError,
+    IoError,
+    MeshError,
+    MeshingError,
+    OptionError,
+    RepairError,
+    VsameshError,
+)
 from ._io import Mesh, RepairReport, Repaired, load, repair, save
+from ._meshing import MeshingRepairs, OutputMesh, Validation
 from ._vsamesh import __version__
 
 __all__ = [
     "ApproxError",
     "Approximation",
     "Approximator",
+    "EvalError",
     "IoError",
     "Merge",
     "Mesh",
     "MeshError",
+    "MeshingError",
+    "MeshingRepairs",
     "OptionError",
+    "OutputMesh",
+    "Partition",
     "Proxies",
     "RepairError",
     "RepairReport",
     "Repaired",
+    "Validation",
     "VsameshError",
     "__version__",
     "approximate",
+    "eval",
     "load",
+    "partition",
     "repair",
     "save",
 ]

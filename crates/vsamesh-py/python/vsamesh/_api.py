@@ -1,4 +1,5 @@
-"""The user-facing API: :func:`approximate` and the stateful :class:`Approximator`.
+"""The user-facing API: :func:`partition`, :func:`approximate` and the stateful
+:class:`Approximator`.
 
 Both validate and normalize their inputs here, then delegate to the compiled core
 (``vsamesh._vsamesh``), which releases the GIL while it works.
@@ -7,14 +8,49 @@ Both validate and normalize their inputs here, then delegate to the compiled cor
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, NamedTuple, Optional, Sequence
+from typing import TYPE_CHECKING, Any, Callable, NamedTuple, Optional, Sequence, TypeVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from . import _arrays, _vsamesh
+if TYPE_CHECKING:
+    import trimesh
 
-__all__ = ["Approximation", "Approximator", "Merge", "Proxies", "approximate"]
+from . import _arrays, _vsamesh
+from ._errors import MeshingError
+from ._meshing import OutputMesh
+
+__all__ = ["Approximation", "Approximator", "Merge", "Partition", "Proxies", "approximate", "partition"]
+
+
+def _smoothing(smooth_normals: Any, smooth_angle: Any, smooth_faces: Any) -> Optional[tuple[float, int]]:
+    if not smooth_normals:
+        return None
+    return (_arrays.as_float("smooth_angle", smooth_angle), _arrays.as_int("smooth_faces", smooth_faces))
+
+
+def _extract(
+    engine: _vsamesh.Engine,
+    chord_criterion: Any,
+    chord_threshold: Any,
+    polygon_angle: Any,
+    flip_edges: Any,
+    allow_invalid: bool,
+) -> OutputMesh:
+    mesh = OutputMesh._from_dict(
+        engine.extract_mesh(
+            _arrays.as_str("chord_criterion", chord_criterion),
+            _arrays.as_optional_float("chord_threshold", chord_threshold),
+            _arrays.as_float("polygon_angle", polygon_angle),
+            bool(flip_edges),
+        )
+    )
+    if not mesh.validation.ok and not allow_invalid:
+        raise MeshingError(
+            f"the output failed validation ({'; '.join(mesh.validation.problems)}); "
+            "pass allow_invalid=True to get it anyway"
+        )
+    return mesh
 
 
 @dataclass(frozen=True, eq=False)
@@ -76,12 +112,15 @@ class Approximator:
         metric: ``"l21"`` (default; normals, paper §2.4) or ``"l2"`` (squared distances).
         weights: ``(F,)`` per-face weights multiplying the face areas in the metric (the
             paper's "painting", finite, >= 0), or ``None`` (default: all 1).
-        smooth_normals: smooth the normal field before partitioning (§3.5; 10° threshold,
-            20-face cap; affects ``"l21"`` only). Default ``False``.
+        smooth_normals: smooth the normal field before partitioning (§3.5). Default
+            ``False``.
+        smooth_angle: smoothing: largest angle to the seed normal, degrees. Default 10,
+            range (0, 180].
+        smooth_faces: smoothing: most faces collected per neighbourhood. Default 20, >= 1.
 
     Raises:
         MeshError: invalid arrays (shape, dtype, index range, NaN, repeated vertex in a face).
-        OptionError: unknown metric, invalid weights.
+        OptionError: unknown metric, invalid weights or smoothing options.
 
     Faces that repeat a vertex are refused; zero-area faces, boundaries, several components
     and non-manifold edges are fine (every connected component gets its own proxies).
@@ -108,6 +147,8 @@ class Approximator:
         metric: str = "l21",
         weights: Optional[ArrayLike] = None,
         smooth_normals: bool = False,
+        smooth_angle: float = 10.0,
+        smooth_faces: int = 20,
     ) -> None:
         v, f = _arrays.as_mesh(mesh_or_vertices, faces)
         self._engine = _vsamesh.Engine(
@@ -115,7 +156,7 @@ class Approximator:
             f,
             _arrays.as_str("metric", metric),
             _arrays.as_weights(weights),
-            bool(smooth_normals),
+            _smoothing(smooth_normals, smooth_angle, smooth_faces),
         )
 
     @classmethod
@@ -183,6 +224,16 @@ class Approximator:
             _arrays.as_int("max_iterations", max_iterations),
         )
 
+    def run_keep_best(self, iterations: int, tolerance: Optional[float] = None) -> float:
+        """Like :meth:`run` (or, with a ``tolerance``, :meth:`run_to_convergence`) but ends in
+        the state of least distortion met on the way — what :func:`partition` does (Lloyd
+        steps are not guaranteed to descend, notably with L2 on curved surfaces). Returns
+        the total distortion."""
+        return self._engine.run_keep_best(
+            _arrays.as_int("iterations", iterations),
+            _arrays.as_optional_float("tolerance", tolerance),
+        )
+
     def set_teleport_every(self, n: int) -> None:
         """Makes :meth:`run` attempt a teleportation after every ``n`` iterations (0 = never,
         the default for an :class:`Approximator`; :func:`approximate` uses 5)."""
@@ -232,6 +283,39 @@ class Approximator:
     def adjacent_regions(self) -> NDArray[np.int64]:
         """``(m, 2)`` int64 pairs ``i < j`` of regions sharing an edge, sorted."""
         return self._engine.adjacent_regions()
+
+    # meshing (paper §4)
+
+    def extract_mesh(
+        self,
+        *,
+        chord_criterion: str = "paper",
+        chord_threshold: Optional[float] = None,
+        polygon_angle: float = 20.0,
+        flip_edges: bool = True,
+        allow_invalid: bool = False,
+    ) -> OutputMesh:
+        """Builds the concise mesh of the current partition: anchors, chords, a discrete
+        constrained Delaunay triangulation, edge flips, polygons.
+
+        Args:
+            chord_criterion: ``"paper"`` (default: split boundary arcs while
+                ``d·sin(N_i, N_j)/|ab|`` exceeds the threshold) or ``"distance"`` (while
+                ``d / diagonal`` does).
+            chord_threshold: >= 0; ``None`` (default) for 0.2 (paper) or 0.005 (distance).
+                Smaller is finer.
+            polygon_angle: largest normal deviation, in degrees, when merging triangles into
+                polygons. Default 20, range [0, 90).
+            flip_edges: run the compactness edge-flip pass. Default ``True``.
+            allow_invalid: return an output that fails validation instead of raising.
+
+        Raises:
+            ApproxError: before :meth:`seed`.
+            MeshingError: a region covers a whole closed component (use at least two proxies
+                per closed component), or the output fails validation.
+            OptionError: an option out of range.
+        """
+        return _extract(self._engine, chord_criterion, chord_threshold, polygon_angle, flip_edges, allow_invalid)
 
     # state
 
@@ -288,8 +372,8 @@ class Approximator:
 
 
 @dataclass(frozen=True, eq=False)
-class Approximation:
-    """The result of :func:`approximate`.
+class Partition:
+    """The result of :func:`partition` (and the partition part of :func:`approximate`).
 
     Attributes:
         labels: ``(F,)`` int32 region of each face, in input face order, in ``0..k``.
@@ -302,7 +386,8 @@ class Approximation:
             connected components, else ``None``.
         seeding_s: seconds spent seeding.
         iterations_s: seconds spent in the Lloyd iterations after seeding.
-        approximator: the engine in its final state, for further edits.
+        approximator: the engine in its final state, for further edits (this result is a
+            snapshot: it does not follow them).
     """
 
     labels: NDArray[np.int32]
@@ -323,11 +408,173 @@ class Approximation:
 
     def __repr__(self) -> str:
         return (
-            f"Approximation(faces={len(self.labels)}, k={self.k}, metric={self.metric!r}, "
+            f"{type(self).__name__}(faces={len(self.labels)}, k={self.k}, metric={self.metric!r}, "
             f"error={self.error:.6g}, iterations={len(self.history)})"
         )
 
 
+@dataclass(frozen=True, eq=False, repr=False)
+class Approximation(Partition):
+    """The result of :func:`approximate`: a :class:`Partition` and its output mesh.
+
+    Attributes:
+        mesh: the :class:`OutputMesh` (polygons, triangles, validation).
+    """
+
+    mesh: OutputMesh
+
+    def __repr__(self) -> str:
+        return f"{super().__repr__()[:-1]}, mesh={self.mesh!r})"
+
+    def to_trimesh(self) -> trimesh.Trimesh:
+        """The output triangulation as a ``trimesh.Trimesh`` (see
+        :meth:`OutputMesh.to_trimesh`)."""
+        return self.mesh.to_trimesh()
+
+
+_PARTITION_ARGS = """
+Args:
+        mesh_or_vertices: a mesh object with ``.vertices`` and ``.faces`` (e.g. a
+            ``trimesh.Trimesh`` or a :class:`Mesh` from :func:`load`), a
+            ``(vertices, faces)`` tuple, or the ``(V, 3)`` vertex array (any float dtype, or
+            integers; converted to float64 without loss).
+        faces: ``(F, 3)`` vertex indices (any integer dtype, or integral floats), when the
+            first argument is the vertex array.
+        k: number of proxies, default 50, ``num_components <= k <= F``. With ``max_error``,
+            the upper bound of the search (``None``: up to ``F``).
+        metric: ``"l21"`` (default) or ``"l2"``.
+        seeding: ``"hierarchical"`` (default), ``"incremental"`` or ``"random"``.
+        seed: random seed in ``[0, 2**64)``, default 0: same inputs and seed, same result.
+        iterations: Lloyd iterations after seeding, default 20 (the maximum when
+            ``convergence`` is set).
+        convergence: stop once an iteration lowers the distortion by less than this fraction
+            (>= 0; the CLI's ``--tolerance``). Default ``None``: run all ``iterations``.
+        max_error: absolute distortion target (>= 0): proxies are inserted one at a time
+            (each followed by ``refine_iterations`` iterations) until the error is at most
+            this — the smallest ``k`` found by insertion. Default ``None``.
+        refine_iterations: iterations after each insertion of the ``max_error`` search,
+            default 3.
+        teleport_every: attempt a teleportation (§3.5) after every this many iterations;
+            0 = never. Default 5.
+        smooth_normals: smooth the normal field first (§3.5). Default ``False``.
+        smooth_angle: smoothing: largest angle to the seed normal, degrees. Default 10,
+            range (0, 180].
+        smooth_faces: smoothing: most faces collected per neighbourhood. Default 20, >= 1.
+        weights: ``(F,)`` per-face weights (finite, >= 0) multiplying the face areas in the
+            metric, or ``None`` (default: all 1).
+        raise_k: when ``k`` is below the number of connected components, raise it (reported
+            in ``k_raised_from``) instead of failing. Default ``False``."""
+
+
+_F = TypeVar("_F", bound=Callable[..., Any])
+
+
+def _with_partition_args(f: _F) -> _F:
+    """Puts the shared argument list in place of ``{args}`` in ``f``'s docstring."""
+    if f.__doc__:
+        f.__doc__ = f.__doc__.replace("{args}", _PARTITION_ARGS.strip("\n"))
+    return f
+
+
+def _partition(
+    mesh_or_vertices: Any,
+    faces: Any,
+    k: Any,
+    metric: Any,
+    seeding: Any,
+    seed: Any,
+    iterations: Any,
+    convergence: Any,
+    max_error: Any,
+    refine_iterations: Any,
+    teleport_every: Any,
+    smooth_normals: Any,
+    smooth_angle: Any,
+    smooth_faces: Any,
+    weights: Any,
+    raise_k: Any,
+) -> tuple[_vsamesh.Engine, dict[str, Any]]:
+    v, f = _arrays.as_mesh(mesh_or_vertices, faces)
+    return _vsamesh.partition(
+        v,
+        f,
+        k=None if k is None else _arrays.as_int("k", k, 1),
+        metric=_arrays.as_str("metric", metric),
+        seeding=_arrays.as_str("seeding", seeding),
+        seed=_arrays.as_int("seed", seed),
+        iterations=_arrays.as_int("iterations", iterations),
+        convergence=_arrays.as_optional_float("convergence", convergence),
+        max_error=_arrays.as_optional_float("max_error", max_error),
+        refine_iterations=_arrays.as_int("refine_iterations", refine_iterations),
+        teleport_every=_arrays.as_int("teleport_every", teleport_every),
+        smoothing=_smoothing(smooth_normals, smooth_angle, smooth_faces),
+        weights=_arrays.as_weights(weights),
+        raise_k=bool(raise_k),
+    )
+
+
+def _fields(engine: _vsamesh.Engine, out: dict[str, Any]) -> dict[str, Any]:
+    return dict(
+        labels=out["labels"],
+        proxies=_proxies(out["proxies"]),
+        error=out["error"],
+        seeding_error=out["seeding_error"],
+        history=out["history"],
+        metric=engine.metric,
+        k_raised_from=out["k_raised_from"],
+        seeding_s=out["seeding_s"],
+        iterations_s=out["iterations_s"],
+        approximator=Approximator._from_engine(engine),
+    )
+
+
+@_with_partition_args
+def partition(
+    mesh_or_vertices: Any,
+    faces: Optional[ArrayLike] = None,
+    *,
+    k: Optional[int] = 50,
+    metric: str = "l21",
+    seeding: str = "hierarchical",
+    seed: int = 0,
+    iterations: int = 20,
+    convergence: Optional[float] = None,
+    max_error: Optional[float] = None,
+    refine_iterations: int = 3,
+    teleport_every: int = 5,
+    smooth_normals: bool = False,
+    smooth_angle: float = 10.0,
+    smooth_faces: int = 20,
+    weights: Optional[ArrayLike] = None,
+    raise_k: bool = False,
+) -> Partition:
+    """Partitions a triangle mesh into ``k`` regions with planar proxies (Variational Shape
+    Approximation, Cohen-Steiner, Alliez, Desbrun 2004) — ``vsamesh partition``.
+
+    {args}
+
+    Returns:
+        A :class:`Partition` with ``labels``, ``proxies``, ``error``, ``history``...
+
+    Raises:
+        MeshError: invalid arrays (shape, dtype, index range, NaN, repeated vertex in a face).
+        OptionError: an option out of range or of the wrong type.
+
+    Example:
+        >>> import trimesh, vsamesh
+        >>> result = vsamesh.partition(trimesh.creation.box(), k=6)
+        >>> result.k, result.error < 1e-12
+        (6, True)
+    """
+    engine, out = _partition(
+        mesh_or_vertices, faces, k, metric, seeding, seed, iterations, convergence, max_error,
+        refine_iterations, teleport_every, smooth_normals, smooth_angle, smooth_faces, weights,
+        raise_k,
+    )
+    return Partition(**_fields(engine, out))
+
+
+@_with_partition_args
 def approximate(
     mesh_or_vertices: Any,
     faces: Optional[ArrayLike] = None,
@@ -342,79 +589,44 @@ def approximate(
     refine_iterations: int = 3,
     teleport_every: int = 5,
     smooth_normals: bool = False,
+    smooth_angle: float = 10.0,
+    smooth_faces: int = 20,
     weights: Optional[ArrayLike] = None,
     raise_k: bool = False,
+    chord_criterion: str = "paper",
+    chord_threshold: Optional[float] = None,
+    polygon_angle: float = 20.0,
+    flip_edges: bool = True,
+    allow_invalid: bool = False,
 ) -> Approximation:
-    """Partitions a triangle mesh into ``k`` planar proxies (Variational Shape Approximation,
-    Cohen-Steiner, Alliez, Desbrun 2004). Options mirror ``vsamesh partition``.
+    """Partitions a triangle mesh into ``k`` planar proxies, then builds the concise
+    polygon mesh of the partition (paper §3 and §4) — ``vsamesh approximate``.
 
-    Args:
-        mesh_or_vertices: a mesh object with ``.vertices`` and ``.faces`` (e.g. a
-            ``trimesh.Trimesh``), a ``(vertices, faces)`` tuple, or the ``(V, 3)`` vertex
-            array (any float dtype, or integers; converted to float64 without loss).
-        faces: ``(F, 3)`` vertex indices (any integer dtype, or integral floats), when the
-            first argument is the vertex array.
-        k: number of proxies, default 50, ``num_components <= k <= F``. With ``max_error``,
-            the upper bound of the search (``None``: up to ``F``).
-        metric: ``"l21"`` (default) or ``"l2"``.
-        seeding: ``"hierarchical"`` (default), ``"incremental"`` or ``"random"``.
-        seed: random seed in ``[0, 2**64)``, default 0: same inputs and seed, same result.
-        iterations: Lloyd iterations after seeding, default 20 (the maximum when
-            ``convergence`` is set).
-        convergence: stop once an iteration lowers the distortion by less than this fraction
-            (>= 0). Default ``None``: run all ``iterations``.
-        max_error: absolute distortion target (>= 0): proxies are inserted one at a time
-            (each followed by ``refine_iterations`` iterations) until the error is at most
-            this — the smallest ``k`` found by insertion. Default ``None``.
-        refine_iterations: iterations after each insertion of the ``max_error`` search,
-            default 3.
-        teleport_every: attempt a teleportation (§3.5) after every this many iterations;
-            0 = never. Default 5.
-        smooth_normals: smooth the normal field first (§3.5). Default ``False``.
-        weights: ``(F,)`` per-face weights (finite, >= 0) multiplying the face areas in the
-            metric, or ``None`` (default: all 1).
-        raise_k: when ``k`` is below the number of connected components, raise it (reported
-            in ``k_raised_from``) instead of failing. Default ``False``.
+    {args}
+        chord_criterion, chord_threshold, polygon_angle, flip_edges, allow_invalid: meshing
+            options, see :meth:`Approximator.extract_mesh`.
 
     Returns:
-        An :class:`Approximation` with ``labels``, ``proxies``, ``error``, ``history``...
+        An :class:`Approximation`: the :class:`Partition` fields and ``mesh``, the
+        :class:`OutputMesh`.
 
     Raises:
         MeshError: invalid arrays (shape, dtype, index range, NaN, repeated vertex in a face).
         OptionError: an option out of range or of the wrong type.
+        MeshingError: a region covers a whole closed component, or the output fails
+            validation (see ``allow_invalid``).
 
     Example:
         >>> import trimesh, vsamesh
-        >>> result = vsamesh.approximate(trimesh.creation.box(), k=6)
-        >>> result.k, round(result.error, 12)
-        (6, 0.0)
+        >>> result = vsamesh.approximate(trimesh.creation.icosphere(3), k=20)
+        >>> result.mesh.validation.closed, result.mesh.num_polygons < 100
+        (True, True)
     """
-    v, f = _arrays.as_mesh(mesh_or_vertices, faces)
-    engine, out = _vsamesh.partition(
-        v,
-        f,
-        k=None if k is None else _arrays.as_int("k", k, 1),
-        metric=_arrays.as_str("metric", metric),
-        seeding=_arrays.as_str("seeding", seeding),
-        seed=_arrays.as_int("seed", seed),
-        iterations=_arrays.as_int("iterations", iterations),
-        convergence=_arrays.as_optional_float("convergence", convergence),
-        max_error=_arrays.as_optional_float("max_error", max_error),
-        refine_iterations=_arrays.as_int("refine_iterations", refine_iterations),
-        teleport_every=_arrays.as_int("teleport_every", teleport_every),
-        smooth_normals=bool(smooth_normals),
-        weights=_arrays.as_weights(weights),
-        raise_k=bool(raise_k),
+    engine, out = _partition(
+        mesh_or_vertices, faces, k, metric, seeding, seed, iterations, convergence, max_error,
+        refine_iterations, teleport_every, smooth_normals, smooth_angle, smooth_faces, weights,
+        raise_k,
     )
-    return Approximation(
-        labels=out["labels"],
-        proxies=_proxies(out["proxies"]),
-        error=out["error"],
-        seeding_error=out["seeding_error"],
-        history=out["history"],
-        metric=engine.metric,
-        k_raised_from=out["k_raised_from"],
-        seeding_s=out["seeding_s"],
-        iterations_s=out["iterations_s"],
-        approximator=Approximator._from_engine(engine),
-    )
+    mesh = _extract(engine, chord_criterion, chord_threshold, polygon_angle, flip_edges, allow_invalid)
+    return Approximation(**_fields(engine, out), mesh=mesh)
+

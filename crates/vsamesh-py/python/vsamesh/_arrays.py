@@ -80,20 +80,24 @@ def as_faces(x: Any, num_vertices: int) -> NDArray[np.uint32]:
 
 
 def as_mesh(mesh_or_vertices: Any, faces: Any = None) -> Tuple[NDArray[np.float64], NDArray[np.uint32]]:
-    """Vertices and faces from a mesh object (``.vertices`` and ``.faces``, e.g. a
-    ``trimesh.Trimesh``), a ``(vertices, faces)`` tuple, or two arrays."""
+    """Vertices and faces from a mesh object (``.vertices`` and ``.faces``: a
+    ``trimesh.Trimesh``, a :class:`vsamesh.Mesh`; or ``.vertices`` and ``.triangles``: a
+    :class:`vsamesh.OutputMesh`), a ``(vertices, faces)`` tuple, or two arrays."""
+    m = mesh_or_vertices
     if faces is None:
-        if isinstance(mesh_or_vertices, tuple) and len(mesh_or_vertices) == 2:
-            vertices, faces = mesh_or_vertices
-        elif hasattr(mesh_or_vertices, "vertices") and hasattr(mesh_or_vertices, "faces"):
-            vertices, faces = mesh_or_vertices.vertices, mesh_or_vertices.faces
+        if isinstance(m, tuple) and len(m) == 2:
+            vertices, faces = m
+        elif hasattr(m, "vertices") and hasattr(m, "faces"):
+            vertices, faces = m.vertices, m.faces
+        elif hasattr(m, "vertices") and hasattr(m, "triangles"):
+            vertices, faces = m.vertices, m.triangles
         else:
             raise MeshError(
                 "expected a mesh with .vertices and .faces (e.g. a trimesh.Trimesh), "
                 "a (vertices, faces) tuple, or vertices with faces="
             )
     else:
-        vertices = mesh_or_vertices
+        vertices = m
     v = as_vertices(vertices)
     return v, as_faces(faces, len(v))
 

@@ -84,6 +84,9 @@ class Mesh:
         file_faces: number of faces in the file, skipped ones included.
         skipped_faces: faces of the file with fewer than 3 vertices (no triangle).
         repair_report: what the load-time repair changed, or ``None`` if it was not run.
+        input_face: ``(T,)`` int64, one entry per triangle as read (before repair): the face
+            of this mesh that carries its label — itself, the kept copy of a dropped
+            duplicate, or ``-1`` for a dropped degenerate face.
     """
 
     vertices: NDArray[np.float64]
@@ -95,6 +98,13 @@ class Mesh:
     file_faces: int
     skipped_faces: int
     repair_report: Optional[RepairReport]
+    input_face: NDArray[np.int64]
+
+    def to_input_faces(self, values: ArrayLike, missing: Any = -1) -> NDArray[Any]:
+        """Carries per-face values (e.g. ``labels``) back to the triangles as read, before
+        repair — the order of ``vsamesh partition --labels``; dropped degenerate faces get
+        ``missing`` (default -1)."""
+        return _to_input_faces(self.input_face, len(self.faces), values, missing)
 
     def to_trimesh(self) -> trimesh.Trimesh:
         """A ``trimesh.Trimesh`` of the same arrays (``process=False``: nothing is merged
@@ -105,12 +115,22 @@ class Mesh:
         return f"Mesh(vertices={len(self.vertices)}, faces={len(self.faces)}, format={self.format!r})"
 
 
-def load(path: PathLike, *, repair: bool = True) -> Mesh:
+def load(
+    path: PathLike,
+    *,
+    repair: bool = True,
+    weld_vertices: bool = True,
+    drop_duplicate_faces: bool = True,
+    orient: bool = True,
+    cut_nonmanifold: bool = True,
+) -> Mesh:
     """Reads an OBJ, OFF, PLY (ASCII or binary) or STL file.
 
     The format comes from the extension, or from the content when the extension is missing
-    or unknown. With ``repair`` (the default, as ``vsamesh`` on the command line) the
-    load-time repair of :func:`repair` runs with every step on; its report is in
+    or unknown. With ``repair`` (the default, as on the command line) the load-time repair
+    of :func:`repair` runs — degenerate faces are always dropped, the other steps follow the
+    switches (the CLI's ``--no-weld``, ``--keep-duplicates``, ``--no-orient``,
+    ``--keep-nonmanifold``; ``repair=False`` is ``--no-repair``). Its report is in
     ``repair_report``.
 
     Raises:
@@ -122,7 +142,14 @@ def load(path: PathLike, *, repair: bool = True) -> Mesh:
         >>> mesh = vsamesh.load("data/fandisk.obj")  # doctest: +SKIP
         >>> result = vsamesh.approximate(mesh, k=50)  # doctest: +SKIP
     """
-    out = _vsamesh.load(os.fspath(path), bool(repair))
+    out = _vsamesh.load(
+        os.fspath(path),
+        repair=bool(repair),
+        weld_vertices=bool(weld_vertices),
+        drop_duplicate_faces=bool(drop_duplicate_faces),
+        orient=bool(orient),
+        cut_nonmanifold=bool(cut_nonmanifold),
+    )
     report = out["repair"]
     return Mesh(
         vertices=out["vertices"],
@@ -134,7 +161,18 @@ def load(path: PathLike, *, repair: bool = True) -> Mesh:
         file_faces=out["file_faces"],
         skipped_faces=out["skipped_faces"],
         repair_report=None if report is None else RepairReport(**report),
+        input_face=out["input_face"],
     )
+
+
+def _to_input_faces(input_face: NDArray[np.int64], faces: int, values: ArrayLike, missing: Any) -> NDArray[Any]:
+    v = np.asarray(values)
+    if len(v) != faces:
+        raise MeshError(f"expected {faces} values (one per face), got {len(v)}")
+    kept = input_face >= 0
+    out = np.full((len(input_face),) + v.shape[1:], missing, dtype=np.result_type(v, np.asarray(missing)))
+    out[kept] = v[input_face[kept]]
+    return out
 
 
 @dataclass(frozen=True, eq=False)
@@ -163,13 +201,7 @@ class Repaired:
     def to_input_faces(self, values: ArrayLike, missing: Any = -1) -> NDArray[Any]:
         """Carries ``(F_out, ...)`` per-output-face values (e.g. labels) back to the
         ``F_in`` input faces; dropped degenerate faces get ``missing`` (default -1)."""
-        v = np.asarray(values)
-        if len(v) != len(self.faces):
-            raise MeshError(f"expected {len(self.faces)} values (one per output face), got {len(v)}")
-        kept = self.input_face >= 0
-        out = np.full((len(self.input_face),) + v.shape[1:], missing, dtype=np.result_type(v, np.asarray(missing)))
-        out[kept] = v[self.input_face[kept]]
-        return out
+        return _to_input_faces(self.input_face, len(self.faces), values, missing)
 
     def to_trimesh(self) -> trimesh.Trimesh:
         """A ``trimesh.Trimesh`` of the repaired arrays (``process=False``)."""
@@ -237,7 +269,8 @@ def save(
 
     Args:
         path: ``.obj``, ``.off`` or ``.ply``.
-        mesh_or_vertices, faces: a triangle mesh, as for :func:`approximate`.
+        mesh_or_vertices, faces: a triangle mesh, as for :func:`approximate` (an
+            :class:`OutputMesh` has its own :meth:`~OutputMesh.save`, which keeps polygons).
         face_proxy: ``(F,)`` non-negative integer proxy id per face (e.g. ``labels``), or
             ``None``. PLY gets a per-face ``proxy`` property (read back by :func:`load`)
             and, like OFF, per-face colours; OBJ a ``g proxy_N`` group per run of faces.
@@ -255,13 +288,28 @@ def save(
         MeshError, OptionError: invalid arrays or options.
     """
     v, f = _arrays.as_mesh(mesh_or_vertices, faces)
-    offsets = np.arange(0, 3 * len(f) + 1, 3, dtype=np.uint32)
+    return _save_polygons(
+        path, v, f.reshape(-1), np.arange(0, 3 * len(f) + 1, 3), _arrays.as_labels("face_proxy", face_proxy, len(f)),
+        ply_encoding, obj_groups, colors,
+    )
+
+
+def _save_polygons(
+    path: PathLike,
+    vertices: NDArray[np.float64],
+    indices: NDArray[Any],
+    offsets: NDArray[Any],
+    face_proxy: Optional[NDArray[Any]],
+    ply_encoding: str,
+    obj_groups: bool,
+    colors: bool,
+) -> str:
     return _vsamesh.save(
         os.fspath(path),
-        v,
-        f.reshape(-1),
-        offsets,
-        _arrays.as_labels("face_proxy", face_proxy, len(f)),
+        vertices,
+        indices.astype(np.uint32),
+        offsets.astype(np.uint32),
+        None if face_proxy is None else face_proxy.astype(np.uint32),
         ply_encoding=_arrays.as_str("ply_encoding", ply_encoding),
         obj_groups=bool(obj_groups),
         colors=bool(colors),

@@ -4,7 +4,7 @@ from typing import Any, Optional, Tuple, final
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["Engine", "__version__", "load", "partition", "repair", "save"]
+__all__ = ["Engine", "__version__", "distortion", "hausdorff", "load", "partition", "repair", "save"]
 __version__: str
 
 _ProxyArrays = Tuple[
@@ -23,13 +23,14 @@ class Engine:
         faces: NDArray[np.uint32],
         metric: str,
         weights: Optional[NDArray[np.float64]],
-        smooth_normals: bool,
+        smoothing: Optional[Tuple[float, int]],
     ) -> Engine: ...
     def seed(self, k: int, method: str, seed: int) -> None: ...
     def seed_faces(self, faces: list[int]) -> None: ...
     def iterate(self) -> float: ...
     def run(self, n: int) -> float: ...
     def run_to_convergence(self, tolerance: float, max_iterations: int) -> float: ...
+    def run_keep_best(self, max_iterations: int, tolerance: Optional[float]) -> float: ...
     def add_proxies(self, n: int) -> int: ...
     def merge(self, i: int, j: int) -> None: ...
     def best_merge(self) -> Optional[Tuple[int, int, float]]: ...
@@ -38,6 +39,13 @@ class Engine:
     def teleport(self) -> bool: ...
     def set_weights(self, weights: Optional[NDArray[np.float64]]) -> None: ...
     def set_teleport_every(self, n: int) -> None: ...
+    def extract_mesh(
+        self,
+        chord_criterion: str,
+        chord_threshold: Optional[float],
+        polygon_angle: float,
+        flip_edges: bool,
+    ) -> dict[str, Any]: ...
     def adjacent_regions(self) -> NDArray[np.int64]: ...
     @property
     def labels(self) -> NDArray[np.int32]: ...
@@ -73,12 +81,20 @@ def partition(
     max_error: Optional[float],
     refine_iterations: int,
     teleport_every: int,
-    smooth_normals: bool,
+    smoothing: Optional[Tuple[float, int]],
     weights: Optional[NDArray[np.float64]],
     raise_k: bool,
 ) -> Tuple[Engine, dict[str, Any]]: ...
 
-def load(path: str, repair: bool) -> dict[str, Any]: ...
+def load(
+    path: str,
+    *,
+    repair: bool,
+    weld_vertices: bool,
+    drop_duplicate_faces: bool,
+    orient: bool,
+    cut_nonmanifold: bool,
+) -> dict[str, Any]: ...
 def repair(
     vertices: NDArray[np.float64],
     faces: NDArray[np.uint32],
@@ -100,3 +116,19 @@ def save(
     obj_groups: bool,
     colors: bool,
 ) -> str: ...
+def hausdorff(
+    vertices_a: NDArray[np.float64],
+    faces_a: NDArray[np.uint32],
+    vertices_b: NDArray[np.float64],
+    faces_b: NDArray[np.uint32],
+    *,
+    samples: int,
+    seed: int,
+    include_vertices: bool,
+) -> dict[str, Any]: ...
+def distortion(
+    vertices: NDArray[np.float64],
+    faces: NDArray[np.uint32],
+    labels: NDArray[np.uint32],
+    metric: str,
+) -> dict[str, Any]: ...

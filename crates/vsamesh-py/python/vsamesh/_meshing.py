@@ -1,0 +1,190 @@
+"""The output mesh of :func:`vsamesh.approximate` / :meth:`vsamesh.Approximator.extract_mesh`
+(paper §4: anchors, chords, discrete constrained Delaunay triangulation, polygons)."""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, List, Tuple
+
+import numpy as np
+from numpy.typing import NDArray
+
+if TYPE_CHECKING:
+    import trimesh
+
+__all__ = ["MeshingRepairs", "OutputMesh", "Validation"]
+
+
+@dataclass(frozen=True)
+class Validation:
+    """The validator's verdict on an output mesh (polygons).
+
+    Attributes:
+        ok: no defect found, and the output keeps the input's boundary loops, components and
+            orientation.
+        problems: the failures, in words (empty when ``ok``).
+        vertices, faces: counts.
+        closed: no boundary edge.  manifold: no non-manifold edge or vertex.
+        oriented: every interior edge is used once in each direction.
+        invalid_faces, nonmanifold_edges, nonmanifold_vertices, inconsistent_edges,
+            boundary_edges, boundary_loops, components, duplicate_faces, zero_area_faces,
+            flipped_faces (against their proxy normal), faces_without_proxy,
+            unreferenced_vertices: counts.
+        signed_volume: signed volume (meaningful for closed outputs).
+    """
+
+    ok: bool
+    problems: Tuple[str, ...]
+    vertices: int
+    faces: int
+    closed: bool
+    manifold: bool
+    oriented: bool
+    invalid_faces: int
+    nonmanifold_edges: int
+    nonmanifold_vertices: int
+    inconsistent_edges: int
+    boundary_edges: int
+    boundary_loops: int
+    components: int
+    duplicate_faces: int
+    zero_area_faces: int
+    flipped_faces: int
+    faces_without_proxy: int
+    unreferenced_vertices: int
+    signed_volume: float
+
+
+@dataclass(frozen=True)
+class MeshingRepairs:
+    """How often the meshing needed each fallback.
+
+    Attributes:
+        loop_anchors: anchors added so that every boundary loop has at least three.
+        chord_anchors: anchors added by chord subdivision.
+        fixup_anchors: anchors added so that no two chords join the same anchors.
+        rejected_regions: regions whose discrete triangulation was rejected and redone.
+        planar_regions: regions re-triangulated in their proxy plane.
+        steiner_regions, steiner_anchors: regions re-triangulated with interior anchors, and
+            how many anchors that added.
+        failed_regions: regions that could not be repaired (see :class:`Validation`).
+        flips: compactness edge flips made.
+    """
+
+    loop_anchors: int
+    chord_anchors: int
+    fixup_anchors: int
+    rejected_regions: int
+    planar_regions: int
+    steiner_regions: int
+    steiner_anchors: int
+    failed_regions: int
+    flips: int
+
+
+@dataclass(frozen=True, eq=False)
+class OutputMesh:
+    """The concise mesh built from a partition: polygons, and the triangulation they merge.
+
+    Attributes:
+        vertices: ``(V, 3)`` float64 anchor positions.
+        indices: ``(n,)`` int64 polygon corners, concatenated; polygon ``i`` is
+            ``indices[offsets[i]:offsets[i + 1]]``, counter-clockwise seen from outside.
+        offsets: ``(P + 1,)`` int64, starting at 0.
+        face_proxy: ``(P,)`` int32 proxy of each polygon.
+        triangles: ``(T, 3)`` int64 triangulation (before polygon merging).
+        triangle_proxy: ``(T,)`` int32 proxy of each triangle.
+        anchors: number of anchors (``V``).
+        max_anchor_displacement: largest distance between an anchor and its input vertex
+            (input units); ``max_anchor_displacement_relative``: the same over the input's
+            bounding-box diagonal.
+        validation: the validator's :class:`Validation`.
+        repairs: the :class:`MeshingRepairs` fallbacks used.
+        meshing_s: seconds spent meshing.
+    """
+
+    vertices: NDArray[np.float64]
+    indices: NDArray[np.int64]
+    offsets: NDArray[np.int64]
+    face_proxy: NDArray[np.int32]
+    triangles: NDArray[np.int64]
+    triangle_proxy: NDArray[np.int32]
+    anchors: int
+    max_anchor_displacement: float
+    max_anchor_displacement_relative: float
+    validation: Validation
+    repairs: MeshingRepairs
+    meshing_s: float
+
+    @classmethod
+    def _from_dict(cls, d: dict[str, Any]) -> OutputMesh:
+        v = dict(d["validation"])
+        v["problems"] = tuple(v["problems"])
+        return cls(
+            vertices=d["vertices"],
+            indices=d["indices"],
+            offsets=d["offsets"],
+            face_proxy=d["face_proxy"],
+            triangles=d["triangles"],
+            triangle_proxy=d["triangle_proxy"],
+            anchors=d["anchors"],
+            max_anchor_displacement=d["max_anchor_displacement"],
+            max_anchor_displacement_relative=d["max_anchor_displacement_relative"],
+            validation=Validation(**v),
+            repairs=MeshingRepairs(**d["repairs"]),
+            meshing_s=d["meshing_s"],
+        )
+
+    @property
+    def num_polygons(self) -> int:
+        """Number of polygons ``P``."""
+        return len(self.offsets) - 1
+
+    @property
+    def num_triangles(self) -> int:
+        """Number of triangles ``T``."""
+        return len(self.triangles)
+
+    def polygons(self) -> List[NDArray[np.int64]]:
+        """The polygons as a list of ``P`` int64 index arrays."""
+        return np.split(self.indices, self.offsets[1:-1])
+
+    def to_trimesh(self) -> trimesh.Trimesh:
+        """The triangulation as a ``trimesh.Trimesh`` (``process=False``), with the proxy of
+        each triangle in ``face_attributes["proxy"]``."""
+        from ._io import _trimesh
+
+        t = _trimesh(self.vertices, self.triangles)
+        t.face_attributes["proxy"] = self.triangle_proxy
+        return t
+
+    def save(
+        self,
+        path: str | os.PathLike[str],
+        *,
+        triangles: bool = False,
+        ply_encoding: str = "binary_little_endian",
+        obj_groups: bool = True,
+        colors: bool = True,
+    ) -> str:
+        """Writes the polygons (or, with ``triangles=True``, the triangles) with their
+        proxies, as :func:`vsamesh.save` does; returns the format written."""
+        from ._io import _save_polygons
+
+        if triangles:
+            n = len(self.triangles)
+            return _save_polygons(
+                path, self.vertices, self.triangles.reshape(-1), np.arange(0, 3 * n + 1, 3),
+                self.triangle_proxy, ply_encoding, obj_groups, colors,
+            )
+        return _save_polygons(
+            path, self.vertices, self.indices, self.offsets, self.face_proxy,
+            ply_encoding, obj_groups, colors,
+        )
+
+    def __repr__(self) -> str:
+        return (
+            f"OutputMesh(vertices={len(self.vertices)}, polygons={self.num_polygons}, "
+            f"triangles={self.num_triangles}, valid={self.validation.ok})"
+        )

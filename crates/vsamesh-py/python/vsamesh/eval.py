@@ -1,0 +1,179 @@
+"""Evaluation: distances between two surfaces, and the distortion of a labelled mesh.
+
+* :func:`hausdorff` — symmetric and one-sided Hausdorff, mean and RMS distances by
+  area-uniform sampling and exact point–triangle distances (``vsamesh eval A B``).
+* :func:`distortion` — the L2 or L2,1 distortion of a partition given as face labels, each
+  region against its best-fitting plane (``vsamesh eval A --labels``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Optional
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from . import _arrays, _vsamesh
+from ._errors import OptionError
+
+__all__ = ["DistanceReport", "DistortionReport", "OneSided", "distortion", "hausdorff"]
+
+
+@dataclass(frozen=True, eq=False)
+class OneSided:
+    """Distances from the samples of one surface to the other surface.
+
+    Attributes:
+        max: largest sample distance (area samples and, with ``include_vertices``, vertices).
+        mean: mean distance over the area samples.
+        rms: root mean square distance over the area samples.
+        max_relative, mean_relative, rms_relative: the same over the diagonal of A's
+            bounding box.
+        samples: number of area samples.  vertex_samples: number of vertex samples.
+        max_at: ``(3,)`` float64 sample at which ``max`` is attained.
+    """
+
+    max: float
+    mean: float
+    rms: float
+    max_relative: float
+    mean_relative: float
+    rms_relative: float
+    samples: int
+    vertex_samples: int
+    max_at: NDArray[np.float64]
+
+
+@dataclass(frozen=True, eq=False)
+class DistanceReport:
+    """Result of :func:`hausdorff`.
+
+    Attributes:
+        hausdorff: symmetric Hausdorff distance ``max(a_to_b.max, b_to_a.max)``.
+        mean, rms: symmetric mean and RMS distances, over the union of both sides' samples.
+        hausdorff_relative, mean_relative, rms_relative: the same over ``diagonal``.
+        diagonal: diagonal of A's bounding box (the unit of every ``*_relative`` value).
+        a_to_b: from samples of A to the surface B.  b_to_a: from samples of B to A.
+    """
+
+    hausdorff: float
+    mean: float
+    rms: float
+    hausdorff_relative: float
+    mean_relative: float
+    rms_relative: float
+    diagonal: float
+    a_to_b: OneSided
+    b_to_a: OneSided
+
+
+def hausdorff(
+    a: Any,
+    b: Any,
+    *,
+    samples: int = 100_000,
+    seed: int = 0,
+    include_vertices: bool = True,
+) -> DistanceReport:
+    """Symmetric Hausdorff, mean and RMS distances between the surfaces ``a`` and ``b``.
+
+    Args:
+        a, b: triangle meshes: a ``trimesh.Trimesh``, a :class:`vsamesh.Mesh`, a
+            :class:`vsamesh.OutputMesh` (its triangles), or a ``(vertices, faces)`` tuple.
+        samples: area-uniform samples on each surface. Default 100000 (as ``vsamesh eval``),
+            range >= 1.
+        seed: sampling seed, default 0; the result is deterministic in it.
+        include_vertices: also use every referenced vertex as a sample for the maxima (not
+            for the means). Default ``True``.
+
+    Raises:
+        EvalError: a surface has zero area.
+        OptionError: ``samples`` < 1.
+        MeshError: invalid arrays.
+
+    Example:
+        >>> import trimesh
+        >>> r = hausdorff(trimesh.creation.box(), trimesh.creation.box(), samples=1000)
+        >>> r.hausdorff
+        0.0
+    """
+    va, fa = _arrays.as_mesh(a)
+    vb, fb = _arrays.as_mesh(b)
+    d = _vsamesh.hausdorff(
+        va,
+        fa,
+        vb,
+        fb,
+        samples=_arrays.as_int("samples", samples),
+        seed=_arrays.as_int("seed", seed),
+        include_vertices=bool(include_vertices),
+    )
+    return DistanceReport(
+        **{k: v for k, v in d.items() if k not in ("a_to_b", "b_to_a")},
+        a_to_b=OneSided(**d["a_to_b"]),
+        b_to_a=OneSided(**d["b_to_a"]),
+    )
+
+
+@dataclass(frozen=True, eq=False)
+class DistortionReport:
+    """Result of :func:`distortion`; the region arrays are by increasing label.
+
+    Attributes:
+        metric: ``"l21"`` or ``"l2"``.
+        error: total distortion (L2,1 in units of area, L2 in area × length²).
+        area: total surface area.
+        labels: ``(k,)`` int64 distinct labels.
+        faces: ``(k,)`` int64 faces per region.
+        areas: ``(k,)`` float64 region areas.
+        errors: ``(k,)`` float64 region distortions against their best proxy.
+        centers, normals: ``(k, 3)`` float64 best proxy of each region.
+    """
+
+    metric: str
+    error: float
+    area: float
+    labels: NDArray[np.int64]
+    faces: NDArray[np.int64]
+    areas: NDArray[np.float64]
+    errors: NDArray[np.float64]
+    centers: NDArray[np.float64]
+    normals: NDArray[np.float64]
+
+
+def distortion(
+    mesh_or_vertices: Any,
+    faces: Optional[ArrayLike] = None,
+    *,
+    labels: ArrayLike,
+    metric: str = "l21",
+) -> DistortionReport:
+    """Distortion of the partition of a mesh given by per-face ``labels`` (``(F,)``
+    non-negative integers, any values: one region per distinct value), each region measured
+    against its best-fitting plane under ``metric`` (``"l21"``, default, or ``"l2"``).
+
+    For the labels of :func:`vsamesh.partition` this equals the partition's ``error`` up to
+    rounding (the partition's proxies are the best fits of its regions).
+
+    Raises:
+        EvalError: ``labels`` does not have one entry per face.
+        OptionError: unknown metric, labels not non-negative integers.
+        MeshError: invalid arrays.
+    """
+    v, f = _arrays.as_mesh(mesh_or_vertices, faces)
+    lab = np.asarray(labels)
+    if lab.ndim != 1:
+        raise OptionError(f"labels must have shape (F,), got {lab.shape}")
+    d = _vsamesh.distortion(
+        v, f, _as_label_values(lab), _arrays.as_str("metric", metric)
+    )
+    return DistortionReport(**d)
+
+
+def _as_label_values(lab: NDArray[Any]) -> NDArray[np.uint32]:
+    if lab.dtype.kind not in "iu":
+        raise OptionError(f"labels must be an integer array, got dtype {lab.dtype}")
+    if lab.size and (lab.min() < 0 or lab.max() > 2**32 - 1):
+        raise OptionError("labels must be in [0, 2**32)")
+    return lab.astype(np.uint32)

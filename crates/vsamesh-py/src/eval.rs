@@ -1,0 +1,120 @@
+//! Evaluation: `vsamesh.eval.hausdorff` and `vsamesh.eval.distortion`.
+
+use crate::convert;
+use crate::errors::Error;
+use numpy::{IntoPyArray, PyReadonlyArray1, PyReadonlyArray2};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use vsamesh::eval::{self, DistanceOptions, OneSided};
+use vsamesh::MetricKind;
+
+fn one_sided<'py>(py: Python<'py>, s: &OneSided) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("max", s.max)?;
+    d.set_item("mean", s.mean)?;
+    d.set_item("rms", s.rms)?;
+    d.set_item("max_relative", s.max_relative)?;
+    d.set_item("mean_relative", s.mean_relative)?;
+    d.set_item("rms_relative", s.rms_relative)?;
+    d.set_item("samples", s.samples)?;
+    d.set_item("vertex_samples", s.vertex_samples)?;
+    d.set_item("max_at", s.max_at.to_vec().into_pyarray(py))?;
+    Ok(d)
+}
+
+/// Symmetric and one-sided surface distances between meshes A and B.
+#[pyfunction]
+#[pyo3(signature = (vertices_a, faces_a, vertices_b, faces_b, *, samples, seed, include_vertices))]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn hausdorff<'py>(
+    py: Python<'py>,
+    vertices_a: PyReadonlyArray2<'py, f64>,
+    faces_a: PyReadonlyArray2<'py, u32>,
+    vertices_b: PyReadonlyArray2<'py, f64>,
+    faces_b: PyReadonlyArray2<'py, u32>,
+    samples: usize,
+    seed: u64,
+    include_vertices: bool,
+) -> PyResult<Bound<'py, PyDict>> {
+    let a = convert::mesh(&vertices_a, &faces_a)?;
+    let b = convert::mesh(&vertices_b, &faces_b)?;
+    let options = DistanceOptions {
+        samples,
+        seed,
+        include_vertices,
+    };
+    let r = py
+        .detach(move || eval::hausdorff(&a, &b, &options))
+        .map_err(Error::from)?;
+    let d = PyDict::new(py);
+    d.set_item("hausdorff", r.hausdorff)?;
+    d.set_item("mean", r.mean)?;
+    d.set_item("rms", r.rms)?;
+    d.set_item("hausdorff_relative", r.hausdorff_relative)?;
+    d.set_item("mean_relative", r.mean_relative)?;
+    d.set_item("rms_relative", r.rms_relative)?;
+    d.set_item("diagonal", r.diagonal)?;
+    d.set_item("a_to_b", one_sided(py, &r.a_to_b)?)?;
+    d.set_item("b_to_a", one_sided(py, &r.b_to_a)?)?;
+    Ok(d)
+}
+
+/// Distortion of the partition given by per-face labels.
+#[pyfunction]
+#[pyo3(signature = (vertices, faces, labels, metric))]
+pub(crate) fn distortion<'py>(
+    py: Python<'py>,
+    vertices: PyReadonlyArray2<'py, f64>,
+    faces: PyReadonlyArray2<'py, u32>,
+    labels: PyReadonlyArray1<'py, u32>,
+    metric: &str,
+) -> PyResult<Bound<'py, PyDict>> {
+    let mesh = convert::mesh(&vertices, &faces)?;
+    let metric = metric.parse::<MetricKind>().map_err(Error::from)?;
+    let labels = labels.as_array().to_vec();
+    let r = py
+        .detach(move || eval::distortion(&mesh, &labels, metric))
+        .map_err(Error::from)?;
+    let d = PyDict::new(py);
+    d.set_item("metric", r.metric.name())?;
+    d.set_item("error", r.error)?;
+    d.set_item("area", r.area)?;
+    let regions = &r.regions;
+    d.set_item(
+        "labels",
+        regions
+            .iter()
+            .map(|g| i64::from(g.label))
+            .collect::<Vec<_>>()
+            .into_pyarray(py),
+    )?;
+    d.set_item(
+        "faces",
+        regions
+            .iter()
+            .map(|g| g.faces as i64)
+            .collect::<Vec<_>>()
+            .into_pyarray(py),
+    )?;
+    d.set_item(
+        "areas",
+        regions
+            .iter()
+            .map(|g| g.area)
+            .collect::<Vec<_>>()
+            .into_pyarray(py),
+    )?;
+    d.set_item(
+        "errors",
+        regions
+            .iter()
+            .map(|g| g.error)
+            .collect::<Vec<_>>()
+            .into_pyarray(py),
+    )?;
+    let centers: Vec<_> = regions.iter().map(|g| g.proxy.point).collect();
+    let normals: Vec<_> = regions.iter().map(|g| g.proxy.normal).collect();
+    d.set_item("centers", convert::vec3s(py, &centers)?)?;
+    d.set_item("normals", convert::vec3s(py, &normals)?)?;
+    Ok(d)
+}

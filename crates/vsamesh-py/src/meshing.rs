@@ -1,0 +1,136 @@
+//! Meshing (paper §4) of an approximator's partition: `Approximator.extract_mesh`.
+
+use crate::convert;
+use crate::errors::{Error, Kind};
+use numpy::ndarray::Array2;
+use numpy::IntoPyArray;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use vsamesh::meshing::{
+    extract_mesh, ChordCriterion, Meshing, MeshingOptions, OutputKind, DEFAULT_CHORD_THRESHOLD,
+};
+use vsamesh::{Approximator, TriMesh};
+
+/// The CLI's default threshold of the distance criterion (relative to the diagonal).
+const DEFAULT_DISTANCE_THRESHOLD: f64 = 0.005;
+
+/// Meshing options from the Python names: `chord_criterion` `"paper"` or `"distance"`,
+/// `chord_threshold` (None: 0.2 for paper, 0.005 for distance), `polygon_angle` in degrees.
+pub(crate) fn options(
+    chord_criterion: &str,
+    chord_threshold: Option<f64>,
+    polygon_angle: f64,
+    flip_edges: bool,
+) -> Result<MeshingOptions, Error> {
+    let chord = match chord_criterion.to_ascii_lowercase().as_str() {
+        "paper" => ChordCriterion::Paper {
+            threshold: chord_threshold.unwrap_or(DEFAULT_CHORD_THRESHOLD),
+        },
+        "distance" => ChordCriterion::Distance {
+            threshold: chord_threshold.unwrap_or(DEFAULT_DISTANCE_THRESHOLD),
+        },
+        _ => {
+            return Err(Error::new(
+                Kind::Option,
+                format!(
+                "unknown chord_criterion {chord_criterion:?}: expected \"paper\" or \"distance\""
+            ),
+            ))
+        }
+    };
+    Ok(MeshingOptions {
+        chord,
+        // both are returned: the triangles are kept next to the polygons
+        output: OutputKind::Polygons,
+        polygon_angle_degrees: polygon_angle,
+        flip_edges,
+    })
+}
+
+/// Runs the meshing of `ap`'s current partition of `mesh` with the GIL released.
+pub(crate) fn run(
+    py: Python<'_>,
+    mesh: &TriMesh,
+    ap: &Approximator,
+    options: &MeshingOptions,
+) -> Result<Meshing, Error> {
+    if !ap.is_seeded() {
+        return Err(vsamesh::ApproxError::NotSeeded.into());
+    }
+    Ok(py.detach(move || extract_mesh(mesh, &ap.labels(), &ap.proxies(), options))?)
+}
+
+fn int64s<'py>(py: Python<'py>, v: &[u32]) -> Bound<'py, numpy::PyArray1<i64>> {
+    v.iter()
+        .map(|&i| i64::from(i))
+        .collect::<Vec<_>>()
+        .into_pyarray(py)
+}
+
+/// The meshing result as a dict of arrays and reports (see `vsamesh.OutputMesh`).
+pub(crate) fn to_dict<'py>(py: Python<'py>, m: Meshing) -> PyResult<Bound<'py, PyDict>> {
+    let out = PyDict::new(py);
+    out.set_item("vertices", convert::vec3s(py, &m.mesh.positions)?)?;
+    out.set_item("indices", int64s(py, &m.mesh.indices))?;
+    out.set_item("offsets", int64s(py, &m.mesh.offsets))?;
+    out.set_item(
+        "face_proxy",
+        convert::labels(py, m.mesh.face_proxy.unwrap_or_default()),
+    )?;
+    let flat: Vec<i64> = m
+        .triangles
+        .iter()
+        .flatten()
+        .map(|&i| i64::from(i))
+        .collect();
+    let triangles = Array2::from_shape_vec((m.triangles.len(), 3), flat)
+        .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?;
+    out.set_item("triangles", triangles.into_pyarray(py))?;
+    out.set_item("triangle_proxy", convert::labels(py, m.triangle_proxy))?;
+    out.set_item("anchors", m.anchors)?;
+    out.set_item("max_anchor_displacement", m.max_anchor_displacement)?;
+    out.set_item(
+        "max_anchor_displacement_relative",
+        m.max_anchor_displacement_relative,
+    )?;
+
+    let v = &m.validation;
+    let d = PyDict::new(py);
+    d.set_item("ok", v.ok)?;
+    d.set_item("problems", &v.problems)?;
+    d.set_item("vertices", v.vertices)?;
+    d.set_item("faces", v.faces)?;
+    d.set_item("closed", v.closed)?;
+    d.set_item("manifold", v.manifold)?;
+    d.set_item("oriented", v.oriented)?;
+    d.set_item("invalid_faces", v.invalid_faces)?;
+    d.set_item("nonmanifold_edges", v.nonmanifold_edges)?;
+    d.set_item("nonmanifold_vertices", v.nonmanifold_vertices)?;
+    d.set_item("inconsistent_edges", v.inconsistent_edges)?;
+    d.set_item("boundary_edges", v.boundary_edges)?;
+    d.set_item("boundary_loops", v.boundary_loops)?;
+    d.set_item("components", v.components)?;
+    d.set_item("duplicate_faces", v.duplicate_faces)?;
+    d.set_item("zero_area_faces", v.zero_area_faces)?;
+    d.set_item("flipped_faces", v.flipped_faces)?;
+    d.set_item("faces_without_proxy", v.faces_without_proxy)?;
+    d.set_item("unreferenced_vertices", v.unreferenced_vertices)?;
+    d.set_item("signed_volume", v.signed_volume)?;
+    out.set_item("validation", d)?;
+
+    let r = &m.repairs;
+    let d = PyDict::new(py);
+    d.set_item("loop_anchors", r.loop_anchors)?;
+    d.set_item("chord_anchors", r.chord_anchors)?;
+    d.set_item("fixup_anchors", r.fixup_anchors)?;
+    d.set_item("rejected_regions", r.rejected_regions())?;
+    d.set_item("planar_regions", r.planar)?;
+    d.set_item("steiner_regions", r.steiner_regions)?;
+    d.set_item("steiner_anchors", r.steiner_anchors)?;
+    d.set_item("failed_regions", r.failed_regions)?;
+    d.set_item("flips", r.flips)?;
+    out.set_item("repairs", d)?;
+
+    out.set_item("meshing_s", m.timings.total_s)?;
+    Ok(out)
+}
