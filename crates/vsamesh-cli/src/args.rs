@@ -128,6 +128,10 @@ pub struct PartitionOpts {
     /// Attempt a region teleportation every N iterations; 0 = never. Default 5.
     #[arg(long, default_value_t = 5, value_name = "N")]
     pub teleport_every: usize,
+    /// Most proxies moved by one teleportation step (all in one flood). Default 1000, range
+    /// >= 1; 1 is the paper's single teleportation.
+    #[arg(long, default_value_t = 1000, value_name = "N")]
+    pub teleport_max: usize,
     /// Per-face weights ("painting"): one number >= 0 per line, in input face order
     /// (triangles after polygon triangulation). Default: all 1.
     #[arg(long, value_name = "FILE")]

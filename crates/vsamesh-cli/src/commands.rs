@@ -286,6 +286,7 @@ pub fn partition_options(o: &PartitionOpts, input: &Input) -> Result<PartitionOp
         iterations: o.iterations,
         convergence: o.tolerance,
         teleport_every: o.teleport_every,
+        teleport_max: o.teleport_max.max(1),
         raise_k: o.raise_k,
         ..PartitionOptions::default()
     })

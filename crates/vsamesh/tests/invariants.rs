@@ -347,6 +347,10 @@ fn proxy_operations_keep_the_invariants() {
         ap.teleport().unwrap();
         assert_eq!(ap.num_proxies(), 13);
         check_partition(&mesh, &ap.labels(), 13);
+        let moved = ap.teleport_batch(5).unwrap();
+        assert!(moved <= 5);
+        assert_eq!(ap.num_proxies(), 13);
+        check_partition(&mesh, &ap.labels(), 13);
         let adj = ap.adjacent_regions();
         let (i, j) = adj[0];
         ap.merge(i, j).unwrap();
@@ -383,5 +387,42 @@ proptest! {
         let (p, _) = vsamesh::partition(&mesh, &opts(k, metric, Seeding::Random, seed)).unwrap();
         check_partition(&mesh, &p.labels, k);
         prop_assert!(p.error.is_finite() && p.error >= 0.0);
+    }
+}
+
+#[test]
+fn batch_teleportation_fixes_badly_seeded_flat_regions() {
+    // a box seeded with all proxies on two sides: only teleportation can move them
+    let mesh = shapes::box_mesh(2.0, 1.0, 0.5, 6);
+    let bottom: Vec<usize> = (0..mesh.num_faces())
+        .filter(|&f| {
+            let [a, b, c] = mesh.corners(f);
+            a[2] == 0.0 && b[2] == 0.0 && c[2] == 0.0
+        })
+        .collect();
+    let top_face = (0..mesh.num_faces())
+        .find(|&f| mesh.corners(f).iter().all(|p| p[2] == 0.5))
+        .unwrap();
+    let mut seeds: Vec<usize> = bottom
+        .iter()
+        .copied()
+        .step_by(bottom.len() / 5)
+        .take(5)
+        .collect();
+    seeds.push(top_face);
+    for metric in [MetricKind::L21, MetricKind::L2] {
+        let mut ap = Approximator::new(
+            &mesh,
+            &ModelOptions {
+                metric,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        ap.seed_faces(&seeds).unwrap();
+        ap.set_teleport_every(2);
+        ap.set_teleport_max(100);
+        ap.run(12).unwrap();
+        assert!(ap.error() < 1e-12, "{metric}: {}", ap.error());
     }
 }

@@ -180,6 +180,7 @@ pub struct Approximator {
     history: Vec<f64>,
     queue: FloodQueue,
     teleport_every: usize,
+    teleport_max: usize,
 }
 
 impl Approximator {
@@ -280,6 +281,7 @@ impl Approximator {
             history: Vec::new(),
             queue: FloodQueue::new(),
             teleport_every: 0,
+            teleport_max: 1,
         };
         ap.apply_weights(options.weights.as_deref());
         ap.data.normal = match &options.smoothing {
@@ -335,10 +337,17 @@ impl Approximator {
         Ok(())
     }
 
-    /// Sets how often [`Approximator::run`] attempts a teleportation: after every `n`
-    /// iterations (0 = never, the default).
+    /// Sets how often the `run` methods teleport: after every `n` iterations (0 = never, the
+    /// default).
     pub fn set_teleport_every(&mut self, n: usize) {
         self.teleport_every = n;
+    }
+
+    /// Sets how many proxies one teleportation step may move (see
+    /// [`Approximator::teleport_batch`]); default 1, the paper's single teleportation; at
+    /// least 1.
+    pub fn set_teleport_max(&mut self, n: usize) {
+        self.teleport_max = n.max(1);
     }
 
     /// The metric.
@@ -463,7 +472,7 @@ impl Approximator {
         for i in 0..n {
             self.iterate()?;
             if self.teleport_every > 0 && (i + 1) % self.teleport_every == 0 && i + 1 < n {
-                self.teleport()?;
+                self.teleport_batch(self.teleport_max)?;
             }
         }
         if self.is_seeded() {
@@ -486,7 +495,7 @@ impl Approximator {
         for i in 0..max_iterations {
             let e = self.iterate()?;
             if self.teleport_every > 0 && (i + 1) % self.teleport_every == 0 {
-                self.teleport()?;
+                self.teleport_batch(self.teleport_max)?;
             }
             if prev <= 0.0 || (prev - e) / prev < tolerance {
                 break;
@@ -535,7 +544,7 @@ impl Approximator {
                 && (i + 1) % self.teleport_every == 0
                 && i + 1 < max_iterations
             {
-                self.teleport()?;
+                self.teleport_batch(self.teleport_max)?;
             }
             if let Some(t) = tolerance {
                 if prev <= 0.0 || (prev - e) / prev < t {
@@ -694,6 +703,7 @@ pub fn partition_with_progress(
         check_nonneg("max_error", e)?;
     }
     ap.set_teleport_every(options.teleport_every);
+    ap.set_teleport_max(options.teleport_max);
     let mut k = options.k.unwrap_or(if options.max_error.is_some() {
         ap.num_components()
     } else {

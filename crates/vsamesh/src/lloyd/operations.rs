@@ -165,43 +165,121 @@ impl Approximator {
     /// worst region, merge that pair and re-insert the freed proxy at the worst face of the
     /// worst region. Returns whether a teleportation happened. k is unchanged.
     pub fn teleport(&mut self) -> Result<bool, ApproxError> {
+        Ok(self.teleport_batch(1)? == 1)
+    }
+
+    /// Up to `max` teleportations decided together and carried out with a single flood: the
+    /// `t`-th cheapest merge of two untouched adjacent regions is paired with the `t`-th worst
+    /// untouched region, and accepted while it passes the paper's test (merge cost < half that
+    /// region's error). Returns the number made; k is unchanged.
+    ///
+    /// One flood instead of one per teleport makes it cheap to move many proxies at once,
+    /// which is what CAD parts with many flat regions need (see the README's measurements).
+    pub fn teleport_batch(&mut self, max: usize) -> Result<usize, ApproxError> {
         if !self.is_seeded() {
             return Err(ApproxError::NotSeeded);
         }
-        let Some(c) = self.best_merge() else {
-            return Ok(false);
-        };
-        let worst = (0..self.num_proxies()).max_by(|&a, &b| {
-            self.stats[a]
-                .error
-                .total_cmp(&self.stats[b].error)
-                .then(b.cmp(&a))
-        });
-        let Some(w) = worst else { return Ok(false) };
-        let ws = self.stats[w];
-        let target = ws.worst_face;
-        // the test of §3.5: teleport only if the merge costs less than half the worst error
-        if w == c.i
-            || w == c.j
-            || ws.faces < 2
-            || target == ws.best_face
-            || !(ws.error > 0.0 && c.cost < 0.5 * ws.error)
-        {
-            return Ok(false);
-        }
-        self.merge(c.i, c.j)?;
-        // `w` is untouched by the merge, so `target` is still its worst face and no seed
-        let mut seeds: Vec<(u32, u32)> = self
-            .stats
+        let k = self.num_proxies();
+        let metric = self.metric;
+        let own: Vec<f64> = self
+            .moments
             .iter()
-            .enumerate()
-            .map(|(l, s)| (s.best_face, l as u32))
+            .zip(&self.planes)
+            .map(|(m, p)| metric::fit(metric, m, p).error)
             .collect();
-        debug_assert!(seeds.iter().all(|&(f, _)| f != target));
-        seeds.push((target, self.planes.len() as u32));
-        self.planes.push(self.face_plane(target as usize));
+        let mut candidates: Vec<MergeCandidate> = self
+            .adjacent_regions()
+            .into_par_iter()
+            .map(|(i, j)| {
+                let merged = self.moments[i].merged(&self.moments[j]);
+                let e = metric::fit(metric, &merged, &self.planes[i]).error;
+                MergeCandidate {
+                    i,
+                    j,
+                    cost: e - own[i] - own[j],
+                }
+            })
+            .collect();
+        candidates.sort_by(|a, b| {
+            a.cost
+                .total_cmp(&b.cost)
+                .then(a.i.cmp(&b.i))
+                .then(a.j.cmp(&b.j))
+        });
+        // regions that can receive a proxy, worst first
+        let mut receivers: Vec<usize> = (0..k)
+            .filter(|&l| {
+                let s = &self.stats[l];
+                s.faces > 1 && s.worst_face != s.best_face && s.error > 0.0
+            })
+            .collect();
+        receivers.sort_by(|&a, &b| {
+            self.stats[b]
+                .error
+                .total_cmp(&self.stats[a].error)
+                .then(a.cmp(&b))
+        });
+        let mut used = vec![false; k];
+        let mut moves: Vec<(MergeCandidate, usize)> = Vec::new();
+        for c in candidates {
+            if moves.len() >= max {
+                break;
+            }
+            if used[c.i] || used[c.j] {
+                continue;
+            }
+            let Some(&w) = receivers
+                .iter()
+                .find(|&&w| !used[w] && w != c.i && w != c.j)
+            else {
+                break;
+            };
+            if c.cost >= 0.5 * self.stats[w].error {
+                break;
+            }
+            used[c.i] = true;
+            used[c.j] = true;
+            used[w] = true;
+            moves.push((c, w));
+        }
+        if moves.is_empty() {
+            return Ok(0);
+        }
+        // survivors keep their order; each merged pair lives on in its lower label
+        let mut gone = vec![false; k];
+        let mut merged_with = vec![usize::MAX; k];
+        for (c, _) in &moves {
+            gone[c.j] = true;
+            merged_with[c.i] = c.j;
+        }
+        let mut planes = Vec::with_capacity(k);
+        let mut seeds = Vec::with_capacity(k);
+        for l in 0..k {
+            if gone[l] {
+                continue;
+            }
+            let plane = match merged_with[l] {
+                usize::MAX => self.planes[l],
+                j => {
+                    metric::fit(
+                        metric,
+                        &self.moments[l].merged(&self.moments[j]),
+                        &self.planes[l],
+                    )
+                    .plane
+                }
+            };
+            seeds.push((self.stats[l].best_face, planes.len() as u32));
+            planes.push(plane);
+        }
+        for &(_, w) in &moves {
+            let f = self.stats[w].worst_face;
+            seeds.push((f, planes.len() as u32));
+            planes.push(self.face_plane(f as usize));
+        }
+        self.planes = planes;
         self.reflood(&seeds);
         self.refit();
-        Ok(true)
+        Ok(moves.len())
     }
 }

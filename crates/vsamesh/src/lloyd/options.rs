@@ -94,6 +94,10 @@ pub struct PartitionOptions {
     pub convergence: Option<f64>,
     /// Attempt a teleportation (§3.5) after every this many iterations; 0 = never. Default 5.
     pub teleport_every: usize,
+    /// Most proxies teleported at once (one flood for all, see
+    /// [`crate::Approximator::teleport_batch`]). Default 1000 (in practice: every move that
+    /// passes the paper's test). Range ≥ 1.
+    pub teleport_max: usize,
     /// When `k` is below the number of connected components, raise it to that number (and
     /// report it) instead of failing. Default false.
     pub raise_k: bool,
@@ -111,6 +115,7 @@ impl Default for PartitionOptions {
             iterations: 20,
             convergence: None,
             teleport_every: 5,
+            teleport_max: 1000,
             raise_k: false,
         }
     }

@@ -223,8 +223,8 @@ impl Approximator {
         // largest error first; ties by label for determinism
         order.sort_by(|&a, &b| {
             self.stats[b]
-                .error
-                .total_cmp(&self.stats[a].error)
+                .worst_error
+                .total_cmp(&self.stats[a].worst_error)
                 .then(a.cmp(&b))
         });
         order.truncate(n);
