@@ -8,23 +8,26 @@
 //!   `int proxy` and `uchar red/green/blue` from [`proxy_color`]). File writes are atomic.
 //!
 //! # Why the parsers are written by hand
-//! The crates made for these formats were checked against what vsamesh needs (line- or
-//! element-numbered typed errors, no allocation sized by an untrusted header, PLY tristrips and
-//! any list types, fast loading of the 33 MB ASCII PLY dragon):
-//! * `tobj` 4.0 — errors are unit variants (`PositionParseError`, `FaceParseError`, …) without
-//!   a line; its triangulation is a fan only, wrong for non-convex polygons.
-//! * `ply-rs-bw` 4.0 — errors are `std::io::Error` strings; the payload reader calls
-//!   `Vec::with_capacity(element.count)` with the header's count (a lying header allocates
-//!   without bound); every element becomes a `String`-keyed map, which is slow for 871 K faces;
-//!   no tristrip support (that would be ours anyway).
-//! * `stl_io` 0.11 — detects ASCII by `starts_with("solid ")`, so the many binary files whose
+//! The crates made for these formats were checked (sources read, the PLY one measured)
+//! against what vsamesh needs: typed errors with a line or element, no
+//! allocation sized by an untrusted header, PLY tristrips and any list types, non-convex
+//! polygons, and loading the 33 MB ASCII PLY dragon (871 K faces) well under a second:
+//! * `tobj` 4.0.5 — `LoadError` is a unit enum (`PositionParseError`, `FaceParseError`, …)
+//!   with no line; triangulation is a fan only ("only polygons that are trivially convertible
+//!   to triangle fans are supported"), wrong for non-convex polygons.
+//! * `ply-rs-bw` 4.0.1 — caps its pre-allocation and reports a line in `ParseError`, but the
+//!   error is an `io::ErrorKind` plus a message (no typed bad-number / count / range / NaN
+//!   kinds, no byte offset in binary data), and its generic element maps are slow: the dragon
+//!   takes 1.6 s and 537 MB peak RSS with `DefaultElement`, against 0.17–0.25 s and 73 MB here
+//!   (release build, this machine). Tristrip decoding and index checks would be ours anyway.
+//! * `stl_io` 0.11 — decides ASCII by `starts_with("solid ")`, so the many binary files whose
 //!   80-byte header begins with "solid" are misread; errors are `io::Error` strings.
 //!
-//! None meets the error and allocation requirements, and each format is small, so the readers
-//! are hand-written over an in-memory byte slice (`std::fs::read`, then one pass): every count
-//! from a header is checked against what the remaining bytes could hold before it sizes a
-//! buffer, every offset is checked arithmetic, every loop is bounded by the input, and nothing
-//! recurses. Floats are parsed by the standard library (exact, correctly rounded).
+//! So the readers are hand-written over an in-memory byte slice (`std::fs::read`, then one
+//! pass): every count from a header is checked against what the remaining bytes could hold
+//! before it sizes a buffer, every offset is checked arithmetic, every loop is bounded by the
+//! input, and nothing recurses. Floats are parsed by the standard library (correctly rounded),
+//! so text written by [`write_mesh`] reads back bit-exact.
 //!
 //! # Conventions shared by all readers
 //! * Faces with repeated vertex indices are kept (repair drops and reports them); faces with

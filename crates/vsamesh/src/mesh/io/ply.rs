@@ -349,7 +349,7 @@ pub(crate) fn read(bytes: &[u8], name: &str) -> Result<RawMesh, IoError> {
             }
             Use::Skip => {}
         }
-        least += u128::from(elem.count) * u128::from(min);
+        least = least.saturating_add(u128::from(elem.count) * u128::from(min));
         let slack = u128::from(header.encoding == Encoding::Ascii);
         if least > remaining as u128 + slack {
             return Err(IoError::Truncated {

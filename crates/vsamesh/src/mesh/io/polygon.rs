@@ -10,13 +10,13 @@
 //! Cost: O(n) for convex polygons, O(n²) point-in-triangle tests for ear clipping on typical
 //! polygons. Non-simple, non-planar or degenerate polygons still yield exactly `n − 2`
 //! triangles: when a full walk finds no ear, the current vertex is clipped anyway, and a work
-//! budget (32 n² tests, and a per-reader total) turns the rest into a fan, so hostile input
+//! budget (8 n² tests, about 5× what simple polygons need, and 2²⁶ per file) turns the rest into a fan, so hostile input
 //! cannot make this quadratic-times-linear.
 
-use crate::geometry::{self, Vec3};
+use crate::geometry::Vec3;
 
 /// Total ear-test budget of one [`Triangulator`], beyond which non-convex polygons are fanned.
-const TOTAL_BUDGET: u64 = 1 << 28;
+const TOTAL_BUDGET: u64 = 1 << 26;
 
 /// Reusable scratch space for triangulating many polygons without allocating per polygon.
 #[derive(Debug)]
@@ -121,7 +121,8 @@ impl Triangulator {
         self.prev.extend((0..n).map(|i| (i + n - 1) % n));
         self.next.clear();
         self.next.extend((0..n).map(|i| (i + 1) % n));
-        let mut budget = (32 * (n as u64) * (n as u64)).min(self.budget);
+        let n64 = n as u64;
+        let mut budget = n64.saturating_mul(n64).saturating_mul(8).min(self.budget);
         let mut remaining = n;
         let mut i = 0;
         let mut walked = 0;
@@ -192,20 +193,20 @@ fn inside(a: [f64; 2], b: [f64; 2], c: [f64; 2], x: [f64; 2]) -> bool {
     orient(a, b, x) >= 0.0 && orient(b, c, x) >= 0.0 && orient(c, a, x) >= 0.0
 }
 
-/// Area of a triangulated polygon (sum of the triangles' areas); a test helper that also
-/// documents what "covering" means: for a simple planar polygon it equals the polygon's area.
-pub fn triangles_area(positions: &[Vec3], tris: &[[u32; 3]]) -> f64 {
-    tris.iter()
-        .map(|t| {
-            let [a, b, c] = t.map(|v| positions[v as usize]);
-            geometry::norm(geometry::triangle_area_vector(a, b, c))
-        })
-        .sum()
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::geometry;
+
+    /// Sum of the triangles' areas: for a simple planar polygon, the polygon's area.
+    fn triangles_area(positions: &[Vec3], tris: &[[u32; 3]]) -> f64 {
+        tris.iter()
+            .map(|t| {
+                let [a, b, c] = t.map(|v| positions[v as usize]);
+                geometry::norm(geometry::triangle_area_vector(a, b, c))
+            })
+            .sum()
+    }
 
     fn run(points: &[[f64; 2]]) -> (Vec<Vec3>, Vec<[u32; 3]>) {
         let pos: Vec<Vec3> = points.iter().map(|p| [p[0], p[1], 0.0]).collect();
@@ -298,5 +299,27 @@ mod tests {
             let (_, tris) = run(&pts);
             assert_eq!(tris.len(), pts.len() - 2, "{pts:?}");
         }
+    }
+
+    #[test]
+    fn big_combs_and_hostile_stars_stay_correct_and_bounded() {
+        let teeth = 400;
+        let mut comb = vec![[0., 0.], [teeth as f64, 0.]];
+        for k in (0..teeth).rev() {
+            comb.push([k as f64 + 1.0, 3.0]);
+            comb.push([k as f64 + 0.5, 1.0]);
+        }
+        comb.push([0., 3.]);
+        assert_valid(&comb);
+        // a star polygon {1000/499}: every turn the same way, wildly self-intersecting
+        let n = 1000;
+        let star: Vec<[f64; 2]> = (0..n)
+            .map(|i| {
+                let a = (i * 499 % n) as f64 * std::f64::consts::TAU / n as f64;
+                [a.cos(), a.sin()]
+            })
+            .collect();
+        let (_, tris) = run(&star);
+        assert_eq!(tris.len(), n - 2);
     }
 }
