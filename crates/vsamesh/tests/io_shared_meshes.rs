@@ -8,7 +8,8 @@
 
 use std::path::PathBuf;
 use std::time::Instant;
-use vsamesh::mesh::io::{read_mesh, Format};
+use vsamesh::mesh::io::{read_mesh, read_mesh_bytes, write_mesh_to, Format, WriteOptions};
+use vsamesh::mesh::PolyMesh;
 
 fn meshes_dir() -> Option<PathBuf> {
     let dir = match std::env::var_os("VSAMESH_MESHES") {
@@ -96,5 +97,23 @@ fn every_shared_mesh_loads_with_the_manifest_counts() {
             assert_eq!(loaded.welded_vertices, 0, "{file}");
         }
         assert!(m.positions().iter().flatten().all(|c| c.is_finite()));
+
+        // through our writers and back: the same mesh, bit for bit
+        let labels: Vec<u32> = loaded.source_face.iter().map(|f| f % 1000).collect();
+        let poly = PolyMesh::from_triangles(m.positions().to_vec(), m.triangles(), Some(labels));
+        let formats: &[Format] = if m.num_faces() < 100_000 {
+            &[Format::Ply, Format::Obj, Format::Off]
+        } else {
+            &[Format::Ply]
+        };
+        for &format in formats {
+            let mut bytes = Vec::new();
+            write_mesh_to(&mut bytes, &poly, format, &WriteOptions::default()).unwrap();
+            let back = read_mesh_bytes(&bytes, Some(format), &file).unwrap();
+            assert_eq!(&back.mesh, m, "{file} through {format}");
+            if format == Format::Ply {
+                assert_eq!(back.face_proxy, poly.face_proxy, "{file}");
+            }
+        }
     }
 }
