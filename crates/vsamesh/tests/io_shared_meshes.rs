@@ -1,7 +1,8 @@
 //! Every mesh of the shared collection loads, with the counts MANIFEST.tsv states.
 //!
-//! The collection lives in `shared/meshes` beside the repository (`<repo>/../shared/meshes`);
-//! `VSAMESH_MESHES` overrides the folder. Without it the test prints a note and passes.
+//! The collection lives in `shared/meshes` beside the repository (`<repo>/../shared/meshes`,
+//! or one level further up for a worktree); `VSAMESH_MESHES` overrides the folder. Without it
+//! the test prints a note and passes.
 //! Run in release mode for the timings (`cargo test --release -p vsamesh --test
 //! io_shared_meshes -- --nocapture`).
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
@@ -12,22 +13,23 @@ use vsamesh::mesh::io::{read_mesh, read_mesh_bytes, write_mesh_to, Format, Write
 use vsamesh::mesh::PolyMesh;
 
 fn meshes_dir() -> Option<PathBuf> {
-    let dir = match std::env::var_os("VSAMESH_MESHES") {
-        Some(d) => PathBuf::from(d),
-        None => PathBuf::from(concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../../../shared/meshes"
-        )),
-    };
-    if dir.join("MANIFEST.tsv").is_file() {
-        Some(dir)
-    } else {
+    let root = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."));
+    let found = std::env::var_os("VSAMESH_MESHES")
+        .map(PathBuf::from)
+        .into_iter()
+        // beside the repository (CI), or beside the worktree folder (developers' worktrees)
+        .chain([
+            root.join("../shared/meshes"),
+            root.join("../../shared/meshes"),
+        ])
+        .find(|d| d.join("MANIFEST.tsv").is_file());
+    if found.is_none() {
         eprintln!(
-            "note: shared meshes not found at {} (set VSAMESH_MESHES); skipping",
-            dir.display()
+            "note: shared meshes not found beside {} (set VSAMESH_MESHES); skipping",
+            root.display()
         );
-        None
     }
+    found
 }
 
 /// `name → (file, vertices, faces, notes)` from the manifest.
