@@ -18,7 +18,7 @@
 //! * `ply-rs-bw` 4.0.1 — caps its pre-allocation and reports a line in `ParseError`, but the
 //!   error is an `io::ErrorKind` plus a message (no typed bad-number / count / range / NaN
 //!   kinds, no byte offset in binary data), and its generic element maps are slow: the dragon
-//!   takes 1.6 s and 537 MB peak RSS with `DefaultElement`, against 0.17–0.25 s and 73 MB here
+//!   takes 1.6 s and 537 MB peak RSS with `DefaultElement`, against 0.17–0.26 s and 73 MB here
 //!   (release build, this machine). Tristrip decoding and index checks would be ours anyway.
 //! * `stl_io` 0.11 — decides ASCII by `starts_with("solid ")`, so the many binary files whose
 //!   80-byte header begins with "solid" are misread; errors are `io::Error` strings.
@@ -523,7 +523,7 @@ impl RawMesh {
 
     /// Number of faces closed so far.
     pub fn num_faces(&self) -> usize {
-        self.offsets.len() - 1
+        self.offsets.len().saturating_sub(1)
     }
 
     /// Triangulates the polygons and validates the result.

@@ -86,8 +86,9 @@ impl Welder {
     }
 
     fn end_triangle(&mut self) {
-        // 3 corners per triangle, at most MAX_ELEMENTS triangles: offsets fit u32
-        let _ = self.raw.end_face();
+        // callers stop at MAX_ELEMENTS triangles, so 3 corners each always fit the u32 offsets
+        let closed = self.raw.end_face();
+        debug_assert!(closed.is_some());
     }
 
     fn finish(mut self, encoding: Encoding) -> RawMesh {
@@ -248,6 +249,15 @@ fn read_ascii(bytes: &[u8], name: &str) -> Result<RawMesh, IoError> {
             }
         }
         let facet_line = s.line;
+        if triangles >= MAX_ELEMENTS {
+            return Err(IoError::AbsurdCount {
+                file: file(),
+                at: Location::line(facet_line),
+                what: "triangles",
+                count: triangles as u64 + 1,
+                max: MAX_ELEMENTS as u64,
+            });
+        }
         let mut tok = s.next();
         if tok == Some(b"normal") {
             for _ in 0..3 {
