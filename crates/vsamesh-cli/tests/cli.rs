@@ -1,0 +1,348 @@
+//! The command line's public contract: subcommands, flags, JSON keys, file formats.
+
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn data(name: &str) -> String {
+    repo().join("data").join(name).display().to_string()
+}
+
+fn vsamesh(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_vsamesh"))
+        .args(args)
+        .output()
+        .expect("the binary runs")
+}
+
+fn json_of(out: &Output) -> Value {
+    assert!(
+        out.status.success(),
+        "failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).expect("stdout is one JSON object")
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("vsamesh-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    dir.join(name)
+}
+
+#[test]
+fn readme_main_command_writes_a_valid_polygon_mesh() {
+    let out_path = tmp("fandisk-50.obj");
+    let out = vsamesh(&[
+        "approximate",
+        &data("fandisk.obj"),
+        "-k",
+        "50",
+        "-o",
+        out_path.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let summary = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        summary.contains("valid: closed, manifold, oriented"),
+        "{summary}"
+    );
+    let text = std::fs::read_to_string(&out_path).unwrap();
+    assert!(text.lines().any(|l| l.starts_with("f ")));
+}
+
+#[test]
+fn partition_json_has_the_documented_keys() {
+    let labels = tmp("labels.txt");
+    let out = vsamesh(&[
+        "partition",
+        &data("bunny-small.off"),
+        "-k",
+        "30",
+        "--json",
+        "-q",
+        "--iterations",
+        "7",
+        "--labels",
+        labels.to_str().unwrap(),
+    ]);
+    let v = json_of(&out);
+    for key in [
+        "faces",
+        "proxies",
+        "metric",
+        "error",
+        "history",
+        "iterations",
+        "timings",
+        "seeding_error",
+        "regions",
+        "repair",
+    ] {
+        assert!(v.get(key).is_some(), "missing {key}");
+    }
+    for key in ["load_s", "seeding_s", "iterations_s", "total_s"] {
+        assert!(
+            v["timings"][key].as_f64().unwrap() >= 0.0,
+            "missing timings.{key}"
+        );
+    }
+    assert_eq!(v["proxies"], 30);
+    assert_eq!(v["metric"], "l21");
+    assert_eq!(v["faces"], 3674);
+    assert_eq!(v["history"].as_array().unwrap().len(), 7);
+    assert_eq!(v["iterations"], 7);
+    let error = v["error"].as_f64().unwrap();
+    assert!(v["history"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .all(|e| e.as_f64().unwrap() >= error));
+    // labels: one integer per line, input face order, values in 0..k
+    let text = std::fs::read_to_string(&labels).unwrap();
+    let l: Vec<i64> = text.lines().map(|s| s.parse().unwrap()).collect();
+    assert_eq!(l.len(), 3674);
+    assert!(l.iter().all(|&x| (0..30).contains(&x)));
+    // the labels reproduce the reported distortion
+    let sum: f64 = v["regions"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r["error"].as_f64().unwrap())
+        .sum();
+    assert!((sum - error).abs() <= 1e-9 * error);
+}
+
+#[test]
+fn same_options_and_seed_give_identical_output_with_any_thread_count() {
+    let run = |threads: &str, seeding: &str| {
+        let labels = tmp(&format!("det-{threads}-{seeding}.txt"));
+        let out = vsamesh(&[
+            "partition",
+            &data("anchor.off"),
+            "-k",
+            "40",
+            "--metric",
+            "l2",
+            "--seeding",
+            seeding,
+            "--seed",
+            "7",
+            "--threads",
+            threads,
+            "--json",
+            "-q",
+            "--labels",
+            labels.to_str().unwrap(),
+        ]);
+        let v = json_of(&out);
+        (
+            v["error"].as_f64().unwrap().to_bits(),
+            std::fs::read_to_string(labels).unwrap(),
+        )
+    };
+    for seeding in ["random", "hierarchical"] {
+        let a = run("1", seeding);
+        let b = run("2", seeding);
+        let c = run("2", seeding);
+        assert_eq!(a, b, "{seeding}: 1 vs 2 threads");
+        assert_eq!(b, c, "{seeding}: two runs");
+    }
+}
+
+#[test]
+fn approximate_json_reports_output_and_meshing_time() {
+    let out_path = tmp("anchor.ply");
+    let v = json_of(&vsamesh(&[
+        "approximate",
+        &data("anchor.off"),
+        "-k",
+        "60",
+        "--metric",
+        "l2",
+        "--triangles",
+        "--json",
+        "-q",
+        "-o",
+        out_path.to_str().unwrap(),
+    ]));
+    assert!(v["timings"]["meshing_s"].as_f64().unwrap() >= 0.0);
+    let o = &v["output"];
+    assert_eq!(o["valid"], true);
+    assert_eq!(o["closed"], true);
+    assert!(o["vertices"].as_u64().unwrap() > 3);
+    // the PLY carries proxy ids: eval reads them back as a labelled mesh
+    let d = json_of(&vsamesh(&["eval", out_path.to_str().unwrap(), "--json"]));
+    assert!(d["l2"]["error"].as_f64().unwrap() >= 0.0);
+    assert_eq!(d["l21"]["regions"], 60);
+}
+
+#[test]
+fn partition_ply_output_keeps_proxy_ids_and_eval_distortion_matches() {
+    let out_path = tmp("bunny.ply");
+    let v = json_of(&vsamesh(&[
+        "partition",
+        &data("bunny-small.off"),
+        "-k",
+        "25",
+        "--json",
+        "-q",
+        "-o",
+        out_path.to_str().unwrap(),
+    ]));
+    let d = json_of(&vsamesh(&[
+        "eval",
+        out_path.to_str().unwrap(),
+        "--metric",
+        "l21",
+        "--json",
+    ]));
+    let (a, b) = (
+        v["error"].as_f64().unwrap(),
+        d["l21"]["error"].as_f64().unwrap(),
+    );
+    assert!((a - b).abs() <= 1e-9 * a, "{a} vs {b}");
+}
+
+#[test]
+fn eval_json_has_the_documented_keys() {
+    let approx = tmp("fandisk-eval.obj");
+    assert!(vsamesh(&[
+        "approximate",
+        &data("fandisk.obj"),
+        "-k",
+        "40",
+        "-q",
+        "-o",
+        approx.to_str().unwrap()
+    ])
+    .status
+    .success());
+    let v = json_of(&vsamesh(&[
+        "eval",
+        &data("fandisk.obj"),
+        approx.to_str().unwrap(),
+        "--samples",
+        "5000",
+        "--json",
+    ]));
+    for key in [
+        "hausdorff",
+        "mean",
+        "rms",
+        "hausdorff_relative",
+        "mean_relative",
+        "rms_relative",
+        "a_to_b",
+        "b_to_a",
+        "samples_a",
+        "samples_b",
+    ] {
+        assert!(v.get(key).is_some(), "missing {key}");
+    }
+    let h = v["hausdorff"].as_f64().unwrap();
+    assert!(h > 0.0 && h < 0.1 * v["diagonal"].as_f64().unwrap());
+    assert!(
+        (v["hausdorff_relative"].as_f64().unwrap() - h / v["diagonal"].as_f64().unwrap()).abs()
+            < 1e-12
+    );
+}
+
+#[test]
+fn info_json_reports_topology() {
+    let v = json_of(&vsamesh(&["info", &data("anchor.off"), "--json"]));
+    assert_eq!(v["faces"], 7598);
+    assert_eq!(v["components"], 1);
+    assert_eq!(v["closed"], true);
+    assert_eq!(v["genus"], 4);
+    assert_eq!(v["nonmanifold_edges"], 0);
+}
+
+#[test]
+fn weights_change_the_partition_and_are_validated() {
+    let n = 3674;
+    let w = tmp("weights.txt");
+    // paint one half heavily
+    let text: String = (0..n)
+        .map(|i| if i < n / 2 { "10\n" } else { "1\n" })
+        .collect();
+    std::fs::write(&w, text).unwrap();
+    let plain = json_of(&vsamesh(&[
+        "partition",
+        &data("bunny-small.off"),
+        "-k",
+        "20",
+        "--json",
+        "-q",
+    ]));
+    let painted = json_of(&vsamesh(&[
+        "partition",
+        &data("bunny-small.off"),
+        "-k",
+        "20",
+        "--json",
+        "-q",
+        "--weights",
+        w.to_str().unwrap(),
+    ]));
+    assert_ne!(plain["error"], painted["error"]);
+    std::fs::write(&w, "1\n2\n").unwrap();
+    let bad = vsamesh(&[
+        "partition",
+        &data("bunny-small.off"),
+        "-k",
+        "20",
+        "--weights",
+        w.to_str().unwrap(),
+    ]);
+    assert_eq!(bad.status.code(), Some(3));
+    assert!(bad.stdout.is_empty());
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("2 weights for 3674 faces"));
+}
+
+#[test]
+fn max_error_finds_a_k_meeting_the_tolerance() {
+    let v = json_of(&vsamesh(&[
+        "partition",
+        &data("bunny-small.off"),
+        "--max-error",
+        "0.2",
+        "--json",
+        "-q",
+    ]));
+    assert!(v["error"].as_f64().unwrap() <= 0.2);
+    assert!(v["proxies"].as_u64().unwrap() >= 1);
+}
+
+#[test]
+fn usage_errors_exit_2_with_nothing_on_stdout() {
+    for args in [
+        vec!["partition", "DATA", "-k", "0"],
+        vec!["partition", "DATA", "-k", "100000"],
+        vec!["partition", "DATA", "--tolerance", "-1"],
+        vec!["partition", "DATA", "--metric", "l3"],
+        vec!["approximate", "DATA", "-k", "1", "-o", "/tmp/never.obj"],
+    ] {
+        let d = data("bunny-small.off");
+        let args: Vec<&str> = args
+            .into_iter()
+            .map(|a| if a == "DATA" { d.as_str() } else { a })
+            .collect();
+        let out = vsamesh(&args);
+        assert_eq!(
+            out.status.code(),
+            Some(2),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        assert!(out.stdout.is_empty(), "{args:?}");
+    }
+}
