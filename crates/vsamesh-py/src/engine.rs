@@ -173,6 +173,15 @@ impl Engine {
         self.inner.set_teleport_every(n);
     }
 
+    fn set_teleport_max(&mut self, n: usize) {
+        self.inner.set_teleport_max(n);
+    }
+
+    fn teleport_batch(&mut self, py: Python<'_>, max: usize) -> Result<usize, Error> {
+        let inner = &mut self.inner;
+        Ok(py.detach(move || inner.teleport_batch(max))?)
+    }
+
     fn adjacent_regions<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<i64>>> {
         let inner = &self.inner;
         let pairs = py.detach(move || inner.adjacent_regions());
@@ -242,7 +251,7 @@ impl Engine {
 #[pyfunction]
 #[pyo3(signature = (
     vertices, faces, *, k, metric, seeding, seed, iterations, convergence, max_error,
-    refine_iterations, teleport_every, smoothing, weights, raise_k
+    refine_iterations, teleport_every, teleport_max, smoothing, weights, raise_k
 ))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn partition<'py>(
@@ -258,6 +267,7 @@ pub(crate) fn partition<'py>(
     max_error: Option<f64>,
     refine_iterations: usize,
     teleport_every: usize,
+    teleport_max: usize,
     smoothing: Option<(f64, usize)>,
     weights: Option<PyReadonlyArray1<'py, f64>>,
     raise_k: bool,
@@ -273,7 +283,10 @@ pub(crate) fn partition<'py>(
         iterations,
         convergence,
         teleport_every,
+        teleport_max,
         raise_k,
+        // options the Python API does not expose yet keep the library's defaults
+        ..PartitionOptions::default()
     };
     let (result, inner, mesh) = py
         .detach(move || vsamesh::partition(&mesh, &options).map(|(p, ap)| (p, ap, mesh)))

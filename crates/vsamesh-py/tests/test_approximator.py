@@ -31,6 +31,7 @@ def test_same_as_approximate() -> None:
             r = vsamesh.partition(v, f, k=20, metric=metric, seeding=seeding, seed=3, iterations=12)
             ap = vsamesh.Approximator(v, f, metric=metric)
             ap.set_teleport_every(5)
+            ap.set_teleport_max(1000)
             ap.seed(20, method=seeding, seed=3)
             assert ap.seeding_error == r.seeding_error
             assert ap.run_keep_best(12) == r.error
@@ -83,6 +84,9 @@ def test_interactive_sequence() -> None:
 
     assert isinstance(ap.teleport(), bool)
     assert ap.num_proxies == 12
+    assert_valid(ap)
+    moved = ap.teleport_batch(4)
+    assert 0 <= moved <= 4 and ap.num_proxies == 12
     assert_valid(ap)
 
     e = ap.run_to_convergence(1e-4, 50)
@@ -139,16 +143,17 @@ def test_set_weights_refits_and_keeps_labels() -> None:
     assert weighted.error == pytest.approx(3 * error, rel=1e-9)
 
 
-def test_teleport_every_in_run() -> None:
+def test_teleport_every_and_max_in_run() -> None:
     v, f = bumpy_sphere(10)
     results = set()
-    for t in (0, 1, 3):
+    for every, most in ((0, 1), (1, 1), (3, 1), (1, 50)):
         ap = vsamesh.Approximator(v, f)
-        ap.set_teleport_every(t)
+        ap.set_teleport_every(every)
+        ap.set_teleport_max(most)
         ap.seed(30, method="random", seed=2)
         ap.run(10)
         results.add(ap.labels.tobytes())
-    assert len(results) > 1
+    assert len(results) > 2
 
 
 def test_components_get_their_own_proxies() -> None:

@@ -13,11 +13,14 @@ import pytest
 
 import vsamesh
 import vsamesh._api
+import vsamesh._io
+import vsamesh.eval
 from conftest import CRATE, REPO
 
 
-def test_docstring_examples() -> None:
-    result = doctest.testmod(vsamesh._api, optionflags=doctest.ELLIPSIS)
+@pytest.mark.parametrize("module", [vsamesh._api, vsamesh._io, vsamesh.eval], ids=lambda m: m.__name__)
+def test_docstring_examples(module: object) -> None:
+    result = doctest.testmod(module, optionflags=doctest.ELLIPSIS)  # type: ignore[arg-type]
     assert result.attempted > 0
     assert result.failed == 0
 
@@ -27,13 +30,12 @@ def python_blocks(readme: Path) -> list[str]:
 
 
 @pytest.mark.parametrize("readme", [CRATE / "README.md", REPO / "README.md"], ids=["crate", "repo"])
-def test_readme_examples(readme: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    if not readme.is_file():
-        pytest.skip(f"{readme} not in this checkout")
+def test_readme_examples(readme: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     blocks = python_blocks(readme)
-    if readme.parent == CRATE:
-        assert blocks, "the crate README shows Python usage"
-    monkeypatch.chdir(REPO)  # examples name shipped meshes relative to the repository root
+    assert blocks, f"{readme} shows Python usage"
+    # the examples name shipped meshes relative to the repository root, and write files
+    (tmp_path / "data").symlink_to(REPO / "data")
+    monkeypatch.chdir(tmp_path)
     namespace: dict[str, object] = {}
     for block in blocks:
         exec(compile(block, str(readme), "exec"), namespace)

@@ -180,10 +180,13 @@ def test_refine_iterations_change_max_error_search() -> None:
     assert not np.array_equal(a.labels, b.labels) or a.k != b.k
 
 
-def test_teleport_every_is_used() -> None:
+def test_teleport_options_are_used() -> None:
     v, f = bumpy_sphere(10)
     results = {vsamesh.partition(v, f, k=40, teleport_every=t).labels.tobytes() for t in (0, 1, 5)}
     assert len(results) > 1
+    single = vsamesh.partition(v, f, k=40, teleport_every=1, teleport_max=1)
+    batch = vsamesh.partition(v, f, k=40, teleport_every=1, teleport_max=1000)
+    assert single.labels.tobytes() != batch.labels.tobytes()
 
 
 def noisy_sphere() -> tuple[np.ndarray, np.ndarray]:
@@ -197,6 +200,11 @@ def test_smooth_normals_changes_l21() -> None:
     smooth = vsamesh.partition(v, f, k=20, smooth_normals=True)
     check_result(smooth, len(f))
     assert smooth.error != plain.error
+    wider = vsamesh.partition(v, f, k=20, smooth_normals=True, smooth_angle=30.0, smooth_faces=40)
+    assert wider.error != smooth.error
+    # the smoothing options only matter when smoothing is on
+    off = vsamesh.partition(v, f, k=20, smooth_angle=30.0, smooth_faces=40)
+    np.testing.assert_array_equal(off.labels, plain.labels)
     # the smoothed normals are what the metric sees
     ap = vsamesh.Approximator(v, f, smooth_normals=True)
     raw = vsamesh.Approximator(v, f).face_normals

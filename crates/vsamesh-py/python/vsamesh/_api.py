@@ -235,9 +235,15 @@ class Approximator:
         )
 
     def set_teleport_every(self, n: int) -> None:
-        """Makes :meth:`run` attempt a teleportation after every ``n`` iterations (0 = never,
-        the default for an :class:`Approximator`; :func:`approximate` uses 5)."""
+        """Makes the ``run`` methods attempt a teleportation step after every ``n`` iterations
+        (0 = never, the default for an :class:`Approximator`; :func:`partition` uses 5)."""
         self._engine.set_teleport_every(_arrays.as_int("n", n))
+
+    def set_teleport_max(self, n: int) -> None:
+        """Sets how many proxies one teleportation step of the ``run`` methods may move
+        (see :meth:`teleport_batch`); default 1 for an :class:`Approximator` (the paper's
+        single teleportation), :func:`partition` uses 1000. Range >= 1."""
+        self._engine.set_teleport_max(_arrays.as_int("n", n, 1))
 
     # proxy operations (paper §3.5)
 
@@ -274,6 +280,13 @@ class Approximator:
         error of the worst region, merge that pair and re-insert the freed proxy at the worst
         face of the worst region (``k`` is unchanged). Returns whether it happened."""
         return self._engine.teleport()
+
+    def teleport_batch(self, max: int) -> int:
+        """Up to ``max`` (>= 1) teleportations decided together and carried out with one
+        flood: the ``t``-th cheapest merge of two untouched adjacent regions is paired with
+        the ``t``-th worst untouched region, accepted while it passes the paper's test.
+        Returns how many were made; ``k`` is unchanged."""
+        return self._engine.teleport_batch(_arrays.as_int("max", max, 1))
 
     def set_weights(self, weights: Optional[ArrayLike]) -> None:
         """Replaces the per-face weights (``(F,)``, finite, >= 0; ``None`` = all 1); the
@@ -454,8 +467,11 @@ Args:
             this — the smallest ``k`` found by insertion. Default ``None``.
         refine_iterations: iterations after each insertion of the ``max_error`` search,
             default 3.
-        teleport_every: attempt a teleportation (§3.5) after every this many iterations;
+        teleport_every: attempt a teleportation step (§3.5) after every this many iterations;
             0 = never. Default 5.
+        teleport_max: most proxies moved by one teleportation step (all in one flood, see
+            :meth:`Approximator.teleport_batch`). Default 1000, >= 1; 1 is the paper's single
+            teleportation.
         smooth_normals: smooth the normal field first (§3.5). Default ``False``.
         smooth_angle: smoothing: largest angle to the seed normal, degrees. Default 10,
             range (0, 180].
@@ -488,6 +504,7 @@ def _partition(
     max_error: Any,
     refine_iterations: Any,
     teleport_every: Any,
+    teleport_max: Any,
     smooth_normals: Any,
     smooth_angle: Any,
     smooth_faces: Any,
@@ -507,6 +524,7 @@ def _partition(
         max_error=_arrays.as_optional_float("max_error", max_error),
         refine_iterations=_arrays.as_int("refine_iterations", refine_iterations),
         teleport_every=_arrays.as_int("teleport_every", teleport_every),
+        teleport_max=_arrays.as_int("teleport_max", teleport_max, 1),
         smoothing=_smoothing(smooth_normals, smooth_angle, smooth_faces),
         weights=_arrays.as_weights(weights),
         raise_k=bool(raise_k),
@@ -542,6 +560,7 @@ def partition(
     max_error: Optional[float] = None,
     refine_iterations: int = 3,
     teleport_every: int = 5,
+    teleport_max: int = 1000,
     smooth_normals: bool = False,
     smooth_angle: float = 10.0,
     smooth_faces: int = 20,
@@ -568,8 +587,8 @@ def partition(
     """
     engine, out = _partition(
         mesh_or_vertices, faces, k, metric, seeding, seed, iterations, convergence, max_error,
-        refine_iterations, teleport_every, smooth_normals, smooth_angle, smooth_faces, weights,
-        raise_k,
+        refine_iterations, teleport_every, teleport_max, smooth_normals, smooth_angle,
+        smooth_faces, weights, raise_k,
     )
     return Partition(**_fields(engine, out))
 
@@ -588,6 +607,7 @@ def approximate(
     max_error: Optional[float] = None,
     refine_iterations: int = 3,
     teleport_every: int = 5,
+    teleport_max: int = 1000,
     smooth_normals: bool = False,
     smooth_angle: float = 10.0,
     smooth_faces: int = 20,
@@ -624,8 +644,8 @@ def approximate(
     """
     engine, out = _partition(
         mesh_or_vertices, faces, k, metric, seeding, seed, iterations, convergence, max_error,
-        refine_iterations, teleport_every, smooth_normals, smooth_angle, smooth_faces, weights,
-        raise_k,
+        refine_iterations, teleport_every, teleport_max, smooth_normals, smooth_angle,
+        smooth_faces, weights, raise_k,
     )
     mesh = _extract(engine, chord_criterion, chord_threshold, polygon_angle, flip_edges, allow_invalid)
     return Approximation(**_fields(engine, out), mesh=mesh)

@@ -234,6 +234,14 @@ def repair(
     Raises:
         MeshError: invalid arrays.
         RepairError: every face repeats a vertex index.
+
+    Example:
+        >>> import numpy as np
+        >>> r = repair(np.eye(3), [[0, 1, 2], [2, 1, 0], [0, 0, 1]])
+        >>> r.report.summary
+        'dropped 1 degenerate face, dropped 1 duplicate face'
+        >>> r.faces.tolist(), r.input_face.tolist()
+        ([[0, 1, 2]], [0, 0, -1])
     """
     v, f = _arrays.as_mesh(mesh_or_vertices, faces)
     out = _vsamesh.repair(

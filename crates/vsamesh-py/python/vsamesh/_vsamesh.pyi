@@ -39,6 +39,8 @@ class Engine:
     def teleport(self) -> bool: ...
     def set_weights(self, weights: Optional[NDArray[np.float64]]) -> None: ...
     def set_teleport_every(self, n: int) -> None: ...
+    def set_teleport_max(self, n: int) -> None: ...
+    def teleport_batch(self, max: int) -> int: ...
     def extract_mesh(
         self,
         chord_criterion: str,
@@ -81,6 +83,7 @@ def partition(
     max_error: Optional[float],
     refine_iterations: int,
     teleport_every: int,
+    teleport_max: int,
     smoothing: Optional[Tuple[float, int]],
     weights: Optional[NDArray[np.float64]],
     raise_k: bool,

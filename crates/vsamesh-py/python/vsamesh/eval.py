@@ -94,9 +94,10 @@ def hausdorff(
 
     Example:
         >>> import trimesh
-        >>> r = hausdorff(trimesh.creation.box(), trimesh.creation.box(), samples=1000)
-        >>> r.hausdorff
-        0.0
+        >>> box = trimesh.creation.box()
+        >>> r = hausdorff(box, box.copy().apply_translation([0, 0, 0.1]), samples=1000)
+        >>> round(r.hausdorff, 12), round(r.a_to_b.max, 12)
+        (0.1, 0.1)
     """
     va, fa = _arrays.as_mesh(a)
     vb, fb = _arrays.as_mesh(b)
