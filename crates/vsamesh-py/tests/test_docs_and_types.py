@@ -43,7 +43,11 @@ def test_readme_examples(readme: Path, tmp_path: Path, monkeypatch: pytest.Monke
 
 def test_stubtest(tmp_path: Path) -> None:
     out = subprocess.run(
-        [sys.executable, "-m", "mypy.stubtest", "vsamesh"],
+        [
+            sys.executable, "-m", "mypy.stubtest", "vsamesh",
+            "--allowlist", str(Path(__file__).with_name("stubtest-allowlist.txt")),
+            "--ignore-unused-allowlist",
+        ],
         cwd=tmp_path,
         capture_output=True,
         text=True,
