@@ -1,7 +1,7 @@
 //! The stateful approximator and the one-call pipeline, with the GIL released during work.
 
 use crate::convert::{self, ProxyArrays};
-use crate::errors::{Error, Kind};
+use crate::errors::{self, Error, Kind};
 use crate::meshing;
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
@@ -62,31 +62,30 @@ impl Engine {
     ) -> Result<Self, Error> {
         let mesh = convert::mesh(&vertices, &faces)?;
         let options = model_options(metric, weights, smoothing)?;
-        py.detach(move || {
-            let inner = Approximator::new(&mesh, &options)?;
-            Ok(Self { inner, mesh })
+        errors::detach(py, move || {
+            Approximator::new(&mesh, &options).map(|inner| Self { inner, mesh })
         })
     }
 
     fn seed(&mut self, py: Python<'_>, k: usize, method: &str, seed: u64) -> Result<(), Error> {
         let method = method.parse::<Seeding>()?;
         let inner = &mut self.inner;
-        Ok(py.detach(move || inner.seed(k, method, seed))?)
+        errors::detach(py, move || inner.seed(k, method, seed))
     }
 
     fn seed_faces(&mut self, py: Python<'_>, faces: Vec<usize>) -> Result<(), Error> {
         let inner = &mut self.inner;
-        Ok(py.detach(move || inner.seed_faces(&faces))?)
+        errors::detach(py, move || inner.seed_faces(&faces))
     }
 
     fn iterate(&mut self, py: Python<'_>) -> Result<f64, Error> {
         let inner = &mut self.inner;
-        Ok(py.detach(move || inner.iterate())?)
+        errors::detach(py, move || inner.iterate())
     }
 
     fn run(&mut self, py: Python<'_>, n: usize) -> Result<f64, Error> {
         let inner = &mut self.inner;
-        Ok(py.detach(move || inner.run(n))?)
+        errors::detach(py, move || inner.run(n))
     }
 
     fn run_to_convergence(
@@ -96,7 +95,9 @@ impl Engine {
         max_iterations: usize,
     ) -> Result<f64, Error> {
         let inner = &mut self.inner;
-        Ok(py.detach(move || inner.run_to_convergence(tolerance, max_iterations))?)
+        errors::detach(py, move || {
+            inner.run_to_convergence(tolerance, max_iterations)
+        })
     }
 
     #[pyo3(signature = (max_iterations, tolerance))]
@@ -107,40 +108,42 @@ impl Engine {
         tolerance: Option<f64>,
     ) -> Result<f64, Error> {
         let inner = &mut self.inner;
-        Ok(py.detach(move || inner.run_keep_best(max_iterations, tolerance, &mut |_, _| ()))?)
+        errors::detach(py, move || {
+            inner.run_keep_best(max_iterations, tolerance, &mut |_, _| ())
+        })
     }
 
     fn add_proxies(&mut self, py: Python<'_>, n: usize) -> Result<usize, Error> {
         let inner = &mut self.inner;
-        Ok(py.detach(move || inner.add_proxies(n))?)
+        errors::detach(py, move || inner.add_proxies(n))
     }
 
     fn merge(&mut self, py: Python<'_>, i: usize, j: usize) -> Result<(), Error> {
         let inner = &mut self.inner;
-        Ok(py.detach(move || inner.merge(i, j))?)
+        errors::detach(py, move || inner.merge(i, j))
     }
 
-    fn best_merge(&self, py: Python<'_>) -> Option<(usize, usize, f64)> {
+    fn best_merge(&self, py: Python<'_>) -> Result<Option<(usize, usize, f64)>, Error> {
         let inner = &self.inner;
-        py.detach(move || inner.best_merge())
-            .map(|c| (c.i, c.j, c.cost))
+        Ok(
+            errors::detach(py, move || Ok::<_, Error>(inner.best_merge()))?
+                .map(|c| (c.i, c.j, c.cost)),
+        )
     }
 
     fn merge_best(&mut self, py: Python<'_>) -> Result<Option<(usize, usize, f64)>, Error> {
         let inner = &mut self.inner;
-        Ok(py
-            .detach(move || inner.merge_best())?
-            .map(|c| (c.i, c.j, c.cost)))
+        Ok(errors::detach(py, move || inner.merge_best())?.map(|c| (c.i, c.j, c.cost)))
     }
 
     fn split(&mut self, py: Python<'_>, i: usize) -> Result<(), Error> {
         let inner = &mut self.inner;
-        Ok(py.detach(move || inner.split(i))?)
+        errors::detach(py, move || inner.split(i))
     }
 
     fn teleport(&mut self, py: Python<'_>) -> Result<bool, Error> {
         let inner = &mut self.inner;
-        Ok(py.detach(move || inner.teleport())?)
+        errors::detach(py, move || inner.teleport())
     }
 
     #[pyo3(signature = (weights))]
@@ -151,7 +154,7 @@ impl Engine {
     ) -> Result<(), Error> {
         let weights = convert::weights(weights);
         let inner = &mut self.inner;
-        Ok(py.detach(move || inner.set_weights(weights.as_deref()))?)
+        errors::detach(py, move || inner.set_weights(weights.as_deref()))
     }
 
     #[pyo3(signature = (chord_criterion, chord_threshold, polygon_angle, flip_edges))]
@@ -179,12 +182,12 @@ impl Engine {
 
     fn teleport_batch(&mut self, py: Python<'_>, max: usize) -> Result<usize, Error> {
         let inner = &mut self.inner;
-        Ok(py.detach(move || inner.teleport_batch(max))?)
+        errors::detach(py, move || inner.teleport_batch(max))
     }
 
     fn adjacent_regions<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<i64>>> {
         let inner = &self.inner;
-        let pairs = py.detach(move || inner.adjacent_regions());
+        let pairs = errors::detach(py, move || Ok::<_, Error>(inner.adjacent_regions()))?;
         let flat: Vec<i64> = pairs
             .iter()
             .flat_map(|&(i, j)| [i as i64, j as i64])
@@ -285,12 +288,10 @@ pub(crate) fn partition<'py>(
         teleport_every,
         teleport_max,
         raise_k,
-        // options the Python API does not expose yet keep the library's defaults
-        ..PartitionOptions::default()
     };
-    let (result, inner, mesh) = py
-        .detach(move || vsamesh::partition(&mesh, &options).map(|(p, ap)| (p, ap, mesh)))
-        .map_err(Error::from)?;
+    let (result, inner, mesh) = errors::detach(py, move || {
+        vsamesh::partition(&mesh, &options).map(|(p, ap)| (p, ap, mesh))
+    })?;
     let out = PyDict::new(py);
     out.set_item("labels", convert::labels(py, result.labels))?;
     out.set_item("proxies", convert::proxies(py, &result.proxies)?)?;

@@ -7,6 +7,7 @@
 use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
 use pyo3::types::PyType;
+use std::panic::{catch_unwind, AssertUnwindSafe};
 use vsamesh::eval::EvalError;
 use vsamesh::lloyd::UnknownSeeding;
 use vsamesh::mesh::io::IoError;
@@ -33,6 +34,8 @@ pub(crate) enum Kind {
     Meshing,
     /// An evaluation cannot be carried out ([`EvalError`]).
     Eval,
+    /// The core panicked: a bug.
+    Internal,
 }
 
 impl Kind {
@@ -45,6 +48,7 @@ impl Kind {
             Kind::Repair => "RepairError",
             Kind::Meshing => "MeshingError",
             Kind::Eval => "EvalError",
+            Kind::Internal => "InternalError",
         }
     }
 }
@@ -162,4 +166,31 @@ fn class(py: Python<'_>, kind: Kind) -> PyResult<Bound<'_, PyType>> {
         .import("vsamesh._errors")?
         .getattr(kind.class_name())?
         .cast_into::<PyType>()?)
+}
+
+/// Runs `f` with the GIL released. A panic in the core (a bug, never expected on any input)
+/// becomes an `InternalError` carrying its message, as the CLI reports it, rather than pyo3's
+/// `PanicException`, which `except Exception` does not catch.
+pub(crate) fn detach<T, E, F>(py: Python<'_>, f: F) -> Result<T, Error>
+where
+    T: Send,
+    E: Into<Error> + Send,
+    F: FnOnce() -> Result<T, E> + Send,
+{
+    py.detach(move || match catch_unwind(AssertUnwindSafe(f)) {
+        Ok(result) => result.map_err(Into::into),
+        Err(payload) => {
+            let what = payload
+                .downcast_ref::<&str>()
+                .map(|s| (*s).to_owned())
+                .or_else(|| payload.downcast_ref::<String>().cloned())
+                .unwrap_or_else(|| "unknown panic".to_owned());
+            Err(Error::new(
+                Kind::Internal,
+                format!(
+                    "internal error in vsamesh (a bug: please report it with the input): {what}"
+                ),
+            ))
+        }
+    })
 }

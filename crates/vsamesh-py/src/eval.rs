@@ -1,7 +1,7 @@
 //! Evaluation: `vsamesh.eval.hausdorff` and `vsamesh.eval.distortion`.
 
 use crate::convert;
-use crate::errors::Error;
+use crate::errors::{self, Error};
 use numpy::{IntoPyArray, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -43,9 +43,7 @@ pub(crate) fn hausdorff<'py>(
         seed,
         include_vertices,
     };
-    let r = py
-        .detach(move || eval::hausdorff(&a, &b, &options))
-        .map_err(Error::from)?;
+    let r = errors::detach(py, move || eval::hausdorff(&a, &b, &options))?;
     let d = PyDict::new(py);
     d.set_item("hausdorff", r.hausdorff)?;
     d.set_item("mean", r.mean)?;
@@ -72,9 +70,7 @@ pub(crate) fn distortion<'py>(
     let mesh = convert::mesh(&vertices, &faces)?;
     let metric = metric.parse::<MetricKind>().map_err(Error::from)?;
     let labels = labels.as_array().to_vec();
-    let r = py
-        .detach(move || eval::distortion(&mesh, &labels, metric))
-        .map_err(Error::from)?;
+    let r = errors::detach(py, move || eval::distortion(&mesh, &labels, metric))?;
     let d = PyDict::new(py);
     d.set_item("metric", r.metric.name())?;
     d.set_item("error", r.error)?;

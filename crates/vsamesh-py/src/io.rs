@@ -1,7 +1,7 @@
 //! Mesh files and load-time repair: `vsamesh.load`, `vsamesh.save`, `vsamesh.repair`.
 
 use crate::convert;
-use crate::errors::{Error, Kind};
+use crate::errors::{self, Error, Kind};
 use numpy::{IntoPyArray, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -67,7 +67,7 @@ pub(crate) fn load(
         cut_nonmanifold,
         ..RepairOptions::default()
     };
-    let (loaded, repaired) = py.detach(move || -> Result<_, Error> {
+    let (loaded, repaired) = errors::detach(py, move || -> Result<_, Error> {
         let loaded = io::read_mesh(&path)?;
         let repaired = if repair {
             Some(vsamesh::mesh::repair::repair(&loaded.mesh, &options)?)
@@ -148,9 +148,7 @@ pub(crate) fn repair_mesh<'py>(
         orient,
         cut_nonmanifold,
     };
-    let r: Repaired = py
-        .detach(move || vsamesh::mesh::repair::repair(&mesh, &options))
-        .map_err(Error::from)?;
+    let r: Repaired = errors::detach(py, move || vsamesh::mesh::repair::repair(&mesh, &options))?;
     let out = PyDict::new(py);
     out.set_item("vertices", convert::vec3s(py, r.mesh.positions())?)?;
     out.set_item("faces", triangles(py, &r.mesh)?)?;
@@ -206,6 +204,6 @@ pub(crate) fn save(
         obj_groups,
         colors,
     };
-    let format = py.detach(move || io::write_mesh(&path, &mesh, &options))?;
+    let format = errors::detach(py, move || io::write_mesh(&path, &mesh, &options))?;
     Ok(format.name())
 }

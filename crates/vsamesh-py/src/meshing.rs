@@ -1,7 +1,7 @@
 //! Meshing (paper §4) of an approximator's partition: `Approximator.extract_mesh`.
 
 use crate::convert;
-use crate::errors::{Error, Kind};
+use crate::errors::{self, Error, Kind};
 use numpy::ndarray::Array2;
 use numpy::IntoPyArray;
 use pyo3::prelude::*;
@@ -57,7 +57,9 @@ pub(crate) fn run(
     if !ap.is_seeded() {
         return Err(vsamesh::ApproxError::NotSeeded.into());
     }
-    Ok(py.detach(move || extract_mesh(mesh, &ap.labels(), &ap.proxies(), options))?)
+    errors::detach(py, move || {
+        extract_mesh(mesh, &ap.labels(), &ap.proxies(), options)
+    })
 }
 
 fn int64s<'py>(py: Python<'py>, v: &[u32]) -> Bound<'py, numpy::PyArray1<i64>> {

@@ -24,13 +24,15 @@ ERRORS = [
     vsamesh.MeshingError,
     vsamesh.EvalError,
     vsamesh.IoError,
+    vsamesh.InternalError,
 ]
 
 
 def test_hierarchy() -> None:
     for cls in ERRORS:
         assert issubclass(cls, vsamesh.VsameshError)
-        assert issubclass(cls, OSError if cls is vsamesh.IoError else ValueError)
+        base = {vsamesh.IoError: OSError, vsamesh.InternalError: RuntimeError}.get(cls, ValueError)
+        assert issubclass(cls, base)
     assert issubclass(vsamesh.RepairError, vsamesh.MeshError)
     assert not issubclass(vsamesh.VsameshError, ValueError)
     assert issubclass(vsamesh.VsameshError, Exception)

@@ -14,7 +14,7 @@ during the work.
 * :mod:`vsamesh.eval` — Hausdorff distances and the distortion of labelled meshes.
 * Errors: :class:`VsameshError` and its subclasses :class:`MeshError` (and
   :class:`RepairError`), :class:`OptionError`, :class:`ApproxError`,
-  :class:`MeshingError`, :class:`EvalError`, :class:`IoError`.
+  :class:`MeshingError`, :class:`EvalError`, :class:`IoError`, :class:`InternalError`.
 """
 
 from . import eval
@@ -22,6 +22,7 @@ from ._api import Approximation, Approximator, Merge, Partition, Proxies, approx
 from ._errors import (
     ApproxError,
     EvalError,
+    InternalError,
     IoError,
     MeshError,
     MeshingError,
@@ -38,6 +39,7 @@ __all__ = [
     "Approximation",
     "Approximator",
     "EvalError",
+    "InternalError",
     "IoError",
     "Merge",
     "Mesh",

@@ -1,12 +1,14 @@
 """Exception classes: one per error kind of the core, all subclasses of :class:`VsameshError`.
 
 The compiled module raises these by name (see ``src/errors.rs``), with the core's message.
-Every class but :class:`IoError` (an :class:`OSError`) is also a :class:`ValueError`.
+Every class but :class:`IoError` (an :class:`OSError`) and :class:`InternalError` (a
+:class:`RuntimeError`) is also a :class:`ValueError`.
 """
 
 __all__ = [
     "ApproxError",
     "EvalError",
+    "InternalError",
     "IoError",
     "MeshError",
     "MeshingError",
@@ -72,3 +74,8 @@ class IoError(VsameshError, OSError):
     records, counts that do not match, out-of-range indices, non-finite coordinates,
     unsupported PLY properties, empty meshes.
     """
+
+
+class InternalError(VsameshError, RuntimeError):
+    """A bug in vsamesh (the core hit a state it never expects); please report it with the
+    input. An :class:`Approximator` that raised it may be left inconsistent: build a new one."""
