@@ -137,28 +137,41 @@ impl Approximator {
         if s.faces < 2 {
             return Err(ApproxError::CannotSplit(i));
         }
-        let best = s.best_face;
-        let worst = if s.worst_face != best {
-            s.worst_face
-        } else {
-            // all faces equally bad: take any other face of the region
-            self.labels
-                .iter()
-                .enumerate()
-                .find(|&(f, &l)| l as usize == i && f as u32 != best)
-                .map(|(f, _)| f as u32)
-                .ok_or(ApproxError::CannotSplit(i))?
-        };
+        if self.split_regions(&[i]) == 0 {
+            return Err(ApproxError::CannotSplit(i));
+        }
+        Ok(())
+    }
+
+    /// Splits each listed region (distinct labels) in two, as [`Approximator::split`] does, with
+    /// one flood restricted to those regions' faces: each keeps its proxy at its face of least
+    /// error and gains a new proxy at its worst face. Regions of a single face, or whose faces
+    /// all have the same error, are skipped. Returns the number split.
+    pub fn split_regions(&mut self, regions: &[usize]) -> usize {
+        let k = self.num_proxies();
+        let mut split = vec![false; k];
+        let mut seeds = Vec::with_capacity(2 * regions.len());
+        for &i in regions {
+            let s = self.stats[i];
+            if i >= k || split[i] || s.faces < 2 || s.worst_face == s.best_face {
+                continue;
+            }
+            split[i] = true;
+            seeds.push((s.best_face, i as u32));
+            seeds.push((s.worst_face, self.planes.len() as u32));
+            self.planes.push(self.face_plane(s.worst_face as usize));
+        }
+        if seeds.is_empty() {
+            return 0;
+        }
         for l in self.labels.iter_mut() {
-            if *l as usize == i {
+            if split[*l as usize] {
                 *l = UNASSIGNED;
             }
         }
-        self.planes.push(self.face_plane(worst as usize));
-        let seeds = [(best, i as u32), (worst, k as u32)];
         self.flood_labels(&seeds);
         self.refit();
-        Ok(())
+        seeds.len() / 2
     }
 
     /// Region teleportation (§3.5): if the cheapest merge adds less than half the error of the

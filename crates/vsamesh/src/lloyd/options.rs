@@ -14,9 +14,10 @@ pub enum Seeding {
     /// Farthest-point (§3.5): one region at a time, the next seed at the face of maximum error
     /// against its region's seed plane, with no fitting in between. O(k · F log F).
     Incremental,
-    /// Batches that double the count: after each flood and fit, the worst face of each of the
-    /// worst regions becomes a seed, followed by one Lloyd iteration. O(F log F · log k). The
-    /// default: lowest error after a fixed iteration budget in our measurements (README).
+    /// Batches that double the count: the worst regions (by their worst face) are split in
+    /// two — the new proxy seeded at the worst face — by a flood restricted to those regions,
+    /// then refitted. O(F log F · log k), each level cheaper than a full flood. The default:
+    /// close to the best method in our measurements at a fraction of the cost (README).
     #[default]
     Hierarchical,
 }

@@ -41,10 +41,10 @@ impl Approximator {
                 self.start_from_faces(&first);
                 while self.num_proxies() < k {
                     let want = self.num_proxies().min(k - self.num_proxies());
-                    if self.add_proxies(want)? == 0 {
+                    let regions = self.worst_regions(want);
+                    if self.split_regions(&regions) == 0 {
                         break;
                     }
-                    self.iterate()?;
                 }
             }
         }
@@ -208,13 +208,9 @@ impl Approximator {
         best.map(|(_, f)| f)
     }
 
-    /// Inserts up to `n` proxies (paper §3.5 insertion): the worst face of each of the `n`
-    /// regions of largest distortion becomes a new seed; then floods and refits once. Regions
-    /// of a single face are skipped. Returns the number inserted.
-    pub fn add_proxies(&mut self, n: usize) -> Result<usize, ApproxError> {
-        if !self.is_seeded() {
-            return Err(ApproxError::NotSeeded);
-        }
+    /// Up to `n` regions that can take another proxy (two faces or more, not all of equal
+    /// error), by decreasing error of their worst face; ties by label.
+    pub(super) fn worst_regions(&self, n: usize) -> Vec<usize> {
         let mut order: Vec<usize> = (0..self.num_proxies())
             .filter(|&l| {
                 self.stats[l].faces > 1 && self.stats[l].worst_face != self.stats[l].best_face
@@ -228,6 +224,17 @@ impl Approximator {
                 .then(a.cmp(&b))
         });
         order.truncate(n);
+        order
+    }
+
+    /// Inserts up to `n` proxies (paper §3.5 insertion): the worst face of each of the `n`
+    /// regions of largest distortion becomes a new seed; then floods and refits once. Regions
+    /// of a single face are skipped. Returns the number inserted.
+    pub fn add_proxies(&mut self, n: usize) -> Result<usize, ApproxError> {
+        if !self.is_seeded() {
+            return Err(ApproxError::NotSeeded);
+        }
+        let order = self.worst_regions(n);
         let n_new = order.len();
         if n_new == 0 {
             return Ok(0);
