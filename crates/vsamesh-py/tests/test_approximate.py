@@ -68,7 +68,7 @@ def test_approximate_fandisk(fandisk: vsamesh.Mesh) -> None:
 
 def test_more_proxies_finer_mesh(fandisk: vsamesh.Mesh) -> None:
     coarse = vsamesh.approximate(fandisk, k=20)
-    fine = vsamesh.approximate(fandisk, k=200)
+    fine = vsamesh.approximate(fandisk, k=150)
     assert fine.mesh.anchors > coarse.mesh.anchors
     a = vsamesh.eval.hausdorff(fandisk, coarse.mesh, samples=20_000)
     b = vsamesh.eval.hausdorff(fandisk, fine.mesh, samples=20_000)
