@@ -28,14 +28,17 @@ def main() -> None:
     partition_s = time.perf_counter() - t
     out = subprocess.run(
         [str(cli), "-q", "partition", path, "-k", str(k), "--json"],
-        capture_output=True, text=True, check=True,
+        capture_output=True,
+        text=True,
+        check=True,
     )
     report = json.loads(out.stdout)
     timings = report["timings"]
     cli_partition_s = timings["total_s"] - timings["load_s"] - timings["repair_s"]
     print(f"{Path(path).name}: {len(mesh.faces)} faces, k = {k}")
     print(f"  python  load+repair {load_s:.3f} s  partition {partition_s:.3f} s")
-    print(f"  cli     load+repair {timings['load_s'] + timings['repair_s']:.3f} s  partition {cli_partition_s:.3f} s")
+    cli_load_s = timings["load_s"] + timings["repair_s"]
+    print(f"  cli     load+repair {cli_load_s:.3f} s  partition {cli_partition_s:.3f} s")
     print(f"  same error: {p.error == report['error']}")
 
 

@@ -42,7 +42,9 @@ def cube(n: int = 4) -> Mesh:
             base += (n + 1) ** 2
     vertices = np.concatenate(verts)
     faces = np.concatenate(tris)
-    welded, inverse = np.unique(np.round(vertices * n).astype(np.int64), axis=0, return_inverse=True)
+    welded, inverse = np.unique(
+        np.round(vertices * n).astype(np.int64), axis=0, return_inverse=True
+    )
     return welded / n, inverse.reshape(-1)[faces].astype(np.int64)
 
 
@@ -53,7 +55,9 @@ def grid(n: int = 8) -> Mesh:
     vertices = np.stack([xx, yy, np.zeros_like(xx)], -1).reshape(-1, 3)
     idx = np.arange((n + 1) ** 2).reshape(n + 1, n + 1)
     a, b, c, d = idx[:-1, :-1], idx[1:, :-1], idx[1:, 1:], idx[:-1, 1:]
-    faces = np.concatenate([np.stack([a, b, c], -1).reshape(-1, 3), np.stack([a, c, d], -1).reshape(-1, 3)])
+    faces = np.concatenate(
+        [np.stack([a, b, c], -1).reshape(-1, 3), np.stack([a, c, d], -1).reshape(-1, 3)]
+    )
     return vertices, faces.astype(np.int64)
 
 
@@ -63,7 +67,7 @@ def bumpy_sphere(n: int = 16) -> Mesh:
     v, f = cube(n)
     p = v - 0.5
     p /= np.linalg.norm(p, axis=1, keepdims=True)
-    p *= (1.0 + 0.1 * np.sin(5 * p[:, :1]) * np.cos(3 * p[:, 1:2]))
+    p *= 1.0 + 0.1 * np.sin(5 * p[:, :1]) * np.cos(3 * p[:, 1:2])
     return p, f
 
 

@@ -8,7 +8,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 import trimesh
-
 import vsamesh
 import vsamesh._api
 from conftest import REPO, bumpy_sphere, concat, cube, grid
@@ -128,7 +127,9 @@ def test_meshing_errors() -> None:
         vsamesh.approximate(v, f, k=10, chord_criterion="angle")
     with pytest.raises(vsamesh.OptionError, match="chord threshold = -1 is invalid"):
         vsamesh.approximate(v, f, k=10, chord_threshold=-1.0)
-    with pytest.raises(vsamesh.OptionError, match=r"polygon angle = 95 is invalid: degrees in \[0, 90\)"):
+    with pytest.raises(
+        vsamesh.OptionError, match=r"polygon angle = 95 is invalid: degrees in \[0, 90\)"
+    ):
         vsamesh.approximate(v, f, k=10, polygon_angle=95.0)
     with pytest.raises(vsamesh.OptionError, match="polygon_angle must be a number"):
         vsamesh.approximate(v, f, k=10, polygon_angle="wide")
@@ -139,7 +140,9 @@ def test_invalid_output_is_refused_unless_allowed(monkeypatch: pytest.MonkeyPatc
 
     def broken(d: dict) -> vsamesh.OutputMesh:  # type: ignore[type-arg]
         m = real(d)
-        return dataclasses.replace(m, validation=dataclasses.replace(m.validation, ok=False, problems=("2 flipped faces",)))
+        return dataclasses.replace(
+            m, validation=dataclasses.replace(m.validation, ok=False, problems=("2 flipped faces",))
+        )
 
     monkeypatch.setattr(vsamesh._api.OutputMesh, "_from_dict", staticmethod(broken))
     v, f = bumpy_sphere(4)

@@ -8,7 +8,6 @@ import time
 import numpy as np
 import pytest
 import trimesh
-
 import vsamesh
 from conftest import bumpy_sphere, concat, cube
 

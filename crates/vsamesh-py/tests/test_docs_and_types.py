@@ -10,7 +10,6 @@ import sys
 from pathlib import Path
 
 import pytest
-
 import vsamesh
 import vsamesh._api
 import vsamesh._io
@@ -18,7 +17,9 @@ import vsamesh.eval
 from conftest import CRATE, REPO
 
 
-@pytest.mark.parametrize("module", [vsamesh._api, vsamesh._io, vsamesh.eval], ids=lambda m: m.__name__)
+@pytest.mark.parametrize(
+    "module", [vsamesh._api, vsamesh._io, vsamesh.eval], ids=lambda m: m.__name__
+)
 def test_docstring_examples(module: object) -> None:
     result = doctest.testmod(module, optionflags=doctest.ELLIPSIS)  # type: ignore[arg-type]
     assert result.attempted > 0
@@ -44,8 +45,12 @@ def test_readme_examples(readme: Path, tmp_path: Path, monkeypatch: pytest.Monke
 def test_stubtest(tmp_path: Path) -> None:
     out = subprocess.run(
         [
-            sys.executable, "-m", "mypy.stubtest", "vsamesh",
-            "--allowlist", str(Path(__file__).with_name("stubtest-allowlist.txt")),
+            sys.executable,
+            "-m",
+            "mypy.stubtest",
+            "vsamesh",
+            "--allowlist",
+            str(Path(__file__).with_name("stubtest-allowlist.txt")),
             "--ignore-unused-allowlist",
         ],
         cwd=tmp_path,
@@ -55,7 +60,7 @@ def test_stubtest(tmp_path: Path) -> None:
     assert out.returncode == 0, out.stdout + out.stderr
 
 
-CLIENT = '''
+CLIENT = """
 import numpy as np
 import numpy.typing as npt
 import vsamesh
@@ -75,7 +80,7 @@ try:
     ap.split(0)
 except vsamesh.VsameshError as err:
     message: str = str(err)
-'''
+"""
 
 
 def test_client_type_checks_strictly(tmp_path: Path) -> None:

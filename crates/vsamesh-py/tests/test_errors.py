@@ -6,7 +6,6 @@ from typing import Any
 
 import numpy as np
 import pytest
-
 import vsamesh
 from conftest import cube, grid
 
@@ -89,7 +88,10 @@ def test_non_finite_vertices(mesh: Any, bad: float) -> None:
         (np.array([[0, 1, 2], [0, 1, np.nan]]), "face 1 has a non-integer vertex index"),
         (np.array([[0, 1, 2]], dtype=bool), "integer array, got dtype bool"),
         (np.array([[0, 1, 2], [1, 2, -1]]), r"face 1 has a negative vertex index: \[1, 2, -1\]"),
-        (np.array([[0, 1, 2], [3, 4, 5], [1, 2, 26]]), "face 2 refers to vertex 26, but there are only 26 vertices"),
+        (
+            np.array([[0, 1, 2], [3, 4, 5], [1, 2, 26]]),
+            "face 2 refers to vertex 26, but there are only 26 vertices",
+        ),
         (np.array([[0, 1, 2**40]]), "face 0 refers to vertex 1099511627776"),
         (np.array([[0, 1, 2**63 + 5]], dtype=np.uint64), "face 0 refers to vertex"),
     ],
@@ -140,7 +142,10 @@ def test_not_a_mesh() -> None:
         ({"iterations": 1.5}, "iterations must be an integer"),
         ({"teleport_every": -2}, "teleport_every = -2 is invalid"),
         ({"teleport_max": 0}, "teleport_max = 0 is invalid: expected an integer >= 1"),
-        ({"smooth_normals": True, "smooth_angle": 0.0}, r"smooth_angle = 0 is invalid: expected a number in \(0, 180\]"),
+        (
+            {"smooth_normals": True, "smooth_angle": 0.0},
+            r"smooth_angle = 0 is invalid: expected a number in \(0, 180\]",
+        ),
         ({"smooth_normals": True, "smooth_faces": 0}, "smooth_faces = 0 is invalid"),
         ({"refine_iterations": None}, "refine_iterations must be an integer"),
         ({"convergence": -0.1}, "convergence = -0.1 is invalid"),
@@ -178,8 +183,14 @@ def test_option_names_are_case_insensitive(mesh: Any) -> None:
 
 def test_approximator_state_errors(mesh: Any) -> None:
     ap = vsamesh.Approximator(*mesh)
-    for call in (ap.iterate, lambda: ap.run(2), ap.teleport, ap.add_proxies, ap.merge_best,
-                 lambda: ap.run_to_convergence(0.1, 5)):
+    for call in (
+        ap.iterate,
+        lambda: ap.run(2),
+        ap.teleport,
+        ap.add_proxies,
+        ap.merge_best,
+        lambda: ap.run_to_convergence(0.1, 5),
+    ):
         with pytest.raises(vsamesh.ApproxError, match="call seed first"):
             call()
     ap.seed(6)

@@ -5,12 +5,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import trimesh
-
 import vsamesh
 from conftest import REPO, bumpy_sphere, cube, grid
 
 
-def translated(mesh: tuple[np.ndarray, np.ndarray], offset: list[float]) -> tuple[np.ndarray, np.ndarray]:
+def translated(
+    mesh: tuple[np.ndarray, np.ndarray], offset: list[float]
+) -> tuple[np.ndarray, np.ndarray]:
     return mesh[0] + offset, mesh[1]
 
 

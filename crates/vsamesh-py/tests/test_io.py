@@ -7,7 +7,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 import trimesh
-
 import vsamesh
 from conftest import REPO, cube, grid
 
@@ -64,7 +63,9 @@ def test_save_load_round_trip(tmp_path: Path, name: str, encoding: str) -> None:
     m = vsamesh.load(FANDISK)
     r = vsamesh.partition(m, k=40, iterations=3)
     path = tmp_path / name
-    assert vsamesh.save(path, m, face_proxy=r.labels, ply_encoding=encoding) == path.suffix[1:].lower()
+    assert (
+        vsamesh.save(path, m, face_proxy=r.labels, ply_encoding=encoding) == path.suffix[1:].lower()
+    )
     back = vsamesh.load(path, repair=False)
     np.testing.assert_array_equal(back.vertices, m.vertices)  # bit-identical
     np.testing.assert_array_equal(back.faces, m.faces)
@@ -140,8 +141,13 @@ def test_repair_steps_switch_off() -> None:
     assert off.report.flipped_faces == 0
     np.testing.assert_array_equal(off.faces, flipped)
     none = vsamesh.repair(
-        v, np.concatenate([f, f[:1]]), weld_vertices=False, drop_degenerate_faces=False,
-        drop_duplicate_faces=False, orient=False, cut_nonmanifold=False,
+        v,
+        np.concatenate([f, f[:1]]),
+        weld_vertices=False,
+        drop_degenerate_faces=False,
+        drop_duplicate_faces=False,
+        orient=False,
+        cut_nonmanifold=False,
     )
     assert none.report.is_clean and len(none.faces) == len(f) + 1
 
@@ -156,7 +162,9 @@ def test_repair_errors() -> None:
 
 
 def test_io_errors(tmp_path: Path) -> None:
-    assert issubclass(vsamesh.IoError, OSError) and issubclass(vsamesh.IoError, vsamesh.VsameshError)
+    assert issubclass(vsamesh.IoError, OSError) and issubclass(
+        vsamesh.IoError, vsamesh.VsameshError
+    )
     with pytest.raises(vsamesh.IoError, match="missing.obj: No such file"):
         vsamesh.load(tmp_path / "missing.obj")
     bad = tmp_path / "bad.obj"

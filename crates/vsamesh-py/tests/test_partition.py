@@ -5,7 +5,6 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import trimesh
-
 import vsamesh
 from conftest import bumpy_sphere, concat, cube, grid
 
@@ -90,7 +89,9 @@ def test_input_forms_agree() -> None:
 @pytest.mark.parametrize(
     "vdtype", [np.float64, np.float32, np.float16, np.int32, np.int64, np.uint16, np.int8]
 )
-@pytest.mark.parametrize("fdtype", [np.int64, np.int32, np.uint32, np.uint16, np.int16, np.float64, np.float32])
+@pytest.mark.parametrize(
+    "fdtype", [np.int64, np.int32, np.uint32, np.uint16, np.int16, np.float64, np.float32]
+)
 def test_dtypes_converted_without_loss(vdtype: type, fdtype: type) -> None:
     v, f = cube(2)
     vi = (v * 2).astype(vdtype)  # integral coordinates survive every dtype
@@ -135,7 +136,9 @@ def test_deterministic(metric: str, seeding: str) -> None:
 
 def test_seed_changes_random_seeding() -> None:
     v, f = bumpy_sphere(6)
-    labels = {vsamesh.partition(v, f, k=17, seeding="random", seed=s).labels.tobytes() for s in range(4)}
+    labels = {
+        vsamesh.partition(v, f, k=17, seeding="random", seed=s).labels.tobytes() for s in range(4)
+    }
     assert len(labels) > 1
 
 
@@ -280,10 +283,10 @@ def test_trimesh_round_trip() -> None:
     colored = mesh.copy()
     colored.visual.face_colors = palette[r.labels]
     np.testing.assert_array_equal(colored.visual.face_colors, palette[r.labels])
-    parts = [mesh.submesh([np.flatnonzero(r.labels == l)], append=True) for l in range(r.k)]
+    parts = [mesh.submesh([np.flatnonzero(r.labels == label)], append=True) for label in range(r.k)]
     assert sum(len(p.faces) for p in parts) == len(mesh.faces)
-    for l, part in enumerate(parts):
-        assert part.area == pytest.approx(r.proxies.areas[l], rel=1e-12)
+    for label, part in enumerate(parts):
+        assert part.area == pytest.approx(r.proxies.areas[label], rel=1e-12)
     assert region_pieces(mesh, r.labels) == r.k
 
 

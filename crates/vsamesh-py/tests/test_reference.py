@@ -12,7 +12,6 @@ from typing import Any
 import numpy as np
 import pytest
 import trimesh
-
 import vsamesh
 from conftest import REPO, bumpy_sphere, concat, cube
 
@@ -40,8 +39,19 @@ FLAGS = {
 }
 
 
-def run_cli(cli: Path, command: str, mesh: Path, tmp: Path, options: dict[str, Any], *extra: str) -> tuple[dict[str, Any], list[int]]:
-    args = [str(cli), "-q", command, str(mesh), "--json", "--labels", str(tmp / "labels.txt"), *extra]
+def run_cli(
+    cli: Path, command: str, mesh: Path, tmp: Path, options: dict[str, Any], *extra: str
+) -> tuple[dict[str, Any], list[int]]:
+    args = [
+        str(cli),
+        "-q",
+        command,
+        str(mesh),
+        "--json",
+        "--labels",
+        str(tmp / "labels.txt"),
+        *extra,
+    ]
     for name, value in options.items():
         if name == "weights":
             (tmp / "weights.txt").write_text("\n".join(repr(float(w)) for w in value))
@@ -56,7 +66,9 @@ def run_cli(cli: Path, command: str, mesh: Path, tmp: Path, options: dict[str, A
     return json.loads(out.stdout), labels
 
 
-def check_partition(r: vsamesh.Partition, mesh: vsamesh.Mesh, report: dict[str, Any], labels: list[int]) -> None:
+def check_partition(
+    r: vsamesh.Partition, mesh: vsamesh.Mesh, report: dict[str, Any], labels: list[int]
+) -> None:
     assert mesh.to_input_faces(r.labels).tolist() == labels
     assert r.error == report["error"]
     assert r.seeding_error == report["seeding_error"]
@@ -83,7 +95,11 @@ CASES: list[dict[str, Any]] = [
 ]
 
 
-@pytest.mark.parametrize("options", CASES, ids=lambda o: ",".join(f"{k}={v}" for k, v in o.items() if k != "weights") or "weights")
+@pytest.mark.parametrize(
+    "options",
+    CASES,
+    ids=lambda o: ",".join(f"{k}={v}" for k, v in o.items() if k != "weights") or "weights",
+)
 def test_partition_same_as_cli(cli: Path, tmp_path: Path, options: dict[str, Any]) -> None:
     path = tmp_path / "sphere.ply"
     vsamesh.save(path, *bumpy_sphere(10))
@@ -94,10 +110,16 @@ def test_partition_same_as_cli(cli: Path, tmp_path: Path, options: dict[str, Any
 
 @pytest.mark.parametrize(
     "options",
-    [{}, {"k": 200, "metric": "l2", "seeding": "incremental"}, {"k": 120, "seeding": "random", "seed": 9}],
+    [
+        {},
+        {"k": 200, "metric": "l2", "seeding": "incremental"},
+        {"k": 120, "seeding": "random", "seed": 9},
+    ],
     ids=["defaults", "l2-incremental", "random"],
 )
-def test_partition_same_as_cli_on_fandisk(cli: Path, tmp_path: Path, options: dict[str, Any]) -> None:
+def test_partition_same_as_cli_on_fandisk(
+    cli: Path, tmp_path: Path, options: dict[str, Any]
+) -> None:
     report, labels = run_cli(cli, "partition", FANDISK, tmp_path, options)
     mesh = vsamesh.load(FANDISK)
     check_partition(vsamesh.partition(mesh, **options), mesh, report, labels)
@@ -116,7 +138,11 @@ def test_partition_same_as_cli_on_a_messy_file(cli: Path, tmp_path: Path) -> Non
     report, labels = run_cli(cli, "partition", path, tmp_path, options)
     mesh = vsamesh.load(path)
     assert mesh.repair_report is not None
-    assert report["repair"]["faces_dropped"] == 8 == mesh.repair_report.degenerate_faces + mesh.repair_report.duplicate_faces
+    assert (
+        report["repair"]["faces_dropped"]
+        == 8
+        == mesh.repair_report.degenerate_faces + mesh.repair_report.duplicate_faces
+    )
     r = vsamesh.partition(mesh, **options)
     assert r.k_raised_from == 1 and r.k == 2
     check_partition(r, mesh, report, labels)
@@ -127,19 +153,29 @@ def test_partition_same_as_cli_on_a_messy_file(cli: Path, tmp_path: Path) -> Non
     ("mesh", "options"),
     [
         (FANDISK, {"k": 50}),
-        (FANDISK, {"k": 80, "metric": "l2", "chord_criterion": "distance", "chord_threshold": 0.002}),
+        (
+            FANDISK,
+            {"k": 80, "metric": "l2", "chord_criterion": "distance", "chord_threshold": 0.002},
+        ),
         (BUNNY, {"k": 60, "polygon_angle": 10.0}),
     ],
     ids=["fandisk", "fandisk-l2-distance", "bunny"],
 )
-def test_approximate_same_as_cli(cli: Path, tmp_path: Path, mesh: Path, options: dict[str, Any]) -> None:
-    report, labels = run_cli(cli, "approximate", mesh, tmp_path, options, "-o", str(tmp_path / "cli.ply"))
+def test_approximate_same_as_cli(
+    cli: Path, tmp_path: Path, mesh: Path, options: dict[str, Any]
+) -> None:
+    report, labels = run_cli(
+        cli, "approximate", mesh, tmp_path, options, "-o", str(tmp_path / "cli.ply")
+    )
     m = vsamesh.load(mesh)
     r = vsamesh.approximate(m, **options)
     check_partition(r, m, report, labels)
     out = report["output"]
     assert (out["vertices"], out["faces"], out["triangles"]) == (
-        len(r.mesh.vertices), r.mesh.num_polygons, r.mesh.num_triangles)
+        len(r.mesh.vertices),
+        r.mesh.num_polygons,
+        r.mesh.num_triangles,
+    )
     assert out["valid"] == r.mesh.validation.ok and out["closed"] == r.mesh.validation.closed
     assert out["max_anchor_displacement"] == r.mesh.max_anchor_displacement
     r.mesh.save(tmp_path / "py.ply")

@@ -30,7 +30,7 @@ from ._errors import (
     RepairError,
     VsameshError,
 )
-from ._io import Mesh, RepairReport, Repaired, load, repair, save
+from ._io import Mesh, Repaired, RepairReport, load, repair, save
 from ._meshing import MeshingRepairs, OutputMesh, Validation
 from ._vsamesh import __version__
 

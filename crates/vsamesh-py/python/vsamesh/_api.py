@@ -20,13 +20,26 @@ from . import _arrays, _vsamesh
 from ._errors import MeshingError
 from ._meshing import OutputMesh
 
-__all__ = ["Approximation", "Approximator", "Merge", "Partition", "Proxies", "approximate", "partition"]
+__all__ = [
+    "Approximation",
+    "Approximator",
+    "Merge",
+    "Partition",
+    "Proxies",
+    "approximate",
+    "partition",
+]
 
 
-def _smoothing(smooth_normals: Any, smooth_angle: Any, smooth_faces: Any) -> Optional[tuple[float, int]]:
+def _smoothing(
+    smooth_normals: Any, smooth_angle: Any, smooth_faces: Any
+) -> Optional[tuple[float, int]]:
     if not smooth_normals:
         return None
-    return (_arrays.as_float("smooth_angle", smooth_angle), _arrays.as_int("smooth_faces", smooth_faces))
+    return (
+        _arrays.as_float("smooth_angle", smooth_angle),
+        _arrays.as_int("smooth_faces", smooth_faces),
+    )
 
 
 def _extract(
@@ -328,7 +341,9 @@ class Approximator:
                 per closed component), or the output fails validation.
             OptionError: an option out of range.
         """
-        return _extract(self._engine, chord_criterion, chord_threshold, polygon_angle, flip_edges, allow_invalid)
+        return _extract(
+            self._engine, chord_criterion, chord_threshold, polygon_angle, flip_edges, allow_invalid
+        )
 
     # state
 
@@ -586,9 +601,23 @@ def partition(
         (6, True)
     """
     engine, out = _partition(
-        mesh_or_vertices, faces, k, metric, seeding, seed, iterations, convergence, max_error,
-        refine_iterations, teleport_every, teleport_max, smooth_normals, smooth_angle,
-        smooth_faces, weights, raise_k,
+        mesh_or_vertices,
+        faces,
+        k,
+        metric,
+        seeding,
+        seed,
+        iterations,
+        convergence,
+        max_error,
+        refine_iterations,
+        teleport_every,
+        teleport_max,
+        smooth_normals,
+        smooth_angle,
+        smooth_faces,
+        weights,
+        raise_k,
     )
     return Partition(**_fields(engine, out))
 
@@ -643,10 +672,25 @@ def approximate(
         (True, True)
     """
     engine, out = _partition(
-        mesh_or_vertices, faces, k, metric, seeding, seed, iterations, convergence, max_error,
-        refine_iterations, teleport_every, teleport_max, smooth_normals, smooth_angle,
-        smooth_faces, weights, raise_k,
+        mesh_or_vertices,
+        faces,
+        k,
+        metric,
+        seeding,
+        seed,
+        iterations,
+        convergence,
+        max_error,
+        refine_iterations,
+        teleport_every,
+        teleport_max,
+        smooth_normals,
+        smooth_angle,
+        smooth_faces,
+        weights,
+        raise_k,
     )
-    mesh = _extract(engine, chord_criterion, chord_threshold, polygon_angle, flip_edges, allow_invalid)
+    mesh = _extract(
+        engine, chord_criterion, chord_threshold, polygon_angle, flip_edges, allow_invalid
+    )
     return Approximation(**_fields(engine, out), mesh=mesh)
-

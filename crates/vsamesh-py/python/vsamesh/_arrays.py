@@ -41,13 +41,17 @@ def as_vertices(x: Any) -> NDArray[np.float64]:
     _check_rows3("vertices", "V", a)
     if a.dtype.kind == "f":
         if not np.can_cast(a.dtype, np.float64, casting="safe"):
-            raise MeshError(f"vertices of dtype {a.dtype} cannot be converted to float64 without loss")
+            raise MeshError(
+                f"vertices of dtype {a.dtype} cannot be converted to float64 without loss"
+            )
         return a.astype(np.float64, copy=False)
     if a.dtype.kind in "iu":
         v = a.astype(np.float64)
         # 64-bit integers beyond 2**53 are not exactly representable
         if a.dtype.itemsize > 4 and not np.array_equal(v.astype(a.dtype), a):
-            raise MeshError("integer vertices beyond 2**53 cannot be converted to float64 without loss")
+            raise MeshError(
+                "integer vertices beyond 2**53 cannot be converted to float64 without loss"
+            )
         return v
     raise MeshError(f"vertices must be a float or integer array, got dtype {a.dtype}")
 
@@ -72,14 +76,18 @@ def as_faces(x: Any, num_vertices: int) -> NDArray[np.uint32]:
     if high.any():
         f = int(np.flatnonzero(high)[0])
         index = int(a[f].max())
-        raise MeshError(f"face {f} refers to vertex {index}, but there are only {num_vertices} vertices")
+        raise MeshError(
+            f"face {f} refers to vertex {index}, but there are only {num_vertices} vertices"
+        )
     # indices are < num_vertices: below this bound the uint32 cast cannot wrap
     if num_vertices > _U32_MAX + 1:
         raise MeshError(f"too many vertices for 32-bit indices: {num_vertices}")
     return a.astype(np.uint32)
 
 
-def as_mesh(mesh_or_vertices: Any, faces: Any = None) -> Tuple[NDArray[np.float64], NDArray[np.uint32]]:
+def as_mesh(
+    mesh_or_vertices: Any, faces: Any = None
+) -> Tuple[NDArray[np.float64], NDArray[np.uint32]]:
     """Vertices and faces from a mesh object (``.vertices`` and ``.faces``: a
     ``trimesh.Trimesh``, a :class:`vsamesh.Mesh`; or ``.vertices`` and ``.triangles``: a
     :class:`vsamesh.OutputMesh`), a ``(vertices, faces)`` tuple, or two arrays."""

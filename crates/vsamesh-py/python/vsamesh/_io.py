@@ -112,7 +112,9 @@ class Mesh:
         return _trimesh(self.vertices, self.faces)
 
     def __repr__(self) -> str:
-        return f"Mesh(vertices={len(self.vertices)}, faces={len(self.faces)}, format={self.format!r})"
+        return (
+            f"Mesh(vertices={len(self.vertices)}, faces={len(self.faces)}, format={self.format!r})"
+        )
 
 
 def load(
@@ -165,12 +167,16 @@ def load(
     )
 
 
-def _to_input_faces(input_face: NDArray[np.int64], faces: int, values: ArrayLike, missing: Any) -> NDArray[Any]:
+def _to_input_faces(
+    input_face: NDArray[np.int64], faces: int, values: ArrayLike, missing: Any
+) -> NDArray[Any]:
     v = np.asarray(values)
     if len(v) != faces:
         raise MeshError(f"expected {faces} values (one per face), got {len(v)}")
     kept = input_face >= 0
-    out = np.full((len(input_face),) + v.shape[1:], missing, dtype=np.result_type(v, np.asarray(missing)))
+    out = np.full(
+        (len(input_face),) + v.shape[1:], missing, dtype=np.result_type(v, np.asarray(missing))
+    )
     out[kept] = v[input_face[kept]]
     return out
 
@@ -297,8 +303,14 @@ def save(
     """
     v, f = _arrays.as_mesh(mesh_or_vertices, faces)
     return _save_polygons(
-        path, v, f.reshape(-1), np.arange(0, 3 * len(f) + 1, 3), _arrays.as_labels("face_proxy", face_proxy, len(f)),
-        ply_encoding, obj_groups, colors,
+        path,
+        v,
+        f.reshape(-1),
+        np.arange(0, 3 * len(f) + 1, 3),
+        _arrays.as_labels("face_proxy", face_proxy, len(f)),
+        ply_encoding,
+        obj_groups,
+        colors,
     )
 
 

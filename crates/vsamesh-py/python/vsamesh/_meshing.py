@@ -175,12 +175,24 @@ class OutputMesh:
         if triangles:
             n = len(self.triangles)
             return _save_polygons(
-                path, self.vertices, self.triangles.reshape(-1), np.arange(0, 3 * n + 1, 3),
-                self.triangle_proxy, ply_encoding, obj_groups, colors,
+                path,
+                self.vertices,
+                self.triangles.reshape(-1),
+                np.arange(0, 3 * n + 1, 3),
+                self.triangle_proxy,
+                ply_encoding,
+                obj_groups,
+                colors,
             )
         return _save_polygons(
-            path, self.vertices, self.indices, self.offsets, self.face_proxy,
-            ply_encoding, obj_groups, colors,
+            path,
+            self.vertices,
+            self.indices,
+            self.offsets,
+            self.face_proxy,
+            ply_encoding,
+            obj_groups,
+            colors,
         )
 
     def __repr__(self) -> str:

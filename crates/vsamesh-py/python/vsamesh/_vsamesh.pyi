@@ -4,7 +4,16 @@ from typing import Any, Optional, Tuple, final
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["Engine", "__version__", "distortion", "hausdorff", "load", "partition", "repair", "save"]
+__all__ = [
+    "Engine",
+    "__version__",
+    "distortion",
+    "hausdorff",
+    "load",
+    "partition",
+    "repair",
+    "save",
+]
 __version__: str
 
 _ProxyArrays = Tuple[
@@ -88,7 +97,6 @@ def partition(
     weights: Optional[NDArray[np.float64]],
     raise_k: bool,
 ) -> Tuple[Engine, dict[str, Any]]: ...
-
 def load(
     path: str,
     *,

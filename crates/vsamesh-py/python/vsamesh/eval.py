@@ -166,9 +166,7 @@ def distortion(
     lab = np.asarray(labels)
     if lab.ndim != 1:
         raise OptionError(f"labels must have shape (F,), got {lab.shape}")
-    d = _vsamesh.distortion(
-        v, f, _as_label_values(lab), _arrays.as_str("metric", metric)
-    )
+    d = _vsamesh.distortion(v, f, _as_label_values(lab), _arrays.as_str("metric", metric))
     return DistortionReport(**d)
 
 
