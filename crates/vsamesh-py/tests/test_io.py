@@ -193,3 +193,20 @@ def test_io_errors(tmp_path: Path) -> None:
     with pytest.raises(vsamesh.OptionError, match="integer array"):
         vsamesh.save(tmp_path / "x.ply", v, f, face_proxy=np.zeros(12))
     assert not list(tmp_path.glob("x.*"))
+
+
+def test_load_binary_stl(tmp_path: Path) -> None:
+    """An STL is a triangle soup: the reader welds exactly equal corners."""
+    v, f = cube(2)
+    tris = v[f].astype("<f4")
+    normals = np.cross(tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0]).astype("<f4")
+    record = np.zeros(len(f), dtype=[("n", "<f4", 3), ("p", "<f4", (3, 3)), ("attr", "<u2")])
+    record["n"], record["p"] = normals, tris
+    path = tmp_path / "cube.stl"
+    path.write_bytes(
+        b"solid but binary".ljust(80, b" ") + np.uint32(len(f)).tobytes() + record.tobytes()
+    )
+    m = vsamesh.load(path)
+    assert m.format == "stl" and m.file_vertices == 3 * len(f)
+    assert len(m.vertices) == len(v) and len(m.faces) == len(f)
+    assert vsamesh.partition(m, k=6).error < 1e-12
