@@ -8,7 +8,9 @@ use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2}
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use vsamesh::smoothing::SmoothingOptions;
-use vsamesh::{Approximator, MetricKind, ModelOptions, PartitionOptions, Seeding, TriMesh};
+use vsamesh::{
+    ApproxError, Approximator, MetricKind, ModelOptions, PartitionOptions, Seeding, TriMesh,
+};
 
 /// `smoothing`: `(angle_degrees, max_faces)` when normal smoothing is on.
 fn model_options(
@@ -139,6 +141,19 @@ impl Engine {
     fn split(&mut self, py: Python<'_>, i: usize) -> Result<(), Error> {
         let inner = &mut self.inner;
         errors::detach(py, move || inner.split(i))
+    }
+
+    fn split_regions(&mut self, py: Python<'_>, regions: Vec<usize>) -> Result<usize, Error> {
+        let count = self.inner.num_proxies();
+        if count == 0 {
+            return Err(ApproxError::NotSeeded.into());
+        }
+        // the core indexes before it checks the range
+        if let Some(&index) = regions.iter().find(|&&i| i >= count) {
+            return Err(ApproxError::NoSuchProxy { index, count }.into());
+        }
+        let inner = &mut self.inner;
+        errors::detach(py, move || Ok::<_, Error>(inner.split_regions(&regions)))
     }
 
     fn teleport(&mut self, py: Python<'_>) -> Result<bool, Error> {

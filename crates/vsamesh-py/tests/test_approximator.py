@@ -81,6 +81,14 @@ def test_interactive_sequence() -> None:
     assert ap.num_proxies == 12
     assert_valid(ap)
 
+    assert ap.split_regions([0, 3, 3, 5]) == 3
+    assert ap.num_proxies == 15
+    assert_valid(ap)
+    ap.merge_best()
+    ap.merge_best()
+    ap.merge_best()
+    assert ap.num_proxies == 12
+
     assert isinstance(ap.teleport(), bool)
     assert ap.num_proxies == 12
     assert_valid(ap)

@@ -193,9 +193,14 @@ def test_approximator_state_errors(mesh: Any) -> None:
     ):
         with pytest.raises(vsamesh.ApproxError, match="call seed first"):
             call()
+    with pytest.raises(vsamesh.ApproxError, match="call seed first"):
+        ap.split_regions([0])
     ap.seed(6)
     with pytest.raises(vsamesh.ApproxError, match="no proxy 6: there are 6"):
         ap.split(6)
+    with pytest.raises(vsamesh.ApproxError, match="no proxy 7: there are 6"):
+        ap.split_regions([0, 7])
+    assert ap.num_proxies == 6
     with pytest.raises(vsamesh.ApproxError, match="no proxy 9"):
         ap.merge(0, 9)
     pairs = {tuple(p) for p in ap.adjacent_regions().tolist()}

@@ -288,6 +288,18 @@ class Approximator:
         only. Raises :class:`ApproxError` for a one-face region."""
         self._engine.split(_arrays.as_int("i", i))
 
+    def split_regions(self, regions: Sequence[int]) -> int:
+        """Splits each listed region as :meth:`split` does, all with one flood restricted to
+        their faces; repeated labels count once, regions of a single face (or whose faces all
+        have the same error) are skipped. Returns the number split.
+
+        Raises:
+            ApproxError: before :meth:`seed`, or a label out of range.
+        """
+        return self._engine.split_regions(
+            [_arrays.as_int("region", r) for r in np.asarray(regions).reshape(-1).tolist()]
+        )
+
     def teleport(self) -> bool:
         """One teleportation attempt (§3.5): if the cheapest merge adds less than half the
         error of the worst region, merge that pair and re-insert the freed proxy at the worst
