@@ -215,13 +215,8 @@ def test_smooth_normals_changes_l21() -> None:
     np.testing.assert_allclose(np.linalg.norm(ap.face_normals, axis=1), 1.0, rtol=1e-12)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="core: seed planes (Approximator::face_plane) and the L2 normal orientation use the "
-    "smoothed normals, so smoothing also changes L2 results although ModelOptions::smoothing "
-    "documents 'affects L2,1 only'",
-)
 def test_smooth_normals_does_not_change_l2() -> None:
+    # smoothing is a property of the L2,1 normal field (paper section 3.5): L2 ignores it
     v, f = noisy_sphere()
     l2 = vsamesh.partition(v, f, k=20, metric="l2")
     l2s = vsamesh.partition(v, f, k=20, metric="l2", smooth_normals=True)

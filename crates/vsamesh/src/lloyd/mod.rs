@@ -284,9 +284,13 @@ impl Approximator {
             teleport_max: 1,
         };
         ap.apply_weights(options.weights.as_deref());
-        ap.data.normal = match &options.smoothing {
-            Some(s) => smoothing::smooth_normals(&ap.raw_normal, &ap.raw_area, &ap.neighbors, s),
-            None => ap.raw_normal.clone(),
+        // smoothing shapes the L2,1 normal field only (§3.5); L2 reads positions, and its seed
+        // planes and normal orientation use the true face normals
+        ap.data.normal = match (&options.smoothing, options.metric) {
+            (Some(s), MetricKind::L21) => {
+                smoothing::smooth_normals(&ap.raw_normal, &ap.raw_area, &ap.neighbors, s)
+            }
+            _ => ap.raw_normal.clone(),
         };
         ap.rebuild_nodes();
         Ok(ap)

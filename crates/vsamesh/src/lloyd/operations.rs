@@ -152,8 +152,11 @@ impl Approximator {
         let mut split = vec![false; k];
         let mut seeds = Vec::with_capacity(2 * regions.len());
         for &i in regions {
+            if i >= k || split[i] {
+                continue;
+            }
             let s = self.stats[i];
-            if i >= k || split[i] || s.faces < 2 || s.worst_face == s.best_face {
+            if s.faces < 2 || s.worst_face == s.best_face {
                 continue;
             }
             split[i] = true;

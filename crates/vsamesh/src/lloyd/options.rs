@@ -65,7 +65,8 @@ pub struct ModelOptions {
     /// Per-face weights (`#F`, in input face order, each finite and ≥ 0) multiplying the face
     /// areas in every metric — the paper's "painting". Default: none (all 1).
     pub weights: Option<Vec<f64>>,
-    /// Normal-field smoothing before partitioning (§3.5); affects L²,¹ only. Default: off.
+    /// Normal-field smoothing before partitioning (§3.5); affects L²,¹ only (L² ignores it).
+    /// Default: off.
     pub smoothing: Option<SmoothingOptions>,
 }
 
