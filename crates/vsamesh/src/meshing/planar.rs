@@ -85,14 +85,14 @@ fn inside(p: P2, poly: &[P2]) -> bool {
 
 /// Triangulates the polygon whose loops (anchor ids, in the region's orientation) are given,
 /// in the plane of `normal`; `forbidden(a, b)` rejects diagonals. Returns counter-clockwise
-/// triangles of anchor ids, or `None` when the configuration is not clean (step 2) or no ear
-/// can be found.
+/// triangles of anchor ids, or why not: the configuration is not clean (step 2), a hole has
+/// no bridge, or no ear can be found.
 pub(crate) fn triangulate(
     loops: &[&[u32]],
     pos: &[Vec3],
     normal: Vec3,
     forbidden: &dyn Fn(u32, u32) -> bool,
-) -> Option<Vec<[u32; 3]>> {
+) -> Result<Vec<[u32; 3]>, &'static str> {
     let (u, v) = plane_basis(normal);
     let to2 = |a: u32| {
         let p = pos[a as usize];
@@ -103,8 +103,11 @@ pub(crate) fn triangulate(
     let n_all = all.len();
     all.sort_unstable();
     all.dedup();
-    if all.len() != n_all || loops.iter().any(|l| l.len() < 3) {
-        return None;
+    if all.len() != n_all {
+        return Err("repeated anchor");
+    }
+    if loops.iter().any(|l| l.len() < 3) {
+        return Err("short loop");
     }
     let pts: Vec<Vec<P2>> = loops
         .iter()
@@ -119,8 +122,8 @@ pub(crate) fn triangulate(
     };
     let areas: Vec<f64> = pts.iter().map(|p| area(p)).collect();
     let outer = match areas.iter().filter(|&&a| a > 0.0).count() {
-        1 => areas.iter().position(|&a| a > 0.0)?,
-        _ => return None,
+        1 => areas.iter().position(|&a| a > 0.0).unwrap_or(0),
+        _ => return Err("outer loops"),
     };
     let segs: Vec<(P2, P2, u32, u32)> = loops
         .iter()
@@ -145,18 +148,18 @@ pub(crate) fn triangulate(
                     continue;
                 };
                 if orient(p, q, r) == 0.0 && geometry::dot(sub2(p, q), sub2(r, q)) > 0.0 {
-                    return None;
+                    return Err("overlap");
                 }
                 continue;
             }
             if segments_meet(a, b, c, d) {
-                return None;
+                return Err("crossing");
             }
         }
     }
     for (h, p) in pts.iter().enumerate() {
         if h != outer && !inside(p[0], &pts[outer]) {
-            return None;
+            return Err("hole outside");
         }
     }
 
@@ -203,11 +206,9 @@ pub(crate) fn triangulate(
             for &g in &holes[hi..] {
                 let m = loops[g].len();
                 for i in 0..m {
-                    let (ia, ib) = (loops[g][i], loops[g][(i + 1) % m]);
                     if g == h && (i == r || (i + 1) % m == r) {
                         continue;
                     }
-                    let _ = (ia, ib);
                     if segments_meet(op, hp, pts[g][i], pts[g][(i + 1) % m]) {
                         continue 'candidates;
                     }
@@ -216,7 +217,7 @@ pub(crate) fn triangulate(
             bridge = Some(o);
             break;
         }
-        let o = bridge?;
+        let o = bridge.ok_or("no bridge")?;
         used.insert(edge_key(poly[o].0, loops[h][r]));
         let m = loops[h].len();
         let mut spliced = Vec::with_capacity(poly.len() + m + 2);
@@ -256,17 +257,17 @@ pub(crate) fn triangulate(
         } else {
             failures += 1;
             if failures > remaining {
-                return None;
+                return Err("no ear");
             }
             cur = q;
         }
     }
     let (p, q) = (prv[cur], nxt[cur]);
     if orient(poly[p].1, poly[cur].1, poly[q].1) <= 0.0 {
-        return None;
+        return Err("last ear");
     }
     tris.push([poly[p].0, poly[cur].0, poly[q].0]);
-    Some(tris)
+    Ok(tris)
 }
 
 #[inline]
@@ -360,10 +361,14 @@ mod tests {
         let l = [0u32, 1, 2, 3, 4, 5];
         let t = triangulate(&[&l], &pos, [0.0, 0.0, 1.0], &|_, _| false).unwrap();
         assert_eq!(t.len(), 4);
-        // forbid every diagonal from 3: must use the others
-        let t = triangulate(&[&l], &pos, [0.0, 0.0, 1.0], &|a, b| a == 3 || b == 3).unwrap();
-        assert!(t.iter().all(|t| t.contains(&3) || t.len() == 3));
+        // the reflex corner 3 needs a diagonal: forbidding all of them leaves no triangulation
+        assert!(triangulate(&[&l], &pos, [0.0, 0.0, 1.0], &|a, b| a == 3 || b == 3).is_err());
+        // forbidding one diagonal gives a triangulation without it
+        let t = triangulate(&[&l], &pos, [0.0, 0.0, 1.0], &|a, b| (a.min(b), a.max(b)) == (0, 3))
+            .unwrap();
+        assert_eq!(t.len(), 4);
+        assert!(!t.iter().any(|t| t.contains(&0) && t.contains(&3)));
         // seen from below it is clockwise: rejected
-        assert!(triangulate(&[&l], &pos, [0.0, 0.0, -1.0], &|_, _| false).is_none());
+        assert!(triangulate(&[&l], &pos, [0.0, 0.0, -1.0], &|_, _| false).is_err());
     }
 }

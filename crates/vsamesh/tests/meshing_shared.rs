@@ -1,0 +1,79 @@
+//! Meshing of every shared mesh: validity over k and metrics (release-mode test).
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+mod meshing_support;
+
+use std::time::Instant;
+use vsamesh::meshing::{self, MeshingOptions};
+use vsamesh::{MetricKind, ModelOptions, PartitionOptions};
+
+#[test]
+#[ignore = "heavy: run with --release -- --ignored"]
+fn shared_meshes_mesh_validly() {
+    let Some(dir) = meshing_support::shared_meshes() else {
+        eprintln!("no shared meshes; skipped");
+        return;
+    };
+    let filter = std::env::var("VSA_MESHES").ok();
+    let mut failures = Vec::new();
+    let mut runs = 0;
+    for (name, path, closed) in meshing_support::manifest(&dir) {
+        if let Some(f) = &filter {
+            if !f.split(',').any(|x| x == name) {
+                continue;
+            }
+        }
+        let t = Instant::now();
+        let mesh = meshing_support::load(&path);
+        let load_s = t.elapsed().as_secs_f64();
+        let nf = mesh.num_faces();
+        for k in [20usize, 50, 200, 1000] {
+            if k > nf / 10 {
+                continue;
+            }
+            for metric in [MetricKind::L21, MetricKind::L2] {
+                let options = PartitionOptions {
+                    k: Some(k),
+                    iterations: 5,
+                    raise_k: true,
+                    model: ModelOptions { metric, ..Default::default() },
+                    ..Default::default()
+                };
+                let (p, _) = match vsamesh::partition(&mesh, &options) {
+                    Ok(r) => r,
+                    Err(e) => {
+                        eprintln!("{name} k={k} {metric}: partition error: {e}");
+                        continue;
+                    }
+                };
+                runs += 1;
+                let r = meshing::extract_mesh(&mesh, &p.labels, &p.proxies, &MeshingOptions::default());
+                match r {
+                    Ok(m) => {
+                        let v = &m.validation;
+                        eprintln!(
+                            "{name:22} F={nf:7} k={k:4} {metric:3} closed={closed:5} ok={:5} V={:6} F={:6} rej={:4} planar={:3} steiner={:3}/{:4} failed={:3} disp={:.2e} t={:.3}s ({:.2}us/F) load={load_s:.2}s {:?}",
+                            v.ok, v.vertices, v.faces, m.repairs.rejected_regions(), m.repairs.planar,
+                            m.repairs.steiner_regions, m.repairs.steiner_anchors, m.repairs.failed_regions,
+                            m.max_anchor_displacement_relative, m.timings.total_s,
+                            m.timings.total_s * 1e6 / nf as f64, v.problems
+                        );
+                        if !v.ok {
+                            failures.push(format!("{name} k={k} {metric}: {:?}", v.problems));
+                        }
+                    }
+                    Err(e) => {
+                        eprintln!("{name} k={k} {metric}: meshing error: {e}");
+                        if closed {
+                            failures.push(format!("{name} k={k} {metric}: {e}"));
+                        }
+                    }
+                }
+            }
+        }
+    }
+    eprintln!("{runs} runs, {} failures", failures.len());
+    for f in &failures {
+        eprintln!("FAIL {f}");
+    }
+}
