@@ -25,7 +25,7 @@
 use super::surface::{next, Surface, NONE};
 use super::MeshingError;
 use crate::geometry::{self, Vec3};
-use crate::proxy::Proxy;
+use super::split::Plane;
 
 /// Largest anchor displacement, as a fraction of the shortest chord incident to the anchor.
 pub const SHIFT_LIMIT: f64 = 0.25;
@@ -227,7 +227,7 @@ pub(crate) fn place(
     surf: &Surface,
     anchors: &[u32],
     shortest: &[f64],
-    proxies: &[Proxy],
+    planes: &[Plane],
 ) -> (Vec<Vec3>, Vec<f64>) {
     let mut positions = Vec::with_capacity(anchors.len());
     let mut shifts = Vec::with_capacity(anchors.len());
@@ -241,7 +241,7 @@ pub(crate) fn place(
             }
         }
         let p = surf.pos[v as usize];
-        let (q, shift) = project(p, &labels, proxies, SHIFT_LIMIT * shortest[a]);
+        let (q, shift) = project(p, &labels, planes, SHIFT_LIMIT * shortest[a]);
         positions.push(q);
         shifts.push(shift);
     }
@@ -250,13 +250,13 @@ pub(crate) fn place(
 
 /// Average of the projections of `p` onto the planes of `labels`, moved at most `limit` from
 /// `p`. Returns the point and its distance to `p`.
-pub(crate) fn project(p: Vec3, labels: &[u32], proxies: &[Proxy], limit: f64) -> (Vec3, f64) {
+pub(crate) fn project(p: Vec3, labels: &[u32], planes: &[Plane], limit: f64) -> (Vec3, f64) {
     if labels.is_empty() {
         return (p, 0.0);
     }
     let mut sum = [0.0; 3];
     for &l in labels {
-        let pr = &proxies[l as usize];
+        let pr = &planes[l as usize];
         let d = geometry::dot(geometry::sub(p, pr.center), pr.normal);
         sum = geometry::add(sum, geometry::sub(p, geometry::scale(pr.normal, d)));
     }

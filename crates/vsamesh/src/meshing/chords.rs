@@ -26,7 +26,7 @@ use super::anchors::{self, Loops};
 use super::surface::{Surface, NONE};
 use super::{ChordCriterion, FastMap};
 use crate::geometry::{self, Vec3};
-use crate::proxy::Proxy;
+use super::split::Plane;
 use rayon::prelude::*;
 
 /// The arcs of all loops between consecutive anchor occurrences.
@@ -116,7 +116,7 @@ pub(crate) fn subdivide(
     surf: &Surface,
     loops: &Loops,
     is_anchor: &mut [bool],
-    proxies: &[Proxy],
+    planes: &[Plane],
     criterion: ChordCriterion,
     diagonal: f64,
 ) -> (Arcs, usize, usize) {
@@ -131,10 +131,10 @@ pub(crate) fn subdivide(
             let sin = if other == NONE {
                 1.0
             } else {
-                let ni = proxies[surf.patch_label[loops.patch[arcs.lp[a] as usize] as usize]
+                let ni = planes[surf.patch_label[loops.patch[arcs.lp[a] as usize] as usize]
                     as usize]
                     .normal;
-                let nj = proxies[surf.patch_label[other as usize] as usize].normal;
+                let nj = planes[surf.patch_label[other as usize] as usize].normal;
                 geometry::norm(geometry::cross(ni, nj)).min(1.0)
             };
             split_arc(surf, loops, &arcs, a, criterion, sin, diagonal)
@@ -252,6 +252,26 @@ fn split_arc(
         }
     }
     out
+}
+
+/// The vertex of arc `a` farthest from its chord (input positions), or `None` for an arc of a
+/// single edge.
+pub(crate) fn farthest(surf: &Surface, loops: &Loops, arcs: &Arcs, a: usize) -> Option<u32> {
+    let len = arcs.len[a] as usize;
+    if len < 2 {
+        return None;
+    }
+    let (u, w) = arcs.ends(surf, loops, a);
+    let (pa, pb) = (surf.pos[u as usize], surf.pos[w as usize]);
+    let mut best = (f64::NEG_INFINITY, None);
+    for t in 1..len {
+        let v = arcs.vertex(surf, loops, a, t);
+        let d = point_segment_distance(surf.pos[v as usize], pa, pb);
+        if d > best.0 {
+            best = (d, Some(v));
+        }
+    }
+    best.1
 }
 
 /// Distance from `p` to the segment `ab`.

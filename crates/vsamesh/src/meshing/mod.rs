@@ -35,6 +35,7 @@ pub mod flips;
 mod planar;
 pub mod polygons;
 pub mod repair;
+mod split;
 mod surface;
 pub mod validate;
 
@@ -162,8 +163,19 @@ pub struct RepairCounts {
     pub steiner_regions: usize,
     /// Interior anchors added.
     pub steiner_anchors: usize,
-    /// Regions that could not be repaired (the validator reports their defects).
+    /// Regions that could not be repaired in the final attempt (the validator reports their
+    /// defects).
     pub failed_regions: usize,
+    /// Attempts after the first (see [`MAX_ATTEMPTS`]).
+    pub restarts: usize,
+    /// Regions split in two for meshing because their plane cannot carry them
+    /// ([`split`](self)).
+    pub split_regions: usize,
+    /// Chord refinements of regions whose chords crossed in their plane.
+    pub refined_regions: usize,
+    /// Output faces whose normal points against their input proxy's normal: non-zero only for
+    /// split regions, whose parts are checked against their own normals.
+    pub faces_against_proxy: usize,
     /// Edge flips made.
     pub flips: usize,
 }
@@ -222,6 +234,9 @@ pub struct Meshing {
     pub triangles: Vec<[u32; 3]>,
     /// `#T` proxy ids of `triangles`.
     pub triangle_proxy: Vec<u32>,
+    /// Reference orientation of each face of `mesh`: its proxy's normal, or for the parts of a
+    /// region split for meshing, the part's mean normal. The validator checks flips against it.
+    pub face_normals: Vec<Vec3>,
     /// Number of anchors (= output vertices).
     pub anchors: usize,
     /// Largest distance between an anchor and its input vertex (input units).
@@ -299,6 +314,68 @@ pub enum MeshingError {
     },
 }
 
+/// Most meshing attempts: each later attempt refines the chords of, or splits, the regions
+/// the previous one could not triangulate.
+pub const MAX_ATTEMPTS: usize = 10;
+
+/// Most chord refinements of one region before it is split instead.
+pub const MAX_REFINEMENTS: u8 = 3;
+
+/// The working partition: the input's, refined where meshing needs it.
+struct Work {
+    /// `#F` working labels.
+    labels: Vec<u32>,
+    /// Plane of each working label.
+    planes: Vec<split::Plane>,
+    /// Input proxy of each working label.
+    parent: Vec<u32>,
+    /// Chord refinements made per working label.
+    refined: Vec<u8>,
+}
+
+impl Work {
+    /// Gives the faces `faces` a new working label with its own plane.
+    fn relabel(&mut self, surf: &Surface, faces: &[u32], parent: u32) {
+        let l = self.planes.len() as u32;
+        let fallback = self.planes[parent as usize].normal;
+        self.planes.push(split::fit(surf, faces, fallback));
+        self.parent.push(parent);
+        self.refined.push(0);
+        for &f in faces {
+            self.labels[f as usize] = l;
+        }
+    }
+
+    /// Splits patch `p` of `surf` in two; false if it has a single face.
+    fn split(&mut self, surf: &Surface, p: usize) -> bool {
+        let label = surf.patch_label[p];
+        let parent = self.parent[label as usize];
+        let Some(second) = split::split_patch(surf, p, self.planes[label as usize].normal) else {
+            return false;
+        };
+        let first: Vec<u32> = surf
+            .faces_of(p)
+            .iter()
+            .copied()
+            .filter(|f| second.binary_search(f).is_err())
+            .collect();
+        self.relabel(surf, &first, parent);
+        self.relabel(surf, &second, parent);
+        true
+    }
+}
+
+/// One triangulation attempt over the current patches.
+struct Attempt {
+    loops: anchors::Loops,
+    arcs: chords::Arcs,
+    anchors: repair::AnchorSet,
+    regions: Vec<repair::Region>,
+    tris: Vec<Vec<[u32; 3]>>,
+    failed: Vec<usize>,
+    counts: RepairCounts,
+}
+
 /// Builds the concise mesh of a partition (paper §4).
 ///
 /// * `mesh` — the input surface (any: open, non-manifold, several components, degenerate
@@ -308,8 +385,8 @@ pub enum MeshingError {
 /// * `proxies` — the proxies (e.g. [`crate::Partition::proxies`]); only `center` and `normal`
 ///   are used.
 ///
-/// Returns the mesh with its validation report, or an error for invalid arguments or a region
-/// without boundary. Cost: O(F log F); see the stage modules.
+/// Returns the mesh with its validation report, or an error for invalid arguments. Cost:
+/// O(F log F) per attempt (see [`MAX_ATTEMPTS`]); see the stage modules.
 pub fn extract_mesh(
     mesh: &TriMesh,
     labels: &[u32],
@@ -319,32 +396,225 @@ pub fn extract_mesh(
     let t_start = Instant::now();
     check_arguments(mesh, labels, proxies, options)?;
     let diagonal = mesh.diagonal();
-    let mut repairs = RepairCounts::default();
 
-    // cut surface and patches
-    let surf = Surface::new(mesh, labels);
-    if surf.num_patches() == 0 {
+    // cut surface
+    let mut surf = Surface::cut(mesh);
+    if !surf.face_ok.iter().any(|&ok| ok) {
         return Err(MeshingError::NoUsableFace);
     }
+    let mut work = Work {
+        labels: labels.to_vec(),
+        planes: proxies
+            .iter()
+            .map(|p| split::Plane {
+                center: p.center,
+                normal: p.normal,
+            })
+            .collect(),
+        parent: (0..proxies.len() as u32).collect(),
+        refined: vec![0; proxies.len()],
+    };
+    let mut forced = vec![false; surf.num_vertices()];
+    let (mut restarts, mut split_regions, mut refined_regions) = (0, 0, 0);
+    let mut t_anchors = 0.0;
+    let mut triangulation_s = 0.0;
 
-    // boundary loops and anchors
-    let loops = anchors::boundary_loops(&surf)?;
-    for p in 0..surf.num_patches() {
-        if loops.patch_off[p] == loops.patch_off[p + 1] {
-            return Err(MeshingError::ClosedRegion {
-                proxy: surf.patch_label[p] as usize,
-                faces: surf.faces_of(p).len(),
-            });
+    let attempt = loop {
+        let last = restarts + 1 >= MAX_ATTEMPTS;
+        surf.set_patches(&work.labels);
+        let t = Instant::now();
+        let loops = anchors::boundary_loops(&surf)?;
+        // a patch without boundary (a whole closed component) is split before anything else
+        let closed: Vec<usize> = (0..surf.num_patches())
+            .filter(|&p| loops.patch_off[p] == loops.patch_off[p + 1])
+            .collect();
+        if !closed.is_empty() {
+            if last {
+                let p = closed[0];
+                return Err(MeshingError::ClosedRegion {
+                    proxy: work.parent[surf.patch_label[p] as usize] as usize,
+                    faces: surf.faces_of(p).len(),
+                });
+            }
+            for p in closed {
+                if work.split(&surf, p) {
+                    split_regions += 1;
+                }
+            }
+            restarts += 1;
+            t_anchors += t.elapsed().as_secs_f64();
+            continue;
+        }
+        let a = attempt(&surf, loops, &work.planes, &forced, options, diagonal, &mut t_anchors, &mut triangulation_s);
+        if a.failed.is_empty() || last {
+            break a;
+        }
+        // refine the chords of regions whose full boundary projects cleanly, split the others
+        for &p in &a.failed {
+            let label = surf.patch_label[p] as usize;
+            let (l0, l1) = (a.loops.patch_off[p] as usize, a.loops.patch_off[p + 1] as usize);
+            let full: Vec<Vec<u32>> = (l0..l1)
+                .map(|l| a.loops.of(l).iter().map(|&h| surf.from(h)).collect())
+                .collect();
+            let full_refs: Vec<&[u32]> = full.iter().map(|l| l.as_slice()).collect();
+            let mut refined = false;
+            if work.refined[label] < MAX_REFINEMENTS
+                && planar::projects_cleanly(&full_refs, &surf.pos, work.planes[label].normal)
+            {
+                for l in l0..l1 {
+                    for arc in a.arcs.loop_off[l] as usize..a.arcs.loop_off[l + 1] as usize {
+                        if let Some(v) = chords::farthest(&surf, &a.loops, &a.arcs, arc) {
+                            forced[v as usize] = true;
+                            refined = true;
+                        }
+                    }
+                }
+            }
+            if refined {
+                work.refined[label] += 1;
+                refined_regions += 1;
+            } else if work.split(&surf, p) {
+                split_regions += 1;
+            }
+        }
+        restarts += 1;
+    };
+
+    // flips and polygons
+    let t_poly = Instant::now();
+    let Attempt {
+        anchors: anchor_set,
+        regions,
+        tris,
+        failed,
+        mut counts,
+        ..
+    } = attempt;
+    counts.failed_regions = failed.len();
+    counts.restarts = restarts;
+    counts.split_regions = split_regions;
+    counts.refined_regions = refined_regions;
+    let mut all: Vec<[u32; 3]> = Vec::new();
+    let mut tri_patch: Vec<u32> = Vec::new();
+    for (p, t) in tris.iter().enumerate() {
+        all.extend_from_slice(t);
+        tri_patch.extend(std::iter::repeat_n(p as u32, t.len()));
+    }
+    let chord_keys: FastSet<u64> = regions
+        .iter()
+        .flat_map(|r| r.chord_keys.iter().copied())
+        .collect();
+    let normals: Vec<Vec3> = regions.iter().map(|r| r.normal).collect();
+    if options.flip_edges {
+        counts.flips =
+            flips::flip_pass(&mut all, &tri_patch, &normals, &anchor_set.pos, &chord_keys);
+    }
+    let polys = match options.output {
+        OutputKind::Polygons => polygons::merge(
+            &all,
+            &tri_patch,
+            &normals,
+            &anchor_set.pos,
+            &chord_keys,
+            options.polygon_angle_degrees.to_radians(),
+        ),
+        OutputKind::Triangles => polygons::Polygons {
+            faces: all.iter().map(|t| t.to_vec()).collect(),
+            patch: tri_patch.clone(),
+        },
+    };
+    let polygons_s = t_poly.elapsed().as_secs_f64();
+
+    // compact the anchors into output vertices
+    let mut out_id = vec![NONE; anchor_set.pos.len()];
+    let mut positions = Vec::new();
+    let mut max_shift: f64 = 0.0;
+    for t in &all {
+        for &a in t {
+            if out_id[a as usize] == NONE {
+                out_id[a as usize] = positions.len() as u32;
+                positions.push(anchor_set.pos[a as usize]);
+                max_shift = max_shift.max(anchor_set.shift[a as usize]);
+            }
         }
     }
-    let mut is_anchor = anchors::junctions(&surf, &loops);
-    repairs.loop_anchors = anchors::ensure_loop_anchors(&surf, &loops, &mut is_anchor);
+    let proxy_of_patch = |p: u32| work.parent[surf.patch_label[p as usize] as usize];
+    let triangles: Vec<[u32; 3]> = all.iter().map(|t| t.map(|a| out_id[a as usize])).collect();
+    let triangle_proxy: Vec<u32> = tri_patch.iter().map(|&p| proxy_of_patch(p)).collect();
+    let mut indices = Vec::new();
+    let mut offsets = vec![0u32];
+    for f in &polys.faces {
+        indices.extend(f.iter().map(|&a| out_id[a as usize]));
+        offsets.push(indices.len() as u32);
+    }
+    let face_normals: Vec<Vec3> = polys.patch.iter().map(|&p| normals[p as usize]).collect();
+    let out_mesh = PolyMesh {
+        positions,
+        indices,
+        offsets,
+        face_proxy: Some(polys.patch.iter().map(|&p| proxy_of_patch(p)).collect()),
+    };
+
+    // validation against the cut input
+    let t_val = Instant::now();
+    let reference = ValidationReference {
+        proxy_normals: Some(proxies.iter().map(|p| p.normal).collect()),
+        face_normals: Some(face_normals.clone()),
+        ..surface_reference(&surf)
+    };
+    let validation = validate(&out_mesh, &reference);
+    counts.faces_against_proxy = validate::count_against(&out_mesh, proxies);
+    let validation_s = t_val.elapsed().as_secs_f64();
+
+    Ok(Meshing {
+        anchors: out_mesh.positions.len(),
+        mesh: out_mesh,
+        triangles,
+        triangle_proxy,
+        face_normals,
+        max_anchor_displacement: max_shift,
+        max_anchor_displacement_relative: if diagonal > 0.0 {
+            max_shift / diagonal
+        } else {
+            0.0
+        },
+        validation,
+        repairs: counts,
+        timings: MeshingTimings {
+            anchors_s: t_anchors,
+            triangulation_s,
+            polygons_s,
+            validation_s,
+            total_s: t_start.elapsed().as_secs_f64(),
+        },
+    })
+}
+
+/// Anchors, chords, placement, discrete triangulation and repairs over the current patches.
+#[allow(clippy::too_many_arguments)]
+fn attempt(
+    surf: &Surface,
+    loops: anchors::Loops,
+    planes: &[split::Plane],
+    forced: &[bool],
+    options: &MeshingOptions,
+    diagonal: f64,
+    t_anchors: &mut f64,
+    t_triangulation: &mut f64,
+) -> Attempt {
+    let t = Instant::now();
+    let mut counts = RepairCounts::default();
+    let mut is_anchor = anchors::junctions(surf, &loops);
+    for (a, &f) in is_anchor.iter_mut().zip(forced) {
+        *a |= f;
+    }
+    counts.loop_anchors = anchors::ensure_loop_anchors(surf, &loops, &mut is_anchor);
 
     // chords
     let (arcs, by_chord, by_fixup) =
-        chords::subdivide(&surf, &loops, &mut is_anchor, proxies, options.chord, diagonal);
-    repairs.chord_anchors = by_chord;
-    repairs.fixup_anchors = by_fixup;
+        chords::subdivide(surf, &loops, &mut is_anchor, planes, options.chord, diagonal);
+    counts.chord_anchors = by_chord;
+    counts.fixup_anchors = by_fixup;
 
     // anchor ids and positions
     let nv = surf.num_vertices();
@@ -358,14 +628,14 @@ pub fn extract_mesh(
     }
     let mut shortest = vec![f64::INFINITY; anchor_cv.len()];
     for a in 0..arcs.count() {
-        let (u, v) = arcs.ends(&surf, &loops, a);
+        let (u, v) = arcs.ends(surf, &loops, a);
         let l = geometry::distance(surf.pos[u as usize], surf.pos[v as usize]);
         for w in [u, v] {
             let s = &mut shortest[anchor_id[w as usize] as usize];
             *s = s.min(l);
         }
     }
-    let (apos, shift) = anchors::place(&surf, &anchor_cv, &shortest, proxies);
+    let (apos, shift) = anchors::place(surf, &anchor_cv, &shortest, planes);
     let mut anchor_set = repair::AnchorSet {
         cv: anchor_cv,
         pos: apos,
@@ -373,7 +643,7 @@ pub fn extract_mesh(
         id: anchor_id,
     };
 
-    // regions: chord loops, Euler characteristic, proxy normal
+    // regions: chord loops, Euler characteristic, plane normal
     let regions: Vec<repair::Region> = (0..surf.num_patches())
         .into_par_iter()
         .map(|p| {
@@ -385,7 +655,7 @@ pub fn extract_mesh(
                 boundary_he += loops.of(l).len();
                 let (a0, a1) = (arcs.loop_off[l] as usize, arcs.loop_off[l + 1] as usize);
                 let ids: Vec<u32> = (a0..a1)
-                    .map(|a| anchor_set.id[arcs.vertex(&surf, &loops, a, 0) as usize])
+                    .map(|a| anchor_set.id[arcs.vertex(surf, &loops, a, 0) as usize])
                     .collect();
                 for i in 0..ids.len() {
                     chords.push((ids[i], ids[(i + 1) % ids.len()]));
@@ -408,132 +678,51 @@ pub fn extract_mesh(
                 loops: rl,
                 chords,
                 euler,
-                normal: proxies[label as usize].normal,
+                normal: planes[label as usize].normal,
                 label,
             }
         })
         .collect();
-    let t_anchors = t_start.elapsed().as_secs_f64();
+    *t_anchors += t.elapsed().as_secs_f64();
 
     // discrete CDT: boundary colouring, interior flood, extraction
-    let t_tri = Instant::now();
-    let mut coloring = cdt::Coloring::boundary(&surf, &loops, &arcs, &anchor_set.id);
-    coloring.flood_all(&surf);
+    let t = Instant::now();
+    let mut coloring = cdt::Coloring::boundary(surf, &loops, &arcs, &anchor_set.id);
+    coloring.flood_all(surf);
     let mut tris: Vec<Vec<[u32; 3]>> = (0..surf.num_patches())
         .into_par_iter()
         .map(|p| {
             let mut out = Vec::new();
-            coloring.extract(&surf, surf.faces_of(p), &mut out);
+            coloring.extract(surf, surf.faces_of(p), &mut out);
             out
         })
         .collect();
 
     // checks and repairs
-    repair::repair(
-        &surf,
+    let failed = repair::repair(
+        surf,
         &regions,
         &mut tris,
         &mut coloring,
         &mut anchor_set,
-        proxies,
-        &mut repairs,
+        planes,
+        &mut counts,
     );
-    let triangulation_s = t_tri.elapsed().as_secs_f64();
-
-    // flips and polygons
-    let t_poly = Instant::now();
-    let mut all: Vec<[u32; 3]> = Vec::new();
-    let mut tri_patch: Vec<u32> = Vec::new();
-    for (p, t) in tris.iter().enumerate() {
-        all.extend_from_slice(t);
-        tri_patch.extend(std::iter::repeat_n(p as u32, t.len()));
+    *t_triangulation += t.elapsed().as_secs_f64();
+    Attempt {
+        loops,
+        arcs,
+        anchors: anchor_set,
+        regions,
+        tris,
+        failed,
+        counts,
     }
-    let chord_keys: FastSet<u64> = regions
-        .iter()
-        .flat_map(|r| r.chord_keys.iter().copied())
-        .collect();
-    let normals: Vec<Vec3> = regions.iter().map(|r| r.normal).collect();
-    if options.flip_edges {
-        repairs.flips = flips::flip_pass(&mut all, &tri_patch, &normals, &anchor_set.pos, &chord_keys);
-    }
-    let polys = match options.output {
-        OutputKind::Polygons => Some(polygons::merge(
-            &all,
-            &tri_patch,
-            &normals,
-            &anchor_set.pos,
-            &chord_keys,
-            options.polygon_angle_degrees.to_radians(),
-        )),
-        OutputKind::Triangles => None,
-    };
-    let polygons_s = t_poly.elapsed().as_secs_f64();
-
-    // compact the anchors into output vertices
-    let mut out_id = vec![NONE; anchor_set.pos.len()];
-    let mut positions = Vec::new();
-    let mut max_shift: f64 = 0.0;
-    for t in &all {
-        for &a in t {
-            if out_id[a as usize] == NONE {
-                out_id[a as usize] = positions.len() as u32;
-                positions.push(anchor_set.pos[a as usize]);
-                max_shift = max_shift.max(anchor_set.shift[a as usize]);
-            }
-        }
-    }
-    let triangles: Vec<[u32; 3]> = all.iter().map(|t| t.map(|a| out_id[a as usize])).collect();
-    let triangle_proxy: Vec<u32> = tri_patch.iter().map(|&p| surf.patch_label[p as usize]).collect();
-    let out_mesh = match polys {
-        Some(polys) => {
-            let mut indices = Vec::new();
-            let mut offsets = vec![0u32];
-            for f in &polys.faces {
-                indices.extend(f.iter().map(|&a| out_id[a as usize]));
-                offsets.push(indices.len() as u32);
-            }
-            PolyMesh {
-                positions: positions.clone(),
-                indices,
-                offsets,
-                face_proxy: Some(polys.patch.iter().map(|&p| surf.patch_label[p as usize]).collect()),
-            }
-        }
-        None => PolyMesh::from_triangles(positions.clone(), &triangles, Some(triangle_proxy.clone())),
-    };
-
-    // validation against the cut input
-    let t_val = Instant::now();
-    let reference = ValidationReference {
-        proxy_normals: Some(proxies.iter().map(|p| p.normal).collect()),
-        ..surface_reference(&surf, &loops)
-    };
-    let validation = validate(&out_mesh, &reference);
-    let validation_s = t_val.elapsed().as_secs_f64();
-
-    Ok(Meshing {
-        anchors: positions.len(),
-        mesh: out_mesh,
-        triangles,
-        triangle_proxy,
-        max_anchor_displacement: max_shift,
-        max_anchor_displacement_relative: if diagonal > 0.0 { max_shift / diagonal } else { 0.0 },
-        validation,
-        repairs,
-        timings: MeshingTimings {
-            anchors_s: t_anchors,
-            triangulation_s,
-            polygons_s,
-            validation_s,
-            total_s: t_start.elapsed().as_secs_f64(),
-        },
-    })
 }
 
 /// Boundary loops, components and signed volume of the cut surface: what the output must
 /// preserve.
-fn surface_reference(surf: &Surface, loops: &anchors::Loops) -> ValidationReference {
-    let _ = loops;
+fn surface_reference(surf: &Surface) -> ValidationReference {
     let nf = surf.patch.len();
     // components across clean edges
     let mut comp = vec![NONE; nf];
@@ -587,6 +776,7 @@ fn surface_reference(surf: &Surface, loops: &anchors::Loops) -> ValidationRefere
     }
     ValidationReference {
         proxy_normals: None,
+        face_normals: None,
         boundary_loops: Some(border_loops),
         components: Some(components as usize),
         signed_volume: if border_loops == 0 { Some(volume) } else { None },

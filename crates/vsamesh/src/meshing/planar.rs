@@ -21,7 +21,8 @@ use super::edge_key;
 use super::FastSet;
 use crate::geometry::{self, Vec3};
 
-type P2 = [f64; 2];
+/// A point in the projection plane.
+pub(crate) type P2 = [f64; 2];
 
 #[inline]
 fn orient(a: P2, b: P2, c: P2) -> f64 {
@@ -98,70 +99,11 @@ pub(crate) fn triangulate(
         let p = pos[a as usize];
         [geometry::dot(p, u), geometry::dot(p, v)]
     };
-    // step 2: clean configuration
-    let mut all: Vec<u32> = loops.iter().flat_map(|l| l.iter().copied()).collect();
-    let n_all = all.len();
-    all.sort_unstable();
-    all.dedup();
-    if all.len() != n_all {
-        return Err("repeated anchor");
-    }
-    if loops.iter().any(|l| l.len() < 3) {
-        return Err("short loop");
-    }
     let pts: Vec<Vec<P2>> = loops
         .iter()
         .map(|l| l.iter().map(|&a| to2(a)).collect())
         .collect();
-    let area = |p: &[P2]| {
-        let n = p.len();
-        (0..n)
-            .map(|i| p[i][0] * p[(i + 1) % n][1] - p[(i + 1) % n][0] * p[i][1])
-            .sum::<f64>()
-            / 2.0
-    };
-    let areas: Vec<f64> = pts.iter().map(|p| area(p)).collect();
-    let outer = match areas.iter().filter(|&&a| a > 0.0).count() {
-        1 => areas.iter().position(|&a| a > 0.0).unwrap_or(0),
-        _ => return Err("outer loops"),
-    };
-    let segs: Vec<(P2, P2, u32, u32)> = loops
-        .iter()
-        .zip(&pts)
-        .flat_map(|(l, p)| {
-            let n = l.len();
-            (0..n).map(move |i| (p[i], p[(i + 1) % n], l[i], l[(i + 1) % n]))
-        })
-        .collect();
-    for i in 0..segs.len() {
-        for j in i + 1..segs.len() {
-            let (a, b, ia, ib) = segs[i];
-            let (c, d, ic, id) = segs[j];
-            let shares = ia == ic || ia == id || ib == ic || ib == id;
-            if shares {
-                // adjacent chords may only meet at their common anchor
-                let (p, q, r) = if ib == ic {
-                    (a, b, d)
-                } else if ia == id {
-                    (c, a, b)
-                } else {
-                    continue;
-                };
-                if orient(p, q, r) == 0.0 && geometry::dot(sub2(p, q), sub2(r, q)) > 0.0 {
-                    return Err("overlap");
-                }
-                continue;
-            }
-            if segments_meet(a, b, c, d) {
-                return Err("crossing");
-            }
-        }
-    }
-    for (h, p) in pts.iter().enumerate() {
-        if h != outer && !inside(p[0], &pts[outer]) {
-            return Err("hole outside");
-        }
-    }
+    let outer = clean_configuration(loops, &pts)?;
 
     // step 3: one polygon, holes bridged (rightmost hole first)
     let mut poly: Vec<(u32, P2)> = loops[outer].iter().copied().zip(pts[outer].iter().copied()).collect();
@@ -172,7 +114,10 @@ pub(crate) fn triangulate(
             .unwrap_or(0)
     };
     holes.sort_by(|&a, &b| pts[b][rightmost(b)][0].total_cmp(&pts[a][rightmost(a)][0]));
-    let mut used: FastSet<u64> = segs.iter().map(|s| edge_key(s.2, s.3)).collect();
+    let mut used: FastSet<u64> = loops
+        .iter()
+        .flat_map(|l| (0..l.len()).map(move |i| edge_key(l[i], l[(i + 1) % l.len()])))
+        .collect();
     for (hi, &h) in holes.iter().enumerate() {
         let r = rightmost(h);
         let hp = pts[h][r];
@@ -268,6 +213,74 @@ pub(crate) fn triangulate(
     }
     tris.push([poly[p].0, poly[cur].0, poly[q].0]);
     Ok(tris)
+}
+
+/// Step 2: whether the loops (vertex ids `loops`, 2D points `pts`) form one counter-clockwise
+/// outer loop with clockwise holes inside it, no vertex used twice, and no two edges crossing or
+/// touching except adjacent edges at their common vertex. Returns the outer loop's index.
+/// O(n²).
+pub(crate) fn clean_configuration(loops: &[&[u32]], pts: &[Vec<P2>]) -> Result<usize, &'static str> {
+    let mut all: Vec<u32> = loops.iter().flat_map(|l| l.iter().copied()).collect();
+    let n_all = all.len();
+    all.sort_unstable();
+    all.dedup();
+    if all.len() != n_all {
+        return Err("repeated anchor");
+    }
+    if loops.iter().any(|l| l.len() < 3) {
+        return Err("short loop");
+    }
+    let area = |p: &[P2]| {
+        let n = p.len();
+        (0..n)
+            .map(|i| p[i][0] * p[(i + 1) % n][1] - p[(i + 1) % n][0] * p[i][1])
+            .sum::<f64>()
+            / 2.0
+    };
+    let areas: Vec<f64> = pts.iter().map(|p| area(p)).collect();
+    let outer = match areas.iter().filter(|&&a| a > 0.0).count() {
+        1 => areas.iter().position(|&a| a > 0.0).unwrap_or(0),
+        _ => return Err("outer loops"),
+    };
+    let segs: Vec<(P2, P2, u32, u32)> = loops
+        .iter()
+        .zip(pts)
+        .flat_map(|(l, p)| {
+            let n = l.len();
+            (0..n).map(move |i| (p[i], p[(i + 1) % n], l[i], l[(i + 1) % n]))
+        })
+        .collect();
+    for i in 0..segs.len() {
+        for j in i + 1..segs.len() {
+            let (a, b, ia, ib) = segs[i];
+            let (c, d, ic, id) = segs[j];
+            let shares = ia == ic || ia == id || ib == ic || ib == id;
+            if shares {
+                // adjacent chords may only meet at their common anchor
+                let (p, q, r) = if ib == ic {
+                    (a, b, d)
+                } else if ia == id {
+                    (c, a, b)
+                } else {
+                    continue;
+                };
+                if orient(p, q, r) == 0.0 && geometry::dot(sub2(p, q), sub2(r, q)) > 0.0 {
+                    return Err("overlap");
+                }
+                continue;
+            }
+            if segments_meet(a, b, c, d) {
+                return Err("crossing");
+            }
+        }
+    }
+    for (h, p) in pts.iter().enumerate() {
+        if h != outer && !inside(p[0], &pts[outer]) {
+            return Err("hole outside");
+        }
+    }
+    Ok(outer)
+
 }
 
 #[inline]
@@ -371,4 +384,22 @@ mod tests {
         // seen from below it is clockwise: rejected
         assert!(triangulate(&[&l], &pos, [0.0, 0.0, -1.0], &|_, _| false).is_err());
     }
+}
+
+/// Whether the loops of cut vertices `loops`, at `pos`, project onto the plane of `normal` as a
+/// clean configuration ([`clean_configuration`]).
+pub(crate) fn projects_cleanly(loops: &[&[u32]], pos: &[Vec3], normal: Vec3) -> bool {
+    let (u, v) = plane_basis(normal);
+    let pts: Vec<Vec<P2>> = loops
+        .iter()
+        .map(|l| {
+            l.iter()
+                .map(|&a| {
+                    let p = pos[a as usize];
+                    [geometry::dot(p, u), geometry::dot(p, v)]
+                })
+                .collect()
+        })
+        .collect();
+    clean_configuration(loops, &pts).is_ok()
 }

@@ -23,11 +23,11 @@ use super::planar;
 use super::surface::{Surface, NONE};
 use super::{edge_key, FastMap, FastSet, RepairCounts};
 use crate::geometry::Vec3;
-use crate::proxy::Proxy;
+use super::split::Plane;
 use rayon::prelude::*;
 
 /// Most interior anchors added to one region by the Steiner repair.
-pub const MAX_STEINER: usize = 48;
+pub const MAX_STEINER: usize = 16;
 
 /// What the checks and repairs need to know about one patch.
 #[derive(Debug, Clone)]
@@ -124,7 +124,8 @@ impl Usage {
     }
 }
 
-/// Checks every region and repairs the failing ones (see the module documentation).
+/// Checks every region and repairs the failing ones (see the module documentation). Returns
+/// the patches that could not be repaired.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn repair(
     surf: &Surface,
@@ -132,9 +133,9 @@ pub(crate) fn repair(
     tris: &mut [Vec<[u32; 3]>],
     coloring: &mut Coloring,
     anchors: &mut AnchorSet,
-    proxies: &[Proxy],
+    planes: &[Plane],
     counts: &mut RepairCounts,
-) {
+) -> Vec<usize> {
     let status: Vec<Result<(), Defect>> = (0..regions.len())
         .into_par_iter()
         .map(|p| {
@@ -158,6 +159,7 @@ pub(crate) fn repair(
             }
         }
     }
+    let mut failed = Vec::new();
     for p in failing {
         let r = &regions[p];
         // the region may have become valid through its neighbours' repairs
@@ -167,13 +169,14 @@ pub(crate) fn repair(
             continue;
         }
         usage.add(&tris[p], -1);
-        let fixed = repair_region(surf, p, r, &usage, coloring, anchors, proxies, counts);
+        let fixed = repair_region(surf, p, r, &usage, coloring, anchors, planes, counts);
         match fixed {
             Some(t) => tris[p] = t,
-            None => counts.failed_regions += 1,
+            None => failed.push(p),
         }
         usage.add(&tris[p], 1);
     }
+    failed
 }
 
 /// Planar, then Steiner repair of region `p`; `usage` counts every other region.
@@ -185,7 +188,7 @@ fn repair_region(
     usage: &Usage,
     coloring: &mut Coloring,
     anchors: &mut AnchorSet,
-    proxies: &[Proxy],
+    planes: &[Plane],
     counts: &mut RepairCounts,
 ) -> Option<Vec<[u32; 3]>> {
     let accept = |t: &[[u32; 3]], pos: &[Vec3]| {
@@ -208,6 +211,13 @@ fn repair_region(
             }
         }
         Err(why) => {
+            if matches!(why, "crossing" | "overlap" | "outer loops" | "hole outside" | "short loop") {
+                // the chord polygon itself is not planar-simple: interior anchors cannot help
+                if debug {
+                    eprintln!("  region {p}: planar failed: {why}");
+                }
+                return None;
+            }
             if debug {
                 let faces = surf.faces_of(p);
                 let mut minc: f64 = 1.0;
@@ -225,7 +235,7 @@ fn repair_region(
     // Steiner: add the farthest interior vertex as an anchor, re-flood, re-extract
     let faces = surf.faces_of(p);
     let mut out = Vec::new();
-    for added in 1..=MAX_STEINER {
+    for _ in 0..MAX_STEINER {
         let mut far = NONE;
         let mut far_d = -1.0;
         for &f in faces {
@@ -245,7 +255,7 @@ fn repair_region(
         let (q, shift) = anchors::project(
             surf.pos[far as usize],
             &[r.label],
-            proxies,
+            planes,
             SHIFT_LIMIT * far_d,
         );
         anchors.cv.push(far);
@@ -260,7 +270,6 @@ fn repair_region(
         coloring.extract(surf, faces, &mut out);
         if accept(&out, &anchors.pos) {
             counts.steiner_regions += 1;
-            let _ = added;
             return Some(out);
         }
     }

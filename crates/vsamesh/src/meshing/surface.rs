@@ -75,7 +75,15 @@ pub(crate) struct Surface {
 impl Surface {
     /// Cuts `mesh` and groups its faces into patches of equal `labels` (`#F`, validated by the
     /// caller).
+    #[cfg(test)]
     pub fn new(mesh: &TriMesh, labels: &[u32]) -> Self {
+        let mut s = Self::cut(mesh);
+        s.set_patches(labels);
+        s
+    }
+
+    /// Cuts `mesh` (no patches yet: see [`Surface::set_patches`]).
+    pub fn cut(mesh: &TriMesh) -> Self {
         let tris = mesh.triangles();
         let nf = tris.len();
         let face_ok: Vec<bool> = tris
@@ -189,6 +197,25 @@ impl Surface {
             }
         }
 
+        Self {
+            face_ok,
+            cv,
+            orig,
+            pos,
+            opp,
+            patch: Vec::new(),
+            patch_label: Vec::new(),
+            patch_off: vec![0],
+            patch_faces: Vec::new(),
+            vc_off,
+            vc,
+        }
+    }
+
+    /// Groups the usable faces into patches: connected faces of equal `labels` (`#F`).
+    pub fn set_patches(&mut self, labels: &[u32]) {
+        let nf = self.face_ok.len();
+        let (face_ok, opp) = (&self.face_ok, &self.opp);
         // patches: connected faces of equal label, by an explicit stack
         let mut patch = vec![NONE; nf];
         let mut patch_label = Vec::new();
@@ -220,20 +247,10 @@ impl Surface {
             patch_faces[start..].sort_unstable();
             patch_off.push(patch_faces.len() as u32);
         }
-
-        Self {
-            face_ok,
-            cv,
-            orig,
-            pos,
-            opp,
-            patch,
-            patch_label,
-            patch_off,
-            patch_faces,
-            vc_off,
-            vc,
-        }
+        self.patch = patch;
+        self.patch_label = patch_label;
+        self.patch_off = patch_off;
+        self.patch_faces = patch_faces;
     }
 
     /// Number of cut vertices.

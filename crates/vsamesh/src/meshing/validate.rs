@@ -30,6 +30,9 @@ pub struct ValidationReference {
     /// Unit normal of each proxy, indexed by proxy id: faces whose area vector points against
     /// their proxy's normal are flipped, and proxy ids must be `< len`.
     pub proxy_normals: Option<Vec<Vec3>>,
+    /// Expected orientation of each face (`#F` vectors): when given, flips are checked against
+    /// these instead of `proxy_normals`.
+    pub face_normals: Option<Vec<Vec3>>,
     /// Expected number of boundary loops (0: the output must be closed).
     pub boundary_loops: Option<usize>,
     /// Expected number of connected components.
@@ -126,6 +129,24 @@ pub(crate) fn face_state(p: &[Vec3], normal: Option<Vec3>) -> FaceState {
     }
 }
 
+/// Number of faces of `mesh` whose area vector points against their proxy's normal.
+pub(crate) fn count_against(mesh: &PolyMesh, proxies: &[crate::proxy::Proxy]) -> usize {
+    let Some(fp) = &mesh.face_proxy else {
+        return 0;
+    };
+    let mut buf = Vec::new();
+    mesh.faces()
+        .zip(fp)
+        .filter(|(face, &p)| {
+            buf.clear();
+            buf.extend(face.iter().map(|&v| mesh.positions[v as usize]));
+            proxies
+                .get(p as usize)
+                .is_some_and(|pr| geometry::dot(area_vector(&buf), pr.normal) < 0.0)
+        })
+        .count()
+}
+
 /// Union–find over `n` elements (path halving).
 struct Dsu(Vec<u32>);
 
@@ -174,8 +195,9 @@ pub fn validate(mesh: &PolyMesh, reference: &ValidationReference) -> ValidationR
         corners.clear();
         corners.extend(face.iter().map(|&v| mesh.positions[v as usize]));
         let proxy = mesh.face_proxy.as_ref().and_then(|fp| fp.get(f)).copied();
-        let normal = match (&reference.proxy_normals, proxy) {
-            (Some(ns), Some(p)) => ns.get(p as usize).copied(),
+        let normal = match (&reference.face_normals, &reference.proxy_normals, proxy) {
+            (Some(fs), _, _) => fs.get(f).copied(),
+            (None, Some(ns), Some(p)) => ns.get(p as usize).copied(),
             _ => None,
         };
         let proxy_ok = match (proxy, &reference.proxy_normals) {
@@ -200,6 +222,14 @@ pub fn validate(mesh: &PolyMesh, reference: &ValidationReference) -> ValidationR
                     }
                 }
             }
+        }
+    }
+    if let Some(fs) = &reference.face_normals {
+        if fs.len() != nf {
+            r.problems.push(format!(
+                "reference has {} face normals for {nf} faces",
+                fs.len()
+            ));
         }
     }
     if let Some(fp) = &mesh.face_proxy {
@@ -350,7 +380,7 @@ pub fn validate(mesh: &PolyMesh, reference: &ValidationReference) -> ValidationR
         (r.inconsistent_edges, "inconsistently oriented edges"),
         (r.duplicate_faces, "duplicate faces"),
         (r.zero_area_faces, "zero-area faces"),
-        (r.flipped_faces, "faces flipped against their proxy normal"),
+        (r.flipped_faces, "flipped faces"),
         (r.faces_without_proxy, "faces without a valid proxy id"),
         (r.unreferenced_vertices, "unreferenced vertices"),
     ];
