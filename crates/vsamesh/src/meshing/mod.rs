@@ -319,7 +319,7 @@ pub enum MeshingError {
 pub const MAX_ATTEMPTS: usize = 10;
 
 /// Most chord refinements of one region before it is split instead.
-pub const MAX_REFINEMENTS: u8 = 3;
+pub const MAX_REFINEMENTS: u8 = 5;
 
 /// The working partition: the input's, refined where meshing needs it.
 struct Work {
@@ -346,21 +346,18 @@ impl Work {
         }
     }
 
-    /// Splits patch `p` of `surf` in two; false if it has a single face.
+    /// Splits patch `p` of `surf` into parts ([`split::split_region`]); false if it has a
+    /// single face.
     fn split(&mut self, surf: &Surface, p: usize) -> bool {
         let label = surf.patch_label[p];
         let parent = self.parent[label as usize];
-        let Some(second) = split::split_patch(surf, p, self.planes[label as usize].normal) else {
+        let parts = split::split_region(surf, surf.faces_of(p), self.planes[label as usize].normal);
+        if parts.len() < 2 {
             return false;
-        };
-        let first: Vec<u32> = surf
-            .faces_of(p)
-            .iter()
-            .copied()
-            .filter(|f| second.binary_search(f).is_err())
-            .collect();
-        self.relabel(surf, &first, parent);
-        self.relabel(surf, &second, parent);
+        }
+        for part in &parts {
+            self.relabel(surf, part, parent);
+        }
         true
     }
 }
@@ -415,6 +412,7 @@ pub fn extract_mesh(
         refined: vec![0; proxies.len()],
     };
     let mut forced = vec![false; surf.num_vertices()];
+    let mut pinned = vec![false; surf.num_vertices()];
     let (mut restarts, mut split_regions, mut refined_regions) = (0, 0, 0);
     let mut t_anchors = 0.0;
     let mut triangulation_s = 0.0;
@@ -445,7 +443,7 @@ pub fn extract_mesh(
             t_anchors += t.elapsed().as_secs_f64();
             continue;
         }
-        let a = attempt(&surf, loops, &work.planes, &forced, options, diagonal, &mut t_anchors, &mut triangulation_s);
+        let a = attempt(&surf, loops, &work.planes, &forced, &pinned, options, diagonal, &mut t_anchors, &mut triangulation_s);
         if a.failed.is_empty() || last {
             break a;
         }
@@ -470,7 +468,28 @@ pub fn extract_mesh(
                     }
                 }
             }
+            if std::env::var_os("VSA_DEBUG").is_some() {
+                let faces = surf.faces_of(p);
+                let n = work.planes[label].normal;
+                let mut minc: f64 = 1.0;
+                for &f in faces {
+                    let c = [0, 1, 2].map(|i| surf.pos[surf.cv[3 * f as usize + i] as usize]);
+                    if let Some(fnn) = geometry::normalize(geometry::triangle_area_vector(c[0], c[1], c[2])) {
+                        minc = minc.min(geometry::dot(fnn, n));
+                    }
+                }
+                let (u, v) = planar::plane_basis(n);
+                let pts: Vec<Vec<[f64; 2]>> = full.iter().map(|l| l.iter().map(|&a| { let q = surf.pos[a as usize]; [geometry::dot(q, u), geometry::dot(q, v)] }).collect()).collect();
+                eprintln!("attempt {restarts}: patch {p} label {label} parent {} faces {} loops {} euler {} minc {minc:.2} refined {} full {:?} -> {}", work.parent[label], faces.len(), l1 - l0, a.regions[p].euler, work.refined[label], planar::clean_configuration(&full_refs, &pts), if refined {"refine"} else {"split"});
+            }
             if refined {
+                // keep this region's boundary where it is, so that its full-resolution
+                // polygon, which projects cleanly, is what the refinement converges to
+                for l in &full {
+                    for &v in l {
+                        pinned[v as usize] = true;
+                    }
+                }
                 work.refined[label] += 1;
                 refined_regions += 1;
             } else if work.split(&surf, p) {
@@ -597,6 +616,7 @@ fn attempt(
     loops: anchors::Loops,
     planes: &[split::Plane],
     forced: &[bool],
+    pinned: &[bool],
     options: &MeshingOptions,
     diagonal: f64,
     t_anchors: &mut f64,
@@ -633,6 +653,11 @@ fn attempt(
         for w in [u, v] {
             let s = &mut shortest[anchor_id[w as usize] as usize];
             *s = s.min(l);
+        }
+    }
+    for (s, &v) in shortest.iter_mut().zip(&anchor_cv) {
+        if pinned[v as usize] {
+            *s = 0.0;
         }
     }
     let (apos, shift) = anchors::place(surf, &anchor_cv, &shortest, planes);

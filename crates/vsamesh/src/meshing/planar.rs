@@ -118,6 +118,37 @@ pub(crate) fn triangulate(
         .iter()
         .flat_map(|l| (0..l.len()).map(move |i| edge_key(l[i], l[(i + 1) % l.len()])))
         .collect();
+    // holes touching the polygon at an anchor are spliced in there, in the corner's sector
+    loop {
+        let mut spliced_one = false;
+        'holes: for (idx, &h) in holes.iter().enumerate() {
+            let m = loops[h].len();
+            for pi in 0..poly.len() {
+                let Some(j) = loops[h].iter().position(|&a| a == poly[pi].0) else {
+                    continue;
+                };
+                let n = poly.len();
+                let (pp, pn) = (poly[(pi + n - 1) % n].1, poly[(pi + 1) % n].1);
+                if !in_cone(pp, poly[pi].1, pn, pts[h][(j + 1) % m]) {
+                    continue;
+                }
+                let mut spliced = Vec::with_capacity(n + m);
+                spliced.extend_from_slice(&poly[..=pi]);
+                for t in 1..=m {
+                    let i = (j + t) % m;
+                    spliced.push((loops[h][i], pts[h][i]));
+                }
+                spliced.extend_from_slice(&poly[pi + 1..]);
+                poly = spliced;
+                holes.remove(idx);
+                spliced_one = true;
+                break 'holes;
+            }
+        }
+        if !spliced_one {
+            break;
+        }
+    }
     for (hi, &h) in holes.iter().enumerate() {
         let r = rightmost(h);
         let hp = pts[h][r];
@@ -216,17 +247,11 @@ pub(crate) fn triangulate(
 }
 
 /// Step 2: whether the loops (vertex ids `loops`, 2D points `pts`) form one counter-clockwise
-/// outer loop with clockwise holes inside it, no vertex used twice, and no two edges crossing or
-/// touching except adjacent edges at their common vertex. Returns the outer loop's index.
+/// outer loop with clockwise holes inside it, and no two edges cross or touch except edges
+/// sharing a vertex id at that vertex (a vertex may repeat: loops touching at an anchor, or a
+/// loop pinched there). Returns the outer loop's index.
 /// O(n²).
 pub(crate) fn clean_configuration(loops: &[&[u32]], pts: &[Vec<P2>]) -> Result<usize, &'static str> {
-    let mut all: Vec<u32> = loops.iter().flat_map(|l| l.iter().copied()).collect();
-    let n_all = all.len();
-    all.sort_unstable();
-    all.dedup();
-    if all.len() != n_all {
-        return Err("repeated anchor");
-    }
     if loops.iter().any(|l| l.len() < 3) {
         return Err("short loop");
     }

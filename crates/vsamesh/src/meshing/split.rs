@@ -63,10 +63,54 @@ fn corners(surf: &Surface, f: u32) -> [Vec3; 3] {
     [0, 1, 2].map(|i| surf.pos[surf.cv[3 * f as usize + i] as usize])
 }
 
-/// Splits patch `p` into two connected parts; returns the faces of the second part (the rest
-/// is the first), or `None` for a single-face patch.
-pub(crate) fn split_patch(surf: &Surface, p: usize, fallback: Vec3) -> Option<Vec<u32>> {
-    let faces = surf.faces_of(p);
+/// Smallest dot product of a (non-degenerate) face normal of `faces` with `n`.
+pub(crate) fn min_alignment(surf: &Surface, faces: &[u32], n: Vec3) -> f64 {
+    faces
+        .iter()
+        .filter_map(|&f| {
+            let c = corners(surf, f);
+            geometry::normalize(geometry::triangle_area_vector(c[0], c[1], c[2]))
+        })
+        .map(|m| geometry::dot(m, n))
+        .fold(1.0, f64::min)
+}
+
+/// Splits the connected face set `faces` (ascending) into parts until every part's face
+/// normals are within `acos(`[`ALIGNMENT`]`)` of its mean normal, or it has a single face, or
+/// [`MAX_DEPTH`] halvings were made (at least one halving). Returns the parts, each connected
+/// and ascending.
+pub(crate) fn split_region(surf: &Surface, faces: &[u32], fallback: Vec3) -> Vec<Vec<u32>> {
+    let mut out = Vec::new();
+    let mut stack = vec![(faces.to_vec(), 0usize)];
+    while let Some((part, depth)) = stack.pop() {
+        let plane = fit(surf, &part, fallback);
+        let done = depth > 0
+            && (depth >= MAX_DEPTH || min_alignment(surf, &part, plane.normal) >= ALIGNMENT);
+        match (done, split_faces(surf, &part, fallback)) {
+            (false, Some(second)) => {
+                let first: Vec<u32> = part
+                    .iter()
+                    .copied()
+                    .filter(|f| second.binary_search(f).is_err())
+                    .collect();
+                stack.push((second, depth + 1));
+                stack.push((first, depth + 1));
+            }
+            _ => out.push(part),
+        }
+    }
+    out
+}
+
+/// Target alignment of a split part: every face normal within about 72° of the part's normal.
+pub const ALIGNMENT: f64 = 0.3;
+
+/// Most halvings of one region per meshing attempt.
+pub const MAX_DEPTH: usize = 4;
+
+/// Splits the connected face set `faces` (ascending) into two connected parts; returns the
+/// faces of the second part (ascending), or `None` for a single face.
+fn split_faces(surf: &Surface, faces: &[u32], fallback: Vec3) -> Option<Vec<u32>> {
     if faces.len() < 2 {
         return None;
     }
