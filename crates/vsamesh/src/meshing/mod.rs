@@ -173,6 +173,8 @@ pub struct RepairCounts {
     pub split_regions: usize,
     /// Chord refinements of regions whose chords crossed in their plane.
     pub refined_regions: usize,
+    /// Regions meshed face by face as the last resort (tiny regions, or late attempts).
+    pub exploded_regions: usize,
     /// Output faces whose normal points against their input proxy's normal: non-zero only for
     /// split regions, whose parts are checked against their own normals.
     pub faces_against_proxy: usize,
@@ -316,7 +318,16 @@ pub enum MeshingError {
 
 /// Most meshing attempts: each later attempt refines the chords of, or splits, the regions
 /// the previous one could not triangulate.
-pub const MAX_ATTEMPTS: usize = 10;
+pub const MAX_ATTEMPTS: usize = 16;
+
+/// From this attempt on, regions that still fail are meshed face by face.
+pub const EXPLODE_AFTER: usize = 6;
+
+/// Failing regions with at most this many faces are meshed face by face at once.
+pub const EXPLODE_BELOW: usize = 12;
+
+/// Most rounds of chord refinement before triangulating, per attempt.
+pub const MAX_PREP_ROUNDS: usize = 8;
 
 /// Most chord refinements of one region before it is split instead.
 pub const MAX_REFINEMENTS: u8 = 5;
@@ -346,6 +357,20 @@ impl Work {
         }
     }
 
+    /// Gives every face of patch `p` its own working label (the last resort: a single face is
+    /// its own exact triangulation). False if it has a single face.
+    fn explode(&mut self, surf: &Surface, p: usize) -> bool {
+        let faces = surf.faces_of(p);
+        if faces.len() < 2 {
+            return false;
+        }
+        let parent = self.parent[surf.patch_label[p] as usize];
+        for &f in faces {
+            self.relabel(surf, &[f], parent);
+        }
+        true
+    }
+
     /// Splits patch `p` of `surf` into parts ([`split::split_region`]); false if it has a
     /// single face.
     fn split(&mut self, surf: &Surface, p: usize) -> bool {
@@ -359,6 +384,52 @@ impl Work {
             self.relabel(surf, part, parent);
         }
         true
+    }
+}
+
+/// Anchors and chords of the current patches, before triangulation.
+struct Prepared {
+    /// Patch → loops offsets (a copy of the loops' CSR).
+    patch_loops: Vec<u32>,
+    arcs: chords::Arcs,
+    anchors: repair::AnchorSet,
+    regions: Vec<repair::Region>,
+    counts: RepairCounts,
+}
+
+impl Prepared {
+    /// First loop of patch `p`.
+    fn loops_patch_off(&self, p: usize) -> usize {
+        self.patch_loops[p] as usize
+    }
+}
+
+/// Whether the full-resolution boundary of patch `p` projects cleanly onto the plane of
+/// `normal` (then refining its chords converges to a clean polygon).
+fn full_boundary_clean(surf: &Surface, loops: &anchors::Loops, p: usize, normal: Vec3) -> bool {
+    let (l0, l1) = (loops.patch_off[p] as usize, loops.patch_off[p + 1] as usize);
+    let full: Vec<Vec<u32>> = (l0..l1)
+        .map(|l| loops.of(l).iter().map(|&h| surf.from(h)).collect())
+        .collect();
+    let refs: Vec<&[u32]> = full.iter().map(|l| l.as_slice()).collect();
+    planar::projects_cleanly(&refs, &surf.pos, normal)
+}
+
+/// Pins every vertex of patch `p` at its input position.
+fn pin_patch(surf: &Surface, p: usize, pinned: &mut [bool]) {
+    for &f in surf.faces_of(p) {
+        for i in 0..3 {
+            pinned[surf.cv[3 * f as usize + i] as usize] = true;
+        }
+    }
+}
+
+/// Pins every boundary vertex of patch `p` at its input position.
+fn pin_boundary(surf: &Surface, loops: &anchors::Loops, p: usize, pinned: &mut [bool]) {
+    for l in loops.patch_off[p] as usize..loops.patch_off[p + 1] as usize {
+        for &h in loops.of(l) {
+            pinned[surf.from(h) as usize] = true;
+        }
     }
 }
 
@@ -413,11 +484,11 @@ pub fn extract_mesh(
     };
     let mut forced = vec![false; surf.num_vertices()];
     let mut pinned = vec![false; surf.num_vertices()];
-    let (mut restarts, mut split_regions, mut refined_regions) = (0, 0, 0);
+    let (mut restarts, mut split_regions, mut refined_regions, mut exploded_regions) = (0, 0, 0, 0);
     let mut t_anchors = 0.0;
     let mut triangulation_s = 0.0;
 
-    let attempt = loop {
+    let attempt = 'attempts: loop {
         let last = restarts + 1 >= MAX_ATTEMPTS;
         surf.set_patches(&work.labels);
         let t = Instant::now();
@@ -443,53 +514,121 @@ pub fn extract_mesh(
             t_anchors += t.elapsed().as_secs_f64();
             continue;
         }
-        let a = attempt(&surf, loops, &work.planes, &forced, &pinned, options, diagonal, &mut t_anchors, &mut triangulation_s);
+
+        // anchors and chords, refined until every chord polygon projects cleanly onto its
+        // plane (cheap: no flooding yet)
+        let mut round = 0;
+        let prep = loop {
+            let prep = prepare(&surf, &loops, &work.planes, &forced, &pinned, options, diagonal);
+            let bad: Vec<(usize, Vec<usize>)> = (0..surf.num_patches())
+                .into_par_iter()
+                .filter_map(|p| {
+                    let r = &prep.regions[p];
+                    let (u, v) = planar::plane_basis(r.normal);
+                    let ls: Vec<&[u32]> = r.loops.iter().map(|l| l.as_slice()).collect();
+                    let pts: Vec<Vec<planar::P2>> = r
+                        .loops
+                        .iter()
+                        .map(|l| {
+                            l.iter()
+                                .map(|&a| {
+                                    let q = prep.anchors.pos[a as usize];
+                                    [geometry::dot(q, u), geometry::dot(q, v)]
+                                })
+                                .collect()
+                        })
+                        .collect();
+                    match planar::clean_configuration(&ls, &pts) {
+                        Ok(_) => None,
+                        Err("crossing") => {
+                            // chord index within the region → arc
+                            let segs = planar::crossing_segments(&ls, &pts, false);
+                            let (l0, mut at) = (prep.loops_patch_off(p), 0usize);
+                            let mut arcs_hit = Vec::new();
+                            let mut s = 0;
+                            for (li, l) in r.loops.iter().enumerate() {
+                                let base = prep.arcs.loop_off[l0 + li] as usize;
+                                while at < segs.len() && segs[at] < s + l.len() {
+                                    arcs_hit.push(base + segs[at] - s);
+                                    at += 1;
+                                }
+                                s += l.len();
+                            }
+                            Some((p, arcs_hit))
+                        }
+                        Err(_) => Some((p, Vec::new())),
+                    }
+                })
+                .collect();
+            if bad.is_empty() || last || round >= MAX_PREP_ROUNDS {
+                break prep;
+            }
+            let mut refined_any = false;
+            let mut split_any = false;
+            for (p, arcs_hit) in bad {
+                let label = surf.patch_label[p] as usize;
+                let refinable = !arcs_hit.is_empty()
+                    && work.refined[label] < MAX_REFINEMENTS
+                    && full_boundary_clean(&surf, &loops, p, work.planes[label].normal);
+                let mut refined = false;
+                if refinable {
+                    for &arc in &arcs_hit {
+                        if let Some(v) = chords::farthest(&surf, &loops, &prep.arcs, arc) {
+                            forced[v as usize] = true;
+                            refined = true;
+                        }
+                    }
+                }
+                if refined {
+                    pin_boundary(&surf, &loops, p, &mut pinned);
+                    work.refined[label] += 1;
+                    refined_regions += 1;
+                    refined_any = true;
+                } else if work.split(&surf, p) {
+                    split_regions += 1;
+                    split_any = true;
+                }
+            }
+            if split_any {
+                restarts += 1;
+                t_anchors += t.elapsed().as_secs_f64();
+                continue 'attempts;
+            }
+            if !refined_any {
+                break prep;
+            }
+            round += 1;
+        };
+        t_anchors += t.elapsed().as_secs_f64();
+
+        let a = triangulate(&surf, loops, prep, &work.planes, &mut triangulation_s);
         if a.failed.is_empty() || last {
             break a;
         }
         // refine the chords of regions whose full boundary projects cleanly, split the others
         for &p in &a.failed {
             let label = surf.patch_label[p] as usize;
-            let (l0, l1) = (a.loops.patch_off[p] as usize, a.loops.patch_off[p + 1] as usize);
-            let full: Vec<Vec<u32>> = (l0..l1)
-                .map(|l| a.loops.of(l).iter().map(|&h| surf.from(h)).collect())
-                .collect();
-            let full_refs: Vec<&[u32]> = full.iter().map(|l| l.as_slice()).collect();
             let mut refined = false;
-            if work.refined[label] < MAX_REFINEMENTS
-                && planar::projects_cleanly(&full_refs, &surf.pos, work.planes[label].normal)
+            if restarts + 1 < EXPLODE_AFTER
+                && work.refined[label] < MAX_REFINEMENTS
+                && full_boundary_clean(&surf, &a.loops, p, work.planes[label].normal)
             {
-                for l in l0..l1 {
-                    for arc in a.arcs.loop_off[l] as usize..a.arcs.loop_off[l + 1] as usize {
-                        if let Some(v) = chords::farthest(&surf, &a.loops, &a.arcs, arc) {
-                            forced[v as usize] = true;
-                            refined = true;
-                        }
+                let (l0, l1) = (a.loops.patch_off[p] as usize, a.loops.patch_off[p + 1] as usize);
+                for arc in a.arcs.loop_off[l0] as usize..a.arcs.loop_off[l1] as usize {
+                    if let Some(v) = chords::farthest(&surf, &a.loops, &a.arcs, arc) {
+                        forced[v as usize] = true;
+                        refined = true;
                     }
                 }
             }
-            if std::env::var_os("VSA_DEBUG").is_some() {
-                let faces = surf.faces_of(p);
-                let n = work.planes[label].normal;
-                let mut minc: f64 = 1.0;
-                for &f in faces {
-                    let c = [0, 1, 2].map(|i| surf.pos[surf.cv[3 * f as usize + i] as usize]);
-                    if let Some(fnn) = geometry::normalize(geometry::triangle_area_vector(c[0], c[1], c[2])) {
-                        minc = minc.min(geometry::dot(fnn, n));
-                    }
+            let explode = restarts + 1 >= EXPLODE_AFTER || surf.faces_of(p).len() <= EXPLODE_BELOW;
+            if explode {
+                if work.explode(&surf, p) {
+                    pin_patch(&surf, p, &mut pinned);
+                    exploded_regions += 1;
                 }
-                let (u, v) = planar::plane_basis(n);
-                let pts: Vec<Vec<[f64; 2]>> = full.iter().map(|l| l.iter().map(|&a| { let q = surf.pos[a as usize]; [geometry::dot(q, u), geometry::dot(q, v)] }).collect()).collect();
-                eprintln!("attempt {restarts}: patch {p} label {label} parent {} faces {} loops {} euler {} minc {minc:.2} refined {} full {:?} -> {}", work.parent[label], faces.len(), l1 - l0, a.regions[p].euler, work.refined[label], planar::clean_configuration(&full_refs, &pts), if refined {"refine"} else {"split"});
-            }
-            if refined {
-                // keep this region's boundary where it is, so that its full-resolution
-                // polygon, which projects cleanly, is what the refinement converges to
-                for l in &full {
-                    for &v in l {
-                        pinned[v as usize] = true;
-                    }
-                }
+            } else if refined {
+                pin_boundary(&surf, &a.loops, p, &mut pinned);
                 work.refined[label] += 1;
                 refined_regions += 1;
             } else if work.split(&surf, p) {
@@ -513,6 +652,7 @@ pub fn extract_mesh(
     counts.restarts = restarts;
     counts.split_regions = split_regions;
     counts.refined_regions = refined_regions;
+    counts.exploded_regions = exploded_regions;
     let mut all: Vec<[u32; 3]> = Vec::new();
     let mut tri_patch: Vec<u32> = Vec::new();
     for (p, t) in tris.iter().enumerate() {
@@ -609,30 +749,26 @@ pub fn extract_mesh(
     })
 }
 
-/// Anchors, chords, placement, discrete triangulation and repairs over the current patches.
-#[allow(clippy::too_many_arguments)]
-fn attempt(
+/// Anchors, chords and placement over the current patches.
+fn prepare(
     surf: &Surface,
-    loops: anchors::Loops,
+    loops: &anchors::Loops,
     planes: &[split::Plane],
     forced: &[bool],
     pinned: &[bool],
     options: &MeshingOptions,
     diagonal: f64,
-    t_anchors: &mut f64,
-    t_triangulation: &mut f64,
-) -> Attempt {
-    let t = Instant::now();
+) -> Prepared {
     let mut counts = RepairCounts::default();
-    let mut is_anchor = anchors::junctions(surf, &loops);
+    let mut is_anchor = anchors::junctions(surf, loops);
     for (a, &f) in is_anchor.iter_mut().zip(forced) {
         *a |= f;
     }
-    counts.loop_anchors = anchors::ensure_loop_anchors(surf, &loops, &mut is_anchor);
+    counts.loop_anchors = anchors::ensure_loop_anchors(surf, loops, &mut is_anchor);
 
     // chords
     let (arcs, by_chord, by_fixup) =
-        chords::subdivide(surf, &loops, &mut is_anchor, planes, options.chord, diagonal);
+        chords::subdivide(surf, loops, &mut is_anchor, planes, options.chord, diagonal);
     counts.chord_anchors = by_chord;
     counts.fixup_anchors = by_fixup;
 
@@ -648,7 +784,7 @@ fn attempt(
     }
     let mut shortest = vec![f64::INFINITY; anchor_cv.len()];
     for a in 0..arcs.count() {
-        let (u, v) = arcs.ends(surf, &loops, a);
+        let (u, v) = arcs.ends(surf, loops, a);
         let l = geometry::distance(surf.pos[u as usize], surf.pos[v as usize]);
         for w in [u, v] {
             let s = &mut shortest[anchor_id[w as usize] as usize];
@@ -661,7 +797,7 @@ fn attempt(
         }
     }
     let (apos, shift) = anchors::place(surf, &anchor_cv, &shortest, planes);
-    let mut anchor_set = repair::AnchorSet {
+    let anchor_set = repair::AnchorSet {
         cv: anchor_cv,
         pos: apos,
         shift,
@@ -680,7 +816,7 @@ fn attempt(
                 boundary_he += loops.of(l).len();
                 let (a0, a1) = (arcs.loop_off[l] as usize, arcs.loop_off[l + 1] as usize);
                 let ids: Vec<u32> = (a0..a1)
-                    .map(|a| anchor_set.id[arcs.vertex(surf, &loops, a, 0) as usize])
+                    .map(|a| anchor_set.id[arcs.vertex(surf, loops, a, 0) as usize])
                     .collect();
                 for i in 0..ids.len() {
                     chords.push((ids[i], ids[(i + 1) % ids.len()]));
@@ -708,8 +844,30 @@ fn attempt(
             }
         })
         .collect();
-    *t_anchors += t.elapsed().as_secs_f64();
+    Prepared {
+        patch_loops: loops.patch_off.clone(),
+        arcs,
+        anchors: anchor_set,
+        regions,
+        counts,
+    }
+}
 
+/// The discrete triangulation and its repairs over prepared anchors and chords.
+fn triangulate(
+    surf: &Surface,
+    loops: anchors::Loops,
+    prep: Prepared,
+    planes: &[split::Plane],
+    t_triangulation: &mut f64,
+) -> Attempt {
+    let Prepared {
+        arcs,
+        anchors: mut anchor_set,
+        regions,
+        mut counts,
+        ..
+    } = prep;
     // discrete CDT: boundary colouring, interior flood, extraction
     let t = Instant::now();
     let mut coloring = cdt::Coloring::boundary(surf, &loops, &arcs, &anchor_set.id);
@@ -786,17 +944,22 @@ fn surface_reference(surf: &Surface) -> ValidationReference {
             }
         }
     }
+    // a loop of two edges is a slit (a cut edge whose ends were not cut); the output closes it
     let mut seen = vec![false; border_next.len()];
     let mut border_loops = 0;
     for v in 0..border_next.len() {
         if border_next[v] == NONE || seen[v] {
             continue;
         }
-        border_loops += 1;
         let mut w = v as u32;
+        let mut len = 0;
         while w != NONE && !seen[w as usize] {
             seen[w as usize] = true;
             w = border_next[w as usize];
+            len += 1;
+        }
+        if len >= 3 {
+            border_loops += 1;
         }
     }
     ValidationReference {

@@ -267,6 +267,21 @@ pub(crate) fn clean_configuration(loops: &[&[u32]], pts: &[Vec<P2>]) -> Result<u
         1 => areas.iter().position(|&a| a > 0.0).unwrap_or(0),
         _ => return Err("outer loops"),
     };
+    if !crossing_segments(loops, pts, true).is_empty() {
+        return Err("crossing");
+    }
+    for (h, p) in pts.iter().enumerate() {
+        if h != outer && !inside(p[0], &pts[outer]) {
+            return Err("hole outside");
+        }
+    }
+    Ok(outer)
+}
+
+/// Indices of the loop edges (numbered loop after loop) that cross or touch another edge, or
+/// overlap an adjacent one; with `first_only`, stops at the first such pair. Edges sharing a
+/// vertex id may meet at that vertex. A sweep over x: O(n log n + pairs overlapping in x).
+pub(crate) fn crossing_segments(loops: &[&[u32]], pts: &[Vec<P2>], first_only: bool) -> Vec<usize> {
     let segs: Vec<(P2, P2, u32, u32)> = loops
         .iter()
         .zip(pts)
@@ -275,13 +290,21 @@ pub(crate) fn clean_configuration(loops: &[&[u32]], pts: &[Vec<P2>]) -> Result<u
             (0..n).map(move |i| (p[i], p[(i + 1) % n], l[i], l[(i + 1) % n]))
         })
         .collect();
-    for i in 0..segs.len() {
-        for j in i + 1..segs.len() {
-            let (a, b, ia, ib) = segs[i];
+    let mut order: Vec<usize> = (0..segs.len()).collect();
+    let min_x = |s: &(P2, P2, u32, u32)| s.0[0].min(s.1[0]);
+    let max_x = |s: &(P2, P2, u32, u32)| s.0[0].max(s.1[0]);
+    order.sort_by(|&a, &b| min_x(&segs[a]).total_cmp(&min_x(&segs[b])));
+    let mut out = Vec::new();
+    for (k, &i) in order.iter().enumerate() {
+        let (a, b, ia, ib) = segs[i];
+        let reach = max_x(&segs[i]);
+        for &j in &order[k + 1..] {
+            if min_x(&segs[j]) > reach {
+                break;
+            }
             let (c, d, ic, id) = segs[j];
-            let shares = ia == ic || ia == id || ib == ic || ib == id;
-            if shares {
-                // adjacent chords may only meet at their common anchor
+            let bad = if ia == ic || ia == id || ib == ic || ib == id {
+                // adjacent edges may only meet at their common vertex
                 let (p, q, r) = if ib == ic {
                     (a, b, d)
                 } else if ia == id {
@@ -289,23 +312,22 @@ pub(crate) fn clean_configuration(loops: &[&[u32]], pts: &[Vec<P2>]) -> Result<u
                 } else {
                     continue;
                 };
-                if orient(p, q, r) == 0.0 && geometry::dot(sub2(p, q), sub2(r, q)) > 0.0 {
-                    return Err("overlap");
+                orient(p, q, r) == 0.0 && geometry::dot(sub2(p, q), sub2(r, q)) > 0.0
+            } else {
+                segments_meet(a, b, c, d)
+            };
+            if bad {
+                out.push(i);
+                out.push(j);
+                if first_only {
+                    return out;
                 }
-                continue;
-            }
-            if segments_meet(a, b, c, d) {
-                return Err("crossing");
             }
         }
     }
-    for (h, p) in pts.iter().enumerate() {
-        if h != outer && !inside(p[0], &pts[outer]) {
-            return Err("hole outside");
-        }
-    }
-    Ok(outer)
-
+    out.sort_unstable();
+    out.dedup();
+    out
 }
 
 #[inline]
