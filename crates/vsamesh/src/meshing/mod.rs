@@ -608,6 +608,17 @@ pub fn extract_mesh(
         // refine the chords of regions whose full boundary projects cleanly, split the others
         for &p in &a.failed {
             let label = surf.patch_label[p] as usize;
+            if std::env::var_os("VSA_DEBUG").is_some() {
+                let r = &a.regions[p];
+                eprintln!(
+                    "attempt {restarts}: failed patch {p} label {label} faces {} loops {} anchors {} euler {} check {:?}",
+                    surf.faces_of(p).len(),
+                    r.loops.len(),
+                    r.chords.len(),
+                    r.euler,
+                    check::check_region(&a.tris[p], &r.chords, r.euler, &a.anchors.pos, r.normal)
+                );
+            }
             let mut refined = false;
             if restarts + 1 < EXPLODE_AFTER
                 && work.refined[label] < MAX_REFINEMENTS
@@ -622,7 +633,10 @@ pub fn extract_mesh(
                 }
             }
             let explode = restarts + 1 >= EXPLODE_AFTER || surf.faces_of(p).len() <= EXPLODE_BELOW;
-            if explode {
+            if surf.faces_of(p).len() == 1 {
+                // a single face is exact at its input corners
+                pin_patch(&surf, p, &mut pinned);
+            } else if explode {
                 if work.explode(&surf, p) {
                     pin_patch(&surf, p, &mut pinned);
                     exploded_regions += 1;

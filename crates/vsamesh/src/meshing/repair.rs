@@ -176,6 +176,12 @@ pub(crate) fn repair(
         }
         usage.add(&tris[p], 1);
     }
+    // a region that had no alternative may have been freed by a later neighbour's repair
+    failed.retain(|&p| {
+        let r = &regions[p];
+        check_region(&tris[p], &r.chords, r.euler, &anchors.pos, r.normal).is_err()
+            || usage.conflicts(&tris[p], r)
+    });
     failed
 }
 
