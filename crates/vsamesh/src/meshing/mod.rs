@@ -404,6 +404,111 @@ impl Prepared {
     }
 }
 
+/// What [`fix_region`] did.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Fix {
+    /// Anchors forced on some of its arcs (and its boundary pinned).
+    Refined,
+    /// Its boundary (or, for a single face, its corners) pinned at the input positions.
+    Pinned,
+    /// Split into parts with their own planes.
+    Split,
+    /// One working label per face.
+    Exploded,
+    /// Nothing left to try.
+    Nothing,
+}
+
+/// How many fixes of each kind were made.
+#[derive(Debug, Clone, Copy, Default)]
+struct FixCounts {
+    refined: usize,
+    pinned: usize,
+    split: usize,
+    exploded: usize,
+}
+
+impl FixCounts {
+    fn count(&mut self, f: Fix) {
+        match f {
+            Fix::Refined => self.refined += 1,
+            Fix::Pinned => self.pinned += 1,
+            Fix::Split => self.split += 1,
+            Fix::Exploded => self.exploded += 1,
+            Fix::Nothing => {}
+        }
+    }
+}
+
+/// Chooses and applies the fix for a patch that cannot be triangulated: a single face is pinned
+/// at its input corners; tiny patches and every patch of a late attempt are exploded into
+/// faces; a patch whose full-resolution boundary projects cleanly gets anchors on the arcs
+/// `hint` (all its arcs if empty) and a pinned boundary, up to [`MAX_REFINEMENTS`] times;
+/// anything else is split ([`split::split_region`]).
+#[allow(clippy::too_many_arguments)]
+fn fix_region(
+    surf: &Surface,
+    loops: &anchors::Loops,
+    arcs: &chords::Arcs,
+    p: usize,
+    hint: &[usize],
+    late: bool,
+    work: &mut Work,
+    forced: &mut [bool],
+    pinned: &mut [bool],
+) -> Fix {
+    let faces = surf.faces_of(p);
+    let label = surf.patch_label[p] as usize;
+    let unpinned = |pinned: &[bool]| {
+        faces
+            .iter()
+            .any(|&f| (0..3).any(|i| !pinned[surf.cv[3 * f as usize + i] as usize]))
+    };
+    if faces.len() == 1 {
+        if unpinned(pinned) {
+            pin_patch(surf, p, pinned);
+            return Fix::Pinned;
+        }
+        return Fix::Nothing;
+    }
+    if late || faces.len() <= EXPLODE_BELOW {
+        work.explode(surf, p);
+        pin_patch(surf, p, pinned);
+        return Fix::Exploded;
+    }
+    if work.refined[label] < MAX_REFINEMENTS
+        && full_boundary_clean(surf, loops, p, work.planes[label].normal)
+    {
+        let (l0, l1) = (loops.patch_off[p] as usize, loops.patch_off[p + 1] as usize);
+        let all: Vec<usize> = (arcs.loop_off[l0] as usize..arcs.loop_off[l1] as usize).collect();
+        let targets = if hint.is_empty() { &all[..] } else { hint };
+        let mut refined = false;
+        for &arc in targets {
+            if let Some(v) = chords::farthest(surf, loops, arcs, arc) {
+                refined |= !forced[v as usize];
+                forced[v as usize] = true;
+            }
+        }
+        work.refined[label] += 1;
+        let boundary_unpinned = (l0..l1)
+            .any(|l| loops.of(l).iter().any(|&h| !pinned[surf.from(h) as usize]));
+        pin_boundary(surf, loops, p, pinned);
+        if refined {
+            return Fix::Refined;
+        }
+        if boundary_unpinned {
+            return Fix::Pinned;
+        }
+    }
+    if work.split(surf, p) {
+        Fix::Split
+    } else {
+        work.explode(surf, p);
+        pin_patch(surf, p, pinned);
+        Fix::Exploded
+    }
+}
+
 /// Whether the full-resolution boundary of patch `p` projects cleanly onto the plane of
 /// `normal` (then refining its chords converges to a clean polygon).
 fn full_boundary_clean(surf: &Surface, loops: &anchors::Loops, p: usize, normal: Vec3) -> bool {
@@ -484,7 +589,8 @@ pub fn extract_mesh(
     };
     let mut forced = vec![false; surf.num_vertices()];
     let mut pinned = vec![false; surf.num_vertices()];
-    let (mut restarts, mut split_regions, mut refined_regions, mut exploded_regions) = (0, 0, 0, 0);
+    let mut restarts = 0;
+    let mut fixes = FixCounts::default();
     let mut t_anchors = 0.0;
     let mut triangulation_s = 0.0;
 
@@ -507,7 +613,7 @@ pub fn extract_mesh(
             }
             for p in closed {
                 if work.split(&surf, p) {
-                    split_regions += 1;
+                    fixes.split += 1;
                 }
             }
             restarts += 1;
@@ -565,29 +671,25 @@ pub fn extract_mesh(
             }
             let mut refined_any = false;
             let mut split_any = false;
+            let late = restarts + 1 >= EXPLODE_AFTER;
             for (p, arcs_hit) in bad {
-                let label = surf.patch_label[p] as usize;
-                let refinable = !arcs_hit.is_empty()
-                    && work.refined[label] < MAX_REFINEMENTS
-                    && full_boundary_clean(&surf, &loops, p, work.planes[label].normal);
-                let mut refined = false;
-                if refinable {
-                    for &arc in &arcs_hit {
-                        if let Some(v) = chords::farthest(&surf, &loops, &prep.arcs, arc) {
-                            forced[v as usize] = true;
-                            refined = true;
-                        }
-                    }
+                let fix = fix_region(
+                    &surf, &loops, &prep.arcs, p, &arcs_hit, late, &mut work, &mut forced,
+                    &mut pinned,
+                );
+                if std::env::var_os("VSA_DEBUG").is_some() {
+                    eprintln!(
+                        "prep {restarts}.{round}: patch {p} faces {} hit {} -> {fix:?}",
+                        surf.faces_of(p).len(),
+                        arcs_hit.len()
+                    );
                 }
-                if refined {
-                    pin_boundary(&surf, &loops, p, &mut pinned);
-                    work.refined[label] += 1;
-                    refined_regions += 1;
-                    refined_any = true;
-                } else if work.split(&surf, p) {
-                    split_regions += 1;
-                    split_any = true;
+                match fix {
+                    Fix::Refined | Fix::Pinned => refined_any = true,
+                    Fix::Split | Fix::Exploded => split_any = true,
+                    Fix::Nothing => {}
                 }
+                fixes.count(fix);
             }
             if split_any {
                 restarts += 1;
@@ -606,48 +708,22 @@ pub fn extract_mesh(
             break a;
         }
         // refine the chords of regions whose full boundary projects cleanly, split the others
+        let late = restarts + 1 >= EXPLODE_AFTER;
         for &p in &a.failed {
-            let label = surf.patch_label[p] as usize;
+            let fix = fix_region(
+                &surf, &a.loops, &a.arcs, p, &[], late, &mut work, &mut forced, &mut pinned,
+            );
             if std::env::var_os("VSA_DEBUG").is_some() {
                 let r = &a.regions[p];
                 eprintln!(
-                    "attempt {restarts}: failed patch {p} label {label} faces {} loops {} anchors {} euler {} check {:?}",
+                    "attempt {restarts}: failed patch {p} faces {} loops {} anchors {} check {:?} -> {fix:?}",
                     surf.faces_of(p).len(),
                     r.loops.len(),
                     r.chords.len(),
-                    r.euler,
                     check::check_region(&a.tris[p], &r.chords, r.euler, &a.anchors.pos, r.normal)
                 );
             }
-            let mut refined = false;
-            if restarts + 1 < EXPLODE_AFTER
-                && work.refined[label] < MAX_REFINEMENTS
-                && full_boundary_clean(&surf, &a.loops, p, work.planes[label].normal)
-            {
-                let (l0, l1) = (a.loops.patch_off[p] as usize, a.loops.patch_off[p + 1] as usize);
-                for arc in a.arcs.loop_off[l0] as usize..a.arcs.loop_off[l1] as usize {
-                    if let Some(v) = chords::farthest(&surf, &a.loops, &a.arcs, arc) {
-                        forced[v as usize] = true;
-                        refined = true;
-                    }
-                }
-            }
-            let explode = restarts + 1 >= EXPLODE_AFTER || surf.faces_of(p).len() <= EXPLODE_BELOW;
-            if surf.faces_of(p).len() == 1 {
-                // a single face is exact at its input corners
-                pin_patch(&surf, p, &mut pinned);
-            } else if explode {
-                if work.explode(&surf, p) {
-                    pin_patch(&surf, p, &mut pinned);
-                    exploded_regions += 1;
-                }
-            } else if refined {
-                pin_boundary(&surf, &a.loops, p, &mut pinned);
-                work.refined[label] += 1;
-                refined_regions += 1;
-            } else if work.split(&surf, p) {
-                split_regions += 1;
-            }
+            fixes.count(fix);
         }
         restarts += 1;
     };
@@ -664,9 +740,9 @@ pub fn extract_mesh(
     } = attempt;
     counts.failed_regions = failed.len();
     counts.restarts = restarts;
-    counts.split_regions = split_regions;
-    counts.refined_regions = refined_regions;
-    counts.exploded_regions = exploded_regions;
+    counts.split_regions = fixes.split;
+    counts.refined_regions = fixes.refined + fixes.pinned;
+    counts.exploded_regions = fixes.exploded;
     let mut all: Vec<[u32; 3]> = Vec::new();
     let mut tri_patch: Vec<u32> = Vec::new();
     for (p, t) in tris.iter().enumerate() {
