@@ -52,11 +52,11 @@ fn shared_meshes_mesh_validly() {
                     Ok(m) => {
                         let v = &m.validation;
                         eprintln!(
-                            "{name:22} F={nf:7} k={k:4} {metric:3} closed={closed:5} ok={:5} V={:6} F={:6} rej={:4} planar={:3} steiner={:3}/{:4} failed={:3} restarts={} split={} refined={} against={} disp={:.2e} t={:.3}s ({:.2}us/F) load={load_s:.2}s {:?}",
+                            "{name:22} F={nf:7} k={k:4} {metric:3} closed={closed:5} ok={:5} V={:6} F={:6} rej={:4} planar={:3} steiner={:3}/{:4} failed={:3} restarts={} split={} refined={} against={} disp={:.2e} t={:.3}s ({:.2}us/F) [a={:.3} t={:.3} p={:.3} v={:.3}] load={load_s:.2}s {:?}",
                             v.ok, v.vertices, v.faces, m.repairs.rejected_regions(), m.repairs.planar,
                             m.repairs.steiner_regions, m.repairs.steiner_anchors, m.repairs.failed_regions, m.repairs.restarts, m.repairs.split_regions, m.repairs.refined_regions + 1000 * m.repairs.exploded_regions, m.repairs.faces_against_proxy,
                             m.max_anchor_displacement_relative, m.timings.total_s,
-                            m.timings.total_s * 1e6 / nf as f64, v.problems
+                            m.timings.total_s * 1e6 / nf as f64, m.timings.anchors_s, m.timings.triangulation_s, m.timings.polygons_s, m.timings.validation_s, v.problems
                         );
                         if !v.ok {
                             failures.push(format!("{name} k={k} {metric}: {:?}", v.problems));

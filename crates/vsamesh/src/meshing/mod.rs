@@ -596,9 +596,13 @@ pub fn extract_mesh(
 
     let attempt = 'attempts: loop {
         let last = restarts + 1 >= MAX_ATTEMPTS;
-        surf.set_patches(&work.labels);
         let t = Instant::now();
+        surf.set_patches(&work.labels);
         let loops = anchors::boundary_loops(&surf)?;
+        let timing = std::env::var_os("VSA_TIMING").is_some();
+        if timing {
+            eprintln!("  attempt {restarts}: patches+loops {:.1} ms", t.elapsed().as_secs_f64() * 1e3);
+        }
         // a patch without boundary (a whole closed component) is split before anything else
         let closed: Vec<usize> = (0..surf.num_patches())
             .filter(|&p| loops.patch_off[p] == loops.patch_off[p + 1])
@@ -625,7 +629,11 @@ pub fn extract_mesh(
         // plane (cheap: no flooding yet)
         let mut round = 0;
         let prep = loop {
+            let tp = Instant::now();
             let prep = prepare(&surf, &loops, &work.planes, &forced, &pinned, options, diagonal);
+            if timing {
+                eprintln!("  prepare {:.1} ms", tp.elapsed().as_secs_f64() * 1e3);
+            }
             let bad: Vec<(usize, Vec<usize>)> = (0..surf.num_patches())
                 .into_par_iter()
                 .filter_map(|p| {
@@ -703,7 +711,11 @@ pub fn extract_mesh(
         };
         t_anchors += t.elapsed().as_secs_f64();
 
+        let tt = Instant::now();
         let a = triangulate(&surf, loops, prep, &work.planes, &mut triangulation_s);
+        if timing {
+            eprintln!("  triangulate {:.1} ms, {} failed", tt.elapsed().as_secs_f64() * 1e3, a.failed.len());
+        }
         if a.failed.is_empty() || last {
             break a;
         }
