@@ -44,3 +44,177 @@ fn cube_k6_gives_8_vertices_and_6_quads() {
         }
     }
 }
+
+/// Labels by face normal: one label per distinct (rounded) normal direction, in order of first
+/// appearance; proxies are the exact face planes.
+fn labels_by_normal(mesh: &TriMesh) -> (Vec<u32>, Vec<vsamesh::Proxy>) {
+    let mut keys: Vec<([i64; 3], [f64; 3], [f64; 3])> = Vec::new();
+    let mut labels = Vec::new();
+    for f in 0..mesh.num_faces() {
+        let [a, b, c] = mesh.corners(f);
+        let n = vsamesh::geometry::normalize(vsamesh::geometry::triangle_area_vector(a, b, c)).unwrap();
+        let key = n.map(|x| (x * 1e6).round() as i64);
+        let l = match keys.iter().position(|k| k.0 == key) {
+            Some(l) => l,
+            None => {
+                keys.push((key, n, a));
+                keys.len() - 1
+            }
+        };
+        labels.push(l as u32);
+    }
+    let proxies = keys
+        .iter()
+        .map(|&(_, normal, center)| vsamesh::Proxy { center, normal, area: 0.0, error: 0.0, faces: 0 })
+        .collect();
+    (labels, proxies)
+}
+
+/// Labels by component and normal (for several components).
+fn labels_by_component_and_normal(mesh: &TriMesh, split_at_x: f64) -> (Vec<u32>, Vec<vsamesh::Proxy>) {
+    let (normal_labels, proxies) = labels_by_normal(mesh);
+    let k = proxies.len() as u32;
+    let mut out_proxies = proxies.clone();
+    out_proxies.extend(proxies.iter().map(|p| vsamesh::Proxy { center: [p.center[0] + 3.0, p.center[1], p.center[2]], ..*p }));
+    let labels = (0..mesh.num_faces())
+        .map(|f| {
+            let right = mesh.corners(f)[0][0] > split_at_x;
+            normal_labels[f] + if right { k } else { 0 }
+        })
+        .collect();
+    (labels, out_proxies)
+}
+
+fn run(mesh: &TriMesh, labels: &[u32], proxies: &[vsamesh::Proxy], output: OutputKind) -> meshing::Meshing {
+    let options = MeshingOptions { output, ..Default::default() };
+    let m = meshing::extract_mesh(mesh, labels, proxies, &options).unwrap();
+    assert!(m.validation.ok, "{:?}", m.validation.problems);
+    m
+}
+
+#[test]
+fn open_box_keeps_its_rim() {
+    let cube = shapes::cube(3);
+    let tris: Vec<[u32; 3]> = (0..cube.num_faces())
+        .filter(|&f| cube.corners(f).iter().any(|p| p[2] < 1.0))
+        .map(|f| cube.triangles()[f])
+        .collect();
+    let mesh = TriMesh::new(cube.positions().to_vec(), tris).unwrap();
+    // drop the unreferenced centre vertices of the removed side
+    let (labels, proxies) = labels_by_normal(&mesh);
+    assert_eq!(proxies.len(), 5);
+    let m = run(&mesh, &labels, &proxies, OutputKind::Polygons);
+    assert_eq!(m.mesh.positions.len(), 8);
+    assert_eq!(m.mesh.num_faces(), 5);
+    assert!(m.mesh.faces().all(|f| f.len() == 4));
+    assert_eq!(m.validation.boundary_loops, 1);
+    assert_eq!(m.validation.boundary_edges, 4);
+    let t = run(&mesh, &labels, &proxies, OutputKind::Triangles);
+    assert_eq!(t.mesh.num_faces(), 10);
+}
+
+#[test]
+fn two_cubes_stay_two_components() {
+    let mesh = shapes::concat(&[shapes::cube(2), shapes::translated(&shapes::cube(2), [3.0, 0.0, 0.0])]);
+    let (labels, proxies) = labels_by_component_and_normal(&mesh, 1.5);
+    let m = run(&mesh, &labels, &proxies, OutputKind::Polygons);
+    assert_eq!(m.mesh.positions.len(), 16);
+    assert_eq!(m.mesh.num_faces(), 12);
+    assert_eq!(m.validation.components, 2);
+    assert!(m.validation.closed);
+    // the same with a partition
+    let p = partition(&mesh, 12, MetricKind::L21, 3);
+    let m = mesh_it(&mesh, &p, OutputKind::Polygons);
+    assert!(m.validation.ok, "{:?}", m.validation.problems);
+    assert_eq!(m.mesh.positions.len(), 16);
+    assert_eq!(m.mesh.num_faces(), 12);
+}
+
+#[test]
+fn open_cylinder_in_six_sectors_is_a_hexagonal_tube() {
+    let (nu, nv) = (24, 4);
+    let mesh = shapes::open_cylinder(1.0, 2.0, nu, nv);
+    // faces come in pairs per quad, quads ordered by angle i then height j
+    let labels: Vec<u32> = (0..mesh.num_faces()).map(|f| ((f / 2) / nv / (nu / 6)) as u32).collect();
+    let proxies: Vec<vsamesh::Proxy> = (0..6)
+        .map(|s| {
+            let a = (s as f64 + 0.5) / 6.0 * std::f64::consts::TAU;
+            let r = (std::f64::consts::PI / 6.0).cos();
+            vsamesh::Proxy { center: [r * a.cos(), r * a.sin(), 1.0], normal: [a.cos(), a.sin(), 0.0], area: 0.0, error: 0.0, faces: 0 }
+        })
+        .collect();
+    let m = run(&mesh, &labels, &proxies, OutputKind::Polygons);
+    assert_eq!(m.mesh.positions.len(), 12);
+    assert_eq!(m.mesh.num_faces(), 6);
+    assert!(m.mesh.faces().all(|f| f.len() == 4));
+    assert_eq!(m.validation.boundary_loops, 2);
+    let t = run(&mesh, &labels, &proxies, OutputKind::Triangles);
+    assert_eq!(t.mesh.num_faces(), 12);
+}
+
+#[test]
+fn torus_in_twelve_blocks() {
+    let (nu, nv) = (24, 12);
+    let mesh = shapes::torus(2.0, 0.6, nu, nv);
+    // 4 blocks around the axis × 3 around the tube
+    let labels: Vec<u32> = (0..mesh.num_faces())
+        .map(|f| {
+            let (i, j) = ((f / 2) / nv, (f / 2) % nv);
+            ((i / (nu / 4)) * 3 + j / (nv / 3)) as u32
+        })
+        .collect();
+    let proxies: Vec<vsamesh::Proxy> = (0..12)
+        .map(|l| {
+            let faces: Vec<usize> = (0..mesh.num_faces()).filter(|&f| labels[f] == l).collect();
+            let mut n = [0.0; 3];
+            let mut c = [0.0; 3];
+            for &f in &faces {
+                let [a, b, cc] = mesh.corners(f);
+                n = vsamesh::geometry::add(n, vsamesh::geometry::triangle_area_vector(a, b, cc));
+                c = vsamesh::geometry::add(c, vsamesh::geometry::scale(vsamesh::geometry::add(vsamesh::geometry::add(a, b), cc), 1.0 / 3.0 / faces.len() as f64));
+            }
+            vsamesh::Proxy { center: c, normal: vsamesh::geometry::normalize(n).unwrap(), area: 0.0, error: 0.0, faces: faces.len() }
+        })
+        .collect();
+    let m = run(&mesh, &labels, &proxies, OutputKind::Triangles);
+    eprintln!("torus: {} vertices, {} faces, {:?}", m.mesh.positions.len(), m.mesh.num_faces(), m.repairs);
+    assert!(m.validation.closed);
+    assert_eq!(m.validation.components, 1);
+    // 12 junctions (4 blocks meet at each grid corner) + one chord anchor on each of the 4 arcs
+    // that span 90° of the outer equator between blocks at a large angle; genus 1: F = 2V
+    assert_eq!(m.repairs.chord_anchors, 4);
+    assert_eq!(m.mesh.positions.len(), 16);
+    assert_eq!(m.mesh.num_faces(), 32);
+}
+
+#[test]
+fn every_shape_every_k_both_metrics_is_valid() {
+    let shapes_list: Vec<(&str, TriMesh)> = vec![
+        ("cube", shapes::cube(4)),
+        ("box", shapes::box_mesh(2.0, 1.0, 0.5, 4)),
+        ("sphere", shapes::icosphere(3)),
+        ("torus", shapes::torus(2.0, 0.6, 32, 16)),
+        ("cylinder", shapes::open_cylinder(1.0, 2.0, 24, 6)),
+        ("grid", shapes::grid(8)),
+        ("two cubes", shapes::concat(&[shapes::cube(3), shapes::translated(&shapes::cube(3), [2.0, 0.5, 0.0])])),
+    ];
+    for (name, mesh) in &shapes_list {
+        for k in [1usize, 2, 3, 6, 12, 30, 100] {
+            for metric in [MetricKind::L21, MetricKind::L2] {
+                let options = PartitionOptions {
+                    k: Some(k),
+                    raise_k: true,
+                    model: ModelOptions { metric, ..Default::default() },
+                    ..Default::default()
+                };
+                let Ok((p, _)) = vsamesh::partition(mesh, &options) else { continue };
+                for output in [OutputKind::Polygons, OutputKind::Triangles] {
+                    let options = MeshingOptions { output, ..Default::default() };
+                    let m = meshing::extract_mesh(mesh, &p.labels, &p.proxies, &options).unwrap();
+                    assert!(m.validation.ok, "{name} k={k} {metric} {output:?}: {:?}", m.validation.problems);
+                    assert_eq!(m.mesh.face_proxy.as_ref().unwrap().len(), m.mesh.num_faces());
+                }
+            }
+        }
+    }
+}

@@ -111,6 +111,14 @@ pub(crate) fn merge(
             edge_face.insert(directed(tri[i], tri[(i + 1) % 3]), t as u32);
         }
     }
+    // vertex sets of the current faces: a merge must not recreate one (two regions spanning
+    // the same anchors would otherwise end as duplicate polygons)
+    let key = |f: &[u32]| {
+        let mut k = f.to_vec();
+        k.sort_unstable();
+        k
+    };
+    let mut keys: FastSet<Vec<u32>> = faces.iter().map(|f| key(f)).collect();
     let mut buf = Vec::new();
     let tri_normal: Vec<Vec3> = tris
         .iter()
@@ -161,7 +169,11 @@ pub(crate) fn merge(
             continue;
         }
         if let Some(q) = merged(&faces[f as usize], &faces[g as usize], a, b) {
-            absorb(&mut faces, &mut members, &mut alive, &mut version, &mut edge_face, f, g, q);
+            if keys.insert(key(&q)) {
+                keys.remove(&key(&faces[f as usize]));
+                keys.remove(&key(&faces[g as usize]));
+                absorb(&mut faces, &mut members, &mut alive, &mut version, &mut edge_face, f, g, q);
+            }
         }
     }
 
@@ -229,7 +241,11 @@ pub(crate) fn merge(
             heap.push((OrdF64(area), stamp(&version, f, g), a, b));
             continue;
         }
-        absorb(&mut faces, &mut members, &mut alive, &mut version, &mut edge_face, f, g, m);
+        if keys.insert(key(&m)) {
+            keys.remove(&key(&faces[f as usize]));
+            keys.remove(&key(&faces[g as usize]));
+            absorb(&mut faces, &mut members, &mut alive, &mut version, &mut edge_face, f, g, m);
+        }
     }
 
     let mut out = Polygons::default();
