@@ -52,7 +52,8 @@ fn labels_by_normal(mesh: &TriMesh) -> (Vec<u32>, Vec<vsamesh::Proxy>) {
     let mut labels = Vec::new();
     for f in 0..mesh.num_faces() {
         let [a, b, c] = mesh.corners(f);
-        let n = vsamesh::geometry::normalize(vsamesh::geometry::triangle_area_vector(a, b, c)).unwrap();
+        let n =
+            vsamesh::geometry::normalize(vsamesh::geometry::triangle_area_vector(a, b, c)).unwrap();
         let key = n.map(|x| (x * 1e6).round() as i64);
         let l = match keys.iter().position(|k| k.0 == key) {
             Some(l) => l,
@@ -65,17 +66,29 @@ fn labels_by_normal(mesh: &TriMesh) -> (Vec<u32>, Vec<vsamesh::Proxy>) {
     }
     let proxies = keys
         .iter()
-        .map(|&(_, normal, center)| vsamesh::Proxy { center, normal, area: 0.0, error: 0.0, faces: 0 })
+        .map(|&(_, normal, center)| vsamesh::Proxy {
+            center,
+            normal,
+            area: 0.0,
+            error: 0.0,
+            faces: 0,
+        })
         .collect();
     (labels, proxies)
 }
 
 /// Labels by component and normal (for several components).
-fn labels_by_component_and_normal(mesh: &TriMesh, split_at_x: f64) -> (Vec<u32>, Vec<vsamesh::Proxy>) {
+fn labels_by_component_and_normal(
+    mesh: &TriMesh,
+    split_at_x: f64,
+) -> (Vec<u32>, Vec<vsamesh::Proxy>) {
     let (normal_labels, proxies) = labels_by_normal(mesh);
     let k = proxies.len() as u32;
     let mut out_proxies = proxies.clone();
-    out_proxies.extend(proxies.iter().map(|p| vsamesh::Proxy { center: [p.center[0] + 3.0, p.center[1], p.center[2]], ..*p }));
+    out_proxies.extend(proxies.iter().map(|p| vsamesh::Proxy {
+        center: [p.center[0] + 3.0, p.center[1], p.center[2]],
+        ..*p
+    }));
     let labels = (0..mesh.num_faces())
         .map(|f| {
             let right = mesh.corners(f)[0][0] > split_at_x;
@@ -85,8 +98,16 @@ fn labels_by_component_and_normal(mesh: &TriMesh, split_at_x: f64) -> (Vec<u32>,
     (labels, out_proxies)
 }
 
-fn run(mesh: &TriMesh, labels: &[u32], proxies: &[vsamesh::Proxy], output: OutputKind) -> meshing::Meshing {
-    let options = MeshingOptions { output, ..Default::default() };
+fn run(
+    mesh: &TriMesh,
+    labels: &[u32],
+    proxies: &[vsamesh::Proxy],
+    output: OutputKind,
+) -> meshing::Meshing {
+    let options = MeshingOptions {
+        output,
+        ..Default::default()
+    };
     let m = meshing::extract_mesh(mesh, labels, proxies, &options).unwrap();
     assert!(m.validation.ok, "{:?}", m.validation.problems);
     m
@@ -115,7 +136,10 @@ fn open_box_keeps_its_rim() {
 
 #[test]
 fn two_cubes_stay_two_components() {
-    let mesh = shapes::concat(&[shapes::cube(2), shapes::translated(&shapes::cube(2), [3.0, 0.0, 0.0])]);
+    let mesh = shapes::concat(&[
+        shapes::cube(2),
+        shapes::translated(&shapes::cube(2), [3.0, 0.0, 0.0]),
+    ]);
     let (labels, proxies) = labels_by_component_and_normal(&mesh, 1.5);
     let m = run(&mesh, &labels, &proxies, OutputKind::Polygons);
     assert_eq!(m.mesh.positions.len(), 16);
@@ -135,12 +159,20 @@ fn open_cylinder_in_six_sectors_is_a_hexagonal_tube() {
     let (nu, nv) = (24, 4);
     let mesh = shapes::open_cylinder(1.0, 2.0, nu, nv);
     // faces come in pairs per quad, quads ordered by angle i then height j
-    let labels: Vec<u32> = (0..mesh.num_faces()).map(|f| ((f / 2) / nv / (nu / 6)) as u32).collect();
+    let labels: Vec<u32> = (0..mesh.num_faces())
+        .map(|f| ((f / 2) / nv / (nu / 6)) as u32)
+        .collect();
     let proxies: Vec<vsamesh::Proxy> = (0..6)
         .map(|s| {
             let a = (s as f64 + 0.5) / 6.0 * std::f64::consts::TAU;
             let r = (std::f64::consts::PI / 6.0).cos();
-            vsamesh::Proxy { center: [r * a.cos(), r * a.sin(), 1.0], normal: [a.cos(), a.sin(), 0.0], area: 0.0, error: 0.0, faces: 0 }
+            vsamesh::Proxy {
+                center: [r * a.cos(), r * a.sin(), 1.0],
+                normal: [a.cos(), a.sin(), 0.0],
+                area: 0.0,
+                error: 0.0,
+                faces: 0,
+            }
         })
         .collect();
     let m = run(&mesh, &labels, &proxies, OutputKind::Polygons);
@@ -171,13 +203,30 @@ fn torus_in_twelve_blocks() {
             for &f in &faces {
                 let [a, b, cc] = mesh.corners(f);
                 n = vsamesh::geometry::add(n, vsamesh::geometry::triangle_area_vector(a, b, cc));
-                c = vsamesh::geometry::add(c, vsamesh::geometry::scale(vsamesh::geometry::add(vsamesh::geometry::add(a, b), cc), 1.0 / 3.0 / faces.len() as f64));
+                c = vsamesh::geometry::add(
+                    c,
+                    vsamesh::geometry::scale(
+                        vsamesh::geometry::add(vsamesh::geometry::add(a, b), cc),
+                        1.0 / 3.0 / faces.len() as f64,
+                    ),
+                );
             }
-            vsamesh::Proxy { center: c, normal: vsamesh::geometry::normalize(n).unwrap(), area: 0.0, error: 0.0, faces: faces.len() }
+            vsamesh::Proxy {
+                center: c,
+                normal: vsamesh::geometry::normalize(n).unwrap(),
+                area: 0.0,
+                error: 0.0,
+                faces: faces.len(),
+            }
         })
         .collect();
     let m = run(&mesh, &labels, &proxies, OutputKind::Triangles);
-    eprintln!("torus: {} vertices, {} faces, {:?}", m.mesh.positions.len(), m.mesh.num_faces(), m.repairs);
+    eprintln!(
+        "torus: {} vertices, {} faces, {:?}",
+        m.mesh.positions.len(),
+        m.mesh.num_faces(),
+        m.repairs
+    );
     assert!(m.validation.closed);
     assert_eq!(m.validation.components, 1);
     // 12 junctions (4 blocks meet at each grid corner) + one chord anchor on each of the 4 arcs
@@ -196,7 +245,13 @@ fn every_shape_every_k_both_metrics_is_valid() {
         ("torus", shapes::torus(2.0, 0.6, 32, 16)),
         ("cylinder", shapes::open_cylinder(1.0, 2.0, 24, 6)),
         ("grid", shapes::grid(8)),
-        ("two cubes", shapes::concat(&[shapes::cube(3), shapes::translated(&shapes::cube(3), [2.0, 0.5, 0.0])])),
+        (
+            "two cubes",
+            shapes::concat(&[
+                shapes::cube(3),
+                shapes::translated(&shapes::cube(3), [2.0, 0.5, 0.0]),
+            ]),
+        ),
     ];
     for (name, mesh) in &shapes_list {
         for k in [1usize, 2, 3, 6, 12, 30, 100] {
@@ -204,15 +259,30 @@ fn every_shape_every_k_both_metrics_is_valid() {
                 let options = PartitionOptions {
                     k: Some(k),
                     raise_k: true,
-                    model: ModelOptions { metric, ..Default::default() },
+                    model: ModelOptions {
+                        metric,
+                        ..Default::default()
+                    },
                     ..Default::default()
                 };
-                let Ok((p, _)) = vsamesh::partition(mesh, &options) else { continue };
+                let Ok((p, _)) = vsamesh::partition(mesh, &options) else {
+                    continue;
+                };
                 for output in [OutputKind::Polygons, OutputKind::Triangles] {
-                    let options = MeshingOptions { output, ..Default::default() };
+                    let options = MeshingOptions {
+                        output,
+                        ..Default::default()
+                    };
                     let m = meshing::extract_mesh(mesh, &p.labels, &p.proxies, &options).unwrap();
-                    assert!(m.validation.ok, "{name} k={k} {metric} {output:?}: {:?}", m.validation.problems);
-                    assert_eq!(m.mesh.face_proxy.as_ref().unwrap().len(), m.mesh.num_faces());
+                    assert!(
+                        m.validation.ok,
+                        "{name} k={k} {metric} {output:?}: {:?}",
+                        m.validation.problems
+                    );
+                    assert_eq!(
+                        m.mesh.face_proxy.as_ref().unwrap().len(),
+                        m.mesh.num_faces()
+                    );
                 }
             }
         }

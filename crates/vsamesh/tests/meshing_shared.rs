@@ -36,7 +36,10 @@ fn shared_meshes_mesh_validly() {
                     k: Some(k),
                     iterations: 5,
                     raise_k: true,
-                    model: ModelOptions { metric, ..Default::default() },
+                    model: ModelOptions {
+                        metric,
+                        ..Default::default()
+                    },
                     ..Default::default()
                 };
                 let (p, _) = match vsamesh::partition(&mesh, &options) {
@@ -47,7 +50,8 @@ fn shared_meshes_mesh_validly() {
                     }
                 };
                 runs += 1;
-                let r = meshing::extract_mesh(&mesh, &p.labels, &p.proxies, &MeshingOptions::default());
+                let r =
+                    meshing::extract_mesh(&mesh, &p.labels, &p.proxies, &MeshingOptions::default());
                 match r {
                     Ok(m) => {
                         let v = &m.validation;

@@ -7,7 +7,12 @@ use vsamesh::meshing::{validate, ValidationReference, ValidationReport};
 
 /// A tetrahedron, outward oriented, one proxy per face.
 fn tetra() -> (Vec<Vec3>, Vec<Vec<u32>>) {
-    let p = vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+    let p = vec![
+        [0.0, 0.0, 0.0],
+        [1.0, 0.0, 0.0],
+        [0.0, 1.0, 0.0],
+        [0.0, 0.0, 1.0],
+    ];
     let f = vec![vec![0, 2, 1], vec![0, 1, 3], vec![1, 2, 3], vec![0, 3, 2]];
     (p, f)
 }
@@ -20,7 +25,12 @@ fn poly(positions: Vec<Vec3>, faces: &[Vec<u32>], proxy: Option<Vec<u32>>) -> Po
         offsets.push(indices.len() as u32);
     }
     let face_proxy = proxy.or_else(|| Some((0..faces.len() as u32).collect()));
-    PolyMesh { positions, indices, offsets, face_proxy }
+    PolyMesh {
+        positions,
+        indices,
+        offsets,
+        face_proxy,
+    }
 }
 
 /// Proxy normals: each face's own normal (so nothing is flipped unless we flip it).
@@ -51,7 +61,10 @@ fn check(mesh: &PolyMesh, reference: &ValidationReference) -> ValidationReport {
 #[test]
 fn clean_tetrahedron_passes() {
     let (p, f) = tetra();
-    let r = check(&poly(p.clone(), &f, None), &closed_reference(normals_of(&p, &f), 1.0));
+    let r = check(
+        &poly(p.clone(), &f, None),
+        &closed_reference(normals_of(&p, &f), 1.0),
+    );
     assert!(r.ok, "{:?}", r.problems);
     assert!(r.closed && r.manifold && r.oriented);
     assert_eq!(r.components, 1);
@@ -88,7 +101,13 @@ fn non_manifold_edge_is_caught() {
     p.push([1.0, 1.0, 1.0]);
     f.push(vec![1, 2, 4]); // a fin on edge 1-2
     let n = normals_of(&p, &f);
-    let r = check(&poly(p, &f, None), &ValidationReference { proxy_normals: Some(n), ..Default::default() });
+    let r = check(
+        &poly(p, &f, None),
+        &ValidationReference {
+            proxy_normals: Some(n),
+            ..Default::default()
+        },
+    );
     assert!(!r.ok);
     assert_eq!(r.nonmanifold_edges, 1);
     assert!(!r.manifold);
@@ -101,9 +120,20 @@ fn non_manifold_vertex_is_caught() {
     let m = p.len() as u32;
     p.extend([[0.0, 0.0, 2.0], [1.0, 0.0, 2.0], [0.0, 1.0, 2.0]]);
     // apex shared: 3; base triangle m, m+1, m+2 above it, oriented outward
-    f.extend([vec![3, m, m + 2], vec![3, m + 1, m], vec![3, m + 2, m + 1], vec![m, m + 1, m + 2]]);
+    f.extend([
+        vec![3, m, m + 2],
+        vec![3, m + 1, m],
+        vec![3, m + 2, m + 1],
+        vec![m, m + 1, m + 2],
+    ]);
     let n = normals_of(&p, &f);
-    let r = check(&poly(p, &f, None), &ValidationReference { proxy_normals: Some(n), ..Default::default() });
+    let r = check(
+        &poly(p, &f, None),
+        &ValidationReference {
+            proxy_normals: Some(n),
+            ..Default::default()
+        },
+    );
     assert!(!r.ok, "{r:?}");
     assert_eq!(r.nonmanifold_edges, 0);
     assert_eq!(r.nonmanifold_vertices, 1);
@@ -140,7 +170,13 @@ fn zero_area_face_is_caught() {
     let (mut p, f) = tetra();
     let n = normals_of(&p, &f);
     p[3] = [0.5, 0.5, 0.0]; // on the hypotenuse of face 0: faces 2 degenerate
-    let r = check(&poly(p, &f, None), &ValidationReference { proxy_normals: Some(n), ..Default::default() });
+    let r = check(
+        &poly(p, &f, None),
+        &ValidationReference {
+            proxy_normals: Some(n),
+            ..Default::default()
+        },
+    );
     assert!(!r.ok);
     assert!(r.zero_area_faces >= 1, "{r:?}");
 }
@@ -185,10 +221,16 @@ fn component_count_is_checked() {
     g.extend(f.iter().map(|face| face.iter().map(|v| v + 4).collect()));
     let mut n = normals_of(&p, &f);
     n.extend(n.clone());
-    let r = check(&poly(q.clone(), &g, None), &closed_reference(n.clone(), 1.0));
+    let r = check(
+        &poly(q.clone(), &g, None),
+        &closed_reference(n.clone(), 1.0),
+    );
     assert_eq!(r.components, 2);
     assert!(!r.ok);
-    let reference = ValidationReference { components: Some(2), ..closed_reference(n, 1.0) };
+    let reference = ValidationReference {
+        components: Some(2),
+        ..closed_reference(n, 1.0)
+    };
     let r = check(&poly(q, &g, None), &reference);
     assert!(r.ok, "{:?}", r.problems);
 }
@@ -209,10 +251,36 @@ fn face_normals_override_proxy_normals() {
 #[test]
 fn polygons_are_validated_like_triangles() {
     // unit cube as 6 quads
-    let p = vec![[0.,0.,0.],[1.,0.,0.],[1.,1.,0.],[0.,1.,0.],[0.,0.,1.],[1.,0.,1.],[1.,1.,1.],[0.,1.,1.]];
-    let f = vec![vec![0, 3, 2, 1], vec![4, 5, 6, 7], vec![0, 1, 5, 4], vec![1, 2, 6, 5], vec![2, 3, 7, 6], vec![3, 0, 4, 7]];
-    let n: Vec<Vec3> = vec![[0.,0.,-1.],[0.,0.,1.],[0.,-1.,0.],[1.,0.,0.],[0.,1.,0.],[-1.,0.,0.]];
-    let r = check(&poly(p.clone(), &f, None), &closed_reference(n.clone(), 1.0));
+    let p = vec![
+        [0., 0., 0.],
+        [1., 0., 0.],
+        [1., 1., 0.],
+        [0., 1., 0.],
+        [0., 0., 1.],
+        [1., 0., 1.],
+        [1., 1., 1.],
+        [0., 1., 1.],
+    ];
+    let f = vec![
+        vec![0, 3, 2, 1],
+        vec![4, 5, 6, 7],
+        vec![0, 1, 5, 4],
+        vec![1, 2, 6, 5],
+        vec![2, 3, 7, 6],
+        vec![3, 0, 4, 7],
+    ];
+    let n: Vec<Vec3> = vec![
+        [0., 0., -1.],
+        [0., 0., 1.],
+        [0., -1., 0.],
+        [1., 0., 0.],
+        [0., 1., 0.],
+        [-1., 0., 0.],
+    ];
+    let r = check(
+        &poly(p.clone(), &f, None),
+        &closed_reference(n.clone(), 1.0),
+    );
     assert!(r.ok, "{:?}", r.problems);
     assert!((r.signed_volume - 1.0).abs() < 1e-12);
     let mut g = f.clone();

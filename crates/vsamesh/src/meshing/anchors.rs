@@ -22,10 +22,10 @@
 //!
 //! Cost: linear in the number of boundary half-edges (loops, fix-up) and anchors (placement).
 
+use super::split::Plane;
 use super::surface::{next, Surface, NONE};
 use super::MeshingError;
 use crate::geometry::{self, Vec3};
-use super::split::Plane;
 
 /// Largest anchor displacement, as a fraction of the shortest chord incident to the anchor.
 pub const SHIFT_LIMIT: f64 = 0.25;
@@ -133,7 +133,10 @@ pub(crate) fn arc_lengths(surf: &Surface, loops: &Loops, l: usize, out: &mut Vec
     let mut s = 0.0;
     out.push(s);
     for &h in loops.of(l) {
-        s += geometry::distance(surf.pos[surf.from(h) as usize], surf.pos[surf.to(h) as usize]);
+        s += geometry::distance(
+            surf.pos[surf.from(h) as usize],
+            surf.pos[surf.to(h) as usize],
+        );
         out.push(s);
     }
 }

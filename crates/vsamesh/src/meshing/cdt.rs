@@ -63,14 +63,17 @@ impl Coloring {
             let mut s = 0.0;
             for t in 0..len {
                 let h = arcs.he(loops, a, t);
-                s += geometry::distance(surf.pos[surf.from(h) as usize], surf.pos[surf.to(h) as usize]);
+                s += geometry::distance(
+                    surf.pos[surf.from(h) as usize],
+                    surf.pos[surf.to(h) as usize],
+                );
                 cum.push(s);
             }
             let (u, w) = arcs.ends(surf, loops, a);
             let (cu, cw) = (anchor_id[u as usize], anchor_id[w as usize]);
-            for t in 1..len {
+            for (t, &c) in cum.iter().enumerate().take(len).skip(1) {
                 let v = arcs.vertex(surf, loops, a, t) as usize;
-                let (du, dw) = (cum[t], s - cum[t]);
+                let (du, dw) = (c, s - c);
                 free[v] = false;
                 if du <= dw {
                     color[v] = cu;

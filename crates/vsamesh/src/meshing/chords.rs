@@ -23,10 +23,10 @@
 //! arcs are split at their arc-length midpoint until no pair repeats.
 
 use super::anchors::{self, Loops};
+use super::split::Plane;
 use super::surface::{Surface, NONE};
 use super::{ChordCriterion, FastMap};
 use crate::geometry::{self, Vec3};
-use super::split::Plane;
 use rayon::prelude::*;
 
 /// The arcs of all loops between consecutive anchor occurrences.
@@ -131,8 +131,8 @@ pub(crate) fn subdivide(
             let sin = if other == NONE {
                 1.0
             } else {
-                let ni = planes[surf.patch_label[loops.patch[arcs.lp[a] as usize] as usize]
-                    as usize]
+                let ni = planes
+                    [surf.patch_label[loops.patch[arcs.lp[a] as usize] as usize] as usize]
                     .normal;
                 let nj = planes[surf.patch_label[other as usize] as usize].normal;
                 geometry::norm(geometry::cross(ni, nj)).min(1.0)
@@ -179,8 +179,7 @@ pub(crate) fn subdivide(
             let a = a as usize;
             let l = arcs.lp[a] as usize;
             anchors::arc_lengths(surf, loops, l, &mut cum);
-            if let Some(m) = anchors::midpoint(&cum, arcs.start[a] as usize, arcs.len[a] as usize)
-            {
+            if let Some(m) = anchors::midpoint(&cum, arcs.start[a] as usize, arcs.len[a] as usize) {
                 let v = surf.from(loops.of(l)[m]) as usize;
                 if !is_anchor[v] {
                     is_anchor[v] = true;

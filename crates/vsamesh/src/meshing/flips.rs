@@ -52,7 +52,10 @@ pub(crate) fn flip_pass(
             map.insert(directed(tri[i], tri[(i + 1) % 3]), (t as u32, i as u8));
         }
     }
-    let mut undirected: FastSet<u64> = map.keys().map(|&k| edge_key((k >> 32) as u32, k as u32)).collect();
+    let mut undirected: FastSet<u64> = map
+        .keys()
+        .map(|&k| edge_key((k >> 32) as u32, k as u32))
+        .collect();
     let mut queue: Vec<u64> = undirected
         .iter()
         .copied()
@@ -66,7 +69,8 @@ pub(crate) fn flip_pass(
             break;
         }
         let (a, b) = ((key >> 32) as u32, key as u32);
-        let (Some(&(t1, i1)), Some(&(t2, i2))) = (map.get(&directed(a, b)), map.get(&directed(b, a)))
+        let (Some(&(t1, i1)), Some(&(t2, i2))) =
+            (map.get(&directed(a, b)), map.get(&directed(b, a)))
         else {
             continue;
         };

@@ -490,8 +490,8 @@ fn fix_region(
             }
         }
         work.refined[label] += 1;
-        let boundary_unpinned = (l0..l1)
-            .any(|l| loops.of(l).iter().any(|&h| !pinned[surf.from(h) as usize]));
+        let boundary_unpinned =
+            (l0..l1).any(|l| loops.of(l).iter().any(|&h| !pinned[surf.from(h) as usize]));
         pin_boundary(surf, loops, p, pinned);
         if refined {
             return Fix::Refined;
@@ -601,7 +601,10 @@ pub fn extract_mesh(
         let loops = anchors::boundary_loops(&surf)?;
         let timing = std::env::var_os("VSA_TIMING").is_some();
         if timing {
-            eprintln!("  attempt {restarts}: patches+loops {:.1} ms", t.elapsed().as_secs_f64() * 1e3);
+            eprintln!(
+                "  attempt {restarts}: patches+loops {:.1} ms",
+                t.elapsed().as_secs_f64() * 1e3
+            );
         }
         // a patch without boundary (a whole closed component) is split before anything else
         let closed: Vec<usize> = (0..surf.num_patches())
@@ -630,7 +633,15 @@ pub fn extract_mesh(
         let mut round = 0;
         let prep = loop {
             let tp = Instant::now();
-            let prep = prepare(&surf, &loops, &work.planes, &forced, &pinned, options, diagonal);
+            let prep = prepare(
+                &surf,
+                &loops,
+                &work.planes,
+                &forced,
+                &pinned,
+                options,
+                diagonal,
+            );
             if timing {
                 eprintln!("  prepare {:.1} ms", tp.elapsed().as_secs_f64() * 1e3);
             }
@@ -682,7 +693,14 @@ pub fn extract_mesh(
             let late = restarts + 1 >= EXPLODE_AFTER;
             for (p, arcs_hit) in bad {
                 let fix = fix_region(
-                    &surf, &loops, &prep.arcs, p, &arcs_hit, late, &mut work, &mut forced,
+                    &surf,
+                    &loops,
+                    &prep.arcs,
+                    p,
+                    &arcs_hit,
+                    late,
+                    &mut work,
+                    &mut forced,
                     &mut pinned,
                 );
                 if std::env::var_os("VSA_DEBUG").is_some() {
@@ -714,7 +732,11 @@ pub fn extract_mesh(
         let tt = Instant::now();
         let a = triangulate(&surf, loops, prep, &work.planes, &mut triangulation_s);
         if timing {
-            eprintln!("  triangulate {:.1} ms, {} failed", tt.elapsed().as_secs_f64() * 1e3, a.failed.len());
+            eprintln!(
+                "  triangulate {:.1} ms, {} failed",
+                tt.elapsed().as_secs_f64() * 1e3,
+                a.failed.len()
+            );
         }
         if a.failed.is_empty() || last {
             break a;
@@ -723,7 +745,15 @@ pub fn extract_mesh(
         let late = restarts + 1 >= EXPLODE_AFTER;
         for &p in &a.failed {
             let fix = fix_region(
-                &surf, &a.loops, &a.arcs, p, &[], late, &mut work, &mut forced, &mut pinned,
+                &surf,
+                &a.loops,
+                &a.arcs,
+                p,
+                &[],
+                late,
+                &mut work,
+                &mut forced,
+                &mut pinned,
             );
             if std::env::var_os("VSA_DEBUG").is_some() {
                 let r = &a.regions[p];
@@ -1069,7 +1099,11 @@ fn surface_reference(surf: &Surface) -> ValidationReference {
         face_normals: None,
         boundary_loops: Some(border_loops),
         components: Some(components as usize),
-        signed_volume: if border_loops == 0 { Some(volume) } else { None },
+        signed_volume: if border_loops == 0 {
+            Some(volume)
+        } else {
+            None
+        },
     }
 }
 

@@ -106,7 +106,11 @@ pub(crate) fn triangulate(
     let outer = clean_configuration(loops, &pts)?;
 
     // step 3: one polygon, holes bridged (rightmost hole first)
-    let mut poly: Vec<(u32, P2)> = loops[outer].iter().copied().zip(pts[outer].iter().copied()).collect();
+    let mut poly: Vec<(u32, P2)> = loops[outer]
+        .iter()
+        .copied()
+        .zip(pts[outer].iter().copied())
+        .collect();
     let mut holes: Vec<usize> = (0..loops.len()).filter(|&h| h != outer).collect();
     let rightmost = |h: usize| {
         (0..pts[h].len())
@@ -251,7 +255,10 @@ pub(crate) fn triangulate(
 /// sharing a vertex id at that vertex (a vertex may repeat: loops touching at an anchor, or a
 /// loop pinched there). Returns the outer loop's index.
 /// O(n²).
-pub(crate) fn clean_configuration(loops: &[&[u32]], pts: &[Vec<P2>]) -> Result<usize, &'static str> {
+pub(crate) fn clean_configuration(
+    loops: &[&[u32]],
+    pts: &[Vec<P2>],
+) -> Result<usize, &'static str> {
     if loops.iter().any(|l| l.len() < 3) {
         return Err("short loop");
     }
@@ -354,14 +361,7 @@ fn in_cone(prev: P2, o: P2, next: P2, p: P2) -> bool {
 
 /// Whether corner `c` (between `p` and `q`) is an ear: strictly convex, and no other live
 /// vertex with a different anchor id inside or on its triangle.
-fn is_ear(
-    poly: &[(u32, P2)],
-    nxt: &[usize],
-    alive: &[bool],
-    p: usize,
-    c: usize,
-    q: usize,
-) -> bool {
+fn is_ear(poly: &[(u32, P2)], nxt: &[usize], alive: &[bool], p: usize, c: usize, q: usize) -> bool {
     let (a, b, d) = (poly[p].1, poly[c].1, poly[q].1);
     if orient(a, b, d) <= 0.0 {
         return false;
@@ -375,6 +375,24 @@ fn is_ear(
         i = nxt[i];
     }
     true
+}
+
+/// Whether the loops of cut vertices `loops`, at `pos`, project onto the plane of `normal` as a
+/// clean configuration ([`clean_configuration`]).
+pub(crate) fn projects_cleanly(loops: &[&[u32]], pos: &[Vec3], normal: Vec3) -> bool {
+    let (u, v) = plane_basis(normal);
+    let pts: Vec<Vec<P2>> = loops
+        .iter()
+        .map(|l| {
+            l.iter()
+                .map(|&a| {
+                    let p = pos[a as usize];
+                    [geometry::dot(p, u), geometry::dot(p, v)]
+                })
+                .collect()
+        })
+        .collect();
+    clean_configuration(loops, &pts).is_ok()
 }
 
 #[cfg(test)]
@@ -424,29 +442,13 @@ mod tests {
         // the reflex corner 3 needs a diagonal: forbidding all of them leaves no triangulation
         assert!(triangulate(&[&l], &pos, [0.0, 0.0, 1.0], &|a, b| a == 3 || b == 3).is_err());
         // forbidding one diagonal gives a triangulation without it
-        let t = triangulate(&[&l], &pos, [0.0, 0.0, 1.0], &|a, b| (a.min(b), a.max(b)) == (0, 3))
-            .unwrap();
+        let t = triangulate(&[&l], &pos, [0.0, 0.0, 1.0], &|a, b| {
+            (a.min(b), a.max(b)) == (0, 3)
+        })
+        .unwrap();
         assert_eq!(t.len(), 4);
         assert!(!t.iter().any(|t| t.contains(&0) && t.contains(&3)));
         // seen from below it is clockwise: rejected
         assert!(triangulate(&[&l], &pos, [0.0, 0.0, -1.0], &|_, _| false).is_err());
     }
-}
-
-/// Whether the loops of cut vertices `loops`, at `pos`, project onto the plane of `normal` as a
-/// clean configuration ([`clean_configuration`]).
-pub(crate) fn projects_cleanly(loops: &[&[u32]], pos: &[Vec3], normal: Vec3) -> bool {
-    let (u, v) = plane_basis(normal);
-    let pts: Vec<Vec<P2>> = loops
-        .iter()
-        .map(|l| {
-            l.iter()
-                .map(|&a| {
-                    let p = pos[a as usize];
-                    [geometry::dot(p, u), geometry::dot(p, v)]
-                })
-                .collect()
-        })
-        .collect();
-    clean_configuration(loops, &pts).is_ok()
 }

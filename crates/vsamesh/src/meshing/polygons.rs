@@ -172,7 +172,16 @@ pub(crate) fn merge(
             if keys.insert(key(&q)) {
                 keys.remove(&key(&faces[f as usize]));
                 keys.remove(&key(&faces[g as usize]));
-                absorb(&mut faces, &mut members, &mut alive, &mut version, &mut edge_face, f, g, q);
+                absorb(
+                    &mut faces,
+                    &mut members,
+                    &mut alive,
+                    &mut version,
+                    &mut edge_face,
+                    f,
+                    g,
+                    q,
+                );
             }
         }
     }
@@ -214,8 +223,10 @@ pub(crate) fn merge(
     };
     let mut heap: BinaryHeap<(OrdF64, u64, u32, u32)> = BinaryHeap::new();
     for &(a, b) in &interior {
-        let (Some(&f), Some(&g)) = (edge_face.get(&directed(a, b)), edge_face.get(&directed(b, a)))
-        else {
+        let (Some(&f), Some(&g)) = (
+            edge_face.get(&directed(a, b)),
+            edge_face.get(&directed(b, a)),
+        ) else {
             continue;
         };
         if f == g {
@@ -226,8 +237,10 @@ pub(crate) fn merge(
         }
     }
     while let Some((_, st, a, b)) = heap.pop() {
-        let (Some(&f), Some(&g)) = (edge_face.get(&directed(a, b)), edge_face.get(&directed(b, a)))
-        else {
+        let (Some(&f), Some(&g)) = (
+            edge_face.get(&directed(a, b)),
+            edge_face.get(&directed(b, a)),
+        ) else {
             continue;
         };
         if f == g || !alive[f as usize] || !alive[g as usize] {
@@ -244,7 +257,16 @@ pub(crate) fn merge(
         if keys.insert(key(&m)) {
             keys.remove(&key(&faces[f as usize]));
             keys.remove(&key(&faces[g as usize]));
-            absorb(&mut faces, &mut members, &mut alive, &mut version, &mut edge_face, f, g, m);
+            absorb(
+                &mut faces,
+                &mut members,
+                &mut alive,
+                &mut version,
+                &mut edge_face,
+                f,
+                g,
+                m,
+            );
         }
     }
 

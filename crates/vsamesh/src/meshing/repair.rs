@@ -20,10 +20,10 @@ use super::anchors::{self, SHIFT_LIMIT};
 use super::cdt::Coloring;
 use super::check::{check_region, Defect};
 use super::planar;
+use super::split::Plane;
 use super::surface::{Surface, NONE};
 use super::{edge_key, FastMap, FastSet, RepairCounts};
 use crate::geometry::Vec3;
-use super::split::Plane;
 use rayon::prelude::*;
 
 /// Most interior anchors added to one region by the Steiner repair.
@@ -86,7 +86,10 @@ impl Usage {
     fn add(&mut self, tris: &[[u32; 3]], sign: i32) {
         for t in tris {
             for i in 0..3 {
-                let e = self.edges.entry(edge_key(t[i], t[(i + 1) % 3])).or_insert(0);
+                let e = self
+                    .edges
+                    .entry(edge_key(t[i], t[(i + 1) % 3]))
+                    .or_insert(0);
                 *e = e.wrapping_add_signed(sign);
             }
             let e = self.triples.entry(sorted(t)).or_insert(0);
@@ -213,11 +216,18 @@ fn repair_region(
                 return Some(t);
             }
             if debug {
-                eprintln!("  region {p}: planar rejected {:?} clash={}", check_region(&t, &r.chords, r.euler, &anchors.pos, r.normal), usage.clashes(&t, r));
+                eprintln!(
+                    "  region {p}: planar rejected {:?} clash={}",
+                    check_region(&t, &r.chords, r.euler, &anchors.pos, r.normal),
+                    usage.clashes(&t, r)
+                );
             }
         }
         Err(why) => {
-            if matches!(why, "crossing" | "overlap" | "outer loops" | "hole outside" | "short loop") {
+            if matches!(
+                why,
+                "crossing" | "overlap" | "outer loops" | "hole outside" | "short loop"
+            ) {
                 // the chord polygon itself is not planar-simple: interior anchors cannot help
                 if debug {
                     eprintln!("  region {p}: planar failed: {why}");
@@ -229,7 +239,9 @@ fn repair_region(
                 let mut minc: f64 = 1.0;
                 for &f in faces {
                     let c = [0, 1, 2].map(|i| surf.pos[surf.cv[3 * f as usize + i] as usize]);
-                    if let Some(n) = crate::geometry::normalize(crate::geometry::triangle_area_vector(c[0], c[1], c[2])) {
+                    if let Some(n) = crate::geometry::normalize(
+                        crate::geometry::triangle_area_vector(c[0], c[1], c[2]),
+                    ) {
                         minc = minc.min(crate::geometry::dot(n, r.normal));
                     }
                 }
@@ -280,7 +292,11 @@ fn repair_region(
         }
     }
     if debug {
-        eprintln!("  region {p}: steiner failed: {:?} clash={}", check_region(&out, &r.chords, r.euler, &anchors.pos, r.normal), usage.clashes(&out, r));
+        eprintln!(
+            "  region {p}: steiner failed: {:?} clash={}",
+            check_region(&out, &r.chords, r.euler, &anchors.pos, r.normal),
+            usage.clashes(&out, r)
+        );
     }
     None
 }

@@ -186,13 +186,11 @@ fn split_faces(surf: &Surface, faces: &[u32], fallback: Vec3) -> Option<Vec<u32>
                 }
             }
             side_normal[s] = geometry::normalize(sum).unwrap_or(side_normal[s]);
-            let best = (0..n)
-                .filter(|&i| side[i] == s as u32)
-                .min_by(|&a, &b| {
-                    let ea = geometry::norm2(geometry::sub(normals[a], side_normal[s]));
-                    let eb = geometry::norm2(geometry::sub(normals[b], side_normal[s]));
-                    ea.total_cmp(&eb)
-                });
+            let best = (0..n).filter(|&i| side[i] == s as u32).min_by(|&a, &b| {
+                let ea = geometry::norm2(geometry::sub(normals[a], side_normal[s]));
+                let eb = geometry::norm2(geometry::sub(normals[b], side_normal[s]));
+                ea.total_cmp(&eb)
+            });
             if let Some(b) = best {
                 seeds[s] = b;
             }

@@ -172,10 +172,7 @@ impl Surface {
             cv[c] = root_id[r];
         }
         drop(root_id);
-        let pos: Vec<Vec3> = orig
-            .iter()
-            .map(|&v| mesh.positions()[v as usize])
-            .collect();
+        let pos: Vec<Vec3> = orig.iter().map(|&v| mesh.positions()[v as usize]).collect();
         let nv = orig.len();
 
         // cut vertex → corners

@@ -120,7 +120,7 @@ pub(crate) fn face_state(p: &[Vec3], normal: Option<Vec3>) -> FaceState {
         .map(|i| geometry::norm2(geometry::sub(p[(i + 1) % n], p[i])))
         .fold(0.0, f64::max);
     let area = geometry::norm(a);
-    if !(area > DEGENERATE_RATIO * longest) {
+    if area.is_nan() || area <= DEGENERATE_RATIO * longest {
         return FaceState::Degenerate;
     }
     match normal {
@@ -394,10 +394,7 @@ pub fn validate(mesh: &PolyMesh, reference: &ValidationReference) -> ValidationR
     }
     if let Some(b) = reference.boundary_loops {
         if b != r.boundary_loops {
-            p.push(format!(
-                "{} boundary loops, expected {b}",
-                r.boundary_loops
-            ));
+            p.push(format!("{} boundary loops, expected {b}", r.boundary_loops));
         }
     }
     if let Some(c) = reference.components {

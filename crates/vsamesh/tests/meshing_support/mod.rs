@@ -4,21 +4,27 @@
 use std::path::{Path, PathBuf};
 use vsamesh::TriMesh;
 
-/// Directory of the shared meshes, if present.
+/// Directory of the shared meshes: `VSAMESH_MESHES`, or `shared/meshes` beside the repository
+/// (CI) or beside the worktree folder (developers' worktrees).
 pub fn shared_meshes() -> Option<PathBuf> {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../../shared/meshes");
-    for c in [p, PathBuf::from("/work/shared/meshes")] {
-        if c.join("MANIFEST.tsv").exists() {
-            return Some(c);
-        }
-    }
-    None
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    std::env::var_os("VSAMESH_MESHES")
+        .map(PathBuf::from)
+        .into_iter()
+        .chain([
+            root.join("../shared/meshes"),
+            root.join("../../shared/meshes"),
+        ])
+        .find(|d| d.join("MANIFEST.tsv").is_file())
 }
 
 /// Reads a mesh with the library's reader and drops the faces that repeat a vertex (which the
 /// partition refuses); everything else (open, non-manifold, inconsistent) is kept as is.
 pub fn load(path: &Path) -> TriMesh {
-    let (positions, mut tris) = vsamesh::mesh::io::read_mesh(path).unwrap().mesh.into_parts();
+    let (positions, mut tris) = vsamesh::mesh::io::read_mesh(path)
+        .unwrap()
+        .mesh
+        .into_parts();
     tris.retain(|t| t[0] != t[1] && t[1] != t[2] && t[0] != t[2]);
     TriMesh::new(positions, tris).unwrap()
 }
