@@ -27,7 +27,10 @@ fn shared_meshes_mesh_validly() {
         let mesh = meshing_support::load(&path);
         let load_s = t.elapsed().as_secs_f64();
         let nf = mesh.num_faces();
-        for k in [20usize, 50, 200, 1000] {
+        let ks: Vec<usize> = std::env::var("VSA_K")
+            .map(|v| v.split(',').map(|x| x.parse().unwrap()).collect())
+            .unwrap_or(vec![20, 50, 200, 1000]);
+        for k in ks {
             if k > nf / 10 {
                 continue;
             }

@@ -15,17 +15,36 @@
 //! * [`polygons`] — quads, then larger convex polygons within an angle bound;
 //! * [`validate`] — the validator (public), run on every result.
 //!
+//! Around the paper's construction, an outer loop of *attempts* (at most [`MAX_ATTEMPTS`])
+//! handles the regions that no triangulation over their anchors can serve:
+//! 1. before flooding, every region's chord polygon is projected onto its plane; where chords
+//!    cross, the crossing arcs get anchors at their farthest vertices and the region's boundary
+//!    is pinned at the input positions (so refinement converges to the full-resolution
+//!    boundary) — as long as that full boundary itself projects cleanly;
+//! 2. a region that folds over its plane (an L² region wrapping both flanks of a gear tooth, an
+//!    L²,¹ region curling round a finger, a whole closed component under one proxy) cannot be
+//!    triangulated facing its proxy at all; it is split into parts by a small L²,¹ clustering
+//!    of its normals, each part meshed against its own mean-normal plane, all keeping the
+//!    input proxy id ([`RepairCounts::split_regions`]);
+//! 3. after flooding and the per-region repairs ([`repair`]), regions that still fail are
+//!    refined or split as above, and from attempt [`EXPLODE_AFTER`] on (or at once when tiny)
+//!    meshed face by face at their input positions — exact, hence always valid unless the input
+//!    faces themselves are degenerate.
+//!
 //! Guarantees, checked by [`validate`] on every output and reported in
 //! [`Meshing::validation`]: for a closed, manifold, consistently oriented input the output is
-//! closed, manifold and oriented like the input; it never has duplicate faces, zero-area faces
-//! or faces flipped against their proxy normal; every face carries its proxy id; open inputs
-//! keep their boundary loops and several components stay several components. Where a region
-//! cannot be repaired (see [`RepairCounts::failed_regions`]) the report says what is wrong
-//! instead of hiding it.
+//! closed, manifold and oriented like the input; it has no duplicate faces, no zero-area faces
+//! and no flipped faces — a face's normal never points against its reference normal, which is
+//! its proxy's normal, or for the parts of a split region the part's mean normal
+//! ([`Meshing::face_normals`]; [`RepairCounts::faces_against_proxy`] counts the faces of split
+//! regions that face away from the input proxy, which no closed output covering a folded region
+//! can avoid); every face carries its input proxy id; open inputs keep their boundary loops (a
+//! two-edge slit left by a cut non-manifold edge is closed instead) and several components stay
+//! several components. Where a region still cannot be meshed after the last attempt
+//! ([`RepairCounts::failed_regions`]), the report says what is wrong instead of hiding it.
 //!
-//! Limitations: a patch without any boundary (a whole closed component in one region) has no
-//! polygon to triangulate and is rejected with [`MeshingError::ClosedRegion`]; give such a
-//! component at least two proxies.
+//! Cost: about 1 µs per input face per attempt on one core; most partitions need one to three
+//! attempts, the fix-ups before flooding are cheaper than a full attempt.
 
 pub mod anchors;
 mod cdt;
@@ -342,6 +361,10 @@ struct Work {
     parent: Vec<u32>,
     /// Chord refinements made per working label.
     refined: Vec<u8>,
+    /// Labels from this one on were made by the explosion under way.
+    first_exploded: usize,
+    /// Scratch for [`split::split_region`]: `#F` entries, all [`NONE`] between uses.
+    scratch: Vec<u32>,
 }
 
 impl Work {
@@ -358,15 +381,49 @@ impl Work {
     }
 
     /// Gives every face of patch `p` its own working label (the last resort: a single face is
-    /// its own exact triangulation). False if it has a single face.
+    /// its own exact triangulation); a zero-area face, which cannot stand alone, joins a
+    /// neighbouring face's label. False if it has a single face.
     fn explode(&mut self, surf: &Surface, p: usize) -> bool {
         let faces = surf.faces_of(p);
         if faces.len() < 2 {
             return false;
         }
         let parent = self.parent[surf.patch_label[p] as usize];
+        self.first_exploded = self.planes.len();
+        let degenerate = |f: u32| {
+            let c = [0, 1, 2].map(|i| surf.pos[surf.cv[3 * f as usize + i] as usize]);
+            validate::face_state(&c, None) == validate::FaceState::Degenerate
+        };
+        let mut pending = Vec::new();
         for &f in faces {
-            self.relabel(surf, &[f], parent);
+            if degenerate(f) {
+                pending.push(f);
+            } else {
+                self.relabel(surf, &[f], parent);
+            }
+        }
+        // zero-area faces join an already relabelled neighbour of the same patch
+        while !pending.is_empty() {
+            let before = pending.len();
+            pending.retain(|&f| {
+                let joined = (0..3).find_map(|i| {
+                    let o = surf.opp[3 * f as usize + i];
+                    let g = (o != NONE).then_some(o / 3)?;
+                    let l = self.labels[g as usize] as usize;
+                    (surf.patch[g as usize] == p as u32 && l >= self.first_exploded).then_some(l)
+                });
+                match joined {
+                    Some(l) => {
+                        self.labels[f as usize] = l as u32;
+                        false
+                    }
+                    None => true,
+                }
+            });
+            if pending.len() == before {
+                let f = pending.remove(0);
+                self.relabel(surf, &[f], parent);
+            }
         }
         true
     }
@@ -376,7 +433,12 @@ impl Work {
     fn split(&mut self, surf: &Surface, p: usize) -> bool {
         let label = surf.patch_label[p];
         let parent = self.parent[label as usize];
-        let parts = split::split_region(surf, surf.faces_of(p), self.planes[label as usize].normal);
+        let parts = split::split_region(
+            surf,
+            surf.faces_of(p),
+            self.planes[label as usize].normal,
+            &mut self.scratch,
+        );
         if parts.len() < 2 {
             return false;
         }
@@ -586,6 +648,8 @@ pub fn extract_mesh(
             .collect(),
         parent: (0..proxies.len() as u32).collect(),
         refined: vec![0; proxies.len()],
+        first_exploded: 0,
+        scratch: vec![NONE; mesh.num_faces()],
     };
     let mut forced = vec![false; surf.num_vertices()];
     let mut pinned = vec![false; surf.num_vertices()];

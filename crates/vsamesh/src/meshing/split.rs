@@ -22,7 +22,7 @@ use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
 /// Lloyd rounds of the two-part split.
-pub const LLOYD_ITERATIONS: usize = 4;
+pub const LLOYD_ITERATIONS: usize = 3;
 
 /// A plane for meshing: point and unit normal.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -79,20 +79,32 @@ pub(crate) fn min_alignment(surf: &Surface, faces: &[u32], n: Vec3) -> f64 {
 /// normals are within `acos(`[`ALIGNMENT`]`)` of its mean normal, or it has a single face, or
 /// [`MAX_DEPTH`] halvings were made (at least one halving). Returns the parts, each connected
 /// and ascending.
-pub(crate) fn split_region(surf: &Surface, faces: &[u32], fallback: Vec3) -> Vec<Vec<u32>> {
+/// `local` is scratch space: `#F` entries, all [`NONE`] on entry and on return.
+pub(crate) fn split_region(
+    surf: &Surface,
+    faces: &[u32],
+    fallback: Vec3,
+    local: &mut [u32],
+) -> Vec<Vec<u32>> {
     let mut out = Vec::new();
     let mut stack = vec![(faces.to_vec(), 0usize)];
     while let Some((part, depth)) = stack.pop() {
         let plane = fit(surf, &part, fallback);
         let done = depth > 0
             && (depth >= MAX_DEPTH || min_alignment(surf, &part, plane.normal) >= ALIGNMENT);
-        match (done, split_faces(surf, &part, fallback)) {
+        match (done, split_faces(surf, &part, fallback, local)) {
             (false, Some(second)) => {
+                for &f in &second {
+                    local[f as usize] = 0;
+                }
                 let first: Vec<u32> = part
                     .iter()
                     .copied()
-                    .filter(|f| second.binary_search(f).is_err())
+                    .filter(|&f| local[f as usize] == NONE)
                     .collect();
+                for &f in &second {
+                    local[f as usize] = NONE;
+                }
                 stack.push((second, depth + 1));
                 stack.push((first, depth + 1));
             }
@@ -110,11 +122,36 @@ pub const MAX_DEPTH: usize = 4;
 
 /// Splits the connected face set `faces` (ascending) into two connected parts; returns the
 /// faces of the second part (ascending), or `None` for a single face.
-fn split_faces(surf: &Surface, faces: &[u32], fallback: Vec3) -> Option<Vec<u32>> {
+fn split_faces(
+    surf: &Surface,
+    faces: &[u32],
+    fallback: Vec3,
+    scratch: &mut [u32],
+) -> Option<Vec<u32>> {
     if faces.len() < 2 {
         return None;
     }
-    let local = |f: u32| faces.binary_search(&f).ok();
+    for (i, &f) in faces.iter().enumerate() {
+        scratch[f as usize] = i as u32;
+    }
+    let result = split_indexed(surf, faces, fallback, scratch);
+    for &f in faces {
+        scratch[f as usize] = NONE;
+    }
+    result
+}
+
+/// [`split_faces`] with `scratch[f]` = index of `f` in `faces` (NONE for other faces).
+fn split_indexed(
+    surf: &Surface,
+    faces: &[u32],
+    fallback: Vec3,
+    scratch: &[u32],
+) -> Option<Vec<u32>> {
+    let local = |f: u32| {
+        let i = scratch[f as usize];
+        (i != NONE).then_some(i as usize)
+    };
     let n = faces.len();
     let normals: Vec<Vec3> = faces
         .iter()
