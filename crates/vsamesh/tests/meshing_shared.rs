@@ -7,8 +7,15 @@ use std::time::Instant;
 use vsamesh::meshing::{self, MeshingOptions};
 use vsamesh::{MetricKind, ModelOptions, PartitionOptions};
 
+/// Every shared mesh but the dragon (too slow for a test: see the module notes) × k ∈ {20, 50,
+/// 200, 1000} (k ≤ F/10) × both metrics, partitioned with 5 Lloyd iterations: the closed
+/// manifold ones must give valid output, the others valid output or a specific error (listed).
+/// `VSA_MESHES=a,b` and `VSA_K=20,50` restrict the runs.
 #[test]
-#[ignore = "heavy: run with --release -- --ignored"]
+#[cfg_attr(
+    debug_assertions,
+    ignore = "release-mode test: cargo test --release --test meshing_shared"
+)]
 fn shared_meshes_mesh_validly() {
     let Some(dir) = meshing_support::shared_meshes() else {
         eprintln!("no shared meshes; skipped");
@@ -16,12 +23,13 @@ fn shared_meshes_mesh_validly() {
     };
     let filter = std::env::var("VSA_MESHES").ok();
     let mut failures = Vec::new();
+    let mut others = Vec::new();
     let mut runs = 0;
     for (name, path, closed) in meshing_support::manifest(&dir) {
-        if let Some(f) = &filter {
-            if !f.split(',').any(|x| x == name) {
-                continue;
-            }
+        match &filter {
+            Some(f) if !f.split(',').any(|x| x == name) => continue,
+            None if name == "stanford-dragon" => continue,
+            _ => {}
         }
         let t = Instant::now();
         let mesh = meshing_support::load(&path);
@@ -66,7 +74,12 @@ fn shared_meshes_mesh_validly() {
                             m.timings.total_s * 1e6 / nf as f64, m.timings.anchors_s, m.timings.triangulation_s, m.timings.polygons_s, m.timings.validation_s, v.problems
                         );
                         if !v.ok {
-                            failures.push(format!("{name} k={k} {metric}: {:?}", v.problems));
+                            let line = format!("{name} k={k} {metric}: {:?}", v.problems);
+                            if closed {
+                                failures.push(line);
+                            } else {
+                                others.push(line);
+                            }
                         }
                     }
                     Err(e) => {
@@ -79,8 +92,20 @@ fn shared_meshes_mesh_validly() {
             }
         }
     }
-    eprintln!("{runs} runs, {} failures", failures.len());
+    eprintln!(
+        "{runs} runs; closed manifold meshes: {} invalid; other meshes: {} invalid",
+        failures.len(),
+        others.len()
+    );
+    for f in &others {
+        eprintln!("other mesh, invalid output: {f}");
+    }
     for f in &failures {
         eprintln!("FAIL {f}");
     }
+    assert!(
+        failures.is_empty(),
+        "{} invalid outputs on closed manifold meshes",
+        failures.len()
+    );
 }
