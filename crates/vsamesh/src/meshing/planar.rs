@@ -443,11 +443,11 @@ mod tests {
         assert!(triangulate(&[&l], &pos, [0.0, 0.0, 1.0], &|a, b| a == 3 || b == 3).is_err());
         // forbidding one diagonal gives a triangulation without it
         let t = triangulate(&[&l], &pos, [0.0, 0.0, 1.0], &|a, b| {
-            (a.min(b), a.max(b)) == (0, 3)
+            (a.min(b), a.max(b)) == (1, 3)
         })
         .unwrap();
         assert_eq!(t.len(), 4);
-        assert!(!t.iter().any(|t| t.contains(&0) && t.contains(&3)));
+        assert!(!t.iter().any(|t| t.contains(&1) && t.contains(&3)));
         // seen from below it is clockwise: rejected
         assert!(triangulate(&[&l], &pos, [0.0, 0.0, -1.0], &|_, _| false).is_err());
     }
