@@ -663,13 +663,6 @@ pub fn extract_mesh(
         let t = Instant::now();
         surf.set_patches(&work.labels);
         let loops = anchors::boundary_loops(&surf)?;
-        let timing = std::env::var_os("VSA_TIMING").is_some();
-        if timing {
-            eprintln!(
-                "  attempt {restarts}: patches+loops {:.1} ms",
-                t.elapsed().as_secs_f64() * 1e3
-            );
-        }
         // a patch without boundary (a whole closed component) is split before anything else
         let closed: Vec<usize> = (0..surf.num_patches())
             .filter(|&p| loops.patch_off[p] == loops.patch_off[p + 1])
@@ -696,7 +689,6 @@ pub fn extract_mesh(
         // plane (cheap: no flooding yet)
         let mut round = 0;
         let prep = loop {
-            let tp = Instant::now();
             let prep = prepare(
                 &surf,
                 &loops,
@@ -706,9 +698,6 @@ pub fn extract_mesh(
                 options,
                 diagonal,
             );
-            if timing {
-                eprintln!("  prepare {:.1} ms", tp.elapsed().as_secs_f64() * 1e3);
-            }
             let bad: Vec<(usize, Vec<usize>)> = (0..surf.num_patches())
                 .into_par_iter()
                 .filter_map(|p| {
@@ -767,13 +756,6 @@ pub fn extract_mesh(
                     &mut forced,
                     &mut pinned,
                 );
-                if std::env::var_os("VSA_DEBUG").is_some() {
-                    eprintln!(
-                        "prep {restarts}.{round}: patch {p} faces {} hit {} -> {fix:?}",
-                        surf.faces_of(p).len(),
-                        arcs_hit.len()
-                    );
-                }
                 match fix {
                     Fix::Refined | Fix::Pinned => refined_any = true,
                     Fix::Split | Fix::Exploded => split_any = true,
@@ -793,15 +775,7 @@ pub fn extract_mesh(
         };
         t_anchors += t.elapsed().as_secs_f64();
 
-        let tt = Instant::now();
         let a = triangulate(&surf, loops, prep, &work.planes, &mut triangulation_s);
-        if timing {
-            eprintln!(
-                "  triangulate {:.1} ms, {} failed",
-                tt.elapsed().as_secs_f64() * 1e3,
-                a.failed.len()
-            );
-        }
         if a.failed.is_empty() || last {
             break a;
         }
@@ -819,16 +793,6 @@ pub fn extract_mesh(
                 &mut forced,
                 &mut pinned,
             );
-            if std::env::var_os("VSA_DEBUG").is_some() {
-                let r = &a.regions[p];
-                eprintln!(
-                    "attempt {restarts}: failed patch {p} faces {} loops {} anchors {} check {:?} -> {fix:?}",
-                    surf.faces_of(p).len(),
-                    r.loops.len(),
-                    r.chords.len(),
-                    check::check_region(&a.tris[p], &r.chords, r.euler, &a.anchors.pos, r.normal)
-                );
-            }
             fixes.count(fix);
         }
         restarts += 1;

@@ -208,19 +208,11 @@ fn repair_region(
         !r.chord_keys.contains(&k) && usage.edges.get(&k).copied().unwrap_or(0) > 0
     };
     let loops: Vec<&[u32]> = r.loops.iter().map(|l| l.as_slice()).collect();
-    let debug = std::env::var_os("VSA_DEBUG").is_some();
     match planar::triangulate(&loops, &anchors.pos, r.normal, &forbidden) {
         Ok(t) => {
             if accept(&t, &anchors.pos) {
                 counts.planar += 1;
                 return Some(t);
-            }
-            if debug {
-                eprintln!(
-                    "  region {p}: planar rejected {:?} clash={}",
-                    check_region(&t, &r.chords, r.euler, &anchors.pos, r.normal),
-                    usage.clashes(&t, r)
-                );
             }
         }
         Err(why) => {
@@ -229,23 +221,7 @@ fn repair_region(
                 "crossing" | "overlap" | "outer loops" | "hole outside" | "short loop"
             ) {
                 // the chord polygon itself is not planar-simple: interior anchors cannot help
-                if debug {
-                    eprintln!("  region {p}: planar failed: {why}");
-                }
                 return None;
-            }
-            if debug {
-                let faces = surf.faces_of(p);
-                let mut minc: f64 = 1.0;
-                for &f in faces {
-                    let c = [0, 1, 2].map(|i| surf.pos[surf.cv[3 * f as usize + i] as usize]);
-                    if let Some(n) = crate::geometry::normalize(
-                        crate::geometry::triangle_area_vector(c[0], c[1], c[2]),
-                    ) {
-                        minc = minc.min(crate::geometry::dot(n, r.normal));
-                    }
-                }
-                eprintln!("  region {p}: planar failed: {why}; faces={} loops={} anchors={} euler={} min n.N={minc:.2}", faces.len(), r.loops.len(), r.chords.len(), r.euler);
             }
         }
     }
@@ -290,13 +266,6 @@ fn repair_region(
             counts.steiner_regions += 1;
             return Some(out);
         }
-    }
-    if debug {
-        eprintln!(
-            "  region {p}: steiner failed: {:?} clash={}",
-            check_region(&out, &r.chords, r.euler, &anchors.pos, r.normal),
-            usage.clashes(&out, r)
-        );
     }
     None
 }
