@@ -15,17 +15,36 @@
 //! * [`polygons`] — quads, then larger convex polygons within an angle bound;
 //! * [`validate`] — the validator (public), run on every result.
 //!
+//! Around the paper's construction, an outer loop of *attempts* (at most [`MAX_ATTEMPTS`])
+//! handles the regions that no triangulation over their anchors can serve:
+//! 1. before flooding, every region's chord polygon is projected onto its plane; where chords
+//!    cross, the crossing arcs get anchors at their farthest vertices and the region's boundary
+//!    is pinned at the input positions (so refinement converges to the full-resolution
+//!    boundary) — as long as that full boundary itself projects cleanly;
+//! 2. a region that folds over its plane (an L² region wrapping both flanks of a gear tooth, an
+//!    L²,¹ region curling round a finger, a whole closed component under one proxy) cannot be
+//!    triangulated facing its proxy at all; it is split into parts by a small L²,¹ clustering
+//!    of its normals, each part meshed against its own mean-normal plane, all keeping the
+//!    input proxy id ([`RepairCounts::split_regions`]);
+//! 3. after flooding and the per-region repairs ([`repair`]), regions that still fail are
+//!    refined or split as above, and from attempt [`EXPLODE_AFTER`] on (or at once when tiny)
+//!    meshed face by face at their input positions — exact, hence always valid unless the input
+//!    faces themselves are degenerate.
+//!
 //! Guarantees, checked by [`validate`] on every output and reported in
 //! [`Meshing::validation`]: for a closed, manifold, consistently oriented input the output is
-//! closed, manifold and oriented like the input; it never has duplicate faces, zero-area faces
-//! or faces flipped against their proxy normal; every face carries its proxy id; open inputs
-//! keep their boundary loops and several components stay several components. Where a region
-//! cannot be repaired (see [`RepairCounts::failed_regions`]) the report says what is wrong
-//! instead of hiding it.
+//! closed, manifold and oriented like the input; it has no duplicate faces, no zero-area faces
+//! and no flipped faces — a face's normal never points against its reference normal, which is
+//! its proxy's normal, or for the parts of a split region the part's mean normal
+//! ([`Meshing::face_normals`]; [`RepairCounts::faces_against_proxy`] counts the faces of split
+//! regions that face away from the input proxy, which no closed output covering a folded region
+//! can avoid); every face carries its input proxy id; open inputs keep their boundary loops (a
+//! two-edge slit left by a cut non-manifold edge is closed instead) and several components stay
+//! several components. Where a region still cannot be meshed after the last attempt
+//! ([`RepairCounts::failed_regions`]), the report says what is wrong instead of hiding it.
 //!
-//! Limitations: a patch without any boundary (a whole closed component in one region) has no
-//! polygon to triangulate and is rejected with [`MeshingError::ClosedRegion`]; give such a
-//! component at least two proxies.
+//! Cost: about 1 µs per input face per attempt on one core; most partitions need one to three
+//! attempts, the fix-ups before flooding are cheaper than a full attempt.
 
 pub mod anchors;
 mod cdt;
@@ -35,6 +54,7 @@ pub mod flips;
 mod planar;
 pub mod polygons;
 pub mod repair;
+mod split;
 mod surface;
 pub mod validate;
 
@@ -162,8 +182,21 @@ pub struct RepairCounts {
     pub steiner_regions: usize,
     /// Interior anchors added.
     pub steiner_anchors: usize,
-    /// Regions that could not be repaired (the validator reports their defects).
+    /// Regions that could not be repaired in the final attempt (the validator reports their
+    /// defects).
     pub failed_regions: usize,
+    /// Attempts after the first (see [`MAX_ATTEMPTS`]).
+    pub restarts: usize,
+    /// Regions split in two for meshing because their plane cannot carry them
+    /// ([`split`](self)).
+    pub split_regions: usize,
+    /// Chord refinements of regions whose chords crossed in their plane.
+    pub refined_regions: usize,
+    /// Regions meshed face by face as the last resort (tiny regions, or late attempts).
+    pub exploded_regions: usize,
+    /// Output faces whose normal points against their input proxy's normal: non-zero only for
+    /// split regions, whose parts are checked against their own normals.
+    pub faces_against_proxy: usize,
     /// Edge flips made.
     pub flips: usize,
 }
@@ -222,6 +255,9 @@ pub struct Meshing {
     pub triangles: Vec<[u32; 3]>,
     /// `#T` proxy ids of `triangles`.
     pub triangle_proxy: Vec<u32>,
+    /// Reference orientation of each face of `mesh`: its proxy's normal, or for the parts of a
+    /// region split for meshing, the part's mean normal. The validator checks flips against it.
+    pub face_normals: Vec<Vec3>,
     /// Number of anchors (= output vertices).
     pub anchors: usize,
     /// Largest distance between an anchor and its input vertex (input units).
@@ -299,6 +335,282 @@ pub enum MeshingError {
     },
 }
 
+/// Most meshing attempts: each later attempt refines the chords of, or splits, the regions
+/// the previous one could not triangulate.
+pub const MAX_ATTEMPTS: usize = 16;
+
+/// From this attempt on, regions that still fail are meshed face by face.
+pub const EXPLODE_AFTER: usize = 6;
+
+/// Failing regions with at most this many faces are meshed face by face at once.
+pub const EXPLODE_BELOW: usize = 12;
+
+/// Most rounds of chord refinement before triangulating, per attempt.
+pub const MAX_PREP_ROUNDS: usize = 8;
+
+/// Most chord refinements of one region before it is split instead.
+pub const MAX_REFINEMENTS: u8 = 5;
+
+/// The working partition: the input's, refined where meshing needs it.
+struct Work {
+    /// `#F` working labels.
+    labels: Vec<u32>,
+    /// Plane of each working label.
+    planes: Vec<split::Plane>,
+    /// Input proxy of each working label.
+    parent: Vec<u32>,
+    /// Chord refinements made per working label.
+    refined: Vec<u8>,
+    /// Labels from this one on were made by the explosion under way.
+    first_exploded: usize,
+    /// Scratch for [`split::split_region`]: `#F` entries, all [`NONE`] between uses.
+    scratch: Vec<u32>,
+}
+
+impl Work {
+    /// Gives the faces `faces` a new working label with its own plane.
+    fn relabel(&mut self, surf: &Surface, faces: &[u32], parent: u32) {
+        let l = self.planes.len() as u32;
+        let fallback = self.planes[parent as usize].normal;
+        self.planes.push(split::fit(surf, faces, fallback));
+        self.parent.push(parent);
+        self.refined.push(0);
+        for &f in faces {
+            self.labels[f as usize] = l;
+        }
+    }
+
+    /// Gives every face of patch `p` its own working label (the last resort: a single face is
+    /// its own exact triangulation); a zero-area face, which cannot stand alone, joins a
+    /// neighbouring face's label. False if it has a single face.
+    fn explode(&mut self, surf: &Surface, p: usize) -> bool {
+        let faces = surf.faces_of(p);
+        if faces.len() < 2 {
+            return false;
+        }
+        let parent = self.parent[surf.patch_label[p] as usize];
+        self.first_exploded = self.planes.len();
+        let degenerate = |f: u32| {
+            let c = [0, 1, 2].map(|i| surf.pos[surf.cv[3 * f as usize + i] as usize]);
+            validate::face_state(&c, None) == validate::FaceState::Degenerate
+        };
+        let mut pending = Vec::new();
+        for &f in faces {
+            if degenerate(f) {
+                pending.push(f);
+            } else {
+                self.relabel(surf, &[f], parent);
+            }
+        }
+        // zero-area faces join an already relabelled neighbour of the same patch
+        while !pending.is_empty() {
+            let before = pending.len();
+            pending.retain(|&f| {
+                let joined = (0..3).find_map(|i| {
+                    let o = surf.opp[3 * f as usize + i];
+                    let g = (o != NONE).then_some(o / 3)?;
+                    let l = self.labels[g as usize] as usize;
+                    (surf.patch[g as usize] == p as u32 && l >= self.first_exploded).then_some(l)
+                });
+                match joined {
+                    Some(l) => {
+                        self.labels[f as usize] = l as u32;
+                        false
+                    }
+                    None => true,
+                }
+            });
+            if pending.len() == before {
+                let f = pending.remove(0);
+                self.relabel(surf, &[f], parent);
+            }
+        }
+        true
+    }
+
+    /// Splits patch `p` of `surf` into parts ([`split::split_region`]); false if it has a
+    /// single face.
+    fn split(&mut self, surf: &Surface, p: usize) -> bool {
+        let label = surf.patch_label[p];
+        let parent = self.parent[label as usize];
+        let parts = split::split_region(
+            surf,
+            surf.faces_of(p),
+            self.planes[label as usize].normal,
+            &mut self.scratch,
+        );
+        if parts.len() < 2 {
+            return false;
+        }
+        for part in &parts {
+            self.relabel(surf, part, parent);
+        }
+        true
+    }
+}
+
+/// Anchors and chords of the current patches, before triangulation.
+struct Prepared {
+    /// Patch → loops offsets (a copy of the loops' CSR).
+    patch_loops: Vec<u32>,
+    arcs: chords::Arcs,
+    anchors: repair::AnchorSet,
+    regions: Vec<repair::Region>,
+    counts: RepairCounts,
+}
+
+impl Prepared {
+    /// First loop of patch `p`.
+    fn loops_patch_off(&self, p: usize) -> usize {
+        self.patch_loops[p] as usize
+    }
+}
+
+/// What [`fix_region`] did.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Fix {
+    /// Anchors forced on some of its arcs (and its boundary pinned).
+    Refined,
+    /// Its boundary (or, for a single face, its corners) pinned at the input positions.
+    Pinned,
+    /// Split into parts with their own planes.
+    Split,
+    /// One working label per face.
+    Exploded,
+    /// Nothing left to try.
+    Nothing,
+}
+
+/// How many fixes of each kind were made.
+#[derive(Debug, Clone, Copy, Default)]
+struct FixCounts {
+    refined: usize,
+    pinned: usize,
+    split: usize,
+    exploded: usize,
+}
+
+impl FixCounts {
+    fn count(&mut self, f: Fix) {
+        match f {
+            Fix::Refined => self.refined += 1,
+            Fix::Pinned => self.pinned += 1,
+            Fix::Split => self.split += 1,
+            Fix::Exploded => self.exploded += 1,
+            Fix::Nothing => {}
+        }
+    }
+}
+
+/// Chooses and applies the fix for a patch that cannot be triangulated: a single face is pinned
+/// at its input corners; tiny patches and every patch of a late attempt are exploded into
+/// faces; a patch whose full-resolution boundary projects cleanly gets anchors on the arcs
+/// `hint` (all its arcs if empty) and a pinned boundary, up to [`MAX_REFINEMENTS`] times;
+/// anything else is split ([`split::split_region`]).
+#[allow(clippy::too_many_arguments)]
+fn fix_region(
+    surf: &Surface,
+    loops: &anchors::Loops,
+    arcs: &chords::Arcs,
+    p: usize,
+    hint: &[usize],
+    late: bool,
+    work: &mut Work,
+    forced: &mut [bool],
+    pinned: &mut [bool],
+) -> Fix {
+    let faces = surf.faces_of(p);
+    let label = surf.patch_label[p] as usize;
+    let unpinned = |pinned: &[bool]| {
+        faces
+            .iter()
+            .any(|&f| (0..3).any(|i| !pinned[surf.cv[3 * f as usize + i] as usize]))
+    };
+    if faces.len() == 1 {
+        if unpinned(pinned) {
+            pin_patch(surf, p, pinned);
+            return Fix::Pinned;
+        }
+        return Fix::Nothing;
+    }
+    if late || faces.len() <= EXPLODE_BELOW {
+        work.explode(surf, p);
+        pin_patch(surf, p, pinned);
+        return Fix::Exploded;
+    }
+    if work.refined[label] < MAX_REFINEMENTS
+        && full_boundary_clean(surf, loops, p, work.planes[label].normal)
+    {
+        let (l0, l1) = (loops.patch_off[p] as usize, loops.patch_off[p + 1] as usize);
+        let all: Vec<usize> = (arcs.loop_off[l0] as usize..arcs.loop_off[l1] as usize).collect();
+        let targets = if hint.is_empty() { &all[..] } else { hint };
+        let mut refined = false;
+        for &arc in targets {
+            if let Some(v) = chords::farthest(surf, loops, arcs, arc) {
+                refined |= !forced[v as usize];
+                forced[v as usize] = true;
+            }
+        }
+        work.refined[label] += 1;
+        let boundary_unpinned =
+            (l0..l1).any(|l| loops.of(l).iter().any(|&h| !pinned[surf.from(h) as usize]));
+        pin_boundary(surf, loops, p, pinned);
+        if refined {
+            return Fix::Refined;
+        }
+        if boundary_unpinned {
+            return Fix::Pinned;
+        }
+    }
+    if work.split(surf, p) {
+        Fix::Split
+    } else {
+        work.explode(surf, p);
+        pin_patch(surf, p, pinned);
+        Fix::Exploded
+    }
+}
+
+/// Whether the full-resolution boundary of patch `p` projects cleanly onto the plane of
+/// `normal` (then refining its chords converges to a clean polygon).
+fn full_boundary_clean(surf: &Surface, loops: &anchors::Loops, p: usize, normal: Vec3) -> bool {
+    let (l0, l1) = (loops.patch_off[p] as usize, loops.patch_off[p + 1] as usize);
+    let full: Vec<Vec<u32>> = (l0..l1)
+        .map(|l| loops.of(l).iter().map(|&h| surf.from(h)).collect())
+        .collect();
+    let refs: Vec<&[u32]> = full.iter().map(|l| l.as_slice()).collect();
+    planar::projects_cleanly(&refs, &surf.pos, normal)
+}
+
+/// Pins every vertex of patch `p` at its input position.
+fn pin_patch(surf: &Surface, p: usize, pinned: &mut [bool]) {
+    for &f in surf.faces_of(p) {
+        for i in 0..3 {
+            pinned[surf.cv[3 * f as usize + i] as usize] = true;
+        }
+    }
+}
+
+/// Pins every boundary vertex of patch `p` at its input position.
+fn pin_boundary(surf: &Surface, loops: &anchors::Loops, p: usize, pinned: &mut [bool]) {
+    for l in loops.patch_off[p] as usize..loops.patch_off[p + 1] as usize {
+        for &h in loops.of(l) {
+            pinned[surf.from(h) as usize] = true;
+        }
+    }
+}
+
+/// One triangulation attempt over the current patches.
+struct Attempt {
+    loops: anchors::Loops,
+    arcs: chords::Arcs,
+    anchors: repair::AnchorSet,
+    regions: Vec<repair::Region>,
+    tris: Vec<Vec<[u32; 3]>>,
+    failed: Vec<usize>,
+    counts: RepairCounts,
+}
+
 /// Builds the concise mesh of a partition (paper §4).
 ///
 /// * `mesh` — the input surface (any: open, non-manifold, several components, degenerate
@@ -308,8 +620,8 @@ pub enum MeshingError {
 /// * `proxies` — the proxies (e.g. [`crate::Partition::proxies`]); only `center` and `normal`
 ///   are used.
 ///
-/// Returns the mesh with its validation report, or an error for invalid arguments or a region
-/// without boundary. Cost: O(F log F); see the stage modules.
+/// Returns the mesh with its validation report, or an error for invalid arguments. Cost:
+/// O(F log F) per attempt (see [`MAX_ATTEMPTS`]); see the stage modules.
 pub fn extract_mesh(
     mesh: &TriMesh,
     labels: &[u32],
@@ -319,32 +631,306 @@ pub fn extract_mesh(
     let t_start = Instant::now();
     check_arguments(mesh, labels, proxies, options)?;
     let diagonal = mesh.diagonal();
-    let mut repairs = RepairCounts::default();
 
-    // cut surface and patches
-    let surf = Surface::new(mesh, labels);
-    if surf.num_patches() == 0 {
+    // cut surface
+    let mut surf = Surface::cut(mesh);
+    if !surf.face_ok.iter().any(|&ok| ok) {
         return Err(MeshingError::NoUsableFace);
     }
+    let mut work = Work {
+        labels: labels.to_vec(),
+        planes: proxies
+            .iter()
+            .map(|p| split::Plane {
+                center: p.center,
+                normal: p.normal,
+            })
+            .collect(),
+        parent: (0..proxies.len() as u32).collect(),
+        refined: vec![0; proxies.len()],
+        first_exploded: 0,
+        scratch: vec![NONE; mesh.num_faces()],
+    };
+    let mut forced = vec![false; surf.num_vertices()];
+    let mut pinned = vec![false; surf.num_vertices()];
+    let mut restarts = 0;
+    let mut fixes = FixCounts::default();
+    let mut t_anchors = 0.0;
+    let mut triangulation_s = 0.0;
 
-    // boundary loops and anchors
-    let loops = anchors::boundary_loops(&surf)?;
-    for p in 0..surf.num_patches() {
-        if loops.patch_off[p] == loops.patch_off[p + 1] {
-            return Err(MeshingError::ClosedRegion {
-                proxy: surf.patch_label[p] as usize,
-                faces: surf.faces_of(p).len(),
-            });
+    let attempt = 'attempts: loop {
+        let last = restarts + 1 >= MAX_ATTEMPTS;
+        let t = Instant::now();
+        surf.set_patches(&work.labels);
+        let loops = anchors::boundary_loops(&surf)?;
+        // a patch without boundary (a whole closed component) is split before anything else
+        let closed: Vec<usize> = (0..surf.num_patches())
+            .filter(|&p| loops.patch_off[p] == loops.patch_off[p + 1])
+            .collect();
+        if !closed.is_empty() {
+            if last {
+                let p = closed[0];
+                return Err(MeshingError::ClosedRegion {
+                    proxy: work.parent[surf.patch_label[p] as usize] as usize,
+                    faces: surf.faces_of(p).len(),
+                });
+            }
+            for p in closed {
+                if work.split(&surf, p) {
+                    fixes.split += 1;
+                }
+            }
+            restarts += 1;
+            t_anchors += t.elapsed().as_secs_f64();
+            continue;
+        }
+
+        // anchors and chords, refined until every chord polygon projects cleanly onto its
+        // plane (cheap: no flooding yet)
+        let mut round = 0;
+        let prep = loop {
+            let prep = prepare(
+                &surf,
+                &loops,
+                &work.planes,
+                &forced,
+                &pinned,
+                options,
+                diagonal,
+            );
+            let bad: Vec<(usize, Vec<usize>)> = (0..surf.num_patches())
+                .into_par_iter()
+                .filter_map(|p| {
+                    let r = &prep.regions[p];
+                    let (u, v) = planar::plane_basis(r.normal);
+                    let ls: Vec<&[u32]> = r.loops.iter().map(|l| l.as_slice()).collect();
+                    let pts: Vec<Vec<planar::P2>> = r
+                        .loops
+                        .iter()
+                        .map(|l| {
+                            l.iter()
+                                .map(|&a| {
+                                    let q = prep.anchors.pos[a as usize];
+                                    [geometry::dot(q, u), geometry::dot(q, v)]
+                                })
+                                .collect()
+                        })
+                        .collect();
+                    match planar::clean_configuration(&ls, &pts) {
+                        Ok(_) => None,
+                        Err("crossing") => {
+                            // chord index within the region → arc
+                            let segs = planar::crossing_segments(&ls, &pts, false);
+                            let (l0, mut at) = (prep.loops_patch_off(p), 0usize);
+                            let mut arcs_hit = Vec::new();
+                            let mut s = 0;
+                            for (li, l) in r.loops.iter().enumerate() {
+                                let base = prep.arcs.loop_off[l0 + li] as usize;
+                                while at < segs.len() && segs[at] < s + l.len() {
+                                    arcs_hit.push(base + segs[at] - s);
+                                    at += 1;
+                                }
+                                s += l.len();
+                            }
+                            Some((p, arcs_hit))
+                        }
+                        Err(_) => Some((p, Vec::new())),
+                    }
+                })
+                .collect();
+            if bad.is_empty() || last || round >= MAX_PREP_ROUNDS {
+                break prep;
+            }
+            let mut refined_any = false;
+            let mut split_any = false;
+            let late = restarts + 1 >= EXPLODE_AFTER;
+            for (p, arcs_hit) in bad {
+                let fix = fix_region(
+                    &surf,
+                    &loops,
+                    &prep.arcs,
+                    p,
+                    &arcs_hit,
+                    late,
+                    &mut work,
+                    &mut forced,
+                    &mut pinned,
+                );
+                match fix {
+                    Fix::Refined | Fix::Pinned => refined_any = true,
+                    Fix::Split | Fix::Exploded => split_any = true,
+                    Fix::Nothing => {}
+                }
+                fixes.count(fix);
+            }
+            if split_any {
+                restarts += 1;
+                t_anchors += t.elapsed().as_secs_f64();
+                continue 'attempts;
+            }
+            if !refined_any {
+                break prep;
+            }
+            round += 1;
+        };
+        t_anchors += t.elapsed().as_secs_f64();
+
+        let a = triangulate(&surf, loops, prep, &work.planes, &mut triangulation_s);
+        if a.failed.is_empty() || last {
+            break a;
+        }
+        // refine the chords of regions whose full boundary projects cleanly, split the others
+        let late = restarts + 1 >= EXPLODE_AFTER;
+        for &p in &a.failed {
+            let fix = fix_region(
+                &surf,
+                &a.loops,
+                &a.arcs,
+                p,
+                &[],
+                late,
+                &mut work,
+                &mut forced,
+                &mut pinned,
+            );
+            fixes.count(fix);
+        }
+        restarts += 1;
+    };
+
+    // flips and polygons
+    let t_poly = Instant::now();
+    let Attempt {
+        anchors: anchor_set,
+        regions,
+        tris,
+        failed,
+        mut counts,
+        ..
+    } = attempt;
+    counts.failed_regions = failed.len();
+    counts.restarts = restarts;
+    counts.split_regions = fixes.split;
+    counts.refined_regions = fixes.refined + fixes.pinned;
+    counts.exploded_regions = fixes.exploded;
+    let mut all: Vec<[u32; 3]> = Vec::new();
+    let mut tri_patch: Vec<u32> = Vec::new();
+    for (p, t) in tris.iter().enumerate() {
+        all.extend_from_slice(t);
+        tri_patch.extend(std::iter::repeat_n(p as u32, t.len()));
+    }
+    let chord_keys: FastSet<u64> = regions
+        .iter()
+        .flat_map(|r| r.chord_keys.iter().copied())
+        .collect();
+    let normals: Vec<Vec3> = regions.iter().map(|r| r.normal).collect();
+    if options.flip_edges {
+        counts.flips =
+            flips::flip_pass(&mut all, &tri_patch, &normals, &anchor_set.pos, &chord_keys);
+    }
+    let polys = match options.output {
+        OutputKind::Polygons => polygons::merge(
+            &all,
+            &tri_patch,
+            &normals,
+            &anchor_set.pos,
+            &chord_keys,
+            options.polygon_angle_degrees.to_radians(),
+        ),
+        OutputKind::Triangles => polygons::Polygons {
+            faces: all.iter().map(|t| t.to_vec()).collect(),
+            patch: tri_patch.clone(),
+        },
+    };
+    let polygons_s = t_poly.elapsed().as_secs_f64();
+
+    // compact the anchors into output vertices
+    let mut out_id = vec![NONE; anchor_set.pos.len()];
+    let mut positions = Vec::new();
+    let mut max_shift: f64 = 0.0;
+    for t in &all {
+        for &a in t {
+            if out_id[a as usize] == NONE {
+                out_id[a as usize] = positions.len() as u32;
+                positions.push(anchor_set.pos[a as usize]);
+                max_shift = max_shift.max(anchor_set.shift[a as usize]);
+            }
         }
     }
-    let mut is_anchor = anchors::junctions(&surf, &loops);
-    repairs.loop_anchors = anchors::ensure_loop_anchors(&surf, &loops, &mut is_anchor);
+    let proxy_of_patch = |p: u32| work.parent[surf.patch_label[p as usize] as usize];
+    let triangles: Vec<[u32; 3]> = all.iter().map(|t| t.map(|a| out_id[a as usize])).collect();
+    let triangle_proxy: Vec<u32> = tri_patch.iter().map(|&p| proxy_of_patch(p)).collect();
+    let mut indices = Vec::new();
+    let mut offsets = vec![0u32];
+    for f in &polys.faces {
+        indices.extend(f.iter().map(|&a| out_id[a as usize]));
+        offsets.push(indices.len() as u32);
+    }
+    let face_normals: Vec<Vec3> = polys.patch.iter().map(|&p| normals[p as usize]).collect();
+    let out_mesh = PolyMesh {
+        positions,
+        indices,
+        offsets,
+        face_proxy: Some(polys.patch.iter().map(|&p| proxy_of_patch(p)).collect()),
+    };
+
+    // validation against the cut input
+    let t_val = Instant::now();
+    let reference = ValidationReference {
+        proxy_normals: Some(proxies.iter().map(|p| p.normal).collect()),
+        face_normals: Some(face_normals.clone()),
+        ..surface_reference(&surf)
+    };
+    let validation = validate(&out_mesh, &reference);
+    counts.faces_against_proxy = validate::count_against(&out_mesh, proxies);
+    let validation_s = t_val.elapsed().as_secs_f64();
+
+    Ok(Meshing {
+        anchors: out_mesh.positions.len(),
+        mesh: out_mesh,
+        triangles,
+        triangle_proxy,
+        face_normals,
+        max_anchor_displacement: max_shift,
+        max_anchor_displacement_relative: if diagonal > 0.0 {
+            max_shift / diagonal
+        } else {
+            0.0
+        },
+        validation,
+        repairs: counts,
+        timings: MeshingTimings {
+            anchors_s: t_anchors,
+            triangulation_s,
+            polygons_s,
+            validation_s,
+            total_s: t_start.elapsed().as_secs_f64(),
+        },
+    })
+}
+
+/// Anchors, chords and placement over the current patches.
+fn prepare(
+    surf: &Surface,
+    loops: &anchors::Loops,
+    planes: &[split::Plane],
+    forced: &[bool],
+    pinned: &[bool],
+    options: &MeshingOptions,
+    diagonal: f64,
+) -> Prepared {
+    let mut counts = RepairCounts::default();
+    let mut is_anchor = anchors::junctions(surf, loops);
+    for (a, &f) in is_anchor.iter_mut().zip(forced) {
+        *a |= f;
+    }
+    counts.loop_anchors = anchors::ensure_loop_anchors(surf, loops, &mut is_anchor);
 
     // chords
     let (arcs, by_chord, by_fixup) =
-        chords::subdivide(&surf, &loops, &mut is_anchor, proxies, options.chord, diagonal);
-    repairs.chord_anchors = by_chord;
-    repairs.fixup_anchors = by_fixup;
+        chords::subdivide(surf, loops, &mut is_anchor, planes, options.chord, diagonal);
+    counts.chord_anchors = by_chord;
+    counts.fixup_anchors = by_fixup;
 
     // anchor ids and positions
     let nv = surf.num_vertices();
@@ -358,22 +944,27 @@ pub fn extract_mesh(
     }
     let mut shortest = vec![f64::INFINITY; anchor_cv.len()];
     for a in 0..arcs.count() {
-        let (u, v) = arcs.ends(&surf, &loops, a);
+        let (u, v) = arcs.ends(surf, loops, a);
         let l = geometry::distance(surf.pos[u as usize], surf.pos[v as usize]);
         for w in [u, v] {
             let s = &mut shortest[anchor_id[w as usize] as usize];
             *s = s.min(l);
         }
     }
-    let (apos, shift) = anchors::place(&surf, &anchor_cv, &shortest, proxies);
-    let mut anchor_set = repair::AnchorSet {
+    for (s, &v) in shortest.iter_mut().zip(&anchor_cv) {
+        if pinned[v as usize] {
+            *s = 0.0;
+        }
+    }
+    let (apos, shift) = anchors::place(surf, &anchor_cv, &shortest, planes);
+    let anchor_set = repair::AnchorSet {
         cv: anchor_cv,
         pos: apos,
         shift,
         id: anchor_id,
     };
 
-    // regions: chord loops, Euler characteristic, proxy normal
+    // regions: chord loops, Euler characteristic, plane normal
     let regions: Vec<repair::Region> = (0..surf.num_patches())
         .into_par_iter()
         .map(|p| {
@@ -385,7 +976,7 @@ pub fn extract_mesh(
                 boundary_he += loops.of(l).len();
                 let (a0, a1) = (arcs.loop_off[l] as usize, arcs.loop_off[l + 1] as usize);
                 let ids: Vec<u32> = (a0..a1)
-                    .map(|a| anchor_set.id[arcs.vertex(&surf, &loops, a, 0) as usize])
+                    .map(|a| anchor_set.id[arcs.vertex(surf, loops, a, 0) as usize])
                     .collect();
                 for i in 0..ids.len() {
                     chords.push((ids[i], ids[(i + 1) % ids.len()]));
@@ -408,132 +999,73 @@ pub fn extract_mesh(
                 loops: rl,
                 chords,
                 euler,
-                normal: proxies[label as usize].normal,
+                normal: planes[label as usize].normal,
                 label,
             }
         })
         .collect();
-    let t_anchors = t_start.elapsed().as_secs_f64();
+    Prepared {
+        patch_loops: loops.patch_off.clone(),
+        arcs,
+        anchors: anchor_set,
+        regions,
+        counts,
+    }
+}
 
+/// The discrete triangulation and its repairs over prepared anchors and chords.
+fn triangulate(
+    surf: &Surface,
+    loops: anchors::Loops,
+    prep: Prepared,
+    planes: &[split::Plane],
+    t_triangulation: &mut f64,
+) -> Attempt {
+    let Prepared {
+        arcs,
+        anchors: mut anchor_set,
+        regions,
+        mut counts,
+        ..
+    } = prep;
     // discrete CDT: boundary colouring, interior flood, extraction
-    let t_tri = Instant::now();
-    let mut coloring = cdt::Coloring::boundary(&surf, &loops, &arcs, &anchor_set.id);
-    coloring.flood_all(&surf);
+    let t = Instant::now();
+    let mut coloring = cdt::Coloring::boundary(surf, &loops, &arcs, &anchor_set.id);
+    coloring.flood_all(surf);
     let mut tris: Vec<Vec<[u32; 3]>> = (0..surf.num_patches())
         .into_par_iter()
         .map(|p| {
             let mut out = Vec::new();
-            coloring.extract(&surf, surf.faces_of(p), &mut out);
+            coloring.extract(surf, surf.faces_of(p), &mut out);
             out
         })
         .collect();
 
     // checks and repairs
-    repair::repair(
-        &surf,
+    let failed = repair::repair(
+        surf,
         &regions,
         &mut tris,
         &mut coloring,
         &mut anchor_set,
-        proxies,
-        &mut repairs,
+        planes,
+        &mut counts,
     );
-    let triangulation_s = t_tri.elapsed().as_secs_f64();
-
-    // flips and polygons
-    let t_poly = Instant::now();
-    let mut all: Vec<[u32; 3]> = Vec::new();
-    let mut tri_patch: Vec<u32> = Vec::new();
-    for (p, t) in tris.iter().enumerate() {
-        all.extend_from_slice(t);
-        tri_patch.extend(std::iter::repeat_n(p as u32, t.len()));
+    *t_triangulation += t.elapsed().as_secs_f64();
+    Attempt {
+        loops,
+        arcs,
+        anchors: anchor_set,
+        regions,
+        tris,
+        failed,
+        counts,
     }
-    let chord_keys: FastSet<u64> = regions
-        .iter()
-        .flat_map(|r| r.chord_keys.iter().copied())
-        .collect();
-    let normals: Vec<Vec3> = regions.iter().map(|r| r.normal).collect();
-    if options.flip_edges {
-        repairs.flips = flips::flip_pass(&mut all, &tri_patch, &normals, &anchor_set.pos, &chord_keys);
-    }
-    let polys = match options.output {
-        OutputKind::Polygons => Some(polygons::merge(
-            &all,
-            &tri_patch,
-            &normals,
-            &anchor_set.pos,
-            &chord_keys,
-            options.polygon_angle_degrees.to_radians(),
-        )),
-        OutputKind::Triangles => None,
-    };
-    let polygons_s = t_poly.elapsed().as_secs_f64();
-
-    // compact the anchors into output vertices
-    let mut out_id = vec![NONE; anchor_set.pos.len()];
-    let mut positions = Vec::new();
-    let mut max_shift: f64 = 0.0;
-    for t in &all {
-        for &a in t {
-            if out_id[a as usize] == NONE {
-                out_id[a as usize] = positions.len() as u32;
-                positions.push(anchor_set.pos[a as usize]);
-                max_shift = max_shift.max(anchor_set.shift[a as usize]);
-            }
-        }
-    }
-    let triangles: Vec<[u32; 3]> = all.iter().map(|t| t.map(|a| out_id[a as usize])).collect();
-    let triangle_proxy: Vec<u32> = tri_patch.iter().map(|&p| surf.patch_label[p as usize]).collect();
-    let out_mesh = match polys {
-        Some(polys) => {
-            let mut indices = Vec::new();
-            let mut offsets = vec![0u32];
-            for f in &polys.faces {
-                indices.extend(f.iter().map(|&a| out_id[a as usize]));
-                offsets.push(indices.len() as u32);
-            }
-            PolyMesh {
-                positions: positions.clone(),
-                indices,
-                offsets,
-                face_proxy: Some(polys.patch.iter().map(|&p| surf.patch_label[p as usize]).collect()),
-            }
-        }
-        None => PolyMesh::from_triangles(positions.clone(), &triangles, Some(triangle_proxy.clone())),
-    };
-
-    // validation against the cut input
-    let t_val = Instant::now();
-    let reference = ValidationReference {
-        proxy_normals: Some(proxies.iter().map(|p| p.normal).collect()),
-        ..surface_reference(&surf, &loops)
-    };
-    let validation = validate(&out_mesh, &reference);
-    let validation_s = t_val.elapsed().as_secs_f64();
-
-    Ok(Meshing {
-        anchors: positions.len(),
-        mesh: out_mesh,
-        triangles,
-        triangle_proxy,
-        max_anchor_displacement: max_shift,
-        max_anchor_displacement_relative: if diagonal > 0.0 { max_shift / diagonal } else { 0.0 },
-        validation,
-        repairs,
-        timings: MeshingTimings {
-            anchors_s: t_anchors,
-            triangulation_s,
-            polygons_s,
-            validation_s,
-            total_s: t_start.elapsed().as_secs_f64(),
-        },
-    })
 }
 
 /// Boundary loops, components and signed volume of the cut surface: what the output must
 /// preserve.
-fn surface_reference(surf: &Surface, loops: &anchors::Loops) -> ValidationReference {
-    let _ = loops;
+fn surface_reference(surf: &Surface) -> ValidationReference {
     let nf = surf.patch.len();
     // components across clean edges
     let mut comp = vec![NONE; nf];
@@ -572,24 +1104,34 @@ fn surface_reference(surf: &Surface, loops: &anchors::Loops) -> ValidationRefere
             }
         }
     }
+    // a loop of two edges is a slit (a cut edge whose ends were not cut); the output closes it
     let mut seen = vec![false; border_next.len()];
     let mut border_loops = 0;
     for v in 0..border_next.len() {
         if border_next[v] == NONE || seen[v] {
             continue;
         }
-        border_loops += 1;
         let mut w = v as u32;
+        let mut len = 0;
         while w != NONE && !seen[w as usize] {
             seen[w as usize] = true;
             w = border_next[w as usize];
+            len += 1;
+        }
+        if len >= 3 {
+            border_loops += 1;
         }
     }
     ValidationReference {
         proxy_normals: None,
+        face_normals: None,
         boundary_loops: Some(border_loops),
         components: Some(components as usize),
-        signed_volume: if border_loops == 0 { Some(volume) } else { None },
+        signed_volume: if border_loops == 0 {
+            Some(volume)
+        } else {
+            None
+        },
     }
 }
 

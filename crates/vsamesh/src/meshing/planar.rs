@@ -21,7 +21,8 @@ use super::edge_key;
 use super::FastSet;
 use crate::geometry::{self, Vec3};
 
-type P2 = [f64; 2];
+/// A point in the projection plane.
+pub(crate) type P2 = [f64; 2];
 
 #[inline]
 fn orient(a: P2, b: P2, c: P2) -> f64 {
@@ -85,83 +86,31 @@ fn inside(p: P2, poly: &[P2]) -> bool {
 
 /// Triangulates the polygon whose loops (anchor ids, in the region's orientation) are given,
 /// in the plane of `normal`; `forbidden(a, b)` rejects diagonals. Returns counter-clockwise
-/// triangles of anchor ids, or `None` when the configuration is not clean (step 2) or no ear
-/// can be found.
+/// triangles of anchor ids, or why not: the configuration is not clean (step 2), a hole has
+/// no bridge, or no ear can be found.
 pub(crate) fn triangulate(
     loops: &[&[u32]],
     pos: &[Vec3],
     normal: Vec3,
     forbidden: &dyn Fn(u32, u32) -> bool,
-) -> Option<Vec<[u32; 3]>> {
+) -> Result<Vec<[u32; 3]>, &'static str> {
     let (u, v) = plane_basis(normal);
     let to2 = |a: u32| {
         let p = pos[a as usize];
         [geometry::dot(p, u), geometry::dot(p, v)]
     };
-    // step 2: clean configuration
-    let mut all: Vec<u32> = loops.iter().flat_map(|l| l.iter().copied()).collect();
-    let n_all = all.len();
-    all.sort_unstable();
-    all.dedup();
-    if all.len() != n_all || loops.iter().any(|l| l.len() < 3) {
-        return None;
-    }
     let pts: Vec<Vec<P2>> = loops
         .iter()
         .map(|l| l.iter().map(|&a| to2(a)).collect())
         .collect();
-    let area = |p: &[P2]| {
-        let n = p.len();
-        (0..n)
-            .map(|i| p[i][0] * p[(i + 1) % n][1] - p[(i + 1) % n][0] * p[i][1])
-            .sum::<f64>()
-            / 2.0
-    };
-    let areas: Vec<f64> = pts.iter().map(|p| area(p)).collect();
-    let outer = match areas.iter().filter(|&&a| a > 0.0).count() {
-        1 => areas.iter().position(|&a| a > 0.0)?,
-        _ => return None,
-    };
-    let segs: Vec<(P2, P2, u32, u32)> = loops
-        .iter()
-        .zip(&pts)
-        .flat_map(|(l, p)| {
-            let n = l.len();
-            (0..n).map(move |i| (p[i], p[(i + 1) % n], l[i], l[(i + 1) % n]))
-        })
-        .collect();
-    for i in 0..segs.len() {
-        for j in i + 1..segs.len() {
-            let (a, b, ia, ib) = segs[i];
-            let (c, d, ic, id) = segs[j];
-            let shares = ia == ic || ia == id || ib == ic || ib == id;
-            if shares {
-                // adjacent chords may only meet at their common anchor
-                let (p, q, r) = if ib == ic {
-                    (a, b, d)
-                } else if ia == id {
-                    (c, a, b)
-                } else {
-                    continue;
-                };
-                if orient(p, q, r) == 0.0 && geometry::dot(sub2(p, q), sub2(r, q)) > 0.0 {
-                    return None;
-                }
-                continue;
-            }
-            if segments_meet(a, b, c, d) {
-                return None;
-            }
-        }
-    }
-    for (h, p) in pts.iter().enumerate() {
-        if h != outer && !inside(p[0], &pts[outer]) {
-            return None;
-        }
-    }
+    let outer = clean_configuration(loops, &pts)?;
 
     // step 3: one polygon, holes bridged (rightmost hole first)
-    let mut poly: Vec<(u32, P2)> = loops[outer].iter().copied().zip(pts[outer].iter().copied()).collect();
+    let mut poly: Vec<(u32, P2)> = loops[outer]
+        .iter()
+        .copied()
+        .zip(pts[outer].iter().copied())
+        .collect();
     let mut holes: Vec<usize> = (0..loops.len()).filter(|&h| h != outer).collect();
     let rightmost = |h: usize| {
         (0..pts[h].len())
@@ -169,7 +118,41 @@ pub(crate) fn triangulate(
             .unwrap_or(0)
     };
     holes.sort_by(|&a, &b| pts[b][rightmost(b)][0].total_cmp(&pts[a][rightmost(a)][0]));
-    let mut used: FastSet<u64> = segs.iter().map(|s| edge_key(s.2, s.3)).collect();
+    let mut used: FastSet<u64> = loops
+        .iter()
+        .flat_map(|l| (0..l.len()).map(move |i| edge_key(l[i], l[(i + 1) % l.len()])))
+        .collect();
+    // holes touching the polygon at an anchor are spliced in there, in the corner's sector
+    loop {
+        let mut spliced_one = false;
+        'holes: for (idx, &h) in holes.iter().enumerate() {
+            let m = loops[h].len();
+            for pi in 0..poly.len() {
+                let Some(j) = loops[h].iter().position(|&a| a == poly[pi].0) else {
+                    continue;
+                };
+                let n = poly.len();
+                let (pp, pn) = (poly[(pi + n - 1) % n].1, poly[(pi + 1) % n].1);
+                if !in_cone(pp, poly[pi].1, pn, pts[h][(j + 1) % m]) {
+                    continue;
+                }
+                let mut spliced = Vec::with_capacity(n + m);
+                spliced.extend_from_slice(&poly[..=pi]);
+                for t in 1..=m {
+                    let i = (j + t) % m;
+                    spliced.push((loops[h][i], pts[h][i]));
+                }
+                spliced.extend_from_slice(&poly[pi + 1..]);
+                poly = spliced;
+                holes.remove(idx);
+                spliced_one = true;
+                break 'holes;
+            }
+        }
+        if !spliced_one {
+            break;
+        }
+    }
     for (hi, &h) in holes.iter().enumerate() {
         let r = rightmost(h);
         let hp = pts[h][r];
@@ -203,11 +186,9 @@ pub(crate) fn triangulate(
             for &g in &holes[hi..] {
                 let m = loops[g].len();
                 for i in 0..m {
-                    let (ia, ib) = (loops[g][i], loops[g][(i + 1) % m]);
                     if g == h && (i == r || (i + 1) % m == r) {
                         continue;
                     }
-                    let _ = (ia, ib);
                     if segments_meet(op, hp, pts[g][i], pts[g][(i + 1) % m]) {
                         continue 'candidates;
                     }
@@ -216,7 +197,7 @@ pub(crate) fn triangulate(
             bridge = Some(o);
             break;
         }
-        let o = bridge?;
+        let o = bridge.ok_or("no bridge")?;
         used.insert(edge_key(poly[o].0, loops[h][r]));
         let m = loops[h].len();
         let mut spliced = Vec::with_capacity(poly.len() + m + 2);
@@ -256,17 +237,104 @@ pub(crate) fn triangulate(
         } else {
             failures += 1;
             if failures > remaining {
-                return None;
+                return Err("no ear");
             }
             cur = q;
         }
     }
     let (p, q) = (prv[cur], nxt[cur]);
     if orient(poly[p].1, poly[cur].1, poly[q].1) <= 0.0 {
-        return None;
+        return Err("last ear");
     }
     tris.push([poly[p].0, poly[cur].0, poly[q].0]);
-    Some(tris)
+    Ok(tris)
+}
+
+/// Step 2: whether the loops (vertex ids `loops`, 2D points `pts`) form one counter-clockwise
+/// outer loop with clockwise holes inside it, and no two edges cross or touch except edges
+/// sharing a vertex id at that vertex (a vertex may repeat: loops touching at an anchor, or a
+/// loop pinched there). Returns the outer loop's index.
+/// O(n²).
+pub(crate) fn clean_configuration(
+    loops: &[&[u32]],
+    pts: &[Vec<P2>],
+) -> Result<usize, &'static str> {
+    if loops.iter().any(|l| l.len() < 3) {
+        return Err("short loop");
+    }
+    let area = |p: &[P2]| {
+        let n = p.len();
+        (0..n)
+            .map(|i| p[i][0] * p[(i + 1) % n][1] - p[(i + 1) % n][0] * p[i][1])
+            .sum::<f64>()
+            / 2.0
+    };
+    let areas: Vec<f64> = pts.iter().map(|p| area(p)).collect();
+    let outer = match areas.iter().filter(|&&a| a > 0.0).count() {
+        1 => areas.iter().position(|&a| a > 0.0).unwrap_or(0),
+        _ => return Err("outer loops"),
+    };
+    if !crossing_segments(loops, pts, true).is_empty() {
+        return Err("crossing");
+    }
+    for (h, p) in pts.iter().enumerate() {
+        if h != outer && !inside(p[0], &pts[outer]) {
+            return Err("hole outside");
+        }
+    }
+    Ok(outer)
+}
+
+/// Indices of the loop edges (numbered loop after loop) that cross or touch another edge, or
+/// overlap an adjacent one; with `first_only`, stops at the first such pair. Edges sharing a
+/// vertex id may meet at that vertex. A sweep over x: O(n log n + pairs overlapping in x).
+pub(crate) fn crossing_segments(loops: &[&[u32]], pts: &[Vec<P2>], first_only: bool) -> Vec<usize> {
+    let segs: Vec<(P2, P2, u32, u32)> = loops
+        .iter()
+        .zip(pts)
+        .flat_map(|(l, p)| {
+            let n = l.len();
+            (0..n).map(move |i| (p[i], p[(i + 1) % n], l[i], l[(i + 1) % n]))
+        })
+        .collect();
+    let mut order: Vec<usize> = (0..segs.len()).collect();
+    let min_x = |s: &(P2, P2, u32, u32)| s.0[0].min(s.1[0]);
+    let max_x = |s: &(P2, P2, u32, u32)| s.0[0].max(s.1[0]);
+    order.sort_by(|&a, &b| min_x(&segs[a]).total_cmp(&min_x(&segs[b])));
+    let mut out = Vec::new();
+    for (k, &i) in order.iter().enumerate() {
+        let (a, b, ia, ib) = segs[i];
+        let reach = max_x(&segs[i]);
+        for &j in &order[k + 1..] {
+            if min_x(&segs[j]) > reach {
+                break;
+            }
+            let (c, d, ic, id) = segs[j];
+            let bad = if ia == ic || ia == id || ib == ic || ib == id {
+                // adjacent edges may only meet at their common vertex
+                let (p, q, r) = if ib == ic {
+                    (a, b, d)
+                } else if ia == id {
+                    (c, a, b)
+                } else {
+                    continue;
+                };
+                orient(p, q, r) == 0.0 && geometry::dot(sub2(p, q), sub2(r, q)) > 0.0
+            } else {
+                segments_meet(a, b, c, d)
+            };
+            if bad {
+                out.push(i);
+                out.push(j);
+                if first_only {
+                    return out;
+                }
+            }
+        }
+    }
+    out.sort_unstable();
+    out.dedup();
+    out
 }
 
 #[inline]
@@ -293,14 +361,7 @@ fn in_cone(prev: P2, o: P2, next: P2, p: P2) -> bool {
 
 /// Whether corner `c` (between `p` and `q`) is an ear: strictly convex, and no other live
 /// vertex with a different anchor id inside or on its triangle.
-fn is_ear(
-    poly: &[(u32, P2)],
-    nxt: &[usize],
-    alive: &[bool],
-    p: usize,
-    c: usize,
-    q: usize,
-) -> bool {
+fn is_ear(poly: &[(u32, P2)], nxt: &[usize], alive: &[bool], p: usize, c: usize, q: usize) -> bool {
     let (a, b, d) = (poly[p].1, poly[c].1, poly[q].1);
     if orient(a, b, d) <= 0.0 {
         return false;
@@ -314,6 +375,24 @@ fn is_ear(
         i = nxt[i];
     }
     true
+}
+
+/// Whether the loops of cut vertices `loops`, at `pos`, project onto the plane of `normal` as a
+/// clean configuration ([`clean_configuration`]).
+pub(crate) fn projects_cleanly(loops: &[&[u32]], pos: &[Vec3], normal: Vec3) -> bool {
+    let (u, v) = plane_basis(normal);
+    let pts: Vec<Vec<P2>> = loops
+        .iter()
+        .map(|l| {
+            l.iter()
+                .map(|&a| {
+                    let p = pos[a as usize];
+                    [geometry::dot(p, u), geometry::dot(p, v)]
+                })
+                .collect()
+        })
+        .collect();
+    clean_configuration(loops, &pts).is_ok()
 }
 
 #[cfg(test)]
@@ -360,10 +439,16 @@ mod tests {
         let l = [0u32, 1, 2, 3, 4, 5];
         let t = triangulate(&[&l], &pos, [0.0, 0.0, 1.0], &|_, _| false).unwrap();
         assert_eq!(t.len(), 4);
-        // forbid every diagonal from 3: must use the others
-        let t = triangulate(&[&l], &pos, [0.0, 0.0, 1.0], &|a, b| a == 3 || b == 3).unwrap();
-        assert!(t.iter().all(|t| t.contains(&3) || t.len() == 3));
+        // the reflex corner 3 needs a diagonal: forbidding all of them leaves no triangulation
+        assert!(triangulate(&[&l], &pos, [0.0, 0.0, 1.0], &|a, b| a == 3 || b == 3).is_err());
+        // forbidding one diagonal gives a triangulation without it
+        let t = triangulate(&[&l], &pos, [0.0, 0.0, 1.0], &|a, b| {
+            (a.min(b), a.max(b)) == (1, 3)
+        })
+        .unwrap();
+        assert_eq!(t.len(), 4);
+        assert!(!t.iter().any(|t| t.contains(&1) && t.contains(&3)));
         // seen from below it is clockwise: rejected
-        assert!(triangulate(&[&l], &pos, [0.0, 0.0, -1.0], &|_, _| false).is_none());
+        assert!(triangulate(&[&l], &pos, [0.0, 0.0, -1.0], &|_, _| false).is_err());
     }
 }
