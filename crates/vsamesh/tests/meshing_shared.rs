@@ -1,111 +1,227 @@
-//! Meshing of every shared mesh: validity over k and metrics (release-mode test).
+//! Meshing of every shared mesh: validity and conciseness over k and metrics (release-mode
+//! tests).
+//!
+//! Two sweeps over ../shared/meshes × k ∈ {20, 50, 200, 1000} (k ≤ F/10) × both metrics, each
+//! partitioned with 5 Lloyd iterations:
+//! * raw meshes (only faces repeating a vertex dropped): the closed manifold ones must give valid
+//!   output, the others valid output or a specific error (listed);
+//! * meshes after load-time repair ([`vsamesh::mesh::repair::repair`], as the CLI runs), plus
+//!   the Stanford dragon at k = 200: every output valid, and concise (see
+//!   [`concise_enough`]).
+//!
+//! `VSA_MESHES=a,b` and `VSA_K=20,50` restrict the runs.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod meshing_support;
 
 use std::time::Instant;
-use vsamesh::meshing::{self, MeshingOptions};
-use vsamesh::{MetricKind, ModelOptions, PartitionOptions};
+use vsamesh::meshing::{self, Meshing, MeshingOptions};
+use vsamesh::{MetricKind, ModelOptions, PartitionOptions, TriMesh};
 
-/// Every shared mesh but the dragon (too slow for a test: see the module notes) × k ∈ {20, 50,
-/// 200, 1000} (k ≤ F/10) × both metrics, partitioned with 5 Lloyd iterations: the closed
-/// manifold ones must give valid output, the others valid output or a specific error (listed).
-/// `VSA_MESHES=a,b` and `VSA_K=20,50` restrict the runs.
+/// One meshing run.
+struct Run {
+    name: String,
+    k: usize,
+    metric: MetricKind,
+    faces: usize,
+    /// Boundary loops of the (repaired) input.
+    loops: usize,
+    result: Result<Meshing, String>,
+    partition_s: f64,
+}
+
+/// The conciseness bound, from the figures measured on the shared meshes (see the issue notes
+/// in the report): at most 10 output vertices per proxy plus 6 per input boundary loop (every
+/// loop needs at least three anchors, and the mesh boundary is subdivided like a sharp crease),
+/// and at most 20 output faces per proxy plus 6 per input boundary loop. The paper and CGAL
+/// give 2–5 vertices per proxy on closed meshes.
+fn concise_enough(r: &Run, m: &Meshing) -> bool {
+    let v = m.validation.vertices;
+    let f = m.validation.faces;
+    v <= 10 * r.k + 6 * r.loops && f <= 20 * r.k + 6 * r.loops
+}
+
+fn boundary_loops(mesh: &TriMesh) -> usize {
+    vsamesh::mesh::stats::MeshInfo::compute(mesh).boundary_loops
+}
+
+/// Partitions and meshes `mesh` for every k and metric.
+fn sweep(name: &str, mesh: &TriMesh, ks: &[usize], out: &mut Vec<Run>) {
+    let nf = mesh.num_faces();
+    let loops = boundary_loops(mesh);
+    for &k in ks {
+        if k > nf / 10 {
+            continue;
+        }
+        for metric in [MetricKind::L21, MetricKind::L2] {
+            let options = PartitionOptions {
+                k: Some(k),
+                iterations: 5,
+                raise_k: true,
+                model: ModelOptions {
+                    metric,
+                    ..Default::default()
+                },
+                ..Default::default()
+            };
+            let t = Instant::now();
+            let (p, _) = match vsamesh::partition(mesh, &options) {
+                Ok(r) => r,
+                Err(e) => {
+                    eprintln!("{name} k={k} {metric}: partition error: {e}");
+                    continue;
+                }
+            };
+            let partition_s = t.elapsed().as_secs_f64();
+            let result =
+                meshing::extract_mesh(mesh, &p.labels, &p.proxies, &MeshingOptions::default())
+                    .map_err(|e| e.to_string());
+            let run = Run {
+                name: name.to_string(),
+                k: p.proxies.len(),
+                metric,
+                faces: nf,
+                loops,
+                result,
+                partition_s,
+            };
+            print_run(&run);
+            out.push(run);
+        }
+    }
+}
+
+fn print_run(r: &Run) {
+    match &r.result {
+        Ok(m) => {
+            let (v, c) = (&m.validation, &m.repairs);
+            eprintln!(
+                "{:20} F={:7} k={:4} {:3} loops={:3} ok={:5} V={:6} F={:6} V/k={:5.2} rejected={:3} rounds={:2} arc+={:4} steiner+={:4} pinned={:3} planar={:2} collapsed={:2} exploded={:2} failed={} handles={} disp={:.2e} mesh={:.3}s ({:.2}us/F) part={:.2}s {:?}",
+                r.name, r.faces, r.k, r.metric, r.loops, v.ok, v.vertices, v.faces,
+                v.vertices as f64 / r.k as f64, c.rejected_regions(), c.rounds, c.arc_anchors,
+                c.steiner_anchors, c.pinned_anchors, c.planar, c.collapsed_regions,
+                c.exploded_regions, c.failed_regions, c.closed_handles,
+                m.max_anchor_displacement_relative, m.timings.total_s,
+                m.timings.total_s * 1e6 / r.faces as f64, r.partition_s, v.problems
+            );
+        }
+        Err(e) => eprintln!("{} k={} {}: meshing error: {e}", r.name, r.k, r.metric),
+    }
+}
+
+fn ks() -> Vec<usize> {
+    std::env::var("VSA_K")
+        .map(|v| v.split(',').map(|x| x.parse().unwrap()).collect())
+        .unwrap_or(vec![20, 50, 200, 1000])
+}
+
+fn selected(name: &str) -> bool {
+    match std::env::var("VSA_MESHES") {
+        Ok(f) => f.split(',').any(|x| x == name),
+        Err(_) => true,
+    }
+}
+
+/// Raw shared meshes but the dragon (too slow for this sweep; it runs after repair below): the
+/// closed manifold ones must mesh validly, the others validly or with a specific error.
 #[test]
 #[cfg_attr(
     debug_assertions,
     ignore = "release-mode test: cargo test --release --test meshing_shared"
 )]
-fn shared_meshes_mesh_validly() {
+fn raw_shared_meshes_mesh_validly() {
     let Some(dir) = meshing_support::shared_meshes() else {
         eprintln!("no shared meshes; skipped");
         return;
     };
-    let filter = std::env::var("VSA_MESHES").ok();
     let mut failures = Vec::new();
     let mut others = Vec::new();
-    let mut runs = 0;
+    let mut runs = Vec::new();
     for (name, path, closed) in meshing_support::manifest(&dir) {
-        match &filter {
-            Some(f) if !f.split(',').any(|x| x == name) => continue,
-            None if name == "stanford-dragon" => continue,
-            _ => {}
+        if name == "stanford-dragon" || !selected(&name) {
+            continue;
         }
-        let t = Instant::now();
         let mesh = meshing_support::load(&path);
-        let load_s = t.elapsed().as_secs_f64();
-        let nf = mesh.num_faces();
-        let ks: Vec<usize> = std::env::var("VSA_K")
-            .map(|v| v.split(',').map(|x| x.parse().unwrap()).collect())
-            .unwrap_or(vec![20, 50, 200, 1000]);
-        for k in ks {
-            if k > nf / 10 {
-                continue;
-            }
-            for metric in [MetricKind::L21, MetricKind::L2] {
-                let options = PartitionOptions {
-                    k: Some(k),
-                    iterations: 5,
-                    raise_k: true,
-                    model: ModelOptions {
-                        metric,
-                        ..Default::default()
-                    },
-                    ..Default::default()
-                };
-                let (p, _) = match vsamesh::partition(&mesh, &options) {
-                    Ok(r) => r,
-                    Err(e) => {
-                        eprintln!("{name} k={k} {metric}: partition error: {e}");
-                        continue;
-                    }
-                };
-                runs += 1;
-                let r =
-                    meshing::extract_mesh(&mesh, &p.labels, &p.proxies, &MeshingOptions::default());
-                match r {
-                    Ok(m) => {
-                        let v = &m.validation;
-                        eprintln!(
-                            "{name:22} F={nf:7} k={k:4} {metric:3} closed={closed:5} ok={:5} V={:6} F={:6} rej={:4} planar={:3} steiner={:3}/{:4} failed={:3} restarts={} split={} refined={} against={} disp={:.2e} t={:.3}s ({:.2}us/F) [a={:.3} t={:.3} p={:.3} v={:.3}] load={load_s:.2}s {:?}",
-                            v.ok, v.vertices, v.faces, m.repairs.rejected_regions(), m.repairs.planar,
-                            m.repairs.steiner_regions, m.repairs.steiner_anchors, m.repairs.failed_regions, m.repairs.restarts, m.repairs.split_regions, m.repairs.refined_regions + 1000 * m.repairs.exploded_regions, m.repairs.faces_against_proxy,
-                            m.max_anchor_displacement_relative, m.timings.total_s,
-                            m.timings.total_s * 1e6 / nf as f64, m.timings.anchors_s, m.timings.triangulation_s, m.timings.polygons_s, m.timings.validation_s, v.problems
-                        );
-                        if !v.ok {
-                            let line = format!("{name} k={k} {metric}: {:?}", v.problems);
-                            if closed {
-                                failures.push(line);
-                            } else {
-                                others.push(line);
-                            }
-                        }
-                    }
-                    Err(e) => {
-                        eprintln!("{name} k={k} {metric}: meshing error: {e}");
-                        if closed {
-                            failures.push(format!("{name} k={k} {metric}: {e}"));
-                        }
-                    }
-                }
+        let start = runs.len();
+        sweep(&name, &mesh, &ks(), &mut runs);
+        for r in &runs[start..] {
+            let problem = match &r.result {
+                Ok(m) if m.validation.ok => continue,
+                Ok(m) => format!("{:?}", m.validation.problems),
+                Err(e) => e.clone(),
+            };
+            let line = format!("{} k={} {}: {problem}", r.name, r.k, r.metric);
+            if closed {
+                failures.push(line);
+            } else {
+                others.push(line);
             }
         }
     }
     eprintln!(
-        "{runs} runs; closed manifold meshes: {} invalid; other meshes: {} invalid",
+        "{} runs; closed manifold meshes: {} invalid; other meshes: {} invalid or errors",
+        runs.len(),
         failures.len(),
         others.len()
     );
     for f in &others {
-        eprintln!("other mesh, invalid output: {f}");
+        eprintln!("other mesh: {f}");
     }
-    for f in &failures {
-        eprintln!("FAIL {f}");
+    assert!(failures.is_empty(), "invalid outputs: {failures:#?}");
+}
+
+/// Every shared mesh after load-time repair (as the CLI loads it), the dragon at k = 200 only:
+/// valid and concise output for every run.
+#[test]
+#[cfg_attr(
+    debug_assertions,
+    ignore = "release-mode test: cargo test --release --test meshing_shared"
+)]
+fn repaired_shared_meshes_mesh_validly_and_concisely() {
+    let Some(dir) = meshing_support::shared_meshes() else {
+        eprintln!("no shared meshes; skipped");
+        return;
+    };
+    let mut runs = Vec::new();
+    for (name, path, _) in meshing_support::manifest(&dir) {
+        if !selected(&name) {
+            continue;
+        }
+        let loaded = vsamesh::mesh::io::read_mesh(&path).unwrap().mesh;
+        let mesh = vsamesh::mesh::repair::repair(&loaded, &Default::default())
+            .unwrap()
+            .mesh;
+        let ks = if name == "stanford-dragon" {
+            vec![200]
+        } else {
+            ks()
+        };
+        sweep(&name, &mesh, &ks, &mut runs);
     }
-    assert!(
-        failures.is_empty(),
-        "{} invalid outputs on closed manifold meshes",
-        failures.len()
+    let mut bad = Vec::new();
+    for r in &runs {
+        match &r.result {
+            Ok(m) if !m.validation.ok => bad.push(format!(
+                "{} k={} {}: invalid: {:?}",
+                r.name, r.k, r.metric, m.validation.problems
+            )),
+            Ok(m) if !concise_enough(r, m) => bad.push(format!(
+                "{} k={} {}: {} vertices, {} faces for {} proxies and {} input loops",
+                r.name, r.k, r.metric, m.validation.vertices, m.validation.faces, r.k, r.loops
+            )),
+            Ok(_) => {}
+            Err(e) => bad.push(format!("{} k={} {}: {e}", r.name, r.k, r.metric)),
+        }
+    }
+    let ok: Vec<&Meshing> = runs.iter().filter_map(|r| r.result.as_ref().ok()).collect();
+    let worst_disp = ok
+        .iter()
+        .map(|m| m.max_anchor_displacement_relative)
+        .fold(0.0, f64::max);
+    eprintln!(
+        "{} runs after repair; {} bad; worst anchor displacement {worst_disp:.4} of the diagonal",
+        runs.len(),
+        bad.len()
     );
+    assert!(bad.is_empty(), "{bad:#?}");
 }

@@ -223,34 +223,6 @@ pub(crate) fn ensure_loop_anchors(surf: &Surface, loops: &Loops, is_anchor: &mut
     added
 }
 
-/// Positions of the anchors (step 4): `anchors` are cut vertices, `shortest` the length of the
-/// shortest chord at each (in input positions; infinite when unknown). Returns the positions and
-/// the displacement of each anchor from its vertex.
-pub(crate) fn place(
-    surf: &Surface,
-    anchors: &[u32],
-    shortest: &[f64],
-    planes: &[Plane],
-) -> (Vec<Vec3>, Vec<f64>) {
-    let mut positions = Vec::with_capacity(anchors.len());
-    let mut shifts = Vec::with_capacity(anchors.len());
-    let mut labels: Vec<u32> = Vec::new();
-    for (a, &v) in anchors.iter().enumerate() {
-        labels.clear();
-        for &c in surf.corners_of(v) {
-            let l = surf.patch_label[surf.patch[(c / 3) as usize] as usize];
-            if !labels.contains(&l) {
-                labels.push(l);
-            }
-        }
-        let p = surf.pos[v as usize];
-        let (q, shift) = project(p, &labels, planes, SHIFT_LIMIT * shortest[a]);
-        positions.push(q);
-        shifts.push(shift);
-    }
-    (positions, shifts)
-}
-
 /// Average of the projections of `p` onto the planes of `labels`, moved at most `limit` from
 /// `p`. Returns the point and its distance to `p`.
 pub(crate) fn project(p: Vec3, labels: &[u32], planes: &[Plane], limit: f64) -> (Vec3, f64) {

@@ -2,13 +2,19 @@
 //! chord polygon(s)?
 //!
 //! A region's triangles are accepted when
-//! * every triangle is non-degenerate and faces its proxy ([`super::validate::face_state`]);
+//! * every triangle is non-degenerate and faces its reference — the area vector of the input
+//!   surface it replaces ([`super::cdt::references`], [`super::validate::face_state`]);
 //! * no directed edge is used twice, every chord of the region's loops is used once in the
 //!   loop's direction, and every other edge is used once each way (so the triangles cover a
 //!   surface bounded exactly by the chords, oriented like the input);
 //! * no two triangles have the same three anchors;
-//! * the Euler characteristic equals the input patch's (same topology: a disk stays a disk, a
-//!   region with holes keeps them);
+//! * the triangles form one connected surface whose genus is at most the input patch's: with
+//!   its boundary fixed (the chord loops), that is an Euler characteristic at least the
+//!   patch's. A disk stays a disk and a region with holes keeps them; a *handle* inside one
+//!   region (a tunnel entering and leaving the same region — on scans, typically a tiny
+//!   artifact far below the region's size) may be closed over, which no triangulation over the
+//!   region's boundary anchors could otherwise avoid without anchors all around the tunnel.
+//!   The number of handles closed is returned;
 //! * the triangles around every anchor form a single fan (no pinched vertex).
 //!
 //! Cost: O(T) expected (hash maps) for T triangles.
@@ -24,7 +30,7 @@ pub(crate) enum Defect {
     Empty,
     /// A degenerate (zero-area) triangle.
     Degenerate,
-    /// A triangle facing away from its proxy.
+    /// A triangle facing away from its reference.
     Flipped,
     /// A chord missing, or an edge without its twin: the triangles do not fill the polygon.
     Boundary,
@@ -40,75 +46,109 @@ pub(crate) enum Defect {
     Conflict,
 }
 
+/// A rejected triangulation: the first defect found and the triangles at fault (all of them
+/// for [`Defect::Degenerate`] and [`Defect::Flipped`]; none for defects of the whole region).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub(crate) struct Failure {
+    /// What is wrong.
+    pub defect: Defect,
+    /// Indices of the triangles at fault.
+    pub tris: Vec<u32>,
+}
+
+impl Failure {
+    fn of(defect: Defect) -> Self {
+        Self {
+            defect,
+            tris: Vec::new(),
+        }
+    }
+}
+
 #[inline]
 fn directed(a: u32, b: u32) -> u64 {
     (u64::from(a) << 32) | u64::from(b)
 }
 
 /// Checks `tris` (anchor ids) against the region's directed `chords`, the patch's Euler
-/// characteristic `euler`, anchor positions `pos` and the proxy `normal`.
+/// characteristic `euler`, anchor positions `pos` and the triangles' reference area vectors
+/// `refs` (`#T`). Returns the number of handles of the patch that the triangulation closes.
 pub(crate) fn check_region(
     tris: &[[u32; 3]],
+    refs: &[Vec3],
     chords: &[(u32, u32)],
     euler: i64,
     pos: &[Vec3],
-    normal: Vec3,
-) -> Result<(), Defect> {
+) -> Result<u32, Failure> {
     if tris.is_empty() {
-        return Err(Defect::Empty);
+        return Err(Failure::of(Defect::Empty));
     }
-    for t in tris {
-        match face_state(&t.map(|v| pos[v as usize]), Some(normal)) {
-            FaceState::Ok => {}
-            FaceState::Degenerate => return Err(Defect::Degenerate),
-            FaceState::Flipped => return Err(Defect::Flipped),
+    let mut bad = Failure::of(Defect::Flipped);
+    for (ti, (t, &r)) in tris.iter().zip(refs).enumerate() {
+        match face_state(&t.map(|v| pos[v as usize]), Some(r)) {
+            FaceState::Ok => continue,
+            FaceState::Degenerate => bad.defect = Defect::Degenerate,
+            FaceState::Flipped => {}
         }
+        bad.tris.push(ti as u32);
+    }
+    if !bad.tris.is_empty() {
+        return Err(bad);
     }
     // directed edge → (triangle, corner of its origin)
     let mut edges: FastMap<u64, (u32, u8)> = FastMap::default();
     edges.reserve(3 * tris.len());
     for (ti, t) in tris.iter().enumerate() {
         for i in 0..3 {
-            if edges
-                .insert(directed(t[i], t[(i + 1) % 3]), (ti as u32, i as u8))
-                .is_some()
+            if let Some((tj, _)) =
+                edges.insert(directed(t[i], t[(i + 1) % 3]), (ti as u32, i as u8))
             {
-                return Err(Defect::Edge);
+                return Err(Failure {
+                    defect: Defect::Edge,
+                    tris: vec![tj, ti as u32],
+                });
             }
         }
     }
     let chord_set: FastSet<u64> = chords.iter().map(|&(a, b)| directed(a, b)).collect();
     if chord_set.len() != chords.len() {
-        return Err(Defect::Boundary);
+        return Err(Failure::of(Defect::Boundary));
     }
     for &(a, b) in chords {
         if !edges.contains_key(&directed(a, b)) {
-            return Err(Defect::Boundary);
+            return Err(Failure::of(Defect::Boundary));
         }
     }
-    for &key in edges.keys() {
+    for (&key, &(ti, _)) in &edges {
         if chord_set.contains(&key) {
             continue;
         }
         let rev = key.rotate_left(32);
         if !edges.contains_key(&rev) || chord_set.contains(&rev) {
-            return Err(Defect::Boundary);
+            return Err(Failure {
+                defect: Defect::Boundary,
+                tris: vec![ti],
+            });
         }
     }
-    let mut triples: FastSet<[u32; 3]> = FastSet::default();
-    for t in tris {
+    let mut triples: FastMap<[u32; 3], u32> = FastMap::default();
+    for (ti, t) in tris.iter().enumerate() {
         let mut s = *t;
         s.sort_unstable();
-        if !triples.insert(s) {
-            return Err(Defect::Duplicate);
+        if let Some(tj) = triples.insert(s, ti as u32) {
+            return Err(Failure {
+                defect: Defect::Duplicate,
+                tris: vec![tj, ti as u32],
+            });
         }
     }
     let mut verts: Vec<u32> = tris.iter().flatten().copied().collect();
     verts.sort_unstable();
     verts.dedup();
     let e = (3 * tris.len() + chords.len()) / 2;
-    if verts.len() as i64 - e as i64 + tris.len() as i64 != euler {
-        return Err(Defect::Topology);
+    let chi = verts.len() as i64 - e as i64 + tris.len() as i64;
+    if chi < euler || !connected(tris, &edges) {
+        return Err(Failure::of(Defect::Topology));
     }
 
     // single fan per vertex: walk the fans from their boundary corners, then any cycle
@@ -146,11 +186,37 @@ pub(crate) fn check_region(
             walked += walk_fan(tris, &edges, ti, i, &mut seen, stamp, v);
         }
         if walked != total {
-            return Err(Defect::Vertex);
+            return Err(Failure {
+                defect: Defect::Vertex,
+                tris: corners[start..end].iter().map(|c| c.1).collect(),
+            });
         }
         start = end;
     }
-    Ok(())
+    // (pinched patches can make the difference odd)
+    Ok(((chi - euler + 1) / 2) as u32)
+}
+
+/// Whether the triangles are connected across their shared edges (`edges`: directed edge →
+/// triangle and corner).
+fn connected(tris: &[[u32; 3]], edges: &FastMap<u64, (u32, u8)>) -> bool {
+    let mut seen = vec![false; tris.len()];
+    let mut stack = vec![0u32];
+    seen[0] = true;
+    let mut count = 1;
+    while let Some(t) = stack.pop() {
+        let tri = tris[t as usize];
+        for i in 0..3 {
+            if let Some(&(u, _)) = edges.get(&directed(tri[(i + 1) % 3], tri[i])) {
+                if !seen[u as usize] {
+                    seen[u as usize] = true;
+                    count += 1;
+                    stack.push(u);
+                }
+            }
+        }
+    }
+    count == tris.len()
 }
 
 /// Walks the fan around `v` from corner `i` of triangle `ti` across outgoing edges; returns

@@ -5,7 +5,9 @@
 //! to `cd` is made when the smaller compactness `4√3 · area / Σ edge²` (1 for an equilateral
 //! triangle) of the pair strictly increases, `cd` is not already an edge anywhere (no duplicate
 //! edge, hence no duplicate triangle), and both new triangles are non-degenerate and face the
-//! proxy ([`super::validate::face_state`]). Edges around a flip are queued again. Each flip
+//! pair's reference — the sum of the two triangles' references, the area vector of the surface
+//! the pair replaces (`cdt`, `validate::face_state`); each new triangle then
+//! takes half of it. Edges around a flip are queued again. Each flip
 //! raises the sorted vector of compactness values lexicographically, so the pass terminates; a
 //! cap of [`MAX_FLIPS_PER_TRIANGLE`] flips per triangle guards against rounding cycles.
 //!
@@ -36,12 +38,12 @@ pub(crate) fn compactness(a: Vec3, b: Vec3, c: Vec3) -> f64 {
     }
 }
 
-/// Runs the flip pass over `tris` (anchor ids), whose regions are `patch` with proxy normals
-/// `normal[patch]`; `chords` are the undirected chord keys. Returns the number of flips.
+/// Runs the flip pass over `tris` (anchor ids), whose regions are `patch` and reference area
+/// vectors `refs` (updated); `chords` are the undirected chord keys. Returns the number of flips.
 pub(crate) fn flip_pass(
     tris: &mut [[u32; 3]],
     patch: &[u32],
-    normal: &[Vec3],
+    refs: &mut [Vec3],
     pos: &[Vec3],
     chords: &FastSet<u64>,
 ) -> usize {
@@ -82,7 +84,7 @@ pub(crate) fn flip_pass(
         if c == d || undirected.contains(&edge_key(c, d)) {
             continue;
         }
-        let n = normal[patch[t1 as usize] as usize];
+        let n = geometry::add(refs[t1 as usize], refs[t2 as usize]);
         let [pa, pb, pc, pd] = [a, b, c, d].map(|v| pos[v as usize]);
         let old = compactness(pa, pb, pc).min(compactness(pb, pa, pd));
         let new = compactness(pc, pa, pd).min(compactness(pc, pd, pb));
@@ -101,6 +103,8 @@ pub(crate) fn flip_pass(
         undirected.insert(edge_key(c, d));
         tris[t1 as usize] = [c, a, d];
         tris[t2 as usize] = [c, d, b];
+        refs[t1 as usize] = geometry::scale(n, 0.5);
+        refs[t2 as usize] = geometry::scale(n, 0.5);
         for t in [t1, t2] {
             let tri = tris[t as usize];
             for i in 0..3 {

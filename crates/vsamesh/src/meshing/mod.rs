@@ -3,53 +3,55 @@
 //!
 //! [`extract_mesh`] runs the stages in order:
 //! * [`surface`](self) — cut the input into an oriented manifold with boundary and group faces
-//!   into connected patches of equal label (so messy inputs mesh like clean ones);
+//!   into connected patches of equal label (so messy inputs mesh like clean ones); a patch that
+//!   covers a whole closed component (no boundary to build a polygon from) is split in two by a
+//!   small L²,¹ clustering of its normals ([`RepairCounts::split_regions`]);
 //! * [`anchors`] — region boundary loops, junction anchors, at least three anchors per loop,
 //!   anchor positions (projection onto the incident proxies, with a safeguard);
 //! * [`chords`] — recursive chord subdivision of the boundary arcs (paper criterion or plain
 //!   distance), and a fix-up so that no two chords join the same anchors;
-//! * [`cdt`] — discrete constrained Delaunay triangulation by multi-source flooding;
-//! * [`repair`] — per-region checks and repairs (planar ear clipping, interior anchors) where
-//!   the discrete construction fails;
+//! * [`cdt`](self) — discrete constrained Delaunay triangulation by multi-source flooding, and
+//!   each triangle's *reference*: the area vector of the input surface it replaces;
+//! * [`repair`] — per-region checks, then local refinement of the regions that fail: anchors
+//!   added where the defect is (on the arc that strays from its chord, at the dual vertex of a
+//!   bad triangle, between two cells that must not touch), only those regions and their
+//!   neighbours re-flooded; the few regions that still fail are triangulated in their plane or
+//!   by simplifying their own input faces (`collapse`);
 //! * [`flips`] — compactness-improving edge flips inside regions;
 //! * [`polygons`] — quads, then larger convex polygons within an angle bound;
-//! * [`validate`] — the validator (public), run on every result.
+//! * [`mod@validate`] — the validator (public), run on every result.
 //!
-//! Around the paper's construction, an outer loop of *attempts* (at most [`MAX_ATTEMPTS`])
-//! handles the regions that no triangulation over their anchors can serve:
-//! 1. before flooding, every region's chord polygon is projected onto its plane; where chords
-//!    cross, the crossing arcs get anchors at their farthest vertices and the region's boundary
-//!    is pinned at the input positions (so refinement converges to the full-resolution
-//!    boundary) — as long as that full boundary itself projects cleanly;
-//! 2. a region that folds over its plane (an L² region wrapping both flanks of a gear tooth, an
-//!    L²,¹ region curling round a finger, a whole closed component under one proxy) cannot be
-//!    triangulated facing its proxy at all; it is split into parts by a small L²,¹ clustering
-//!    of its normals, each part meshed against its own mean-normal plane, all keeping the
-//!    input proxy id ([`RepairCounts::split_regions`]);
-//! 3. after flooding and the per-region repairs ([`repair`]), regions that still fail are
-//!    refined or split as above, and from attempt [`EXPLODE_AFTER`] on (or at once when tiny)
-//!    meshed face by face at their input positions — exact, hence always valid unless the input
-//!    faces themselves are degenerate.
-//!
-//! Guarantees, checked by [`validate`] on every output and reported in
+//! Guarantees, checked by [`validate()`] on every output and reported in
 //! [`Meshing::validation`]: for a closed, manifold, consistently oriented input the output is
 //! closed, manifold and oriented like the input; it has no duplicate faces, no zero-area faces
-//! and no flipped faces — a face's normal never points against its reference normal, which is
-//! its proxy's normal, or for the parts of a split region the part's mean normal
-//! ([`Meshing::face_normals`]; [`RepairCounts::faces_against_proxy`] counts the faces of split
-//! regions that face away from the input proxy, which no closed output covering a folded region
-//! can avoid); every face carries its input proxy id; open inputs keep their boundary loops (a
-//! two-edge slit left by a cut non-manifold edge is closed instead) and several components stay
-//! several components. Where a region still cannot be meshed after the last attempt
+//! and no flipped faces; every face carries its input proxy id; open inputs keep their boundary
+//! loops (a two-edge slit left by a cut non-manifold edge is closed instead) and several
+//! components stay several components. Where a region cannot be meshed
 //! ([`RepairCounts::failed_regions`]), the report says what is wrong instead of hiding it.
 //!
-//! Cost: about 1 µs per input face per attempt on one core; most partitions need one to three
-//! attempts, the fix-ups before flooding are cheaper than a full attempt.
+//! **Flipped faces** are defined against the input surface, not against the proxy's normal: a
+//! face is flipped when its area vector points against the area vector of the input surface it
+//! replaces, `½ ∮ x × dx` along the surface paths of its edges (Stokes; see [`cdt`](self)),
+//! reported as [`Meshing::face_normals`]. A region curving by more than 90° (an L² region on a
+//! cylinder, an L²,¹ region at k = 200 on a scan) legitimately has faces turned away from its
+//! mean normal ([`RepairCounts::faces_against_proxy`] counts them), but no face is ever inverted
+//! relative to the part of the surface it stands for. Exceptions, documented where they are
+//! made: a region triangulated in its plane is checked against its proxy normal (its chord
+//! polygon projects onto that plane as a simple polygon), and the fan of a collapse against the
+//! star it replaces.
+//!
+//! **Topology.** A handle inside one region (a tunnel that enters and leaves the same region;
+//! scans are full of tiny ones) is closed over rather than preserved, which would take anchors
+//! all around it: the output's genus is the input's minus [`RepairCounts::closed_handles`].
+//!
+//! Cost: O(F log F) for the first triangulation (parallel over regions), then O(R log R) per
+//! refined region of R faces and round; about 1 µs per input face in all on the shared meshes.
 
 pub mod anchors;
 mod cdt;
 mod check;
 pub mod chords;
+mod collapse;
 pub mod flips;
 mod planar;
 pub mod polygons;
@@ -63,7 +65,6 @@ pub use validate::{validate, ValidationReference, ValidationReport};
 use crate::geometry::{self, Vec3};
 use crate::mesh::{PolyMesh, TriMesh};
 use crate::proxy::Proxy;
-use rayon::prelude::*;
 use std::collections::{HashMap, HashSet};
 use std::hash::{BuildHasherDefault, Hasher};
 use std::time::Instant;
@@ -158,11 +159,11 @@ pub struct RepairCounts {
     pub chord_anchors: usize,
     /// Anchors added so that no two chords join the same pair of anchors.
     pub fixup_anchors: usize,
-    /// Regions whose discrete triangulation was rejected, by reason: no triangle.
+    /// Regions whose first discrete triangulation was rejected, by reason: no triangle.
     pub empty: usize,
     /// … a zero-area triangle.
     pub degenerate: usize,
-    /// … a triangle facing away from its proxy.
+    /// … a triangle facing away from the surface it replaces.
     pub flipped: usize,
     /// … triangles not filling the chord polygon exactly.
     pub boundary: usize,
@@ -176,26 +177,35 @@ pub struct RepairCounts {
     pub vertex: usize,
     /// … an edge or triangle also used by another region.
     pub conflict: usize,
-    /// Regions re-triangulated in their proxy plane.
-    pub planar: usize,
-    /// Regions re-triangulated with interior anchors.
-    pub steiner_regions: usize,
-    /// Interior anchors added.
-    pub steiner_anchors: usize,
-    /// Regions that could not be repaired in the final attempt (the validator reports their
-    /// defects).
-    pub failed_regions: usize,
-    /// Attempts after the first (see [`MAX_ATTEMPTS`]).
-    pub restarts: usize,
-    /// Regions split in two for meshing because their plane cannot carry them
-    /// ([`split`](self)).
-    pub split_regions: usize,
-    /// Chord refinements of regions whose chords crossed in their plane.
+    /// Regions that needed at least one refinement round ([`repair`]).
     pub refined_regions: usize,
-    /// Regions meshed face by face as the last resort (tiny regions, or late attempts).
+    /// Anchors added on arcs by the refinement.
+    pub arc_anchors: usize,
+    /// Regions that got interior anchors from the refinement.
+    pub steiner_regions: usize,
+    /// Interior anchors added by the refinement.
+    pub steiner_anchors: usize,
+    /// Anchors moved back to their input vertex by the refinement.
+    pub pinned_anchors: usize,
+    /// Regions finally triangulated in their proxy plane.
+    pub planar: usize,
+    /// Regions triangulated by simplifying their input faces (edge collapses) where the
+    /// flooding construction would not become valid.
+    pub collapsed_regions: usize,
+    /// Regions meshed face by face as the last resort.
     pub exploded_regions: usize,
-    /// Output faces whose normal points against their input proxy's normal: non-zero only for
-    /// split regions, whose parts are checked against their own normals.
+    /// Regions that could not be repaired (the validator reports their defects).
+    pub failed_regions: usize,
+    /// Handles (tunnels entering and leaving one region) closed over by the triangulation:
+    /// the output's genus is the input's minus this ([`check`](self) explains why).
+    pub closed_handles: usize,
+    /// Refinement rounds made after the first triangulation.
+    pub rounds: usize,
+    /// Regions covering a whole closed component, split in parts before meshing.
+    pub split_regions: usize,
+    /// Output faces whose normal points against their input proxy's normal (allowed: a region
+    /// curving by more than 90° cannot be meshed otherwise; flips are checked against the
+    /// surface each face replaces, [`Meshing::face_normals`]).
     pub faces_against_proxy: usize,
     /// Edge flips made.
     pub flips: usize,
@@ -236,7 +246,7 @@ impl RepairCounts {
 pub struct MeshingTimings {
     /// Cut surface, loops, anchors, chords, placement.
     pub anchors_s: f64,
-    /// Flooding, extraction, checks and repairs.
+    /// Flooding, extraction, checks and refinement.
     pub triangulation_s: f64,
     /// Edge flips and polygon merging.
     pub polygons_s: f64,
@@ -255,8 +265,9 @@ pub struct Meshing {
     pub triangles: Vec<[u32; 3]>,
     /// `#T` proxy ids of `triangles`.
     pub triangle_proxy: Vec<u32>,
-    /// Reference orientation of each face of `mesh`: its proxy's normal, or for the parts of a
-    /// region split for meshing, the part's mean normal. The validator checks flips against it.
+    /// Reference orientation of each face of `mesh` (unit vectors): the direction of the area
+    /// vector of the input surface the face replaces ([`cdt`](self) explains how it is
+    /// computed). The validator checks flips against it.
     pub face_normals: Vec<Vec3>,
     /// Number of anchors (= output vertices).
     pub anchors: usize,
@@ -335,281 +346,8 @@ pub enum MeshingError {
     },
 }
 
-/// Most meshing attempts: each later attempt refines the chords of, or splits, the regions
-/// the previous one could not triangulate.
-pub const MAX_ATTEMPTS: usize = 16;
-
-/// From this attempt on, regions that still fail are meshed face by face.
-pub const EXPLODE_AFTER: usize = 6;
-
-/// Failing regions with at most this many faces are meshed face by face at once.
-pub const EXPLODE_BELOW: usize = 12;
-
-/// Most rounds of chord refinement before triangulating, per attempt.
-pub const MAX_PREP_ROUNDS: usize = 8;
-
-/// Most chord refinements of one region before it is split instead.
-pub const MAX_REFINEMENTS: u8 = 5;
-
-/// The working partition: the input's, refined where meshing needs it.
-struct Work {
-    /// `#F` working labels.
-    labels: Vec<u32>,
-    /// Plane of each working label.
-    planes: Vec<split::Plane>,
-    /// Input proxy of each working label.
-    parent: Vec<u32>,
-    /// Chord refinements made per working label.
-    refined: Vec<u8>,
-    /// Labels from this one on were made by the explosion under way.
-    first_exploded: usize,
-    /// Scratch for [`split::split_region`]: `#F` entries, all [`NONE`] between uses.
-    scratch: Vec<u32>,
-}
-
-impl Work {
-    /// Gives the faces `faces` a new working label with its own plane.
-    fn relabel(&mut self, surf: &Surface, faces: &[u32], parent: u32) {
-        let l = self.planes.len() as u32;
-        let fallback = self.planes[parent as usize].normal;
-        self.planes.push(split::fit(surf, faces, fallback));
-        self.parent.push(parent);
-        self.refined.push(0);
-        for &f in faces {
-            self.labels[f as usize] = l;
-        }
-    }
-
-    /// Gives every face of patch `p` its own working label (the last resort: a single face is
-    /// its own exact triangulation); a zero-area face, which cannot stand alone, joins a
-    /// neighbouring face's label. False if it has a single face.
-    fn explode(&mut self, surf: &Surface, p: usize) -> bool {
-        let faces = surf.faces_of(p);
-        if faces.len() < 2 {
-            return false;
-        }
-        let parent = self.parent[surf.patch_label[p] as usize];
-        self.first_exploded = self.planes.len();
-        let degenerate = |f: u32| {
-            let c = [0, 1, 2].map(|i| surf.pos[surf.cv[3 * f as usize + i] as usize]);
-            validate::face_state(&c, None) == validate::FaceState::Degenerate
-        };
-        let mut pending = Vec::new();
-        for &f in faces {
-            if degenerate(f) {
-                pending.push(f);
-            } else {
-                self.relabel(surf, &[f], parent);
-            }
-        }
-        // zero-area faces join an already relabelled neighbour of the same patch
-        while !pending.is_empty() {
-            let before = pending.len();
-            pending.retain(|&f| {
-                let joined = (0..3).find_map(|i| {
-                    let o = surf.opp[3 * f as usize + i];
-                    let g = (o != NONE).then_some(o / 3)?;
-                    let l = self.labels[g as usize] as usize;
-                    (surf.patch[g as usize] == p as u32 && l >= self.first_exploded).then_some(l)
-                });
-                match joined {
-                    Some(l) => {
-                        self.labels[f as usize] = l as u32;
-                        false
-                    }
-                    None => true,
-                }
-            });
-            if pending.len() == before {
-                let f = pending.remove(0);
-                self.relabel(surf, &[f], parent);
-            }
-        }
-        true
-    }
-
-    /// Splits patch `p` of `surf` into parts ([`split::split_region`]); false if it has a
-    /// single face.
-    fn split(&mut self, surf: &Surface, p: usize) -> bool {
-        let label = surf.patch_label[p];
-        let parent = self.parent[label as usize];
-        let parts = split::split_region(
-            surf,
-            surf.faces_of(p),
-            self.planes[label as usize].normal,
-            &mut self.scratch,
-        );
-        if parts.len() < 2 {
-            return false;
-        }
-        for part in &parts {
-            self.relabel(surf, part, parent);
-        }
-        true
-    }
-}
-
-/// Anchors and chords of the current patches, before triangulation.
-struct Prepared {
-    /// Patch → loops offsets (a copy of the loops' CSR).
-    patch_loops: Vec<u32>,
-    arcs: chords::Arcs,
-    anchors: repair::AnchorSet,
-    regions: Vec<repair::Region>,
-    counts: RepairCounts,
-}
-
-impl Prepared {
-    /// First loop of patch `p`.
-    fn loops_patch_off(&self, p: usize) -> usize {
-        self.patch_loops[p] as usize
-    }
-}
-
-/// What [`fix_region`] did.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Fix {
-    /// Anchors forced on some of its arcs (and its boundary pinned).
-    Refined,
-    /// Its boundary (or, for a single face, its corners) pinned at the input positions.
-    Pinned,
-    /// Split into parts with their own planes.
-    Split,
-    /// One working label per face.
-    Exploded,
-    /// Nothing left to try.
-    Nothing,
-}
-
-/// How many fixes of each kind were made.
-#[derive(Debug, Clone, Copy, Default)]
-struct FixCounts {
-    refined: usize,
-    pinned: usize,
-    split: usize,
-    exploded: usize,
-}
-
-impl FixCounts {
-    fn count(&mut self, f: Fix) {
-        match f {
-            Fix::Refined => self.refined += 1,
-            Fix::Pinned => self.pinned += 1,
-            Fix::Split => self.split += 1,
-            Fix::Exploded => self.exploded += 1,
-            Fix::Nothing => {}
-        }
-    }
-}
-
-/// Chooses and applies the fix for a patch that cannot be triangulated: a single face is pinned
-/// at its input corners; tiny patches and every patch of a late attempt are exploded into
-/// faces; a patch whose full-resolution boundary projects cleanly gets anchors on the arcs
-/// `hint` (all its arcs if empty) and a pinned boundary, up to [`MAX_REFINEMENTS`] times;
-/// anything else is split ([`split::split_region`]).
-#[allow(clippy::too_many_arguments)]
-fn fix_region(
-    surf: &Surface,
-    loops: &anchors::Loops,
-    arcs: &chords::Arcs,
-    p: usize,
-    hint: &[usize],
-    late: bool,
-    work: &mut Work,
-    forced: &mut [bool],
-    pinned: &mut [bool],
-) -> Fix {
-    let faces = surf.faces_of(p);
-    let label = surf.patch_label[p] as usize;
-    let unpinned = |pinned: &[bool]| {
-        faces
-            .iter()
-            .any(|&f| (0..3).any(|i| !pinned[surf.cv[3 * f as usize + i] as usize]))
-    };
-    if faces.len() == 1 {
-        if unpinned(pinned) {
-            pin_patch(surf, p, pinned);
-            return Fix::Pinned;
-        }
-        return Fix::Nothing;
-    }
-    if late || faces.len() <= EXPLODE_BELOW {
-        work.explode(surf, p);
-        pin_patch(surf, p, pinned);
-        return Fix::Exploded;
-    }
-    if work.refined[label] < MAX_REFINEMENTS
-        && full_boundary_clean(surf, loops, p, work.planes[label].normal)
-    {
-        let (l0, l1) = (loops.patch_off[p] as usize, loops.patch_off[p + 1] as usize);
-        let all: Vec<usize> = (arcs.loop_off[l0] as usize..arcs.loop_off[l1] as usize).collect();
-        let targets = if hint.is_empty() { &all[..] } else { hint };
-        let mut refined = false;
-        for &arc in targets {
-            if let Some(v) = chords::farthest(surf, loops, arcs, arc) {
-                refined |= !forced[v as usize];
-                forced[v as usize] = true;
-            }
-        }
-        work.refined[label] += 1;
-        let boundary_unpinned =
-            (l0..l1).any(|l| loops.of(l).iter().any(|&h| !pinned[surf.from(h) as usize]));
-        pin_boundary(surf, loops, p, pinned);
-        if refined {
-            return Fix::Refined;
-        }
-        if boundary_unpinned {
-            return Fix::Pinned;
-        }
-    }
-    if work.split(surf, p) {
-        Fix::Split
-    } else {
-        work.explode(surf, p);
-        pin_patch(surf, p, pinned);
-        Fix::Exploded
-    }
-}
-
-/// Whether the full-resolution boundary of patch `p` projects cleanly onto the plane of
-/// `normal` (then refining its chords converges to a clean polygon).
-fn full_boundary_clean(surf: &Surface, loops: &anchors::Loops, p: usize, normal: Vec3) -> bool {
-    let (l0, l1) = (loops.patch_off[p] as usize, loops.patch_off[p + 1] as usize);
-    let full: Vec<Vec<u32>> = (l0..l1)
-        .map(|l| loops.of(l).iter().map(|&h| surf.from(h)).collect())
-        .collect();
-    let refs: Vec<&[u32]> = full.iter().map(|l| l.as_slice()).collect();
-    planar::projects_cleanly(&refs, &surf.pos, normal)
-}
-
-/// Pins every vertex of patch `p` at its input position.
-fn pin_patch(surf: &Surface, p: usize, pinned: &mut [bool]) {
-    for &f in surf.faces_of(p) {
-        for i in 0..3 {
-            pinned[surf.cv[3 * f as usize + i] as usize] = true;
-        }
-    }
-}
-
-/// Pins every boundary vertex of patch `p` at its input position.
-fn pin_boundary(surf: &Surface, loops: &anchors::Loops, p: usize, pinned: &mut [bool]) {
-    for l in loops.patch_off[p] as usize..loops.patch_off[p + 1] as usize {
-        for &h in loops.of(l) {
-            pinned[surf.from(h) as usize] = true;
-        }
-    }
-}
-
-/// One triangulation attempt over the current patches.
-struct Attempt {
-    loops: anchors::Loops,
-    arcs: chords::Arcs,
-    anchors: repair::AnchorSet,
-    regions: Vec<repair::Region>,
-    tris: Vec<Vec<[u32; 3]>>,
-    failed: Vec<usize>,
-    counts: RepairCounts,
-}
+/// Most rounds of splitting regions that cover a whole closed component.
+const MAX_CLOSED_SPLITS: usize = 4;
 
 /// Builds the concise mesh of a partition (paper §4).
 ///
@@ -621,7 +359,8 @@ struct Attempt {
 ///   are used.
 ///
 /// Returns the mesh with its validation report, or an error for invalid arguments. Cost:
-/// O(F log F) per attempt (see [`MAX_ATTEMPTS`]); see the stage modules.
+/// O(F log F) for the first triangulation, then O(R log R) per refined region of R faces
+/// ([`repair`]).
 pub fn extract_mesh(
     mesh: &TriMesh,
     labels: &[u32],
@@ -637,202 +376,100 @@ pub fn extract_mesh(
     if !surf.face_ok.iter().any(|&ok| ok) {
         return Err(MeshingError::NoUsableFace);
     }
-    let mut work = Work {
-        labels: labels.to_vec(),
-        planes: proxies
-            .iter()
-            .map(|p| split::Plane {
-                center: p.center,
-                normal: p.normal,
-            })
-            .collect(),
-        parent: (0..proxies.len() as u32).collect(),
-        refined: vec![0; proxies.len()],
-        first_exploded: 0,
-        scratch: vec![NONE; mesh.num_faces()],
-    };
-    let mut forced = vec![false; surf.num_vertices()];
-    let mut pinned = vec![false; surf.num_vertices()];
-    let mut restarts = 0;
-    let mut fixes = FixCounts::default();
-    let mut t_anchors = 0.0;
-    let mut triangulation_s = 0.0;
 
-    let attempt = 'attempts: loop {
-        let last = restarts + 1 >= MAX_ATTEMPTS;
-        let t = Instant::now();
-        surf.set_patches(&work.labels);
+    // patches and their loops; a patch without boundary (a whole closed component) is split
+    let mut work_labels = labels.to_vec();
+    let mut planes: Vec<split::Plane> = proxies
+        .iter()
+        .map(|p| split::Plane {
+            center: p.center,
+            normal: p.normal,
+        })
+        .collect();
+    let mut parent: Vec<u32> = (0..proxies.len() as u32).collect();
+    let mut scratch = vec![NONE; mesh.num_faces()];
+    let mut split_regions = 0;
+    let mut round = 0;
+    let loops = loop {
+        surf.set_patches(&work_labels);
         let loops = anchors::boundary_loops(&surf)?;
-        // a patch without boundary (a whole closed component) is split before anything else
         let closed: Vec<usize> = (0..surf.num_patches())
             .filter(|&p| loops.patch_off[p] == loops.patch_off[p + 1])
             .collect();
-        if !closed.is_empty() {
-            if last {
-                let p = closed[0];
-                return Err(MeshingError::ClosedRegion {
-                    proxy: work.parent[surf.patch_label[p] as usize] as usize,
-                    faces: surf.faces_of(p).len(),
-                });
-            }
-            for p in closed {
-                if work.split(&surf, p) {
-                    fixes.split += 1;
-                }
-            }
-            restarts += 1;
-            t_anchors += t.elapsed().as_secs_f64();
-            continue;
-        }
-
-        // anchors and chords, refined until every chord polygon projects cleanly onto its
-        // plane (cheap: no flooding yet)
-        let mut round = 0;
-        let prep = loop {
-            let prep = prepare(
-                &surf,
-                &loops,
-                &work.planes,
-                &forced,
-                &pinned,
-                options,
-                diagonal,
-            );
-            let bad: Vec<(usize, Vec<usize>)> = (0..surf.num_patches())
-                .into_par_iter()
-                .filter_map(|p| {
-                    let r = &prep.regions[p];
-                    let (u, v) = planar::plane_basis(r.normal);
-                    let ls: Vec<&[u32]> = r.loops.iter().map(|l| l.as_slice()).collect();
-                    let pts: Vec<Vec<planar::P2>> = r
-                        .loops
-                        .iter()
-                        .map(|l| {
-                            l.iter()
-                                .map(|&a| {
-                                    let q = prep.anchors.pos[a as usize];
-                                    [geometry::dot(q, u), geometry::dot(q, v)]
-                                })
-                                .collect()
-                        })
-                        .collect();
-                    match planar::clean_configuration(&ls, &pts) {
-                        Ok(_) => None,
-                        Err("crossing") => {
-                            // chord index within the region → arc
-                            let segs = planar::crossing_segments(&ls, &pts, false);
-                            let (l0, mut at) = (prep.loops_patch_off(p), 0usize);
-                            let mut arcs_hit = Vec::new();
-                            let mut s = 0;
-                            for (li, l) in r.loops.iter().enumerate() {
-                                let base = prep.arcs.loop_off[l0 + li] as usize;
-                                while at < segs.len() && segs[at] < s + l.len() {
-                                    arcs_hit.push(base + segs[at] - s);
-                                    at += 1;
-                                }
-                                s += l.len();
-                            }
-                            Some((p, arcs_hit))
-                        }
-                        Err(_) => Some((p, Vec::new())),
-                    }
-                })
-                .collect();
-            if bad.is_empty() || last || round >= MAX_PREP_ROUNDS {
-                break prep;
-            }
-            let mut refined_any = false;
-            let mut split_any = false;
-            let late = restarts + 1 >= EXPLODE_AFTER;
-            for (p, arcs_hit) in bad {
-                let fix = fix_region(
-                    &surf,
-                    &loops,
-                    &prep.arcs,
-                    p,
-                    &arcs_hit,
-                    late,
-                    &mut work,
-                    &mut forced,
-                    &mut pinned,
-                );
-                match fix {
-                    Fix::Refined | Fix::Pinned => refined_any = true,
-                    Fix::Split | Fix::Exploded => split_any = true,
-                    Fix::Nothing => {}
-                }
-                fixes.count(fix);
-            }
-            if split_any {
-                restarts += 1;
-                t_anchors += t.elapsed().as_secs_f64();
-                continue 'attempts;
-            }
-            if !refined_any {
-                break prep;
-            }
-            round += 1;
+        let Some(&first) = closed.first() else {
+            break loops;
         };
-        t_anchors += t.elapsed().as_secs_f64();
-
-        let a = triangulate(&surf, loops, prep, &work.planes, &mut triangulation_s);
-        if a.failed.is_empty() || last {
-            break a;
+        if round >= MAX_CLOSED_SPLITS {
+            return Err(MeshingError::ClosedRegion {
+                proxy: parent[surf.patch_label[first] as usize] as usize,
+                faces: surf.faces_of(first).len(),
+            });
         }
-        // refine the chords of regions whose full boundary projects cleanly, split the others
-        let late = restarts + 1 >= EXPLODE_AFTER;
-        for &p in &a.failed {
-            let fix = fix_region(
-                &surf,
-                &a.loops,
-                &a.arcs,
-                p,
-                &[],
-                late,
-                &mut work,
-                &mut forced,
-                &mut pinned,
-            );
-            fixes.count(fix);
+        for p in closed {
+            let label = surf.patch_label[p] as usize;
+            let parts =
+                split::split_region(&surf, surf.faces_of(p), planes[label].normal, &mut scratch);
+            if parts.len() < 2 {
+                continue;
+            }
+            split_regions += 1;
+            for part in &parts {
+                let l = planes.len() as u32;
+                planes.push(split::fit(&surf, part, planes[label].normal));
+                parent.push(parent[label]);
+                for &f in part {
+                    work_labels[f as usize] = l;
+                }
+            }
         }
-        restarts += 1;
+        round += 1;
     };
 
-    // flips and polygons
-    let t_poly = Instant::now();
-    let Attempt {
+    // anchors, chords, discrete triangulation, local refinement
+    let mut mesher = repair::Mesher::new(&surf, &loops, &planes, options, diagonal);
+    let anchors_s = t_start.elapsed().as_secs_f64();
+    let t_tri = Instant::now();
+    let failed = mesher.run();
+    let triangulation_s = t_tri.elapsed().as_secs_f64();
+    let repair::Mesher {
         anchors: anchor_set,
         regions,
         tris,
-        failed,
+        refs,
         mut counts,
         ..
-    } = attempt;
+    } = mesher;
     counts.failed_regions = failed.len();
-    counts.restarts = restarts;
-    counts.split_regions = fixes.split;
-    counts.refined_regions = fixes.refined + fixes.pinned;
-    counts.exploded_regions = fixes.exploded;
+    counts.split_regions = split_regions;
+
+    // flips and polygons
+    let t_poly = Instant::now();
     let mut all: Vec<[u32; 3]> = Vec::new();
+    let mut all_refs: Vec<Vec3> = Vec::new();
     let mut tri_patch: Vec<u32> = Vec::new();
-    for (p, t) in tris.iter().enumerate() {
+    for (p, (t, r)) in tris.iter().zip(&refs).enumerate() {
         all.extend_from_slice(t);
+        all_refs.extend_from_slice(r);
         tri_patch.extend(std::iter::repeat_n(p as u32, t.len()));
     }
     let chord_keys: FastSet<u64> = regions
         .iter()
         .flat_map(|r| r.chord_keys.iter().copied())
         .collect();
-    let normals: Vec<Vec3> = regions.iter().map(|r| r.normal).collect();
     if options.flip_edges {
-        counts.flips =
-            flips::flip_pass(&mut all, &tri_patch, &normals, &anchor_set.pos, &chord_keys);
+        counts.flips = flips::flip_pass(
+            &mut all,
+            &tri_patch,
+            &mut all_refs,
+            &anchor_set.pos,
+            &chord_keys,
+        );
     }
     let polys = match options.output {
         OutputKind::Polygons => polygons::merge(
             &all,
             &tri_patch,
-            &normals,
+            &all_refs,
             &anchor_set.pos,
             &chord_keys,
             options.polygon_angle_degrees.to_radians(),
@@ -840,6 +477,7 @@ pub fn extract_mesh(
         OutputKind::Triangles => polygons::Polygons {
             faces: all.iter().map(|t| t.to_vec()).collect(),
             patch: tri_patch.clone(),
+            reference: all_refs.clone(),
         },
     };
     let polygons_s = t_poly.elapsed().as_secs_f64();
@@ -857,7 +495,7 @@ pub fn extract_mesh(
             }
         }
     }
-    let proxy_of_patch = |p: u32| work.parent[surf.patch_label[p as usize] as usize];
+    let proxy_of_patch = |p: u32| parent[surf.patch_label[p as usize] as usize];
     let triangles: Vec<[u32; 3]> = all.iter().map(|t| t.map(|a| out_id[a as usize])).collect();
     let triangle_proxy: Vec<u32> = tri_patch.iter().map(|&p| proxy_of_patch(p)).collect();
     let mut indices = Vec::new();
@@ -866,7 +504,11 @@ pub fn extract_mesh(
         indices.extend(f.iter().map(|&a| out_id[a as usize]));
         offsets.push(indices.len() as u32);
     }
-    let face_normals: Vec<Vec3> = polys.patch.iter().map(|&p| normals[p as usize]).collect();
+    let face_normals: Vec<Vec3> = polys
+        .reference
+        .iter()
+        .map(|&r| geometry::normalize(r).unwrap_or([0.0; 3]))
+        .collect();
     let out_mesh = PolyMesh {
         positions,
         indices,
@@ -900,167 +542,13 @@ pub fn extract_mesh(
         validation,
         repairs: counts,
         timings: MeshingTimings {
-            anchors_s: t_anchors,
+            anchors_s,
             triangulation_s,
             polygons_s,
             validation_s,
             total_s: t_start.elapsed().as_secs_f64(),
         },
     })
-}
-
-/// Anchors, chords and placement over the current patches.
-fn prepare(
-    surf: &Surface,
-    loops: &anchors::Loops,
-    planes: &[split::Plane],
-    forced: &[bool],
-    pinned: &[bool],
-    options: &MeshingOptions,
-    diagonal: f64,
-) -> Prepared {
-    let mut counts = RepairCounts::default();
-    let mut is_anchor = anchors::junctions(surf, loops);
-    for (a, &f) in is_anchor.iter_mut().zip(forced) {
-        *a |= f;
-    }
-    counts.loop_anchors = anchors::ensure_loop_anchors(surf, loops, &mut is_anchor);
-
-    // chords
-    let (arcs, by_chord, by_fixup) =
-        chords::subdivide(surf, loops, &mut is_anchor, planes, options.chord, diagonal);
-    counts.chord_anchors = by_chord;
-    counts.fixup_anchors = by_fixup;
-
-    // anchor ids and positions
-    let nv = surf.num_vertices();
-    let mut anchor_id = vec![NONE; nv];
-    let mut anchor_cv = Vec::new();
-    for v in 0..nv {
-        if is_anchor[v] {
-            anchor_id[v] = anchor_cv.len() as u32;
-            anchor_cv.push(v as u32);
-        }
-    }
-    let mut shortest = vec![f64::INFINITY; anchor_cv.len()];
-    for a in 0..arcs.count() {
-        let (u, v) = arcs.ends(surf, loops, a);
-        let l = geometry::distance(surf.pos[u as usize], surf.pos[v as usize]);
-        for w in [u, v] {
-            let s = &mut shortest[anchor_id[w as usize] as usize];
-            *s = s.min(l);
-        }
-    }
-    for (s, &v) in shortest.iter_mut().zip(&anchor_cv) {
-        if pinned[v as usize] {
-            *s = 0.0;
-        }
-    }
-    let (apos, shift) = anchors::place(surf, &anchor_cv, &shortest, planes);
-    let anchor_set = repair::AnchorSet {
-        cv: anchor_cv,
-        pos: apos,
-        shift,
-        id: anchor_id,
-    };
-
-    // regions: chord loops, Euler characteristic, plane normal
-    let regions: Vec<repair::Region> = (0..surf.num_patches())
-        .into_par_iter()
-        .map(|p| {
-            let (l0, l1) = (loops.patch_off[p] as usize, loops.patch_off[p + 1] as usize);
-            let mut rl = Vec::with_capacity(l1 - l0);
-            let mut chords = Vec::new();
-            let mut boundary_he = 0usize;
-            for l in l0..l1 {
-                boundary_he += loops.of(l).len();
-                let (a0, a1) = (arcs.loop_off[l] as usize, arcs.loop_off[l + 1] as usize);
-                let ids: Vec<u32> = (a0..a1)
-                    .map(|a| anchor_set.id[arcs.vertex(surf, loops, a, 0) as usize])
-                    .collect();
-                for i in 0..ids.len() {
-                    chords.push((ids[i], ids[(i + 1) % ids.len()]));
-                }
-                rl.push(ids);
-            }
-            let faces = surf.faces_of(p);
-            let mut verts: Vec<u32> = faces
-                .iter()
-                .flat_map(|&f| (0..3).map(move |i| 3 * f as usize + i))
-                .map(|c| surf.cv[c])
-                .collect();
-            verts.sort_unstable();
-            verts.dedup();
-            let edges = (3 * faces.len() + boundary_he) / 2;
-            let euler = verts.len() as i64 - edges as i64 + faces.len() as i64;
-            let label = surf.patch_label[p];
-            repair::Region {
-                chord_keys: chords.iter().map(|&(a, b)| edge_key(a, b)).collect(),
-                loops: rl,
-                chords,
-                euler,
-                normal: planes[label as usize].normal,
-                label,
-            }
-        })
-        .collect();
-    Prepared {
-        patch_loops: loops.patch_off.clone(),
-        arcs,
-        anchors: anchor_set,
-        regions,
-        counts,
-    }
-}
-
-/// The discrete triangulation and its repairs over prepared anchors and chords.
-fn triangulate(
-    surf: &Surface,
-    loops: anchors::Loops,
-    prep: Prepared,
-    planes: &[split::Plane],
-    t_triangulation: &mut f64,
-) -> Attempt {
-    let Prepared {
-        arcs,
-        anchors: mut anchor_set,
-        regions,
-        mut counts,
-        ..
-    } = prep;
-    // discrete CDT: boundary colouring, interior flood, extraction
-    let t = Instant::now();
-    let mut coloring = cdt::Coloring::boundary(surf, &loops, &arcs, &anchor_set.id);
-    coloring.flood_all(surf);
-    let mut tris: Vec<Vec<[u32; 3]>> = (0..surf.num_patches())
-        .into_par_iter()
-        .map(|p| {
-            let mut out = Vec::new();
-            coloring.extract(surf, surf.faces_of(p), &mut out);
-            out
-        })
-        .collect();
-
-    // checks and repairs
-    let failed = repair::repair(
-        surf,
-        &regions,
-        &mut tris,
-        &mut coloring,
-        &mut anchor_set,
-        planes,
-        &mut counts,
-    );
-    *t_triangulation += t.elapsed().as_secs_f64();
-    Attempt {
-        loops,
-        arcs,
-        anchors: anchor_set,
-        regions,
-        tris,
-        failed,
-        counts,
-    }
 }
 
 /// Boundary loops, components and signed volume of the cut surface: what the output must

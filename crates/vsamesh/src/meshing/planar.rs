@@ -377,24 +377,6 @@ fn is_ear(poly: &[(u32, P2)], nxt: &[usize], alive: &[bool], p: usize, c: usize,
     true
 }
 
-/// Whether the loops of cut vertices `loops`, at `pos`, project onto the plane of `normal` as a
-/// clean configuration ([`clean_configuration`]).
-pub(crate) fn projects_cleanly(loops: &[&[u32]], pos: &[Vec3], normal: Vec3) -> bool {
-    let (u, v) = plane_basis(normal);
-    let pts: Vec<Vec<P2>> = loops
-        .iter()
-        .map(|l| {
-            l.iter()
-                .map(|&a| {
-                    let p = pos[a as usize];
-                    [geometry::dot(p, u), geometry::dot(p, v)]
-                })
-                .collect()
-        })
-        .collect();
-    clean_configuration(loops, &pts).is_ok()
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

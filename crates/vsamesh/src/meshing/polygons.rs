@@ -2,14 +2,14 @@
 //! shape, in two greedy passes.
 //!
 //! 1. **Quads.** Every interior edge (between two triangles of one region, never a chord) is a
-//!    candidate when removing it leaves a strictly convex quad that faces the proxy ("no normal
-//!    flips") and whose two triangles' normals are within the polygon angle of each other.
+//!    candidate when removing it leaves a strictly convex quad that faces its reference ("no
+//!    normal flips": the sum of its triangles' references, `cdt`) and whose two triangles' normals are within the polygon angle of each other.
 //!    Candidates are sorted by the quad's *scaled Jacobian* (Pébay 2002: the smallest
 //!    `sin` of a corner angle, 1 for a rectangle), best first, and removed while both
 //!    triangles are still unmerged.
 //! 2. **Polygons.** Every remaining interior edge is a candidate when removing it leaves a
 //!    polygon that is convex (no reflex corner; straight corners allowed, since an anchor on a
-//!    straight chord is shared with the neighbour region), faces the proxy, and keeps the
+//!    straight chord is shared with the neighbour region), faces its reference, and keeps the
 //!    normal of every triangle it is made of within `polygon_angle_degrees` of its own (Newell)
 //!    normal — a bound on the whole polygon, not only on the last merge, so repeated merges
 //!    cannot drift. Candidates are taken by decreasing area of the merged polygon, largest
@@ -27,13 +27,15 @@ fn directed(a: u32, b: u32) -> u64 {
     (u64::from(a) << 32) | u64::from(b)
 }
 
-/// The faces after merging: polygons (anchor ids) with the patch of each.
+/// The faces after merging: polygons (anchor ids) with the patch and reference of each.
 #[derive(Debug, Clone, Default)]
 pub(crate) struct Polygons {
     /// Vertex cycles.
     pub faces: Vec<Vec<u32>>,
     /// Patch of each face.
     pub patch: Vec<u32>,
+    /// Reference area vector of each face: the sum of its triangles'.
+    pub reference: Vec<Vec3>,
 }
 
 /// Unit normal of a polygon, or `None` if degenerate.
@@ -88,13 +90,13 @@ fn merged(fa: &[u32], fb: &[u32], a: u32, b: u32) -> Option<Vec<u32>> {
     Some(out)
 }
 
-/// Runs both passes over the triangles `tris` (anchor ids) of regions `patch` with proxy
-/// normals `normal[patch]`; `chords` are the undirected chord keys, `max_angle` the polygon
-/// angle in radians.
+/// Runs both passes over the triangles `tris` (anchor ids) of regions `patch` with reference
+/// area vectors `refs`; `chords` are the undirected chord keys, `max_angle` the polygon angle in
+/// radians.
 pub(crate) fn merge(
     tris: &[[u32; 3]],
     patch: &[u32],
-    normal: &[Vec3],
+    refs: &[Vec3],
     pos: &[Vec3],
     chords: &FastSet<u64>,
     max_angle: f64,
@@ -102,6 +104,12 @@ pub(crate) fn merge(
     let cos_max = max_angle.cos();
     let mut faces: Vec<Vec<u32>> = tris.iter().map(|t| t.to_vec()).collect();
     let mut members: Vec<Vec<u32>> = (0..tris.len() as u32).map(|t| vec![t]).collect();
+    let reference = |members: &[Vec<u32>], f: u32, g: u32| {
+        members[f as usize]
+            .iter()
+            .chain(&members[g as usize])
+            .fold([0.0; 3], |s, &t| geometry::add(s, refs[t as usize]))
+    };
     let mut alive = vec![true; tris.len()];
     let mut version = vec![0u32; tris.len()];
     let mut edge_face: FastMap<u64, u32> = FastMap::default();
@@ -148,7 +156,7 @@ pub(crate) fn merge(
         let Some(q) = merged(&faces[f as usize], &faces[g as usize], a, b) else {
             continue;
         };
-        let n = normal[patch[f as usize] as usize];
+        let n = reference(&members, f, g);
         buf.clear();
         buf.extend(q.iter().map(|&v| pos[v as usize]));
         if face_state(&buf, Some(n)) != FaceState::Ok {
@@ -191,8 +199,7 @@ pub(crate) fn merge(
         let m = merged(&faces[f as usize], &faces[g as usize], a, b)?;
         let mut buf = Vec::with_capacity(m.len());
         buf.extend(m.iter().map(|&v| pos[v as usize]));
-        let n = normal[patch[f as usize] as usize];
-        if face_state(&buf, Some(n)) != FaceState::Ok {
+        if face_state(&buf, Some(reference(members, f, g))) != FaceState::Ok {
             return None;
         }
         let av = area_vector(&buf);
@@ -275,6 +282,11 @@ pub(crate) fn merge(
         if alive[f] {
             out.faces.push(face);
             out.patch.push(patch[f]);
+            out.reference.push(
+                members[f]
+                    .iter()
+                    .fold([0.0; 3], |s, &t| geometry::add(s, refs[t as usize])),
+            );
         }
     }
     out
