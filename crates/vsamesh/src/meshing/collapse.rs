@@ -48,80 +48,119 @@ pub(crate) struct Collapsed {
 /// edges between cut vertices.
 pub(crate) fn collapse_region(
     surf: &Surface,
-    mut boundary: FastMap<u32, (u32, u32)>,
+    boundary: &FastMap<u32, (u32, u32)>,
     p: usize,
     is_anchor: &[bool],
     pos: &dyn Fn(u32) -> Vec3,
     forbidden: &dyn Fn(u32, u32) -> bool,
 ) -> Collapsed {
     let faces = surf.faces_of(p);
-    let mut tris: Vec<[u32; 3]> = faces
+    // local vertex numbering
+    let mut verts: Vec<u32> = faces
         .iter()
-        .map(|&f| [0, 1, 2].map(|i| surf.cv[3 * f as usize + i]))
+        .flat_map(|&f| (0..3).map(move |i| surf.cv[3 * f as usize + i]))
         .collect();
-    let mut refs: Vec<Vec3> = tris
+    verts.sort_unstable();
+    verts.dedup();
+    let local = |v: u32| verts.binary_search(&v).map_or(NONE, |i| i as u32);
+    let n = verts.len();
+    let mut r = Region {
+        tris: faces
+            .iter()
+            .map(|&f| [0, 1, 2].map(|i| local(surf.cv[3 * f as usize + i])))
+            .collect(),
+        refs: Vec::new(),
+        alive: vec![true; faces.len()],
+        star: vec![Vec::new(); n],
+        pos: verts.iter().map(|&v| pos(v)).collect(),
+        fixed: verts.iter().map(|&v| is_anchor[v as usize]).collect(),
+        along: verts
+            .iter()
+            .map(|v| {
+                boundary
+                    .get(v)
+                    .map_or([NONE; 2], |&(a, b)| [local(a), local(b)])
+            })
+            .collect(),
+        mark: vec![0; n],
+        stamp: 0,
+    };
+    r.refs = faces
         .iter()
-        .map(|t| {
-            let q = t.map(|v| surf.pos[v as usize]);
+        .map(|&f| {
+            let q = [0, 1, 2].map(|i| surf.pos[surf.cv[3 * f as usize + i] as usize]);
             geometry::triangle_area_vector(q[0], q[1], q[2])
         })
         .collect();
-    let mut alive = vec![true; tris.len()];
-    // vertex → incident triangles
-    let mut star: FastMap<u32, Vec<u32>> = FastMap::default();
-    for (t, tri) in tris.iter().enumerate() {
+    for (t, tri) in r.tris.iter().enumerate() {
         for &v in tri {
-            star.entry(v).or_default().push(t as u32);
+            r.star[v as usize].push(t as u32);
         }
     }
+    let forbidden_local = |a: u32, b: u32| forbidden(verts[a as usize], verts[b as usize]);
     let mut heap: BinaryHeap<Reverse<(u64, u32, u32)>> = BinaryHeap::new();
-    let push_edges = |heap: &mut BinaryHeap<Reverse<(u64, u32, u32)>>, t: &[u32; 3]| {
+    let push_edges = |heap: &mut BinaryHeap<Reverse<(u64, u32, u32)>>, r: &Region, t: usize| {
+        let tri = r.tris[t];
         for i in 0..3 {
-            let (a, b) = (t[i], t[(i + 1) % 3]);
-            let l = geometry::distance(pos(a), pos(b));
-            heap.push(Reverse((l.to_bits(), a.min(b), a.max(b))));
+            let (a, b) = (tri[i], tri[(i + 1) % 3]);
+            if a < b {
+                let l = geometry::distance(r.pos[a as usize], r.pos[b as usize]);
+                heap.push(Reverse((l.to_bits(), a, b)));
+            }
         }
     };
-    for t in &tris {
-        push_edges(&mut heap, t);
+    for t in 0..r.tris.len() {
+        push_edges(&mut heap, &r, t);
     }
-    let mut removed: FastMap<u32, ()> = FastMap::default();
+    // each interior edge was pushed from one side only when a < b: push the other orientation's
+    // edges too (boundary edges appear once)
+    for t in 0..r.tris.len() {
+        let tri = r.tris[t];
+        for i in 0..3 {
+            let (a, b) = (tri[i], tri[(i + 1) % 3]);
+            if a > b {
+                let l = geometry::distance(r.pos[a as usize], r.pos[b as usize]);
+                heap.push(Reverse((l.to_bits(), b, a)));
+            }
+        }
+    }
+    let mut removed = vec![false; n];
     while let Some(Reverse((_, a, b))) = heap.pop() {
-        if removed.contains_key(&a) || removed.contains_key(&b) {
+        if removed[a as usize] || removed[b as usize] {
             continue;
         }
         for (u, v) in [(a, b), (b, a)] {
-            if is_anchor[u as usize] {
+            if r.fixed[u as usize] {
                 continue;
             }
-            let along = boundary.get(&u).copied();
-            if let Some((prev, next)) = along {
+            let along = r.along[u as usize];
+            if along[0] != NONE && along[0] != v && along[1] != v {
                 // a boundary vertex slides along its arc only
-                if prev != v && next != v {
-                    continue;
-                }
+                continue;
             }
-            if try_collapse(
-                &mut tris, &mut refs, &mut alive, &mut star, u, v, pos, forbidden,
-            ) {
-                removed.insert(u, ());
-                if let Some((prev, next)) = along {
+            if r.try_collapse(u, v, &forbidden_local) {
+                removed[u as usize] = true;
+                if along[0] != NONE {
                     // the arc now skips u
-                    let other = if prev == v { next } else { prev };
+                    let other = if along[0] == v { along[1] } else { along[0] };
                     for (x, y) in [(v, other), (other, v)] {
-                        if let Some(e) = boundary.get_mut(&x) {
-                            if e.0 == u {
-                                e.0 = y;
-                            }
-                            if e.1 == u {
-                                e.1 = y;
+                        for e in r.along[x as usize].iter_mut() {
+                            if *e == u {
+                                *e = y;
                             }
                         }
                     }
                 }
-                if let Some(sv) = star.get(&v) {
-                    for &t in sv {
-                        push_edges(&mut heap, &tris[t as usize]);
+                let sv = r.star[v as usize].clone();
+                for t in sv {
+                    push_edges(&mut heap, &r, t as usize);
+                    let tri = r.tris[t as usize];
+                    for i in 0..3 {
+                        let (x, y) = (tri[i], tri[(i + 1) % 3]);
+                        if x > y {
+                            let l = geometry::distance(r.pos[x as usize], r.pos[y as usize]);
+                            heap.push(Reverse((l.to_bits(), y, x)));
+                        }
                     }
                 }
                 break;
@@ -129,10 +168,10 @@ pub(crate) fn collapse_region(
         }
     }
     let mut out = Collapsed::default();
-    for (t, tri) in tris.iter().enumerate() {
-        if alive[t] {
-            out.tris.push(*tri);
-            out.refs.push(refs[t]);
+    for (t, tri) in r.tris.iter().enumerate() {
+        if r.alive[t] {
+            out.tris.push(tri.map(|v| verts[v as usize]));
+            out.refs.push(r.refs[t]);
         }
     }
     let mut kept: Vec<u32> = out
@@ -148,109 +187,106 @@ pub(crate) fn collapse_region(
     out
 }
 
-/// Collapses `u` into `v` if the rules allow it; whether it did.
-#[allow(clippy::too_many_arguments)]
-fn try_collapse(
-    tris: &mut [[u32; 3]],
-    refs: &mut [Vec3],
-    alive: &mut [bool],
-    star: &mut FastMap<u32, Vec<u32>>,
-    u: u32,
-    v: u32,
-    pos: &dyn Fn(u32) -> Vec3,
-    forbidden: &dyn Fn(u32, u32) -> bool,
-) -> bool {
-    let (Some(su), Some(sv)) = (star.get(&u), star.get(&v)) else {
-        return false;
-    };
-    let shared: Vec<u32> = su.iter().copied().filter(|t| sv.contains(t)).collect();
-    if shared.is_empty() {
-        return false;
-    }
-    // link condition: common neighbours = apexes of the triangles on uv
-    let apexes: Vec<u32> = shared
-        .iter()
-        .map(|&t| {
-            tris[t as usize]
-                .iter()
-                .copied()
-                .find(|&w| w != u && w != v)
-                .unwrap_or(NONE)
-        })
-        .collect();
-    let neighbours = |s: &[u32], x: u32| {
-        let mut n: Vec<u32> = s
-            .iter()
-            .flat_map(|&t| tris[t as usize])
-            .filter(|&w| w != x)
-            .collect();
-        n.sort_unstable();
-        n.dedup();
-        n
-    };
-    let nu = neighbours(su, u);
-    let nv = neighbours(sv, v);
-    let common = nu.iter().filter(|w| nv.binary_search(w).is_ok()).count();
-    if common != apexes.len() {
-        return false;
-    }
-    // new edges must be free
-    if nu
-        .iter()
-        .any(|&w| w != v && nv.binary_search(&w).is_err() && forbidden(v, w))
-    {
-        return false;
-    }
-    // the new fan around v replaces the whole star of u: each of its triangles must face the
-    // star's total reference (on a crumpled scan the faces of the star may face every way; their
-    // sum is the orientation of the surface the fan replaces)
-    let total = su
-        .iter()
-        .fold([0.0; 3], |s, &t| geometry::add(s, refs[t as usize]));
-    let mut areas = Vec::with_capacity(su.len());
-    for &t in su {
-        if shared.contains(&t) {
-            continue;
-        }
-        let moved = tris[t as usize].map(|w| if w == u { v } else { w });
-        let q = moved.map(pos);
-        if face_state(&q, Some(total)) != FaceState::Ok {
+/// The region being simplified, in local vertex numbers.
+struct Region {
+    tris: Vec<[u32; 3]>,
+    refs: Vec<Vec3>,
+    alive: Vec<bool>,
+    /// Vertex → incident live triangles.
+    star: Vec<Vec<u32>>,
+    pos: Vec<Vec3>,
+    /// Anchors (never removed).
+    fixed: Vec<bool>,
+    /// Boundary vertex → previous and next vertex along its loop ([`NONE`] inside).
+    along: Vec<[u32; 2]>,
+    /// Scratch marks for neighbour sets.
+    mark: Vec<u32>,
+    stamp: u32,
+}
+
+impl Region {
+    /// Collapses `u` into `v` if the rules allow it; whether it did.
+    fn try_collapse(&mut self, u: u32, v: u32, forbidden: &dyn Fn(u32, u32) -> bool) -> bool {
+        let (su, sv) = (&self.star[u as usize], &self.star[v as usize]);
+        let shared: Vec<u32> = su.iter().copied().filter(|t| sv.contains(t)).collect();
+        if shared.is_empty() {
             return false;
         }
-        areas.push(geometry::norm(geometry::triangle_area_vector(
-            q[0], q[1], q[2],
-        )));
-    }
-    let area_sum: f64 = areas.iter().sum();
-    if area_sum <= 0.0 {
-        return false;
-    }
-    // apply: the fan shares the star's reference in proportion to area
-    let su = su.clone();
-    for &t in &shared {
-        alive[t as usize] = false;
-        for x in tris[t as usize] {
-            if let Some(s) = star.get_mut(&x) {
-                s.retain(|&y| y != t);
+        // link condition: common neighbours = apexes of the triangles on uv
+        self.stamp += 2;
+        let (in_v, counted) = (self.stamp - 1, self.stamp);
+        for &t in sv {
+            for w in self.tris[t as usize] {
+                self.mark[w as usize] = in_v;
             }
         }
-    }
-    let mut moved = Vec::new();
-    for &t in &su {
-        if shared.contains(&t) {
-            continue;
-        }
-        for w in tris[t as usize].iter_mut() {
-            if *w == u {
-                *w = v;
+        let mut common = 0;
+        let mut new_edges = Vec::new();
+        for &t in su {
+            for w in self.tris[t as usize] {
+                if w == u || w == v || self.mark[w as usize] == counted {
+                    continue;
+                }
+                if self.mark[w as usize] == in_v {
+                    common += 1;
+                } else {
+                    new_edges.push(w);
+                }
+                self.mark[w as usize] = counted;
             }
         }
-        refs[t as usize] = geometry::scale(total, areas[moved.len()] / area_sum);
-        moved.push(t);
+        if common != shared.len() {
+            return false;
+        }
+        // new edges must be free
+        if new_edges.iter().any(|&w| forbidden(v, w)) {
+            return false;
+        }
+        // the new fan around v replaces the whole star of u: each of its triangles must face
+        // the star's total reference (on a crumpled scan the faces of the star may face every
+        // way; their sum is the orientation of the surface the fan replaces)
+        let total = su
+            .iter()
+            .fold([0.0; 3], |s, &t| geometry::add(s, self.refs[t as usize]));
+        let mut areas = Vec::with_capacity(su.len());
+        for &t in su {
+            if shared.contains(&t) {
+                continue;
+            }
+            let q = self.tris[t as usize].map(|w| self.pos[if w == u { v } else { w } as usize]);
+            if face_state(&q, Some(total)) != FaceState::Ok {
+                return false;
+            }
+            areas.push(geometry::norm(geometry::triangle_area_vector(
+                q[0], q[1], q[2],
+            )));
+        }
+        let area_sum: f64 = areas.iter().sum();
+        if area_sum <= 0.0 {
+            return false;
+        }
+        // apply: the fan shares the star's reference in proportion to area
+        let su = std::mem::take(&mut self.star[u as usize]);
+        for &t in &shared {
+            self.alive[t as usize] = false;
+            for x in self.tris[t as usize] {
+                self.star[x as usize].retain(|&y| y != t);
+            }
+        }
+        let mut i = 0;
+        for &t in &su {
+            if shared.contains(&t) {
+                continue;
+            }
+            for w in self.tris[t as usize].iter_mut() {
+                if *w == u {
+                    *w = v;
+                }
+            }
+            self.refs[t as usize] = geometry::scale(total, areas[i] / area_sum);
+            i += 1;
+            self.star[v as usize].push(t);
+        }
+        true
     }
-    star.remove(&u);
-    if let Some(s) = star.get_mut(&v) {
-        s.extend(moved);
-    }
-    true
 }

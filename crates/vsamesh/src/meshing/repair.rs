@@ -151,7 +151,7 @@ pub(crate) struct Mesher<'a> {
 }
 
 /// Global use counts of undirected edges and of anchor triples.
-#[derive(Default)]
+#[derive(Default, Clone)]
 struct Usage {
     edges: FastMap<u64, u32>,
     triples: FastMap<[u32; 3], u32>,
@@ -446,6 +446,9 @@ impl<'a> Mesher<'a> {
             .map(|&p| match this.mode[p] {
                 Mode::Planar => this.planar(p, usage).unwrap_or_default(),
                 Mode::Collapsed => {
+                    if let Some(t) = this.insert_anchors(p) {
+                        return t;
+                    }
                     let c = this.collapse(p, usage);
                     if c.kept.is_empty() {
                         let tris = c
@@ -581,7 +584,97 @@ impl<'a> Mesher<'a> {
                 self.anchors.pos[a as usize]
             }
         };
-        collapse::collapse_region(surf, boundary, p, &self.is_anchor, &pos, &forbidden)
+        collapse::collapse_region(surf, &boundary, p, &self.is_anchor, &pos, &forbidden)
+    }
+
+    /// Patch `p`'s current triangulation with the anchors its chords gained since it was made
+    /// (a neighbour split a shared arc): every triangle on a former chord becomes a fan from its
+    /// apex over the new chords, sharing its reference in proportion to area. `None` if a
+    /// former chord cannot be followed or a fan triangle would be degenerate or flipped.
+    fn insert_anchors(&self, p: usize) -> Option<Triangulation> {
+        let r = &self.regions[p];
+        let chords: FastSet<u64> = r
+            .chords
+            .iter()
+            .map(|&(a, b)| (u64::from(a) << 32) | u64::from(b))
+            .collect();
+        let mut next: FastMap<u32, Vec<u32>> = FastMap::default();
+        for &(a, b) in &r.chords {
+            next.entry(a).or_default().push(b);
+        }
+        let mut tris = self.tris[p].clone();
+        if tris.is_empty() {
+            return None;
+        }
+        let directed: FastSet<u64> = tris
+            .iter()
+            .flat_map(|t| (0..3).map(move |i| (u64::from(t[i]) << 32) | u64::from(t[(i + 1) % 3])))
+            .collect();
+        let mut refs = self.refs[p].clone();
+        let pos = &self.anchors.pos;
+        let mut changed = false;
+        let mut t = 0;
+        while t < tris.len() {
+            let tri = tris[t];
+            let stale = (0..3).find(|&i| {
+                let (a, b) = (tri[i], tri[(i + 1) % 3]);
+                let fwd = (u64::from(a) << 32) | u64::from(b);
+                let back = (u64::from(b) << 32) | u64::from(a);
+                !directed.contains(&back) && !chords.contains(&fwd)
+            });
+            let Some(i) = stale else {
+                t += 1;
+                continue;
+            };
+            let (a, b, c) = (tri[i], tri[(i + 1) % 3], tri[(i + 2) % 3]);
+            // follow the chords from a to b
+            let mut path = vec![a];
+            let mut x = a;
+            while x != b {
+                let step = next.get(&x)?.iter().copied().find(|&y| {
+                    y == b || (pos[y as usize] != pos[b as usize] && !path.contains(&y))
+                })?;
+                path.push(step);
+                x = step;
+                if path.len() > r.chords.len() + 1 {
+                    return None;
+                }
+            }
+            if path.len() < 3 {
+                return None;
+            }
+            let fan: Vec<[u32; 3]> = path.windows(2).map(|w| [w[0], w[1], c]).collect();
+            let areas: Vec<f64> = fan
+                .iter()
+                .map(|f| {
+                    let q = f.map(|v| pos[v as usize]);
+                    geometry::norm(geometry::triangle_area_vector(q[0], q[1], q[2]))
+                })
+                .collect();
+            let total: f64 = areas.iter().sum();
+            if total <= 0.0 {
+                return None;
+            }
+            let reference = refs[t];
+            for (f, &ar) in fan.iter().zip(&areas) {
+                let share = geometry::scale(reference, ar / total);
+                if face_state(&f.map(|v| pos[v as usize]), Some(share)) != FaceState::Ok {
+                    return None;
+                }
+            }
+            tris[t] = fan[0];
+            refs[t] = geometry::scale(reference, areas[0] / total);
+            for (f, &ar) in fan.iter().zip(&areas).skip(1) {
+                tris.push(*f);
+                refs.push(geometry::scale(reference, ar / total));
+            }
+            changed = true;
+        }
+        if !changed {
+            return None;
+        }
+        let n = tris.len();
+        Some((tris, refs, vec![NONE; n]))
     }
 
     /// Decides and applies the fixes of one round for the `failing` patches (ascending).
@@ -595,6 +688,8 @@ impl<'a> Mesher<'a> {
         let mut collapsed: Vec<(usize, Collapsed)> = Vec::new();
         let mut fresh: Vec<usize> = Vec::new();
         let mut moved = Vec::new();
+        let mut to_collapse: Vec<usize> = Vec::new();
+        let mut inserted: Vec<usize> = Vec::new();
         for &p in failing {
             self.fails[p] = self.fails[p].saturating_add(1);
             if self.collapses[p] >= EXPLODE_AFTER && self.mode[p] != Mode::Exploded {
@@ -626,7 +721,22 @@ impl<'a> Mesher<'a> {
             {
                 // the flood will not do, or the planar triangulation went stale (a neighbour
                 // changed): simplify the input faces instead
-                self.collapses[p] += 1;
+                // (a boundary changed by a neighbour does not count against the collapse)
+                let stale = self.mode[p] == Mode::Collapsed
+                    && self.status[p]
+                        .as_ref()
+                        .is_some_and(|f| matches!(f.defect, Defect::Boundary | Defect::Empty));
+                if stale {
+                    if let Some((t, r, d)) = self.insert_anchors(p) {
+                        self.tris[p] = t;
+                        self.refs[p] = r;
+                        self.dual[p] = d;
+                        inserted.push(p);
+                        continue;
+                    }
+                } else {
+                    self.collapses[p] += 1;
+                }
                 if self.mode[p] != Mode::Collapsed {
                     self.mode[p] = Mode::Collapsed;
                     self.counts.collapsed_regions += 1;
@@ -645,12 +755,7 @@ impl<'a> Mesher<'a> {
                         }
                     }
                 }
-                let c = self.collapse(p, usage);
-                for &v in &c.kept {
-                    self.pinned[v as usize] = true;
-                }
-                new_anchors.extend_from_slice(&c.kept);
-                collapsed.push((p, c));
+                to_collapse.push(p);
                 continue;
             }
             let Some(failure) = self.status[p].clone() else {
@@ -664,6 +769,55 @@ impl<'a> Mesher<'a> {
             }
         }
         self.counts.planar += planar_done.len();
+
+        // collapses: computed in parallel against this round's usage, then taken in order; one
+        // that reuses an edge an earlier one of this round introduced is redone against it
+        let this = &*self;
+        let results: Vec<Collapsed> = to_collapse
+            .par_iter()
+            .map(|&p| this.collapse(p, usage))
+            .collect();
+        let mut local: Option<Usage> = None;
+        let mut added: FastSet<u64> = FastSet::default();
+        for (&p, mut c) in to_collapse.iter().zip(results) {
+            let id = &self.anchors.id;
+            let edges = |c: &Collapsed| -> Vec<u64> {
+                c.tris
+                    .iter()
+                    .flat_map(|t| (0..3).map(move |i| (t[i], t[(i + 1) % 3])))
+                    .filter_map(|(a, b)| {
+                        let (a, b) = (id[a as usize], id[b as usize]);
+                        (a != NONE && b != NONE).then(|| edge_key(a, b))
+                    })
+                    .collect()
+            };
+            let chords = &self.regions[p].chord_keys;
+            if let Some(l) = &local {
+                if edges(&c)
+                    .iter()
+                    .any(|k| added.contains(k) && !chords.contains(k))
+                {
+                    c = self.collapse(p, l);
+                }
+            }
+            let l = local.get_or_insert_with(|| usage.clone());
+            for t in &self.tris[p] {
+                for i in 0..3 {
+                    if let Some(n) = l.edges.get_mut(&edge_key(t[i], t[(i + 1) % 3])) {
+                        *n = n.saturating_sub(1);
+                    }
+                }
+            }
+            for k in edges(&c) {
+                *l.edges.entry(k).or_insert(0) += 1;
+                added.insert(k);
+            }
+            for &v in &c.kept {
+                self.pinned[v as usize] = true;
+            }
+            new_anchors.extend_from_slice(&c.kept);
+            collapsed.push((p, c));
+        }
 
         // pins (vertices that are no anchor yet are placed at their vertex when they become one)
         for v in pins {
@@ -711,6 +865,7 @@ impl<'a> Mesher<'a> {
                 }
             }
         }
+        fresh.extend(inserted);
         // the collapsed patches take their new triangulations as they are (rechecked)
         for (p, c) in collapsed {
             self.tris[p] = c
