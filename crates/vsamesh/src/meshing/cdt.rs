@@ -131,6 +131,8 @@ impl Coloring {
     }
 
     /// Colours the inner vertices of arc `a` (step 1); `anchor_id` maps cut vertices to anchors.
+    /// The vertices whose colour or distance changed are appended to `changed`.
+    #[allow(clippy::too_many_arguments)]
     pub fn color_arc(
         &mut self,
         surf: &Surface,
@@ -139,6 +141,7 @@ impl Coloring {
         a: usize,
         anchor_id: &[u32],
         cum: &mut Vec<f64>,
+        changed: &mut Vec<u32>,
     ) {
         let len = arcs.len[a] as usize;
         if len < 2 {
@@ -163,14 +166,16 @@ impl Coloring {
         for (t, &c) in cum.iter().enumerate().take(len).skip(1) {
             let v = vert(t) as usize;
             let (ds, de) = (c, total - c);
-            if ds <= de {
-                self.color[v] = cs;
-                self.dist[v] = ds;
-                self.pred[v] = vert(t - 1);
+            let (color, dist, pred) = if ds <= de {
+                (cs, ds, vert(t - 1))
             } else {
-                self.color[v] = ce;
-                self.dist[v] = de;
-                self.pred[v] = vert(t + 1);
+                (ce, de, vert(t + 1))
+            };
+            if (self.color[v], self.dist[v], self.pred[v]) != (color, dist, pred) {
+                self.color[v] = color;
+                self.dist[v] = dist;
+                self.pred[v] = pred;
+                changed.push(v as u32);
             }
         }
     }
@@ -252,6 +257,75 @@ impl Coloring {
             }
         }
         out
+    }
+
+    /// Updates the flood of patch `p` after anchors were added: the vertices `seeds` (new
+    /// anchors, boundary vertices coloured anew) carry their new colours and distances already,
+    /// which can only have decreased; a Dijkstra from them moves every interior vertex that is
+    /// now closer to another anchor, or whose path runs through a vertex that changed colour.
+    /// The cost is that of the cells that change, not of the patch. Pure, like
+    /// [`Coloring::flood_patch`]: returns `(vertex, colour, distance, previous)` updates.
+    pub fn reflood_patch(
+        &self,
+        surf: &Surface,
+        inner: &Interiors,
+        anchor_id: &[u32],
+        p: usize,
+        seeds: &[u32],
+    ) -> Vec<(u32, u32, f64, u32)> {
+        let mut overlay: FastMap<u32, (u32, f64, u32)> = FastMap::default();
+        let get = |overlay: &FastMap<u32, (u32, f64, u32)>, v: u32| {
+            overlay.get(&v).copied().unwrap_or((
+                self.color[v as usize],
+                self.dist[v as usize],
+                self.pred[v as usize],
+            ))
+        };
+        let mut heap: BinaryHeap<Reverse<(u64, u32)>> = seeds
+            .iter()
+            .filter(|&&v| self.color[v as usize] != NONE)
+            .map(|&v| Reverse((self.dist[v as usize].to_bits(), v)))
+            .collect();
+        let p32 = p as u32;
+        while let Some(Reverse((bits, v))) = heap.pop() {
+            let d = f64::from_bits(bits);
+            let (color, dv, _) = get(&overlay, v);
+            if d > dv {
+                continue;
+            }
+            let pv = surf.pos[v as usize];
+            for &c in surf.corners_of(v) {
+                if surf.patch[(c / 3) as usize] != p32 {
+                    continue;
+                }
+                for w in [surf.cv[next(c) as usize], surf.cv[prev(c) as usize]] {
+                    if !inner.is_interior(w) || anchor_id[w as usize] != NONE {
+                        continue;
+                    }
+                    let nd = d + geometry::distance(pv, surf.pos[w as usize]);
+                    let (wc, wd, wp) = get(&overlay, w);
+                    if nd < wd || (wp == v && (wc, wd) != (color, nd)) {
+                        overlay.insert(w, (color, nd, v));
+                        heap.push(Reverse((nd.to_bits(), w)));
+                    }
+                }
+            }
+        }
+        let mut out: Vec<(u32, u32, f64, u32)> = overlay
+            .into_iter()
+            .map(|(v, (c, d, pr))| (v, c, d, pr))
+            .collect();
+        out.sort_unstable_by_key(|e| e.0);
+        out
+    }
+
+    /// Applies the updates of [`Coloring::reflood_patch`].
+    pub fn store_updates(&mut self, updates: &[(u32, u32, f64, u32)]) {
+        for &(v, c, d, pr) in updates {
+            self.color[v as usize] = c;
+            self.dist[v as usize] = d;
+            self.pred[v as usize] = pr;
+        }
     }
 
     /// Stores the flood of patch `p` ([`Coloring::flood_patch`]).

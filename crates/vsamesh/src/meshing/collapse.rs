@@ -17,8 +17,9 @@
 //!   the fan replaces — and no new edge is one that another region uses.
 //!
 //! The fan's triangles then share the star's reference in proportion to their areas, so the
-//! references always add up to the region's area vector. Shortest edges go
-//! first (a lazy priority queue); when no collapse is possible any more, the vertices left over
+//! references always add up to the region's area vector. Vertices with the shortest edges go
+//! first (a lazy priority queue), each into its nearest neighbour that the rules allow; when no
+//! collapse is possible any more, the vertices left over
 //! become anchors (on an arc, they split it for both regions).
 //!
 //! Cost: O(R log R) for a region of R faces (vertex degrees bounded in practice).
@@ -84,6 +85,8 @@ pub(crate) fn collapse_region(
             .collect(),
         mark: vec![0; n],
         stamp: 0,
+        areas: Vec::new(),
+        ring: Vec::new(),
     };
     r.refs = faces
         .iter()
@@ -98,74 +101,65 @@ pub(crate) fn collapse_region(
         }
     }
     let forbidden_local = |a: u32, b: u32| forbidden(verts[a as usize], verts[b as usize]);
-    let mut heap: BinaryHeap<Reverse<(u64, u32, u32)>> = BinaryHeap::new();
-    let push_edges = |heap: &mut BinaryHeap<Reverse<(u64, u32, u32)>>, r: &Region, t: usize| {
-        let tri = r.tris[t];
-        for i in 0..3 {
-            let (a, b) = (tri[i], tri[(i + 1) % 3]);
-            if a < b {
-                let l = geometry::distance(r.pos[a as usize], r.pos[b as usize]);
-                heap.push(Reverse((l.to_bits(), a, b)));
-            }
-        }
-    };
-    for t in 0..r.tris.len() {
-        push_edges(&mut heap, &r, t);
-    }
-    // each interior edge was pushed from one side only when a < b: push the other orientation's
-    // edges too (boundary edges appear once)
-    for t in 0..r.tris.len() {
-        let tri = r.tris[t];
-        for i in 0..3 {
-            let (a, b) = (tri[i], tri[(i + 1) % 3]);
-            if a > b {
-                let l = geometry::distance(r.pos[a as usize], r.pos[b as usize]);
-                heap.push(Reverse((l.to_bits(), b, a)));
-            }
+    // vertices by the length of their shortest edge, shortest first (lazy keys)
+    let mut heap: BinaryHeap<Reverse<(u64, u32)>> = BinaryHeap::new();
+    let mut targets = Vec::new();
+    // the key each vertex is queued with, and whether its last try failed
+    let mut queued = vec![u64::MAX; n];
+    let mut stuck = vec![false; n];
+    for u in 0..n as u32 {
+        if let Some(l) = r.targets(u, &mut targets) {
+            queued[u as usize] = l.to_bits();
+            heap.push(Reverse((l.to_bits(), u)));
         }
     }
     let mut removed = vec![false; n];
-    while let Some(Reverse((_, a, b))) = heap.pop() {
-        if removed[a as usize] || removed[b as usize] {
+    while let Some(Reverse((bits, u))) = heap.pop() {
+        if removed[u as usize] {
             continue;
         }
-        for (u, v) in [(a, b), (b, a)] {
-            if r.fixed[u as usize] {
-                continue;
-            }
-            let along = r.along[u as usize];
-            if along[0] != NONE && along[0] != v && along[1] != v {
-                // a boundary vertex slides along its arc only
-                continue;
-            }
-            if r.try_collapse(u, v, &forbidden_local) {
-                removed[u as usize] = true;
-                if along[0] != NONE {
-                    // the arc now skips u
-                    let other = if along[0] == v { along[1] } else { along[0] };
-                    for (x, y) in [(v, other), (other, v)] {
-                        for e in r.along[x as usize].iter_mut() {
-                            if *e == u {
-                                *e = y;
-                            }
-                        }
+        // a stale key: the vertex was pushed again with its new key when its star changed
+        if bits != queued[u as usize] || stuck[u as usize] {
+            continue;
+        }
+        r.targets(u, &mut targets);
+        let Some(v) = targets
+            .iter()
+            .map(|t| t.1)
+            .find(|&v| r.try_collapse(u, v, &forbidden_local))
+        else {
+            // stuck for now: retried when its star changes
+            stuck[u as usize] = true;
+            continue;
+        };
+        removed[u as usize] = true;
+        let along = r.along[u as usize];
+        if along[0] != NONE {
+            // the arc now skips u
+            let other = if along[0] == v { along[1] } else { along[0] };
+            for (x, y) in [(v, other), (other, v)] {
+                for e in r.along[x as usize].iter_mut() {
+                    if *e == u {
+                        *e = y;
                     }
                 }
-                let sv = r.star[v as usize].clone();
-                for t in sv {
-                    push_edges(&mut heap, &r, t as usize);
-                    let tri = r.tris[t as usize];
-                    for i in 0..3 {
-                        let (x, y) = (tri[i], tri[(i + 1) % 3]);
-                        if x > y {
-                            let l = geometry::distance(r.pos[x as usize], r.pos[y as usize]);
-                            heap.push(Reverse((l.to_bits(), y, x)));
-                        }
-                    }
-                }
-                break;
             }
         }
+        // the star of v changed: its vertices get their new keys (and stuck ones another try)
+        r.neighbours(v);
+        let mut ring = std::mem::take(&mut r.ring);
+        ring.push(v);
+        for &w in &ring {
+            let Some(l) = r.targets(w, &mut targets) else {
+                continue;
+            };
+            if queued[w as usize] != l.to_bits() || stuck[w as usize] {
+                queued[w as usize] = l.to_bits();
+                stuck[w as usize] = false;
+                heap.push(Reverse((l.to_bits(), w)));
+            }
+        }
+        r.ring = ring;
     }
     let mut out = Collapsed::default();
     for (t, tri) in r.tris.iter().enumerate() {
@@ -202,16 +196,71 @@ struct Region {
     /// Scratch marks for neighbour sets.
     mark: Vec<u32>,
     stamp: u32,
+    /// Scratch: areas of a fan.
+    areas: Vec<f64>,
+    /// Scratch: a neighbour set.
+    ring: Vec<u32>,
 }
 
 impl Region {
+    /// The vertices `u` may collapse into, nearest first, in `out` (`(length, vertex)`); the
+    /// shortest length, or `None` for an anchor or a vertex without candidates.
+    fn targets(&mut self, u: u32, out: &mut Vec<(f64, u32)>) -> Option<f64> {
+        out.clear();
+        if self.fixed[u as usize] {
+            return None;
+        }
+        let pu = self.pos[u as usize];
+        let along = self.along[u as usize];
+        if along[0] != NONE {
+            // a boundary vertex slides along its arc only
+            for v in along {
+                out.push((geometry::distance(pu, self.pos[v as usize]), v));
+            }
+        } else {
+            self.neighbours(u);
+            for &v in &self.ring {
+                out.push((geometry::distance(pu, self.pos[v as usize]), v));
+            }
+        }
+        out.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        out.first().map(|t| t.0)
+    }
+
+    /// The neighbours of `u` (vertices sharing a live triangle), into `ring`.
+    fn neighbours(&mut self, u: u32) {
+        self.stamp += 1;
+        let s = self.stamp;
+        self.ring.clear();
+        for &t in &self.star[u as usize] {
+            for w in self.tris[t as usize] {
+                if w != u && self.mark[w as usize] != s {
+                    self.mark[w as usize] = s;
+                    self.ring.push(w);
+                }
+            }
+        }
+    }
+
     /// Collapses `u` into `v` if the rules allow it; whether it did.
     fn try_collapse(&mut self, u: u32, v: u32, forbidden: &dyn Fn(u32, u32) -> bool) -> bool {
         let (su, sv) = (&self.star[u as usize], &self.star[v as usize]);
-        let shared: Vec<u32> = su.iter().copied().filter(|t| sv.contains(t)).collect();
-        if shared.is_empty() {
+        // the (one or two) triangles on uv
+        let mut shared = [NONE; 2];
+        let mut ns = 0;
+        for &t in su {
+            if sv.contains(&t) {
+                if ns == 2 {
+                    return false;
+                }
+                shared[ns] = t;
+                ns += 1;
+            }
+        }
+        if ns == 0 {
             return false;
         }
+        let shared = &shared[..ns];
         // link condition: common neighbours = apexes of the triangles on uv
         self.stamp += 2;
         let (in_v, counted) = (self.stamp - 1, self.stamp);
@@ -221,7 +270,6 @@ impl Region {
             }
         }
         let mut common = 0;
-        let mut new_edges = Vec::new();
         for &t in su {
             for w in self.tris[t as usize] {
                 if w == u || w == v || self.mark[w as usize] == counted {
@@ -229,17 +277,14 @@ impl Region {
                 }
                 if self.mark[w as usize] == in_v {
                     common += 1;
-                } else {
-                    new_edges.push(w);
+                } else if forbidden(v, w) {
+                    // new edges must be free
+                    return false;
                 }
                 self.mark[w as usize] = counted;
             }
         }
-        if common != shared.len() {
-            return false;
-        }
-        // new edges must be free
-        if new_edges.iter().any(|&w| forbidden(v, w)) {
+        if common != ns {
             return false;
         }
         // the new fan around v replaces the whole star of u: each of its triangles must face
@@ -248,7 +293,7 @@ impl Region {
         let total = su
             .iter()
             .fold([0.0; 3], |s, &t| geometry::add(s, self.refs[t as usize]));
-        let mut areas = Vec::with_capacity(su.len());
+        self.areas.clear();
         for &t in su {
             if shared.contains(&t) {
                 continue;
@@ -257,17 +302,18 @@ impl Region {
             if face_state(&q, Some(total)) != FaceState::Ok {
                 return false;
             }
-            areas.push(geometry::norm(geometry::triangle_area_vector(
-                q[0], q[1], q[2],
-            )));
+            self.areas
+                .push(geometry::norm(geometry::triangle_area_vector(
+                    q[0], q[1], q[2],
+                )));
         }
-        let area_sum: f64 = areas.iter().sum();
+        let area_sum: f64 = self.areas.iter().sum();
         if area_sum <= 0.0 {
             return false;
         }
         // apply: the fan shares the star's reference in proportion to area
         let su = std::mem::take(&mut self.star[u as usize]);
-        for &t in &shared {
+        for &t in shared {
             self.alive[t as usize] = false;
             for x in self.tris[t as usize] {
                 self.star[x as usize].retain(|&y| y != t);
@@ -283,7 +329,7 @@ impl Region {
                     *w = v;
                 }
             }
-            self.refs[t as usize] = geometry::scale(total, areas[i] / area_sum);
+            self.refs[t as usize] = geometry::scale(total, self.areas[i] / area_sum);
             i += 1;
             self.star[v as usize].push(t);
         }

@@ -71,6 +71,12 @@ pub const PLANAR_AFTER: u8 = 5;
 /// meshed face by face.
 pub const EXPLODE_AFTER: u8 = 8;
 
+/// A patch flooded afresh, or the updates of a flood.
+enum Flood {
+    Full(cdt::PatchFlood),
+    Updates(Vec<(u32, u32, f64, u32)>),
+}
+
 /// A patch's triangles (anchor ids), their references and dual faces.
 type Triangulation = (Vec<[u32; 3]>, Vec<Vec3>, Vec<u32>);
 
@@ -143,6 +149,10 @@ pub(crate) struct Mesher<'a> {
     collapses: Vec<u8>,
     /// Whether each patch got interior anchors from the refinement.
     steiner: Vec<bool>,
+    /// Whether each patch was flooded once (later floods are incremental).
+    flooded: Vec<bool>,
+    /// Vertices of each patch whose colour changed since its last flood.
+    seeds: Vec<Vec<u32>>,
     status: Vec<Option<Failure>>,
     /// Handles of each patch closed by its triangulation.
     handles: Vec<u32>,
@@ -231,6 +241,8 @@ impl<'a> Mesher<'a> {
             fails: vec![0; np],
             collapses: vec![0; np],
             steiner: vec![false; np],
+            flooded: vec![false; np],
+            seeds: vec![Vec::new(); np],
             status: vec![None; np],
             handles: vec![0; np],
             counts,
@@ -249,11 +261,18 @@ impl<'a> Mesher<'a> {
             .map(|p| m.region(p, euler(surf, loops, p)))
             .collect();
         m.regions = regions;
-        let mut cum = Vec::new();
+        let (mut cum, mut changed) = (Vec::new(), Vec::new());
         for a in 0..m.arcs.count() {
             if m.arcs.is_canonical(surf, loops, a) {
-                m.coloring
-                    .color_arc(surf, loops, &m.arcs, a, &m.anchors.id, &mut cum);
+                m.coloring.color_arc(
+                    surf,
+                    loops,
+                    &m.arcs,
+                    a,
+                    &m.anchors.id,
+                    &mut cum,
+                    &mut changed,
+                );
             }
         }
         m
@@ -426,19 +445,29 @@ impl<'a> Mesher<'a> {
     /// their plane.
     fn retriangulate(&mut self, ps: &[usize], usage: &Usage) {
         let (surf, loops) = (self.surf, self.loops);
-        let flood: Vec<(usize, cdt::PatchFlood)> = ps
+        // patches flooded before only move the cells around their new anchors
+        let flood: Vec<(usize, Flood)> = ps
             .par_iter()
             .filter(|&&p| matches!(self.mode[p], Mode::Flood | Mode::Exploded))
             .map(|&p| {
-                (
-                    p,
-                    self.coloring
-                        .flood_patch(surf, loops, &self.inner, &self.anchors.id, p),
-                )
+                let (c, id) = (&self.coloring, &self.anchors.id);
+                let f = if self.flooded[p] {
+                    Flood::Updates(c.reflood_patch(surf, &self.inner, id, p, &self.seeds[p]))
+                } else {
+                    Flood::Full(c.flood_patch(surf, loops, &self.inner, id, p))
+                };
+                (p, f)
             })
             .collect();
         for (p, f) in flood {
-            self.coloring.store(&self.inner, p, f);
+            match f {
+                Flood::Full(f) => self.coloring.store(&self.inner, p, f),
+                Flood::Updates(u) => self.coloring.store_updates(&u),
+            }
+            self.flooded[p] = true;
+        }
+        for &p in ps {
+            self.seeds[p].clear();
         }
         let this = &*self;
         let out: Vec<Triangulation> = ps
@@ -847,7 +876,10 @@ impl<'a> Mesher<'a> {
                 f64::INFINITY
             };
             self.push_anchor(v, limit);
-            reflood.extend(self.patches_at(v));
+            for q in self.patches_at(v) {
+                self.seeds[q].push(v);
+                reflood.push(q);
+            }
             if interior {
                 self.counts.steiner_anchors += 1;
                 let q = self.surf.patch[(self.surf.corners_of(v)[0] / 3) as usize] as usize;
@@ -884,15 +916,28 @@ impl<'a> Mesher<'a> {
         // chords and arc colours of the patches whose loops gained anchors
         if on_arcs {
             let (surf, loops) = (self.surf, self.loops);
-            let mut cum = Vec::new();
+            let (mut cum, mut changed) = (Vec::new(), Vec::new());
             for &p in &reflood {
                 let e = self.regions[p].euler;
                 self.regions[p] = self.region(p, e);
                 let (l0, l1) = (loops.patch_off[p] as usize, loops.patch_off[p + 1] as usize);
                 for a in self.arcs.loop_off[l0] as usize..self.arcs.loop_off[l1] as usize {
-                    self.coloring
-                        .color_arc(surf, loops, &self.arcs, a, &self.anchors.id, &mut cum);
+                    self.coloring.color_arc(
+                        surf,
+                        loops,
+                        &self.arcs,
+                        a,
+                        &self.anchors.id,
+                        &mut cum,
+                        &mut changed,
+                    );
                 }
+                for &x in &changed {
+                    for q in self.patches_at(x) {
+                        self.seeds[q].push(x);
+                    }
+                }
+                changed.clear();
                 if self.mode[p] == Mode::Planar {
                     // its chords changed: the planar triangulation is void
                     self.mode[p] = Mode::Flood;
