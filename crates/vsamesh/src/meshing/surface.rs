@@ -15,8 +15,8 @@
 //!
 //! Half-edge `h = 3 f + i` runs from corner `i` to corner `i + 1 mod 3` of face `f`.
 //!
-//! Cost: O(F · d) for the opposite half-edges (d = vertex degree), near-linear union–find for
-//! the cut vertices, O(F) for the patches. No recursion.
+//! Cost: O(F · d) for the opposite half-edges (d = vertex degree; parallel) and the cut vertices
+//! (a small union–find over each vertex's corners), O(F) for the patches. No recursion.
 
 use crate::geometry::Vec3;
 use crate::mesh::TriMesh;
@@ -91,7 +91,8 @@ impl Surface {
             .map(|t| t[0] != t[1] && t[1] != t[2] && t[0] != t[2])
             .collect();
 
-        // original vertex → corners of usable faces (counting sort)
+        // original vertex → (corner, next vertex, previous vertex) of usable faces (counting
+        // sort), so that matching the half-edges around a vertex reads one contiguous run
         let nvo = mesh.num_vertices();
         let mut off = vec![0u32; nvo + 1];
         for (f, t) in tris.iter().enumerate() {
@@ -105,73 +106,86 @@ impl Surface {
             off[i + 1] += off[i];
         }
         let mut fill = off.clone();
-        let mut corners = vec![0u32; off[nvo] as usize];
+        let mut ring = vec![(0u32, 0u32, 0u32); off[nvo] as usize];
         for (f, t) in tris.iter().enumerate() {
             if face_ok[f] {
                 for (i, &v) in t.iter().enumerate() {
-                    corners[fill[v as usize] as usize] = (3 * f + i) as u32;
+                    ring[fill[v as usize] as usize] =
+                        ((3 * f + i) as u32, t[(i + 1) % 3], t[(i + 2) % 3]);
                     fill[v as usize] += 1;
                 }
             }
         }
+        drop(fill);
 
         // opposite half-edges: an edge is clean when exactly one half-edge runs each way
-        let vertex_of = |c: u32| tris[c as usize / 3][c as usize % 3];
-        let opp: Vec<u32> = (0..nf)
-            .into_par_iter()
-            .flat_map_iter(|f| {
-                let ok = face_ok[f];
-                let corners = &corners;
-                let off = &off;
-                (0..3).map(move |i| {
-                    if !ok {
-                        return NONE;
+        let mut opp = vec![NONE; 3 * nf];
+        opp.par_chunks_mut(3).enumerate().for_each(|(f, o)| {
+            if !face_ok[f] {
+                return;
+            }
+            let t = tris[f];
+            for i in 0..3 {
+                let (a, b) = (t[i], t[(i + 1) % 3]);
+                let (mut same, mut back, mut candidate) = (0u32, 0u32, NONE);
+                for &(c, nx, pv) in &ring[off[a as usize] as usize..off[a as usize + 1] as usize] {
+                    if nx == b {
+                        same += 1;
                     }
-                    let h = (3 * f + i) as u32;
-                    let (a, b) = (vertex_of(h), vertex_of(next(h)));
-                    let (mut same, mut back, mut candidate) = (0u32, 0u32, NONE);
-                    for &c in &corners[off[a as usize] as usize..off[a as usize + 1] as usize] {
-                        if vertex_of(next(c)) == b {
-                            same += 1;
-                        }
-                        if vertex_of(prev(c)) == b {
-                            back += 1;
-                            candidate = prev(c);
-                        }
+                    if pv == b {
+                        back += 1;
+                        candidate = prev(c);
                     }
-                    if same == 1 && back == 1 {
-                        candidate
-                    } else {
-                        NONE
-                    }
-                })
-            })
-            .collect();
+                }
+                if same == 1 && back == 1 {
+                    o[i] = candidate;
+                }
+            }
+        });
 
-        // cut vertices: corners around one vertex joined across clean edges
-        let mut uf = UnionFind::new(3 * nf);
-        for h in 0..3 * nf as u32 {
-            let o = opp[h as usize];
-            if o != NONE && h < o {
-                uf.union(h, next(o));
-                uf.union(next(h), o);
-            }
-        }
+        // cut vertices: the corners around one vertex joined across clean edges (corner c, whose
+        // half-edge leaves the vertex, continues as next(opp(c)) in the face across), grouped
+        // vertex by vertex with a small union–find over the vertex's own run
         let mut cv = vec![NONE; 3 * nf];
-        let mut root_id = vec![NONE; 3 * nf];
         let mut orig = Vec::new();
-        for c in 0..3 * nf {
-            if !face_ok[c / 3] {
-                continue;
+        let mut parent: Vec<usize> = Vec::new();
+        let mut id_of: Vec<u32> = Vec::new();
+        for a in 0..nvo {
+            let run = &ring[off[a] as usize..off[a + 1] as usize];
+            parent.clear();
+            parent.extend(0..run.len());
+            let find = |parent: &mut Vec<usize>, mut x: usize| {
+                while parent[x] != x {
+                    parent[x] = parent[parent[x]];
+                    x = parent[x];
+                }
+                x
+            };
+            for (j, &(c, _, _)) in run.iter().enumerate() {
+                let o = opp[c as usize];
+                if o == NONE {
+                    continue;
+                }
+                let other = next(o);
+                if let Some(k) = run.iter().position(|r| r.0 == other) {
+                    let (x, y) = (find(&mut parent, j), find(&mut parent, k));
+                    if x != y {
+                        parent[x.max(y)] = x.min(y);
+                    }
+                }
             }
-            let r = uf.find(c as u32) as usize;
-            if root_id[r] == NONE {
-                root_id[r] = orig.len() as u32;
-                orig.push(tris[c / 3][c % 3]);
+            id_of.clear();
+            id_of.resize(run.len(), NONE);
+            for (j, &(c, _, _)) in run.iter().enumerate() {
+                let r = find(&mut parent, j);
+                if id_of[r] == NONE {
+                    id_of[r] = orig.len() as u32;
+                    orig.push(a as u32);
+                }
+                cv[c as usize] = id_of[r];
             }
-            cv[c] = root_id[r];
         }
-        drop(root_id);
+        drop(ring);
         let pos: Vec<Vec3> = orig.iter().map(|&v| mesh.positions()[v as usize]).collect();
         let nv = orig.len();
 
@@ -298,36 +312,6 @@ impl Surface {
             NONE
         } else {
             self.patch[(o / 3) as usize]
-        }
-    }
-}
-
-/// Union–find with path halving and union by index (deterministic roots: the smaller index).
-struct UnionFind {
-    parent: Vec<u32>,
-}
-
-impl UnionFind {
-    fn new(n: usize) -> Self {
-        Self {
-            parent: (0..n as u32).collect(),
-        }
-    }
-
-    fn find(&mut self, mut x: u32) -> u32 {
-        while self.parent[x as usize] != x {
-            let p = self.parent[x as usize];
-            self.parent[x as usize] = self.parent[p as usize];
-            x = self.parent[x as usize];
-        }
-        x
-    }
-
-    fn union(&mut self, a: u32, b: u32) {
-        let (ra, rb) = (self.find(a), self.find(b));
-        if ra != rb {
-            let (lo, hi) = if ra < rb { (ra, rb) } else { (rb, ra) };
-            self.parent[hi as usize] = lo;
         }
     }
 }
