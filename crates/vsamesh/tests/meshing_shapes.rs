@@ -288,3 +288,59 @@ fn every_shape_every_k_both_metrics_is_valid() {
         }
     }
 }
+
+/// An independent check of the flipped-face rule on surfaces with a closed-form normal: every
+/// output triangle of a sphere and a torus, meshed from partitions with both metrics, faces the
+/// same side as the analytic normal at the point of the surface nearest its centroid (the input
+/// triangles all do).
+#[test]
+fn output_triangles_face_like_the_analytic_surface() {
+    use vsamesh::geometry::{add, cross, dot, normalize, scale, sub};
+    let sphere_normal = |p: [f64; 3]| normalize(p).unwrap();
+    let torus_normal = |p: [f64; 3]| {
+        let ring = normalize([p[0], p[1], 0.0]).unwrap();
+        normalize(sub(p, scale(ring, 2.0))).unwrap()
+    };
+    type Normal<'a> = &'a dyn Fn([f64; 3]) -> [f64; 3];
+    let cases: Vec<(&str, TriMesh, Normal)> = vec![
+        ("sphere", shapes::icosphere(4), &sphere_normal),
+        ("torus", shapes::torus(2.0, 0.6, 48, 24), &torus_normal),
+    ];
+    for (name, mesh, normal) in cases {
+        let facing = |a: [f64; 3], b: [f64; 3], c: [f64; 3]| {
+            let n = cross(sub(b, a), sub(c, a));
+            let g = scale(add(add(a, b), c), 1.0 / 3.0);
+            dot(n, normal(g))
+        };
+        // the orientation of the input relative to the analytic normal
+        let sign = {
+            let [a, b, c] = mesh.corners(0);
+            facing(a, b, c).signum()
+        };
+        for f in 0..mesh.num_faces() {
+            let [a, b, c] = mesh.corners(f);
+            assert!(facing(a, b, c) * sign > 0.0);
+        }
+        // (from k = 20 on, the triangles are small against the tube: at k = 6 a triangle can
+        // span the torus' hole, and the normal at its centroid's nearest point means nothing)
+        for k in [20, 50, 200] {
+            for metric in [MetricKind::L21, MetricKind::L2] {
+                let p = partition(&mesh, k, metric, 1);
+                let m = mesh_it(&mesh, &p, OutputKind::Triangles);
+                assert!(
+                    m.validation.ok,
+                    "{name} k={k} {metric}: {:?}",
+                    m.validation.problems
+                );
+                let pos = &m.mesh.positions;
+                for t in &m.triangles {
+                    let [a, b, c] = t.map(|v| pos[v as usize]);
+                    assert!(
+                        facing(a, b, c) * sign > 0.0,
+                        "{name} k={k} {metric}: triangle {t:?} faces the wrong way"
+                    );
+                }
+            }
+        }
+    }
+}

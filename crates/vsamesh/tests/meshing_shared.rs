@@ -30,6 +30,8 @@ struct Run {
     features: usize,
     result: Result<Meshing, String>,
     partition_s: f64,
+    /// Output triangles facing away from the input surface nearest their centroid.
+    against_nearest: usize,
 }
 
 /// The conciseness bound, from the figures measured on the shared meshes: at most 10 output
@@ -54,6 +56,8 @@ fn features(mesh: &TriMesh) -> usize {
 /// Partitions and meshes `mesh` for every k and metric.
 fn sweep(name: &str, mesh: &TriMesh, ks: &[usize], out: &mut Vec<Run>) {
     let nf = mesh.num_faces();
+    let bvh = vsamesh::eval::bvh::Bvh::new(mesh);
+    let topo = vsamesh::mesh::topology::Topology::new(mesh);
     let loops = vsamesh::mesh::stats::MeshInfo::compute(mesh).boundary_loops;
     let extra = features(mesh);
     for &k in ks {
@@ -83,6 +87,10 @@ fn sweep(name: &str, mesh: &TriMesh, ks: &[usize], out: &mut Vec<Run>) {
             let result =
                 meshing::extract_mesh(mesh, &p.labels, &p.proxies, &MeshingOptions::default())
                     .map_err(|e| e.to_string());
+            let against_nearest = match &result {
+                Ok(m) => against_nearest(mesh, &bvh, &topo, m),
+                Err(_) => 0,
+            };
             let run = Run {
                 name: name.to_string(),
                 k: p.proxies.len(),
@@ -92,6 +100,7 @@ fn sweep(name: &str, mesh: &TriMesh, ks: &[usize], out: &mut Vec<Run>) {
                 features: extra,
                 result,
                 partition_s,
+                against_nearest,
             };
             print_run(&run);
             out.push(run);
@@ -99,16 +108,48 @@ fn sweep(name: &str, mesh: &TriMesh, ks: &[usize], out: &mut Vec<Run>) {
     }
 }
 
+/// An independent look at the flipped-face rule: output triangles whose normal points against
+/// the input surface at the point nearest their centroid (the area vector of the nearest input
+/// face and its edge neighbours). Scans are crumpled at the scale of a few faces, so this is a
+/// figure to report, not a rule.
+fn against_nearest(
+    mesh: &TriMesh,
+    bvh: &vsamesh::eval::bvh::Bvh,
+    topo: &vsamesh::mesh::topology::Topology,
+    m: &Meshing,
+) -> usize {
+    use vsamesh::geometry::{add, cross, dot, scale, sub, triangle_area_vector};
+    let area = |f: usize| {
+        let [a, b, c] = mesh.corners(f);
+        triangle_area_vector(a, b, c)
+    };
+    m.triangles
+        .iter()
+        .filter(|t| {
+            let [a, b, c] = t.map(|v| m.mesh.positions[v as usize]);
+            let g = scale(add(add(a, b), c), 1.0 / 3.0);
+            let f = bvh.closest(g, None).face as usize;
+            let mut n = area(f);
+            for &o in &topo.neighbors[f] {
+                if o != vsamesh::mesh::topology::NO_FACE {
+                    n = add(n, area(o as usize));
+                }
+            }
+            dot(cross(sub(b, a), sub(c, a)), n) < 0.0
+        })
+        .count()
+}
+
 fn print_run(r: &Run) {
     match &r.result {
         Ok(m) => {
             let (v, c) = (&m.validation, &m.repairs);
             eprintln!(
-                "{:20} F={:7} k={:4} {:3} loops={:3} ok={:5} V={:6} F={:6} V/k={:5.2} rejected={:3} rounds={:2} arc+={:4} steiner+={:4} pinned={:3} planar={:2} collapsed={:2} exploded={:2} failed={} handles={} disp={:.2e} mesh={:.3}s ({:.2}us/F) part={:.2}s {:?}",
+                "{:20} F={:7} k={:4} {:3} loops={:3} ok={:5} V={:6} F={:6} V/k={:5.2} rejected={:3} rounds={:2} arc+={:4} steiner+={:4} pinned={:3} planar={:2} collapsed={:2} exploded={:2} failed={} handles={} against_nearest={} disp={:.2e} mesh={:.3}s ({:.2}us/F) part={:.2}s {:?}",
                 r.name, r.faces, r.k, r.metric, r.loops, v.ok, v.vertices, v.faces,
                 v.vertices as f64 / r.k as f64, c.rejected_regions(), c.rounds, c.arc_anchors,
                 c.steiner_anchors, c.pinned_anchors, c.planar, c.collapsed_regions,
-                c.exploded_regions, c.failed_regions, c.closed_handles,
+                c.exploded_regions, c.failed_regions, c.closed_handles, r.against_nearest,
                 m.max_anchor_displacement_relative, m.timings.total_s,
                 m.timings.total_s * 1e6 / r.faces as f64, r.partition_s, v.problems
             );

@@ -11,13 +11,13 @@
 //!   (arcs shrink toward their chord and never leave the region boundary);
 //! * the link condition holds (the common neighbours of `u` and `v` are exactly the apexes of
 //!   the triangles on `uv`), so the surface stays a manifold with the same boundary loops;
-//! * the new fan around `v` replaces the old star of `u`: every triangle of it is non-degenerate
-//!   and faces the star's total reference ([`super::validate::face_state`]) — on a crumpled
-//!   scan the faces of a star can face every way, their sum is the orientation of the surface
-//!   the fan replaces — and no new edge is one that another region uses.
+//! * every moved triangle stays non-degenerate and faces its reference
+//!   ([`super::validate::face_state`]), and no new edge is one that another region uses.
 //!
-//! The fan's triangles then share the star's reference in proportion to their areas, so the
-//! references always add up to the region's area vector. Vertices with the shortest edges go
+//! Every input face belongs to exactly one triangle, the one that replaces it: a triangle keeps
+//! its faces when it moves, and the faces of the two triangles a collapse removes go to the
+//! moved triangle nearest their centroids. A triangle's reference is the sum of its faces' area
+//! vectors, so the references always add up to the region's area vector. Vertices with the shortest edges go
 //! first (a lazy priority queue), each into its nearest neighbour that the rules allow; when no
 //! collapse is possible any more, the vertices left over
 //! become anchors (on an arc, they split it for both regions).
@@ -27,6 +27,7 @@
 use super::surface::{Surface, NONE};
 use super::validate::{face_state, FaceState};
 use super::FastMap;
+use crate::eval::distance::point_triangle_distance2;
 use crate::geometry::{self, Vec3};
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
@@ -85,16 +86,24 @@ pub(crate) fn collapse_region(
             .collect(),
         mark: vec![0; n],
         stamp: 0,
-        areas: Vec::new(),
         ring: Vec::new(),
+        absorbed: (0..faces.len() as u32).map(|f| vec![f]).collect(),
+        face_area: Vec::with_capacity(faces.len()),
+        face_centroid: Vec::with_capacity(faces.len()),
+        fan: Vec::new(),
+        fan_ref: Vec::new(),
+        assign: Vec::new(),
     };
-    r.refs = faces
-        .iter()
-        .map(|&f| {
-            let q = [0, 1, 2].map(|i| surf.pos[surf.cv[3 * f as usize + i] as usize]);
-            geometry::triangle_area_vector(q[0], q[1], q[2])
-        })
-        .collect();
+    for &f in faces {
+        let q = [0, 1, 2].map(|i| surf.pos[surf.cv[3 * f as usize + i] as usize]);
+        r.face_area
+            .push(geometry::triangle_area_vector(q[0], q[1], q[2]));
+        r.face_centroid.push(geometry::scale(
+            geometry::add(geometry::add(q[0], q[1]), q[2]),
+            1.0 / 3.0,
+        ));
+    }
+    r.refs = r.face_area.clone();
     for (t, tri) in r.tris.iter().enumerate() {
         for &v in tri {
             r.star[v as usize].push(t as u32);
@@ -196,8 +205,17 @@ struct Region {
     /// Scratch marks for neighbour sets.
     mark: Vec<u32>,
     stamp: u32,
-    /// Scratch: areas of a fan.
-    areas: Vec<f64>,
+    /// Triangle → the input faces it replaces (local face indices); its reference is the sum
+    /// of their area vectors.
+    absorbed: Vec<Vec<u32>>,
+    /// Input face → area vector and centroid.
+    face_area: Vec<Vec3>,
+    face_centroid: Vec<Vec3>,
+    /// Scratch: the fan of a collapse (triangle, moved corners), its new references, and the
+    /// fan triangle each absorbed face goes to.
+    fan: Vec<(u32, [Vec3; 3])>,
+    fan_ref: Vec<Vec3>,
+    assign: Vec<(u32, u32)>,
     /// Scratch: a neighbour set.
     ring: Vec<u32>,
 }
@@ -287,52 +305,114 @@ impl Region {
         if common != ns {
             return false;
         }
-        // the new fan around v replaces the whole star of u: each of its triangles must face
-        // the star's total reference (on a crumpled scan the faces of the star may face every
-        // way; their sum is the orientation of the surface the fan replaces)
-        let total = su
-            .iter()
-            .fold([0.0; 3], |s, &t| geometry::add(s, self.refs[t as usize]));
-        self.areas.clear();
+        // the new fan around v replaces the star of u: every input face the star replaced goes
+        // to the fan triangle nearest its centroid, and each fan triangle must face the sum of
+        // the area vectors of its faces (a fan triangle that gets none keeps its own)
+        self.fan.clear();
         for &t in su {
-            if shared.contains(&t) {
-                continue;
+            if !shared.contains(&t) {
+                let q =
+                    self.tris[t as usize].map(|w| self.pos[if w == u { v } else { w } as usize]);
+                self.fan.push((t, q));
             }
-            let q = self.tris[t as usize].map(|w| self.pos[if w == u { v } else { w } as usize]);
-            if face_state(&q, Some(total)) != FaceState::Ok {
-                return false;
-            }
-            self.areas
-                .push(geometry::norm(geometry::triangle_area_vector(
-                    q[0], q[1], q[2],
-                )));
         }
-        let area_sum: f64 = self.areas.iter().sum();
-        if area_sum <= 0.0 {
+        if self.fan.is_empty() {
             return false;
         }
-        // apply: the fan shares the star's reference in proportion to area
-        let su = std::mem::take(&mut self.star[u as usize]);
+        // faces stay with the triangle that replaces them; those of the removed triangles go
+        // to the fan triangle nearest their centroid
+        self.fan_ref.clear();
+        self.fan_ref
+            .extend(self.fan.iter().map(|&(t, _)| self.refs[t as usize]));
+        self.assign.clear();
+        for &t in shared {
+            for &f in &self.absorbed[t as usize] {
+                let g = self.face_centroid[f as usize];
+                let mut best = (f64::INFINITY, 0usize);
+                for (i, (_, q)) in self.fan.iter().enumerate() {
+                    let d = point_triangle_distance2(g, q[0], q[1], q[2]);
+                    if d < best.0 {
+                        best = (d, i);
+                    }
+                }
+                self.fan_ref[best.1] =
+                    geometry::add(self.fan_ref[best.1], self.face_area[f as usize]);
+                self.assign.push((best.1 as u32, f));
+            }
+        }
+        for (i, (_, q)) in self.fan.iter().enumerate() {
+            if face_state(q, Some(self.fan_ref[i])) != FaceState::Ok {
+                return false;
+            }
+        }
+        // apply
+        self.star[u as usize].clear();
         for &t in shared {
             self.alive[t as usize] = false;
+            self.absorbed[t as usize].clear();
             for x in self.tris[t as usize] {
                 self.star[x as usize].retain(|&y| y != t);
             }
         }
-        let mut i = 0;
-        for &t in &su {
-            if shared.contains(&t) {
-                continue;
-            }
+        for (i, &(t, _)) in self.fan.iter().enumerate() {
             for w in self.tris[t as usize].iter_mut() {
                 if *w == u {
                     *w = v;
                 }
             }
-            self.refs[t as usize] = geometry::scale(total, self.areas[i] / area_sum);
-            i += 1;
+            self.refs[t as usize] = self.fan_ref[i];
             self.star[v as usize].push(t);
         }
+        for &(i, f) in &self.assign {
+            let t = self.fan[i as usize].0;
+            self.absorbed[t as usize].push(f);
+        }
         true
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+    use super::*;
+    use crate::shapes;
+
+    /// A flat square grid with its four corners as anchors collapses to two triangles whose
+    /// references add up to the square's area vector.
+    #[test]
+    fn flat_square_collapses_to_two_triangles() {
+        let mesh = shapes::grid(8);
+        let surf = Surface::new(&mesh, &vec![0; mesh.num_faces()]);
+        let loops = super::super::anchors::boundary_loops(&surf).unwrap();
+        let corner = |v: u32| {
+            let p = surf.pos[v as usize];
+            (p[0] == 0.0 || p[0] == 1.0) && (p[1] == 0.0 || p[1] == 1.0)
+        };
+        let is_anchor: Vec<bool> = (0..surf.num_vertices() as u32).map(corner).collect();
+        let mut boundary: FastMap<u32, (u32, u32)> = FastMap::default();
+        let hes = loops.of(0);
+        let n = hes.len();
+        for i in 0..n {
+            let v = surf.from(hes[i]);
+            if !is_anchor[v as usize] {
+                boundary.insert(v, (surf.from(hes[(i + n - 1) % n]), surf.to(hes[i])));
+            }
+        }
+        let c = collapse_region(
+            &surf,
+            &boundary,
+            0,
+            &is_anchor,
+            &|v| surf.pos[v as usize],
+            &|_, _| false,
+        );
+        assert!(c.kept.is_empty(), "{:?}", c.kept);
+        assert_eq!(c.tris.len(), 2);
+        let sum = c.refs.iter().fold([0.0; 3], |s, &r| geometry::add(s, r));
+        assert!(geometry::distance(sum, [0.0, 0.0, 1.0]) < 1e-12);
+        for (t, r) in c.tris.iter().zip(&c.refs) {
+            let q = t.map(|v| surf.pos[v as usize]);
+            assert_eq!(face_state(&q, Some(*r)), FaceState::Ok);
+        }
     }
 }

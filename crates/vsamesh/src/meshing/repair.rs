@@ -1351,3 +1351,115 @@ fn euler(surf: &Surface, loops: &Loops, p: usize) -> i64 {
     let edges = (3 * faces.len() + boundary_he) / 2;
     verts.len() as i64 - edges as i64 + faces.len() as i64
 }
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+    use super::*;
+    use crate::meshing::anchors::boundary_loops;
+    use crate::meshing::surface::Surface;
+    use crate::{shapes, MetricKind, ModelOptions, PartitionOptions};
+
+    fn mesher_for(mesh: &crate::TriMesh, k: usize) -> (Surface, Vec<Plane>) {
+        let options = PartitionOptions {
+            k: Some(k),
+            model: ModelOptions {
+                metric: MetricKind::L21,
+                ..Default::default()
+            },
+            ..Default::default()
+        };
+        let (p, _) = crate::partition(mesh, &options).unwrap();
+        let surf = Surface::new(mesh, &p.labels);
+        let planes = p
+            .proxies
+            .iter()
+            .map(|q| Plane {
+                center: q.center,
+                normal: q.normal,
+            })
+            .collect();
+        (surf, planes)
+    }
+
+    /// Stokes: the references of a flooded region's triangles add up to the region's own area
+    /// vector (interior paths cancel pairwise, chords are the region boundary).
+    #[test]
+    fn references_add_up_to_the_region_area_vector() {
+        for (mesh, k) in [
+            (shapes::icosphere(3), 12),
+            (shapes::torus(2.0, 0.6, 32, 16), 20),
+        ] {
+            let (surf, planes) = mesher_for(&mesh, k);
+            let loops = boundary_loops(&surf).unwrap();
+            let mut m = Mesher::new(&surf, &loops, &planes, &MeshingOptions::default(), 1.0);
+            assert!(m.run().is_empty());
+            for p in 0..surf.num_patches() {
+                if m.mode[p] != Mode::Flood {
+                    continue;
+                }
+                let area = surf.faces_of(p).iter().fold([0.0; 3], |s, &f| {
+                    let q = [0, 1, 2].map(|i| surf.pos[surf.cv[3 * f as usize + i] as usize]);
+                    geometry::add(s, geometry::triangle_area_vector(q[0], q[1], q[2]))
+                });
+                let sum = m.refs[p].iter().fold([0.0; 3], |s, &r| geometry::add(s, r));
+                let err = geometry::distance(area, sum);
+                assert!(
+                    err < 1e-9 * geometry::norm(area).max(1e-3),
+                    "patch {p}: {err:e}"
+                );
+            }
+        }
+    }
+
+    /// Adding an anchor and updating the flood incrementally gives the flood from scratch.
+    #[test]
+    fn incremental_flood_equals_a_full_flood() {
+        // a jittered grid, one region: no distance ties
+        let g = shapes::grid(24);
+        let mut state = 12345u64;
+        let mut jitter = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((state >> 33) as f64 / (1u64 << 31) as f64 - 0.5) * 0.01
+        };
+        let positions: Vec<Vec3> = g
+            .positions()
+            .iter()
+            .map(|p| {
+                let inner = p[0] > 0.0 && p[0] < 1.0 && p[1] > 0.0 && p[1] < 1.0;
+                if inner {
+                    [p[0] + jitter(), p[1] + jitter(), jitter()]
+                } else {
+                    *p
+                }
+            })
+            .collect();
+        let mesh = crate::TriMesh::new(positions, g.triangles().to_vec()).unwrap();
+        let surf = Surface::new(&mesh, &vec![0; mesh.num_faces()]);
+        let loops = boundary_loops(&surf).unwrap();
+        let planes = vec![Plane {
+            center: [0.5, 0.5, 0.0],
+            normal: [0.0, 0.0, 1.0],
+        }];
+        let mut m = Mesher::new(&surf, &loops, &planes, &MeshingOptions::default(), 1.0);
+        m.retriangulate(&[0], &Usage::default());
+        // two interior anchors, one at a time, incrementally
+        for v in [m.inner.of(0)[100], m.inner.of(0)[333]] {
+            m.push_anchor(v, 1.0);
+            m.seeds[0].push(v);
+            m.retriangulate(&[0], &Usage::default());
+        }
+        let fresh = m
+            .coloring
+            .flood_patch(&surf, &loops, &m.inner, &m.anchors.id, 0);
+        let mut full = m.coloring.clone();
+        full.store(&m.inner, 0, fresh);
+        for &v in m.inner.of(0) {
+            let v = v as usize;
+            assert_eq!(m.coloring.color[v], full.color[v], "vertex {v}");
+            assert!((m.coloring.dist[v] - full.dist[v]).abs() < 1e-12);
+        }
+    }
+}
