@@ -1,13 +1,8 @@
-//! Splitting a region for meshing, where its proxy plane cannot carry it.
-//!
-//! A region that folds over its proxy plane — an L² region wrapping both flanks of a gear
-//! tooth, an L²,¹ region curling around a finger, a whole closed component under one proxy —
-//! has no triangulation whose faces all face the proxy: its boundary, even at full
-//! resolution, does not project onto the plane as a simple polygon, and a closed output that
-//! covers both flanks necessarily has faces on both sides. Such a region is split into two
-//! connected parts, each meshed against its own plane (area-weighted mean normal through the
-//! area centroid); the output faces keep the original proxy id, and their orientation is
-//! checked against the part's normal ([`super::Meshing::face_normals`]).
+//! Splitting a region that covers a whole closed component (a sphere under one proxy): it has
+//! no boundary, hence no chord polygon to triangulate. It is split into connected parts, each
+//! with its own plane (area-weighted mean normal through the area centroid) for anchor
+//! placement; the output faces keep the original proxy id. (Regions that merely fold over
+//! their plane need no split: flips are checked against the surface each face replaces.)
 //!
 //! The split is a two-proxy L²,¹ Lloyd clustering inside the region (paper §3 in miniature):
 //! seeds at the face deviating most from the mean normal and the face most opposite to it,
