@@ -1,32 +1,35 @@
 //! Every mesh of the shared collection loads, with the counts MANIFEST.tsv states.
 //!
-//! The collection lives in `shared/meshes` beside the repository (`<repo>/../shared/meshes`);
-//! `VSAMESH_MESHES` overrides the folder. Without it the test prints a note and passes.
+//! The collection lives in `shared/meshes` beside the repository (`<repo>/../shared/meshes`,
+//! or one level further up for a worktree); `VSAMESH_MESHES` overrides the folder. Without it
+//! the test prints a note and passes.
 //! Run in release mode for the timings (`cargo test --release -p vsamesh --test
 //! io_shared_meshes -- --nocapture`).
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use std::path::PathBuf;
 use std::time::Instant;
-use vsamesh::mesh::io::{read_mesh, Format};
+use vsamesh::mesh::io::{read_mesh, read_mesh_bytes, write_mesh_to, Format, WriteOptions};
+use vsamesh::mesh::PolyMesh;
 
 fn meshes_dir() -> Option<PathBuf> {
-    let dir = match std::env::var_os("VSAMESH_MESHES") {
-        Some(d) => PathBuf::from(d),
-        None => PathBuf::from(concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../../../shared/meshes"
-        )),
-    };
-    if dir.join("MANIFEST.tsv").is_file() {
-        Some(dir)
-    } else {
+    let root = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."));
+    let found = std::env::var_os("VSAMESH_MESHES")
+        .map(PathBuf::from)
+        .into_iter()
+        // beside the repository (CI), or beside the worktree folder (developers' worktrees)
+        .chain([
+            root.join("../shared/meshes"),
+            root.join("../../shared/meshes"),
+        ])
+        .find(|d| d.join("MANIFEST.tsv").is_file());
+    if found.is_none() {
         eprintln!(
-            "note: shared meshes not found at {} (set VSAMESH_MESHES); skipping",
-            dir.display()
+            "note: shared meshes not found beside {} (set VSAMESH_MESHES); skipping",
+            root.display()
         );
-        None
     }
+    found
 }
 
 /// `name → (file, vertices, faces, notes)` from the manifest.
@@ -96,5 +99,23 @@ fn every_shared_mesh_loads_with_the_manifest_counts() {
             assert_eq!(loaded.welded_vertices, 0, "{file}");
         }
         assert!(m.positions().iter().flatten().all(|c| c.is_finite()));
+
+        // through our writers and back: the same mesh, bit for bit
+        let labels: Vec<u32> = loaded.source_face.iter().map(|f| f % 1000).collect();
+        let poly = PolyMesh::from_triangles(m.positions().to_vec(), m.triangles(), Some(labels));
+        let formats: &[Format] = if m.num_faces() < 100_000 {
+            &[Format::Ply, Format::Obj, Format::Off]
+        } else {
+            &[Format::Ply]
+        };
+        for &format in formats {
+            let mut bytes = Vec::new();
+            write_mesh_to(&mut bytes, &poly, format, &WriteOptions::default()).unwrap();
+            let back = read_mesh_bytes(&bytes, Some(format), &file).unwrap();
+            assert_eq!(&back.mesh, m, "{file} through {format}");
+            if format == Format::Ply {
+                assert_eq!(back.face_proxy, poly.face_proxy, "{file}");
+            }
+        }
     }
 }
