@@ -17,6 +17,16 @@ use vsamesh::meshing::{
 };
 use vsamesh::{MetricKind, ModelOptions, PartitionOptions, Seeding};
 
+/// With this environment variable set (to anything), [`check_pipeline`] does not require a
+/// valid meshing of closed manifold oriented inputs — for hunting panics, NaN and internal
+/// errors without stopping at every known meshing defect.
+pub const LENIENT_VAR: &str = "VSAMESH_FUZZ_LENIENT";
+
+fn lenient() -> bool {
+    static LENIENT: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    *LENIENT.get_or_init(|| std::env::var_os(LENIENT_VAR).is_some())
+}
+
 /// Pipeline inputs with more triangles than this are only parsed: it keeps an execution in
 /// the millisecond range, and large inputs are the shared-mesh sweep's job.
 pub const PIPELINE_MAX_FACES: usize = 20_000;
@@ -131,7 +141,7 @@ pub fn check_pipeline(data: &[u8]) {
     assert_eq!(repaired.input_face.len(), loaded.mesh.num_faces());
     let info = MeshInfo::compute(mesh);
     assert!(info.is_manifold(), "repair leaves no non-manifold edge or vertex");
-    let strict = must_mesh_validly(&info);
+    let strict = must_mesh_validly(&info) && !lenient();
     for metric in [MetricKind::L21, MetricKind::L2] {
         let options = PartitionOptions {
             model: ModelOptions {
