@@ -103,34 +103,49 @@ pub struct PartitionOpts {
     pub mesh: PathBuf,
     /// Number of proxies. Default 50 (with --max-error: the upper bound of the search).
     /// Range: #components ..= #faces.
-    #[arg(short = 'k', long = "proxies", value_name = "K")]
+    #[arg(
+        allow_negative_numbers = true,
+        short = 'k',
+        long = "proxies",
+        value_name = "K"
+    )]
     pub k: Option<usize>,
     /// Distortion metric. Default l21.
     #[arg(long, value_enum, default_value_t = MetricArg::L21)]
     pub metric: MetricArg,
     /// Lloyd iterations after seeding (the maximum with --tolerance). Default 20, range >= 0.
-    #[arg(long, default_value_t = 20)]
+    #[arg(allow_negative_numbers = true, long, default_value_t = 20)]
     pub iterations: usize,
     /// Stop once an iteration lowers the distortion by less than this fraction. Default: off
     /// (run all iterations). Range >= 0.
-    #[arg(long, value_name = "T")]
+    #[arg(allow_negative_numbers = true, long, value_name = "T")]
     pub tolerance: Option<f64>,
     /// Absolute distortion tolerance: insert proxies until the distortion is at most E (the
     /// smallest k found by insertion). Default: off. Range >= 0.
-    #[arg(long, value_name = "E")]
+    #[arg(allow_negative_numbers = true, long, value_name = "E")]
     pub max_error: Option<f64>,
     /// Seeding method. Default hierarchical.
     #[arg(long, value_enum, default_value_t = SeedingArg::Hierarchical)]
     pub seeding: SeedingArg,
     /// Random seed. Default 0, range 0 ..= 2^64-1.
-    #[arg(long, default_value_t = 0)]
+    #[arg(allow_negative_numbers = true, long, default_value_t = 0)]
     pub seed: u64,
     /// Attempt a region teleportation every N iterations; 0 = never. Default 5.
-    #[arg(long, default_value_t = 5, value_name = "N")]
+    #[arg(
+        allow_negative_numbers = true,
+        long,
+        default_value_t = 5,
+        value_name = "N"
+    )]
     pub teleport_every: usize,
     /// Most proxies moved by one teleportation step (all in one flood). Default 1000, range
     /// >= 1; 1 is the paper's single teleportation.
-    #[arg(long, default_value_t = 1000, value_name = "N")]
+    #[arg(
+        allow_negative_numbers = true,
+        long,
+        default_value_t = 1000,
+        value_name = "N"
+    )]
     pub teleport_max: usize,
     /// Per-face weights ("painting"): one number >= 0 per line, in input face order
     /// (triangles after polygon triangulation). Default: all 1.
@@ -140,10 +155,20 @@ pub struct PartitionOpts {
     #[arg(long)]
     pub smooth_normals: bool,
     /// Smoothing: largest angle to the seed normal, degrees. Default 10, range (0, 180].
-    #[arg(long, default_value_t = 10.0, value_name = "DEG")]
+    #[arg(
+        allow_negative_numbers = true,
+        long,
+        default_value_t = 10.0,
+        value_name = "DEG"
+    )]
     pub smooth_angle: f64,
     /// Smoothing: most faces collected per neighbourhood. Default 20, range >= 1.
-    #[arg(long, default_value_t = 20, value_name = "N")]
+    #[arg(
+        allow_negative_numbers = true,
+        long,
+        default_value_t = 20,
+        value_name = "N"
+    )]
     pub smooth_faces: usize,
     /// If k is below the number of connected components, raise it (and report it) instead of
     /// failing. Default: off.
@@ -154,7 +179,7 @@ pub struct PartitionOpts {
     #[arg(long, value_name = "FILE")]
     pub labels: Option<PathBuf>,
     /// Worker threads. Default: all cores (or RAYON_NUM_THREADS). Range >= 1.
-    #[arg(long, value_name = "N")]
+    #[arg(allow_negative_numbers = true, long, value_name = "N")]
     pub threads: Option<usize>,
     /// Print one JSON object on stdout instead of the summary.
     #[arg(long)]
@@ -194,7 +219,12 @@ pub struct ApproximateArgs {
     #[arg(short, long, value_name = "OUT")]
     pub output: PathBuf,
     /// Chord subdivision threshold (see --chord-criterion). Default: the library's.
-    #[arg(long, value_name = "T", help_heading = "Meshing")]
+    #[arg(
+        allow_negative_numbers = true,
+        long,
+        value_name = "T",
+        help_heading = "Meshing"
+    )]
     pub chord_threshold: Option<f64>,
     /// Chord subdivision criterion. Default paper.
     #[arg(long, value_enum, default_value_t = ChordArg::Paper, help_heading = "Meshing")]
@@ -209,6 +239,7 @@ pub struct ApproximateArgs {
     /// range [0, 180].
     #[arg(
         long,
+        allow_negative_numbers = true,
         default_value_t = 20.0,
         value_name = "DEG",
         help_heading = "Meshing"
@@ -225,10 +256,10 @@ pub struct EvalArgs {
     /// --labels, or A's PLY `proxy` face property).
     pub b: Option<PathBuf>,
     /// Surface samples per mesh. Default 100000, range >= 1.
-    #[arg(long, default_value_t = 100_000)]
+    #[arg(allow_negative_numbers = true, long, default_value_t = 100_000)]
     pub samples: usize,
     /// Sampling seed. Default 0.
-    #[arg(long, default_value_t = 0)]
+    #[arg(allow_negative_numbers = true, long, default_value_t = 0)]
     pub seed: u64,
     /// Labels file for the distortion of A (one integer per line, input face order).
     #[arg(long, value_name = "FILE")]
@@ -237,7 +268,7 @@ pub struct EvalArgs {
     #[arg(long, value_enum)]
     pub metric: Option<MetricArg>,
     /// Worker threads. Default: all cores. Range >= 1.
-    #[arg(long, value_name = "N")]
+    #[arg(allow_negative_numbers = true, long, value_name = "N")]
     pub threads: Option<usize>,
     /// Print one JSON object on stdout.
     #[arg(long)]
