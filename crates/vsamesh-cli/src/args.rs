@@ -236,7 +236,7 @@ pub struct ApproximateArgs {
     #[arg(long, help_heading = "Meshing")]
     pub triangles: bool,
     /// Largest normal deviation when merging triangles into polygons, degrees. Default 20,
-    /// range [0, 180].
+    /// range [0, 90).
     #[arg(
         long,
         allow_negative_numbers = true,

@@ -12,9 +12,9 @@ use vsamesh::meshing::{extract_mesh, ChordCriterion, MeshingError, MeshingOption
 pub fn run(a: &ApproximateArgs, quiet: bool, verbose: bool) -> Result<(), CliError> {
     let t0 = Instant::now();
     let o = &a.partition;
-    if !(0.0..=180.0).contains(&a.polygon_angle) {
+    if !(0.0..90.0).contains(&a.polygon_angle) {
         return Err(CliError::Usage(format!(
-            "--polygon-angle {} is out of range [0, 180]",
+            "--polygon-angle {} is out of range [0, 90)",
             a.polygon_angle
         )));
     }
