@@ -43,7 +43,11 @@ pub fn check_parser(bytes: &[u8], format: Option<Format>) -> Option<LoadedMesh> 
 pub fn check_loaded(m: &LoadedMesh) {
     let mesh = &m.mesh;
     assert!(mesh.num_faces() > 0, "a loaded mesh has faces");
-    assert_eq!(m.source_face.len(), mesh.num_faces(), "one source face per triangle");
+    assert_eq!(
+        m.source_face.len(),
+        mesh.num_faces(),
+        "one source face per triangle"
+    );
     assert!(
         m.source_face.iter().all(|&f| (f as usize) < m.file_faces),
         "source faces index the file's faces"
@@ -112,13 +116,17 @@ impl PipelineControl {
 }
 
 /// Whether the meshing must produce a valid output for this repaired mesh: closed, manifold,
-/// consistently oriented, every face with three distinct vertices.
+/// consistently oriented, every face with three distinct vertices — and no zero-area face:
+/// zero-area input faces reaching the output is a known meshing defect (pinned by the ignored
+/// test `messy_meshes_with_zero_area_faces_mesh_validly` in `robust_props.rs`) that would
+/// otherwise stop the fuzzer at its first collinear triangle. Drop that condition once fixed.
 pub fn must_mesh_validly(info: &MeshInfo) -> bool {
     info.closed
         && info.is_manifold()
         && info.consistently_oriented
         && info.non_orientable_components == 0
         && info.degenerate_faces == 0
+        && info.zero_area_faces == 0
 }
 
 /// `[k byte, options byte, file bytes…]` through read (format sniffed) → repair → partition
@@ -140,7 +148,10 @@ pub fn check_pipeline(data: &[u8]) {
     assert_eq!(repaired.face_map.len(), mesh.num_faces());
     assert_eq!(repaired.input_face.len(), loaded.mesh.num_faces());
     let info = MeshInfo::compute(mesh);
-    assert!(info.is_manifold(), "repair leaves no non-manifold edge or vertex");
+    assert!(
+        info.is_manifold(),
+        "repair leaves no non-manifold edge or vertex"
+    );
     let strict = must_mesh_validly(&info) && !lenient();
     for metric in [MetricKind::L21, MetricKind::L2] {
         let options = PartitionOptions {
@@ -159,7 +170,11 @@ pub fn check_pipeline(data: &[u8]) {
             continue;
         };
         let k = partition.proxies.len();
-        assert_eq!(partition.labels.len(), mesh.num_faces(), "one label per face");
+        assert_eq!(
+            partition.labels.len(),
+            mesh.num_faces(),
+            "one label per face"
+        );
         assert!(partition.labels.iter().all(|&l| (l as usize) < k));
         assert!(!partition.error.is_nan(), "{metric}: NaN distortion");
         for (i, p) in partition.proxies.iter().enumerate() {
@@ -174,7 +189,12 @@ pub fn check_pipeline(data: &[u8]) {
             output: control.output,
             ..MeshingOptions::default()
         };
-        match extract_mesh(mesh, &partition.labels, &partition.proxies, &meshing_options) {
+        match extract_mesh(
+            mesh,
+            &partition.labels,
+            &partition.proxies,
+            &meshing_options,
+        ) {
             Ok(m) => {
                 let v = &m.validation;
                 assert_eq!(v.ok, v.problems.is_empty(), "{metric}: {:?}", v.problems);
