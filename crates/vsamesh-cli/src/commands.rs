@@ -8,7 +8,7 @@ use crate::CliError;
 use serde_json::{json, Value};
 use std::path::Path;
 use std::time::Instant;
-use vsamesh::mesh::io::{read_mesh, LoadedMesh};
+use vsamesh::mesh::io::{read_mesh, Format, LoadedMesh};
 use vsamesh::mesh::repair::{repair, RepairOptions, RepairReport, Repaired};
 use vsamesh::mesh::stats::MeshInfo;
 use vsamesh::mesh::PolyMesh;
@@ -53,6 +53,17 @@ fn repair_options(a: &RepairArgs) -> RepairOptions {
         orient: !a.no_orient,
         cut_nonmanifold: !a.keep_nonmanifold,
         ..RepairOptions::default()
+    }
+}
+
+/// Checks that `path` names a format the writers support, before any work is done.
+pub fn check_output_format(path: &Path) -> Result<(), CliError> {
+    match Format::from_path(path) {
+        Some(Format::Obj | Format::Off | Format::Ply) => Ok(()),
+        _ => Err(CliError::Usage(format!(
+            "{}: cannot write this format (use .obj, .off or .ply)",
+            path.display()
+        ))),
     }
 }
 
@@ -389,6 +400,9 @@ pub fn partition_json(o: &PartitionOpts, p: &Partition, input: &Input) -> Value 
 fn partition_cmd(a: &PartitionArgs, quiet: bool, verbose: bool) -> Result<(), CliError> {
     let t0 = Instant::now();
     let o = &a.partition;
+    if let Some(out) = &a.output {
+        check_output_format(out)?;
+    }
     let input = load(&o.mesh, &o.repair)?;
     if verbose && !quiet {
         eprintln!("repair: {}", input.repaired.report);

@@ -1,6 +1,6 @@
 //! `vsamesh approximate`: partition + meshing.
 
-use super::{load, partition_json, run_partition, write_labels};
+use super::{check_output_format, load, partition_json, run_partition, write_labels};
 use crate::args::{ApproximateArgs, ChordArg};
 use crate::CliError;
 use serde_json::json;
@@ -40,6 +40,7 @@ pub fn run(a: &ApproximateArgs, quiet: bool, verbose: bool) -> Result<(), CliErr
         polygon_angle_degrees: a.polygon_angle,
         ..MeshingOptions::default()
     };
+    check_output_format(&a.output)?;
     let input = load(&o.mesh, &o.repair)?;
     if verbose && !quiet {
         eprintln!("repair: {}", input.repaired.report);
