@@ -1,0 +1,503 @@
+//! Robustness of the command line (issue 6): malformed inputs exit 3 naming the file, bad
+//! option values exit 2 (bad weights files 3), unwritable outputs exit 4 leaving no file
+//! behind; on every failure stdout stays empty and no output file is created or touched.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn malformed_dir() -> PathBuf {
+    repo().join("crates/vsamesh/tests/data/malformed")
+}
+
+fn vsamesh(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_vsamesh"))
+        .args(args)
+        .output()
+        .expect("the binary runs")
+}
+
+/// A fresh empty folder for one test.
+fn scratch(test: &str) -> PathBuf {
+    let dir =
+        std::env::temp_dir().join(format!("vsamesh-cli-robust-{}-{test}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn stderr(out: &Output) -> String {
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+/// Asserts the exit code, an empty stdout and a non-empty `error:` message containing every
+/// one of `needles`.
+fn assert_fails(out: &Output, code: i32, needles: &[&str], what: &str) {
+    let err = stderr(out);
+    assert_eq!(out.status.code(), Some(code), "{what}: {err}");
+    assert!(
+        out.stdout.is_empty(),
+        "{what}: stdout not empty: {}",
+        String::from_utf8_lossy(&out.stdout)
+    );
+    assert!(err.contains("error"), "{what}: no error message: {err}");
+    for n in needles {
+        assert!(
+            err.contains(n),
+            "{what}: message does not mention {n:?}: {err}"
+        );
+    }
+    assert!(!err.contains("panicked"), "{what}: {err}");
+}
+
+/// Files in `dir` (hidden temporaries included).
+fn listing(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    v.sort();
+    v
+}
+
+/// Two disjoint tetrahedra (2 components, 8 faces) as OFF.
+fn two_tetrahedra(dir: &Path) -> PathBuf {
+    let mut s = String::from("OFF\n8 8 0\n");
+    for dx in [0.0, 3.0] {
+        for p in [
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [0.0, 0.0, 1.0],
+        ] {
+            s.push_str(&format!("{} {} {}\n", p[0] + dx, p[1], p[2]));
+        }
+    }
+    for o in [0, 4] {
+        for [a, b, c] in [[0, 2, 1], [0, 1, 3], [1, 2, 3], [0, 3, 2]] {
+            s.push_str(&format!("3 {} {} {}\n", a + o, b + o, c + o));
+        }
+    }
+    let path = dir.join("two.off");
+    std::fs::write(&path, s).unwrap();
+    path
+}
+
+/// A unit cube split into 2×2 squares per side (48 faces) as OBJ.
+fn cube(dir: &Path) -> PathBuf {
+    let m = vsamesh::shapes::cube(2);
+    let mut s = String::new();
+    for p in m.positions() {
+        s.push_str(&format!("v {} {} {}\n", p[0], p[1], p[2]));
+    }
+    for t in m.triangles() {
+        s.push_str(&format!("f {} {} {}\n", t[0] + 1, t[1] + 1, t[2] + 1));
+    }
+    let path = dir.join("cube.obj");
+    std::fs::write(&path, s).unwrap();
+    path
+}
+
+#[test]
+fn malformed_files_exit_3_naming_the_file() {
+    let dir = scratch("malformed");
+    let out_path = dir.join("out.obj");
+    let out_str = out_path.to_str().unwrap();
+    let mut files: Vec<PathBuf> = std::fs::read_dir(malformed_dir())
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| {
+            let name = p.file_name().unwrap().to_string_lossy();
+            !name.ends_with(".tsv") && !name.ends_with(".py")
+        })
+        .collect();
+    files.sort();
+    assert!(files.len() >= 50, "the malformed corpus is there");
+    // plus a missing file and a folder
+    files.push(dir.join("does-not-exist.obj"));
+    files.push(dir.clone());
+    for f in &files {
+        let path = f.to_str().unwrap();
+        let name = f.file_name().unwrap().to_str().unwrap();
+        for args in [
+            vec!["info", path],
+            vec!["info", path, "--json"],
+            vec!["partition", path, "-k", "2", "--json"],
+            vec!["approximate", path, "-k", "4", "-o", out_str],
+        ] {
+            let out = vsamesh(&args);
+            assert_fails(&out, 3, &[name], &format!("{args:?}"));
+        }
+        assert!(!out_path.exists(), "{name}: output written for a bad input");
+    }
+    assert!(
+        listing(&dir).is_empty(),
+        "nothing left behind: {:?}",
+        listing(&dir)
+    );
+}
+
+#[test]
+fn failing_runs_leave_an_existing_output_untouched() {
+    let dir = scratch("untouched");
+    let out = dir.join("out.obj");
+    std::fs::write(&out, "previous contents\n").unwrap();
+    let bad = malformed_dir().join("off_truncated.off");
+    let cube = cube(&dir);
+    for args in [
+        vec![
+            "approximate",
+            bad.to_str().unwrap(),
+            "-k",
+            "4",
+            "-o",
+            out.to_str().unwrap(),
+        ],
+        vec![
+            "approximate",
+            cube.to_str().unwrap(),
+            "-k",
+            "0",
+            "-o",
+            out.to_str().unwrap(),
+        ],
+        vec![
+            "partition",
+            bad.to_str().unwrap(),
+            "-k",
+            "4",
+            "-o",
+            out.to_str().unwrap(),
+        ],
+    ] {
+        let r = vsamesh(&args);
+        assert!(!r.status.success(), "{args:?}");
+        assert!(r.stdout.is_empty(), "{args:?}");
+        assert_eq!(
+            std::fs::read_to_string(&out).unwrap(),
+            "previous contents\n",
+            "{args:?}"
+        );
+    }
+    assert_eq!(listing(&dir), ["cube.obj", "out.obj"]);
+}
+
+#[test]
+fn bad_option_values_exit_2_with_a_clear_message() {
+    let dir = scratch("options");
+    let cube = cube(&dir);
+    let two = two_tetrahedra(&dir);
+    let (c, t) = (cube.to_str().unwrap(), two.to_str().unwrap());
+    let out = dir.join("out.obj");
+    let o = out.to_str().unwrap();
+    let cases: Vec<(Vec<&str>, &[&str])> = vec![
+        (vec!["partition", c, "-k", "0"], &["k"]),
+        (vec!["partition", c, "-k", "49"], &["49", "48"]),
+        (vec!["partition", c, "-k", "-3"], &["-3"]),
+        (vec!["partition", c, "-k", "many"], &["many"]),
+        (vec!["partition", t, "-k", "1"], &["component"]),
+        (vec!["approximate", t, "-k", "1", "-o", o], &["component"]),
+        (vec!["partition", c, "--tolerance", "-0.5"], &["tolerance"]),
+        (vec!["partition", c, "--tolerance", "NaN"], &["tolerance"]),
+        (vec!["partition", c, "--tolerance", "inf"], &["tolerance"]),
+        (vec!["partition", c, "--max-error", "-1"], &["max-error"]),
+        (vec!["partition", c, "--max-error", "nan"], &["max-error"]),
+        (vec!["partition", c, "--metric", "l3"], &["l3"]),
+        (vec!["partition", c, "--metric", ""], &["metric"]),
+        (vec!["partition", c, "--seeding", "best"], &["best"]),
+        (vec!["partition", c, "--threads", "0"], &["threads"]),
+        (
+            vec!["partition", c, "--smooth-normals", "--smooth-angle", "-1"],
+            &["smooth-angle"],
+        ),
+        (
+            vec!["partition", c, "--smooth-normals", "--smooth-angle", "nan"],
+            &["smooth-angle"],
+        ),
+        (
+            vec![
+                "approximate",
+                c,
+                "-k",
+                "6",
+                "-o",
+                o,
+                "--chord-threshold",
+                "-1",
+            ],
+            &["chord-threshold"],
+        ),
+        (
+            vec![
+                "approximate",
+                c,
+                "-k",
+                "6",
+                "-o",
+                o,
+                "--chord-threshold",
+                "nan",
+            ],
+            &["chord-threshold"],
+        ),
+        (
+            vec![
+                "approximate",
+                c,
+                "-k",
+                "6",
+                "-o",
+                o,
+                "--polygon-angle",
+                "-5",
+            ],
+            &["angle"],
+        ),
+        (
+            vec![
+                "approximate",
+                c,
+                "-k",
+                "6",
+                "-o",
+                o,
+                "--polygon-angle",
+                "95",
+            ],
+            &["angle"],
+        ),
+        (
+            vec![
+                "approximate",
+                c,
+                "-k",
+                "6",
+                "-o",
+                o,
+                "--polygon-angle",
+                "nan",
+            ],
+            &["angle"],
+        ),
+        (vec!["approximate", c, "-k", "6"], &["--output"]),
+        (
+            vec![
+                "approximate",
+                c,
+                "-k",
+                "6",
+                "-o",
+                o,
+                "--polygons",
+                "--triangles",
+            ],
+            &["--triangles"],
+        ),
+        (vec!["partition", c, "--frobnicate"], &["--frobnicate"]),
+        (vec!["eval", c, c, "--samples", "0"], &["samples"]),
+    ];
+    for (args, needles) in &cases {
+        let r = vsamesh(args);
+        assert_fails(&r, 2, needles, &format!("{args:?}"));
+    }
+    assert!(!out.exists());
+    // --raise-k turns the component error into a note
+    let r = vsamesh(&["partition", t, "-k", "1", "--raise-k", "--json"]);
+    assert!(r.status.success(), "{}", stderr(&r));
+    assert!(stderr(&r).contains("raised"), "{}", stderr(&r));
+}
+
+#[test]
+fn bad_weights_files_exit_3_naming_the_file() {
+    let dir = scratch("weights");
+    let cube = cube(&dir);
+    let c = cube.to_str().unwrap();
+    let ones = |n: usize| "1\n".repeat(n);
+    let cases: Vec<(&str, String, &[&str])> = vec![
+        ("short.txt", ones(47), &["47", "48"]),
+        ("long.txt", ones(49), &["49", "48"]),
+        ("empty.txt", String::new(), &["0", "48"]),
+        ("negative.txt", format!("{}-1\n", ones(47)), &["-1", ":48"]),
+        ("nan.txt", format!("nan\n{}", ones(47)), &["NaN", ":1"]),
+        ("inf.txt", format!("{}inf\n", ones(47)), &["inf"]),
+        (
+            "word.txt",
+            format!("{}heavy\n", ones(47)),
+            &["heavy", ":48"],
+        ),
+    ];
+    for (name, text, needles) in &cases {
+        let path = dir.join(name);
+        std::fs::write(&path, text).unwrap();
+        let mut needles = needles.to_vec();
+        needles.push(name);
+        let r = vsamesh(&[
+            "partition",
+            c,
+            "-k",
+            "6",
+            "--weights",
+            path.to_str().unwrap(),
+        ]);
+        assert_fails(&r, 3, &needles, name);
+    }
+    let missing = dir.join("missing.txt");
+    let r = vsamesh(&[
+        "partition",
+        c,
+        "-k",
+        "6",
+        "--weights",
+        missing.to_str().unwrap(),
+    ]);
+    assert_fails(&r, 3, &["missing.txt"], "missing weights file");
+    // comments and blank lines are fine, zeros too
+    let ok = dir.join("ok.txt");
+    std::fs::write(&ok, format!("# weights\n\n0\n{}", ones(47))).unwrap();
+    let r = vsamesh(&["partition", c, "-k", "6", "--weights", ok.to_str().unwrap()]);
+    assert!(r.status.success(), "{}", stderr(&r));
+}
+
+/// How to run the binary so that it cannot write into a read-only folder: as this process
+/// when it is not root, else as user `nobody` through `setpriv` (root ignores permissions);
+/// `None` when neither works.
+fn unprivileged() -> Option<Vec<String>> {
+    let bin = env!("CARGO_BIN_EXE_vsamesh").to_owned();
+    let probe =
+        std::env::temp_dir().join(format!("vsamesh-cli-robust-probe-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&probe);
+    std::fs::create_dir_all(&probe).unwrap();
+    let mut perms = std::fs::metadata(&probe).unwrap().permissions();
+    perms.set_readonly(true);
+    std::fs::set_permissions(&probe, perms.clone()).unwrap();
+    let root = std::fs::write(probe.join("x"), "x").is_ok();
+    perms.set_readonly(false);
+    std::fs::set_permissions(&probe, perms).unwrap();
+    let _ = std::fs::remove_dir_all(&probe);
+    if !root {
+        return Some(vec![bin]);
+    }
+    let setpriv = ["--reuid=65534", "--regid=65534", "--clear-groups"];
+    let works = Command::new("setpriv")
+        .args(setpriv)
+        .arg(&bin)
+        .arg("--version")
+        .output()
+        .is_ok_and(|o| o.status.success());
+    works.then(|| {
+        let mut v = vec!["setpriv".to_owned()];
+        v.extend(setpriv.iter().map(|s| (*s).to_owned()));
+        v.push(bin);
+        v
+    })
+}
+
+#[test]
+fn unwritable_outputs_exit_4_and_leave_nothing() {
+    use std::os::unix::fs::PermissionsExt;
+    let dir = scratch("unwritable");
+    std::fs::set_permissions(&dir, std::fs::Permissions::from_mode(0o755)).unwrap();
+    let cube = cube(&dir);
+    let c = cube.to_str().unwrap();
+    let blocker = dir.join("a-file");
+    std::fs::write(&blocker, "not a folder").unwrap();
+    let ro = dir.join("read-only");
+    std::fs::create_dir_all(&ro).unwrap();
+    std::fs::write(ro.join("existing.obj"), "old").unwrap();
+    std::fs::set_permissions(&ro, std::fs::Permissions::from_mode(0o555)).unwrap();
+    let direct = vec![env!("CARGO_BIN_EXE_vsamesh").to_owned()];
+    let mut targets = vec![
+        // parent is a regular file: no one can create anything below it
+        (direct.clone(), blocker.join("out.obj"), blocker.clone()),
+        // parent does not exist
+        (direct, dir.join("no/such/dir/out.obj"), dir.clone()),
+    ];
+    match unprivileged() {
+        Some(cmd) => {
+            targets.push((cmd.clone(), ro.join("out.obj"), ro.clone()));
+            // an existing output is replaced atomically or not at all
+            targets.push((cmd, ro.join("existing.obj"), ro.clone()));
+        }
+        None => eprintln!("note: cannot run unprivileged; skipped the read-only folder cases"),
+    }
+    for (cmd, out, watch) in &targets {
+        let before = if watch.is_dir() {
+            listing(watch)
+        } else {
+            Vec::new()
+        };
+        let existing = std::fs::read(out).ok();
+        let o = out.to_str().unwrap();
+        for args in [
+            vec!["approximate", c, "-k", "6", "-o", o],
+            vec!["approximate", c, "-k", "6", "-o", o, "--json"],
+            vec!["partition", c, "-k", "6", "-o", &o.replace(".obj", ".ply")],
+            vec![
+                "partition",
+                c,
+                "-k",
+                "6",
+                "--labels",
+                &o.replace(".obj", ".txt"),
+            ],
+        ] {
+            let r = Command::new(&cmd[0])
+                .args(&cmd[1..])
+                .args(&args)
+                .output()
+                .unwrap();
+            let name = out.file_stem().unwrap().to_str().unwrap();
+            assert_fails(&r, 4, &[name], &format!("{cmd:?} {args:?}"));
+            assert_eq!(
+                std::fs::read(out).ok(),
+                existing,
+                "{args:?}: output touched"
+            );
+            if watch.is_dir() {
+                assert_eq!(listing(watch), before, "{args:?}: something left behind");
+            }
+        }
+    }
+    std::fs::set_permissions(&ro, std::fs::Permissions::from_mode(0o755)).unwrap();
+}
+
+#[test]
+fn unsupported_output_format_is_a_usage_error_before_any_work() {
+    let dir = scratch("format");
+    let cube = cube(&dir);
+    let c = cube.to_str().unwrap();
+    for ext in ["stl", "xyz", ""] {
+        let out = dir.join(format!("out.{ext}"));
+        let r = vsamesh(&["approximate", c, "-k", "6", "-o", out.to_str().unwrap()]);
+        assert_fails(&r, 2, &["out."], ext);
+        assert!(!out.exists());
+    }
+    assert_eq!(listing(&dir), ["cube.obj"]);
+}
+
+#[test]
+fn a_successful_run_leaves_only_its_outputs() {
+    let dir = scratch("success");
+    let cube = cube(&dir);
+    let out = dir.join("out.ply");
+    let labels = dir.join("labels.txt");
+    let r = vsamesh(&[
+        "approximate",
+        cube.to_str().unwrap(),
+        "-k",
+        "6",
+        "-o",
+        out.to_str().unwrap(),
+        "--labels",
+        labels.to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(r.status.success(), "{}", stderr(&r));
+    assert_eq!(listing(&dir), ["cube.obj", "labels.txt", "out.ply"]);
+    let text = std::fs::read_to_string(&labels).unwrap();
+    assert_eq!(text.lines().count(), 48);
+}
