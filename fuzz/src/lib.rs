@@ -209,7 +209,7 @@ pub fn check_pipeline(data: &[u8]) {
                         proxy_normals: Some(partition.proxies.iter().map(|p| p.normal).collect()),
                         boundary_loops: Some(0),
                         components: Some(info.components),
-                        signed_volume: None,
+                        ..ValidationReference::default()
                     };
                     let again = validate(&m.mesh, &reference);
                     assert!(
