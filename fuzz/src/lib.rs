@@ -205,8 +205,9 @@ pub fn check_pipeline(data: &[u8]) {
                          mesh: {:?}",
                         v.problems
                     );
+                    // independently of the meshing's own reference (built from its cut
+                    // surface): a closed input gives a closed output with as many components
                     let reference = ValidationReference {
-                        proxy_normals: Some(partition.proxies.iter().map(|p| p.normal).collect()),
                         boundary_loops: Some(0),
                         components: Some(info.components),
                         ..ValidationReference::default()
