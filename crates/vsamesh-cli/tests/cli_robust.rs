@@ -120,9 +120,21 @@ fn malformed_files_exit_3_naming_the_file() {
     // plus a missing file and a folder
     files.push(dir.join("does-not-exist.obj"));
     files.push(dir.clone());
+    let expected = std::fs::read_to_string(malformed_dir().join("EXPECTED.tsv")).unwrap();
+    let location = |name: &str| {
+        expected
+            .lines()
+            .skip(1)
+            .map(|l| l.split('\t').collect::<Vec<_>>())
+            .find(|c| c[0] == name)
+            .and_then(|c| c.get(2).map(|s| s.to_string()))
+            .unwrap_or_default()
+    };
     for f in &files {
         let path = f.to_str().unwrap();
         let name = f.file_name().unwrap().to_str().unwrap();
+        // the message names the file and, where the corpus lists one, the line or element
+        let at = location(name);
         for args in [
             vec!["info", path],
             vec!["info", path, "--json"],
@@ -130,7 +142,7 @@ fn malformed_files_exit_3_naming_the_file() {
             vec!["approximate", path, "-k", "4", "-o", out_str],
         ] {
             let out = vsamesh(&args);
-            assert_fails(&out, 3, &[name], &format!("{args:?}"));
+            assert_fails(&out, 3, &[name, &at], &format!("{args:?}"));
         }
         assert!(!out_path.exists(), "{name}: output written for a bad input");
     }
@@ -500,4 +512,89 @@ fn a_successful_run_leaves_only_its_outputs() {
     assert_eq!(listing(&dir), ["cube.obj", "labels.txt", "out.ply"]);
     let text = std::fs::read_to_string(&labels).unwrap();
     assert_eq!(text.lines().count(), 48);
+}
+
+/// A small messy OBJ: a cube whose first face is duplicated (reversed) and second flipped,
+/// plus a face repeating a vertex and a duplicate vertex position used by a fin on edge 0–1.
+fn messy_cube(dir: &Path) -> (PathBuf, usize) {
+    let m = vsamesh::shapes::cube(1);
+    let mut t: Vec<[u32; 3]> = m.triangles().to_vec();
+    let mut p = m.positions().to_vec();
+    t[1].swap(1, 2); // flipped
+    let dup = [t[0][0], t[0][2], t[0][1]];
+    t.push(dup); // duplicate (reversed) of face 0: label of face 0
+    t.push([2, 2, 3]); // degenerate: label -1
+    p.push(p[0]); // duplicate position of vertex 0 (welded)
+    p.push([0.5, -1.0, 0.5]);
+    t.push([8, 1, 9]); // fin on edge 0-1 through the duplicate vertex: non-manifold edge
+    let mut s = String::new();
+    for q in &p {
+        s.push_str(&format!("v {} {} {}\n", q[0], q[1], q[2]));
+    }
+    for f in &t {
+        s.push_str(&format!("f {} {} {}\n", f[0] + 1, f[1] + 1, f[2] + 1));
+    }
+    let path = dir.join("messy.obj");
+    std::fs::write(&path, s).unwrap();
+    (path, t.len())
+}
+
+#[test]
+fn repair_is_reported_and_labels_map_back_to_input_faces() {
+    let dir = scratch("repair");
+    let (messy, faces) = messy_cube(&dir);
+    let m = messy.to_str().unwrap();
+    let r = vsamesh(&["info", m, "--json"]);
+    assert!(r.status.success(), "{}", stderr(&r));
+    let info: serde_json::Value = serde_json::from_slice(&r.stdout).unwrap();
+    let rep = &info["repair"];
+    assert_eq!(rep["welded_vertices"], 1, "{rep}");
+    assert_eq!(rep["degenerate_faces"], 1, "{rep}");
+    assert_eq!(rep["duplicate_faces"], 1, "{rep}");
+    assert!(rep["flipped_faces"].as_u64().unwrap() >= 1, "{rep}");
+    assert_eq!(rep["nonmanifold_edges_cut"], 1, "{rep}");
+    assert_eq!(rep["faces_dropped"], 2, "{rep}");
+    assert_eq!(info["after_repair"]["manifold"], true);
+    assert_eq!(info["after_repair"]["consistently_oriented"], true);
+    // the text summary names the repairs too
+    let r = vsamesh(&["info", m]);
+    let text = String::from_utf8_lossy(&r.stdout).into_owned();
+    assert!(
+        text.contains("repair on load") && text.contains("welded 1 vertex"),
+        "{text}"
+    );
+
+    let labels = dir.join("labels.txt");
+    let r = vsamesh(&[
+        "partition",
+        m,
+        "-k",
+        "7",
+        "--labels",
+        labels.to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(r.status.success(), "{}", stderr(&r));
+    let j: serde_json::Value = serde_json::from_slice(&r.stdout).unwrap();
+    assert_eq!(j["input_faces"], faces);
+    assert_eq!(j["faces"], faces - 2);
+    assert_eq!(j["repair"]["faces_dropped"], 2);
+    let l: Vec<i64> = std::fs::read_to_string(&labels)
+        .unwrap()
+        .lines()
+        .map(|s| s.parse().unwrap())
+        .collect();
+    assert_eq!(l.len(), faces, "one label per input face");
+    assert_eq!(l[12], l[0], "a dropped duplicate gets its twin's label");
+    assert_eq!(l[13], -1, "a dropped degenerate face gets -1");
+    assert!(l.iter().enumerate().all(|(f, &x)| f == 13 || x >= 0));
+
+    // with repair off the non-manifold mesh is still partitioned, or refused with exit 3
+    let r = vsamesh(&["partition", m, "-k", "7", "--no-repair", "--json"]);
+    assert!(
+        r.status.success() || r.status.code() == Some(3),
+        "{:?} {}",
+        r.status,
+        stderr(&r)
+    );
 }
