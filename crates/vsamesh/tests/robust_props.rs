@@ -9,10 +9,12 @@
 //!   that is closed, manifold and consistently oriented validates, and every meshing error is
 //!   one of the documented input limitations.
 //!
-//! `PROPTEST_CASES=N` sets the number of cases (default 256 per property).
+//! `PROPTEST_CASES=N` sets the number of cases (default 256 per property), `PROPTEST_RNG_SEED`
+//! the seed (default fixed).
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use proptest::prelude::*;
+use proptest::test_runner::{RngSeed, TestRunner};
 use vsamesh::mesh::io::{read_mesh_bytes, write_mesh_to, Encoding, Format, WriteOptions};
 use vsamesh::mesh::repair::{repair, RepairOptions};
 use vsamesh::mesh::stats::MeshInfo;
@@ -20,11 +22,19 @@ use vsamesh::mesh::{PolyMesh, TriMesh};
 use vsamesh::meshing::{extract_mesh, MeshingError, MeshingOptions};
 use vsamesh::{shapes, ApproxError, MetricKind, ModelOptions, PartitionOptions};
 
-fn cases() -> u32 {
-    std::env::var("PROPTEST_CASES")
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(256)
+/// `PROPTEST_CASES` cases (default 256) from a fixed seed, so that the suite is reproducible
+/// (`PROPTEST_RNG_SEED=N` explores other cases).
+fn config() -> ProptestConfig {
+    let mut c = ProptestConfig::with_cases(
+        std::env::var("PROPTEST_CASES")
+            .ok()
+            .and_then(|s| s.parse().ok())
+            .unwrap_or(256),
+    );
+    if std::env::var_os("PROPTEST_RNG_SEED").is_none() {
+        c.rng_seed = RngSeed::Fixed(0x7a5e_11e5);
+    }
+    c
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -204,7 +214,7 @@ fn every_written_file_loads_before_mutation() {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: cases(), ..ProptestConfig::default() })]
+    #![proptest_config(config())]
 
     /// Cutting a valid file anywhere never panics; a file that declares its counts never loads
     /// with fewer faces once cut, and a binary one never loads at all.
@@ -400,8 +410,8 @@ fn messy(bases: &[Base], messes: &[Mess], shuffle: u64) -> TriMesh {
     TriMesh::new(p, t).unwrap()
 }
 
-/// Repairs, partitions and meshes `mesh`; panics on a panic, NaN or undocumented error.
-/// Returns whether the meshing ran, was required to be valid (`strict`), and was.
+/// Repairs, partitions and meshes `mesh`; panics on a panic, NaN or undocumented error, and on
+/// an invalid meshing unless the repaired mesh has zero-area faces and `with_zero_area` is off.
 fn pipeline(mesh: &TriMesh, k: usize, metric: MetricKind, raise_k: bool, with_zero_area: bool) {
     let repaired = match repair(mesh, &RepairOptions::default()) {
         Ok(r) => r,
@@ -453,9 +463,9 @@ fn pipeline(mesh: &TriMesh, k: usize, metric: MetricKind, raise_k: bool, with_ze
             if with_zero_area || info.zero_area_faces == 0 {
                 assert!(
                     v.ok,
-                    "k = {k}, {metric}: invalid meshing of a repaired mesh ({} closed, {} \
-                     zero-area faces): {:?}",
-                    if info.closed { "" } else { "not" },
+                    "k = {k}, {metric}: invalid meshing of a repaired mesh ({}, {} zero-area \
+                     faces): {:?}",
+                    if info.closed { "closed" } else { "open" },
                     info.zero_area_faces,
                     v.problems
                 );
@@ -467,7 +477,7 @@ fn pipeline(mesh: &TriMesh, k: usize, metric: MetricKind, raise_k: bool, with_ze
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: cases(), ..ProptestConfig::default() })]
+    #![proptest_config(config())]
 
     /// Messy meshes: repair, partition (k from 1 to 24, either metric) and meshing never panic
     /// or produce NaN, and every error is a documented one; the repaired mesh is manifold and
@@ -487,29 +497,42 @@ proptest! {
     }
 }
 
-/// Known meshing defect (found by this suite; see the robustness report): a zero-area input
-/// face — a sliver cut off a non-manifold edge by repair, or a flattened face in a closed
-/// surface — reaches the output as a zero-area face, which the validator rejects. Run with
-/// `--ignored` once meshing handles zero-area faces.
+/// Known meshing defects (found by this suite; see the robustness report): the minimal inputs
+/// under `tests/data/fuzz-regressions/known-meshing/` (README there), each meshed at the k and
+/// metric its name gives. Run with `--ignored` once meshing handles them.
+#[test]
+#[ignore = "known meshing defects: inverted closed output at k = 1, zero-area input faces"]
+fn known_meshing_defects_are_fixed() {
+    let dir = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/data/fuzz-regressions/known-meshing"
+    );
+    let mut failures = Vec::new();
+    for e in std::fs::read_dir(dir).unwrap() {
+        let path = e.unwrap().path();
+        if path.extension().is_none_or(|x| x != "off") {
+            continue;
+        }
+        let stem = path.file_stem().unwrap().to_string_lossy().into_owned();
+        let parts: Vec<&str> = stem.split('_').collect();
+        let k: usize = parts[1].trim_start_matches('k').parse().unwrap();
+        let metric: MetricKind = parts[2].parse().unwrap();
+        let mesh = vsamesh::mesh::io::read_mesh(&path).unwrap().mesh;
+        if let Err(e) = std::panic::catch_unwind(|| pipeline(&mesh, k, metric, true, true)) {
+            let msg = e.downcast_ref::<String>().cloned().unwrap_or_default();
+            failures.push(format!("{stem}: {msg}"));
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+/// Known meshing defect: zero-area input faces reach the output (a sliver that repair cuts off
+/// a non-manifold edge becomes a zero-area component; a flattened face in a closed surface
+/// stays a zero-area output face). The random version of the files above.
 #[test]
 #[ignore = "known meshing defect: zero-area input faces reach the output"]
 fn messy_meshes_with_zero_area_faces_mesh_validly() {
-    // the two minimal cases proptest shrank to
-    let flattened = messy(
-        &[Base::Cube(3)],
-        &[
-            Mess::Flatten(8965976490402605083),
-            Mess::Flatten(4757104946778721007),
-        ],
-        0,
-    );
-    pipeline(&flattened, 1, MetricKind::L21, false, true);
-    let sliver = messy(&[Base::Cube(1)], &[Mess::Sliver(0)], 0);
-    pipeline(&sliver, 2, MetricKind::L21, true, true);
-    let mut runner = proptest::test_runner::TestRunner::new(ProptestConfig {
-        cases: cases(),
-        ..ProptestConfig::default()
-    });
+    let mut runner = TestRunner::new(config());
     let strategy = (
         prop::collection::vec(base(), 1..4),
         prop::collection::vec(mess(), 1..10),
