@@ -378,17 +378,16 @@ fn bad_weights_files_exit_3_naming_the_file() {
 /// when it is not root, else as user `nobody` through `setpriv` (root ignores permissions);
 /// `None` when neither works.
 fn unprivileged() -> Option<Vec<String>> {
+    use std::os::unix::fs::PermissionsExt;
     let bin = env!("CARGO_BIN_EXE_vsamesh").to_owned();
     let probe =
         std::env::temp_dir().join(format!("vsamesh-cli-robust-probe-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&probe);
     std::fs::create_dir_all(&probe).unwrap();
-    let mut perms = std::fs::metadata(&probe).unwrap().permissions();
-    perms.set_readonly(true);
-    std::fs::set_permissions(&probe, perms.clone()).unwrap();
+    let mode = |m| std::fs::Permissions::from_mode(m);
+    std::fs::set_permissions(&probe, mode(0o555)).unwrap();
     let root = std::fs::write(probe.join("x"), "x").is_ok();
-    perms.set_readonly(false);
-    std::fs::set_permissions(&probe, perms).unwrap();
+    std::fs::set_permissions(&probe, mode(0o755)).unwrap();
     let _ = std::fs::remove_dir_all(&probe);
     if !root {
         return Some(vec![bin]);
