@@ -1,4 +1,5 @@
 //! The command line's public contract: subcommands, flags, JSON keys, file formats.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use serde_json::Value;
 use std::path::{Path, PathBuf};

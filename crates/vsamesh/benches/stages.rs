@@ -33,7 +33,7 @@ fn meshes() -> Vec<(String, PathBuf)> {
     out
 }
 
-fn load(path: &PathBuf) -> TriMesh {
+fn load(path: &std::path::Path) -> TriMesh {
     let loaded = read_mesh(path).unwrap();
     repair(&loaded.mesh, &RepairOptions::default())
         .unwrap()
@@ -45,7 +45,7 @@ fn stages(c: &mut Criterion) {
         let mesh = load(&path);
         let nf = mesh.num_faces() as u64;
         let big = nf > 500_000;
-        let mut g = c.benchmark_group(format!("{name}"));
+        let mut g = c.benchmark_group(name.as_str());
         g.throughput(Throughput::Elements(nf));
         g.sample_size(10);
         g.measurement_time(Duration::from_secs(if big { 20 } else { 5 }));
