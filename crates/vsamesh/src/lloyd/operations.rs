@@ -6,6 +6,14 @@ use crate::metric;
 use crate::partition::UNASSIGNED;
 use rayon::prelude::*;
 
+/// Cheapest first; ties by labels (a total order, for determinism).
+fn by_cost(a: &MergeCandidate, b: &MergeCandidate) -> std::cmp::Ordering {
+    a.cost
+        .total_cmp(&b.cost)
+        .then(a.i.cmp(&b.i))
+        .then(a.j.cmp(&b.j))
+}
+
 /// A candidate merge of two adjacent regions.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MergeCandidate {
@@ -42,9 +50,9 @@ impl Approximator {
             .collect()
     }
 
-    /// The merge of two adjacent regions that adds the least distortion (simulated with
-    /// additive moments: O(1) per pair), or `None` when no two regions touch.
-    pub fn best_merge(&self) -> Option<MergeCandidate> {
+    /// Every merge of two adjacent regions with its cost (simulated with additive moments:
+    /// O(1) per pair), in pair order.
+    pub fn merge_candidates(&self) -> Vec<MergeCandidate> {
         let metric = self.metric;
         let own: Vec<f64> = self
             .moments
@@ -63,12 +71,13 @@ impl Approximator {
                     cost: e - own[i] - own[j],
                 }
             })
-            .min_by(|a, b| {
-                a.cost
-                    .total_cmp(&b.cost)
-                    .then(a.i.cmp(&b.i))
-                    .then(a.j.cmp(&b.j))
-            })
+            .collect()
+    }
+
+    /// The merge of two adjacent regions that adds the least distortion, or `None` when no
+    /// two regions touch.
+    pub fn best_merge(&self) -> Option<MergeCandidate> {
+        self.merge_candidates().into_iter().min_by(by_cost)
     }
 
     /// Merges regions `i` and `j` (which must be adjacent) into one proxy: the merged region
@@ -197,31 +206,8 @@ impl Approximator {
         }
         let k = self.num_proxies();
         let metric = self.metric;
-        let own: Vec<f64> = self
-            .moments
-            .iter()
-            .zip(&self.planes)
-            .map(|(m, p)| metric::fit(metric, m, p).error)
-            .collect();
-        let mut candidates: Vec<MergeCandidate> = self
-            .adjacent_regions()
-            .into_par_iter()
-            .map(|(i, j)| {
-                let merged = self.moments[i].merged(&self.moments[j]);
-                let e = metric::fit(metric, &merged, &self.planes[i]).error;
-                MergeCandidate {
-                    i,
-                    j,
-                    cost: e - own[i] - own[j],
-                }
-            })
-            .collect();
-        candidates.sort_by(|a, b| {
-            a.cost
-                .total_cmp(&b.cost)
-                .then(a.i.cmp(&b.i))
-                .then(a.j.cmp(&b.j))
-        });
+        let mut candidates = self.merge_candidates();
+        candidates.sort_by(by_cost);
         // regions that can receive a proxy, worst first
         let mut receivers: Vec<usize> = (0..k)
             .filter(|&l| {
