@@ -7,30 +7,11 @@
 //! io_shared_meshes -- --nocapture`).
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-use std::path::PathBuf;
+mod common;
+
 use std::time::Instant;
 use vsamesh::mesh::io::{read_mesh, read_mesh_bytes, write_mesh_to, Format, WriteOptions};
 use vsamesh::mesh::PolyMesh;
-
-fn meshes_dir() -> Option<PathBuf> {
-    let root = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."));
-    let found = std::env::var_os("VSAMESH_MESHES")
-        .map(PathBuf::from)
-        .into_iter()
-        // beside the repository (CI), or beside the worktree folder (developers' worktrees)
-        .chain([
-            root.join("../shared/meshes"),
-            root.join("../../shared/meshes"),
-        ])
-        .find(|d| d.join("MANIFEST.tsv").is_file());
-    if found.is_none() {
-        eprintln!(
-            "note: shared meshes not found beside {} (set VSAMESH_MESHES); skipping",
-            root.display()
-        );
-    }
-    found
-}
 
 /// `name → (file, vertices, faces, notes)` from the manifest.
 fn manifest(dir: &std::path::Path) -> Vec<(String, usize, usize, String)> {
@@ -61,7 +42,9 @@ fn unique_positions(notes: &str) -> Option<usize> {
 
 #[test]
 fn every_shared_mesh_loads_with_the_manifest_counts() {
-    let Some(dir) = meshes_dir() else { return };
+    let Some(dir) = common::shared_meshes() else {
+        return;
+    };
     let entries = manifest(&dir);
     assert_eq!(entries.len(), 21, "the manifest lists 21 meshes");
     for (file, vertices, faces, notes) in entries {

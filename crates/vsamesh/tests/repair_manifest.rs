@@ -7,27 +7,14 @@
 //! `cargo test --release -p vsamesh --test repair_manifest -- --nocapture`.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-use std::path::{Path, PathBuf};
+mod common;
+
 use std::time::Instant;
 use vsamesh::mesh::io::read_mesh;
 use vsamesh::mesh::repair::{repair, RepairOptions};
 use vsamesh::mesh::stats::MeshInfo;
 use vsamesh::mesh::topology::Topology;
 use vsamesh::TriMesh;
-
-/// The shared meshes: `$VSAMESH_MESHES`, or `../shared/meshes` beside the repository (or beside
-/// the worktree folder).
-fn shared() -> Option<PathBuf> {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
-    std::env::var_os("VSAMESH_MESHES")
-        .map(PathBuf::from)
-        .into_iter()
-        .chain([
-            root.join("../shared/meshes"),
-            root.join("../../shared/meshes"),
-        ])
-        .find(|d| d.join("MANIFEST.tsv").is_file())
-}
 
 /// Plain union-find for the brute-force figures below.
 fn find(parent: &mut [usize], mut x: usize) -> usize {
@@ -168,7 +155,7 @@ fn check_notes(name: &str, notes: &str, info: &MeshInfo, mesh: &TriMesh) -> Vec<
 
 #[test]
 fn info_matches_manifest_and_repair_cleans_every_shared_mesh() {
-    let Some(dir) = shared() else {
+    let Some(dir) = common::shared_meshes() else {
         eprintln!("note: shared meshes not found (set VSAMESH_MESHES); skipping");
         return;
     };
