@@ -330,7 +330,16 @@ fn usage_errors_exit_2_with_nothing_on_stdout() {
         vec!["partition", "DATA", "-k", "100000"],
         vec!["partition", "DATA", "--tolerance", "-1"],
         vec!["partition", "DATA", "--metric", "l3"],
-        vec!["approximate", "DATA", "-k", "10", "--polygon-angle", "95", "-o", "/tmp/never.obj"],
+        vec![
+            "approximate",
+            "DATA",
+            "-k",
+            "10",
+            "--polygon-angle",
+            "95",
+            "-o",
+            "/tmp/never.obj",
+        ],
     ] {
         let d = data("bunny-small.off");
         let args: Vec<&str> = args
