@@ -1,70 +1,93 @@
 //! The stateful approximator and the one-call pipeline, with the GIL released during work.
 
 use crate::convert::{self, ProxyArrays};
-use crate::errors::Error;
+use crate::errors::{self, Error, Kind};
+use crate::meshing;
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use vsamesh::smoothing::SmoothingOptions;
-use vsamesh::{Approximator, MetricKind, ModelOptions, PartitionOptions, Seeding};
+use vsamesh::{
+    ApproxError, Approximator, MetricKind, ModelOptions, PartitionOptions, Seeding, TriMesh,
+};
 
+/// `smoothing`: `(angle_degrees, max_faces)` when normal smoothing is on.
 fn model_options(
     metric: &str,
     weights: Option<PyReadonlyArray1<'_, f64>>,
-    smooth_normals: bool,
+    smoothing: Option<(f64, usize)>,
 ) -> Result<ModelOptions, Error> {
+    if let Some((angle, faces)) = smoothing {
+        if !(angle > 0.0 && angle <= 180.0) {
+            return Err(Error::new(
+                Kind::Option,
+                format!("smooth_angle = {angle} is invalid: expected a number in (0, 180]"),
+            ));
+        }
+        if faces == 0 {
+            return Err(Error::new(
+                Kind::Option,
+                "smooth_faces = 0 is invalid: expected an integer >= 1",
+            ));
+        }
+    }
     Ok(ModelOptions {
         metric: metric.parse::<MetricKind>()?,
         weights: convert::weights(weights),
-        smoothing: smooth_normals.then(SmoothingOptions::default),
+        smoothing: smoothing.map(|(angle_degrees, max_faces)| SmoothingOptions {
+            angle_degrees,
+            max_faces,
+        }),
     })
 }
 
-/// `vsamesh.Approximator`'s engine: a core [`Approximator`] (see `vsamesh/_api.py` for the
-/// documented Python surface).
+/// `vsamesh.Approximator`'s engine: a core [`Approximator`] and the mesh it partitions (for
+/// meshing). See `vsamesh/_api.py` for the documented Python surface.
 #[pyclass(module = "vsamesh._vsamesh", name = "Engine")]
 pub(crate) struct Engine {
     inner: Approximator,
+    mesh: TriMesh,
 }
 
 #[pymethods]
 impl Engine {
     #[new]
-    #[pyo3(signature = (vertices, faces, metric, weights, smooth_normals))]
+    #[pyo3(signature = (vertices, faces, metric, weights, smoothing))]
     fn new(
         py: Python<'_>,
         vertices: PyReadonlyArray2<'_, f64>,
         faces: PyReadonlyArray2<'_, u32>,
         metric: &str,
         weights: Option<PyReadonlyArray1<'_, f64>>,
-        smooth_normals: bool,
+        smoothing: Option<(f64, usize)>,
     ) -> Result<Self, Error> {
         let mesh = convert::mesh(&vertices, &faces)?;
-        let options = model_options(metric, weights, smooth_normals)?;
-        let inner = py.detach(move || Approximator::new(&mesh, &options))?;
-        Ok(Self { inner })
+        let options = model_options(metric, weights, smoothing)?;
+        errors::detach(py, move || {
+            Approximator::new(&mesh, &options).map(|inner| Self { inner, mesh })
+        })
     }
 
     fn seed(&mut self, py: Python<'_>, k: usize, method: &str, seed: u64) -> Result<(), Error> {
         let method = method.parse::<Seeding>()?;
         let inner = &mut self.inner;
-        Ok(py.detach(move || inner.seed(k, method, seed))?)
+        errors::detach(py, move || inner.seed(k, method, seed))
     }
 
     fn seed_faces(&mut self, py: Python<'_>, faces: Vec<usize>) -> Result<(), Error> {
         let inner = &mut self.inner;
-        Ok(py.detach(move || inner.seed_faces(&faces))?)
+        errors::detach(py, move || inner.seed_faces(&faces))
     }
 
     fn iterate(&mut self, py: Python<'_>) -> Result<f64, Error> {
         let inner = &mut self.inner;
-        Ok(py.detach(move || inner.iterate())?)
+        errors::detach(py, move || inner.iterate())
     }
 
     fn run(&mut self, py: Python<'_>, n: usize) -> Result<f64, Error> {
         let inner = &mut self.inner;
-        Ok(py.detach(move || inner.run(n))?)
+        errors::detach(py, move || inner.run(n))
     }
 
     fn run_to_convergence(
@@ -74,40 +97,68 @@ impl Engine {
         max_iterations: usize,
     ) -> Result<f64, Error> {
         let inner = &mut self.inner;
-        Ok(py.detach(move || inner.run_to_convergence(tolerance, max_iterations))?)
+        errors::detach(py, move || {
+            inner.run_to_convergence(tolerance, max_iterations)
+        })
+    }
+
+    #[pyo3(signature = (max_iterations, tolerance))]
+    fn run_keep_best(
+        &mut self,
+        py: Python<'_>,
+        max_iterations: usize,
+        tolerance: Option<f64>,
+    ) -> Result<f64, Error> {
+        let inner = &mut self.inner;
+        errors::detach(py, move || {
+            inner.run_keep_best(max_iterations, tolerance, &mut |_, _| ())
+        })
     }
 
     fn add_proxies(&mut self, py: Python<'_>, n: usize) -> Result<usize, Error> {
         let inner = &mut self.inner;
-        Ok(py.detach(move || inner.add_proxies(n))?)
+        errors::detach(py, move || inner.add_proxies(n))
     }
 
     fn merge(&mut self, py: Python<'_>, i: usize, j: usize) -> Result<(), Error> {
         let inner = &mut self.inner;
-        Ok(py.detach(move || inner.merge(i, j))?)
+        errors::detach(py, move || inner.merge(i, j))
     }
 
-    fn best_merge(&self, py: Python<'_>) -> Option<(usize, usize, f64)> {
+    fn best_merge(&self, py: Python<'_>) -> Result<Option<(usize, usize, f64)>, Error> {
         let inner = &self.inner;
-        py.detach(move || inner.best_merge())
-            .map(|c| (c.i, c.j, c.cost))
+        Ok(
+            errors::detach(py, move || Ok::<_, Error>(inner.best_merge()))?
+                .map(|c| (c.i, c.j, c.cost)),
+        )
     }
 
     fn merge_best(&mut self, py: Python<'_>) -> Result<Option<(usize, usize, f64)>, Error> {
         let inner = &mut self.inner;
-        Ok(py
-            .detach(move || inner.merge_best())?
-            .map(|c| (c.i, c.j, c.cost)))
+        Ok(errors::detach(py, move || inner.merge_best())?.map(|c| (c.i, c.j, c.cost)))
     }
 
     fn split(&mut self, py: Python<'_>, i: usize) -> Result<(), Error> {
         let inner = &mut self.inner;
-        Ok(py.detach(move || inner.split(i))?)
+        errors::detach(py, move || inner.split(i))
+    }
+
+    fn split_regions(&mut self, py: Python<'_>, regions: Vec<usize>) -> Result<usize, Error> {
+        let count = self.inner.num_proxies();
+        if count == 0 {
+            return Err(ApproxError::NotSeeded.into());
+        }
+        // the core indexes before it checks the range
+        if let Some(&index) = regions.iter().find(|&&i| i >= count) {
+            return Err(ApproxError::NoSuchProxy { index, count }.into());
+        }
+        let inner = &mut self.inner;
+        errors::detach(py, move || Ok::<_, Error>(inner.split_regions(&regions)))
     }
 
     fn teleport(&mut self, py: Python<'_>) -> Result<bool, Error> {
         let inner = &mut self.inner;
-        Ok(py.detach(move || inner.teleport())?)
+        errors::detach(py, move || inner.teleport())
     }
 
     #[pyo3(signature = (weights))]
@@ -118,16 +169,40 @@ impl Engine {
     ) -> Result<(), Error> {
         let weights = convert::weights(weights);
         let inner = &mut self.inner;
-        Ok(py.detach(move || inner.set_weights(weights.as_deref()))?)
+        errors::detach(py, move || inner.set_weights(weights.as_deref()))
+    }
+
+    #[pyo3(signature = (chord_criterion, chord_threshold, polygon_angle, flip_edges))]
+    fn extract_mesh<'py>(
+        &self,
+        py: Python<'py>,
+        chord_criterion: &str,
+        chord_threshold: Option<f64>,
+        polygon_angle: f64,
+        flip_edges: bool,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let options =
+            meshing::options(chord_criterion, chord_threshold, polygon_angle, flip_edges)?;
+        let m = meshing::run(py, &self.mesh, &self.inner, &options)?;
+        meshing::to_dict(py, m)
     }
 
     fn set_teleport_every(&mut self, n: usize) {
         self.inner.set_teleport_every(n);
     }
 
+    fn set_teleport_max(&mut self, n: usize) {
+        self.inner.set_teleport_max(n);
+    }
+
+    fn teleport_batch(&mut self, py: Python<'_>, max: usize) -> Result<usize, Error> {
+        let inner = &mut self.inner;
+        errors::detach(py, move || inner.teleport_batch(max))
+    }
+
     fn adjacent_regions<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<i64>>> {
         let inner = &self.inner;
-        let pairs = py.detach(move || inner.adjacent_regions());
+        let pairs = errors::detach(py, move || Ok::<_, Error>(inner.adjacent_regions()))?;
         let flat: Vec<i64> = pairs
             .iter()
             .flat_map(|&(i, j)| [i as i64, j as i64])
@@ -194,7 +269,7 @@ impl Engine {
 #[pyfunction]
 #[pyo3(signature = (
     vertices, faces, *, k, metric, seeding, seed, iterations, convergence, max_error,
-    refine_iterations, teleport_every, smooth_normals, weights, raise_k
+    refine_iterations, teleport_every, teleport_max, smoothing, weights, raise_k
 ))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn partition<'py>(
@@ -210,13 +285,14 @@ pub(crate) fn partition<'py>(
     max_error: Option<f64>,
     refine_iterations: usize,
     teleport_every: usize,
-    smooth_normals: bool,
+    teleport_max: usize,
+    smoothing: Option<(f64, usize)>,
     weights: Option<PyReadonlyArray1<'py, f64>>,
     raise_k: bool,
 ) -> PyResult<(Engine, Bound<'py, PyDict>)> {
     let mesh = convert::mesh(&vertices, &faces)?;
     let options = PartitionOptions {
-        model: model_options(metric, weights, smooth_normals)?,
+        model: model_options(metric, weights, smoothing)?,
         k,
         max_error,
         refine_iterations,
@@ -225,11 +301,12 @@ pub(crate) fn partition<'py>(
         iterations,
         convergence,
         teleport_every,
+        teleport_max,
         raise_k,
     };
-    let (result, inner) = py
-        .detach(move || vsamesh::partition(&mesh, &options))
-        .map_err(Error::from)?;
+    let (result, inner, mesh) = errors::detach(py, move || {
+        vsamesh::partition(&mesh, &options).map(|(p, ap)| (p, ap, mesh))
+    })?;
     let out = PyDict::new(py);
     out.set_item("labels", convert::labels(py, result.labels))?;
     out.set_item("proxies", convert::proxies(py, &result.proxies)?)?;
@@ -239,5 +316,5 @@ pub(crate) fn partition<'py>(
     out.set_item("k_raised_from", result.k_raised_from)?;
     out.set_item("seeding_s", result.seeding_s)?;
     out.set_item("iterations_s", result.iterations_s)?;
-    Ok((Engine { inner }, out))
+    Ok((Engine { inner, mesh }, out))
 }

@@ -7,8 +7,13 @@
 use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
 use pyo3::types::PyType;
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use vsamesh::eval::EvalError;
 use vsamesh::lloyd::UnknownSeeding;
+use vsamesh::mesh::io::IoError;
+use vsamesh::mesh::repair::RepairError;
 use vsamesh::mesh::MeshError;
+use vsamesh::meshing::MeshingError;
 use vsamesh::metric::UnknownMetric;
 use vsamesh::ApproxError;
 
@@ -17,10 +22,20 @@ use vsamesh::ApproxError;
 pub(crate) enum Kind {
     /// Invalid mesh arrays ([`MeshError`]).
     Mesh,
-    /// An option out of its range or of the wrong size.
+    /// An option out of its range or of the wrong size (from any core error enum).
     Option,
     /// An operation the current state of the approximator does not allow.
     Approx,
+    /// A mesh file cannot be read or written ([`IoError`]).
+    Io,
+    /// Load-time repair leaves no mesh ([`RepairError`]).
+    Repair,
+    /// The partition cannot be meshed ([`MeshingError`]).
+    Meshing,
+    /// An evaluation cannot be carried out ([`EvalError`]).
+    Eval,
+    /// The core panicked: a bug.
+    Internal,
 }
 
 impl Kind {
@@ -29,6 +44,11 @@ impl Kind {
             Kind::Mesh => "MeshError",
             Kind::Option => "OptionError",
             Kind::Approx => "ApproxError",
+            Kind::Io => "IoError",
+            Kind::Repair => "RepairError",
+            Kind::Meshing => "MeshingError",
+            Kind::Eval => "EvalError",
+            Kind::Internal => "InternalError",
         }
     }
 }
@@ -52,6 +72,49 @@ impl Error {
 impl From<MeshError> for Error {
     fn from(e: MeshError) -> Self {
         Self::new(Kind::Mesh, e.to_string())
+    }
+}
+
+impl From<IoError> for Error {
+    fn from(e: IoError) -> Self {
+        Self::new(Kind::Io, e.to_string())
+    }
+}
+
+impl From<RepairError> for Error {
+    fn from(e: RepairError) -> Self {
+        let kind = match &e {
+            RepairError::AllFacesDegenerate { .. } => Kind::Repair,
+            RepairError::Mesh(_) => Kind::Mesh,
+        };
+        Self::new(kind, e.to_string())
+    }
+}
+
+impl From<MeshingError> for Error {
+    fn from(e: MeshingError) -> Self {
+        let kind = match &e {
+            MeshingError::InvalidOption { .. } => Kind::Option,
+            MeshingError::LabelsLength { .. }
+            | MeshingError::LabelOutOfRange { .. }
+            | MeshingError::InvalidProxy { .. }
+            | MeshingError::ClosedRegion { .. }
+            | MeshingError::NoUsableFace
+            | MeshingError::Internal { .. } => Kind::Meshing,
+        };
+        Self::new(kind, e.to_string())
+    }
+}
+
+impl From<EvalError> for Error {
+    fn from(e: EvalError) -> Self {
+        let kind = match &e {
+            EvalError::InvalidOption { .. } => Kind::Option,
+            EvalError::ZeroArea { .. }
+            | EvalError::LabelCount { .. }
+            | EvalError::BadLabel { .. } => Kind::Eval,
+        };
+        Self::new(kind, e.to_string())
     }
 }
 
@@ -103,4 +166,31 @@ fn class(py: Python<'_>, kind: Kind) -> PyResult<Bound<'_, PyType>> {
         .import("vsamesh._errors")?
         .getattr(kind.class_name())?
         .cast_into::<PyType>()?)
+}
+
+/// Runs `f` with the GIL released. A panic in the core (a bug, never expected on any input)
+/// becomes an `InternalError` carrying its message, as the CLI reports it, rather than pyo3's
+/// `PanicException`, which `except Exception` does not catch.
+pub(crate) fn detach<T, E, F>(py: Python<'_>, f: F) -> Result<T, Error>
+where
+    T: Send,
+    E: Into<Error> + Send,
+    F: FnOnce() -> Result<T, E> + Send,
+{
+    py.detach(move || match catch_unwind(AssertUnwindSafe(f)) {
+        Ok(result) => result.map_err(Into::into),
+        Err(payload) => {
+            let what = payload
+                .downcast_ref::<&str>()
+                .map(|s| (*s).to_owned())
+                .or_else(|| payload.downcast_ref::<String>().cloned())
+                .unwrap_or_else(|| "unknown panic".to_owned());
+            Err(Error::new(
+                Kind::Internal,
+                format!(
+                    "internal error in vsamesh (a bug: please report it with the input): {what}"
+                ),
+            ))
+        }
+    })
 }

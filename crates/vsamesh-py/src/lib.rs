@@ -9,6 +9,9 @@
 mod convert;
 mod engine;
 mod errors;
+mod eval;
+mod io;
+mod meshing;
 
 use pyo3::prelude::*;
 
@@ -17,5 +20,10 @@ fn _vsamesh(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add_class::<engine::Engine>()?;
     m.add_function(wrap_pyfunction!(engine::partition, m)?)?;
+    m.add_function(wrap_pyfunction!(io::load, m)?)?;
+    m.add_function(wrap_pyfunction!(io::save, m)?)?;
+    m.add_function(wrap_pyfunction!(io::repair_mesh, m)?)?;
+    m.add_function(wrap_pyfunction!(eval::hausdorff, m)?)?;
+    m.add_function(wrap_pyfunction!(eval::distortion, m)?)?;
     Ok(())
 }

@@ -1,4 +1,4 @@
-"""Procedural test meshes (numpy only) and the Rust reference binary."""
+"""Procedural test meshes (numpy only) and the command-line program to compare against."""
 
 from __future__ import annotations
 
@@ -42,7 +42,9 @@ def cube(n: int = 4) -> Mesh:
             base += (n + 1) ** 2
     vertices = np.concatenate(verts)
     faces = np.concatenate(tris)
-    welded, inverse = np.unique(np.round(vertices * n).astype(np.int64), axis=0, return_inverse=True)
+    welded, inverse = np.unique(
+        np.round(vertices * n).astype(np.int64), axis=0, return_inverse=True
+    )
     return welded / n, inverse.reshape(-1)[faces].astype(np.int64)
 
 
@@ -53,7 +55,9 @@ def grid(n: int = 8) -> Mesh:
     vertices = np.stack([xx, yy, np.zeros_like(xx)], -1).reshape(-1, 3)
     idx = np.arange((n + 1) ** 2).reshape(n + 1, n + 1)
     a, b, c, d = idx[:-1, :-1], idx[1:, :-1], idx[1:, 1:], idx[:-1, 1:]
-    faces = np.concatenate([np.stack([a, b, c], -1).reshape(-1, 3), np.stack([a, c, d], -1).reshape(-1, 3)])
+    faces = np.concatenate(
+        [np.stack([a, b, c], -1).reshape(-1, 3), np.stack([a, c, d], -1).reshape(-1, 3)]
+    )
     return vertices, faces.astype(np.int64)
 
 
@@ -63,7 +67,7 @@ def bumpy_sphere(n: int = 16) -> Mesh:
     v, f = cube(n)
     p = v - 0.5
     p /= np.linalg.norm(p, axis=1, keepdims=True)
-    p *= (1.0 + 0.1 * np.sin(5 * p[:, :1]) * np.cos(3 * p[:, 1:2]))
+    p *= 1.0 + 0.1 * np.sin(5 * p[:, :1]) * np.cos(3 * p[:, 1:2])
     return p, f
 
 
@@ -78,12 +82,10 @@ def concat(*meshes: Mesh) -> Mesh:
 
 
 @pytest.fixture(scope="session")
-def reference_bin() -> Path:
-    """Path of the `partition_reference` example, built with cargo on first use.
-
-    It gets a target directory of its own: its pyo3 dependency is configured differently
-    from maturin's build of the extension, and sharing one directory would rebuild pyo3 on
-    every alternation."""
+def cli() -> Path:
+    """Path of the `vsamesh` command-line program, built with cargo on first use (in the
+    workspace's target directory, where the repository's test command already built it)."""
+    subprocess.run(["cargo", "build", "-q", "--release", "-p", "vsamesh-cli"], cwd=REPO, check=True)
     meta = subprocess.run(
         ["cargo", "metadata", "-q", "--format-version", "1", "--no-deps"],
         cwd=REPO,
@@ -91,13 +93,7 @@ def reference_bin() -> Path:
         capture_output=True,
         text=True,
     )
-    target = Path(json.loads(meta.stdout)["target_directory"]) / "python-reference"
-    subprocess.run(
-        ["cargo", "build", "-q", "--release", "-p", "vsamesh-py", "--example", "partition_reference"],
-        cwd=REPO,
-        check=True,
-        env={**os.environ, "CARGO_TARGET_DIR": str(target)},
-    )
-    exe = target / "release" / "examples" / ("partition_reference" + (".exe" if os.name == "nt" else ""))
+    target = Path(json.loads(meta.stdout)["target_directory"])
+    exe = target / "release" / ("vsamesh" + (".exe" if os.name == "nt" else ""))
     assert exe.is_file(), exe
     return exe

@@ -10,14 +10,18 @@ import sys
 from pathlib import Path
 
 import pytest
-
 import vsamesh
 import vsamesh._api
+import vsamesh._io
+import vsamesh.eval
 from conftest import CRATE, REPO
 
 
-def test_docstring_examples() -> None:
-    result = doctest.testmod(vsamesh._api, optionflags=doctest.ELLIPSIS)
+@pytest.mark.parametrize(
+    "module", [vsamesh._api, vsamesh._io, vsamesh.eval], ids=lambda m: m.__name__
+)
+def test_docstring_examples(module: object) -> None:
+    result = doctest.testmod(module, optionflags=doctest.ELLIPSIS)  # type: ignore[arg-type]
     assert result.attempted > 0
     assert result.failed == 0
 
@@ -27,13 +31,12 @@ def python_blocks(readme: Path) -> list[str]:
 
 
 @pytest.mark.parametrize("readme", [CRATE / "README.md", REPO / "README.md"], ids=["crate", "repo"])
-def test_readme_examples(readme: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    if not readme.is_file():
-        pytest.skip(f"{readme} not in this checkout")
+def test_readme_examples(readme: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     blocks = python_blocks(readme)
-    if readme.parent == CRATE:
-        assert blocks, "the crate README shows Python usage"
-    monkeypatch.chdir(REPO)  # examples name shipped meshes relative to the repository root
+    assert blocks, f"{readme} shows Python usage"
+    # the examples name shipped meshes relative to the repository root, and write files
+    (tmp_path / "data").symlink_to(REPO / "data")
+    monkeypatch.chdir(tmp_path)
     namespace: dict[str, object] = {}
     for block in blocks:
         exec(compile(block, str(readme), "exec"), namespace)
@@ -41,7 +44,15 @@ def test_readme_examples(readme: Path, monkeypatch: pytest.MonkeyPatch) -> None:
 
 def test_stubtest(tmp_path: Path) -> None:
     out = subprocess.run(
-        [sys.executable, "-m", "mypy.stubtest", "vsamesh"],
+        [
+            sys.executable,
+            "-m",
+            "mypy.stubtest",
+            "vsamesh",
+            "--allowlist",
+            str(Path(__file__).with_name("stubtest-allowlist.txt")),
+            "--ignore-unused-allowlist",
+        ],
         cwd=tmp_path,
         capture_output=True,
         text=True,
@@ -49,7 +60,7 @@ def test_stubtest(tmp_path: Path) -> None:
     assert out.returncode == 0, out.stdout + out.stderr
 
 
-CLIENT = '''
+CLIENT = """
 import numpy as np
 import numpy.typing as npt
 import vsamesh
@@ -69,7 +80,7 @@ try:
     ap.split(0)
 except vsamesh.VsameshError as err:
     message: str = str(err)
-'''
+"""
 
 
 def test_client_type_checks_strictly(tmp_path: Path) -> None:

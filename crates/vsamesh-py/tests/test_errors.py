@@ -6,7 +6,6 @@ from typing import Any
 
 import numpy as np
 import pytest
-
 import vsamesh
 from conftest import cube, grid
 
@@ -16,13 +15,31 @@ def mesh() -> tuple[np.ndarray, np.ndarray]:
     return cube(2)
 
 
+ERRORS = [
+    vsamesh.MeshError,
+    vsamesh.RepairError,
+    vsamesh.OptionError,
+    vsamesh.ApproxError,
+    vsamesh.MeshingError,
+    vsamesh.EvalError,
+    vsamesh.IoError,
+    vsamesh.InternalError,
+]
+
+
 def test_hierarchy() -> None:
-    for cls in (vsamesh.MeshError, vsamesh.ApproxError, vsamesh.OptionError):
+    for cls in ERRORS:
         assert issubclass(cls, vsamesh.VsameshError)
-        assert issubclass(cls, ValueError)
-    assert issubclass(vsamesh.OptionError, vsamesh.ApproxError)
+        base = {vsamesh.IoError: OSError, vsamesh.InternalError: RuntimeError}.get(cls, ValueError)
+        assert issubclass(cls, base)
+    assert issubclass(vsamesh.RepairError, vsamesh.MeshError)
     assert not issubclass(vsamesh.VsameshError, ValueError)
     assert issubclass(vsamesh.VsameshError, Exception)
+    # one class per kind: none of the others is a subclass of another
+    kinds = [c for c in ERRORS if c is not vsamesh.RepairError]
+    for a in kinds:
+        for b in kinds:
+            assert a is b or not issubclass(a, b)
 
 
 @pytest.mark.parametrize(
@@ -41,7 +58,7 @@ def test_hierarchy() -> None:
 )
 def test_bad_vertices(mesh: Any, vertices: Any, match: str) -> None:
     with pytest.raises(vsamesh.MeshError, match=match):
-        vsamesh.approximate(vertices, mesh[1], k=6)
+        vsamesh.partition(vertices, mesh[1], k=6)
 
 
 def test_longdouble_vertices_refused(mesh: Any) -> None:
@@ -49,7 +66,7 @@ def test_longdouble_vertices_refused(mesh: Any) -> None:
     if np.finfo(np.longdouble).eps == np.finfo(np.float64).eps:
         pytest.skip("longdouble is float64 on this platform")
     with pytest.raises(vsamesh.MeshError, match="without loss"):
-        vsamesh.approximate(v, mesh[1], k=6)
+        vsamesh.partition(v, mesh[1], k=6)
 
 
 @pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf])
@@ -57,7 +74,7 @@ def test_non_finite_vertices(mesh: Any, bad: float) -> None:
     v = mesh[0].copy()
     v[5, 2] = bad
     with pytest.raises(vsamesh.MeshError, match="vertex 5 has a non-finite coordinate"):
-        vsamesh.approximate(v, mesh[1], k=6)
+        vsamesh.partition(v, mesh[1], k=6)
     with pytest.raises(vsamesh.MeshError, match="vertex 5"):
         vsamesh.Approximator(v, mesh[1])
 
@@ -71,37 +88,40 @@ def test_non_finite_vertices(mesh: Any, bad: float) -> None:
         (np.array([[0, 1, 2], [0, 1, np.nan]]), "face 1 has a non-integer vertex index"),
         (np.array([[0, 1, 2]], dtype=bool), "integer array, got dtype bool"),
         (np.array([[0, 1, 2], [1, 2, -1]]), r"face 1 has a negative vertex index: \[1, 2, -1\]"),
-        (np.array([[0, 1, 2], [3, 4, 5], [1, 2, 26]]), "face 2 refers to vertex 26, but there are only 26 vertices"),
+        (
+            np.array([[0, 1, 2], [3, 4, 5], [1, 2, 26]]),
+            "face 2 refers to vertex 26, but there are only 26 vertices",
+        ),
         (np.array([[0, 1, 2**40]]), "face 0 refers to vertex 1099511627776"),
         (np.array([[0, 1, 2**63 + 5]], dtype=np.uint64), "face 0 refers to vertex"),
     ],
 )
 def test_bad_faces(mesh: Any, faces: Any, match: str) -> None:
     with pytest.raises(vsamesh.MeshError, match=match):
-        vsamesh.approximate(mesh[0], faces, k=1)
+        vsamesh.partition(mesh[0], faces, k=1)
     with pytest.raises(vsamesh.MeshError, match=match):
         vsamesh.Approximator(mesh[0], faces)
 
 
 def test_empty_mesh() -> None:
     with pytest.raises(vsamesh.MeshError, match="empty"):
-        vsamesh.approximate(np.zeros((3, 3)), np.zeros((0, 3), dtype=np.int64), k=1)
+        vsamesh.partition(np.zeros((3, 3)), np.zeros((0, 3), dtype=np.int64), k=1)
     with pytest.raises(vsamesh.MeshError, match="empty"):
-        vsamesh.approximate(np.zeros((0, 3)), np.zeros((0, 3), dtype=np.int64), k=1)
+        vsamesh.partition(np.zeros((0, 3)), np.zeros((0, 3), dtype=np.int64), k=1)
 
 
 def test_repeated_vertex_in_face(mesh: Any) -> None:
     f = mesh[1].copy()
     f[3] = [4, 4, 7]
     with pytest.raises(vsamesh.MeshError, match=r"face 3 repeats a vertex: \[4, 4, 7\]"):
-        vsamesh.approximate(mesh[0], f, k=6)
+        vsamesh.partition(mesh[0], f, k=6)
 
 
 def test_not_a_mesh() -> None:
     with pytest.raises(vsamesh.MeshError, match=r"\.vertices and \.faces"):
-        vsamesh.approximate(object())
+        vsamesh.partition(object())
     with pytest.raises(vsamesh.MeshError, match=r"\.vertices and \.faces"):
-        vsamesh.approximate(np.zeros((3, 3)))
+        vsamesh.partition(np.zeros((3, 3)))
 
 
 @pytest.mark.parametrize(
@@ -121,6 +141,12 @@ def test_not_a_mesh() -> None:
         ({"iterations": -1}, "iterations = -1 is invalid"),
         ({"iterations": 1.5}, "iterations must be an integer"),
         ({"teleport_every": -2}, "teleport_every = -2 is invalid"),
+        ({"teleport_max": 0}, "teleport_max = 0 is invalid: expected an integer >= 1"),
+        (
+            {"smooth_normals": True, "smooth_angle": 0.0},
+            r"smooth_angle = 0 is invalid: expected a number in \(0, 180\]",
+        ),
+        ({"smooth_normals": True, "smooth_faces": 0}, "smooth_faces = 0 is invalid"),
         ({"refine_iterations": None}, "refine_iterations must be an integer"),
         ({"convergence": -0.1}, "convergence = -0.1 is invalid"),
         ({"convergence": float("nan")}, "convergence = NaN is invalid"),
@@ -135,35 +161,46 @@ def test_not_a_mesh() -> None:
 )
 def test_bad_options(mesh: Any, options: dict[str, Any], match: str) -> None:
     with pytest.raises(vsamesh.OptionError, match=match):
-        vsamesh.approximate(mesh[0], mesh[1], **options)
+        vsamesh.partition(mesh[0], mesh[1], **options)
 
 
 def test_numpy_integers_accepted(mesh: Any) -> None:
-    r = vsamesh.approximate(mesh[0], mesh[1], k=np.int64(6), seed=np.uint64(3), iterations=np.int8(2))
+    r = vsamesh.partition(mesh[0], mesh[1], k=np.int64(6), seed=np.uint64(3), iterations=np.int8(2))
     assert r.k == 6 and len(r.history) == 2
 
 
 def test_unknown_keyword(mesh: Any) -> None:
     with pytest.raises(TypeError):
-        vsamesh.approximate(mesh[0], mesh[1], kk=3)  # type: ignore[call-arg]
+        vsamesh.partition(mesh[0], mesh[1], kk=3)  # type: ignore[call-arg]
 
 
 def test_option_names_are_case_insensitive(mesh: Any) -> None:
-    r = vsamesh.approximate(mesh[0], mesh[1], k=6, metric="L2", seeding="Random")
+    r = vsamesh.partition(mesh[0], mesh[1], k=6, metric="L2", seeding="Random")
     assert r.metric == "l2"
-    assert vsamesh.approximate(*grid(2), k=1, metric="L2,1").metric == "l21"
-    assert vsamesh.approximate(*grid(2), k=1, seeding="farthest").k == 1
+    assert vsamesh.partition(*grid(2), k=1, metric="L2,1").metric == "l21"
+    assert vsamesh.partition(*grid(2), k=1, seeding="farthest").k == 1
 
 
 def test_approximator_state_errors(mesh: Any) -> None:
     ap = vsamesh.Approximator(*mesh)
-    for call in (ap.iterate, lambda: ap.run(2), ap.teleport, ap.add_proxies, ap.merge_best,
-                 lambda: ap.run_to_convergence(0.1, 5)):
+    for call in (
+        ap.iterate,
+        lambda: ap.run(2),
+        ap.teleport,
+        ap.add_proxies,
+        ap.merge_best,
+        lambda: ap.run_to_convergence(0.1, 5),
+    ):
         with pytest.raises(vsamesh.ApproxError, match="call seed first"):
             call()
+    with pytest.raises(vsamesh.ApproxError, match="call seed first"):
+        ap.split_regions([0])
     ap.seed(6)
     with pytest.raises(vsamesh.ApproxError, match="no proxy 6: there are 6"):
         ap.split(6)
+    with pytest.raises(vsamesh.ApproxError, match="no proxy 7: there are 6"):
+        ap.split_regions([0, 7])
+    assert ap.num_proxies == 6
     with pytest.raises(vsamesh.ApproxError, match="no proxy 9"):
         ap.merge(0, 9)
     pairs = {tuple(p) for p in ap.adjacent_regions().tolist()}

@@ -41,13 +41,17 @@ def as_vertices(x: Any) -> NDArray[np.float64]:
     _check_rows3("vertices", "V", a)
     if a.dtype.kind == "f":
         if not np.can_cast(a.dtype, np.float64, casting="safe"):
-            raise MeshError(f"vertices of dtype {a.dtype} cannot be converted to float64 without loss")
+            raise MeshError(
+                f"vertices of dtype {a.dtype} cannot be converted to float64 without loss"
+            )
         return a.astype(np.float64, copy=False)
     if a.dtype.kind in "iu":
         v = a.astype(np.float64)
         # 64-bit integers beyond 2**53 are not exactly representable
         if a.dtype.itemsize > 4 and not np.array_equal(v.astype(a.dtype), a):
-            raise MeshError("integer vertices beyond 2**53 cannot be converted to float64 without loss")
+            raise MeshError(
+                "integer vertices beyond 2**53 cannot be converted to float64 without loss"
+            )
         return v
     raise MeshError(f"vertices must be a float or integer array, got dtype {a.dtype}")
 
@@ -72,28 +76,36 @@ def as_faces(x: Any, num_vertices: int) -> NDArray[np.uint32]:
     if high.any():
         f = int(np.flatnonzero(high)[0])
         index = int(a[f].max())
-        raise MeshError(f"face {f} refers to vertex {index}, but there are only {num_vertices} vertices")
+        raise MeshError(
+            f"face {f} refers to vertex {index}, but there are only {num_vertices} vertices"
+        )
     # indices are < num_vertices: below this bound the uint32 cast cannot wrap
     if num_vertices > _U32_MAX + 1:
         raise MeshError(f"too many vertices for 32-bit indices: {num_vertices}")
     return a.astype(np.uint32)
 
 
-def as_mesh(mesh_or_vertices: Any, faces: Any = None) -> Tuple[NDArray[np.float64], NDArray[np.uint32]]:
-    """Vertices and faces from a mesh object (``.vertices`` and ``.faces``, e.g. a
-    ``trimesh.Trimesh``), a ``(vertices, faces)`` tuple, or two arrays."""
+def as_mesh(
+    mesh_or_vertices: Any, faces: Any = None
+) -> Tuple[NDArray[np.float64], NDArray[np.uint32]]:
+    """Vertices and faces from a mesh object (``.vertices`` and ``.faces``: a
+    ``trimesh.Trimesh``, a :class:`vsamesh.Mesh`; or ``.vertices`` and ``.triangles``: a
+    :class:`vsamesh.OutputMesh`), a ``(vertices, faces)`` tuple, or two arrays."""
+    m = mesh_or_vertices
     if faces is None:
-        if isinstance(mesh_or_vertices, tuple) and len(mesh_or_vertices) == 2:
-            vertices, faces = mesh_or_vertices
-        elif hasattr(mesh_or_vertices, "vertices") and hasattr(mesh_or_vertices, "faces"):
-            vertices, faces = mesh_or_vertices.vertices, mesh_or_vertices.faces
+        if isinstance(m, tuple) and len(m) == 2:
+            vertices, faces = m
+        elif hasattr(m, "vertices") and hasattr(m, "faces"):
+            vertices, faces = m.vertices, m.faces
+        elif hasattr(m, "vertices") and hasattr(m, "triangles"):
+            vertices, faces = m.vertices, m.triangles
         else:
             raise MeshError(
                 "expected a mesh with .vertices and .faces (e.g. a trimesh.Trimesh), "
                 "a (vertices, faces) tuple, or vertices with faces="
             )
     else:
-        vertices = mesh_or_vertices
+        vertices = m
     v = as_vertices(vertices)
     return v, as_faces(faces, len(v))
 
@@ -111,6 +123,23 @@ def as_weights(x: Any) -> Optional[NDArray[np.float64]]:
     if a.ndim != 1:
         raise OptionError(f"weights must have shape (F,), got {a.shape}")
     return a.astype(np.float64, copy=False)
+
+
+def as_labels(name: str, x: Any, num_faces: int) -> Optional[NDArray[np.uint32]]:
+    """``(F,)`` uint32 per-face ids from non-negative integers, or ``None``."""
+    if x is None:
+        return None
+    try:
+        a = np.asarray(x)
+    except (TypeError, ValueError) as e:
+        raise OptionError(f"{name} is not an array: {e}") from e
+    if a.dtype.kind not in "iu":
+        raise OptionError(f"{name} must be an integer array, got dtype {a.dtype}")
+    if a.shape != (num_faces,):
+        raise OptionError(f"{name} must have shape ({num_faces},) (one per face), got {a.shape}")
+    if a.size and (a.min() < 0 or a.max() > _U32_MAX):
+        raise OptionError(f"{name} values must be in [0, {_U32_MAX}]")
+    return a.astype(np.uint32)
 
 
 def as_int(name: str, value: Any, minimum: int = 0, maximum: int = _U64_MAX) -> int:

@@ -6,6 +6,14 @@ use crate::metric;
 use crate::partition::UNASSIGNED;
 use rayon::prelude::*;
 
+/// Cheapest first; ties by labels (a total order, for determinism).
+fn by_cost(a: &MergeCandidate, b: &MergeCandidate) -> std::cmp::Ordering {
+    a.cost
+        .total_cmp(&b.cost)
+        .then(a.i.cmp(&b.i))
+        .then(a.j.cmp(&b.j))
+}
+
 /// A candidate merge of two adjacent regions.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MergeCandidate {
@@ -42,9 +50,9 @@ impl Approximator {
             .collect()
     }
 
-    /// The merge of two adjacent regions that adds the least distortion (simulated with
-    /// additive moments: O(1) per pair), or `None` when no two regions touch.
-    pub fn best_merge(&self) -> Option<MergeCandidate> {
+    /// Every merge of two adjacent regions with its cost (simulated with additive moments:
+    /// O(1) per pair), in pair order.
+    pub fn merge_candidates(&self) -> Vec<MergeCandidate> {
         let metric = self.metric;
         let own: Vec<f64> = self
             .moments
@@ -63,12 +71,13 @@ impl Approximator {
                     cost: e - own[i] - own[j],
                 }
             })
-            .min_by(|a, b| {
-                a.cost
-                    .total_cmp(&b.cost)
-                    .then(a.i.cmp(&b.i))
-                    .then(a.j.cmp(&b.j))
-            })
+            .collect()
+    }
+
+    /// The merge of two adjacent regions that adds the least distortion, or `None` when no
+    /// two regions touch.
+    pub fn best_merge(&self) -> Option<MergeCandidate> {
+        self.merge_candidates().into_iter().min_by(by_cost)
     }
 
     /// Merges regions `i` and `j` (which must be adjacent) into one proxy: the merged region
@@ -137,28 +146,44 @@ impl Approximator {
         if s.faces < 2 {
             return Err(ApproxError::CannotSplit(i));
         }
-        let best = s.best_face;
-        let worst = if s.worst_face != best {
-            s.worst_face
-        } else {
-            // all faces equally bad: take any other face of the region
-            self.labels
-                .iter()
-                .enumerate()
-                .find(|&(f, &l)| l as usize == i && f as u32 != best)
-                .map(|(f, _)| f as u32)
-                .ok_or(ApproxError::CannotSplit(i))?
-        };
+        if self.split_regions(&[i]) == 0 {
+            return Err(ApproxError::CannotSplit(i));
+        }
+        Ok(())
+    }
+
+    /// Splits each listed region (distinct labels) in two, as [`Approximator::split`] does, with
+    /// one flood restricted to those regions' faces: each keeps its proxy at its face of least
+    /// error and gains a new proxy at its worst face. Regions of a single face, or whose faces
+    /// all have the same error, are skipped. Returns the number split.
+    pub fn split_regions(&mut self, regions: &[usize]) -> usize {
+        let k = self.num_proxies();
+        let mut split = vec![false; k];
+        let mut seeds = Vec::with_capacity(2 * regions.len());
+        for &i in regions {
+            if i >= k || split[i] {
+                continue;
+            }
+            let s = self.stats[i];
+            if s.faces < 2 || s.worst_face == s.best_face {
+                continue;
+            }
+            split[i] = true;
+            seeds.push((s.best_face, i as u32));
+            seeds.push((s.worst_face, self.planes.len() as u32));
+            self.planes.push(self.face_plane(s.worst_face as usize));
+        }
+        if seeds.is_empty() {
+            return 0;
+        }
         for l in self.labels.iter_mut() {
-            if *l as usize == i {
+            if split[*l as usize] {
                 *l = UNASSIGNED;
             }
         }
-        self.planes.push(self.face_plane(worst as usize));
-        let seeds = [(best, i as u32), (worst, k as u32)];
         self.flood_labels(&seeds);
         self.refit();
-        Ok(())
+        seeds.len() / 2
     }
 
     /// Region teleportation (§3.5): if the cheapest merge adds less than half the error of the
@@ -181,31 +206,8 @@ impl Approximator {
         }
         let k = self.num_proxies();
         let metric = self.metric;
-        let own: Vec<f64> = self
-            .moments
-            .iter()
-            .zip(&self.planes)
-            .map(|(m, p)| metric::fit(metric, m, p).error)
-            .collect();
-        let mut candidates: Vec<MergeCandidate> = self
-            .adjacent_regions()
-            .into_par_iter()
-            .map(|(i, j)| {
-                let merged = self.moments[i].merged(&self.moments[j]);
-                let e = metric::fit(metric, &merged, &self.planes[i]).error;
-                MergeCandidate {
-                    i,
-                    j,
-                    cost: e - own[i] - own[j],
-                }
-            })
-            .collect();
-        candidates.sort_by(|a, b| {
-            a.cost
-                .total_cmp(&b.cost)
-                .then(a.i.cmp(&b.i))
-                .then(a.j.cmp(&b.j))
-        });
+        let mut candidates = self.merge_candidates();
+        candidates.sort_by(by_cost);
         // regions that can receive a proxy, worst first
         let mut receivers: Vec<usize> = (0..k)
             .filter(|&l| {

@@ -22,10 +22,10 @@
 //!
 //! Cost: linear in the number of boundary half-edges (loops, fix-up) and anchors (placement).
 
+use super::split::Plane;
 use super::surface::{next, Surface, NONE};
 use super::MeshingError;
 use crate::geometry::{self, Vec3};
-use crate::proxy::Proxy;
 
 /// Largest anchor displacement, as a fraction of the shortest chord incident to the anchor.
 pub const SHIFT_LIMIT: f64 = 0.25;
@@ -133,7 +133,10 @@ pub(crate) fn arc_lengths(surf: &Surface, loops: &Loops, l: usize, out: &mut Vec
     let mut s = 0.0;
     out.push(s);
     for &h in loops.of(l) {
-        s += geometry::distance(surf.pos[surf.from(h) as usize], surf.pos[surf.to(h) as usize]);
+        s += geometry::distance(
+            surf.pos[surf.from(h) as usize],
+            surf.pos[surf.to(h) as usize],
+        );
         out.push(s);
     }
 }
@@ -227,7 +230,7 @@ pub(crate) fn place(
     surf: &Surface,
     anchors: &[u32],
     shortest: &[f64],
-    proxies: &[Proxy],
+    planes: &[Plane],
 ) -> (Vec<Vec3>, Vec<f64>) {
     let mut positions = Vec::with_capacity(anchors.len());
     let mut shifts = Vec::with_capacity(anchors.len());
@@ -241,7 +244,7 @@ pub(crate) fn place(
             }
         }
         let p = surf.pos[v as usize];
-        let (q, shift) = project(p, &labels, proxies, SHIFT_LIMIT * shortest[a]);
+        let (q, shift) = project(p, &labels, planes, SHIFT_LIMIT * shortest[a]);
         positions.push(q);
         shifts.push(shift);
     }
@@ -250,13 +253,13 @@ pub(crate) fn place(
 
 /// Average of the projections of `p` onto the planes of `labels`, moved at most `limit` from
 /// `p`. Returns the point and its distance to `p`.
-pub(crate) fn project(p: Vec3, labels: &[u32], proxies: &[Proxy], limit: f64) -> (Vec3, f64) {
+pub(crate) fn project(p: Vec3, labels: &[u32], planes: &[Plane], limit: f64) -> (Vec3, f64) {
     if labels.is_empty() {
         return (p, 0.0);
     }
     let mut sum = [0.0; 3];
     for &l in labels {
-        let pr = &proxies[l as usize];
+        let pr = &planes[l as usize];
         let d = geometry::dot(geometry::sub(p, pr.center), pr.normal);
         sum = geometry::add(sum, geometry::sub(p, geometry::scale(pr.normal, d)));
     }

@@ -20,14 +20,14 @@ use super::anchors::{self, SHIFT_LIMIT};
 use super::cdt::Coloring;
 use super::check::{check_region, Defect};
 use super::planar;
+use super::split::Plane;
 use super::surface::{Surface, NONE};
 use super::{edge_key, FastMap, FastSet, RepairCounts};
 use crate::geometry::Vec3;
-use crate::proxy::Proxy;
 use rayon::prelude::*;
 
 /// Most interior anchors added to one region by the Steiner repair.
-pub const MAX_STEINER: usize = 48;
+pub const MAX_STEINER: usize = 16;
 
 /// What the checks and repairs need to know about one patch.
 #[derive(Debug, Clone)]
@@ -86,7 +86,10 @@ impl Usage {
     fn add(&mut self, tris: &[[u32; 3]], sign: i32) {
         for t in tris {
             for i in 0..3 {
-                let e = self.edges.entry(edge_key(t[i], t[(i + 1) % 3])).or_insert(0);
+                let e = self
+                    .edges
+                    .entry(edge_key(t[i], t[(i + 1) % 3]))
+                    .or_insert(0);
                 *e = e.wrapping_add_signed(sign);
             }
             let e = self.triples.entry(sorted(t)).or_insert(0);
@@ -124,7 +127,8 @@ impl Usage {
     }
 }
 
-/// Checks every region and repairs the failing ones (see the module documentation).
+/// Checks every region and repairs the failing ones (see the module documentation). Returns
+/// the patches that could not be repaired.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn repair(
     surf: &Surface,
@@ -132,9 +136,9 @@ pub(crate) fn repair(
     tris: &mut [Vec<[u32; 3]>],
     coloring: &mut Coloring,
     anchors: &mut AnchorSet,
-    proxies: &[Proxy],
+    planes: &[Plane],
     counts: &mut RepairCounts,
-) {
+) -> Vec<usize> {
     let status: Vec<Result<(), Defect>> = (0..regions.len())
         .into_par_iter()
         .map(|p| {
@@ -158,6 +162,7 @@ pub(crate) fn repair(
             }
         }
     }
+    let mut failed = Vec::new();
     for p in failing {
         let r = &regions[p];
         // the region may have become valid through its neighbours' repairs
@@ -167,13 +172,20 @@ pub(crate) fn repair(
             continue;
         }
         usage.add(&tris[p], -1);
-        let fixed = repair_region(surf, p, r, &usage, coloring, anchors, proxies, counts);
+        let fixed = repair_region(surf, p, r, &usage, coloring, anchors, planes, counts);
         match fixed {
             Some(t) => tris[p] = t,
-            None => counts.failed_regions += 1,
+            None => failed.push(p),
         }
         usage.add(&tris[p], 1);
     }
+    // a region that had no alternative may have been freed by a later neighbour's repair
+    failed.retain(|&p| {
+        let r = &regions[p];
+        check_region(&tris[p], &r.chords, r.euler, &anchors.pos, r.normal).is_err()
+            || usage.conflicts(&tris[p], r)
+    });
+    failed
 }
 
 /// Planar, then Steiner repair of region `p`; `usage` counts every other region.
@@ -185,7 +197,7 @@ fn repair_region(
     usage: &Usage,
     coloring: &mut Coloring,
     anchors: &mut AnchorSet,
-    proxies: &[Proxy],
+    planes: &[Plane],
     counts: &mut RepairCounts,
 ) -> Option<Vec<[u32; 3]>> {
     let accept = |t: &[[u32; 3]], pos: &[Vec3]| {
@@ -196,17 +208,28 @@ fn repair_region(
         !r.chord_keys.contains(&k) && usage.edges.get(&k).copied().unwrap_or(0) > 0
     };
     let loops: Vec<&[u32]> = r.loops.iter().map(|l| l.as_slice()).collect();
-    if let Some(t) = planar::triangulate(&loops, &anchors.pos, r.normal, &forbidden) {
-        if accept(&t, &anchors.pos) {
-            counts.planar += 1;
-            return Some(t);
+    match planar::triangulate(&loops, &anchors.pos, r.normal, &forbidden) {
+        Ok(t) => {
+            if accept(&t, &anchors.pos) {
+                counts.planar += 1;
+                return Some(t);
+            }
+        }
+        Err(why) => {
+            if matches!(
+                why,
+                "crossing" | "overlap" | "outer loops" | "hole outside" | "short loop"
+            ) {
+                // the chord polygon itself is not planar-simple: interior anchors cannot help
+                return None;
+            }
         }
     }
 
     // Steiner: add the farthest interior vertex as an anchor, re-flood, re-extract
     let faces = surf.faces_of(p);
     let mut out = Vec::new();
-    for added in 1..=MAX_STEINER {
+    for _ in 0..MAX_STEINER {
         let mut far = NONE;
         let mut far_d = -1.0;
         for &f in faces {
@@ -226,7 +249,7 @@ fn repair_region(
         let (q, shift) = anchors::project(
             surf.pos[far as usize],
             &[r.label],
-            proxies,
+            planes,
             SHIFT_LIMIT * far_d,
         );
         anchors.cv.push(far);
@@ -241,7 +264,6 @@ fn repair_region(
         coloring.extract(surf, faces, &mut out);
         if accept(&out, &anchors.pos) {
             counts.steiner_regions += 1;
-            let _ = added;
             return Some(out);
         }
     }
