@@ -6,8 +6,10 @@
 //!
 //! Ignored by default (about half a minute in release mode):
 //! `cargo test --release -p vsamesh --test robust_limits -- --ignored --nocapture`.
-//! The shared meshes are found as in the other shared-mesh tests (`VSAMESH_MESHES` overrides).
+//! The shared meshes are found by `common::shared_meshes` (`VSAMESH_MESHES` overrides).
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+mod common;
 
 use std::path::PathBuf;
 use std::time::Instant;
@@ -25,21 +27,11 @@ fn stack() -> usize {
 }
 
 fn dragon() -> Option<PathBuf> {
-    let dir = match std::env::var_os("VSAMESH_MESHES") {
-        Some(d) => PathBuf::from(d),
-        None => PathBuf::from(concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../../../shared/meshes"
-        )),
-    };
-    let path = dir.join("stanford-dragon.ply");
+    let path = common::shared_meshes()?.join("stanford-dragon.ply");
     if path.is_file() {
         Some(path)
     } else {
-        eprintln!(
-            "note: {} not found (set VSAMESH_MESHES); skipping",
-            path.display()
-        );
+        eprintln!("note: {} not found; skipping", path.display());
         None
     }
 }

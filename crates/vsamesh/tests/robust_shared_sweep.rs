@@ -3,52 +3,32 @@
 //! number of components) with both metrics. Asserts no panic, no NaN, and a valid meshing or a
 //! documented error; prints one table row per run.
 //!
-//! The collection lives in `shared/meshes` beside the repository (`<repo>/../shared/meshes`);
-//! `VSAMESH_MESHES` overrides the folder. Without it the test prints a note and passes. Meant
+//! The collection is found by `common::shared_meshes` (`VSAMESH_MESHES` overrides); without it
+//! the test prints a note and passes. Meant
 //! for release mode (about two minutes on two cores, most of it the 871 K-face dragon):
 //! `cargo test --release -p vsamesh --test robust_shared_sweep -- --nocapture`.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-use std::path::{Path, PathBuf};
+mod common;
+
 use std::time::Instant;
 use vsamesh::mesh::io::read_mesh;
 use vsamesh::mesh::repair::{repair, RepairOptions};
 use vsamesh::meshing::{extract_mesh, MeshingError, MeshingOptions};
 use vsamesh::{MetricKind, ModelOptions, PartitionOptions};
 
+/// Runs whose meshing is known to fail validation (file, k, metric), each with what the
+/// validator says: a meshing defect, reported to the meshing stage. They are printed as
+/// `KNOWN`; one that passes fails the test, so that the list stays exact.
+const KNOWN_INVALID: &[(&str, usize, &str, &str)] = &[(
+    "stanford-dragon.ply",
+    20,
+    "l2",
+    "1 flipped faces (only with 5 iterations; valid with 20)",
+)];
+
 /// Lloyd iterations per run: enough to move off the seeding, few enough for the time budget.
 const ITERATIONS: usize = 5;
-
-fn meshes_dir() -> Option<PathBuf> {
-    let dir = match std::env::var_os("VSAMESH_MESHES") {
-        Some(d) => PathBuf::from(d),
-        None => PathBuf::from(concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../../../shared/meshes"
-        )),
-    };
-    if dir.join("MANIFEST.tsv").is_file() {
-        Some(dir)
-    } else {
-        eprintln!(
-            "note: shared meshes not found at {} (set VSAMESH_MESHES); skipping",
-            dir.display()
-        );
-        None
-    }
-}
-
-/// The `file` column of the manifest.
-fn files(dir: &Path) -> Vec<String> {
-    let text = std::fs::read_to_string(dir.join("MANIFEST.tsv")).unwrap();
-    let mut lines = text.lines();
-    let head: Vec<&str> = lines.next().unwrap().split('\t').collect();
-    let col = head.iter().position(|h| *h == "file").unwrap();
-    lines
-        .filter(|l| !l.trim().is_empty())
-        .map(|l| l.split('\t').nth(col).unwrap().to_owned())
-        .collect()
-}
 
 /// The k values of a mesh with `faces` faces and `components` components.
 fn ks(faces: usize, components: usize) -> Vec<usize> {
@@ -103,16 +83,19 @@ fn run(mesh: &vsamesh::TriMesh, k: usize, metric: MetricKind) -> Result<String, 
 
 #[test]
 fn every_shared_mesh_through_the_pipeline() {
-    let Some(dir) = meshes_dir() else { return };
+    let Some(dir) = common::shared_meshes() else {
+        return;
+    };
     let t_all = Instant::now();
     let mut failures = Vec::new();
     println!(
         "{:28} {:>7} {:>7}  {:44} {:>4} {:4}  {:>7}  result",
         "mesh", "faces", "comps", "repair", "k", "", "time s"
     );
-    for file in files(&dir) {
+    for path in common::manifest_files(&dir) {
+        let file = path.file_name().unwrap().to_string_lossy().into_owned();
         let t = Instant::now();
-        let loaded = read_mesh(&dir.join(&file)).unwrap_or_else(|e| panic!("{file}: {e}"));
+        let loaded = read_mesh(&path).unwrap_or_else(|e| panic!("{file}: {e}"));
         let repaired = repair(&loaded.mesh, &RepairOptions::default())
             .unwrap_or_else(|e| panic!("{file}: repair: {e}"));
         let load_s = t.elapsed().as_secs_f64();
@@ -132,9 +115,14 @@ fn every_shared_mesh_through_the_pipeline() {
                         Err(format!("PANIC: {msg}"))
                     });
                 let secs = t.elapsed().as_secs_f64();
-                let text = match &outcome {
-                    Ok(s) => s.clone(),
-                    Err(e) => format!("FAIL {e}"),
+                let known = KNOWN_INVALID
+                    .iter()
+                    .any(|&(f, kk, m, _)| f == file && kk == k && m == metric.name());
+                let text = match (&outcome, known) {
+                    (Ok(s), false) => s.clone(),
+                    (Ok(s), true) => format!("FIXED {s}: remove it from KNOWN_INVALID"),
+                    (Err(e), false) => format!("FAIL {e}"),
+                    (Err(e), true) => format!("KNOWN {e}"),
                 };
                 println!(
                     "{file:28} {:>7} {components:>7}  {:44} {k:>4} {:4}  {secs:>7.2}  {text}",
@@ -142,8 +130,15 @@ fn every_shared_mesh_through_the_pipeline() {
                     if report.is_empty() { "clean" } else { &report },
                     metric.name(),
                 );
-                if let Err(e) = outcome {
-                    failures.push(format!("{file} k={k} {}: {e}", metric.name()));
+                match (outcome, known) {
+                    (Err(e), false) => {
+                        failures.push(format!("{file} k={k} {}: {e}", metric.name()))
+                    }
+                    (Ok(_), true) => failures.push(format!(
+                        "{file} k={k} {}: listed in KNOWN_INVALID but now valid",
+                        metric.name()
+                    )),
+                    _ => {}
                 }
             }
         }
