@@ -151,6 +151,7 @@ fn malformed_files_exit_3_naming_the_file() {
         "nothing left behind: {:?}",
         listing(&dir)
     );
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
@@ -196,6 +197,7 @@ fn failing_runs_leave_an_existing_output_untouched() {
         );
     }
     assert_eq!(listing(&dir), ["cube.obj", "out.obj"]);
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
@@ -321,6 +323,7 @@ fn bad_option_values_exit_2_with_a_clear_message() {
     let r = vsamesh(&["partition", t, "-k", "1", "--raise-k", "--json"]);
     assert!(r.status.success(), "{}", stderr(&r));
     assert!(stderr(&r).contains("raised"), "{}", stderr(&r));
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
@@ -372,6 +375,7 @@ fn bad_weights_files_exit_3_naming_the_file() {
     std::fs::write(&ok, format!("# weights\n\n0\n{}", ones(47))).unwrap();
     let r = vsamesh(&["partition", c, "-k", "6", "--weights", ok.to_str().unwrap()]);
     assert!(r.status.success(), "{}", stderr(&r));
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 /// How to run the binary so that it cannot write into a read-only folder: as this process
@@ -474,6 +478,7 @@ fn unwritable_outputs_exit_4_and_leave_nothing() {
         }
     }
     std::fs::set_permissions(&ro, std::fs::Permissions::from_mode(0o755)).unwrap();
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
@@ -488,6 +493,7 @@ fn unsupported_output_format_is_a_usage_error_before_any_work() {
         assert!(!out.exists());
     }
     assert_eq!(listing(&dir), ["cube.obj"]);
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
@@ -511,6 +517,7 @@ fn a_successful_run_leaves_only_its_outputs() {
     assert_eq!(listing(&dir), ["cube.obj", "labels.txt", "out.ply"]);
     let text = std::fs::read_to_string(&labels).unwrap();
     assert_eq!(text.lines().count(), 48);
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 /// A small messy OBJ: a cube whose first face is duplicated (reversed) and second flipped,
@@ -596,4 +603,5 @@ fn repair_is_reported_and_labels_map_back_to_input_faces() {
         r.status,
         stderr(&r)
     );
+    let _ = std::fs::remove_dir_all(&dir);
 }
