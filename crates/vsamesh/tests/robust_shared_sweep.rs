@@ -82,6 +82,10 @@ fn run(mesh: &vsamesh::TriMesh, k: usize, metric: MetricKind) -> Result<String, 
 }
 
 #[test]
+#[cfg_attr(
+    debug_assertions,
+    ignore = "release-mode test: cargo test --release -p vsamesh --test robust_shared_sweep"
+)]
 fn every_shared_mesh_through_the_pipeline() {
     let Some(dir) = common::shared_meshes() else {
         return;
