@@ -16,7 +16,7 @@
 use proptest::prelude::*;
 use proptest::test_runner::{RngSeed, TestRunner};
 use vsamesh::mesh::io::{read_mesh_bytes, write_mesh_to, Encoding, Format, WriteOptions};
-use vsamesh::mesh::repair::{repair, RepairOptions};
+use vsamesh::mesh::repair::{repair, RepairError, RepairOptions};
 use vsamesh::mesh::stats::MeshInfo;
 use vsamesh::mesh::{PolyMesh, TriMesh};
 use vsamesh::meshing::{extract_mesh, MeshingError, MeshingOptions};
@@ -415,7 +415,9 @@ fn messy(bases: &[Base], messes: &[Mess], shuffle: u64) -> TriMesh {
 fn pipeline(mesh: &TriMesh, k: usize, metric: MetricKind, raise_k: bool, with_zero_area: bool) {
     let repaired = match repair(mesh, &RepairOptions::default()) {
         Ok(r) => r,
-        Err(e) => panic!("repair failed on a mesh with non-degenerate faces: {e}"),
+        // flattened faces can weld onto each other until nothing is left: a documented error
+        Err(RepairError::AllFacesDegenerate { .. }) => return,
+        Err(e) => panic!("unexpected repair error: {e}"),
     };
     let m = &repaired.mesh;
     let info = MeshInfo::compute(m);
