@@ -120,8 +120,7 @@ def test_cube_k6_is_a_box() -> None:
 
 
 def test_meshing_errors() -> None:
-    with pytest.raises(vsamesh.MeshingError, match="covers a whole closed component"):
-        vsamesh.approximate(*cube(2), k=1)
+    # (a single proxy on a closed component is no longer an error: meshing splits it)
     v, f = bumpy_sphere(4)
     with pytest.raises(vsamesh.OptionError, match="unknown chord_criterion"):
         vsamesh.approximate(v, f, k=10, chord_criterion="angle")
