@@ -71,65 +71,90 @@ impl Bvh {
     /// (≈ 120 bytes per face).
     pub fn new(mesh: &TriMesh) -> Self {
         let nf = mesh.num_faces();
-        let mut boxes = Vec::with_capacity(nf);
-        let mut centroids = Vec::with_capacity(nf);
-        for f in 0..nf {
-            let [a, b, c] = mesh.corners(f);
-            let mut lo = a;
-            let mut hi = a;
-            for p in [b, c] {
-                for d in 0..3 {
-                    lo[d] = lo[d].min(p[d]);
-                    hi[d] = hi[d].max(p[d]);
+        // items are partitioned in place, so every pass over a node's range is contiguous
+        let mut items: Vec<Item> = (0..nf)
+            .map(|f| {
+                let [a, b, c] = mesh.corners(f);
+                let mut lo = a;
+                let mut hi = a;
+                for p in [b, c] {
+                    for d in 0..3 {
+                        lo[d] = lo[d].min(p[d]);
+                        hi[d] = hi[d].max(p[d]);
+                    }
                 }
-            }
-            boxes.push((lo, hi));
-            centroids.push(geometry::scale(geometry::add(lo, hi), 0.5));
-        }
-        let mut order: Vec<u32> = (0..nf as u32).collect();
-        let mut nodes = Vec::with_capacity(2 * nf.div_ceil(LEAF_SIZE).max(1));
-        nodes.push(Node {
+                Item {
+                    lo,
+                    hi,
+                    centroid: geometry::scale(geometry::add(lo, hi), 0.5),
+                    face: f as u32,
+                }
+            })
+            .collect();
+        let empty = Node {
             lo: [0.0; 3],
             hi: [0.0; 3],
             first: 0,
             count: 0,
-        });
+        };
+        let mut nodes = Vec::with_capacity(2 * nf.div_ceil(LEAF_SIZE).max(1));
+        nodes.push(empty);
         // (node, begin, end, depth)
-        let mut todo = vec![(0usize, 0usize, nf, 0usize)];
-        while let Some((node, begin, end, depth)) = todo.pop() {
-            let range = &mut order[begin..end];
-            let (lo, hi) = union_box(range.iter().map(|&f| boxes[f as usize]));
-            nodes[node].lo = lo;
-            nodes[node].hi = hi;
+        let bounds = union_box(items.iter().map(|it| (it.lo, it.hi)));
+        let cbounds = union_box(items.iter().map(|it| (it.centroid, it.centroid)));
+        let mut todo = vec![Pending {
+            node: 0,
+            begin: 0,
+            end: nf,
+            depth: 0,
+            bounds,
+            cbounds,
+        }];
+        while let Some(job) = todo.pop() {
+            let range = &mut items[job.begin..job.end];
+            nodes[job.node].lo = job.bounds.0;
+            nodes[job.node].hi = job.bounds.1;
             if range.len() <= LEAF_SIZE {
-                nodes[node].first = begin as u32;
-                nodes[node].count = range.len() as u32;
+                nodes[job.node].first = job.begin as u32;
+                nodes[job.node].count = range.len() as u32;
                 continue;
             }
-            let mid = begin + split(range, &boxes, &centroids, depth >= SAH_DEPTH);
+            let (mid, bounds, cbounds) = split(range, job.cbounds, job.depth >= SAH_DEPTH);
             let left = nodes.len();
-            for _ in 0..2 {
-                nodes.push(Node {
-                    lo: [0.0; 3],
-                    hi: [0.0; 3],
-                    first: 0,
-                    count: 0,
-                });
-            }
-            nodes[node].first = left as u32;
-            nodes[node].count = 0;
-            todo.push((left + 1, mid, end, depth + 1));
-            todo.push((left, begin, mid, depth + 1));
+            nodes.push(empty);
+            nodes.push(empty);
+            nodes[job.node].first = left as u32;
+            nodes[job.node].count = 0;
+            let mid = job.begin + mid;
+            todo.push(Pending {
+                node: left + 1,
+                begin: mid,
+                end: job.end,
+                depth: job.depth + 1,
+                bounds: bounds[1],
+                cbounds: cbounds[1],
+            });
+            todo.push(Pending {
+                node: left,
+                begin: job.begin,
+                end: mid,
+                depth: job.depth + 1,
+                bounds: bounds[0],
+                cbounds: cbounds[0],
+            });
         }
-        let tris = order.iter().map(|&f| mesh.corners(f as usize)).collect();
+        let tris = items
+            .iter()
+            .map(|it| mesh.corners(it.face as usize))
+            .collect();
         let mut slot_of = vec![0u32; nf];
-        for (slot, &f) in order.iter().enumerate() {
-            slot_of[f as usize] = slot as u32;
+        for (slot, it) in items.iter().enumerate() {
+            slot_of[it.face as usize] = slot as u32;
         }
         Self {
             nodes,
             tris,
-            face_of: order,
+            face_of: items.iter().map(|it| it.face).collect(),
             slot_of,
         }
     }
@@ -222,31 +247,59 @@ fn box_distance2(p: Vec3, lo: Vec3, hi: Vec3) -> f64 {
     s
 }
 
-fn union_box(boxes: impl Iterator<Item = (Vec3, Vec3)>) -> (Vec3, Vec3) {
-    let mut lo = [f64::INFINITY; 3];
-    let mut hi = [f64::NEG_INFINITY; 3];
-    for (l, h) in boxes {
-        for d in 0..3 {
-            lo[d] = lo[d].min(l[d]);
-            hi[d] = hi[d].max(h[d]);
-        }
+/// An axis-aligned box `(min, max)`.
+type Aabb = (Vec3, Vec3);
+
+/// The empty box (the identity of [`grow`]).
+const EMPTY: Aabb = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
+
+fn grow(acc: &mut Aabb, b: &Aabb) {
+    for d in 0..3 {
+        acc.0[d] = acc.0[d].min(b.0[d]);
+        acc.1[d] = acc.1[d].max(b.1[d]);
     }
-    (lo, hi)
 }
 
-fn half_area(lo: Vec3, hi: Vec3) -> f64 {
+fn union_box(boxes: impl Iterator<Item = Aabb>) -> Aabb {
+    let mut acc = EMPTY;
+    for b in boxes {
+        grow(&mut acc, &b);
+    }
+    acc
+}
+
+/// Half the surface area of a box (the SAH weight).
+fn half_area((lo, hi): Aabb) -> f64 {
     let e = geometry::sub(hi, lo);
     e[0] * e[1] + e[1] * e[2] + e[2] * e[0]
 }
 
-/// Reorders `range` (> `LEAF_SIZE` faces) into two non-empty parts and returns the size of the
-/// first: the binned-SAH split along the longest centroid axis, or the median along it when
-/// `median` is set or SAH leaves a side empty.
-fn split(range: &mut [u32], boxes: &[(Vec3, Vec3)], centroids: &[Vec3], median: bool) -> usize {
-    let (clo, chi) = union_box(range.iter().map(|&f| {
-        let c = centroids[f as usize];
-        (c, c)
-    }));
+/// A triangle during the build: its box, the box center (its position for splitting), its id.
+#[derive(Debug, Clone, Copy)]
+struct Item {
+    lo: Vec3,
+    hi: Vec3,
+    centroid: Vec3,
+    face: u32,
+}
+
+/// A node still to build: its item range, depth, and the bounds of its items' boxes and of
+/// their centroids (known from the parent's split, so no pass is spent recomputing them).
+struct Pending {
+    node: usize,
+    begin: usize,
+    end: usize,
+    depth: usize,
+    bounds: Aabb,
+    cbounds: Aabb,
+}
+
+/// Reorders `range` (> `LEAF_SIZE` items, centroid bounds `cbounds`) into two non-empty parts;
+/// returns the size of the first and both parts' box and centroid bounds. The split is the
+/// binned-SAH one along the longest centroid axis, or the median along it when `median` is set
+/// or SAH cannot separate the items.
+fn split(range: &mut [Item], cbounds: Aabb, median: bool) -> (usize, [Aabb; 2], [Aabb; 2]) {
+    let (clo, chi) = cbounds;
     let ext = geometry::sub(chi, clo);
     let axis = if ext[0] >= ext[1] && ext[0] >= ext[2] {
         0
@@ -258,71 +311,71 @@ fn split(range: &mut [u32], boxes: &[(Vec3, Vec3)], centroids: &[Vec3], median: 
     let n = range.len();
     if !median && ext[axis] > 0.0 {
         let scale = BINS as f64 / ext[axis];
-        let bin_of = |f: u32| -> usize {
-            (((centroids[f as usize][axis] - clo[axis]) * scale) as usize).min(BINS - 1)
+        let bin_of = |it: &Item| -> usize {
+            (((it.centroid[axis] - clo[axis]) * scale) as usize).min(BINS - 1)
         };
         let mut count = [0usize; BINS];
-        let mut bbox = [([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]); BINS];
-        for &f in range.iter() {
-            let b = bin_of(f);
+        let mut bbox = [EMPTY; BINS];
+        let mut cbox = [EMPTY; BINS];
+        for it in range.iter() {
+            let b = bin_of(it);
             count[b] += 1;
-            let (l, h) = boxes[f as usize];
-            for d in 0..3 {
-                bbox[b].0[d] = bbox[b].0[d].min(l[d]);
-                bbox[b].1[d] = bbox[b].1[d].max(h[d]);
-            }
+            grow(&mut bbox[b], &(it.lo, it.hi));
+            grow(&mut cbox[b], &(it.centroid, it.centroid));
         }
-        // sweep from the right for suffix areas, then from the left for the cost
+        // sweep from the right for suffix costs, then from the left for the total
         let mut right_cost = [0.0f64; BINS];
-        let (mut lo, mut hi, mut cnt) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3], 0usize);
+        let (mut acc, mut cnt) = (EMPTY, 0usize);
         for b in (1..BINS).rev() {
-            for d in 0..3 {
-                lo[d] = lo[d].min(bbox[b].0[d]);
-                hi[d] = hi[d].max(bbox[b].1[d]);
-            }
+            grow(&mut acc, &bbox[b]);
             cnt += count[b];
             right_cost[b] = if cnt > 0 {
-                half_area(lo, hi) * cnt as f64
+                half_area(acc) * cnt as f64
             } else {
                 0.0
             };
         }
-        let (mut lo, mut hi, mut cnt) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3], 0usize);
+        let (mut acc, mut cnt) = (EMPTY, 0usize);
         let mut best = (f64::INFINITY, 0usize);
         for b in 0..BINS - 1 {
-            for d in 0..3 {
-                lo[d] = lo[d].min(bbox[b].0[d]);
-                hi[d] = hi[d].max(bbox[b].1[d]);
-            }
+            grow(&mut acc, &bbox[b]);
             cnt += count[b];
             if cnt == 0 || cnt == n {
                 continue;
             }
-            let cost = half_area(lo, hi) * cnt as f64 + right_cost[b + 1];
+            let cost = half_area(acc) * cnt as f64 + right_cost[b + 1];
             if cost < best.0 {
                 best = (cost, b);
             }
         }
         if best.0.is_finite() {
             let cut = best.1;
-            let mid = partition_in_place(range, |f| bin_of(f) <= cut);
+            let mid = partition_in_place(range, |it| bin_of(it) <= cut);
             if mid > 0 && mid < n {
-                return mid;
+                let mut bounds = [EMPTY; 2];
+                let mut cb = [EMPTY; 2];
+                for b in 0..BINS {
+                    let side = usize::from(b > cut);
+                    grow(&mut bounds[side], &bbox[b]);
+                    grow(&mut cb[side], &cbox[b]);
+                }
+                return (mid, bounds, cb);
             }
         }
     }
     let mid = n / 2;
-    range.select_nth_unstable_by(mid, |&x, &y| {
-        centroids[x as usize][axis].total_cmp(&centroids[y as usize][axis])
-    });
-    mid
+    range.select_nth_unstable_by(mid, |x, y| x.centroid[axis].total_cmp(&y.centroid[axis]));
+    let (l, r) = range.split_at(mid);
+    let boxes = |part: &[Item]| union_box(part.iter().map(|it| (it.lo, it.hi)));
+    let centers = |part: &[Item]| union_box(part.iter().map(|it| (it.centroid, it.centroid)));
+    (mid, [boxes(l), boxes(r)], [centers(l), centers(r)])
 }
 
 /// Moves the elements satisfying `pred` to the front; returns their count.
-fn partition_in_place(v: &mut [u32], pred: impl Fn(u32) -> bool) -> usize {
+fn partition_in_place(v: &mut [Item], pred: impl Fn(&Item) -> bool) -> usize {
     let mut i = 0;
     for j in 0..v.len() {
-        if pred(v[j]) {
+        if pred(&v[j]) {
             v.swap(i, j);
             i += 1;
         }
