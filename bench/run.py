@@ -549,9 +549,15 @@ def figure10(args, tools, meshes, results, work):
     m = by_name.get("max-planck-decimated") or (meshes[0] if meshes else None)
     if m is None:
         return
+    area = None
+    if tools.pymeshlab is not None:
+        v, f = mesh_arrays(m["file"])
+        import numpy as np
+        area = float(0.5 * np.linalg.norm(np.cross(v[f[:, 1]] - v[f[:, 0]],
+                                                   v[f[:, 2]] - v[f[:, 0]]), axis=1).sum())
     for k in (130, 300):
         for seeding in ("random", "hierarchical"):
-            entry = {"mesh": m["name"], "k": k, "seeding": seeding}
+            entry = {"mesh": m["name"], "k": k, "seeding": seeding, "area": area}
             if tools.vsamesh:
                 r = run_vsamesh(tools, m["file"], k, "l21", work / "f10.obj",
                                 ["--seeding", seeding, "--seed", "0", "--iterations",
@@ -774,10 +780,14 @@ def headline(results):
                   if c["mesh"] == "stanford-dragon" else None)
     cgal_ns = [(c["mesh_faces"], c["cgal"]["per_iteration_s"] / c["cgal"]["faces"] * 1e9)
                for c in cfgs if c.get("cgal", {}).get("per_iteration_s")]
-    vs_ns = [(c["mesh_faces"], c["vs_exact_1t"]["per_iteration_s"] / c["vs_exact_1t"]["faces"] * 1e9)
-             for c in cfgs if (c.get("vs_exact_1t", {}).get("per_iteration_s")
-                               and c["vs_exact_1t"].get("faces"))]
-    flat = (max(x for _, x in vs_ns) / min(x for _, x in vs_ns)) if vs_ns else None
+    # flatness: per (metric, k), max / min over meshes of vsamesh's time per face; worst group
+    groups = {}
+    for c in cfgs:
+        v = c.get("vs_exact_1t", {})
+        if v.get("per_iteration_s") and v.get("faces"):
+            groups.setdefault((c["metric"], c["k"]), []).append(v["per_iteration_s"] / v["faces"])
+    spreads = [max(x) / min(x) for x in groups.values() if len(x) >= 2]
+    flat = max(spreads) if spreads else None
 
     def g(xs):
         return f"{fmt(geomean(xs))}× (geomean over {len(xs)}; min {fmt(min(xs))}, max {fmt(max(xs))})" \
@@ -795,7 +805,7 @@ def headline(results):
         f"| total, defaults vs CGAL default pipeline (load excluded) | ≥ 10× | {g(total)} |",
         f"| final error, vsamesh defaults / CGAL | ≤ 1 | {g(err)} |",
         f"| peak memory on the dragon, CGAL / vsamesh | ≥ 4× | {g(mem)} |",
-        f"| vsamesh time per face per iteration, max / min over meshes | ≤ 2 | "
+        f"| vsamesh time per face per iteration, max / min over meshes (worst metric, k) | ≤ 2 | "
         f"{fmt(flat) if flat else 'not measured'} |",
         "",
     ]
@@ -819,14 +829,17 @@ def plots(results):
     f10 = results.get("figure10", [])
     if f10:
         fig, ax = plt.subplots(figsize=(7, 4.5))
-        for e in f10:
+        colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+        normalized = all(e.get("area") for e in f10)
+        for i, e in enumerate(f10):
             for tool, style in (("vsamesh", "-"), ("cgal", "--")):
                 h = e.get(tool)
                 if h:
-                    ax.plot(range(1, len(h) + 1), h, style,
+                    y = [x / e["area"] for x in h] if normalized else h
+                    ax.plot(range(1, len(h) + 1), y, style, color=colours[i % len(colours)],
                             label=f"{tool} k={e['k']} {e['seeding']}")
         ax.set_xlabel("Lloyd iteration")
-        ax.set_ylabel("L2,1 distortion")
+        ax.set_ylabel("L2,1 distortion / surface area" if normalized else "L2,1 distortion")
         ax.set_yscale("log")
         ax.set_title(f"Distortion vs iteration ({f10[0]['mesh']}), cf. paper fig. 10")
         ax.legend(fontsize=7)

@@ -274,23 +274,31 @@ int run(const Options& o, Mesh& mesh, double load_s, std::size_t soup_faces) {
   return 0;
 }
 
+// Reads, repairs and orients the soup, then converts it; the soup is freed on return so that it
+// does not count in the peak memory of the stages that follow.
+bool load(const Options& o, Mesh& mesh, std::size_t& soup_faces) {
+  std::vector<Point> points;
+  std::vector<std::vector<std::size_t>> polygons;
+  if (!CGAL::IO::read_polygon_soup(o.mesh, points, polygons) || polygons.empty()) return false;
+  soup_faces = polygons.size();
+  if (o.repair) PMP::repair_polygon_soup(points, polygons);
+  PMP::orient_polygon_soup(points, polygons);
+  PMP::polygon_soup_to_polygon_mesh(points, polygons, mesh);
+  return true;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   const Options o = parse(argc, argv);
 
   auto t0 = Clock::now();
-  std::vector<Point> points;
-  std::vector<std::vector<std::size_t>> polygons;
-  if (!CGAL::IO::read_polygon_soup(o.mesh, points, polygons) || polygons.empty()) {
+  Mesh mesh;
+  std::size_t soup_faces = 0;
+  if (!load(o, mesh, soup_faces)) {
     std::cerr << "vsa_driver: cannot read " << o.mesh << "\n";
     return 1;
   }
-  const std::size_t soup_faces = polygons.size();
-  if (o.repair) PMP::repair_polygon_soup(points, polygons);
-  PMP::orient_polygon_soup(points, polygons);
-  Mesh mesh;
-  PMP::polygon_soup_to_polygon_mesh(points, polygons, mesh);
   const double load_s = seconds_since(t0);
   if (num_faces(mesh) == 0 || !CGAL::is_triangle_mesh(mesh)) {
     std::cerr << "vsa_driver: " << o.mesh << " is not a non-empty triangle mesh\n";

@@ -25,12 +25,12 @@ use thiserror::Error;
 /// Why an evaluation cannot be carried out.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum EvalError {
-    /// A surface to sample has no area (every face degenerate).
-    #[error("mesh {mesh} has zero surface area ({area}): it cannot be sampled")]
+    /// A surface to sample has no area (every face degenerate), or an area that overflows.
+    #[error("mesh {mesh} has no finite positive surface area ({area}): it cannot be sampled")]
     ZeroArea {
         /// Which mesh: `"A"`, `"B"`, or `"input"` for a single mesh.
         mesh: &'static str,
-        /// Its total area.
+        /// Its total area (0, or infinite for coordinates near the `f64` range).
         area: f64,
     },
     /// The labels do not have one entry per face.
