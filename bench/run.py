@@ -3,8 +3,11 @@
 
 One command regenerates everything (bench/results.json, bench/RESULTS.md and the two plots):
 
-    python3 bench/run.py                 # full run: every shared mesh >= 10K faces (long)
+    python3 bench/run.py                 # full run: every shared mesh >= 10K faces
     python3 bench/run.py --quick         # armadillo + dragon, k = 200, L2,1, 1 repeat
+
+The full run takes one to two hours on the project's 2-core VM, most of it CGAL on the dragon
+(40-80 s per run, more on a loaded machine); --quick about fifteen minutes.
     python3 bench/run.py --report-only   # rewrite RESULTS.md and plots from results.json
 
 Needs: cargo (builds the vsamesh CLI in release), g++ and Debian's libcgal-dev (builds

@@ -1,8 +1,8 @@
 //! Area-uniform, stratified, deterministic sampling of a triangle mesh surface.
 //!
-//! Stratification by triangle (systematic sampling along the cumulative area): with one random
-//! offset `u ∈ [0, 1)`, face `f` receives the number of points `(i + u) · A / n` that fall in its
-//! slice `[C_{f−1}, C_f)` of the cumulative area, i.e. `⌊n a_f / A⌋` or `⌈n a_f / A⌉` samples —
+//! Stratification by triangle (systematic sampling along the cumulative area `C_f = Σ_{g ≤ f} a_g`
+//! of total `A`): with one random offset `u ∈ [0, 1)`, face `f` receives
+//! `⌊n C_f / A + u⌋ − ⌊n C_{f−1} / A + u⌋` samples, which is `⌊n a_f / A⌋` or `⌈n a_f / A⌉` —
 //! exactly `n` in total, and every face with more than `A / n` of area is hit. Inside a face the
 //! points are uniform (the parallelogram fold of two uniform numbers).
 //!
