@@ -14,9 +14,10 @@ pub enum Seeding {
     /// Farthest-point (§3.5): one region at a time, the next seed at the face of maximum error
     /// against its region's seed plane, with no fitting in between. O(k · F log F).
     Incremental,
-    /// Batches that double the count: after each flood and fit, the worst face of each of the
-    /// worst regions becomes a seed, followed by one Lloyd iteration. O(F log F · log k). The
-    /// default: lowest error after a fixed iteration budget in our measurements (README).
+    /// Batches that double the count: the worst regions (by their worst face) are split in
+    /// two — the new proxy seeded at the worst face — by a flood restricted to those regions,
+    /// then refitted. O(F log F · log k), each level cheaper than a full flood. The default:
+    /// close to the best method in our measurements at a fraction of the cost (README).
     #[default]
     Hierarchical,
 }
@@ -94,6 +95,10 @@ pub struct PartitionOptions {
     pub convergence: Option<f64>,
     /// Attempt a teleportation (§3.5) after every this many iterations; 0 = never. Default 5.
     pub teleport_every: usize,
+    /// Most proxies teleported at once (one flood for all, see
+    /// [`crate::Approximator::teleport_batch`]). Default 1000 (in practice: every move that
+    /// passes the paper's test). Range ≥ 1.
+    pub teleport_max: usize,
     /// When `k` is below the number of connected components, raise it to that number (and
     /// report it) instead of failing. Default false.
     pub raise_k: bool,
@@ -111,6 +116,7 @@ impl Default for PartitionOptions {
             iterations: 20,
             convergence: None,
             teleport_every: 5,
+            teleport_max: 1000,
             raise_k: false,
         }
     }
