@@ -328,29 +328,42 @@ def run_cgal(tools, mesh, k, metric, seeding, iterations, out, meshing=True):
 
 
 def run_vsamesh(tools, mesh, k, metric, out, extra, threads=None):
-    cmd = [tools.vsamesh, "approximate", mesh, "-k", k, "--metric", metric, "-o", out, "--json"]
-    cmd += extra
+    """`vsamesh approximate --json`; when that fails (e.g. exit 5: the output failed vsamesh's
+    own validation and was not written), `vsamesh partition --json` with the same options so
+    that the partition figures are still measured."""
+    common = ["-k", k, "--metric", metric, "--json", "-q"] + list(extra)
     if threads:
-        cmd += ["--threads", threads]
-    r = run(cmd)
+        common += ["--threads", threads]
+    r = run([tools.vsamesh, "approximate", mesh, "-o", out] + common)
     j = last_json(r["out"]) if r["rc"] == 0 else None
+    meshing_failure = None
     if j is None:
-        return {"failed": (r["err"] or r["out"]).strip()[-400:] or f"exit {r['rc']}"}
+        meshing_failure = (r["err"] or r["out"]).strip()[-300:] or f"exit {r['rc']}"
+        r = run([tools.vsamesh, "partition", mesh] + common)
+        j = last_json(r["out"]) if r["rc"] == 0 else None
+        if j is None:
+            return {"failed": (r["err"] or r["out"]).strip()[-400:] or f"exit {r['rc']}"}
     t = j.get("timings", {})
+    # load excluded, as for CGAL (whose load includes its soup repair)
+    before = t.get("load_s", 0.0) + t.get("repair_s", 0.0)
     it = j.get("iterations") or len(j.get("history") or []) or 0
     o = j.get("output", {})
-    return {
+    res = {
         "faces": j.get("faces"), "proxies": j.get("proxies"), "error": j.get("error"),
         "history": j.get("history"), "iterations": it,
-        "load_s": t.get("load_s", 0.0), "seeding_s": t.get("seeding_s"),
-        "iterations_s": t.get("iterations_s"),
+        "load_s": t.get("load_s", 0.0), "repair_s": t.get("repair_s"),
+        "seeding_s": t.get("seeding_s"), "iterations_s": t.get("iterations_s"),
         "per_iteration_s": (t["iterations_s"] / it) if it and t.get("iterations_s") is not None
         else None,
         "meshing_s": t.get("meshing_s"),
-        "total_s": (t["total_s"] - t.get("load_s", 0.0)) if t.get("total_s") is not None else None,
+        "total_s": (t["total_s"] - before) if t.get("total_s") is not None else None,
         "rss_mb": r["rss_mb"], "out_vertices": o.get("vertices"), "out_faces": o.get("faces"),
-        "valid_self": o.get("valid"), "output": str(out),
+        "valid_self": o.get("valid"), "output": None if meshing_failure else str(out),
     }
+    if meshing_failure:
+        res["meshing_failed"] = meshing_failure
+        res["valid_self"] = False
+    return res
 
 
 def qem(tools, v, f, target_vertices, name, out):
@@ -459,7 +472,9 @@ def experiment(args, tools, meshes, all_meshes):
     results = {"configs": [], "qem": [], "figure10": [], "figure15": [],
                "started": time.strftime("%Y-%m-%d %H:%M:%S")}
     fast = args.fast_flags.split() if args.fast_flags else None
-    exact_flags = ["--seeding", "hierarchical", "--seed", "0", "--iterations", str(args.iterations)]
+    # CGAL's settings: hierarchical seeding, plain Lloyd iterations (CGAL's run() never teleports)
+    exact_flags = ["--seeding", "hierarchical", "--seed", "0", "--iterations", str(args.iterations),
+                   "--teleport-every", "0"]
     for m in meshes:
         mesh = m["file"]
         for metric in args.metrics:
@@ -689,13 +704,18 @@ def report(results):
         "",
         "| mesh | faces | k | metric | iter vs 1t | iter vs dflt | iter CGAL | ratio 1t | seed vs | "
         "seed CGAL | ratio | mesh vs | mesh CGAL | ratio | total vs | total CGAL | ratio | "
-        "RSS MB vs | RSS MB CGAL | error vs | error CGAL | err ratio | valid vs | valid CGAL |",
-        "|" + "---|" * 24,
+        "RSS MB vs | RSS MB CGAL | error vs 1t | error vs | error CGAL | err ratio | valid vs | "
+        "valid CGAL |",
+        "|" + "---|" * 25,
     ]
     for c in cfgs:
         v = c.get("vs_exact_1t", {})
         d = c.get("vs_default", {})
         g = c.get("cgal", {})
+        # a run whose meshing failed was re-run as `partition`: no meshing, total or memory
+        meshed = "meshing_failed" not in d
+        d_total = d.get("total_s") if meshed else None
+        d_rss = d.get("rss_mb") if meshed else None
         row = [c["mesh"], str(g.get("faces") or v.get("faces") or c["mesh_faces"]), str(c["k"]),
                c["metric"],
                fmt(v.get("per_iteration_s"), "ms"), fmt(d.get("per_iteration_s"), "ms"),
@@ -703,23 +723,27 @@ def report(results):
                fmt(ratio(v.get("per_iteration_s"), g.get("per_iteration_s"))),
                fmt(d.get("seeding_s"), "ms"), fmt(g.get("seeding_s"), "ms"),
                fmt(ratio(d.get("seeding_s"), g.get("seeding_s"))),
-               fmt(d.get("meshing_s"), "ms"), fmt(g.get("meshing_s"), "ms"),
+               fmt(d.get("meshing_s"), "ms") if meshed else "failed",
+               fmt(g.get("meshing_s"), "ms"),
                fmt(ratio(d.get("meshing_s"), g.get("meshing_s"))),
-               fmt(d.get("total_s"), "ms"), fmt(g.get("total_s"), "ms"),
-               fmt(ratio(d.get("total_s"), g.get("total_s"))),
-               fmt(d.get("rss_mb"), digits=4), fmt(g.get("rss_mb"), digits=4),
-               fmt(d.get("error"), digits=4), fmt(g.get("error"), digits=4),
+               fmt(d_total, "ms"), fmt(g.get("total_s"), "ms"),
+               fmt(ratio(d_total, g.get("total_s"))),
+               fmt(d_rss, digits=4), fmt(g.get("rss_mb"), digits=4),
+               fmt(v.get("error"), digits=4), fmt(d.get("error"), digits=4),
+               fmt(g.get("error"), digits=4),
                fmt(ratio(g.get("error"), d.get("error"))),
-               fmt((v.get("validity") or {}).get("valid")),
+               fmt((d.get("validity") or {}).get("valid")) if meshed else "rejected",
                fmt((g.get("validity") or {}).get("valid"))]
         if "failed" in g:
             row[6] = "failed"
         lines.append("| " + " | ".join(row) + " |")
     lines += [
         "",
-        "`vs 1t`: vsamesh with CGAL's settings (hierarchical seeding, same iterations), "
-        "`--threads 1`; `vs dflt` / `vs`: vsamesh at its defaults (all threads). `err ratio` = "
-        "vsamesh default / CGAL (< 1: vsamesh lower).",
+        "`vs 1t`: vsamesh with CGAL's settings (hierarchical seeding, same iterations, no "
+        "teleportation), `--threads 1`; `vs dflt` / `vs`: vsamesh at its defaults (all threads). "
+        "`err ratio` = vsamesh default / CGAL (< 1: vsamesh lower). `rejected`: vsamesh's own "
+        "validation refused its output (exit 5); that configuration's partition figures come from "
+        "`vsamesh partition` with the same options, and it has no meshing, total or memory figure.",
         "",
     ]
     # QEM table
@@ -763,6 +787,9 @@ def report(results):
 def headline(results):
     cfgs = results.get("configs", [])
 
+    def meshed(c):
+        return "meshing_failed" not in c.get("vs_default", {})
+
     def collect(fn):
         return [x for x in (fn(c) for c in cfgs) if x]
 
@@ -773,14 +800,14 @@ def headline(results):
     seed = collect(lambda c: ratio(c.get("vs_default", {}).get("seeding_s"),
                                    c.get("cgal", {}).get("seeding_s")))
     mesh = collect(lambda c: ratio(c.get("vs_default", {}).get("meshing_s"),
-                                   c.get("cgal", {}).get("meshing_s")))
+                                   c.get("cgal", {}).get("meshing_s")) if meshed(c) else None)
     total = collect(lambda c: ratio(c.get("vs_default", {}).get("total_s"),
-                                    c.get("cgal", {}).get("total_s")))
+                                    c.get("cgal", {}).get("total_s")) if meshed(c) else None)
     err = collect(lambda c: ratio(c.get("cgal", {}).get("error"),
                                   c.get("vs_default", {}).get("error")))
     mem = collect(lambda c: ratio(c.get("vs_default", {}).get("rss_mb"),
                                   c.get("cgal", {}).get("rss_mb"))
-                  if c["mesh"] == "stanford-dragon" else None)
+                  if c["mesh"] == "stanford-dragon" and meshed(c) else None)
     cgal_ns = [(c["mesh_faces"], c["cgal"]["per_iteration_s"] / c["cgal"]["faces"] * 1e9)
                for c in cfgs if c.get("cgal", {}).get("per_iteration_s")]
     # flatness: per (metric, k), max / min over meshes of vsamesh's time per face; worst group
