@@ -74,7 +74,7 @@ pub fn distortion(
     for (f, &r) in region.iter().enumerate() {
         moments[r].add(&data.face_moments(f));
         faces[r] += 1;
-        if largest[r].map_or(true, |g| data.area[f] > data.area[g]) {
+        if largest[r].is_none_or(|g| data.area[f] > data.area[g]) {
             largest[r] = Some(f);
         }
     }
