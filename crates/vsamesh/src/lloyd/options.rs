@@ -16,8 +16,9 @@ pub enum Seeding {
     Incremental,
     /// Batches that double the count: the worst regions (by their worst face) are split in
     /// two — the new proxy seeded at the worst face — by a flood restricted to those regions,
-    /// then refitted. O(F log F · log k), each level cheaper than a full flood. The default:
-    /// close to the best method in our measurements at a fraction of the cost (README).
+    /// then refitted; with teleportation enabled, a batch teleportation follows each level.
+    /// O(F log F · log k). The default: close to the best method in our measurements at a
+    /// fraction of the cost (README).
     #[default]
     Hierarchical,
 }

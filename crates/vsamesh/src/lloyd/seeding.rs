@@ -45,6 +45,11 @@ impl Approximator {
                     if self.split_regions(&regions) == 0 {
                         break;
                     }
+                    // re-place proxies stuck on flat areas before the next doubling (with
+                    // teleportation enabled): makes piecewise-planar parts come out exact
+                    if self.teleport_every > 0 {
+                        self.teleport_batch(self.teleport_max)?;
+                    }
                 }
             }
         }
