@@ -116,3 +116,26 @@ fn every_shared_mesh_partitions_at_k10_and_k200_with_both_metrics() {
         }
     }
 }
+
+#[test]
+fn piecewise_planar_blade_is_exact_at_k200_with_defaults() {
+    // blade is made of fewer than 200 planar facets: the default pipeline must find them all
+    // (this pins the teleportation inside hierarchical seeding; without it the error is 0.40)
+    let Some(dir) = common::shared_meshes() else {
+        return;
+    };
+    let loaded = read_mesh(&dir.join("blade.off")).unwrap();
+    let mesh = repair(&loaded.mesh, &RepairOptions::default())
+        .unwrap()
+        .mesh;
+    let options = PartitionOptions {
+        k: Some(200),
+        ..Default::default()
+    };
+    let (p, _) = vsamesh::partition(&mesh, &options).unwrap();
+    assert!(
+        p.error < 1e-12 * mesh.area(),
+        "blade k=200 L2,1 error {}",
+        p.error
+    );
+}
