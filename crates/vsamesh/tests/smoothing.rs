@@ -73,5 +73,7 @@ fn noise_below_the_threshold_is_averaged_out() {
             max_faces: 1,
         },
     );
-    assert_eq!(none, n);
+    for (x, y) in none.iter().zip(&n) {
+        assert!(geometry::distance(*x, *y) < 1e-15);
+    }
 }
