@@ -17,16 +17,6 @@ use vsamesh::mesh::repair::{repair, RepairOptions};
 use vsamesh::meshing::{extract_mesh, MeshingError, MeshingOptions};
 use vsamesh::{MetricKind, ModelOptions, PartitionOptions};
 
-/// Runs whose meshing is known to fail validation (file, k, metric), each with what the
-/// validator says: a meshing defect, reported to the meshing stage. They are printed as
-/// `KNOWN`; one that passes fails the test, so that the list stays exact.
-const KNOWN_INVALID: &[(&str, usize, &str, &str)] = &[(
-    "stanford-dragon.ply",
-    20,
-    "l2",
-    "1 flipped faces (only with 5 iterations; valid with 20)",
-)];
-
 /// Lloyd iterations per run: enough to move off the seeding, few enough for the time budget.
 const ITERATIONS: usize = 5;
 
@@ -119,14 +109,9 @@ fn every_shared_mesh_through_the_pipeline() {
                         Err(format!("PANIC: {msg}"))
                     });
                 let secs = t.elapsed().as_secs_f64();
-                let known = KNOWN_INVALID
-                    .iter()
-                    .any(|&(f, kk, m, _)| f == file && kk == k && m == metric.name());
-                let text = match (&outcome, known) {
-                    (Ok(s), false) => s.clone(),
-                    (Ok(s), true) => format!("FIXED {s}: remove it from KNOWN_INVALID"),
-                    (Err(e), false) => format!("FAIL {e}"),
-                    (Err(e), true) => format!("KNOWN {e}"),
+                let text = match &outcome {
+                    Ok(s) => s.clone(),
+                    Err(e) => format!("FAIL {e}"),
                 };
                 println!(
                     "{file:28} {:>7} {components:>7}  {:44} {k:>4} {:4}  {secs:>7.2}  {text}",
@@ -134,15 +119,8 @@ fn every_shared_mesh_through_the_pipeline() {
                     if report.is_empty() { "clean" } else { &report },
                     metric.name(),
                 );
-                match (outcome, known) {
-                    (Err(e), false) => {
-                        failures.push(format!("{file} k={k} {}: {e}", metric.name()))
-                    }
-                    (Ok(_), true) => failures.push(format!(
-                        "{file} k={k} {}: listed in KNOWN_INVALID but now valid",
-                        metric.name()
-                    )),
-                    _ => {}
+                if let Err(e) = outcome {
+                    failures.push(format!("{file} k={k} {}: {e}", metric.name()));
                 }
             }
         }
