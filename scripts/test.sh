@@ -8,13 +8,20 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
+# The Python side of the tests lives in one virtual environment (created once, reused): the
+# Rust suite's cross-check against pymeshlab runs there too, and must not be skipped.
+venv="${VSAMESH_VENV:-$PWD/target/python-venv}"
+if [ ! -x "$venv/bin/python" ]; then
+  "${PYTHON:-python3}" -m venv "$venv"
+fi
+"$venv/bin/python" -m pip install --quiet --disable-pip-version-check pymeshlab
+export VSAMESH_VENV="$venv" VSAMESH_PYTHON="$venv/bin/python" VSAMESH_REQUIRE_PYMESHLAB=1
+
 echo "== cargo fmt --check"
 cargo fmt --all -- --check
 echo "== cargo clippy"
 cargo clippy --workspace --all-targets --release -- -D warnings
 echo "== cargo test"
 cargo test --workspace --release
-if [ -f crates/vsamesh-py/scripts/test.sh ]; then
-  echo "== python"
-  bash crates/vsamesh-py/scripts/test.sh
-fi
+echo "== python"
+bash crates/vsamesh-py/scripts/test.sh

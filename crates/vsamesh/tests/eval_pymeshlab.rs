@@ -3,7 +3,7 @@
 //! `meshing_decimation_quadric_edge_collapse`, to 10 % of the faces), both directions, at equal
 //! sampling density (face samples only), the one-sided max, mean and RMS agree within 2 %.
 //!
-//! The Python side (run with `python3 -c`) loads the mesh, decimates it, writes both meshes as
+//! The Python side (run with `$VSAMESH_PYTHON -c`, default `python3 -c`) loads the mesh, decimates it, writes both meshes as
 //! OFF with round-trip float precision and measures them with pymeshlab from exactly those
 //! arrays; this side reads the same files. Sampled maxima are noisy estimates from below, so
 //! both tools sample densely (`SAMPLES`) and each tool's figure is the largest over `RUNS` sampling seeds —
@@ -61,8 +61,13 @@ for name, s, t in (("a_to_b", 0, 1), ("b_to_a", 1, 0)):
 print(json.dumps(res))
 "#;
 
+/// The interpreter: `VSAMESH_PYTHON` (the test command points it at its venv), else `python3`.
+fn python() -> std::ffi::OsString {
+    std::env::var_os("VSAMESH_PYTHON").unwrap_or_else(|| "python3".into())
+}
+
 fn python_has_pymeshlab() -> bool {
-    Command::new("python3")
+    Command::new(python())
         .args(["-c", "import pymeshlab"])
         .output()
         .map(|o| o.status.success())
@@ -123,7 +128,7 @@ fn hausdorff_agrees_with_pymeshlab() {
     let mut failures = Vec::new();
     for name in MESHES {
         let stem = tmp.join(name.split('.').next().unwrap());
-        let out = Command::new("python3")
+        let out = Command::new(python())
             .args(["-c", PYTHON])
             .arg(dir.join(name))
             .arg(&stem)
