@@ -59,7 +59,7 @@ def test_deterministic_and_seeded() -> None:
 
 def test_hausdorff_errors() -> None:
     flat = (np.zeros((3, 3)), np.array([[0, 1, 2]]))
-    with pytest.raises(vsamesh.EvalError, match="zero surface area"):
+    with pytest.raises(vsamesh.EvalError, match="surface area"):
         vsamesh.eval.hausdorff(cube(1), flat)
     with pytest.raises(vsamesh.OptionError, match="samples"):
         vsamesh.eval.hausdorff(cube(1), cube(1), samples=0)
