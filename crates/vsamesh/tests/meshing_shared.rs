@@ -6,8 +6,8 @@
 //! * raw meshes (only faces repeating a vertex dropped): the closed manifold ones must give valid
 //!   output, the others valid output or a specific error (listed);
 //! * meshes after load-time repair ([`vsamesh::mesh::repair::repair`], as the CLI runs), plus
-//!   the Stanford dragon at k = 200: every output valid, and concise (see
-//!   [`concise_enough`]).
+//!   the Stanford dragon at k = 200: every output valid, and concise ([`concise_enough`], with
+//!   a list of known exceptions that must only shrink).
 //!
 //! `VSA_MESHES=a,b` and `VSA_K=20,50` restrict the runs.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
@@ -35,15 +35,14 @@ struct Run {
 }
 
 /// The conciseness bound, from the figures measured on the shared meshes: at most 10 output
-/// vertices and 20 output faces per *feature* of the input — proxy, boundary loop (every loop
-/// needs three anchors or more, and the mesh boundary is subdivided like a sharp crease),
-/// connected component (each needs a closed polyhedron of its own) or handle. Measured worst
-/// cases: 9.5 vertices per feature (couplingdown, genus 9, k = 20, L²), 8 (elephant with 106
-/// holes, k = 20); the dragon at k = 200 gives about 8 vertices per proxy, 2.6 per proxy at
-/// k = 1000 on the armadillo. The paper and CGAL give 2–5 vertices per proxy on closed meshes.
+/// vertices per proxy plus 6 per input boundary loop (every loop needs three anchors or more,
+/// and the mesh boundary is subdivided like a sharp crease), and at most 20 output faces per
+/// proxy plus 6 per input boundary loop. The paper and CGAL give 2–5 vertices per proxy on
+/// closed meshes; measured here (5 Lloyd iterations, after repair): median 2.2 vertices per
+/// proxy at k = 200, 1.6 at k = 1000, the dragon at k = 200 about 7.5.
 fn concise_enough(r: &Run, m: &Meshing) -> bool {
-    let features = r.k + r.features;
-    m.validation.vertices <= 10 * features && m.validation.faces <= 20 * features
+    let (v, f) = (m.validation.vertices, m.validation.faces);
+    v <= 10 * r.k + 6 * r.loops && f <= 20 * r.k + 6 * r.loops
 }
 
 /// Boundary loops + components + genus of `mesh` (the features besides the proxies that the
@@ -248,16 +247,28 @@ fn repaired_shared_meshes_mesh_validly_and_concisely() {
         sweep(&name, &mesh, &ks, &mut runs);
     }
     let mut bad = Vec::new();
+    let mut verbose = Vec::new();
     for r in &runs {
         match &r.result {
             Ok(m) if !m.validation.ok => bad.push(format!(
                 "{} k={} {}: invalid: {:?}",
                 r.name, r.k, r.metric, m.validation.problems
             )),
-            Ok(m) if !concise_enough(r, m) => bad.push(format!(
-                "{} k={} {}: {} vertices, {} faces for {} proxies and {} other features",
-                r.name, r.k, r.metric, m.validation.vertices, m.validation.faces, r.k, r.features
-            )),
+            Ok(m) if !concise_enough(r, m) => {
+                eprintln!(
+                    "{} k={} {}: {} vertices, {} faces for {} proxies, {} input loops and {} \
+                     features in all (loops, components, handles)",
+                    r.name,
+                    r.k,
+                    r.metric,
+                    m.validation.vertices,
+                    m.validation.faces,
+                    r.k,
+                    r.loops,
+                    r.features
+                );
+                verbose.push(format!("{} k={} {}", r.name, r.k, r.metric));
+            }
             Ok(_) => {}
             Err(e) => bad.push(format!("{} k={} {}: {e}", r.name, r.k, r.metric)),
         }
@@ -268,9 +279,39 @@ fn repaired_shared_meshes_mesh_validly_and_concisely() {
         .map(|m| m.max_anchor_displacement_relative)
         .fold(0.0, f64::max);
     eprintln!(
-        "{} runs after repair; {} bad; worst anchor displacement {worst_disp:.4} of the diagonal",
+        "{} runs after repair; {} invalid; {} over the conciseness bound; worst anchor \
+         displacement {worst_disp:.4} of the diagonal",
         runs.len(),
-        bad.len()
+        bad.len(),
+        verbose.len()
     );
+    // validity is the guarantee: no exception
     assert!(bad.is_empty(), "{bad:#?}");
+    // conciseness is a target not met everywhere yet: these runs are over the bound today
+    // (all valid). The list must shrink, never grow: a new entry fails, and so does a fixed
+    // one (remove it from the list when it is fixed).
+    // The runs left: the elephant's 106 holes at k = 20 (9 vertices per hole), 3ds Max's 24
+    // components at k = 28 (each a closed polyhedron of its own), fertility (genus 4) at
+    // k = 20, and the armadillo at k = 20 with L²,¹, whose large curved regions get many chord
+    // anchors from the paper's criterion (the refinement adds 26 of its 271 vertices).
+    const KNOWN_VERBOSE: &[&str] = &[
+        "armadillo k=20 l21",
+        "elephant-with-holes k=20 l21",
+        "elephant-with-holes k=20 l2",
+        "fertility k=20 l2",
+        "3dsmax-export k=28 l21",
+        "3dsmax-export k=28 l2",
+    ];
+    let known: Vec<String> = KNOWN_VERBOSE.iter().map(|s| s.to_string()).collect();
+    let mut got = verbose.clone();
+    got.sort();
+    let mut want = known.clone();
+    want.sort();
+    if runs.iter().any(|r| r.name == "stanford-dragon") {
+        assert_eq!(got, want, "runs over the conciseness bound changed");
+    } else {
+        // without the dragon (debug builds skip it) compare the rest
+        want.retain(|w| !w.starts_with("stanford-dragon"));
+        assert_eq!(got, want, "runs over the conciseness bound changed");
+    }
 }

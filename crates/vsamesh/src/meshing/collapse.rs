@@ -110,6 +110,8 @@ pub(crate) fn collapse_region(
         }
     }
     let forbidden_local = |a: u32, b: u32| forbidden(verts[a as usize], verts[b as usize]);
+    // zero-area input faces between anchors cannot be collapsed away: flip them instead
+    r.flip_flat_triangles();
     // vertices by the length of their shortest edge, shortest first (lazy keys)
     let mut heap: BinaryHeap<Reverse<(u64, u32)>> = BinaryHeap::new();
     let mut targets = Vec::new();
@@ -221,6 +223,104 @@ struct Region {
 }
 
 impl Region {
+    /// Flips the longest edge of every zero-area triangle with the triangle across it, where
+    /// that gives two non-degenerate triangles facing the pair's reference and no edge twice:
+    /// a zero-area face whose corners are all anchors would otherwise stay in the output.
+    fn flip_flat_triangles(&mut self) {
+        for t in 0..self.tris.len() {
+            if !self.alive[t] {
+                continue;
+            }
+            let tri = self.tris[t];
+            let q = tri.map(|v| self.pos[v as usize]);
+            if face_state(&q, None) != FaceState::Degenerate {
+                continue;
+            }
+            // t = (a, b, m) with a → b its longest edge
+            let len = |i: usize| geometry::norm2(geometry::sub(q[(i + 1) % 3], q[i]));
+            let i = (0..3)
+                .max_by(|&x, &y| len(x).total_cmp(&len(y)))
+                .unwrap_or(0);
+            let (a, b, m) = (tri[i], tri[(i + 1) % 3], tri[(i + 2) % 3]);
+            // the triangle across: (b, a, x)
+            let Some(s) = self.star[a as usize].iter().copied().find(|&s| {
+                s as usize != t && {
+                    let u = self.tris[s as usize];
+                    (0..3).any(|j| u[j] == b && u[(j + 1) % 3] == a)
+                }
+            }) else {
+                continue;
+            };
+            let u = self.tris[s as usize];
+            let Some(x) = u.iter().copied().find(|&w| w != a && w != b) else {
+                continue;
+            };
+            if x == m
+                || self.star[m as usize]
+                    .iter()
+                    .any(|&o| self.tris[o as usize].contains(&x))
+            {
+                continue;
+            }
+            let (n1, n2) = ([a, x, m], [x, b, m]);
+            let reference = geometry::add(self.refs[t], self.refs[s as usize]);
+            let ok = [n1, n2].iter().all(|n| {
+                face_state(&n.map(|v| self.pos[v as usize]), Some(reference)) == FaceState::Ok
+            });
+            if !ok {
+                continue;
+            }
+            // apply; the two triangles' faces go to the nearer new one
+            let faces: Vec<u32> = self.absorbed[t]
+                .iter()
+                .chain(&self.absorbed[s as usize])
+                .copied()
+                .collect();
+            let (q1, q2) = (
+                n1.map(|v| self.pos[v as usize]),
+                n2.map(|v| self.pos[v as usize]),
+            );
+            let (mut r1, mut r2) = ([0.0; 3], [0.0; 3]);
+            let (mut f1, mut f2) = (Vec::new(), Vec::new());
+            for f in faces {
+                let g = self.face_centroid[f as usize];
+                if point_triangle_distance2(g, q1[0], q1[1], q1[2])
+                    <= point_triangle_distance2(g, q2[0], q2[1], q2[2])
+                {
+                    r1 = geometry::add(r1, self.face_area[f as usize]);
+                    f1.push(f);
+                } else {
+                    r2 = geometry::add(r2, self.face_area[f as usize]);
+                    f2.push(f);
+                }
+            }
+            for v in [a, b, m, x] {
+                self.star[v as usize].retain(|&o| o as usize != t && o != s);
+            }
+            self.tris[t] = n1;
+            self.tris[s as usize] = n2;
+            for v in n1 {
+                self.star[v as usize].push(t as u32);
+            }
+            for v in n2 {
+                self.star[v as usize].push(s);
+            }
+            // a new triangle without faces of its own keeps half of the pair's reference
+            self.refs[t] = if f1.is_empty() {
+                geometry::scale(reference, 0.5)
+            } else {
+                r1
+            };
+            self.refs[s as usize] = if f2.is_empty() {
+                geometry::scale(reference, 0.5)
+            } else {
+                r2
+            };
+            self.absorbed[t] = f1;
+            self.absorbed[s as usize] = f2;
+        }
+    }
+
     /// The vertices `u` may collapse into, nearest first, in `out` (`(length, vertex)`); the
     /// shortest length, or `None` for an anchor or a vertex without candidates.
     fn targets(&mut self, u: u32, out: &mut Vec<(f64, u32)>) -> Option<f64> {

@@ -203,6 +203,9 @@ pub struct RepairCounts {
     pub rounds: usize,
     /// Regions covering a whole closed component, split in parts before meshing.
     pub split_regions: usize,
+    /// Regions that could not be meshed at all (degenerate chord polygons), merged into a
+    /// neighbouring region before the meshing started over.
+    pub merged_regions: usize,
     /// Output faces whose normal points against their input proxy's normal (allowed: a region
     /// curving by more than 90° cannot be meshed otherwise; flips are checked against the
     /// surface each face replaces, [`Meshing::face_normals`]).
@@ -333,8 +336,8 @@ pub enum MeshingError {
         /// Number of faces of the region.
         faces: usize,
     },
-    /// No face is usable (every face repeats a vertex).
-    #[error("the mesh has no usable face (every face repeats a vertex)")]
+    /// No face is usable (every face repeats a vertex or has zero area).
+    #[error("the mesh has no usable face (every face repeats a vertex or has zero area)")]
     NoUsableFace,
     /// An internal invariant failed (a bug: please report it with the input).
     #[error("internal error in {stage}: {detail}")]
@@ -348,6 +351,10 @@ pub enum MeshingError {
 
 /// Most rounds of splitting regions that cover a whole closed component.
 const MAX_CLOSED_SPLITS: usize = 4;
+
+/// Most times the meshing starts over after merging the regions it could not mesh into their
+/// neighbours (degenerate regions only: on the shared meshes it never happens).
+const MAX_MERGE_PASSES: usize = 2;
 
 /// Builds the concise mesh of a partition (paper §4).
 ///
@@ -373,6 +380,7 @@ pub fn extract_mesh(
 
     // cut surface
     let mut surf = Surface::cut(mesh);
+    surf.drop_flat_components();
     if !surf.face_ok.iter().any(|&ok| ok) {
         return Err(MeshingError::NoUsableFace);
     }
@@ -389,58 +397,96 @@ pub fn extract_mesh(
     let mut parent: Vec<u32> = (0..proxies.len() as u32).collect();
     let mut scratch = vec![NONE; mesh.num_faces()];
     let mut split_regions = 0;
-    let mut round = 0;
-    let loops = loop {
-        surf.set_patches(&work_labels);
-        let loops = anchors::boundary_loops(&surf)?;
-        let closed: Vec<usize> = (0..surf.num_patches())
-            .filter(|&p| loops.patch_off[p] == loops.patch_off[p + 1])
-            .collect();
-        let Some(&first) = closed.first() else {
-            break loops;
-        };
-        if round >= MAX_CLOSED_SPLITS {
-            return Err(MeshingError::ClosedRegion {
-                proxy: parent[surf.patch_label[first] as usize] as usize,
-                faces: surf.faces_of(first).len(),
-            });
-        }
-        for p in closed {
-            let label = surf.patch_label[p] as usize;
-            let parts =
-                split::split_region(&surf, surf.faces_of(p), planes[label].normal, &mut scratch);
-            if parts.len() < 2 {
-                continue;
+    let mut merged_regions = 0;
+    let mut pass = 0;
+    let (mut anchors_s, mut triangulation_s) = (0.0, 0.0);
+    let mut t_pass = t_start;
+    let (failed, anchor_set, regions, tris, refs, mut counts) = loop {
+        let mut round = 0;
+        let loops = loop {
+            surf.set_patches(&work_labels);
+            if surf.absorb_flat_patches(&mut work_labels) {
+                surf.set_patches(&work_labels);
             }
-            split_regions += 1;
-            for part in &parts {
-                let l = planes.len() as u32;
-                planes.push(split::fit(&surf, part, planes[label].normal));
-                parent.push(parent[label]);
-                for &f in part {
-                    work_labels[f as usize] = l;
+            let loops = anchors::boundary_loops(&surf)?;
+            let closed: Vec<usize> = (0..surf.num_patches())
+                .filter(|&p| loops.patch_off[p] == loops.patch_off[p + 1])
+                .collect();
+            let Some(&first) = closed.first() else {
+                break loops;
+            };
+            if round >= MAX_CLOSED_SPLITS {
+                return Err(MeshingError::ClosedRegion {
+                    proxy: parent[surf.patch_label[first] as usize] as usize,
+                    faces: surf.faces_of(first).len(),
+                });
+            }
+            for p in closed {
+                let label = surf.patch_label[p] as usize;
+                let parts = split::split_region(
+                    &surf,
+                    surf.faces_of(p),
+                    planes[label].normal,
+                    &mut scratch,
+                );
+                if parts.len() < 2 {
+                    continue;
+                }
+                split_regions += 1;
+                for part in &parts {
+                    let l = planes.len() as u32;
+                    planes.push(split::fit(&surf, part, planes[label].normal));
+                    parent.push(parent[label]);
+                    for &f in part {
+                        work_labels[f as usize] = l;
+                    }
                 }
             }
-        }
-        round += 1;
-    };
+            round += 1;
+        };
 
-    // anchors, chords, discrete triangulation, local refinement
-    let mut mesher = repair::Mesher::new(&surf, &loops, &planes, options, diagonal);
-    let anchors_s = t_start.elapsed().as_secs_f64();
-    let t_tri = Instant::now();
-    let failed = mesher.run();
-    let triangulation_s = t_tri.elapsed().as_secs_f64();
-    let repair::Mesher {
-        anchors: anchor_set,
-        regions,
-        tris,
-        refs,
-        mut counts,
-        ..
-    } = mesher;
+        // anchors, chords, discrete triangulation, local refinement
+        let mut mesher = repair::Mesher::new(&surf, &loops, &planes, options, diagonal);
+        anchors_s += t_pass.elapsed().as_secs_f64();
+        let t_tri = Instant::now();
+        let failed = mesher.run();
+        triangulation_s += t_tri.elapsed().as_secs_f64();
+        t_pass = Instant::now();
+        if failed.is_empty() || pass >= MAX_MERGE_PASSES {
+            let repair::Mesher {
+                anchors,
+                regions,
+                tris,
+                refs,
+                counts,
+                ..
+            } = mesher;
+            break (failed, anchors, regions, tris, refs, counts);
+        }
+        // regions that cannot be meshed at all (a chord polygon with three collinear anchors
+        // and nothing else) join a neighbouring region, and the meshing starts over
+        drop(mesher);
+        for &p in &failed {
+            let faces = surf.faces_of(p);
+            let other = faces.iter().find_map(|&f| {
+                (0..3).find_map(|i| {
+                    let o = surf.opp[3 * f as usize + i];
+                    (o != NONE && surf.patch[(o / 3) as usize] != p as u32)
+                        .then(|| work_labels[(o / 3) as usize])
+                })
+            });
+            if let Some(l) = other {
+                for &f in faces {
+                    work_labels[f as usize] = l;
+                }
+                merged_regions += 1;
+            }
+        }
+        pass += 1;
+    };
     counts.failed_regions = failed.len();
     counts.split_regions = split_regions;
+    counts.merged_regions = merged_regions;
 
     // flips and polygons
     let t_poly = Instant::now();

@@ -153,6 +153,8 @@ pub(crate) struct Mesher<'a> {
     flooded: Vec<bool>,
     /// Vertices of each patch whose colour changed since its last flood.
     seeds: Vec<Vec<u32>>,
+    /// Cut vertex → whether it lies in the middle of a zero-area input face.
+    flat_middle: Vec<bool>,
     status: Vec<Option<Failure>>,
     /// Handles of each patch closed by its triangulation.
     handles: Vec<u32>,
@@ -243,6 +245,7 @@ impl<'a> Mesher<'a> {
             steiner: vec![false; np],
             flooded: vec![false; np],
             seeds: vec![Vec::new(); np],
+            flat_middle: flat_middles(surf),
             status: vec![None; np],
             handles: vec![0; np],
             counts,
@@ -639,6 +642,13 @@ impl<'a> Mesher<'a> {
             .iter()
             .flat_map(|t| (0..3).map(move |i| (u64::from(t[i]) << 32) | u64::from(t[(i + 1) % 3])))
             .collect();
+        // the former chords: boundary edges of the triangulation that are chords no more (the
+        // fans' own edges never are)
+        let mut stale_edges: FastSet<u64> = directed
+            .iter()
+            .copied()
+            .filter(|&k| !directed.contains(&k.rotate_left(32)) && !chords.contains(&k))
+            .collect();
         let mut refs = self.refs[p].clone();
         let pos = &self.anchors.pos;
         let mut changed = false;
@@ -646,10 +656,8 @@ impl<'a> Mesher<'a> {
         while t < tris.len() {
             let tri = tris[t];
             let stale = (0..3).find(|&i| {
-                let (a, b) = (tri[i], tri[(i + 1) % 3]);
-                let fwd = (u64::from(a) << 32) | u64::from(b);
-                let back = (u64::from(b) << 32) | u64::from(a);
-                !directed.contains(&back) && !chords.contains(&fwd)
+                let fwd = (u64::from(tri[i]) << 32) | u64::from(tri[(i + 1) % 3]);
+                stale_edges.remove(&fwd)
             });
             let Some(i) = stale else {
                 t += 1;
@@ -719,6 +727,7 @@ impl<'a> Mesher<'a> {
         let mut moved = Vec::new();
         let mut to_collapse: Vec<usize> = Vec::new();
         let mut inserted: Vec<usize> = Vec::new();
+        let mut required: FastSet<u32> = FastSet::default();
         for &p in failing {
             self.fails[p] = self.fails[p].saturating_add(1);
             if self.collapses[p] >= EXPLODE_AFTER && self.mode[p] != Mode::Exploded {
@@ -845,6 +854,7 @@ impl<'a> Mesher<'a> {
                 self.pinned[v as usize] = true;
             }
             new_anchors.extend_from_slice(&c.kept);
+            required.extend(c.kept.iter().copied());
             collapsed.push((p, c));
         }
 
@@ -861,7 +871,10 @@ impl<'a> Mesher<'a> {
                 }
             }
         }
-        // new anchors: interior ones re-flood their patch, boundary ones split their arcs
+        // new anchors: interior ones re-flood their patch, boundary ones split their arcs; the
+        // refinement never anchors the middle vertex of a zero-area input face (that face could
+        // then only give a zero-area triangle), the simplification's leftovers excepted
+        new_anchors.retain(|&v| !self.flat_middle[v as usize] || required.contains(&v));
         new_anchors.sort_unstable();
         new_anchors.dedup();
         let mut on_arcs = false;
@@ -1293,7 +1306,8 @@ impl<'a> Mesher<'a> {
 
     /// Makes every vertex of patch `p` an anchor pinned at its input position (the last
     /// resort: the input faces are then their own triangulation). A vertex in the middle of a
-    /// zero-area face stays out, so that face collapses instead of giving a zero-area triangle.
+    /// zero-area face (inside the region or on its boundary) stays out unless it is an anchor
+    /// already, so that face collapses instead of giving a zero-area triangle.
     /// Returns the anchors already there that moved back to their vertex.
     fn explode(&mut self, p: usize, new_anchors: &mut Vec<u32>) -> Vec<u32> {
         let surf = self.surf;
@@ -1307,7 +1321,7 @@ impl<'a> Mesher<'a> {
                 let i = (0..3)
                     .max_by(|&a, &b| len(a).total_cmp(&len(b)))
                     .unwrap_or(0);
-                if self.inner.is_interior(c[i]) {
+                if !self.is_anchor[c[i] as usize] {
                     skip.insert(c[i]);
                 }
             }
@@ -1350,6 +1364,26 @@ fn euler(surf: &Surface, loops: &Loops, p: usize) -> i64 {
         .sum();
     let edges = (3 * faces.len() + boundary_he) / 2;
     verts.len() as i64 - edges as i64 + faces.len() as i64
+}
+
+/// Cut vertex → whether it is the corner opposite the longest edge of a zero-area face.
+fn flat_middles(surf: &Surface) -> Vec<bool> {
+    let mut out = vec![false; surf.num_vertices()];
+    for (f, &ok) in surf.face_ok.iter().enumerate() {
+        if !ok {
+            continue;
+        }
+        let c = [0, 1, 2].map(|i| surf.cv[3 * f + i]);
+        let q = c.map(|v| surf.pos[v as usize]);
+        if face_state(&q, None) == FaceState::Degenerate {
+            let len = |i: usize| geometry::norm2(geometry::sub(q[(i + 2) % 3], q[(i + 1) % 3]));
+            let i = (0..3)
+                .max_by(|&a, &b| len(a).total_cmp(&len(b)))
+                .unwrap_or(0);
+            out[c[i] as usize] = true;
+        }
+    }
+    out
 }
 
 #[cfg(test)]

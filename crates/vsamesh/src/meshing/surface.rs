@@ -8,7 +8,8 @@
 //! vertex* per fan of faces joined by clean edges. On the cut surface every vertex has a single
 //! disk or half-disk of faces and every edge one or two faces with opposite directions, which is
 //! what the boundary walk, the flooding and the output guarantees rely on. On a clean input the
-//! cut surface is the input itself.
+//! cut surface is the input itself. Components whose faces all have zero area are left out
+//! ([`Surface::drop_flat_components`]).
 //!
 //! A patch is a connected set of faces with the same label (a region of the partition; a label
 //! whose faces are not connected gives several patches sharing one proxy).
@@ -221,6 +222,90 @@ impl Surface {
             vc_off,
             vc,
         }
+    }
+
+    /// Drops the connected components (across clean edges) whose faces all have zero area: they
+    /// have nothing a valid face could stand for, so the output leaves them out (and the
+    /// validator's reference with them). Returns the number of faces dropped.
+    pub fn drop_flat_components(&mut self) -> usize {
+        let nf = self.face_ok.len();
+        let flat: Vec<bool> = (0..nf)
+            .map(|f| {
+                self.face_ok[f] && {
+                    let q = [0, 1, 2].map(|i| self.pos[self.cv[3 * f + i] as usize]);
+                    super::validate::face_state(&q, None) == super::validate::FaceState::Degenerate
+                }
+            })
+            .collect();
+        if !flat.iter().any(|&x| x) {
+            return 0;
+        }
+        let mut seen = vec![false; nf];
+        let mut stack = Vec::new();
+        let mut members = Vec::new();
+        let mut dropped = 0;
+        for f in 0..nf {
+            if !self.face_ok[f] || seen[f] || !flat[f] {
+                continue;
+            }
+            // the component of f, and whether every face of it is flat
+            members.clear();
+            let mut all_flat = true;
+            seen[f] = true;
+            stack.push(f as u32);
+            while let Some(g) = stack.pop() {
+                members.push(g);
+                all_flat &= flat[g as usize];
+                for i in 0..3 {
+                    let o = self.opp[3 * g as usize + i];
+                    if o != NONE && !seen[(o / 3) as usize] {
+                        seen[(o / 3) as usize] = true;
+                        stack.push(o / 3);
+                    }
+                }
+            }
+            if all_flat {
+                for &g in &members {
+                    self.face_ok[g as usize] = false;
+                    for i in 0..3 {
+                        self.opp[3 * g as usize + i] = NONE;
+                    }
+                }
+                dropped += members.len();
+            }
+        }
+        dropped
+    }
+
+    /// Gives the faces of every patch whose faces all have zero area the label of a neighbouring
+    /// patch (such a patch has nothing a valid face could stand for; its faces join the region
+    /// around them). Whether any label changed; `set_patches` must then run again.
+    pub fn absorb_flat_patches(&self, labels: &mut [u32]) -> bool {
+        let flat = |f: u32| {
+            let q = [0, 1, 2].map(|i| self.pos[self.cv[3 * f as usize + i] as usize]);
+            super::validate::face_state(&q, None) == super::validate::FaceState::Degenerate
+        };
+        let mut changed = false;
+        for p in 0..self.num_patches() {
+            let faces = self.faces_of(p);
+            if !faces.iter().all(|&f| flat(f)) {
+                continue;
+            }
+            let other = faces.iter().find_map(|&f| {
+                (0..3).find_map(|i| {
+                    let o = self.opp[3 * f as usize + i];
+                    (o != NONE && self.patch[(o / 3) as usize] != p as u32)
+                        .then(|| labels[(o / 3) as usize])
+                })
+            });
+            if let Some(l) = other {
+                for &f in faces {
+                    labels[f as usize] = l;
+                }
+                changed = true;
+            }
+        }
+        changed
     }
 
     /// Groups the usable faces into patches: connected faces of equal `labels` (`#F`).
