@@ -6,8 +6,8 @@
 //! * raw meshes (only faces repeating a vertex dropped): the closed manifold ones must give valid
 //!   output, the others valid output or a specific error (listed);
 //! * meshes after load-time repair ([`vsamesh::mesh::repair::repair`], as the CLI runs), plus
-//!   the Stanford dragon at k = 200: every output valid, and concise (see
-//!   [`concise_enough`]).
+//!   the Stanford dragon at k = 200: every output valid, and concise ([`concise_enough`], with
+//!   a list of known exceptions that must only shrink).
 //!
 //! `VSA_MESHES=a,b` and `VSA_K=20,50` restrict the runs.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
@@ -24,31 +24,41 @@ struct Run {
     k: usize,
     metric: MetricKind,
     faces: usize,
-    /// Boundary loops of the (repaired) input.
+    /// Boundary loops of the input.
     loops: usize,
+    /// Boundary loops + components + genus of the input.
+    features: usize,
     result: Result<Meshing, String>,
     partition_s: f64,
+    /// Output triangles facing away from the input surface nearest their centroid.
+    against_nearest: usize,
 }
 
-/// The conciseness bound, from the figures measured on the shared meshes (see the issue notes
-/// in the report): at most 10 output vertices per proxy plus 6 per input boundary loop (every
-/// loop needs at least three anchors, and the mesh boundary is subdivided like a sharp crease),
-/// and at most 20 output faces per proxy plus 6 per input boundary loop. The paper and CGAL
-/// give 2–5 vertices per proxy on closed meshes.
+/// The conciseness bound, from the figures measured on the shared meshes: at most 10 output
+/// vertices per proxy plus 6 per input boundary loop (every loop needs three anchors or more,
+/// and the mesh boundary is subdivided like a sharp crease), and at most 20 output faces per
+/// proxy plus 6 per input boundary loop. The paper and CGAL give 2–5 vertices per proxy on
+/// closed meshes; measured here (5 Lloyd iterations, after repair): median 2.2 vertices per
+/// proxy at k = 200, 1.6 at k = 1000, the dragon at k = 200 about 7.5.
 fn concise_enough(r: &Run, m: &Meshing) -> bool {
-    let v = m.validation.vertices;
-    let f = m.validation.faces;
+    let (v, f) = (m.validation.vertices, m.validation.faces);
     v <= 10 * r.k + 6 * r.loops && f <= 20 * r.k + 6 * r.loops
 }
 
-fn boundary_loops(mesh: &TriMesh) -> usize {
-    vsamesh::mesh::stats::MeshInfo::compute(mesh).boundary_loops
+/// Boundary loops + components + genus of `mesh` (the features besides the proxies that the
+/// output must have vertices for).
+fn features(mesh: &TriMesh) -> usize {
+    let info = vsamesh::mesh::stats::MeshInfo::compute(mesh);
+    info.boundary_loops + info.components + info.genus.unwrap_or(0) as usize
 }
 
 /// Partitions and meshes `mesh` for every k and metric.
 fn sweep(name: &str, mesh: &TriMesh, ks: &[usize], out: &mut Vec<Run>) {
     let nf = mesh.num_faces();
-    let loops = boundary_loops(mesh);
+    let bvh = vsamesh::eval::bvh::Bvh::new(mesh);
+    let topo = vsamesh::mesh::topology::Topology::new(mesh);
+    let loops = vsamesh::mesh::stats::MeshInfo::compute(mesh).boundary_loops;
+    let extra = features(mesh);
     for &k in ks {
         if k > nf / 10 {
             continue;
@@ -76,14 +86,20 @@ fn sweep(name: &str, mesh: &TriMesh, ks: &[usize], out: &mut Vec<Run>) {
             let result =
                 meshing::extract_mesh(mesh, &p.labels, &p.proxies, &MeshingOptions::default())
                     .map_err(|e| e.to_string());
+            let against_nearest = match &result {
+                Ok(m) => against_nearest(mesh, &bvh, &topo, m),
+                Err(_) => 0,
+            };
             let run = Run {
                 name: name.to_string(),
                 k: p.proxies.len(),
                 metric,
                 faces: nf,
                 loops,
+                features: extra,
                 result,
                 partition_s,
+                against_nearest,
             };
             print_run(&run);
             out.push(run);
@@ -91,16 +107,48 @@ fn sweep(name: &str, mesh: &TriMesh, ks: &[usize], out: &mut Vec<Run>) {
     }
 }
 
+/// An independent look at the flipped-face rule: output triangles whose normal points against
+/// the input surface at the point nearest their centroid (the area vector of the nearest input
+/// face and its edge neighbours). Scans are crumpled at the scale of a few faces, so this is a
+/// figure to report, not a rule.
+fn against_nearest(
+    mesh: &TriMesh,
+    bvh: &vsamesh::eval::bvh::Bvh,
+    topo: &vsamesh::mesh::topology::Topology,
+    m: &Meshing,
+) -> usize {
+    use vsamesh::geometry::{add, cross, dot, scale, sub, triangle_area_vector};
+    let area = |f: usize| {
+        let [a, b, c] = mesh.corners(f);
+        triangle_area_vector(a, b, c)
+    };
+    m.triangles
+        .iter()
+        .filter(|t| {
+            let [a, b, c] = t.map(|v| m.mesh.positions[v as usize]);
+            let g = scale(add(add(a, b), c), 1.0 / 3.0);
+            let f = bvh.closest(g, None).face as usize;
+            let mut n = area(f);
+            for &o in &topo.neighbors[f] {
+                if o != vsamesh::mesh::topology::NO_FACE {
+                    n = add(n, area(o as usize));
+                }
+            }
+            dot(cross(sub(b, a), sub(c, a)), n) < 0.0
+        })
+        .count()
+}
+
 fn print_run(r: &Run) {
     match &r.result {
         Ok(m) => {
             let (v, c) = (&m.validation, &m.repairs);
             eprintln!(
-                "{:20} F={:7} k={:4} {:3} loops={:3} ok={:5} V={:6} F={:6} V/k={:5.2} rejected={:3} rounds={:2} arc+={:4} steiner+={:4} pinned={:3} planar={:2} collapsed={:2} exploded={:2} failed={} handles={} disp={:.2e} mesh={:.3}s ({:.2}us/F) part={:.2}s {:?}",
+                "{:20} F={:7} k={:4} {:3} loops={:3} ok={:5} V={:6} F={:6} V/k={:5.2} rejected={:3} rounds={:2} arc+={:4} steiner+={:4} pinned={:3} planar={:2} collapsed={:2} exploded={:2} failed={} handles={} against_nearest={} disp={:.2e} mesh={:.3}s ({:.2}us/F) part={:.2}s {:?}",
                 r.name, r.faces, r.k, r.metric, r.loops, v.ok, v.vertices, v.faces,
                 v.vertices as f64 / r.k as f64, c.rejected_regions(), c.rounds, c.arc_anchors,
                 c.steiner_anchors, c.pinned_anchors, c.planar, c.collapsed_regions,
-                c.exploded_regions, c.failed_regions, c.closed_handles,
+                c.exploded_regions, c.failed_regions, c.closed_handles, r.against_nearest,
                 m.max_anchor_displacement_relative, m.timings.total_s,
                 m.timings.total_s * 1e6 / r.faces as f64, r.partition_s, v.problems
             );
@@ -208,8 +256,16 @@ fn repaired_shared_meshes_mesh_validly_and_concisely() {
             )),
             Ok(m) if !concise_enough(r, m) => {
                 eprintln!(
-                    "{} k={} {}: {} vertices, {} faces for {} proxies and {} input loops",
-                    r.name, r.k, r.metric, m.validation.vertices, m.validation.faces, r.k, r.loops
+                    "{} k={} {}: {} vertices, {} faces for {} proxies, {} input loops and {} \
+                     features in all (loops, components, handles)",
+                    r.name,
+                    r.k,
+                    r.metric,
+                    m.validation.vertices,
+                    m.validation.faces,
+                    r.k,
+                    r.loops,
+                    r.features
                 );
                 verbose.push(format!("{} k={} {}", r.name, r.k, r.metric));
             }
@@ -234,13 +290,15 @@ fn repaired_shared_meshes_mesh_validly_and_concisely() {
     // conciseness is a target not met everywhere yet: these runs are over the bound today
     // (all valid). The list must shrink, never grow: a new entry fails, and so does a fixed
     // one (remove it from the list when it is fixed).
+    // The runs left: the elephant's 106 holes at k = 20 (9 vertices per hole), 3ds Max's 24
+    // components at k = 28 (each a closed polyhedron of its own), fertility (genus 4) at
+    // k = 20, and the armadillo at k = 20 with L²,¹, whose large curved regions get many chord
+    // anchors from the paper's criterion (the refinement adds 26 of its 271 vertices).
     const KNOWN_VERBOSE: &[&str] = &[
         "armadillo k=20 l21",
-        "stanford-dragon k=200 l21",
         "elephant-with-holes k=20 l21",
         "elephant-with-holes k=20 l2",
         "fertility k=20 l2",
-        "couplingdown k=20 l2",
         "3dsmax-export k=28 l21",
         "3dsmax-export k=28 l2",
     ];

@@ -499,11 +499,10 @@ proptest! {
     }
 }
 
-/// Known meshing defects (found by this suite; see the robustness report): the minimal inputs
-/// under `tests/data/fuzz-regressions/known-meshing/` (README there), each meshed at the k and
-/// metric its name gives. Run with `--ignored` once meshing handles them.
+/// Former meshing defects (found by this suite): the minimal inputs under
+/// `tests/data/fuzz-regressions/known-meshing/` (README there), each meshed at the k and metric
+/// its name gives, must mesh validly.
 #[test]
-#[ignore = "known meshing defects: inverted closed output at k = 1, zero-area input faces"]
 fn known_meshing_defects_are_fixed() {
     let dir = concat!(
         env!("CARGO_MANIFEST_DIR"),

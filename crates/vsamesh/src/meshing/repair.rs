@@ -71,6 +71,12 @@ pub const PLANAR_AFTER: u8 = 5;
 /// meshed face by face.
 pub const EXPLODE_AFTER: u8 = 8;
 
+/// A patch flooded afresh, or the updates of a flood.
+enum Flood {
+    Full(cdt::PatchFlood),
+    Updates(Vec<(u32, u32, f64, u32)>),
+}
+
 /// A patch's triangles (anchor ids), their references and dual faces.
 type Triangulation = (Vec<[u32; 3]>, Vec<Vec3>, Vec<u32>);
 
@@ -143,6 +149,12 @@ pub(crate) struct Mesher<'a> {
     collapses: Vec<u8>,
     /// Whether each patch got interior anchors from the refinement.
     steiner: Vec<bool>,
+    /// Whether each patch was flooded once (later floods are incremental).
+    flooded: Vec<bool>,
+    /// Vertices of each patch whose colour changed since its last flood.
+    seeds: Vec<Vec<u32>>,
+    /// Cut vertex → whether it lies in the middle of a zero-area input face.
+    flat_middle: Vec<bool>,
     status: Vec<Option<Failure>>,
     /// Handles of each patch closed by its triangulation.
     handles: Vec<u32>,
@@ -151,7 +163,7 @@ pub(crate) struct Mesher<'a> {
 }
 
 /// Global use counts of undirected edges and of anchor triples.
-#[derive(Default)]
+#[derive(Default, Clone)]
 struct Usage {
     edges: FastMap<u64, u32>,
     triples: FastMap<[u32; 3], u32>,
@@ -231,6 +243,9 @@ impl<'a> Mesher<'a> {
             fails: vec![0; np],
             collapses: vec![0; np],
             steiner: vec![false; np],
+            flooded: vec![false; np],
+            seeds: vec![Vec::new(); np],
+            flat_middle: flat_middles(surf),
             status: vec![None; np],
             handles: vec![0; np],
             counts,
@@ -249,11 +264,18 @@ impl<'a> Mesher<'a> {
             .map(|p| m.region(p, euler(surf, loops, p)))
             .collect();
         m.regions = regions;
-        let mut cum = Vec::new();
+        let (mut cum, mut changed) = (Vec::new(), Vec::new());
         for a in 0..m.arcs.count() {
             if m.arcs.is_canonical(surf, loops, a) {
-                m.coloring
-                    .color_arc(surf, loops, &m.arcs, a, &m.anchors.id, &mut cum);
+                m.coloring.color_arc(
+                    surf,
+                    loops,
+                    &m.arcs,
+                    a,
+                    &m.anchors.id,
+                    &mut cum,
+                    &mut changed,
+                );
             }
         }
         m
@@ -426,19 +448,29 @@ impl<'a> Mesher<'a> {
     /// their plane.
     fn retriangulate(&mut self, ps: &[usize], usage: &Usage) {
         let (surf, loops) = (self.surf, self.loops);
-        let flood: Vec<(usize, cdt::PatchFlood)> = ps
+        // patches flooded before only move the cells around their new anchors
+        let flood: Vec<(usize, Flood)> = ps
             .par_iter()
             .filter(|&&p| matches!(self.mode[p], Mode::Flood | Mode::Exploded))
             .map(|&p| {
-                (
-                    p,
-                    self.coloring
-                        .flood_patch(surf, loops, &self.inner, &self.anchors.id, p),
-                )
+                let (c, id) = (&self.coloring, &self.anchors.id);
+                let f = if self.flooded[p] {
+                    Flood::Updates(c.reflood_patch(surf, &self.inner, id, p, &self.seeds[p]))
+                } else {
+                    Flood::Full(c.flood_patch(surf, loops, &self.inner, id, p))
+                };
+                (p, f)
             })
             .collect();
         for (p, f) in flood {
-            self.coloring.store(&self.inner, p, f);
+            match f {
+                Flood::Full(f) => self.coloring.store(&self.inner, p, f),
+                Flood::Updates(u) => self.coloring.store_updates(&u),
+            }
+            self.flooded[p] = true;
+        }
+        for &p in ps {
+            self.seeds[p].clear();
         }
         let this = &*self;
         let out: Vec<Triangulation> = ps
@@ -446,6 +478,9 @@ impl<'a> Mesher<'a> {
             .map(|&p| match this.mode[p] {
                 Mode::Planar => this.planar(p, usage).unwrap_or_default(),
                 Mode::Collapsed => {
+                    if let Some(t) = this.insert_anchors(p) {
+                        return t;
+                    }
                     let c = this.collapse(p, usage);
                     if c.kept.is_empty() {
                         let tris = c
@@ -581,7 +616,102 @@ impl<'a> Mesher<'a> {
                 self.anchors.pos[a as usize]
             }
         };
-        collapse::collapse_region(surf, boundary, p, &self.is_anchor, &pos, &forbidden)
+        collapse::collapse_region(surf, &boundary, p, &self.is_anchor, &pos, &forbidden)
+    }
+
+    /// Patch `p`'s current triangulation with the anchors its chords gained since it was made
+    /// (a neighbour split a shared arc): every triangle on a former chord becomes a fan from its
+    /// apex over the new chords, sharing its reference in proportion to area. `None` if a
+    /// former chord cannot be followed or a fan triangle would be degenerate or flipped.
+    fn insert_anchors(&self, p: usize) -> Option<Triangulation> {
+        let r = &self.regions[p];
+        let chords: FastSet<u64> = r
+            .chords
+            .iter()
+            .map(|&(a, b)| (u64::from(a) << 32) | u64::from(b))
+            .collect();
+        let mut next: FastMap<u32, Vec<u32>> = FastMap::default();
+        for &(a, b) in &r.chords {
+            next.entry(a).or_default().push(b);
+        }
+        let mut tris = self.tris[p].clone();
+        if tris.is_empty() {
+            return None;
+        }
+        let directed: FastSet<u64> = tris
+            .iter()
+            .flat_map(|t| (0..3).map(move |i| (u64::from(t[i]) << 32) | u64::from(t[(i + 1) % 3])))
+            .collect();
+        // the former chords: boundary edges of the triangulation that are chords no more (the
+        // fans' own edges never are)
+        let mut stale_edges: FastSet<u64> = directed
+            .iter()
+            .copied()
+            .filter(|&k| !directed.contains(&k.rotate_left(32)) && !chords.contains(&k))
+            .collect();
+        let mut refs = self.refs[p].clone();
+        let pos = &self.anchors.pos;
+        let mut changed = false;
+        let mut t = 0;
+        while t < tris.len() {
+            let tri = tris[t];
+            let stale = (0..3).find(|&i| {
+                let fwd = (u64::from(tri[i]) << 32) | u64::from(tri[(i + 1) % 3]);
+                stale_edges.remove(&fwd)
+            });
+            let Some(i) = stale else {
+                t += 1;
+                continue;
+            };
+            let (a, b, c) = (tri[i], tri[(i + 1) % 3], tri[(i + 2) % 3]);
+            // follow the chords from a to b
+            let mut path = vec![a];
+            let mut x = a;
+            while x != b {
+                let step = next.get(&x)?.iter().copied().find(|&y| {
+                    y == b || (pos[y as usize] != pos[b as usize] && !path.contains(&y))
+                })?;
+                path.push(step);
+                x = step;
+                if path.len() > r.chords.len() + 1 {
+                    return None;
+                }
+            }
+            if path.len() < 3 {
+                return None;
+            }
+            let fan: Vec<[u32; 3]> = path.windows(2).map(|w| [w[0], w[1], c]).collect();
+            let areas: Vec<f64> = fan
+                .iter()
+                .map(|f| {
+                    let q = f.map(|v| pos[v as usize]);
+                    geometry::norm(geometry::triangle_area_vector(q[0], q[1], q[2]))
+                })
+                .collect();
+            let total: f64 = areas.iter().sum();
+            if total <= 0.0 {
+                return None;
+            }
+            let reference = refs[t];
+            for (f, &ar) in fan.iter().zip(&areas) {
+                let share = geometry::scale(reference, ar / total);
+                if face_state(&f.map(|v| pos[v as usize]), Some(share)) != FaceState::Ok {
+                    return None;
+                }
+            }
+            tris[t] = fan[0];
+            refs[t] = geometry::scale(reference, areas[0] / total);
+            for (f, &ar) in fan.iter().zip(&areas).skip(1) {
+                tris.push(*f);
+                refs.push(geometry::scale(reference, ar / total));
+            }
+            changed = true;
+        }
+        if !changed {
+            return None;
+        }
+        let n = tris.len();
+        Some((tris, refs, vec![NONE; n]))
     }
 
     /// Decides and applies the fixes of one round for the `failing` patches (ascending).
@@ -595,6 +725,9 @@ impl<'a> Mesher<'a> {
         let mut collapsed: Vec<(usize, Collapsed)> = Vec::new();
         let mut fresh: Vec<usize> = Vec::new();
         let mut moved = Vec::new();
+        let mut to_collapse: Vec<usize> = Vec::new();
+        let mut inserted: Vec<usize> = Vec::new();
+        let mut required: FastSet<u32> = FastSet::default();
         for &p in failing {
             self.fails[p] = self.fails[p].saturating_add(1);
             if self.collapses[p] >= EXPLODE_AFTER && self.mode[p] != Mode::Exploded {
@@ -626,7 +759,22 @@ impl<'a> Mesher<'a> {
             {
                 // the flood will not do, or the planar triangulation went stale (a neighbour
                 // changed): simplify the input faces instead
-                self.collapses[p] += 1;
+                // (a boundary changed by a neighbour does not count against the collapse)
+                let stale = self.mode[p] == Mode::Collapsed
+                    && self.status[p]
+                        .as_ref()
+                        .is_some_and(|f| matches!(f.defect, Defect::Boundary | Defect::Empty));
+                if stale {
+                    if let Some((t, r, d)) = self.insert_anchors(p) {
+                        self.tris[p] = t;
+                        self.refs[p] = r;
+                        self.dual[p] = d;
+                        inserted.push(p);
+                        continue;
+                    }
+                } else {
+                    self.collapses[p] += 1;
+                }
                 if self.mode[p] != Mode::Collapsed {
                     self.mode[p] = Mode::Collapsed;
                     self.counts.collapsed_regions += 1;
@@ -645,12 +793,7 @@ impl<'a> Mesher<'a> {
                         }
                     }
                 }
-                let c = self.collapse(p, usage);
-                for &v in &c.kept {
-                    self.pinned[v as usize] = true;
-                }
-                new_anchors.extend_from_slice(&c.kept);
-                collapsed.push((p, c));
+                to_collapse.push(p);
                 continue;
             }
             let Some(failure) = self.status[p].clone() else {
@@ -665,6 +808,56 @@ impl<'a> Mesher<'a> {
         }
         self.counts.planar += planar_done.len();
 
+        // collapses: computed in parallel against this round's usage, then taken in order; one
+        // that reuses an edge an earlier one of this round introduced is redone against it
+        let this = &*self;
+        let results: Vec<Collapsed> = to_collapse
+            .par_iter()
+            .map(|&p| this.collapse(p, usage))
+            .collect();
+        let mut local: Option<Usage> = None;
+        let mut added: FastSet<u64> = FastSet::default();
+        for (&p, mut c) in to_collapse.iter().zip(results) {
+            let id = &self.anchors.id;
+            let edges = |c: &Collapsed| -> Vec<u64> {
+                c.tris
+                    .iter()
+                    .flat_map(|t| (0..3).map(move |i| (t[i], t[(i + 1) % 3])))
+                    .filter_map(|(a, b)| {
+                        let (a, b) = (id[a as usize], id[b as usize]);
+                        (a != NONE && b != NONE).then(|| edge_key(a, b))
+                    })
+                    .collect()
+            };
+            let chords = &self.regions[p].chord_keys;
+            if let Some(l) = &local {
+                if edges(&c)
+                    .iter()
+                    .any(|k| added.contains(k) && !chords.contains(k))
+                {
+                    c = self.collapse(p, l);
+                }
+            }
+            let l = local.get_or_insert_with(|| usage.clone());
+            for t in &self.tris[p] {
+                for i in 0..3 {
+                    if let Some(n) = l.edges.get_mut(&edge_key(t[i], t[(i + 1) % 3])) {
+                        *n = n.saturating_sub(1);
+                    }
+                }
+            }
+            for k in edges(&c) {
+                *l.edges.entry(k).or_insert(0) += 1;
+                added.insert(k);
+            }
+            for &v in &c.kept {
+                self.pinned[v as usize] = true;
+            }
+            new_anchors.extend_from_slice(&c.kept);
+            required.extend(c.kept.iter().copied());
+            collapsed.push((p, c));
+        }
+
         // pins (vertices that are no anchor yet are placed at their vertex when they become one)
         for v in pins {
             if !self.pinned[v as usize] {
@@ -678,7 +871,10 @@ impl<'a> Mesher<'a> {
                 }
             }
         }
-        // new anchors: interior ones re-flood their patch, boundary ones split their arcs
+        // new anchors: interior ones re-flood their patch, boundary ones split their arcs; the
+        // refinement never anchors the middle vertex of a zero-area input face (that face could
+        // then only give a zero-area triangle), the simplification's leftovers excepted
+        new_anchors.retain(|&v| !self.flat_middle[v as usize] || required.contains(&v));
         new_anchors.sort_unstable();
         new_anchors.dedup();
         let mut on_arcs = false;
@@ -693,7 +889,10 @@ impl<'a> Mesher<'a> {
                 f64::INFINITY
             };
             self.push_anchor(v, limit);
-            reflood.extend(self.patches_at(v));
+            for q in self.patches_at(v) {
+                self.seeds[q].push(v);
+                reflood.push(q);
+            }
             if interior {
                 self.counts.steiner_anchors += 1;
                 let q = self.surf.patch[(self.surf.corners_of(v)[0] / 3) as usize] as usize;
@@ -711,6 +910,7 @@ impl<'a> Mesher<'a> {
                 }
             }
         }
+        fresh.extend(inserted);
         // the collapsed patches take their new triangulations as they are (rechecked)
         for (p, c) in collapsed {
             self.tris[p] = c
@@ -729,15 +929,28 @@ impl<'a> Mesher<'a> {
         // chords and arc colours of the patches whose loops gained anchors
         if on_arcs {
             let (surf, loops) = (self.surf, self.loops);
-            let mut cum = Vec::new();
+            let (mut cum, mut changed) = (Vec::new(), Vec::new());
             for &p in &reflood {
                 let e = self.regions[p].euler;
                 self.regions[p] = self.region(p, e);
                 let (l0, l1) = (loops.patch_off[p] as usize, loops.patch_off[p + 1] as usize);
                 for a in self.arcs.loop_off[l0] as usize..self.arcs.loop_off[l1] as usize {
-                    self.coloring
-                        .color_arc(surf, loops, &self.arcs, a, &self.anchors.id, &mut cum);
+                    self.coloring.color_arc(
+                        surf,
+                        loops,
+                        &self.arcs,
+                        a,
+                        &self.anchors.id,
+                        &mut cum,
+                        &mut changed,
+                    );
                 }
+                for &x in &changed {
+                    for q in self.patches_at(x) {
+                        self.seeds[q].push(x);
+                    }
+                }
+                changed.clear();
                 if self.mode[p] == Mode::Planar {
                     // its chords changed: the planar triangulation is void
                     self.mode[p] = Mode::Flood;
@@ -1093,7 +1306,8 @@ impl<'a> Mesher<'a> {
 
     /// Makes every vertex of patch `p` an anchor pinned at its input position (the last
     /// resort: the input faces are then their own triangulation). A vertex in the middle of a
-    /// zero-area face stays out, so that face collapses instead of giving a zero-area triangle.
+    /// zero-area face (inside the region or on its boundary) stays out unless it is an anchor
+    /// already, so that face collapses instead of giving a zero-area triangle.
     /// Returns the anchors already there that moved back to their vertex.
     fn explode(&mut self, p: usize, new_anchors: &mut Vec<u32>) -> Vec<u32> {
         let surf = self.surf;
@@ -1107,7 +1321,7 @@ impl<'a> Mesher<'a> {
                 let i = (0..3)
                     .max_by(|&a, &b| len(a).total_cmp(&len(b)))
                     .unwrap_or(0);
-                if self.inner.is_interior(c[i]) {
+                if !self.is_anchor[c[i] as usize] {
                     skip.insert(c[i]);
                 }
             }
@@ -1150,4 +1364,136 @@ fn euler(surf: &Surface, loops: &Loops, p: usize) -> i64 {
         .sum();
     let edges = (3 * faces.len() + boundary_he) / 2;
     verts.len() as i64 - edges as i64 + faces.len() as i64
+}
+
+/// Cut vertex → whether it is the corner opposite the longest edge of a zero-area face.
+fn flat_middles(surf: &Surface) -> Vec<bool> {
+    let mut out = vec![false; surf.num_vertices()];
+    for (f, &ok) in surf.face_ok.iter().enumerate() {
+        if !ok {
+            continue;
+        }
+        let c = [0, 1, 2].map(|i| surf.cv[3 * f + i]);
+        let q = c.map(|v| surf.pos[v as usize]);
+        if face_state(&q, None) == FaceState::Degenerate {
+            let len = |i: usize| geometry::norm2(geometry::sub(q[(i + 2) % 3], q[(i + 1) % 3]));
+            let i = (0..3)
+                .max_by(|&a, &b| len(a).total_cmp(&len(b)))
+                .unwrap_or(0);
+            out[c[i] as usize] = true;
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+    use super::*;
+    use crate::meshing::anchors::boundary_loops;
+    use crate::meshing::surface::Surface;
+    use crate::{shapes, MetricKind, ModelOptions, PartitionOptions};
+
+    fn mesher_for(mesh: &crate::TriMesh, k: usize) -> (Surface, Vec<Plane>) {
+        let options = PartitionOptions {
+            k: Some(k),
+            model: ModelOptions {
+                metric: MetricKind::L21,
+                ..Default::default()
+            },
+            ..Default::default()
+        };
+        let (p, _) = crate::partition(mesh, &options).unwrap();
+        let surf = Surface::new(mesh, &p.labels);
+        let planes = p
+            .proxies
+            .iter()
+            .map(|q| Plane {
+                center: q.center,
+                normal: q.normal,
+            })
+            .collect();
+        (surf, planes)
+    }
+
+    /// Stokes: the references of a flooded region's triangles add up to the region's own area
+    /// vector (interior paths cancel pairwise, chords are the region boundary).
+    #[test]
+    fn references_add_up_to_the_region_area_vector() {
+        for (mesh, k) in [
+            (shapes::icosphere(3), 12),
+            (shapes::torus(2.0, 0.6, 32, 16), 20),
+        ] {
+            let (surf, planes) = mesher_for(&mesh, k);
+            let loops = boundary_loops(&surf).unwrap();
+            let mut m = Mesher::new(&surf, &loops, &planes, &MeshingOptions::default(), 1.0);
+            assert!(m.run().is_empty());
+            for p in 0..surf.num_patches() {
+                if m.mode[p] != Mode::Flood {
+                    continue;
+                }
+                let area = surf.faces_of(p).iter().fold([0.0; 3], |s, &f| {
+                    let q = [0, 1, 2].map(|i| surf.pos[surf.cv[3 * f as usize + i] as usize]);
+                    geometry::add(s, geometry::triangle_area_vector(q[0], q[1], q[2]))
+                });
+                let sum = m.refs[p].iter().fold([0.0; 3], |s, &r| geometry::add(s, r));
+                let err = geometry::distance(area, sum);
+                assert!(
+                    err < 1e-9 * geometry::norm(area).max(1e-3),
+                    "patch {p}: {err:e}"
+                );
+            }
+        }
+    }
+
+    /// Adding an anchor and updating the flood incrementally gives the flood from scratch.
+    #[test]
+    fn incremental_flood_equals_a_full_flood() {
+        // a jittered grid, one region: no distance ties
+        let g = shapes::grid(24);
+        let mut state = 12345u64;
+        let mut jitter = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((state >> 33) as f64 / (1u64 << 31) as f64 - 0.5) * 0.01
+        };
+        let positions: Vec<Vec3> = g
+            .positions()
+            .iter()
+            .map(|p| {
+                let inner = p[0] > 0.0 && p[0] < 1.0 && p[1] > 0.0 && p[1] < 1.0;
+                if inner {
+                    [p[0] + jitter(), p[1] + jitter(), jitter()]
+                } else {
+                    *p
+                }
+            })
+            .collect();
+        let mesh = crate::TriMesh::new(positions, g.triangles().to_vec()).unwrap();
+        let surf = Surface::new(&mesh, &vec![0; mesh.num_faces()]);
+        let loops = boundary_loops(&surf).unwrap();
+        let planes = vec![Plane {
+            center: [0.5, 0.5, 0.0],
+            normal: [0.0, 0.0, 1.0],
+        }];
+        let mut m = Mesher::new(&surf, &loops, &planes, &MeshingOptions::default(), 1.0);
+        m.retriangulate(&[0], &Usage::default());
+        // two interior anchors, one at a time, incrementally
+        for v in [m.inner.of(0)[100], m.inner.of(0)[333]] {
+            m.push_anchor(v, 1.0);
+            m.seeds[0].push(v);
+            m.retriangulate(&[0], &Usage::default());
+        }
+        let fresh = m
+            .coloring
+            .flood_patch(&surf, &loops, &m.inner, &m.anchors.id, 0);
+        let mut full = m.coloring.clone();
+        full.store(&m.inner, 0, fresh);
+        for &v in m.inner.of(0) {
+            let v = v as usize;
+            assert_eq!(m.coloring.color[v], full.color[v], "vertex {v}");
+            assert!((m.coloring.dist[v] - full.dist[v]).abs() < 1e-12);
+        }
+    }
 }
