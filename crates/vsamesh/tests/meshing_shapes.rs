@@ -291,8 +291,8 @@ fn every_shape_every_k_both_metrics_is_valid() {
 
 /// An independent check of the flipped-face rule on surfaces with a closed-form normal: every
 /// output triangle of a sphere and a torus, meshed from partitions with both metrics, faces the
-/// same side as the analytic normal at the point of the surface nearest its centroid (the input
-/// triangles all do).
+/// same side as the analytic normal averaged over the triangle (normal of the surface point
+/// nearest each sample; the input triangles all do).
 #[test]
 fn output_triangles_face_like_the_analytic_surface() {
     use vsamesh::geometry::{add, cross, dot, normalize, scale, sub};
@@ -307,10 +307,21 @@ fn output_triangles_face_like_the_analytic_surface() {
         ("torus", shapes::torus(2.0, 0.6, 48, 24), &torus_normal),
     ];
     for (name, mesh, normal) in cases {
+        // the triangle's normal against the analytic normal integrated over the triangle
+        // (a 15-point barycentric grid; one point is not enough for a triangle spanning a
+        // quarter of the torus' ring at k = 50, whose centroid's nearest surface point faces
+        // down while its corners' face sideways like the triangle)
         let facing = |a: [f64; 3], b: [f64; 3], c: [f64; 3]| {
             let n = cross(sub(b, a), sub(c, a));
-            let g = scale(add(add(a, b), c), 1.0 / 3.0);
-            dot(n, normal(g))
+            let mut s = 0.0;
+            for i in 0..5 {
+                for j in 0..5 - i {
+                    let (u, v) = ((i as f64 + 0.5) / 5.5, (j as f64 + 0.5) / 5.5);
+                    let g = add(add(scale(a, 1.0 - u - v), scale(b, u)), scale(c, v));
+                    s += dot(n, normal(g));
+                }
+            }
+            s
         };
         // the orientation of the input relative to the analytic normal
         let sign = {
