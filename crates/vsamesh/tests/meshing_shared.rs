@@ -6,7 +6,7 @@
 //! * raw meshes (only faces repeating a vertex dropped): the closed manifold ones must give valid
 //!   output, the others valid output or a specific error (listed);
 //! * meshes after load-time repair ([`vsamesh::mesh::repair::repair`], as the CLI runs), plus
-//!   the Stanford dragon at k = 200: every output valid, and concise ([`concise_enough`], with
+//!   the Stanford dragon: every output valid, and concise ([`concise_enough`], with
 //!   a list of known exceptions that must only shrink).
 //!
 //! `VSA_MESHES=a,b` and `VSA_K=20,50` restrict the runs.
@@ -218,8 +218,8 @@ fn raw_shared_meshes_mesh_validly() {
     assert!(failures.is_empty(), "invalid outputs: {failures:#?}");
 }
 
-/// Every shared mesh after load-time repair (as the CLI loads it), the dragon at k = 200 only:
-/// valid and concise output for every run.
+/// Every shared mesh after load-time repair (as the CLI loads it), the dragon included: valid
+/// and concise output for every run.
 #[test]
 #[cfg_attr(
     debug_assertions,
@@ -239,12 +239,7 @@ fn repaired_shared_meshes_mesh_validly_and_concisely() {
         let mesh = vsamesh::mesh::repair::repair(&loaded, &Default::default())
             .unwrap()
             .mesh;
-        let ks = if name == "stanford-dragon" {
-            vec![200]
-        } else {
-            ks()
-        };
-        sweep(&name, &mesh, &ks, &mut runs);
+        sweep(&name, &mesh, &ks(), &mut runs);
     }
     let mut bad = Vec::new();
     let mut verbose = Vec::new();
@@ -294,7 +289,11 @@ fn repaired_shared_meshes_mesh_validly_and_concisely() {
     // components at k = 28 (each a closed polyhedron of its own), fertility (genus 4) at
     // k = 20, and the armadillo at k = 20 with L²,¹, whose large curved regions get many chord
     // anchors from the paper's criterion (the refinement adds 26 of its 271 vertices).
+    // The dragon (genus 55) at k = 20 and 50 needs vertices for its handles beyond the proxies.
     const KNOWN_VERBOSE: &[&str] = &[
+        "stanford-dragon k=20 l21",
+        "stanford-dragon k=20 l2",
+        "stanford-dragon k=50 l21",
         "armadillo k=20 l21",
         "elephant-with-holes k=20 l21",
         "elephant-with-holes k=20 l2",

@@ -162,11 +162,14 @@ pub(crate) struct Mesher<'a> {
     pub counts: RepairCounts,
 }
 
-/// Global use counts of undirected edges and of anchor triples.
+/// Global use counts of undirected edges and of anchor triples, and the anchors where the
+/// regions' triangles meet in more than one fan.
 #[derive(Default, Clone)]
 struct Usage {
     edges: FastMap<u64, u32>,
     triples: FastMap<[u32; 3], u32>,
+    /// Pinched anchor → the highest-numbered patch with a triangle there (the one refined).
+    pinched: FastMap<u32, u32>,
 }
 
 fn sorted(t: &[u32; 3]) -> [u32; 3] {
@@ -184,7 +187,23 @@ impl Usage {
             }
             *u.triples.entry(sorted(t)).or_insert(0) += 1;
         }
+        u.pinched = pinched(tris);
         u
+    }
+
+    /// The triangles of `tris` (patch `p`) at an anchor where the triangles of all regions
+    /// form more than one fan, when `p` is the patch to refine there.
+    fn pinch(&self, p: usize, tris: &[[u32; 3]]) -> Vec<u32> {
+        if self.pinched.is_empty() {
+            return Vec::new();
+        }
+        (0..tris.len() as u32)
+            .filter(|&t| {
+                tris[t as usize]
+                    .iter()
+                    .any(|v| self.pinched.get(v).is_some_and(|&q| q as usize == p))
+            })
+            .collect()
     }
 
     /// The first triangle of `tris` (region `r`) that clashes with another region's: a
@@ -201,6 +220,56 @@ impl Usage {
             })
             .map(|t| t as u32)
     }
+}
+
+/// Anchors around which the triangles of all patches (`tris[p]`) form more than one fan (their
+/// link has several components: a pinched, non-manifold vertex of the output), each with the
+/// highest-numbered patch that has a triangle there.
+fn pinched(tris: &[Vec<[u32; 3]>]) -> FastMap<u32, u32> {
+    // (anchor, link edge, patch)
+    let mut corners: Vec<(u32, u32, u32, u32)> = tris
+        .iter()
+        .enumerate()
+        .flat_map(|(p, ts)| {
+            ts.iter().flat_map(move |t| {
+                (0..3).map(move |i| (t[i], t[(i + 1) % 3], t[(i + 2) % 3], p as u32))
+            })
+        })
+        .collect();
+    corners.sort_unstable();
+    let mut out = FastMap::default();
+    let (mut local, mut parent): (Vec<u32>, Vec<usize>) = (Vec::new(), Vec::new());
+    fn root(parent: &mut [usize], mut x: usize) -> usize {
+        while parent[x] != x {
+            parent[x] = parent[parent[x]];
+            x = parent[x];
+        }
+        x
+    }
+    for fan in corners.chunk_by(|a, b| a.0 == b.0) {
+        local.clear();
+        local.extend(fan.iter().flat_map(|c| [c.1, c.2]));
+        local.sort_unstable();
+        local.dedup();
+        parent.clear();
+        parent.extend(0..local.len());
+        let mut components = local.len();
+        for c in fan {
+            let (Ok(a), Ok(b)) = (local.binary_search(&c.1), local.binary_search(&c.2)) else {
+                continue;
+            };
+            let (ra, rb) = (root(&mut parent, a), root(&mut parent, b));
+            if ra != rb {
+                parent[ra] = rb;
+                components -= 1;
+            }
+        }
+        if components > 1 {
+            let top = fan.iter().map(|c| c.3).max().unwrap_or(0);
+            out.insert(fan[0].0, top);
+        }
+    }
+    out
 }
 
 impl<'a> Mesher<'a> {
@@ -421,6 +490,15 @@ impl<'a> Mesher<'a> {
                     self.status[p] = Some(Failure {
                         defect: Defect::Conflict,
                         tris: vec![t],
+                    });
+                }
+            }
+            if self.status[p].is_none() {
+                let tris = usage.pinch(p, &self.tris[p]);
+                if !tris.is_empty() {
+                    self.status[p] = Some(Failure {
+                        defect: Defect::Vertex,
+                        tris,
                     });
                 }
             }
@@ -1390,6 +1468,24 @@ fn flat_middles(surf: &Surface) -> Vec<bool> {
 mod tests {
     #![allow(clippy::unwrap_used)]
     use super::*;
+
+    #[test]
+    fn pinched_anchors_are_found_across_patches() {
+        // a closed fan around 0 (four triangles, two patches): manifold
+        let fan = vec![vec![[0, 1, 2], [0, 2, 3]], vec![[0, 3, 4], [0, 4, 1]]];
+        assert!(pinched(&fan).is_empty());
+        // two fans touching only at 0 (a bow tie across patches 0 and 2): pinched, patch 2
+        let bowtie = vec![vec![[0, 1, 2]], vec![], vec![[0, 3, 4]]];
+        let p = pinched(&bowtie);
+        assert_eq!(p.len(), 1);
+        assert_eq!(p.get(&0), Some(&2));
+        let usage = Usage::new(&bowtie);
+        assert_eq!(usage.pinch(2, &bowtie[2]), vec![0]);
+        assert!(usage.pinch(0, &bowtie[0]).is_empty());
+        // an open fan (a boundary vertex) is one component
+        let open = vec![vec![[0, 1, 2], [0, 2, 3], [0, 3, 4]]];
+        assert!(pinched(&open).is_empty());
+    }
     use crate::meshing::anchors::boundary_loops;
     use crate::meshing::surface::Surface;
     use crate::{shapes, MetricKind, ModelOptions, PartitionOptions};
