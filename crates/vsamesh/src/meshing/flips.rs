@@ -121,3 +121,148 @@ pub(crate) fn flip_pass(
     }
     flips
 }
+
+/// Removes zero-area triangles (three collinear anchors: a zero-area input face whose corners
+/// all became anchors, or anchors projected onto one line) by flipping each one's longest edge
+/// `ab` with the triangle `bax` across it: `abm` + `bax` → `axm` + `xbm`, when `mx` is not an
+/// edge yet and both new triangles are non-degenerate and face the pair's reference. Chords may
+/// be flipped here (validity before region boundaries): both new triangles join the region of
+/// the non-degenerate one, and `chords` loses `ab` and gains `am` and `bm` when those now
+/// separate two regions. Returns the number of flips; zero-area triangles left are for the
+/// validator to report. A zero-area triangle whose longest edge is on the boundary is
+/// removed instead: the boundary then runs through its third corner, which lies on that edge
+/// (unless that corner is on the boundary already: a surface pinched there keeps the face).
+pub(crate) fn flip_flat(
+    tris: &mut Vec<[u32; 3]>,
+    patch: &mut Vec<u32>,
+    refs: &mut Vec<Vec3>,
+    pos: &[Vec3],
+    chords: &mut FastSet<u64>,
+) -> usize {
+    let flat =
+        |t: &[u32; 3]| face_state(&t.map(|v| pos[v as usize]), None) == FaceState::Degenerate;
+    if !tris.iter().any(flat) {
+        return 0;
+    }
+    let mut map: FastMap<u64, (u32, u8)> = FastMap::default();
+    map.reserve(3 * tris.len());
+    for (t, tri) in tris.iter().enumerate() {
+        for i in 0..3 {
+            map.insert(directed(tri[i], tri[(i + 1) % 3]), (t as u32, i as u8));
+        }
+    }
+    // boundary edges (directed edges without their twin) at each vertex
+    let mut on_boundary: FastMap<u32, u32> = FastMap::default();
+    for &k in map.keys() {
+        if !map.contains_key(&k.rotate_left(32)) {
+            for v in [(k >> 32) as u32, k as u32] {
+                *on_boundary.entry(v).or_insert(0) += 1;
+            }
+        }
+    }
+    let mut flips = 0;
+    let mut removed = vec![false; tris.len()];
+    // a flip can make a neighbour's flip possible: a few sweeps
+    for _ in 0..3 {
+        let before = flips;
+        for t in 0..tris.len() {
+            let tri = tris[t];
+            if removed[t] || !flat(&tri) {
+                continue;
+            }
+            let q = tri.map(|v| pos[v as usize]);
+            let len = |i: usize| geometry::norm2(geometry::sub(q[(i + 1) % 3], q[i]));
+            let i = (0..3)
+                .max_by(|&x, &y| len(x).total_cmp(&len(y)))
+                .unwrap_or(0);
+            let (a, b, m) = (tri[i], tri[(i + 1) % 3], tri[(i + 2) % 3]);
+            let Some(&(s, j)) = map.get(&directed(b, a)) else {
+                // on the boundary: drop it, its other two edges become boundary (or chords),
+                // unless `m` is on the boundary already (the output would pinch there)
+                let twinless = |u: u32, v: u32| !map.contains_key(&directed(v, u));
+                let own = usize::from(twinless(b, m)) + usize::from(twinless(m, a));
+                // (an ear at `m` — one of its edges there on the boundary — is fine)
+                if own == 0 && on_boundary.get(&m).copied().unwrap_or(0) > 0 {
+                    continue;
+                }
+                for (u, v) in [(a, b), (b, m), (m, a)] {
+                    let delta = if twinless(u, v) { -1 } else { 1 };
+                    for w in [u, v] {
+                        let c = on_boundary.entry(w).or_insert(0);
+                        *c = c.saturating_add_signed(delta);
+                    }
+                }
+                removed[t] = true;
+                for e in 0..3 {
+                    map.remove(&directed(tri[e], tri[(e + 1) % 3]));
+                }
+                chords.remove(&edge_key(a, b));
+                for (u, v) in [(b, m), (m, a)] {
+                    if map.contains_key(&directed(v, u)) {
+                        chords.insert(edge_key(u, v));
+                    }
+                }
+                flips += 1;
+                continue;
+            };
+            let s = s as usize;
+            let x = tris[s][(j as usize + 2) % 3];
+            if x == m
+                || map.contains_key(&directed(m, x))
+                || map.contains_key(&directed(x, m))
+                || flat(&tris[s])
+            {
+                continue;
+            }
+            let (n1, n2) = ([a, x, m], [x, b, m]);
+            let reference = geometry::add(refs[t], refs[s]);
+            let ok = [n1, n2]
+                .iter()
+                .all(|n| face_state(&n.map(|v| pos[v as usize]), Some(reference)) == FaceState::Ok);
+            if !ok {
+                continue;
+            }
+            for old in [tri, tris[s]] {
+                for e in 0..3 {
+                    map.remove(&directed(old[e], old[(e + 1) % 3]));
+                }
+            }
+            tris[t] = n1;
+            tris[s] = n2;
+            for (tri, k) in [(n1, t), (n2, s)] {
+                for e in 0..3 {
+                    map.insert(directed(tri[e], tri[(e + 1) % 3]), (k as u32, e as u8));
+                }
+            }
+            let (pt, ps) = (patch[t], patch[s]);
+            patch[t] = ps;
+            refs[t] = geometry::scale(reference, 0.5);
+            refs[s] = refs[t];
+            if pt != ps {
+                chords.remove(&edge_key(a, b));
+            }
+            // edges of the pair's outline now between two regions are chords
+            for (u, v) in [(m, a), (b, m), (a, x), (x, b)] {
+                let other = map.get(&directed(v, u)).map(|&(o, _)| patch[o as usize]);
+                if other.is_some_and(|o| o != ps) {
+                    chords.insert(edge_key(u, v));
+                } else {
+                    chords.remove(&edge_key(u, v));
+                }
+            }
+            flips += 1;
+        }
+        if flips == before {
+            break;
+        }
+    }
+    if removed.iter().any(|&r| r) {
+        let mut keep = removed.iter().map(|&r| !r);
+        tris.retain(|_| keep.next().unwrap_or(true));
+        let mut keep = removed.iter().map(|&r| !r);
+        patch.retain(|_| keep.next().unwrap_or(true));
+        let mut keep = removed.iter().map(|&r| !r);
+        refs.retain(|_| keep.next().unwrap_or(true));
+    }
+    flips
+}

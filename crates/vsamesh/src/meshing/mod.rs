@@ -203,6 +203,9 @@ pub struct RepairCounts {
     pub rounds: usize,
     /// Regions covering a whole closed component, split in parts before meshing.
     pub split_regions: usize,
+    /// Zero-area output triangles (collinear anchors) removed by flipping their longest edge
+    /// (or dropped, on the boundary).
+    pub flat_flips: usize,
     /// Regions that could not be meshed at all (degenerate chord polygons), merged into a
     /// neighbouring region before the meshing started over.
     pub merged_regions: usize,
@@ -498,10 +501,17 @@ pub fn extract_mesh(
         all_refs.extend_from_slice(r);
         tri_patch.extend(std::iter::repeat_n(p as u32, t.len()));
     }
-    let chord_keys: FastSet<u64> = regions
+    let mut chord_keys: FastSet<u64> = regions
         .iter()
         .flat_map(|r| r.chord_keys.iter().copied())
         .collect();
+    counts.flat_flips = flips::flip_flat(
+        &mut all,
+        &mut tri_patch,
+        &mut all_refs,
+        &anchor_set.pos,
+        &mut chord_keys,
+    );
     if options.flip_edges {
         counts.flips = flips::flip_pass(
             &mut all,
