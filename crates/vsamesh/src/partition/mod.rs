@@ -5,7 +5,9 @@
 //!   that pushed it; regions are therefore connected and disjoint, and every face reachable
 //!   from a seed is labelled. O(F log F). It runs over [`Node`] records (neighbours, label and
 //!   the metric's packed `f32` data in one struct, in Morton order) with a 4-ary heap of `u64`
-//!   keys: the data layout, not the algorithm, is what makes it fast.
+//!   keys behind a sorted look-ahead buffer that lets it prefetch the records it will pop, and
+//!   never pushes an entry that could only pop stale: memory latency, not arithmetic, is what
+//!   it is bound by. The labels are exactly those of the plain priority-queue flood.
 //! * [`region_moments`] / [`region_stats`] — deterministic parallel reductions over faces
 //!   (fixed chunking, partial results summed in chunk order, so the result does not depend on
 //!   the number of threads).
@@ -87,7 +89,8 @@ pub fn flood<M: Metric>(
         n.label = l;
     }
     let proxies: Vec<M::PackedProxy> = planes.iter().map(M::pack_proxy).collect();
-    flood_nodes::<M>(nodes, &proxies, seeds, queue);
+    let filter = proxies.len() <= LABEL_MASK as usize;
+    flood_nodes::<M>(nodes, &proxies, seeds, queue, filter);
     for (l, n) in labels.iter_mut().zip(nodes.iter()) {
         *l = n.label;
     }
@@ -99,46 +102,117 @@ fn flood_nodes<M: Metric>(
     proxies: &[M::PackedProxy],
     seeds: &[(u32, u32)],
     queue: &mut FloodQueue,
+    filter: bool,
 ) {
     queue.clear();
+    // An unassigned face with entries in the queue has, instead of `UNASSIGNED`, the label
+    // `QUEUED | slot << 29 | l` of the least entry the plain flood would have pushed for it:
+    // `l` is that entry's region (so its error is known: recomputed against proxy `l` from
+    // the face's record, which is in cache) and `slot` its edge. A greater new entry would pop
+    // after that one, when the face is already labelled: it is not pushed. A smaller one with
+    // the same error would pop exactly when the queued one does (only entries of this face
+    // lie between them): it is not pushed either, but its region and slot replace the stored
+    // ones. The popped face then takes the stored region. This drops the stale entries (a
+    // third of all pushes) without changing when any face is labelled or with what, so the
+    // labels are those of the plain flood bit for bit. With 2²⁹ regions or more the label has
+    // no room: every entry is pushed and the label comes from the face across the entry's
+    // edge (`filter` false).
     #[inline(always)]
     fn push_neighbors<M: Metric>(
-        nodes: &[Node<M::Packed>],
+        nodes: &mut [Node<M::Packed>],
         f: usize,
-        proxy: &M::PackedProxy,
-        label_unassigned: u32,
+        proxies: &[M::PackedProxy],
+        l: u32,
+        filter: bool,
         queue: &mut FloodQueue,
     ) {
-        for &packed in &nodes[f].nbr {
+        let proxy = &proxies[l as usize];
+        let nbr = nodes[f].nbr;
+        for packed in nbr {
             if packed == NO_NODE {
                 continue;
             }
             let g = packed & NO_NODE;
-            let node = &nodes[g as usize];
-            if node.label == label_unassigned {
-                queue.push(M::packed_error(&node.data, proxy), g, (packed >> 30) as u8);
+            let node = &mut nodes[g as usize];
+            if node.label < QUEUED {
+                continue;
             }
+            let key = queue::error_key(M::packed_error(&node.data, proxy));
+            let slot = packed >> 30;
+            if filter {
+                if node.label != UNASSIGNED {
+                    let old = (node.label & LABEL_MASK) as usize;
+                    let old_key = queue::error_key(M::packed_error(&node.data, &proxies[old]));
+                    let old_slot = (node.label >> 29) & 3;
+                    if (key, slot) >= (old_key, old_slot) {
+                        continue;
+                    }
+                    if key == old_key {
+                        // the queued entry pops exactly when this one would (only entries of
+                        // this face lie between them): it takes this one's label instead
+                        node.label = QUEUED | slot << 29 | l;
+                        continue;
+                    }
+                }
+                node.label = QUEUED | slot << 29 | l;
+            }
+            queue.push_key(key, g, slot as u8);
         }
     }
     for &(f, l) in seeds {
-        if nodes[f as usize].label == UNASSIGNED {
+        if nodes[f as usize].label >= QUEUED {
             nodes[f as usize].label = l;
         }
     }
     for &(f, _) in seeds {
-        let l = nodes[f as usize].label as usize;
-        push_neighbors::<M>(nodes, f as usize, &proxies[l], UNASSIGNED, queue);
+        let l = nodes[f as usize].label;
+        push_neighbors::<M>(nodes, f as usize, proxies, l, filter, queue);
     }
-    while let Some((g, slot)) = queue.pop() {
+    while let Some((g, slot)) = queue.pop(|f| prefetch(nodes, f)) {
+        // The face popped PEEK pops from now had its record prefetched when it entered the
+        // look-ahead buffer; its neighbours' records are what that pop will read next.
+        if let Some(h) = queue.peek(PEEK) {
+            let node = &nodes[h as usize];
+            if node.label >= QUEUED {
+                for &packed in &node.nbr {
+                    prefetch(nodes, packed & NO_NODE);
+                }
+            }
+        }
         let g = g as usize;
-        if nodes[g].label != UNASSIGNED {
+        let queued = nodes[g].label;
+        if queued < QUEUED {
             continue;
         }
-        let from = (nodes[g].nbr[slot as usize] & NO_NODE) as usize;
-        let l = nodes[from].label;
+        let l = if filter {
+            queued & LABEL_MASK
+        } else {
+            nodes[(nodes[g].nbr[slot as usize] & NO_NODE) as usize].label
+        };
         nodes[g].label = l;
-        push_neighbors::<M>(nodes, g, &proxies[l as usize], UNASSIGNED, queue);
+        push_neighbors::<M>(nodes, g, proxies, l, filter, queue);
     }
+}
+
+/// Flag of an unassigned face's label while the face has an entry in the queue ([`UNASSIGNED`]
+/// has it too; labels are < 2³⁰).
+const QUEUED: u32 = 1 << 31;
+/// The region in the label of a queued face (below the slot of its least entry).
+const LABEL_MASK: u32 = (1 << 29) - 1;
+
+/// How many pops ahead the flood prefetches the neighbours of a face in the look-ahead buffer.
+const PEEK: usize = 6;
+
+/// Hints the CPU to fetch `nodes[f]` into the cache (nothing if `f` is out of range, e.g.
+/// [`NO_NODE`], or off x86-64).
+#[inline(always)]
+fn prefetch<P>(nodes: &[Node<P>], f: u32) {
+    #[cfg(target_arch = "x86_64")]
+    if let Some(node) = nodes.get(f as usize) {
+        safe_arch::prefetch_t0(node);
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = (nodes, f);
 }
 
 /// Moments of every region: `k` entries, from `labels` (all assigned, `< k`).
@@ -259,4 +333,141 @@ pub fn region_stats<M: Metric>(
         }
     }
     total
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+    use crate::mesh::topology::Topology;
+    use crate::metric::{L2, L21};
+    use std::cmp::Reverse;
+    use std::collections::BinaryHeap;
+
+    /// The plain flood (a binary heap of every entry, labels from the pushing face), on the
+    /// same `f32` errors.
+    fn reference<M: Metric>(
+        data: &FaceData,
+        neighbors: &[[u32; 3]],
+        planes: &[Plane],
+        seeds: &[(u32, u32)],
+        mut labels: Vec<u32>,
+    ) -> Vec<u32> {
+        let faces: Vec<M::Packed> = (0..data.len()).map(|f| M::pack_face(data, f)).collect();
+        let proxies: Vec<M::PackedProxy> = planes.iter().map(M::pack_proxy).collect();
+        let mut heap = BinaryHeap::new();
+        let push = |heap: &mut BinaryHeap<_>, labels: &[u32], f: usize| {
+            let l = labels[f] as usize;
+            for &g in &neighbors[f] {
+                if g != NO_FACE && labels[g as usize] == UNASSIGNED {
+                    let back = neighbors[g as usize]
+                        .iter()
+                        .position(|&h| h as usize == f)
+                        .unwrap();
+                    let e = M::packed_error(&faces[g as usize], &proxies[l]);
+                    heap.push(Reverse((queue::error_key(e), g, back)));
+                }
+            }
+        };
+        for &(f, l) in seeds {
+            if labels[f as usize] == UNASSIGNED {
+                labels[f as usize] = l;
+            }
+        }
+        for &(f, _) in seeds {
+            push(&mut heap, &labels, f as usize);
+        }
+        while let Some(Reverse((_, g, slot))) = heap.pop() {
+            if labels[g as usize] == UNASSIGNED {
+                labels[g as usize] = labels[neighbors[g as usize][slot] as usize];
+                push(&mut heap, &labels, g as usize);
+            }
+        }
+        labels
+    }
+
+    fn check<M: Metric>(data: &FaceData, neighbors: &[[u32; 3]], planes: &[Plane], rng: u64) {
+        let n = data.len();
+        let mut nodes = build_nodes::<M>(data, neighbors);
+        let mut queue = FloodQueue::new();
+        let mut s = rng;
+        let mut next = move || {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (s >> 33) as usize
+        };
+        for round in 0..6 {
+            // every other round keeps some faces fixed, as a split does
+            let init: Vec<u32> = (0..n)
+                .map(|_| {
+                    if round % 2 == 1 && next() % 4 == 0 {
+                        (next() % planes.len()) as u32
+                    } else {
+                        UNASSIGNED
+                    }
+                })
+                .collect();
+            let seeds: Vec<(u32, u32)> = (0..planes.len())
+                .map(|l| ((next() % n) as u32, l as u32))
+                .collect();
+            let want = reference::<M>(data, neighbors, planes, &seeds, init.clone());
+            let mut got = init.clone();
+            flood::<M>(&mut nodes, planes, &seeds, &mut got, &mut queue);
+            assert_eq!(got, want, "round {round}");
+            // the path for 2²⁹ regions or more
+            for (node, &l) in nodes.iter_mut().zip(&init) {
+                node.label = l;
+            }
+            let proxies: Vec<M::PackedProxy> = planes.iter().map(M::pack_proxy).collect();
+            flood_nodes::<M>(&mut nodes, &proxies, &seeds, &mut queue, false);
+            let got: Vec<u32> = nodes.iter().map(|node| node.label).collect();
+            assert_eq!(got, want, "round {round}, unfiltered");
+        }
+    }
+
+    /// Normals and proxies from a few axis directions make exact ties between regions common
+    /// (e.g. +z against the proxies +x and +y): the order among equal errors is decided by the
+    /// face id and edge slot, and must be that of the plain flood.
+    #[test]
+    fn matches_the_plain_flood_with_many_ties() {
+        let dirs = [
+            [0.0, 0.0, 1.0],
+            [1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [0.6, 0.8, 0.0],
+        ];
+        for (mesh, salt) in [
+            (crate::shapes::grid(24), 1u64),
+            (crate::shapes::icosphere(3), 2),
+            (crate::shapes::cube(6), 3),
+        ] {
+            let topo = Topology::new(&mesh);
+            let n = mesh.num_faces();
+            let mut data = FaceData {
+                area: (0..n).map(|f| [1.0, 0.5, 2.0][f % 3]).collect(),
+                normal: (0..n).map(|f| dirs[(f * 7 + f / 5) % 4]).collect(),
+                centroid: (0..n).map(|f| [(f % 5) as f64, 0.0, 0.0]).collect(),
+                corners: (0..n).map(|_| [[0.0; 3]; 3]).collect(),
+                ..FaceData::default()
+            };
+            let planes: Vec<Plane> = (0..9)
+                .map(|i| Plane {
+                    point: [0.0, 0.0, (i % 2) as f64],
+                    normal: dirs[i % 4],
+                })
+                .collect();
+            check::<L21>(&data, &topo.neighbors, &planes, salt);
+            check::<L2>(&data, &topo.neighbors, &planes, salt + 10);
+            // the real data of the shape, fewer ties
+            data.normal = (0..n)
+                .map(|f| {
+                    let [a, b, c] = mesh.corners(f);
+                    crate::geometry::normalize(crate::geometry::triangle_area_vector(a, b, c))
+                        .unwrap_or([0.0, 0.0, 1.0])
+                })
+                .collect();
+            check::<L21>(&data, &topo.neighbors, &planes, salt + 20);
+        }
+    }
 }
