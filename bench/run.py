@@ -471,7 +471,9 @@ def experiment(args, tools, meshes, all_meshes):
     log(f"work directory {work}")
     results = {"configs": [], "qem": [], "figure10": [], "figure15": [],
                "started": time.strftime("%Y-%m-%d %H:%M:%S")}
-    fast = args.fast_flags.split() if args.fast_flags else None
+    # the fastest mode: the exact flood with 2 threads (fitting and statistics in parallel),
+    # plus any extra flags given
+    fast = args.fast_flags.split()
     # CGAL's settings: hierarchical seeding, plain Lloyd iterations (CGAL's run() never teleports)
     exact_flags = ["--seeding", "hierarchical", "--seed", "0", "--iterations", str(args.iterations),
                    "--teleport-every", "0"]
@@ -494,10 +496,9 @@ def experiment(args, tools, meshes, all_meshes):
                     if tools.vsamesh:
                         runs["vs_default"].append(run_vsamesh(
                             tools, mesh, k, metric, work / f"vsd_{m['name']}_{k}_{metric}.obj", []))
-                        if fast is not None:
-                            runs["vs_fast_2t"].append(run_vsamesh(
-                                tools, mesh, k, metric, work / f"vsf_{m['name']}_{k}_{metric}.obj",
-                                exact_flags + fast, threads=2))
+                        runs["vs_fast_2t"].append(run_vsamesh(
+                            tools, mesh, k, metric, work / f"vsf_{m['name']}_{k}_{metric}.obj",
+                            exact_flags + fast, threads=2))
                 cfg = {"mesh": m["name"], "mesh_faces": m["faces"], "k": k, "metric": metric,
                        "iterations": args.iterations}
                 for key, rs in runs.items():
@@ -684,8 +685,8 @@ def report(results):
         lines.append("")
     lines += [
         "Method: tools interleaved per configuration (vsamesh exact 1 thread, CGAL, vsamesh "
-        "defaults, [vsamesh fast 2 threads]), times are medians over the repeats; CGAL runs its "
-        "default pipeline (hierarchical seeding with 5 relaxations, then `iterations` Lloyd "
+        "defaults, vsamesh fastest mode = exact flood with 2 threads), times are medians over the "
+        "repeats; CGAL runs its default pipeline (hierarchical seeding with 5 relaxations, then `iterations` Lloyd "
         "iterations, then `extract_mesh` with subdivision ratio 5), built `-O3 -march=native`, "
         "sequential. Errors are total distortions with the exact formulas (CGAL's recomputed by "
         "the driver from its final labels and proxies). `seed` includes CGAL's metric setup. "
@@ -797,6 +798,8 @@ def headline(results):
                                        c.get("cgal", {}).get("per_iteration_s")))
     fast = collect(lambda c: ratio(c.get("vs_fast_2t", {}).get("per_iteration_s"),
                                    c.get("cgal", {}).get("per_iteration_s")))
+    fast_err = collect(lambda c: ratio(c.get("vs_exact_1t", {}).get("error"),
+                                       c.get("vs_fast_2t", {}).get("error")))
     seed = collect(lambda c: ratio(c.get("vs_default", {}).get("seeding_s"),
                                    c.get("cgal", {}).get("seeding_s")))
     mesh = collect(lambda c: ratio(c.get("vs_default", {}).get("meshing_s"),
@@ -830,6 +833,7 @@ def headline(results):
         "|---|---|---|",
         f"| one Lloyd iteration, exact, 1 thread | ≥ 4.5× | {g(per_iter)} |",
         f"| one Lloyd iteration, fastest mode, 2 threads | ≥ 10× | {g(fast)} |",
+        f"| final error, fastest mode / exact 1 thread | within 0.5 % | {g(fast_err)} |",
         f"| seeding (defaults) vs CGAL hierarchical | ≥ 10× | {g(seed)} |",
         f"| meshing | ≥ 10× | {g(mesh)} |",
         f"| total, defaults vs CGAL default pipeline (load excluded) | ≥ 10× | {g(total)} |",
@@ -918,7 +922,8 @@ def main():
     p.add_argument("--samples", type=int, default=1_000_000,
                    help="Hausdorff samples per surface (default 1,000,000)")
     p.add_argument("--fast-flags", default="",
-                   help="vsamesh flags selecting its fastest flooding mode (run with 2 threads)")
+                   help="extra vsamesh flags for its fastest mode (run with 2 threads; default "
+                        "none: the exact flood, 2 threads)")
     p.add_argument("--fig10-iterations", type=int, default=40)
     p.add_argument("--fig15-ks", default="25,50,100,200,400,800")
     p.add_argument("--no-figures", action="store_true", help="skip the figure runs")
