@@ -25,7 +25,7 @@
 //! Cost: O(R log R) for a region of R faces (vertex degrees bounded in practice).
 
 use super::surface::{Surface, NONE};
-use super::validate::{face_state, FaceState};
+use super::validate::{face_state, longest_edge, FaceState};
 use super::FastMap;
 use crate::eval::distance::point_triangle_distance2;
 use crate::geometry::{self, Vec3};
@@ -237,10 +237,7 @@ impl Region {
                 continue;
             }
             // t = (a, b, m) with a → b its longest edge
-            let len = |i: usize| geometry::norm2(geometry::sub(q[(i + 1) % 3], q[i]));
-            let i = (0..3)
-                .max_by(|&x, &y| len(x).total_cmp(&len(y)))
-                .unwrap_or(0);
+            let i = longest_edge(&q);
             let (a, b, m) = (tri[i], tri[(i + 1) % 3], tri[(i + 2) % 3]);
             // the triangle across: (b, a, x)
             let Some(s) = self.star[a as usize].iter().copied().find(|&s| {

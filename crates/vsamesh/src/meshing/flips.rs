@@ -13,7 +13,7 @@
 //!
 //! Cost: O(T) expected for T triangles (hash map of directed edges, work queue).
 
-use super::validate::{face_state, FaceState};
+use super::validate::{face_state, longest_edge, FaceState};
 use super::{edge_key, FastMap, FastSet};
 use crate::geometry::{self, Vec3};
 
@@ -171,10 +171,7 @@ pub(crate) fn flip_flat(
                 continue;
             }
             let q = tri.map(|v| pos[v as usize]);
-            let len = |i: usize| geometry::norm2(geometry::sub(q[(i + 1) % 3], q[i]));
-            let i = (0..3)
-                .max_by(|&x, &y| len(x).total_cmp(&len(y)))
-                .unwrap_or(0);
+            let i = longest_edge(&q);
             let (a, b, m) = (tri[i], tri[(i + 1) % 3], tri[(i + 2) % 3]);
             let Some(&(s, j)) = map.get(&directed(b, a)) else {
                 // on the boundary: drop it, its other two edges become boundary (or chords),

@@ -470,16 +470,8 @@ pub fn extract_mesh(
         // and nothing else) join a neighbouring region, and the meshing starts over
         drop(mesher);
         for &p in &failed {
-            let faces = surf.faces_of(p);
-            let other = faces.iter().find_map(|&f| {
-                (0..3).find_map(|i| {
-                    let o = surf.opp[3 * f as usize + i];
-                    (o != NONE && surf.patch[(o / 3) as usize] != p as u32)
-                        .then(|| work_labels[(o / 3) as usize])
-                })
-            });
-            if let Some(l) = other {
-                for &f in faces {
+            if let Some(l) = surf.label_across(p, &work_labels) {
+                for &f in surf.faces_of(p) {
                     work_labels[f as usize] = l;
                 }
                 merged_regions += 1;

@@ -51,7 +51,7 @@ use super::collapse::{self, Collapsed};
 use super::planar;
 use super::split::Plane;
 use super::surface::{Surface, NONE};
-use super::validate::{face_state, FaceState};
+use super::validate::{face_state, longest_edge, FaceState};
 use super::{edge_key, FastMap, FastSet, MeshingOptions, RepairCounts};
 use crate::geometry::{self, Vec3};
 use rayon::prelude::*;
@@ -1395,10 +1395,7 @@ impl<'a> Mesher<'a> {
             let q = c.map(|v| surf.pos[v as usize]);
             if face_state(&q, None) == FaceState::Degenerate {
                 // the corner opposite the longest edge
-                let len = |i: usize| geometry::norm2(geometry::sub(q[(i + 2) % 3], q[(i + 1) % 3]));
-                let i = (0..3)
-                    .max_by(|&a, &b| len(a).total_cmp(&len(b)))
-                    .unwrap_or(0);
+                let i = (longest_edge(&q) + 2) % 3;
                 if !self.is_anchor[c[i] as usize] {
                     skip.insert(c[i]);
                 }
@@ -1454,10 +1451,7 @@ fn flat_middles(surf: &Surface) -> Vec<bool> {
         let c = [0, 1, 2].map(|i| surf.cv[3 * f + i]);
         let q = c.map(|v| surf.pos[v as usize]);
         if face_state(&q, None) == FaceState::Degenerate {
-            let len = |i: usize| geometry::norm2(geometry::sub(q[(i + 2) % 3], q[(i + 1) % 3]));
-            let i = (0..3)
-                .max_by(|&a, &b| len(a).total_cmp(&len(b)))
-                .unwrap_or(0);
+            let i = (longest_edge(&q) + 2) % 3;
             out[c[i] as usize] = true;
         }
     }

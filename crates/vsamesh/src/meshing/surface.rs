@@ -277,6 +277,18 @@ impl Surface {
         dropped
     }
 
+    /// The label (in `labels`) of the first face of another patch across the border of patch
+    /// `p`, if `p` has a neighbour.
+    pub fn label_across(&self, p: usize, labels: &[u32]) -> Option<u32> {
+        self.faces_of(p).iter().find_map(|&f| {
+            (0..3).find_map(|i| {
+                let o = self.opp[3 * f as usize + i];
+                (o != NONE && self.patch[(o / 3) as usize] != p as u32)
+                    .then(|| labels[(o / 3) as usize])
+            })
+        })
+    }
+
     /// Gives the faces of every patch whose faces all have zero area the label of a neighbouring
     /// patch (such a patch has nothing a valid face could stand for; its faces join the region
     /// around them). Whether any label changed; `set_patches` must then run again.
@@ -291,14 +303,7 @@ impl Surface {
             if !faces.iter().all(|&f| flat(f)) {
                 continue;
             }
-            let other = faces.iter().find_map(|&f| {
-                (0..3).find_map(|i| {
-                    let o = self.opp[3 * f as usize + i];
-                    (o != NONE && self.patch[(o / 3) as usize] != p as u32)
-                        .then(|| labels[(o / 3) as usize])
-                })
-            });
-            if let Some(l) = other {
+            if let Some(l) = self.label_across(p, labels) {
                 for &f in faces {
                     labels[f as usize] = l;
                 }

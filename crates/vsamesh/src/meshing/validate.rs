@@ -129,6 +129,14 @@ pub(crate) fn face_state(p: &[Vec3], normal: Option<Vec3>) -> FaceState {
     }
 }
 
+/// Index `i` of the longest edge `p[i] → p[i + 1]` of a triangle (the last one on ties).
+pub(crate) fn longest_edge(p: &[Vec3; 3]) -> usize {
+    let len = |i: usize| geometry::norm2(geometry::sub(p[(i + 1) % 3], p[i]));
+    (0..3)
+        .max_by(|&x, &y| len(x).total_cmp(&len(y)))
+        .unwrap_or(0)
+}
+
 /// Number of faces of `mesh` whose area vector points against their proxy's normal.
 pub(crate) fn count_against(mesh: &PolyMesh, proxies: &[crate::proxy::Proxy]) -> usize {
     let Some(fp) = &mesh.face_proxy else {
