@@ -31,10 +31,11 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
 mod approximate;
 mod eval;
 
-/// A loaded and repaired input.
+/// A loaded and repaired input. The mesh as read is not kept: only the repaired one is
+/// needed downstream, and holding both would add a full mesh to the pipeline's peak memory.
 pub struct Input {
-    /// The mesh as read.
-    pub loaded: LoadedMesh,
+    /// Number of triangles as read (before repair).
+    pub input_faces: usize,
     /// The repaired mesh and its correspondence to the loaded one.
     pub repaired: Repaired,
     /// Seconds spent reading.
@@ -67,8 +68,13 @@ pub fn check_output_format(path: &Path) -> Result<(), CliError> {
     }
 }
 
-/// Reads and repairs `path`.
+/// Reads and repairs `path`; the mesh as read is dropped once repaired.
 pub fn load(path: &Path, repair_args: &RepairArgs) -> Result<Input, CliError> {
+    Ok(load_keeping(path, repair_args)?.1)
+}
+
+/// [`load`], also returning the mesh as read.
+fn load_keeping(path: &Path, repair_args: &RepairArgs) -> Result<(LoadedMesh, Input), CliError> {
     let t = Instant::now();
     let loaded = read_mesh(path).map_err(|e| CliError::Input(e.to_string()))?;
     let load_s = t.elapsed().as_secs_f64();
@@ -76,12 +82,13 @@ pub fn load(path: &Path, repair_args: &RepairArgs) -> Result<Input, CliError> {
     let repaired = repair(&loaded.mesh, &repair_options(repair_args))
         .map_err(|e| CliError::Input(format!("{}: {e}", path.display())))?;
     let repair_s = t.elapsed().as_secs_f64();
-    Ok(Input {
-        loaded,
+    let input = Input {
+        input_faces: loaded.mesh.num_faces(),
         repaired,
         load_s,
         repair_s,
-    })
+    };
+    Ok((loaded, input))
 }
 
 fn info_json(i: &MeshInfo) -> Value {
@@ -130,16 +137,16 @@ fn repair_json(r: &RepairReport) -> Value {
 }
 
 fn info(a: &InfoArgs) -> Result<(), CliError> {
-    let input = load(&a.mesh, &RepairArgs::default())?;
-    let info = MeshInfo::compute(&input.loaded.mesh);
+    let (loaded, input) = load_keeping(&a.mesh, &RepairArgs::default())?;
+    let info = MeshInfo::compute(&loaded.mesh);
     let after = MeshInfo::compute(&input.repaired.mesh);
     if a.json {
         let mut v = info_json(&info);
         v["file"] = json!(a.mesh.display().to_string());
-        v["format"] = json!(format!("{:?}", input.loaded.format).to_lowercase());
-        v["file_faces"] = json!(input.loaded.file_faces);
-        v["file_vertices"] = json!(input.loaded.file_vertices);
-        v["stl_welded_vertices"] = json!(input.loaded.welded_vertices);
+        v["format"] = json!(format!("{:?}", loaded.format).to_lowercase());
+        v["file_faces"] = json!(loaded.file_faces);
+        v["file_vertices"] = json!(loaded.file_vertices);
+        v["stl_welded_vertices"] = json!(loaded.welded_vertices);
         v["repair"] = repair_json(&input.repaired.report);
         v["after_repair"] = info_json(&after);
         v["timings"] = json!({"load_s": input.load_s, "repair_s": input.repair_s});
@@ -150,7 +157,7 @@ fn info(a: &InfoArgs) -> Result<(), CliError> {
     println!("file            {}", a.mesh.display());
     println!(
         "format          {:?} ({} faces in file)",
-        input.loaded.format, input.loaded.file_faces
+        loaded.format, loaded.file_faces
     );
     println!(
         "vertices        {} ({} unreferenced)",
@@ -237,7 +244,7 @@ fn read_weights(path: &Path, input: &Input) -> Result<Vec<f64>, CliError> {
         }
         w.push(v);
     }
-    let expected = input.loaded.mesh.num_faces();
+    let expected = input.input_faces;
     if w.len() != expected {
         return Err(CliError::Input(format!(
             "{}: {} weights for {expected} faces (one per triangle, in input order)",
@@ -380,7 +387,7 @@ pub fn partition_json(o: &PartitionOpts, p: &Partition, input: &Input) -> Value 
     json!({
         "file": o.mesh.display().to_string(),
         "faces": input.repaired.mesh.num_faces(),
-        "input_faces": input.loaded.mesh.num_faces(),
+        "input_faces": input.input_faces,
         "proxies": p.k(),
         "metric": p.metric.name(),
         "seeding": seeding(o.seeding).name(),

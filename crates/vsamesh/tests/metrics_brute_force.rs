@@ -31,7 +31,9 @@ fn face_data(tris: &[[Vec3; 3]]) -> FaceData {
             geometry::add(geometry::add(t[0], t[1]), t[2]),
             1.0 / 3.0,
         ));
-        d.corners.push(*t);
+        let v = d.positions.len() as u32;
+        d.positions.extend_from_slice(t);
+        d.triangles.push([v, v + 1, v + 2]);
     }
     d
 }

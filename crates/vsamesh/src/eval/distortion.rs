@@ -8,7 +8,7 @@
 //! the quantity VSA minimizes, and so comparable across tools.
 
 use super::EvalError;
-use crate::geometry::{self, Vec3};
+use crate::geometry;
 use crate::mesh::TriMesh;
 use crate::metric::{self, FaceData, MetricKind, Moments, Plane};
 
@@ -145,10 +145,15 @@ fn face_data(mesh: &TriMesh) -> FaceData {
         area: Vec::with_capacity(nf),
         normal: Vec::with_capacity(nf),
         centroid: Vec::with_capacity(nf),
-        corners: Vec::with_capacity(nf),
+        positions: mesh
+            .positions()
+            .iter()
+            .map(|&p| geometry::sub(p, origin))
+            .collect(),
+        triangles: mesh.triangles().to_vec(),
     };
     for f in 0..nf {
-        let c: [Vec3; 3] = mesh.corners(f).map(|p| geometry::sub(p, origin));
+        let c = data.corners(f);
         let av = geometry::triangle_area_vector(c[0], c[1], c[2]);
         let area = geometry::norm(av);
         data.area.push(area);
@@ -161,7 +166,6 @@ fn face_data(mesh: &TriMesh) -> FaceData {
             geometry::add(geometry::add(c[0], c[1]), c[2]),
             1.0 / 3.0,
         ));
-        data.corners.push(c);
     }
     data
 }

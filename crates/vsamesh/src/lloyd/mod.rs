@@ -158,10 +158,9 @@ enum Nodes {
 pub struct Approximator {
     metric: MetricKind,
     data: FaceData,
-    /// Unweighted face areas, internal order.
-    raw_area: Vec<f64>,
-    /// Unsmoothed unit normals, internal order.
-    raw_normal: Vec<Vec3>,
+    /// Unweighted face areas, internal order, when weights make them differ from
+    /// `data.area` (`None` otherwise: no second copy); read through [`Self::raw_area`].
+    raw_area: Option<Vec<f64>>,
     /// `#F` neighbour triples (internal ids, [`NO_FACE`] across barriers).
     neighbors: Vec<[u32; 3]>,
     /// The flood's per-face records (rebuilt when weights or normals change).
@@ -199,54 +198,49 @@ impl Approximator {
         if let Some(w) = &options.weights {
             validate_weights(w, nf)?;
         }
-        let topo = Topology::new(mesh);
         let (lo, hi) = mesh.bounding_box();
         let origin = geometry::scale(geometry::add(lo, hi), 0.5);
 
-        // per-face geometry in input order
-        let centroids_in: Vec<Vec3> = (0..nf)
-            .map(|f| {
-                let [a, b, c] = mesh.corners(f);
-                geometry::scale(geometry::add(geometry::add(a, b), c), 1.0 / 3.0)
-            })
-            .collect();
-        let perm = order::morton_order(&centroids_in);
+        // Built one array at a time, each input-order temporary dropped as soon as its
+        // internal-order copy exists: the constructor is the pipeline's peak of memory.
+        let (perm, centroid) = {
+            let centroids_in: Vec<Vec3> = (0..nf)
+                .map(|f| {
+                    let [a, b, c] = mesh.corners(f);
+                    geometry::scale(geometry::add(geometry::add(a, b), c), 1.0 / 3.0)
+                })
+                .collect();
+            let perm = order::morton_order(&centroids_in);
+            let centroid: Vec<Vec3> = perm
+                .iter()
+                .map(|&f| geometry::sub(centroids_in[f as usize], origin))
+                .collect();
+            (perm, centroid)
+        };
         let mut inv = vec![0u32; nf];
         for (i, &f) in perm.iter().enumerate() {
             inv[f as usize] = i as u32;
         }
 
-        // gather in internal order
-        let mut corners = Vec::with_capacity(nf);
-        let mut raw_area = Vec::with_capacity(nf);
-        let mut raw_normal = Vec::with_capacity(nf);
-        let mut centroid = Vec::with_capacity(nf);
-        let mut neighbors = Vec::with_capacity(nf);
-        let mut component = Vec::with_capacity(nf);
-        for &f in &perm {
-            let f = f as usize;
-            let c = mesh.corners(f).map(|p| geometry::sub(p, origin));
-            let av = geometry::triangle_area_vector(c[0], c[1], c[2]);
-            let area = geometry::norm(av);
-            raw_area.push(area);
-            raw_normal.push(if area > 0.0 {
-                geometry::normalize(av).unwrap_or([0.0; 3])
-            } else {
-                [0.0; 3]
-            });
-            centroid.push(geometry::sub(centroids_in[f], origin));
-            corners.push(c);
-            neighbors.push(topo.neighbors[f].map(|g| {
-                if g == NO_FACE {
-                    NO_FACE
-                } else {
-                    inv[g as usize]
-                }
-            }));
-            component.push(topo.component[f]);
-        }
+        let (neighbors, mut component, num_components) = {
+            let topo = Topology::new(mesh);
+            let neighbors: Vec<[u32; 3]> = perm
+                .iter()
+                .map(|&f| {
+                    topo.neighbors[f as usize].map(|g| {
+                        if g == NO_FACE {
+                            NO_FACE
+                        } else {
+                            inv[g as usize]
+                        }
+                    })
+                })
+                .collect();
+            let component: Vec<u32> = perm.iter().map(|&f| topo.component[f as usize]).collect();
+            (neighbors, component, topo.num_components)
+        };
         // renumber components by their first face in internal order
-        let mut remap = vec![u32::MAX; topo.num_components];
+        let mut remap = vec![u32::MAX; num_components];
         let mut next = 0u32;
         for c in component.iter_mut() {
             if remap[*c as usize] == u32::MAX {
@@ -256,21 +250,66 @@ impl Approximator {
             *c = remap[*c as usize];
         }
 
+        // vertices renumbered by first use in internal face order, so that a face's corners
+        // sit near those of its Morton neighbours
+        let (positions, triangles) = {
+            let input = mesh.positions();
+            let mut new_id = vec![u32::MAX; input.len()];
+            let mut positions = Vec::with_capacity(input.len());
+            let triangles: Vec<[u32; 3]> = perm
+                .iter()
+                .map(|&f| {
+                    mesh.triangles()[f as usize].map(|v| {
+                        let id = &mut new_id[v as usize];
+                        if *id == u32::MAX {
+                            *id = positions.len() as u32;
+                            positions.push(geometry::sub(input[v as usize], origin));
+                        }
+                        *id
+                    })
+                })
+                .collect();
+            positions.shrink_to_fit();
+            (positions, triangles)
+        };
+
+        let mut area = Vec::with_capacity(nf);
+        let mut raw_normal = Vec::with_capacity(nf);
+        for t in &triangles {
+            let c = t.map(|v| positions[v as usize]);
+            let av = geometry::triangle_area_vector(c[0], c[1], c[2]);
+            let a = geometry::norm(av);
+            area.push(a);
+            raw_normal.push(if a > 0.0 {
+                geometry::normalize(av).unwrap_or([0.0; 3])
+            } else {
+                [0.0; 3]
+            });
+        }
+        // smoothing shapes the L2,1 normal field only (§3.5); L2 reads positions, and its seed
+        // planes and normal orientation use the true face normals
+        let normal = match (&options.smoothing, options.metric) {
+            (Some(s), MetricKind::L21) => {
+                smoothing::smooth_normals(&raw_normal, &area, &neighbors, s)
+            }
+            _ => raw_normal,
+        };
+
         let mut ap = Self {
             metric: options.metric,
             data: FaceData {
                 origin,
-                area: Vec::new(),
-                normal: Vec::new(),
+                area,
+                normal,
                 centroid,
-                corners,
+                positions,
+                triangles,
             },
-            raw_area,
-            raw_normal,
+            raw_area: None,
             neighbors,
             nodes: Nodes::L21(Vec::new()),
             component,
-            num_components: topo.num_components,
+            num_components,
             perm,
             inv,
             labels: Vec::new(),
@@ -284,14 +323,6 @@ impl Approximator {
             teleport_max: 1,
         };
         ap.apply_weights(options.weights.as_deref());
-        // smoothing shapes the L2,1 normal field only (§3.5); L2 reads positions, and its seed
-        // planes and normal orientation use the true face normals
-        ap.data.normal = match (&options.smoothing, options.metric) {
-            (Some(s), MetricKind::L21) => {
-                smoothing::smooth_normals(&ap.raw_normal, &ap.raw_area, &ap.neighbors, s)
-            }
-            _ => ap.raw_normal.clone(),
-        };
         ap.rebuild_nodes();
         Ok(ap)
     }
@@ -316,15 +347,31 @@ impl Approximator {
     }
 
     fn apply_weights(&mut self, weights: Option<&[f64]>) {
-        self.data.area = match weights {
-            Some(w) => self
-                .perm
-                .iter()
-                .zip(&self.raw_area)
-                .map(|(&f, &a)| a * w[f as usize])
-                .collect(),
-            None => self.raw_area.clone(),
-        };
+        match weights {
+            Some(w) => {
+                let raw = self
+                    .raw_area
+                    .take()
+                    .unwrap_or_else(|| std::mem::take(&mut self.data.area));
+                self.data.area = self
+                    .perm
+                    .iter()
+                    .zip(&raw)
+                    .map(|(&f, &a)| a * w[f as usize])
+                    .collect();
+                self.raw_area = Some(raw);
+            }
+            None => {
+                if let Some(raw) = self.raw_area.take() {
+                    self.data.area = raw;
+                }
+            }
+        }
+    }
+
+    /// Unweighted face areas, internal order.
+    fn raw_area(&self) -> &[f64] {
+        self.raw_area.as_deref().unwrap_or(&self.data.area)
     }
 
     /// Replaces the per-face weights (`#F`, input order, finite, ≥ 0; `None` = all 1). The
@@ -411,7 +458,7 @@ impl Approximator {
     pub fn proxies(&self) -> Vec<Proxy> {
         let mut area = vec![0.0; self.planes.len()];
         for (i, &l) in self.labels.iter().enumerate() {
-            area[l as usize] += self.raw_area[i];
+            area[l as usize] += self.raw_area()[i];
         }
         self.planes
             .iter()

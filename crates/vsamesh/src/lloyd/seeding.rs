@@ -116,9 +116,8 @@ impl Approximator {
         let mut chosen = vec![u32::MAX; c];
         let mut total = vec![0.0f64; c];
         let mut count = vec![0u32; c];
-        for f in 0..self.num_faces() {
-            let comp = self.component[f] as usize;
-            let a = self.raw_area[f];
+        for (f, (&comp, &a)) in self.component.iter().zip(self.raw_area()).enumerate() {
+            let comp = comp as usize;
             count[comp] += 1;
             // weighted reservoir sampling; zero-area faces only win in zero-area components
             let take = if a > 0.0 {
@@ -144,7 +143,7 @@ impl Approximator {
         }
         let mut cumulative = Vec::with_capacity(nf);
         let mut acc = 0.0;
-        for &a in &self.raw_area {
+        for &a in self.raw_area() {
             acc += a;
             cumulative.push(acc);
         }
@@ -153,7 +152,7 @@ impl Approximator {
             tries += 1;
             let u = rng.uniform() * acc;
             let f = cumulative.partition_point(|&c| c <= u).min(nf - 1);
-            if !taken[f] && self.raw_area[f] > 0.0 {
+            if !taken[f] && self.raw_area()[f] > 0.0 {
                 taken[f] = true;
                 faces.push(f as u32);
             }

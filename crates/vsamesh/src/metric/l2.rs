@@ -31,7 +31,7 @@ impl Metric for L2 {
 
     #[inline]
     fn face_error(data: &FaceData, f: usize, plane: &Plane) -> f64 {
-        let [p, q, r] = data.corners[f];
+        let [p, q, r] = data.corners(f);
         let d1 = plane.signed_distance(p);
         let d2 = plane.signed_distance(q);
         let d3 = plane.signed_distance(r);
@@ -47,7 +47,7 @@ impl Metric for L2 {
     fn pack_face(data: &FaceData, f: usize) -> L2Face {
         let g = data.centroid[f];
         let a = data.area[f];
-        let e = data.corners[f].map(|p| geometry::sub(p, g));
+        let e = data.corners(f).map(|p| geometry::sub(p, g));
         let c = a / 12.0;
         let m = |i: usize, j: usize| {
             (c * (e[0][i] * e[0][j] + e[1][i] * e[1][j] + e[2][i] * e[2][j])) as f32

@@ -55,8 +55,11 @@ pub struct FaceData {
     pub normal: Vec<Vec3>,
     /// Barycenter `(v1 + v2 + v3) / 3`, relative to `origin`.
     pub centroid: Vec<Vec3>,
-    /// Corner positions, relative to `origin`.
-    pub corners: Vec<[Vec3; 3]>,
+    /// Vertex positions, relative to `origin` (indexed by [`FaceData::triangles`]).
+    pub positions: Vec<Vec3>,
+    /// The three corner vertex ids of each face, into `positions` (`#F` entries); shared
+    /// vertices are stored once, which keeps this a third the size of per-face corners.
+    pub triangles: Vec<[u32; 3]>,
 }
 
 impl FaceData {
@@ -70,10 +73,16 @@ impl FaceData {
         self.area.is_empty()
     }
 
+    /// The corner positions of face `f`, relative to `origin`.
+    #[inline]
+    pub fn corners(&self, f: usize) -> [Vec3; 3] {
+        self.triangles[f].map(|v| self.positions[v as usize])
+    }
+
     /// The moments of the single face `f`.
     pub fn face_moments(&self, f: usize) -> Moments {
         let a = self.area[f];
-        let [p, q, r] = self.corners[f];
+        let [p, q, r] = self.corners(f);
         let s = geometry::add(geometry::add(p, q), r);
         // ∫_T x xᵀ dA = |T|/12 · (Σ v vᵀ + s sᵀ)  (exact for a linear triangle)
         let c = a / 12.0;
