@@ -448,7 +448,8 @@ mod tests {
                 area: (0..n).map(|f| [1.0, 0.5, 2.0][f % 3]).collect(),
                 normal: (0..n).map(|f| dirs[(f * 7 + f / 5) % 4]).collect(),
                 centroid: (0..n).map(|f| [(f % 5) as f64, 0.0, 0.0]).collect(),
-                corners: (0..n).map(|_| [[0.0; 3]; 3]).collect(),
+                positions: vec![[0.0; 3]],
+                triangles: vec![[0, 0, 0]; n],
                 ..FaceData::default()
             };
             let planes: Vec<Plane> = (0..9)
