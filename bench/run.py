@@ -58,12 +58,23 @@ def log(*a):
 # running commands
 
 
+# GNU time reports the peak RSS of the command alone. wait4's ru_maxrss does not: a child forked
+# from this (large, once the dragon is loaded for the QEM peers) process starts with its pages.
+GNU_TIME = "/usr/bin/time" if Path("/usr/bin/time").exists() else None
+
+
 def run(cmd, timeout=None, env=None):
-    """Runs cmd; returns dict(rc, out, err, wall_s, rss_mb). Peak RSS from wait4 (this child)."""
-    with tempfile.TemporaryFile() as fo, tempfile.TemporaryFile() as fe:
+    """Runs cmd; returns dict(rc, out, err, wall_s, rss_mb). Peak RSS from GNU time when it is
+    installed (from wait4 otherwise, which overstates it after this process has grown)."""
+    with tempfile.TemporaryFile() as fo, tempfile.TemporaryFile() as fe, \
+            tempfile.NamedTemporaryFile(suffix=".rss") as fr:
+        cmd = [str(c) for c in cmd]
+        if GNU_TIME:
+            cmd = [GNU_TIME, "-q", "-f", "%M", "-o", fr.name] + cmd
         t0 = time.perf_counter()
         try:
-            p = subprocess.Popen([str(c) for c in cmd], stdout=fo, stderr=fe, env=env)
+            # own process group, so that a timeout kills the command under GNU time too
+            p = subprocess.Popen(cmd, stdout=fo, stderr=fe, env=env, start_new_session=True)
         except OSError as e:
             return {"rc": -1, "out": "", "err": str(e), "wall_s": 0.0, "rss_mb": 0.0}
         deadline = None if timeout is None else t0 + timeout
@@ -72,7 +83,7 @@ def run(cmd, timeout=None, env=None):
             if pid:
                 break
             if deadline is not None and time.perf_counter() > deadline:
-                p.kill()
+                os.killpg(p.pid, 9)
                 pid, status, ru = os.wait4(p.pid, 0)
                 break
             time.sleep(0.01)
@@ -80,12 +91,18 @@ def run(cmd, timeout=None, env=None):
         p.returncode = os.waitstatus_to_exitcode(status)
         fo.seek(0)
         fe.seek(0)
+        rss_kb = ru.ru_maxrss
+        if GNU_TIME:
+            try:
+                rss_kb = int(Path(fr.name).read_text().split()[-1])
+            except (OSError, ValueError, IndexError):
+                pass
         return {
             "rc": p.returncode,
             "out": fo.read().decode(errors="replace"),
             "err": fe.read().decode(errors="replace"),
             "wall_s": wall,
-            "rss_mb": ru.ru_maxrss / 1024.0,
+            "rss_mb": rss_kb / 1024.0,
         }
 
 
