@@ -799,6 +799,10 @@ def report(results):
             vv("meshoptimizer"), h("meshoptimizer"), ok("meshoptimizer"), via]) + " |")
     lines += ["", f"![distortion vs iteration]({FIG_DISTORTION.name})", "",
               f"![Hausdorff vs vertex count]({FIG_HAUSDORFF.name})", ""]
+    # the hand-written profiles of the targets not met (kept beside this script)
+    profiles = BENCH / "PROFILES.md"
+    if profiles.exists():
+        lines += ["", profiles.read_text().rstrip()]
     RESULTS_MD.write_text("\n".join(lines) + "\n")
 
 
