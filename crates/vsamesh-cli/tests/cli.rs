@@ -176,6 +176,15 @@ fn approximate_json_reports_output_and_meshing_time() {
         out_path.to_str().unwrap(),
     ]));
     assert!(v["timings"]["meshing_s"].as_f64().unwrap() >= 0.0);
+    // the meshing's stages, each within the whole
+    let stages = &v["timings"]["meshing"];
+    let mut sum = 0.0;
+    for key in ["anchors_s", "triangulation_s", "polygons_s", "validation_s"] {
+        let t = stages[key].as_f64().unwrap();
+        assert!(t >= 0.0, "{key}");
+        sum += t;
+    }
+    assert!(sum <= v["timings"]["meshing_s"].as_f64().unwrap() + 1e-6);
     let o = &v["output"];
     assert_eq!(o["valid"], true);
     assert_eq!(o["closed"], true);

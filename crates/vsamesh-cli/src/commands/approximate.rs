@@ -92,6 +92,12 @@ pub fn run(a: &ApproximateArgs, quiet: bool, verbose: bool) -> Result<(), CliErr
             "seeding_s": p.seeding_s,
             "iterations_s": p.iterations_s,
             "meshing_s": meshing_s,
+            "meshing": {
+                "anchors_s": meshing.timings.anchors_s,
+                "triangulation_s": meshing.timings.triangulation_s,
+                "polygons_s": meshing.timings.polygons_s,
+                "validation_s": meshing.timings.validation_s,
+            },
             "total_s": total_s,
         });
         println!("{j}");
