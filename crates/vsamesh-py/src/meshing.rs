@@ -134,5 +134,11 @@ pub(crate) fn to_dict<'py>(py: Python<'py>, m: Meshing) -> PyResult<Bound<'py, P
     out.set_item("repairs", d)?;
 
     out.set_item("meshing_s", m.timings.total_s)?;
+    let stages = PyDict::new(py);
+    stages.set_item("anchors_s", m.timings.anchors_s)?;
+    stages.set_item("triangulation_s", m.timings.triangulation_s)?;
+    stages.set_item("polygons_s", m.timings.polygons_s)?;
+    stages.set_item("validation_s", m.timings.validation_s)?;
+    out.set_item("meshing_stages", stages)?;
     Ok(out)
 }

@@ -40,6 +40,10 @@ def check_output(m: vsamesh.OutputMesh, k: int) -> None:
     # every proxy has polygons and triangles
     assert set(np.unique(m.face_proxy)) == set(range(k)) == set(np.unique(m.triangle_proxy))
     assert m.meshing_s >= 0 and m.max_anchor_displacement >= 0
+    stages = ("anchors_s", "triangulation_s", "polygons_s", "validation_s")
+    assert sorted(m.meshing_stages) == sorted(stages)
+    assert all(m.meshing_stages[s] >= 0 for s in stages)
+    assert sum(m.meshing_stages.values()) <= m.meshing_s + 1e-6
 
 
 def test_approximate_fandisk(fandisk: vsamesh.Mesh) -> None:

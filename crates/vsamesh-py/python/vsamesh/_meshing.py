@@ -102,6 +102,9 @@ class OutputMesh:
         validation: the validator's :class:`Validation`.
         repairs: the :class:`MeshingRepairs` fallbacks used.
         meshing_s: seconds spent meshing.
+        meshing_stages: seconds per stage of the meshing: ``anchors_s`` (cut surface, loops,
+            anchors, chords, placement), ``triangulation_s`` (flooding, extraction, checks and
+            refinement), ``polygons_s`` (flips, polygon merging), ``validation_s``.
     """
 
     vertices: NDArray[np.float64]
@@ -116,6 +119,7 @@ class OutputMesh:
     validation: Validation
     repairs: MeshingRepairs
     meshing_s: float
+    meshing_stages: dict[str, float]
 
     @classmethod
     def _from_dict(cls, d: dict[str, Any]) -> OutputMesh:
@@ -134,6 +138,7 @@ class OutputMesh:
             validation=Validation(**v),
             repairs=MeshingRepairs(**d["repairs"]),
             meshing_s=d["meshing_s"],
+            meshing_stages=dict(d["meshing_stages"]),
         )
 
     @property
