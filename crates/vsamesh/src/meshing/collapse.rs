@@ -58,12 +58,7 @@ pub(crate) fn collapse_region(
 ) -> Collapsed {
     let faces = surf.faces_of(p);
     // local vertex numbering
-    let mut verts: Vec<u32> = faces
-        .iter()
-        .flat_map(|&f| (0..3).map(move |i| surf.cv[3 * f as usize + i]))
-        .collect();
-    verts.sort_unstable();
-    verts.dedup();
+    let verts = surf.patch_vertices(p);
     let local = |v: u32| verts.binary_search(&v).map_or(NONE, |i| i as u32);
     let n = verts.len();
     let mut r = Region {

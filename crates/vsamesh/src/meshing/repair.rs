@@ -1183,8 +1183,19 @@ impl<'a> Mesher<'a> {
     /// anchor in the middle of their boundary: the end, not an anchor, farthest from its anchor,
     /// of the cheapest such edge (the one the shortest path from `a` to `b` crosses).
     fn crossings(&self, p: usize, a: u32, b: u32) -> (usize, Option<u32>) {
-        let surf = self.surf;
-        let col = &self.coloring;
+        self.cheapest_cell_edge(p, |cx, cy| (cx == a && cy == b) || (cx == b && cy == a))
+    }
+
+    /// Over the input edges of patch `p` whose end colours `(cx, cy)` pass `accept`: their
+    /// number, and the end (not an anchor) farthest from its anchor of the cheapest one — the
+    /// edge the shortest path between the two cells crosses (cost: distance of one end to its
+    /// anchor + edge length + distance of the other end; ties by vertex ids).
+    fn cheapest_cell_edge(
+        &self,
+        p: usize,
+        accept: impl Fn(u32, u32) -> bool,
+    ) -> (usize, Option<u32>) {
+        let (surf, col) = (self.surf, &self.coloring);
         let mut n = 0;
         let mut best: Option<(f64, u32, u32)> = None;
         for &f in surf.faces_of(p) {
@@ -1193,8 +1204,7 @@ impl<'a> Mesher<'a> {
                     surf.cv[3 * f as usize + i],
                     surf.cv[3 * f as usize + (i + 1) % 3],
                 );
-                let (cx, cy) = (col.color[x as usize], col.color[y as usize]);
-                if !((cx == a && cy == b) || (cx == b && cy == a)) {
+                if !accept(col.color[x as usize], col.color[y as usize]) {
                     continue;
                 }
                 n += 1;
@@ -1265,31 +1275,10 @@ impl<'a> Mesher<'a> {
             }
         }
         let of = |a: u32| piece.get(&a).copied().unwrap_or(NONE);
-        let (surf, col) = (self.surf, &self.coloring);
-        let mut best: Option<(f64, u32, u32)> = None;
-        for &f in surf.faces_of(p) {
-            for i in 0..3 {
-                let (x, y) = (
-                    surf.cv[3 * f as usize + i],
-                    surf.cv[3 * f as usize + (i + 1) % 3],
-                );
-                let (cx, cy) = (col.color[x as usize], col.color[y as usize]);
-                if cx == cy || cx == NONE || cy == NONE || of(cx) == of(cy) {
-                    continue;
-                }
-                let cost = col.dist[x as usize]
-                    + geometry::distance(surf.pos[x as usize], surf.pos[y as usize])
-                    + col.dist[y as usize];
-                if best.is_none_or(|b| (cost, x.min(y), x.max(y)) < b) {
-                    best = Some((cost, x.min(y), x.max(y)));
-                }
-            }
-        }
-        let (_, x, y) = best?;
-        [x, y]
-            .into_iter()
-            .filter(|&v| !self.is_anchor[v as usize])
-            .max_by(|&u, &v| col.dist[u as usize].total_cmp(&col.dist[v as usize]))
+        self.cheapest_cell_edge(p, |cx, cy| {
+            cx != cy && cx != NONE && cy != NONE && of(cx) != of(cy)
+        })
+        .1
     }
 
     /// The fix for an inverted or zero-area triangle `t` of patch `p`.
@@ -1428,12 +1417,7 @@ impl<'a> Mesher<'a> {
 /// Euler characteristic of patch `p`.
 fn euler(surf: &Surface, loops: &Loops, p: usize) -> i64 {
     let faces = surf.faces_of(p);
-    let mut verts: Vec<u32> = faces
-        .iter()
-        .flat_map(|&f| (0..3).map(move |i| surf.cv[3 * f as usize + i]))
-        .collect();
-    verts.sort_unstable();
-    verts.dedup();
+    let verts = surf.patch_vertices(p);
     let boundary_he: usize = (loops.patch_off[p] as usize..loops.patch_off[p + 1] as usize)
         .map(|l| loops.of(l).len())
         .sum();

@@ -369,6 +369,18 @@ impl Surface {
         &self.patch_faces[self.patch_off[p] as usize..self.patch_off[p + 1] as usize]
     }
 
+    /// The cut vertices of the faces of patch `p`, sorted, each once.
+    pub fn patch_vertices(&self, p: usize) -> Vec<u32> {
+        let mut verts: Vec<u32> = self
+            .faces_of(p)
+            .iter()
+            .flat_map(|&f| (0..3).map(move |i| self.cv[3 * f as usize + i]))
+            .collect();
+        verts.sort_unstable();
+        verts.dedup();
+        verts
+    }
+
     /// Corners at cut vertex `v`.
     pub fn corners_of(&self, v: u32) -> &[u32] {
         &self.vc[self.vc_off[v as usize] as usize..self.vc_off[v as usize + 1] as usize]
