@@ -96,6 +96,15 @@ pub enum SeedingArg {
     Incremental,
 }
 
+/// How the Lloyd iterations reassign faces.
+#[derive(Debug, Clone, Copy, ValueEnum, PartialEq, Eq)]
+pub enum AssignArg {
+    /// The paper's: re-seed every region and flood the whole mesh again (exact).
+    Flood,
+    /// Boundary faces move to a better-fitting adjacent region (fast; never raises the error).
+    Boundary,
+}
+
 /// Options shared by `partition` and `approximate`.
 #[derive(Debug, Args, Clone)]
 pub struct PartitionOpts {
@@ -120,6 +129,11 @@ pub struct PartitionOpts {
     /// (run all iterations). Range >= 0.
     #[arg(allow_negative_numbers = true, long, value_name = "T")]
     pub tolerance: Option<f64>,
+    /// How each Lloyd iteration reassigns faces: `flood` (the paper's, exact) or `boundary`
+    /// (relax the region boundaries only: much faster, the error never rises, the partition
+    /// differs). Default flood.
+    #[arg(long, value_enum, default_value_t = AssignArg::Flood)]
+    pub assign: AssignArg,
     /// Absolute distortion tolerance: insert proxies until the distortion is at most E (the
     /// smallest k found by insertion). Default: off. Range >= 0.
     #[arg(allow_negative_numbers = true, long, value_name = "E")]

@@ -1,7 +1,8 @@
 //! The subcommands: each parses files, calls the library, and reports.
 
 use crate::args::{
-    Cli, Command, InfoArgs, MetricArg, PartitionArgs, PartitionOpts, RepairArgs, SeedingArg,
+    AssignArg, Cli, Command, InfoArgs, MetricArg, PartitionArgs, PartitionOpts, RepairArgs,
+    SeedingArg,
 };
 use crate::report::{progress_bar, write_text_atomic};
 use crate::CliError;
@@ -14,7 +15,8 @@ use vsamesh::mesh::stats::MeshInfo;
 use vsamesh::mesh::PolyMesh;
 use vsamesh::smoothing::SmoothingOptions;
 use vsamesh::{
-    ApproxError, MetricKind, ModelOptions, Partition, PartitionOptions, Progress, Seeding,
+    ApproxError, Assignment, MetricKind, ModelOptions, Partition, PartitionOptions, Progress,
+    Seeding,
 };
 
 /// Runs the parsed command line.
@@ -221,6 +223,13 @@ fn seeding(s: SeedingArg) -> Seeding {
     }
 }
 
+fn assignment(a: AssignArg) -> Assignment {
+    match a {
+        AssignArg::Flood => Assignment::Flood,
+        AssignArg::Boundary => Assignment::Boundary,
+    }
+}
+
 /// Reads a weights file: one finite number ≥ 0 per line (blank lines and `#` comments
 /// ignored), one per loaded triangle; returned per repaired face.
 fn read_weights(path: &Path, input: &Input) -> Result<Vec<f64>, CliError> {
@@ -302,6 +311,7 @@ pub fn partition_options(o: &PartitionOpts, input: &Input) -> Result<PartitionOp
         seeding: seeding(o.seeding),
         seed: o.seed,
         iterations: o.iterations,
+        assignment: assignment(o.assign),
         convergence: o.tolerance,
         teleport_every: o.teleport_every,
         teleport_max: o.teleport_max.max(1),
@@ -391,6 +401,7 @@ pub fn partition_json(o: &PartitionOpts, p: &Partition, input: &Input) -> Value 
         "proxies": p.k(),
         "metric": p.metric.name(),
         "seeding": seeding(o.seeding).name(),
+        "assign": assignment(o.assign).name(),
         "seed": o.seed,
         "error": p.error,
         "seeding_error": p.seeding_error,

@@ -61,6 +61,42 @@ fn readme_main_command_writes_a_valid_polygon_mesh() {
 }
 
 #[test]
+fn assign_boundary_is_reported_and_never_raises_the_error() {
+    let run = |assign: &str| {
+        json_of(&vsamesh(&[
+            "partition",
+            &data("bunny-small.off"),
+            "-k",
+            "30",
+            "--json",
+            "-q",
+            "--teleport-every",
+            "0",
+            "--assign",
+            assign,
+        ]))
+    };
+    let (flood, boundary) = (run("flood"), run("boundary"));
+    assert_eq!(flood["assign"], "flood");
+    assert_eq!(boundary["assign"], "boundary");
+    let history: Vec<f64> = boundary["history"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|e| e.as_f64().unwrap())
+        .collect();
+    assert_eq!(history.len(), 20);
+    assert!(history
+        .windows(2)
+        .skip(1)
+        .all(|w| w[1] <= w[0] * (1.0 + 1e-9)));
+    assert_eq!(boundary["error"].as_f64(), history.last().copied());
+    assert_ne!(flood["error"], boundary["error"]);
+    let bad = vsamesh(&["partition", &data("bunny-small.off"), "--assign", "fast"]);
+    assert_eq!(bad.status.code(), Some(2));
+}
+
+#[test]
 fn partition_json_has_the_documented_keys() {
     let labels = tmp("labels.txt");
     let out = vsamesh(&[

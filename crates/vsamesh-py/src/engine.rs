@@ -9,7 +9,8 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use vsamesh::smoothing::SmoothingOptions;
 use vsamesh::{
-    ApproxError, Approximator, MetricKind, ModelOptions, PartitionOptions, Seeding, TriMesh,
+    ApproxError, Approximator, Assignment, MetricKind, ModelOptions, PartitionOptions, Seeding,
+    TriMesh,
 };
 
 /// `smoothing`: `(angle_degrees, max_faces)` when normal smoothing is on.
@@ -195,6 +196,17 @@ impl Engine {
         self.inner.set_teleport_max(n);
     }
 
+    fn set_assignment(&mut self, assignment: &str) -> Result<(), Error> {
+        self.inner
+            .set_assignment(assignment.parse::<Assignment>().map_err(Error::from)?);
+        Ok(())
+    }
+
+    #[getter]
+    fn assignment(&self) -> &'static str {
+        self.inner.assignment().name()
+    }
+
     fn teleport_batch(&mut self, py: Python<'_>, max: usize) -> Result<usize, Error> {
         let inner = &mut self.inner;
         errors::detach(py, move || inner.teleport_batch(max))
@@ -269,7 +281,7 @@ impl Engine {
 #[pyfunction]
 #[pyo3(signature = (
     vertices, faces, *, k, metric, seeding, seed, iterations, convergence, max_error,
-    refine_iterations, teleport_every, teleport_max, smoothing, weights, raise_k
+    refine_iterations, teleport_every, teleport_max, smoothing, weights, raise_k, assign
 ))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn partition<'py>(
@@ -289,6 +301,7 @@ pub(crate) fn partition<'py>(
     smoothing: Option<(f64, usize)>,
     weights: Option<PyReadonlyArray1<'py, f64>>,
     raise_k: bool,
+    assign: &str,
 ) -> PyResult<(Engine, Bound<'py, PyDict>)> {
     let mesh = convert::mesh(&vertices, &faces)?;
     let options = PartitionOptions {
@@ -299,6 +312,7 @@ pub(crate) fn partition<'py>(
         seeding: seeding.parse::<Seeding>().map_err(Error::from)?,
         seed,
         iterations,
+        assignment: assign.parse::<Assignment>().map_err(Error::from)?,
         convergence,
         teleport_every,
         teleport_max,

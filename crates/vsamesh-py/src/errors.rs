@@ -9,7 +9,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyType;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use vsamesh::eval::EvalError;
-use vsamesh::lloyd::UnknownSeeding;
+use vsamesh::lloyd::{UnknownAssignment, UnknownSeeding};
 use vsamesh::mesh::io::IoError;
 use vsamesh::mesh::repair::RepairError;
 use vsamesh::mesh::MeshError;
@@ -126,6 +126,12 @@ impl From<UnknownMetric> for Error {
 
 impl From<UnknownSeeding> for Error {
     fn from(e: UnknownSeeding) -> Self {
+        Self::new(Kind::Option, e.to_string())
+    }
+}
+
+impl From<UnknownAssignment> for Error {
+    fn from(e: UnknownAssignment) -> Self {
         Self::new(Kind::Option, e.to_string())
     }
 }

@@ -299,3 +299,35 @@ def region_pieces(mesh: trimesh.Trimesh, labels: np.ndarray) -> int:
         if labels[a] == labels[b]:
             parent[find(a)] = find(b)
     return len({find(x) for x in range(len(labels))})
+
+
+@pytest.mark.parametrize("metric", METRICS)
+def test_assign_boundary(metric: str) -> None:
+    v, f = bumpy_sphere(10)
+    flood = vsamesh.partition(v, f, k=30, metric=metric, teleport_every=0)
+    r = vsamesh.partition(v, f, k=30, metric=metric, teleport_every=0, assign="boundary")
+    check_result(r, len(f))
+    assert len(r.history) == 20
+    assert not np.array_equal(r.labels, flood.labels)
+    # after its first iteration (a flood) boundary relaxation never raises the distortion
+    steps = np.diff(r.history)
+    assert steps.max() <= 1e-9 * r.history[0]
+    again = vsamesh.partition(v, f, k=30, metric=metric, teleport_every=0, assign="boundary")
+    np.testing.assert_array_equal(r.labels, again.labels)
+    assert r.error == again.error
+    with pytest.raises(vsamesh.OptionError, match="assignment"):
+        vsamesh.partition(v, f, k=30, assign="fast")
+
+
+def test_approximator_set_assignment() -> None:
+    v, f = bumpy_sphere(8)
+    ap = vsamesh.Approximator(v, f)
+    assert ap.assignment == "flood"
+    ap.set_assignment("boundary")
+    assert ap.assignment == "boundary"
+    ap.seed(12)
+    first = ap.iterate()
+    errors = [ap.iterate() for _ in range(5)]
+    assert max(np.diff([first, *errors])) <= 1e-9 * first
+    with pytest.raises(vsamesh.OptionError):
+        ap.set_assignment("nope")

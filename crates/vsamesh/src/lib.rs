@@ -38,8 +38,8 @@ pub mod shapes;
 pub mod smoothing;
 
 pub use lloyd::{
-    partition, partition_with_progress, ApproxError, Approximator, MergeCandidate, ModelOptions,
-    Partition, PartitionOptions, Progress, Seeding,
+    partition, partition_with_progress, ApproxError, Approximator, Assignment, MergeCandidate,
+    ModelOptions, Partition, PartitionOptions, Progress, Seeding,
 };
 pub use mesh::TriMesh;
 pub use metric::MetricKind;

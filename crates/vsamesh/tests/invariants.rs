@@ -3,7 +3,9 @@
 
 use proptest::prelude::*;
 use vsamesh::mesh::topology::{Topology, NO_FACE};
-use vsamesh::{shapes, Approximator, MetricKind, ModelOptions, PartitionOptions, Seeding, TriMesh};
+use vsamesh::{
+    shapes, Approximator, Assignment, MetricKind, ModelOptions, PartitionOptions, Seeding, TriMesh,
+};
 
 /// Deterministic pseudo-random perturbation of every vertex by up to `amount`.
 fn jitter(mesh: &TriMesh, amount: f64, seed: u64) -> TriMesh {
@@ -136,6 +138,87 @@ fn results_are_bit_identical_across_runs_and_thread_counts() {
         a.history.iter().map(|e| e.to_bits()).collect::<Vec<_>>(),
         c.history.iter().map(|e| e.to_bits()).collect::<Vec<_>>()
     );
+}
+
+#[test]
+fn boundary_assignment_is_bit_identical_across_thread_counts() {
+    let mesh = jitter(&shapes::icosphere(5), 0.01, 6);
+    for metric in [MetricKind::L21, MetricKind::L2] {
+        let run = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            let mut o = opts(60, metric, Seeding::Hierarchical, 4);
+            o.assignment = Assignment::Boundary;
+            o.teleport_every = 3;
+            pool.install(|| vsamesh::partition(&mesh, &o).unwrap().0)
+        };
+        let (a, b) = (run(1), run(2));
+        assert_eq!(a.labels, b.labels, "{metric}");
+        assert_eq!(a.proxies, b.proxies, "{metric}");
+        assert_eq!(
+            a.history.iter().map(|e| e.to_bits()).collect::<Vec<_>>(),
+            b.history.iter().map(|e| e.to_bits()).collect::<Vec<_>>()
+        );
+    }
+}
+
+/// Boundary relaxation descends: after the first iteration (a flood), every iteration's exact
+/// error is at most the previous one (up to rounding), regions stay connected and non-empty,
+/// and the pipeline's history agrees.
+#[test]
+fn boundary_assignment_never_raises_the_error() {
+    for (name, mesh) in test_meshes() {
+        for metric in [MetricKind::L21, MetricKind::L2] {
+            for k in [3, 12, 40] {
+                let mut ap = Approximator::new(
+                    &mesh,
+                    &ModelOptions {
+                        metric,
+                        ..Default::default()
+                    },
+                )
+                .unwrap();
+                ap.set_assignment(Assignment::Boundary);
+                ap.seed(k, Seeding::Random, 1).unwrap();
+                // rounding of the error sums: relative to the error, and absolute at the scale
+                // of the mesh (its area; the shapes are about unit size)
+                let area: f64 = ap.proxies().iter().map(|q| q.area).sum();
+                let tol = |e: f64| e * 1e-9 + area * 1e-15;
+                let mut prev = ap.iterate().unwrap();
+                for i in 1..15 {
+                    let e = ap.iterate().unwrap();
+                    assert!(
+                        e <= prev + tol(prev),
+                        "{name} {metric} k = {k}, iteration {i}: {prev:e} -> {e:e}"
+                    );
+                    check_partition(&mesh, &ap.labels(), k);
+                    prev = e;
+                }
+                // the one-call pipeline: the history descends after the first iteration
+                let mut o = opts(k, metric, Seeding::Random, 1);
+                o.assignment = Assignment::Boundary;
+                o.teleport_every = 0;
+                o.iterations = 15;
+                let (p, _) = vsamesh::partition(&mesh, &o).unwrap();
+                check_partition(&mesh, &p.labels, k);
+                assert!(
+                    p.error <= p.seeding_error + tol(p.seeding_error),
+                    "{name} {metric}"
+                );
+                for w in p.history[1..].windows(2) {
+                    assert!(w[1] <= w[0] + tol(w[0]), "{name} {metric} k = {k}: {w:?}");
+                }
+                // it ends at the last iteration's state, or at a better one met before
+                let last = *p.history.last().unwrap();
+                assert!(p.error <= last, "{name} {metric} k = {k}");
+                assert!(p.error <= prev + tol(prev), "{name} {metric} k = {k}");
+                let sum: f64 = p.proxies.iter().map(|q| q.error).sum();
+                assert!((sum - p.error).abs() <= 1e-9 * p.error.max(1e-300));
+            }
+        }
+    }
 }
 
 #[test]

@@ -1,6 +1,8 @@
 //! Procedural shapes with known answers.
 
-use vsamesh::{shapes, Approximator, MetricKind, ModelOptions, PartitionOptions, Seeding};
+use vsamesh::{
+    shapes, Approximator, Assignment, MetricKind, ModelOptions, PartitionOptions, Seeding,
+};
 
 fn options(k: usize, metric: MetricKind, seeding: Seeding) -> PartitionOptions {
     PartitionOptions {
@@ -17,22 +19,22 @@ fn options(k: usize, metric: MetricKind, seeding: Seeding) -> PartitionOptions {
 #[test]
 fn cube_k6_gives_six_zero_error_planes() {
     let mesh = shapes::cube(4);
-    for metric in [MetricKind::L21, MetricKind::L2] {
-        for seeding in [Seeding::Random, Seeding::Incremental, Seeding::Hierarchical] {
-            for seed in 0..5 {
-                let mut o = options(6, metric, seeding);
-                o.seed = seed;
-                let (p, _) = vsamesh::partition(&mesh, &o).unwrap();
-                assert_eq!(p.k(), 6, "{metric} {seeding} seed {seed}");
-                assert!(
-                    p.error < 1e-12,
-                    "{metric} {seeding} seed {seed}: error {}",
-                    p.error
-                );
-                // one region per side: all faces of a region share the normal
-                for proxy in &p.proxies {
-                    assert_eq!(proxy.faces, 32, "{metric} {seeding} {seed}");
-                    assert!((proxy.area - 1.0).abs() < 1e-12);
+    for assignment in [Assignment::Flood, Assignment::Boundary] {
+        for metric in [MetricKind::L21, MetricKind::L2] {
+            for seeding in [Seeding::Random, Seeding::Incremental, Seeding::Hierarchical] {
+                for seed in 0..5 {
+                    let mut o = options(6, metric, seeding);
+                    o.seed = seed;
+                    o.assignment = assignment;
+                    let (p, _) = vsamesh::partition(&mesh, &o).unwrap();
+                    let what = format!("{assignment} {metric} {seeding} seed {seed}");
+                    assert_eq!(p.k(), 6, "{what}");
+                    assert!(p.error < 1e-12, "{what}: error {}", p.error);
+                    // one region per side: all faces of a region share the normal
+                    for proxy in &p.proxies {
+                        assert_eq!(proxy.faces, 32, "{what}");
+                        assert!((proxy.area - 1.0).abs() < 1e-12);
+                    }
                 }
             }
         }

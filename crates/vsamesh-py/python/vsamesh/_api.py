@@ -219,7 +219,8 @@ class Approximator:
     # iterating
 
     def iterate(self) -> float:
-        """One Lloyd iteration (re-seed each region at its best face, flood, refit); returns
+        """One Lloyd iteration (re-seed each region at its best face, flood, refit; or, with
+        :meth:`set_assignment` ``"boundary"``, relax the region boundaries, refit); returns
         the new total distortion. Raises :class:`ApproxError` before :meth:`seed`."""
         return self._engine.iterate()
 
@@ -257,6 +258,18 @@ class Approximator:
         (see :meth:`teleport_batch`); default 1 for an :class:`Approximator` (the paper's
         single teleportation), :func:`partition` uses 1000. Range >= 1."""
         self._engine.set_teleport_max(_arrays.as_int("n", n, 1))
+
+    def set_assignment(self, assignment: str) -> None:
+        """Sets how Lloyd iterations reassign faces: ``"flood"`` (default, the paper's:
+        re-seed and flood the whole mesh) or ``"boundary"`` (after one flood, move faces on
+        region boundaries to better-fitting adjacent regions: much faster, never raises the
+        distortion, reaches a different partition)."""
+        self._engine.set_assignment(_arrays.as_str("assignment", assignment))
+
+    @property
+    def assignment(self) -> str:
+        """``"flood"`` or ``"boundary"`` (see :meth:`set_assignment`)."""
+        return self._engine.assignment
 
     # proxy operations (paper §3.5)
 
@@ -506,7 +519,10 @@ Args:
         weights: ``(F,)`` per-face weights (finite, >= 0) multiplying the face areas in the
             metric, or ``None`` (default: all 1).
         raise_k: when ``k`` is below the number of connected components, raise it (reported
-            in ``k_raised_from``) instead of failing. Default ``False``."""
+            in ``k_raised_from``) instead of failing. Default ``False``.
+        assign: how each Lloyd iteration reassigns faces: ``"flood"`` (default, the paper's)
+            or ``"boundary"`` (one flood, then boundary relaxation: much faster, never raises
+            the distortion, a different partition; README, "Assignment")."""
 
 
 _F = TypeVar("_F", bound=Callable[..., Any])
@@ -537,6 +553,7 @@ def _partition(
     smooth_faces: Any,
     weights: Any,
     raise_k: Any,
+    assign: Any,
 ) -> tuple[_vsamesh.Engine, dict[str, Any]]:
     v, f = _arrays.as_mesh(mesh_or_vertices, faces)
     return _vsamesh.partition(
@@ -555,6 +572,7 @@ def _partition(
         smoothing=_smoothing(smooth_normals, smooth_angle, smooth_faces),
         weights=_arrays.as_weights(weights),
         raise_k=bool(raise_k),
+        assign=_arrays.as_str("assign", assign),
     )
 
 
@@ -593,6 +611,7 @@ def partition(
     smooth_faces: int = 20,
     weights: Optional[ArrayLike] = None,
     raise_k: bool = False,
+    assign: str = "flood",
 ) -> Partition:
     """Partitions a triangle mesh into ``k`` regions with planar proxies (Variational Shape
     Approximation, Cohen-Steiner, Alliez, Desbrun 2004) — ``vsamesh partition``.
@@ -630,6 +649,7 @@ def partition(
         smooth_faces,
         weights,
         raise_k,
+        assign,
     )
     return Partition(**_fields(engine, out))
 
@@ -654,6 +674,7 @@ def approximate(
     smooth_faces: int = 20,
     weights: Optional[ArrayLike] = None,
     raise_k: bool = False,
+    assign: str = "flood",
     chord_criterion: str = "paper",
     chord_threshold: Optional[float] = None,
     polygon_angle: float = 20.0,
@@ -701,6 +722,7 @@ def approximate(
         smooth_faces,
         weights,
         raise_k,
+        assign,
     )
     mesh = _extract(
         engine, chord_criterion, chord_threshold, polygon_angle, flip_edges, allow_invalid

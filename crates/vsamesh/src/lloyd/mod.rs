@@ -17,14 +17,16 @@ pub use operations::MergeCandidate;
 pub mod options;
 mod seeding;
 
-pub use options::{ModelOptions, PartitionOptions, Seeding, UnknownSeeding};
+pub use options::{
+    Assignment, ModelOptions, PartitionOptions, Seeding, UnknownAssignment, UnknownSeeding,
+};
 
 use crate::geometry::{self, Vec3};
 use crate::mesh::topology::{Topology, NO_FACE};
 use crate::mesh::{MeshError, TriMesh};
 use crate::metric::{self, FaceData, MetricKind, Moments, Plane};
 use crate::metric::{L2Face, L2, L21};
-use crate::partition::{self, order, FloodQueue, Node, RegionStats, UNASSIGNED};
+use crate::partition::{self, order, FloodQueue, Node, RegionStats, RelaxScratch, UNASSIGNED};
 use crate::proxy::Proxy;
 use crate::smoothing;
 use crate::with_metric;
@@ -180,6 +182,16 @@ pub struct Approximator {
     queue: FloodQueue,
     teleport_every: usize,
     teleport_max: usize,
+    assignment: Assignment,
+    relax: RelaxScratch,
+    /// Whether boundary steps have left the statistics (and the moments' rounding) behind
+    /// the labels; [`Approximator::settle`] catches up.
+    stale: bool,
+    /// Whether the labels come from an iteration (set by a flood step, cleared by every other
+    /// change of the partition): boundary relaxation starts from a flooded partition.
+    flooded: bool,
+    /// While `stale`: each region's distortion as its moments give it.
+    fit_errors: Vec<f64>,
 }
 
 impl Approximator {
@@ -321,6 +333,11 @@ impl Approximator {
             queue: FloodQueue::new(),
             teleport_every: 0,
             teleport_max: 1,
+            assignment: Assignment::Flood,
+            relax: RelaxScratch::default(),
+            stale: false,
+            flooded: false,
+            fit_errors: Vec::new(),
         };
         ap.apply_weights(options.weights.as_deref());
         ap.rebuild_nodes();
@@ -399,6 +416,16 @@ impl Approximator {
     /// least 1.
     pub fn set_teleport_max(&mut self, n: usize) {
         self.teleport_max = n.max(1);
+    }
+
+    /// Sets how the Lloyd iterations reassign faces (default [`Assignment::Flood`]).
+    pub fn set_assignment(&mut self, assignment: Assignment) {
+        self.assignment = assignment;
+    }
+
+    /// How the Lloyd iterations reassign faces.
+    pub fn assignment(&self) -> Assignment {
+        self.assignment
     }
 
     /// The metric.
@@ -498,12 +525,75 @@ impl Approximator {
         }
     }
 
-    /// One Lloyd iteration: re-seed each region at its face of least error, flood with the
-    /// current proxies, refit. Returns the new total distortion.
+    /// One Lloyd iteration: with [`Assignment::Flood`], re-seed each region at its face of
+    /// least error, flood with the current proxies, refit; with [`Assignment::Boundary`],
+    /// relax the region boundaries against the current proxies, refit. Returns the new total
+    /// distortion.
     pub fn iterate(&mut self) -> Result<f64, ApproxError> {
         if !self.is_seeded() {
             return Err(ApproxError::NotSeeded);
         }
+        self.step();
+        self.settle();
+        Ok(self.error())
+    }
+
+    /// One iteration (see [`Approximator::iterate`]); its distortion goes into the history.
+    /// With [`Assignment::Boundary`] the proxies are refitted from incrementally updated
+    /// moments and the per-region statistics are left stale (the distortion is the one the
+    /// moments give), until [`Approximator::settle`].
+    fn step(&mut self) -> f64 {
+        let e = match self.assignment {
+            Assignment::Flood => self.flood_step(),
+            Assignment::Boundary if !self.flooded => {
+                let e = self.flood_step();
+                self.flooded = true;
+                e
+            }
+            Assignment::Boundary => {
+                let Self {
+                    data,
+                    neighbors,
+                    labels,
+                    planes,
+                    moments,
+                    relax,
+                    metric,
+                    fit_errors,
+                    stale,
+                    ..
+                } = self;
+                with_metric!(*metric, M => partition::relax::<M>(
+                    data, neighbors, labels, planes, moments, relax
+                ));
+                let metric = *metric;
+                // refit the regions that changed (all of them on the first boundary step
+                // since the last full refit, which also fills the error of every region)
+                let changed: Vec<usize> = if *stale {
+                    relax.changed().iter().map(|&l| l as usize).collect()
+                } else {
+                    fit_errors.clear();
+                    fit_errors.resize(planes.len(), 0.0);
+                    (0..planes.len()).collect()
+                };
+                let fits: Vec<metric::Fit> = changed
+                    .par_iter()
+                    .map(|&l| metric::fit(metric, &moments[l], &planes[l]))
+                    .collect();
+                for (&l, fit) in changed.iter().zip(&fits) {
+                    planes[l] = fit.plane;
+                    fit_errors[l] = fit.error;
+                }
+                *stale = true;
+                fit_errors.iter().sum()
+            }
+        };
+        self.history.push(e);
+        e
+    }
+
+    /// The paper's iteration: re-seed each region at its face of least error, flood, refit.
+    fn flood_step(&mut self) -> f64 {
         let seeds: Vec<(u32, u32)> = self
             .stats
             .iter()
@@ -512,25 +602,28 @@ impl Approximator {
             .collect();
         self.reflood(&seeds);
         self.refit();
-        let e = self.error();
-        self.history.push(e);
-        Ok(e)
+        self.error()
+    }
+
+    /// Makes moments, proxies and statistics exact again after boundary steps (a full refit);
+    /// the last history entry becomes the exact distortion.
+    fn settle(&mut self) {
+        if self.stale {
+            self.stale = false;
+            let flooded = self.flooded;
+            self.refit();
+            self.flooded = flooded;
+            let e = self.error();
+            if let Some(last) = self.history.last_mut() {
+                *last = e;
+            }
+        }
     }
 
     /// Runs `n` Lloyd iterations (with teleportation attempts if enabled) and returns the
     /// final distortion.
     pub fn run(&mut self, n: usize) -> Result<f64, ApproxError> {
-        for i in 0..n {
-            self.iterate()?;
-            if self.teleport_every > 0 && (i + 1) % self.teleport_every == 0 && i + 1 < n {
-                self.teleport_batch(self.teleport_max)?;
-            }
-        }
-        if self.is_seeded() {
-            Ok(self.error())
-        } else {
-            Err(ApproxError::NotSeeded)
-        }
+        self.lloyd(n, None, false, &mut |_, _| {})
     }
 
     /// Runs Lloyd iterations until one lowers the distortion by less than the fraction
@@ -542,16 +635,76 @@ impl Approximator {
         max_iterations: usize,
     ) -> Result<f64, ApproxError> {
         check_nonneg("tolerance", tolerance)?;
-        let mut prev = self.current_error()?;
+        self.lloyd(max_iterations, Some(tolerance), false, &mut |_, _| {})
+    }
+
+    /// Like [`Approximator::run`] / [`Approximator::run_to_convergence`], but ends in the
+    /// state of least distortion met on the way (Lloyd steps with flooding are not guaranteed
+    /// to descend, notably with L² on curved surfaces; boundary steps are). `tolerance = None`
+    /// runs all `max_iterations`.
+    /// `on_iteration(i, error)` is called after each iteration `i` (from 1).
+    pub fn run_keep_best(
+        &mut self,
+        max_iterations: usize,
+        tolerance: Option<f64>,
+        on_iteration: &mut dyn FnMut(usize, f64),
+    ) -> Result<f64, ApproxError> {
+        if let Some(t) = tolerance {
+            check_nonneg("tolerance", t)?;
+        }
+        self.lloyd(max_iterations, tolerance, true, on_iteration)
+    }
+
+    /// The loop of the `run` methods: at most `max_iterations` iterations, a teleportation
+    /// attempt after every `teleport_every` (but the last), stopping early when an iteration
+    /// lowers the distortion by less than the fraction `tolerance`; with `keep_best`, ending
+    /// in the state of least distortion met.
+    fn lloyd(
+        &mut self,
+        max_iterations: usize,
+        tolerance: Option<f64>,
+        keep_best: bool,
+        on_iteration: &mut dyn FnMut(usize, f64),
+    ) -> Result<f64, ApproxError> {
+        // Only floods and teleportations can raise the distortion (boundary steps never do):
+        // the state before each of them is a candidate for the best, and so is the last.
+        let mut best = None;
+        let mut best_error = f64::INFINITY;
+        let mut current = self.current_error()?;
+        let mut prev = current;
         for i in 0..max_iterations {
-            let e = self.iterate()?;
-            if self.teleport_every > 0 && (i + 1) % self.teleport_every == 0 {
-                self.teleport_batch(self.teleport_max)?;
+            let floods = self.assignment == Assignment::Flood || !self.flooded;
+            if keep_best && floods && current < best_error {
+                best = Some(self.snapshot());
+                best_error = current;
             }
-            if prev <= 0.0 || (prev - e) / prev < tolerance {
-                break;
+            let e = self.step();
+            current = e;
+            on_iteration(i + 1, e);
+            if self.teleport_every > 0
+                && (i + 1) % self.teleport_every == 0
+                && i + 1 < max_iterations
+            {
+                if keep_best && current < best_error {
+                    best = Some(self.snapshot());
+                    best_error = current;
+                }
+                self.settle();
+                self.teleport_batch(self.teleport_max)?;
+                current = self.error();
+            }
+            if let Some(t) = tolerance {
+                if prev <= 0.0 || (prev - e) / prev < t {
+                    break;
+                }
             }
             prev = e;
+        }
+        self.settle();
+        if let Some(best) = best {
+            if self.error() > best_error {
+                self.restore(best);
+            }
         }
         Ok(self.error())
     }
@@ -565,49 +718,6 @@ impl Approximator {
     fn restore(&mut self, snap: (Vec<u32>, Vec<Plane>)) {
         (self.labels, self.planes) = snap;
         self.refit();
-    }
-
-    /// Like [`Approximator::run`] / [`Approximator::run_to_convergence`], but ends in the
-    /// state of least distortion met on the way (Lloyd steps with flooding are not guaranteed
-    /// to descend, notably with L² on curved surfaces). `tolerance = None` runs all
-    /// `max_iterations`.
-    /// `on_iteration(i, error)` is called after each iteration `i` (from 1).
-    pub fn run_keep_best(
-        &mut self,
-        max_iterations: usize,
-        tolerance: Option<f64>,
-        on_iteration: &mut dyn FnMut(usize, f64),
-    ) -> Result<f64, ApproxError> {
-        if let Some(t) = tolerance {
-            check_nonneg("tolerance", t)?;
-        }
-        let mut best_error = self.current_error()?;
-        let mut best = self.snapshot();
-        let mut prev = best_error;
-        for i in 0..max_iterations {
-            let e = self.iterate()?;
-            on_iteration(i + 1, e);
-            if e < best_error {
-                best_error = e;
-                best = self.snapshot();
-            }
-            if self.teleport_every > 0
-                && (i + 1) % self.teleport_every == 0
-                && i + 1 < max_iterations
-            {
-                self.teleport_batch(self.teleport_max)?;
-            }
-            if let Some(t) = tolerance {
-                if prev <= 0.0 || (prev - e) / prev < t {
-                    break;
-                }
-            }
-            prev = e;
-        }
-        if self.error() > best_error {
-            self.restore(best);
-        }
-        Ok(self.error())
     }
 
     fn current_error(&self) -> Result<f64, ApproxError> {
@@ -627,6 +737,9 @@ impl Approximator {
 
     /// Refits every proxy to its region and recomputes the region statistics.
     fn refit(&mut self) {
+        // labels changed by something else than an iteration: the next boundary iteration
+        // floods first
+        self.flooded = false;
         let k = self.planes.len();
         self.moments = partition::region_moments(&self.data, &self.labels, k);
         let metric = self.metric;
@@ -755,6 +868,7 @@ pub fn partition_with_progress(
     }
     ap.set_teleport_every(options.teleport_every);
     ap.set_teleport_max(options.teleport_max);
+    ap.set_assignment(options.assignment);
     let mut k = options.k.unwrap_or(if options.max_error.is_some() {
         ap.num_components()
     } else {

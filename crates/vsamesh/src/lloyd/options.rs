@@ -58,6 +58,56 @@ impl FromStr for Seeding {
     }
 }
 
+/// How a Lloyd iteration reassigns faces to proxies.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum Assignment {
+    /// The paper's (§3.3): re-seed every region at its face of least error and flood the whole
+    /// mesh again from those seeds. The default; O(F log F) per iteration.
+    #[default]
+    Flood,
+    /// One flood, then boundary relaxation ([`crate::partition::relax`]): the first iteration
+    /// after seeding or any other change of the partition (insertion, merge, split,
+    /// teleportation) floods as [`Assignment::Flood`] does; the following ones move faces on
+    /// region boundaries to an adjacent region whose proxy fits them better, keeping regions
+    /// connected. They visit only the boundaries (a small fraction of the faces once regions
+    /// are more than a few faces across), and never raise the distortion. The partition
+    /// reached differs from the flood's (README, "Assignment", for the measured errors).
+    Boundary,
+}
+
+impl Assignment {
+    /// Canonical lower-case name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Assignment::Flood => "flood",
+            Assignment::Boundary => "boundary",
+        }
+    }
+}
+
+impl fmt::Display for Assignment {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// The error of parsing an unknown assignment name.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("unknown assignment {0:?}: expected \"flood\" or \"boundary\"")]
+pub struct UnknownAssignment(pub String);
+
+impl FromStr for Assignment {
+    type Err = UnknownAssignment;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s.to_ascii_lowercase().as_str() {
+            "flood" => Ok(Assignment::Flood),
+            "boundary" => Ok(Assignment::Boundary),
+            _ => Err(UnknownAssignment(s.to_string())),
+        }
+    }
+}
+
 /// Options fixed when an [`crate::Approximator`] is built: they change the per-face data.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct ModelOptions {
@@ -92,6 +142,8 @@ pub struct PartitionOptions {
     pub seed: u64,
     /// Lloyd iterations after seeding (the maximum when `convergence` is set). Default 20.
     pub iterations: usize,
+    /// How each Lloyd iteration reassigns faces. Default [`Assignment::Flood`] (the paper's).
+    pub assignment: Assignment,
     /// Stop early once an iteration lowers the distortion by less than this fraction.
     /// Default: none (run all `iterations`). Range ≥ 0.
     pub convergence: Option<f64>,
@@ -116,6 +168,7 @@ impl Default for PartitionOptions {
             seeding: Seeding::default(),
             seed: 0,
             iterations: 20,
+            assignment: Assignment::Flood,
             convergence: None,
             teleport_every: 5,
             teleport_max: 1000,

@@ -137,6 +137,19 @@ impl Moments {
         }
     }
 
+    /// Subtracts `other` from `self` (the moments of a face leaving a region).
+    #[inline]
+    pub fn sub(&mut self, other: &Moments) {
+        self.area -= other.area;
+        for d in 0..3 {
+            self.normal_sum[d] -= other.normal_sum[d];
+            self.first[d] -= other.first[d];
+        }
+        for d in 0..6 {
+            self.second[d] -= other.second[d];
+        }
+    }
+
     /// `self + other`.
     #[inline]
     pub fn merged(&self, other: &Moments) -> Moments {

@@ -11,16 +11,20 @@
 //! * [`region_moments`] / [`region_stats`] — deterministic parallel reductions over faces
 //!   (fixed chunking, partial results summed in chunk order, so the result does not depend on
 //!   the number of threads).
+//! * [`relax`] — boundary relaxation, the fast alternative to re-flooding: boundary faces move
+//!   to better-fitting adjacent regions, regions stay connected, the energy never rises.
 //! * [`order`] — the Morton (Z-order) face ordering used internally for memory locality.
 
 pub mod order;
 mod queue;
+mod relax;
 
 use crate::mesh::topology::NO_FACE;
 use crate::metric::{FaceData, Metric, Moments, Plane};
 use rayon::prelude::*;
 
 pub use queue::FloodQueue;
+pub use relax::{relax, RelaxScratch};
 
 /// Label of a face that no region has claimed yet.
 pub const UNASSIGNED: u32 = u32::MAX;

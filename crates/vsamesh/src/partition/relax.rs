@@ -1,0 +1,400 @@
+//! Boundary relaxation: the fast alternative to re-flooding in a Lloyd iteration.
+//!
+//! With the proxies fixed, every face on a region boundary moves to an adjacent region whose
+//! proxy fits it strictly better (least error first), as long as its own region stays
+//! connected; a move puts the mover's neighbours back on the work list, so a boundary can
+//! travel many faces in one call. Each move lowers the total distortion against the fixed
+//! proxies and the refit that follows lowers it again: the energy never rises, unlike the
+//! flood's (which re-grows every region from one seed face). Only boundary faces are visited,
+//! a small fraction of the mesh once regions are more than a few faces across.
+//!
+//! Connectivity is kept by a local test. A face with one neighbour in its own region can
+//! always leave it (any path through it enters and leaves by that neighbour). A face with two
+//! such neighbours leaves only if they are joined around their common corner by faces of the
+//! region (a bounded walk around the vertex); otherwise it stays, which can only keep a
+//! better move from happening, never disconnect a region. A face whose region has no other
+//! face next to it (the region's last face) never moves, so no region empties.
+//!
+//! Decisions use the exact `f64` face errors ([`Metric::face_error`]); the face order is
+//! fixed (Morton order, then the order in which moves put faces back on the list), so the
+//! result is deterministic and independent of the number of threads.
+
+use super::CHUNK;
+use crate::mesh::topology::NO_FACE;
+use crate::metric::{FaceData, Metric, Moments, Plane};
+use rayon::prelude::*;
+
+/// Faces walked around a corner before the connectivity test gives up (and the face stays).
+const FAN_LIMIT: usize = 32;
+
+/// Reusable buffers of [`relax`] (allocated once per mesh).
+#[derive(Debug, Clone, Default)]
+pub struct RelaxScratch {
+    work: Vec<u32>,
+    queued: Vec<bool>,
+    delta: Vec<Moments>,
+    touched: Vec<bool>,
+    changed: Vec<u32>,
+}
+
+impl RelaxScratch {
+    /// The regions the last [`relax`] call moved faces into or out of, in increasing order.
+    pub fn changed(&self) -> &[u32] {
+        &self.changed
+    }
+}
+
+/// Moves boundary faces to better-fitting adjacent regions (see the module docs), updating
+/// `labels` (all `< planes.len()`) and `moments` (each region's, kept additive: the moments
+/// of the moved faces are subtracted and added). Returns the number of moves.
+///
+/// `neighbors` are the faces' neighbour triples ([`NO_FACE`] across barriers) and
+/// `data.triangles` their corners, in the same (internal) order as `labels`.
+pub fn relax<M: Metric>(
+    data: &FaceData,
+    neighbors: &[[u32; 3]],
+    labels: &mut [u32],
+    planes: &[Plane],
+    moments: &mut [Moments],
+    scratch: &mut RelaxScratch,
+) -> usize {
+    let n = labels.len();
+    let k = planes.len();
+    let RelaxScratch {
+        work,
+        queued,
+        delta,
+        touched,
+        changed,
+    } = scratch;
+    queued.clear();
+    queued.resize(n, false);
+    delta.clear();
+    delta.resize(k, Moments::default());
+    touched.clear();
+    touched.resize(k, false);
+    // the boundary faces, in face order (chunks collected in order: thread-independent)
+    work.clear();
+    {
+        let labels: &[u32] = labels;
+        let parts: Vec<Vec<u32>> = neighbors
+            .par_chunks(CHUNK)
+            .enumerate()
+            .map(|(c, chunk)| {
+                let base = c * CHUNK;
+                chunk
+                    .iter()
+                    .enumerate()
+                    .filter(|&(i, nb)| {
+                        let l = labels[base + i];
+                        nb.iter().any(|&g| g != NO_FACE && labels[g as usize] != l)
+                    })
+                    .map(|(i, _)| (base + i) as u32)
+                    .collect()
+            })
+            .collect();
+        for p in parts {
+            work.extend_from_slice(&p);
+        }
+    }
+    for &f in work.iter() {
+        queued[f as usize] = true;
+    }
+    // Each move strictly lowers the distortion against the fixed planes, so the loop ends;
+    // the budget only bounds pathological inputs (the state is valid whenever it stops).
+    let budget = 16 * n + work.len();
+    let mut moves = 0;
+    let mut i = 0;
+    while i < work.len() && i < budget {
+        let f = work[i] as usize;
+        i += 1;
+        queued[f] = false;
+        let a = labels[f];
+        let nb = neighbors[f];
+        let mut own = 0;
+        let mut best: Option<(f64, u32)> = None;
+        let mut own_error = None;
+        for &g in &nb {
+            if g == NO_FACE {
+                continue;
+            }
+            let b = labels[g as usize];
+            if b == a {
+                own += 1;
+                continue;
+            }
+            if best.is_some_and(|(_, l)| l == b) {
+                continue;
+            }
+            let ea = *own_error.get_or_insert_with(|| M::face_error(data, f, &planes[a as usize]));
+            let eb = M::face_error(data, f, &planes[b as usize]);
+            if eb < ea && best.is_none_or(|(e, l)| (eb, b) < (e, l)) {
+                best = Some((eb, b));
+            }
+        }
+        let Some((_, b)) = best else { continue };
+        if own == 0 || (own == 2 && !joined_around_corner(f, a, &nb, data, neighbors, labels)) {
+            continue;
+        }
+        labels[f] = b;
+        moves += 1;
+        let m = data.face_moments(f);
+        delta[a as usize].sub(&m);
+        delta[b as usize].add(&m);
+        touched[a as usize] = true;
+        touched[b as usize] = true;
+        for &g in &nb {
+            if g != NO_FACE && !queued[g as usize] {
+                queued[g as usize] = true;
+                work.push(g);
+            }
+        }
+    }
+    changed.clear();
+    for (l, ((m, d), &t)) in moments
+        .iter_mut()
+        .zip(delta.iter())
+        .zip(touched.iter())
+        .enumerate()
+    {
+        if t {
+            m.add(d);
+            changed.push(l as u32);
+        }
+    }
+    moves
+}
+
+/// Whether the two neighbours of `f` labelled `a` (its own label; `f` has exactly two) are
+/// joined by faces labelled `a` around their common corner, not through `f`.
+fn joined_around_corner(
+    f: usize,
+    a: u32,
+    nb: &[u32; 3],
+    data: &FaceData,
+    neighbors: &[[u32; 3]],
+    labels: &[u32],
+) -> bool {
+    // edge i of f runs from corner i to corner i + 1: the two own-label edges share the corner
+    // that is not on the third (other-label or barrier) edge's ends
+    let Some(other) = (0..3).find(|&i| nb[i] == NO_FACE || labels[nb[i] as usize] != a) else {
+        return true;
+    };
+    let v = data.triangles[f][(other + 2) % 3];
+    let start = nb[(other + 1) % 3];
+    let goal = nb[(other + 2) % 3];
+    let (mut prev, mut cur) = (f as u32, start);
+    for _ in 0..FAN_LIMIT {
+        if cur == goal {
+            return true;
+        }
+        if cur as usize == f || labels[cur as usize] != a {
+            return false;
+        }
+        let t = data.triangles[cur as usize];
+        let Some(c) = (0..3).find(|&c| t[c] == v) else {
+            return false;
+        };
+        // the two edges of `cur` at corner v: edge c (v → next) and edge c + 2 (prev → v)
+        let (e1, e2) = (
+            neighbors[cur as usize][c],
+            neighbors[cur as usize][(c + 2) % 3],
+        );
+        let next = if e1 == prev {
+            e2
+        } else if e2 == prev {
+            e1
+        } else {
+            return false;
+        };
+        if next == NO_FACE {
+            return false;
+        }
+        (prev, cur) = (cur, next);
+    }
+    false
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+    use crate::mesh::topology::Topology;
+    use crate::metric::{L2, L21};
+
+    /// Whether every label's faces form one edge-connected piece.
+    fn connected(neighbors: &[[u32; 3]], labels: &[u32], k: usize) -> bool {
+        let mut seen = vec![false; labels.len()];
+        let mut pieces = vec![0usize; k];
+        for s in 0..labels.len() {
+            if seen[s] {
+                continue;
+            }
+            pieces[labels[s] as usize] += 1;
+            seen[s] = true;
+            let mut stack = vec![s];
+            while let Some(f) = stack.pop() {
+                for &g in &neighbors[f] {
+                    if g != NO_FACE && !seen[g as usize] && labels[g as usize] == labels[f] {
+                        seen[g as usize] = true;
+                        stack.push(g as usize);
+                    }
+                }
+            }
+        }
+        pieces.iter().all(|&p| p == 1)
+    }
+
+    fn data_of(mesh: &crate::TriMesh) -> FaceData {
+        let n = mesh.num_faces();
+        let mut data = FaceData {
+            positions: mesh.positions().to_vec(),
+            triangles: mesh.triangles().to_vec(),
+            ..FaceData::default()
+        };
+        for f in 0..n {
+            let [a, b, c] = mesh.corners(f);
+            let av = crate::geometry::triangle_area_vector(a, b, c);
+            data.area.push(crate::geometry::norm(av));
+            data.normal
+                .push(crate::geometry::normalize(av).unwrap_or([0.0; 3]));
+            data.centroid.push(crate::geometry::scale(
+                crate::geometry::add(crate::geometry::add(a, b), c),
+                1.0 / 3.0,
+            ));
+        }
+        data
+    }
+
+    /// Regions grown breadth-first from `k` spread seeds (connected by construction).
+    fn bfs_partition(neighbors: &[[u32; 3]], k: usize, salt: usize) -> Vec<u32> {
+        let n = neighbors.len();
+        let mut labels = vec![u32::MAX; n];
+        let mut queue = std::collections::VecDeque::new();
+        for l in 0..k {
+            let f = (l * n / k + salt * 7) % n;
+            if labels[f] == u32::MAX {
+                labels[f] = l as u32;
+                queue.push_back(f);
+            }
+        }
+        while let Some(f) = queue.pop_front() {
+            for &g in &neighbors[f] {
+                if g != NO_FACE && labels[g as usize] == u32::MAX {
+                    labels[g as usize] = labels[f];
+                    queue.push_back(g as usize);
+                }
+            }
+        }
+        labels
+    }
+
+    fn energy<M: Metric>(data: &FaceData, labels: &[u32], planes: &[Plane]) -> f64 {
+        (0..labels.len())
+            .map(|f| M::face_error(data, f, &planes[labels[f] as usize]))
+            .sum()
+    }
+
+    /// Relaxes a breadth-first partition of `mesh` against unfitted planes; returns the moves.
+    fn check<M: Metric>(mesh: &crate::TriMesh, k: usize, salt: usize) -> usize {
+        let data = data_of(mesh);
+        let topo = Topology::new(mesh);
+        let mut labels = bfs_partition(&topo.neighbors, k, salt);
+        let k = labels.iter().max().map_or(0, |&l| l as usize + 1);
+        // planes of some faces of each region, not fitted: plenty of moves
+        let planes: Vec<Plane> = (0..k)
+            .map(|l| {
+                let f = labels.iter().rposition(|&x| x == l as u32).unwrap();
+                data.face_plane(f, [0.0, 0.0, 1.0])
+            })
+            .collect();
+        let mut moments = super::super::region_moments(&data, &labels, k);
+        let before = energy::<M>(&data, &labels, &planes);
+        let mut scratch = RelaxScratch::default();
+        let moves = relax::<M>(
+            &data,
+            &topo.neighbors,
+            &mut labels,
+            &planes,
+            &mut moments,
+            &mut scratch,
+        );
+        let after = energy::<M>(&data, &labels, &planes);
+        assert!(after <= before, "{after} > {before}");
+        assert!(moves == 0 || after < before);
+        assert!(connected(&topo.neighbors, &labels, k), "a region split");
+        // the moments stay those of the labels
+        let exact = super::super::region_moments(&data, &labels, k);
+        for (m, e) in moments.iter().zip(&exact) {
+            assert!((m.area - e.area).abs() <= 1e-9 * e.area.max(1.0));
+            for d in 0..3 {
+                assert!((m.normal_sum[d] - e.normal_sum[d]).abs() <= 1e-9 * e.area.max(1.0));
+            }
+        }
+        // a second call (moves the corner test held back may have become possible) keeps
+        // lowering the energy, and leaves far fewer moves
+        let again = relax::<M>(
+            &data,
+            &topo.neighbors,
+            &mut labels,
+            &planes,
+            &mut moments,
+            &mut scratch,
+        );
+        assert!(energy::<M>(&data, &labels, &planes) <= after);
+        assert!(again * 4 <= moves, "{again} moves after {moves}");
+        assert!(connected(&topo.neighbors, &labels, k), "a region split");
+        moves
+    }
+
+    #[test]
+    fn moves_lower_the_energy_and_keep_regions_connected() {
+        for (mesh, k) in [
+            (crate::shapes::icosphere(3), 12),
+            (crate::shapes::icosphere(3), 60),
+            (crate::shapes::open_cylinder(1.0, 2.0, 24, 8), 9),
+            (crate::shapes::cube(5), 6),
+            (crate::shapes::torus(2.0, 0.7, 24, 12), 16),
+        ] {
+            let mut moves = [0, 0];
+            for salt in 0..4 {
+                moves[0] += check::<L21>(&mesh, k, salt);
+                moves[1] += check::<L2>(&mesh, k, salt);
+            }
+            assert!(moves[0] > 0 && moves[1] > 0, "{moves:?} moves, k = {k}");
+        }
+    }
+
+    /// The corner test against a brute-force connectivity check, on every face with two
+    /// own-label neighbours of many random partitions.
+    #[test]
+    fn corner_test_never_disconnects() {
+        let mesh = crate::shapes::icosphere(2);
+        let data = data_of(&mesh);
+        let topo = Topology::new(&mesh);
+        let nb = &topo.neighbors;
+        let mut joined = 0;
+        for salt in 0..40 {
+            let labels = bfs_partition(nb, 3 + salt % 17, salt);
+            for f in 0..labels.len() {
+                let a = labels[f];
+                let own = nb[f]
+                    .iter()
+                    .filter(|&&g| g != NO_FACE && labels[g as usize] == a)
+                    .count();
+                if own != 2 {
+                    continue;
+                }
+                if joined_around_corner(f, a, &nb[f], &data, nb, &labels) {
+                    joined += 1;
+                    // relabel f to a fresh label: region a must stay connected
+                    let mut l2 = labels.clone();
+                    let k = *labels.iter().max().unwrap() as usize + 1;
+                    l2[f] = k as u32;
+                    assert!(connected(nb, &l2, k + 1), "face {f} (salt {salt})");
+                }
+            }
+        }
+        assert!(joined > 0);
+    }
+}
