@@ -488,8 +488,8 @@ def experiment(args, tools, meshes, all_meshes):
     log(f"work directory {work}")
     results = {"configs": [], "qem": [], "figure10": [], "figure15": [],
                "started": time.strftime("%Y-%m-%d %H:%M:%S")}
-    # the fastest mode: the exact flood with 2 threads (fitting and statistics in parallel),
-    # plus any extra flags given
+    # the fastest mode: boundary relaxation (`--assign boundary`: one flood, then only the
+    # region boundaries move) with 2 threads, CGAL's settings otherwise
     fast = args.fast_flags.split()
     # CGAL's settings: hierarchical seeding, plain Lloyd iterations (CGAL's run() never teleports)
     exact_flags = ["--seeding", "hierarchical", "--seed", "0", "--iterations", str(args.iterations),
@@ -702,7 +702,8 @@ def report(results):
         lines.append("")
     lines += [
         "Method: tools interleaved per configuration (vsamesh exact 1 thread, CGAL, vsamesh "
-        "defaults, vsamesh fastest mode = exact flood with 2 threads), times are medians over the "
+        "defaults, vsamesh fastest mode = `--assign boundary` with 2 threads: one flood, then "
+        "boundary relaxation), times are medians over the "
         "repeats; CGAL runs its default pipeline (hierarchical seeding with 5 relaxations, then `iterations` Lloyd "
         "iterations, then `extract_mesh` with subdivision ratio 5), built `-O3 -march=native`, "
         "sequential. Errors are total distortions with the exact formulas (CGAL's recomputed by "
@@ -720,15 +721,17 @@ def report(results):
         "",
         "Times in ms (per iteration, seeding, meshing, total) ; ratio = CGAL / vsamesh.",
         "",
-        "| mesh | faces | k | metric | iter vs 1t | iter vs dflt | iter CGAL | ratio 1t | seed vs | "
+        "| mesh | faces | k | metric | iter vs 1t | iter vs fast | iter vs dflt | iter CGAL | ratio 1t "
+        "| ratio fast | error vs fast | seed vs | "
         "seed CGAL | ratio | mesh vs | mesh CGAL | ratio | total vs | total CGAL | ratio | "
         "RSS MB vs | RSS MB CGAL | error vs 1t | error vs | error CGAL | err ratio | valid vs | "
         "valid CGAL |",
-        "|" + "---|" * 25,
+        "|" + "---|" * 28,
     ]
     for c in cfgs:
         v = c.get("vs_exact_1t", {})
         d = c.get("vs_default", {})
+        fa = c.get("vs_fast_2t", {})
         g = c.get("cgal", {})
         # a run whose meshing failed was re-run as `partition`: no meshing, total or memory
         meshed = "meshing_failed" not in d
@@ -736,9 +739,12 @@ def report(results):
         d_rss = d.get("rss_mb") if meshed else None
         row = [c["mesh"], str(g.get("faces") or v.get("faces") or c["mesh_faces"]), str(c["k"]),
                c["metric"],
-               fmt(v.get("per_iteration_s"), "ms"), fmt(d.get("per_iteration_s"), "ms"),
+               fmt(v.get("per_iteration_s"), "ms"), fmt(fa.get("per_iteration_s"), "ms"),
+               fmt(d.get("per_iteration_s"), "ms"),
                fmt(g.get("per_iteration_s"), "ms"),
                fmt(ratio(v.get("per_iteration_s"), g.get("per_iteration_s"))),
+               fmt(ratio(fa.get("per_iteration_s"), g.get("per_iteration_s"))),
+               fmt(fa.get("error"), digits=4),
                fmt(d.get("seeding_s"), "ms"), fmt(g.get("seeding_s"), "ms"),
                fmt(ratio(d.get("seeding_s"), g.get("seeding_s"))),
                fmt(d.get("meshing_s"), "ms") if meshed else "failed",
@@ -753,12 +759,13 @@ def report(results):
                fmt((d.get("validity") or {}).get("valid")) if meshed else "rejected",
                fmt((g.get("validity") or {}).get("valid"))]
         if "failed" in g:
-            row[6] = "failed"
+            row[7] = "failed"
         lines.append("| " + " | ".join(row) + " |")
     lines += [
         "",
         "`vs 1t`: vsamesh with CGAL's settings (hierarchical seeding, same iterations, no "
-        "teleportation), `--threads 1`; `vs dflt` / `vs`: vsamesh at its defaults (all threads). "
+        "teleportation), `--threads 1`; `vs fast`: the same with `--assign boundary`, "
+        "`--threads 2`; `vs dflt` / `vs`: vsamesh at its defaults (all threads). "
         "`err ratio` = vsamesh default / CGAL (< 1: vsamesh lower). `rejected`: vsamesh's own "
         "validation refused its output (exit 5); that configuration's partition figures come from "
         "`vsamesh partition` with the same options, and it has no meshing, total or memory figure.",
@@ -821,6 +828,11 @@ def headline(results):
                                    c.get("cgal", {}).get("per_iteration_s")))
     fast_err = collect(lambda c: ratio(c.get("vs_exact_1t", {}).get("error"),
                                        c.get("vs_fast_2t", {}).get("error")))
+    fast_cgal = collect(lambda c: ratio(c.get("cgal", {}).get("error"),
+                                        c.get("vs_fast_2t", {}).get("error")))
+    fast_by_metric = {m: collect(lambda c, m=m: ratio(c.get("vs_exact_1t", {}).get("error"),
+                                                      c.get("vs_fast_2t", {}).get("error"))
+                                 if c["metric"] == m else None) for m in ("l21", "l2")}
     seed = collect(lambda c: ratio(c.get("vs_default", {}).get("seeding_s"),
                                    c.get("cgal", {}).get("seeding_s")))
     mesh = collect(lambda c: ratio(c.get("vs_default", {}).get("meshing_s"),
@@ -854,7 +866,13 @@ def headline(results):
         "|---|---|---|",
         f"| one Lloyd iteration, exact, 1 thread | ≥ 4.5× | {g(per_iter)} |",
         f"| one Lloyd iteration, fastest mode, 2 threads | ≥ 10× | {g(fast)} |",
-        f"| final error, fastest mode / exact 1 thread | within 0.5 % | {g(fast_err)} |",
+        f"| final error, fastest mode / exact 1 thread | within 0.5 % | {g(fast_err)}; "
+        f"above 1.005 in {sum(x > 1.005 for x in fast_err)}, below 0.995 in "
+        f"{sum(x < 0.995 for x in fast_err)}; "
+        + "; ".join(f"{m}: {fmt(geomean(xs))}×" for m, xs in fast_by_metric.items() if xs)
+        + " |",
+        f"| final error, fastest mode / CGAL | ≤ 1 | {g(fast_cgal)}; above 1 in "
+        f"{sum(x > 1 for x in fast_cgal)} |",
         f"| seeding (defaults) vs CGAL hierarchical | ≥ 10× | {g(seed)} |",
         f"| meshing | ≥ 10× | {g(mesh)} |",
         f"| total, defaults vs CGAL default pipeline (load excluded) | ≥ 10× | {g(total)} |",
@@ -942,9 +960,9 @@ def main():
     p.add_argument("--repeats", type=int, default=3, help="interleaved repeats (default 3)")
     p.add_argument("--samples", type=int, default=1_000_000,
                    help="Hausdorff samples per surface (default 1,000,000)")
-    p.add_argument("--fast-flags", default="",
+    p.add_argument("--fast-flags", default="--assign boundary",
                    help="extra vsamesh flags for its fastest mode (run with 2 threads; default "
-                        "none: the exact flood, 2 threads)")
+                        "'--assign boundary')")
     p.add_argument("--fig10-iterations", type=int, default=40)
     p.add_argument("--fig15-ks", default="25,50,100,200,400,800")
     p.add_argument("--no-figures", action="store_true", help="skip the figure runs")

@@ -269,3 +269,60 @@ fn zero_area_faces_never_produce_nan() {
         assert_eq!(metric::face_error(kind, &data, 0, &fit.plane), 0.0);
     }
 }
+
+/// The closed-form least distortion (used to decide boundary moves) against the fitted
+/// proxy's error, on random, nearly flat, curved and degenerate regions.
+#[test]
+fn closed_form_energy_equals_the_fit_error() {
+    let mut r = rng(7);
+    let fallback = Plane {
+        point: [0.0; 3],
+        normal: [0.0, 0.0, 1.0],
+    };
+    let check = |m: &Moments, what: &str| {
+        for (e, fit, noise) in [
+            (
+                L21::energy(m),
+                L21::fit(m, &fallback).error,
+                L21::energy_noise(m),
+            ),
+            (
+                L2::energy(m),
+                L2::fit(m, &fallback).error,
+                L2::energy_noise(m),
+            ),
+        ] {
+            assert!(
+                (e - fit).abs() <= noise.max(1e-9 * fit),
+                "{what}: closed form {e:e} vs fit {fit:e} (noise {noise:e})"
+            );
+        }
+    };
+    for trial in 0..40 {
+        let n = 1 + trial % 13 * 5;
+        let tris = random_region(&mut r, n);
+        check(&moments_of(&face_data(&tris)), &format!("flat {trial}"));
+        // a curved patch: points on a sphere of radius 1.5, far from the origin
+        let curved: Vec<[Vec3; 3]> = (0..n)
+            .map(|_| {
+                let c = random_point(&mut r, 1.0);
+                [0; 3].map(|_| {
+                    let p = geometry::add(c, random_point(&mut r, 0.2));
+                    let p = geometry::normalize(p).unwrap_or([1.0, 0.0, 0.0]);
+                    geometry::add(geometry::scale(p, 1.5), [40.0, -7.0, 3.0])
+                })
+            })
+            .collect();
+        check(&moments_of(&face_data(&curved)), &format!("curved {trial}"));
+    }
+    // exactly planar (zero energy), a single triangle, nothing
+    let plane: Vec<[Vec3; 3]> = (0..9)
+        .map(|i| {
+            let x = i as f64;
+            [[x, 0.0, 2.0], [x + 1.0, 0.0, 2.0], [x, 1.0, 2.0]]
+        })
+        .collect();
+    check(&moments_of(&face_data(&plane)), "plane");
+    check(&moments_of(&face_data(&plane[..1])), "one triangle");
+    check(&Moments::default(), "empty");
+}

@@ -564,7 +564,7 @@ impl Approximator {
                     ..
                 } = self;
                 with_metric!(*metric, M => partition::relax::<M>(
-                    data, neighbors, labels, planes, moments, relax
+                    data, neighbors, labels, moments, relax
                 ));
                 let metric = *metric;
                 // refit the regions that changed (all of them on the first boundary step

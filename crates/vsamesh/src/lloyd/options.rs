@@ -67,11 +67,13 @@ pub enum Assignment {
     Flood,
     /// One flood, then boundary relaxation ([`crate::partition::relax`]): the first iteration
     /// after seeding or any other change of the partition (insertion, merge, split,
-    /// teleportation) floods as [`Assignment::Flood`] does; the following ones move faces on
-    /// region boundaries to an adjacent region whose proxy fits them better, keeping regions
-    /// connected. They visit only the boundaries (a small fraction of the faces once regions
-    /// are more than a few faces across), and never raise the distortion. The partition
-    /// reached differs from the flood's (README, "Assignment", for the measured errors).
+    /// teleportation) floods as [`Assignment::Flood`] does; each following one moves faces on
+    /// region boundaries to an adjacent region wherever that lowers the two regions'
+    /// distortion with their proxies refitted (Hartigan's rule, from the regions' moments in
+    /// O(1)), keeping regions connected, then refits. They visit only the boundaries (a small
+    /// fraction of the faces once regions are more than a few faces across) and never raise
+    /// the distortion. The partition reached differs from the flood's (README, "Assignment",
+    /// for the measured errors).
     Boundary,
 }
 

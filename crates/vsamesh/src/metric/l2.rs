@@ -81,6 +81,42 @@ impl Metric for L2 {
         (face.area * a * a + quad).max(0.0)
     }
 
+    /// The least eigenvalue of the covariance, by the trigonometric solution of the
+    /// characteristic cubic of a symmetric 3×3 matrix.
+    fn energy(m: &Moments) -> f64 {
+        if m.area <= 0.0 {
+            return 0.0;
+        }
+        let (s, f, a) = (m.second, m.first, m.area);
+        let c = [
+            s[0] - f[0] * f[0] / a,
+            s[1] - f[0] * f[1] / a,
+            s[2] - f[0] * f[2] / a,
+            s[3] - f[1] * f[1] / a,
+            s[4] - f[1] * f[2] / a,
+            s[5] - f[2] * f[2] / a,
+        ];
+        let off = c[1] * c[1] + c[2] * c[2] + c[4] * c[4];
+        let q = (c[0] + c[3] + c[5]) / 3.0;
+        let (d0, d1, d2) = (c[0] - q, c[3] - q, c[5] - q);
+        let p2 = d0 * d0 + d1 * d1 + d2 * d2 + 2.0 * off;
+        if p2 <= 0.0 {
+            return q.max(0.0);
+        }
+        let p = (p2 / 6.0).sqrt();
+        // det((C − qI) / p) / 2
+        let det = d0 * (d1 * d2 - c[4] * c[4]) - c[1] * (c[1] * d2 - c[4] * c[2])
+            + c[2] * (c[1] * c[4] - d1 * c[2]);
+        let r = (det / (2.0 * p * p * p)).clamp(-1.0, 1.0);
+        let phi = r.acos() / 3.0;
+        (q + 2.0 * p * (phi + 2.0 * std::f64::consts::FRAC_PI_3).cos()).max(0.0)
+    }
+
+    #[inline]
+    fn energy_noise(m: &Moments) -> f64 {
+        1e-12 * (m.second[0] + m.second[3] + m.second[5]).abs()
+    }
+
     fn fit(m: &Moments, fallback: &Plane) -> Fit {
         let Some(x) = m.barycenter() else {
             return Fit {

@@ -43,6 +43,16 @@ impl Metric for L21 {
         face[3] * (x * x + y * y + z * z)
     }
 
+    #[inline]
+    fn energy(m: &Moments) -> f64 {
+        (2.0 * m.area - 2.0 * geometry::norm(m.normal_sum)).max(0.0)
+    }
+
+    #[inline]
+    fn energy_noise(m: &Moments) -> f64 {
+        1e-13 * m.area
+    }
+
     fn fit(m: &Moments, fallback: &Plane) -> Fit {
         let len = geometry::norm(m.normal_sum);
         // Below this the direction of the normal sum is rounding noise (e.g. a whole closed

@@ -187,6 +187,15 @@ pub trait Metric: Send + Sync + 'static {
     /// typically the region's previous proxy or its seed face's plane.
     fn fit(m: &Moments, fallback: &Plane) -> Fit;
 
+    /// The least distortion of a region with moments `m` (the error of [`Metric::fit`]'s
+    /// proxy), computed in closed form without the proxy; rounding makes it differ from
+    /// `fit(m).error` by a few units of `1e-16 · m.area` (L²,¹) or of the second moment's
+    /// trace (L²).
+    fn energy(m: &Moments) -> f64;
+
+    /// How far [`Metric::energy`] can be off through rounding alone, for moments `m`.
+    fn energy_noise(m: &Moments) -> f64;
+
     /// Compact per-face record the flood reads. Single precision: flood priorities are `f32`
     /// keys anyway, and reported errors are always recomputed in `f64` by
     /// [`Metric::face_error`].

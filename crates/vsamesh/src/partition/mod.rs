@@ -12,7 +12,8 @@
 //!   (fixed chunking, partial results summed in chunk order, so the result does not depend on
 //!   the number of threads).
 //! * [`relax`] — boundary relaxation, the fast alternative to re-flooding: boundary faces move
-//!   to better-fitting adjacent regions, regions stay connected, the energy never rises.
+//!   to adjacent regions where that lowers the distortion, regions stay connected, the energy
+//!   never rises.
 //! * [`order`] — the Morton (Z-order) face ordering used internally for memory locality.
 
 pub mod order;

@@ -1,12 +1,13 @@
 //! Boundary relaxation: the fast alternative to re-flooding in a Lloyd iteration.
 //!
-//! With the proxies fixed, every face on a region boundary moves to an adjacent region whose
-//! proxy fits it strictly better (least error first), as long as its own region stays
-//! connected; a move puts the mover's neighbours back on the work list, so a boundary can
-//! travel many faces in one call. Each move lowers the total distortion against the fixed
-//! proxies and the refit that follows lowers it again: the energy never rises, unlike the
-//! flood's (which re-grows every region from one seed face). Only boundary faces are visited,
-//! a small fraction of the mesh once regions are more than a few faces across.
+//! A face on a region boundary moves to an adjacent region when that lowers the distortion of
+//! the two regions, each with its best proxy for its new faces (Hartigan's rule for k-means,
+//! rather than Lloyd's fixed-proxy one: it finds lower minima). The regions' least distortions
+//! come in O(1) from their additive moments ([`Metric::energy`]), which every move updates; a
+//! move puts the mover's neighbours back on the work list, so a boundary can travel many faces
+//! in one call. Every move lowers the total distortion (by more than the rounding of the
+//! closed forms), so the energy never rises and the loop ends. Only boundary faces are
+//! visited, a small fraction of the mesh once regions are more than a few faces across.
 //!
 //! Connectivity is kept by a local test. A face with one neighbour in its own region can
 //! always leave it (any path through it enters and leaves by that neighbour). A face with two
@@ -15,13 +16,12 @@
 //! better move from happening, never disconnect a region. A face whose region has no other
 //! face next to it (the region's last face) never moves, so no region empties.
 //!
-//! Decisions use the exact `f64` face errors ([`Metric::face_error`]); the face order is
-//! fixed (Morton order, then the order in which moves put faces back on the list), so the
-//! result is deterministic and independent of the number of threads.
+//! The face order is fixed (Morton order, then the order in which moves put faces back on the
+//! list), so the result is deterministic and independent of the number of threads.
 
 use super::CHUNK;
 use crate::mesh::topology::NO_FACE;
-use crate::metric::{FaceData, Metric, Moments, Plane};
+use crate::metric::{FaceData, Metric, Moments};
 use rayon::prelude::*;
 
 /// Faces walked around a corner before the connectivity test gives up (and the face stays).
@@ -35,6 +35,7 @@ pub struct RelaxScratch {
     delta: Vec<Moments>,
     touched: Vec<bool>,
     changed: Vec<u32>,
+    energy: Vec<f64>,
 }
 
 impl RelaxScratch {
@@ -44,8 +45,14 @@ impl RelaxScratch {
     }
 }
 
-/// Moves boundary faces to better-fitting adjacent regions (see the module docs), updating
-/// `labels` (all `< planes.len()`) and `moments` (each region's, kept additive: the moments
+/// Whether a move of gain `gain` to region `b` beats `best` (larger gain, then lower label).
+#[inline]
+fn better(gain: f64, b: u32, best: Option<(f64, u32)>) -> bool {
+    best.is_none_or(|(g, l)| gain > g || (gain == g && b < l))
+}
+
+/// Moves boundary faces to adjacent regions where that lowers the distortion (see the module
+/// docs), updating `labels` (all `< moments.len()`) and `moments` (each region's; the moments
 /// of the moved faces are subtracted and added). Returns the number of moves.
 ///
 /// `neighbors` are the faces' neighbour triples ([`NO_FACE`] across barriers) and
@@ -54,19 +61,21 @@ pub fn relax<M: Metric>(
     data: &FaceData,
     neighbors: &[[u32; 3]],
     labels: &mut [u32],
-    planes: &[Plane],
     moments: &mut [Moments],
     scratch: &mut RelaxScratch,
 ) -> usize {
     let n = labels.len();
-    let k = planes.len();
+    let k = moments.len();
     let RelaxScratch {
         work,
         queued,
         delta,
         touched,
         changed,
+        energy,
     } = scratch;
+    energy.clear();
+    energy.resize(k, f64::NAN);
     queued.clear();
     queued.resize(n, false);
     delta.clear();
@@ -100,9 +109,11 @@ pub fn relax<M: Metric>(
     for &f in work.iter() {
         queued[f as usize] = true;
     }
-    // Each move strictly lowers the distortion against the fixed planes, so the loop ends;
-    // the budget only bounds pathological inputs (the state is valid whenever it stops).
+    // The budget only bounds pathological inputs (the state is valid whenever it stops).
     let budget = 16 * n + work.len();
+    // the current moments of region l (the ones on entry plus this call's moves) and their
+    // least distortion, cached until the region changes
+    let current = |delta: &[Moments], l: usize| moments[l].merged(&delta[l]);
     let mut moves = 0;
     let mut i = 0;
     while i < work.len() && i < budget {
@@ -111,38 +122,50 @@ pub fn relax<M: Metric>(
         queued[f] = false;
         let a = labels[f];
         let nb = neighbors[f];
-        let mut own = 0;
+        let own = nb
+            .iter()
+            .filter(|&&g| g != NO_FACE && labels[g as usize] == a)
+            .count();
+        if own == 0 || own == 3 || data.area[f] <= 0.0 {
+            continue;
+        }
+        let ai = a as usize;
         let mut best: Option<(f64, u32)> = None;
-        let mut own_error = None;
+        let mf = data.face_moments(f);
+        let ma = current(delta, ai);
+        let ea = *cached(energy, ai, || M::energy(&ma));
+        let mut ma_less = ma;
+        ma_less.sub(&mf);
+        let ea_less = M::energy(&ma_less);
         for &g in &nb {
             if g == NO_FACE {
                 continue;
             }
             let b = labels[g as usize];
-            if b == a {
-                own += 1;
+            if b == a || best.is_some_and(|(_, l)| l == b) {
                 continue;
             }
-            if best.is_some_and(|(_, l)| l == b) {
-                continue;
-            }
-            let ea = *own_error.get_or_insert_with(|| M::face_error(data, f, &planes[a as usize]));
-            let eb = M::face_error(data, f, &planes[b as usize]);
-            if eb < ea && best.is_none_or(|(e, l)| (eb, b) < (e, l)) {
-                best = Some((eb, b));
+            let bi = b as usize;
+            let mb = current(delta, bi);
+            let eb = *cached(energy, bi, || M::energy(&mb));
+            let gain = ea + eb - ea_less - M::energy(&mb.merged(&mf));
+            let noise = M::energy_noise(&ma) + M::energy_noise(&mb);
+            if gain > noise && better(gain, b, best) {
+                best = Some((gain, b));
             }
         }
         let Some((_, b)) = best else { continue };
-        if own == 0 || (own == 2 && !joined_around_corner(f, a, &nb, data, neighbors, labels)) {
+        if own == 2 && !joined_around_corner(f, a, &nb, data, neighbors, labels) {
             continue;
         }
         labels[f] = b;
         moves += 1;
-        let m = data.face_moments(f);
-        delta[a as usize].sub(&m);
-        delta[b as usize].add(&m);
-        touched[a as usize] = true;
+        delta[ai].sub(&mf);
+        delta[b as usize].add(&mf);
+        touched[ai] = true;
         touched[b as usize] = true;
+        energy[ai] = f64::NAN;
+        energy[b as usize] = f64::NAN;
         for &g in &nb {
             if g != NO_FACE && !queued[g as usize] {
                 queued[g as usize] = true;
@@ -163,6 +186,15 @@ pub fn relax<M: Metric>(
         }
     }
     moves
+}
+
+/// `cache[l]`, computed by `value` if it is not known yet (NaN).
+#[inline]
+fn cached(cache: &mut [f64], l: usize, value: impl FnOnce() -> f64) -> &f64 {
+    if cache[l].is_nan() {
+        cache[l] = value();
+    }
+    &cache[l]
 }
 
 /// Whether the two neighbours of `f` labelled `a` (its own label; `f` has exactly two) are
@@ -289,38 +321,35 @@ mod tests {
         labels
     }
 
-    fn energy<M: Metric>(data: &FaceData, labels: &[u32], planes: &[Plane]) -> f64 {
-        (0..labels.len())
-            .map(|f| M::face_error(data, f, &planes[labels[f] as usize]))
+    /// Σ of the regions' least distortions, from moments recomputed from the labels.
+    fn energy<M: Metric>(data: &FaceData, labels: &[u32], k: usize) -> f64 {
+        let fallback = data.face_plane(0, [0.0, 0.0, 1.0]);
+        super::super::region_moments(data, labels, k)
+            .iter()
+            .map(|m| M::fit(m, &fallback).error)
             .sum()
     }
 
-    /// Relaxes a breadth-first partition of `mesh` against unfitted planes; returns the moves.
+    /// Relaxes a breadth-first partition of `mesh`; returns the moves.
     fn check<M: Metric>(mesh: &crate::TriMesh, k: usize, salt: usize) -> usize {
         let data = data_of(mesh);
         let topo = Topology::new(mesh);
         let mut labels = bfs_partition(&topo.neighbors, k, salt);
         let k = labels.iter().max().map_or(0, |&l| l as usize + 1);
-        // planes of some faces of each region, not fitted: plenty of moves
-        let planes: Vec<Plane> = (0..k)
-            .map(|l| {
-                let f = labels.iter().rposition(|&x| x == l as u32).unwrap();
-                data.face_plane(f, [0.0, 0.0, 1.0])
-            })
-            .collect();
         let mut moments = super::super::region_moments(&data, &labels, k);
-        let before = energy::<M>(&data, &labels, &planes);
+        let initial = moments.clone();
+        let before = energy::<M>(&data, &labels, k);
         let mut scratch = RelaxScratch::default();
         let moves = relax::<M>(
             &data,
             &topo.neighbors,
             &mut labels,
-            &planes,
             &mut moments,
             &mut scratch,
         );
-        let after = energy::<M>(&data, &labels, &planes);
-        assert!(after <= before, "{after} > {before}");
+        let after = energy::<M>(&data, &labels, k);
+        let tol = 1e-12 * before.max(1e-300);
+        assert!(after <= before + tol, "{after} > {before}");
         assert!(moves == 0 || after < before);
         assert!(connected(&topo.neighbors, &labels, k), "a region split");
         // the moments stay those of the labels
@@ -329,20 +358,26 @@ mod tests {
             assert!((m.area - e.area).abs() <= 1e-9 * e.area.max(1.0));
             for d in 0..3 {
                 assert!((m.normal_sum[d] - e.normal_sum[d]).abs() <= 1e-9 * e.area.max(1.0));
+                assert!((m.first[d] - e.first[d]).abs() <= 1e-9 * e.area.max(1.0));
             }
         }
-        // a second call (moves the corner test held back may have become possible) keeps
-        // lowering the energy, and leaves far fewer moves
+        // every region that gained or lost a face is reported as changed
+        for (l, (m, e)) in initial.iter().zip(&exact).enumerate() {
+            if m.area != e.area {
+                assert!(scratch.changed().contains(&(l as u32)), "region {l}");
+            }
+        }
+        // a second call (moves the corner test held back, or gains that grew as the regions
+        // changed) keeps lowering the energy, and moves fewer faces
         let again = relax::<M>(
             &data,
             &topo.neighbors,
             &mut labels,
-            &planes,
             &mut moments,
             &mut scratch,
         );
-        assert!(energy::<M>(&data, &labels, &planes) <= after);
-        assert!(again * 4 <= moves, "{again} moves after {moves}");
+        assert!(energy::<M>(&data, &labels, k) <= after + tol);
+        assert!(again <= moves, "{again} moves after {moves}");
         assert!(connected(&topo.neighbors, &labels, k), "a region split");
         moves
     }
