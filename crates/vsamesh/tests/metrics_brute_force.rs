@@ -323,6 +323,20 @@ fn closed_form_energy_equals_the_fit_error() {
         })
         .collect();
     check(&moments_of(&face_data(&plane)), "plane");
+    // a thin strip (two nearly equal least eigenvalues: Newton's slow case) and a round
+    // blob (all three nearly equal)
+    let strip: Vec<[Vec3; 3]> = (0..30)
+        .map(|i| {
+            let x = i as f64 * 0.3;
+            let w = 1e-3 * (1.0 + (i % 3) as f64);
+            [[x, 0.0, 0.0], [x + 0.3, w, 0.0], [x + 0.1, 0.0, w]]
+        })
+        .collect();
+    check(&moments_of(&face_data(&strip)), "strip");
+    let blob: Vec<[Vec3; 3]> = (0..60)
+        .map(|_| [0; 3].map(|_| random_point(&mut r, 1.0)))
+        .collect();
+    check(&moments_of(&face_data(&blob)), "blob");
     check(&moments_of(&face_data(&plane[..1])), "one triangle");
     check(&Moments::default(), "empty");
 }

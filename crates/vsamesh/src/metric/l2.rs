@@ -81,8 +81,11 @@ impl Metric for L2 {
         (face.area * a * a + quad).max(0.0)
     }
 
-    /// The least eigenvalue of the covariance, by the trigonometric solution of the
-    /// characteristic cubic of a symmetric 3×3 matrix.
+    /// The least eigenvalue of the covariance: Newton's method on the characteristic cubic
+    /// from 0 (below the least root, where the cubic is concave and increasing, so the
+    /// iterates rise to it without overshooting; two or three steps for the flat regions VSA
+    /// makes), with the trigonometric solution where two eigenvalues nearly coincide and
+    /// Newton slows down.
     fn energy(m: &Moments) -> f64 {
         if m.area <= 0.0 {
             return 0.0;
@@ -96,20 +99,30 @@ impl Metric for L2 {
             s[4] - f[1] * f[2] / a,
             s[5] - f[2] * f[2] / a,
         ];
-        let off = c[1] * c[1] + c[2] * c[2] + c[4] * c[4];
-        let q = (c[0] + c[3] + c[5]) / 3.0;
-        let (d0, d1, d2) = (c[0] - q, c[3] - q, c[5] - q);
-        let p2 = d0 * d0 + d1 * d1 + d2 * d2 + 2.0 * off;
-        if p2 <= 0.0 {
-            return q.max(0.0);
+        // λ³ − tλ² + mλ − d, with t the trace, m the sum of the principal 2×2 minors, d the
+        // determinant
+        let t = c[0] + c[3] + c[5];
+        let minors =
+            c[0] * c[3] - c[1] * c[1] + c[0] * c[5] - c[2] * c[2] + c[3] * c[5] - c[4] * c[4];
+        let det = c[0] * (c[3] * c[5] - c[4] * c[4]) - c[1] * (c[1] * c[5] - c[4] * c[2])
+            + c[2] * (c[1] * c[4] - c[3] * c[2]);
+        if t <= 0.0 || det <= 0.0 {
+            return 0.0;
         }
-        let p = (p2 / 6.0).sqrt();
-        // det((C − qI) / p) / 2
-        let det = d0 * (d1 * d2 - c[4] * c[4]) - c[1] * (c[1] * d2 - c[4] * c[2])
-            + c[2] * (c[1] * c[4] - d1 * c[2]);
-        let r = (det / (2.0 * p * p * p)).clamp(-1.0, 1.0);
-        let phi = r.acos() / 3.0;
-        (q + 2.0 * p * (phi + 2.0 * std::f64::consts::FRAC_PI_3).cos()).max(0.0)
+        let mut x = 0.0f64;
+        for _ in 0..8 {
+            let g = ((x - t) * x + minors) * x - det;
+            let slope = (3.0 * x - 2.0 * t) * x + minors;
+            if slope <= 0.0 {
+                break;
+            }
+            let step = -g / slope;
+            x += step;
+            if step <= 1e-15 * t {
+                return x.max(0.0);
+            }
+        }
+        trigonometric_least_eigenvalue(&c)
     }
 
     #[inline]
@@ -162,4 +175,23 @@ impl Metric for L2 {
             error: eig.eigenvalues[best].max(0.0),
         }
     }
+}
+
+/// The least eigenvalue of the symmetric 3×3 matrix `[xx, xy, xz, yy, yz, zz]`, by the
+/// trigonometric solution of its characteristic cubic (clamped at 0).
+fn trigonometric_least_eigenvalue(c: &[f64; 6]) -> f64 {
+    let off = c[1] * c[1] + c[2] * c[2] + c[4] * c[4];
+    let q = (c[0] + c[3] + c[5]) / 3.0;
+    let (d0, d1, d2) = (c[0] - q, c[3] - q, c[5] - q);
+    let p2 = d0 * d0 + d1 * d1 + d2 * d2 + 2.0 * off;
+    if p2 <= 0.0 {
+        return q.max(0.0);
+    }
+    let p = (p2 / 6.0).sqrt();
+    // det((C − qI) / p) / 2
+    let det = d0 * (d1 * d2 - c[4] * c[4]) - c[1] * (c[1] * d2 - c[4] * c[2])
+        + c[2] * (c[1] * c[4] - d1 * c[2]);
+    let r = (det / (2.0 * p * p * p)).clamp(-1.0, 1.0);
+    let phi = r.acos() / 3.0;
+    (q + 2.0 * p * (phi + 2.0 * std::f64::consts::FRAC_PI_3).cos()).max(0.0)
 }
