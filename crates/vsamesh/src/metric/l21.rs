@@ -53,6 +53,17 @@ impl Metric for L21 {
         1e-13 * m.area
     }
 
+    /// Area and area-weighted normal only.
+    #[inline]
+    fn energy_moments(data: &FaceData, f: usize) -> Moments {
+        let a = data.area[f];
+        Moments {
+            area: a,
+            normal_sum: geometry::scale(data.normal[f], a),
+            ..Moments::default()
+        }
+    }
+
     fn fit(m: &Moments, fallback: &Plane) -> Fit {
         let len = geometry::norm(m.normal_sum);
         // Below this the direction of the normal sum is rounding noise (e.g. a whole closed

@@ -196,6 +196,14 @@ pub trait Metric: Send + Sync + 'static {
     /// How far [`Metric::energy`] can be off through rounding alone, for moments `m`.
     fn energy_noise(m: &Moments) -> f64;
 
+    /// The part of face `f`'s moments that [`Metric::energy`] reads (the rest may be zero):
+    /// what a boundary move's gain needs, cheaper than [`FaceData::face_moments`] where the
+    /// metric reads less.
+    #[inline]
+    fn energy_moments(data: &FaceData, f: usize) -> Moments {
+        data.face_moments(f)
+    }
+
     /// Compact per-face record the flood reads. Single precision: flood priorities are `f32`
     /// keys anyway, and reported errors are always recomputed in `f64` by
     /// [`Metric::face_error`].

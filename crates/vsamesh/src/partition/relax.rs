@@ -131,7 +131,7 @@ pub fn relax<M: Metric>(
         }
         let ai = a as usize;
         let mut best: Option<(f64, u32)> = None;
-        let mf = data.face_moments(f);
+        let mf = M::energy_moments(data, f);
         let ma = current(delta, ai);
         let ea = *cached(energy, ai, || M::energy(&ma));
         let mut ma_less = ma;
@@ -160,6 +160,7 @@ pub fn relax<M: Metric>(
         }
         labels[f] = b;
         moves += 1;
+        let mf = data.face_moments(f);
         delta[ai].sub(&mf);
         delta[b as usize].add(&mf);
         touched[ai] = true;
