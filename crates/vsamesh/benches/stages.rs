@@ -13,7 +13,7 @@ use vsamesh::mesh::io::read_mesh;
 use vsamesh::mesh::repair::{repair, RepairOptions};
 use vsamesh::mesh::topology::Topology;
 use vsamesh::meshing::{extract_mesh, MeshingOptions};
-use vsamesh::{Approximator, MetricKind, ModelOptions, Seeding, TriMesh};
+use vsamesh::{Approximator, Assignment, MetricKind, ModelOptions, Seeding, TriMesh};
 
 fn meshes() -> Vec<(String, PathBuf)> {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..");
@@ -75,6 +75,17 @@ fn stages(c: &mut Criterion) {
                 b.iter_batched(
                     || base.clone(),
                     |mut ap| ap.iterate().unwrap(),
+                    BatchSize::LargeInput,
+                )
+            });
+            // boundary relaxation after its first flood: ten iterations and the final refit
+            let mut relaxed = base.clone();
+            relaxed.set_assignment(Assignment::Boundary);
+            relaxed.run(1).unwrap();
+            g.bench_function(format!("boundary_10_iterations_k200/{metric}"), |b| {
+                b.iter_batched(
+                    || relaxed.clone(),
+                    |mut ap| ap.run(10).unwrap(),
                     BatchSize::LargeInput,
                 )
             });

@@ -610,9 +610,10 @@ impl Approximator {
     fn settle(&mut self) {
         if self.stale {
             self.stale = false;
-            let flooded = self.flooded;
+            // the labels do not change: the relaxation's memo stays valid
+            let (flooded, relax) = (self.flooded, std::mem::take(&mut self.relax));
             self.refit();
-            self.flooded = flooded;
+            (self.flooded, self.relax) = (flooded, relax);
             let e = self.error();
             if let Some(last) = self.history.last_mut() {
                 *last = e;
@@ -738,8 +739,9 @@ impl Approximator {
     /// Refits every proxy to its region and recomputes the region statistics.
     fn refit(&mut self) {
         // labels changed by something else than an iteration: the next boundary iteration
-        // floods first
+        // floods first, and evaluates every boundary face
         self.flooded = false;
+        self.relax.forget();
         let k = self.planes.len();
         self.moments = partition::region_moments(&self.data, &self.labels, k);
         let metric = self.metric;

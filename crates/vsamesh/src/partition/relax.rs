@@ -36,12 +36,27 @@ pub struct RelaxScratch {
     touched: Vec<bool>,
     changed: Vec<u32>,
     energy: Vec<f64>,
+    /// Memo across calls: the move count (`clock`) when each face was last evaluated, and
+    /// when each region last changed. A face none of whose regions (its own and its
+    /// neighbours') changed since it was last evaluated would be evaluated on the same moments
+    /// and labels again: it is skipped.
+    evaluated: Vec<u32>,
+    changed_at: Vec<u32>,
+    clock: u32,
 }
 
 impl RelaxScratch {
     /// The regions the last [`relax`] call moved faces into or out of, in increasing order.
     pub fn changed(&self) -> &[u32] {
         &self.changed
+    }
+
+    /// Drops the memo of evaluated faces: to be called whenever labels or moments change by
+    /// anything other than [`relax`].
+    pub fn forget(&mut self) {
+        self.evaluated.clear();
+        self.changed_at.clear();
+        self.clock = 1;
     }
 }
 
@@ -73,7 +88,21 @@ pub fn relax<M: Metric>(
         touched,
         changed,
         energy,
+        evaluated,
+        changed_at,
+        clock,
     } = scratch;
+    // (a call makes at most `budget` moves, below)
+    if *clock == 0
+        || u64::from(*clock) + 20 * n as u64 + 16 > u64::from(u32::MAX)
+        || evaluated.len() != n
+    {
+        evaluated.clear();
+        changed_at.clear();
+        *clock = 1;
+    }
+    evaluated.resize(n, 0);
+    changed_at.resize(k, 0);
     energy.clear();
     energy.resize(k, f64::NAN);
     queued.clear();
@@ -129,6 +158,16 @@ pub fn relax<M: Metric>(
         if own == 0 || own == 3 || data.area[f] <= 0.0 {
             continue;
         }
+        let seen = evaluated[f];
+        if seen > 0
+            && changed_at[a as usize] < seen
+            && nb
+                .iter()
+                .all(|&g| g == NO_FACE || changed_at[labels[g as usize] as usize] < seen)
+        {
+            continue;
+        }
+        evaluated[f] = *clock;
         let ai = a as usize;
         let mut best: Option<(f64, u32)> = None;
         let mf = M::energy_moments(data, f);
@@ -160,6 +199,9 @@ pub fn relax<M: Metric>(
         }
         labels[f] = b;
         moves += 1;
+        *clock += 1;
+        changed_at[ai] = *clock;
+        changed_at[b as usize] = *clock;
         let mf = data.face_moments(f);
         delta[ai].sub(&mf);
         delta[b as usize].add(&mf);
@@ -173,6 +215,14 @@ pub fn relax<M: Metric>(
                 work.push(g);
             }
         }
+    }
+    if std::env::var("VSA_DEBUG").is_ok() {
+        eprintln!(
+            "relax: processed {} of work {} moves {}",
+            i,
+            work.len(),
+            moves
+        );
     }
     changed.clear();
     for (l, ((m, d), &t)) in moments
@@ -398,6 +448,29 @@ mod tests {
                 moves[1] += check::<L2>(&mesh, k, salt);
             }
             assert!(moves[0] > 0 && moves[1] > 0, "{moves:?} moves, k = {k}");
+        }
+    }
+
+    /// Skipping the faces whose regions did not change since their last evaluation changes
+    /// nothing: calls with the memo and calls with it dropped move the same faces.
+    #[test]
+    fn the_memo_of_evaluated_faces_changes_nothing() {
+        let mesh = crate::shapes::torus(2.0, 0.7, 48, 24);
+        let data = data_of(&mesh);
+        let topo = Topology::new(&mesh);
+        for k in [7, 40] {
+            let start = bfs_partition(&topo.neighbors, k, 3);
+            let k = start.iter().max().map_or(0, |&l| l as usize + 1);
+            let (mut with, mut without) = (start.clone(), start);
+            let mut mw = super::super::region_moments(&data, &with, k);
+            let mut mo = mw.clone();
+            let (mut sw, mut so) = (RelaxScratch::default(), RelaxScratch::default());
+            for call in 0..8 {
+                so.forget();
+                let a = relax::<L2>(&data, &topo.neighbors, &mut with, &mut mw, &mut sw);
+                let b = relax::<L2>(&data, &topo.neighbors, &mut without, &mut mo, &mut so);
+                assert_eq!((a, &with), (b, &without), "k = {k}, call {call}");
+            }
         }
     }
 
