@@ -114,7 +114,7 @@ pub(crate) fn collapse_region(
     let mut queued = vec![u64::MAX; n];
     let mut stuck = vec![false; n];
     for u in 0..n as u32 {
-        if let Some(l) = r.targets(u, &mut targets) {
+        if let Some(l) = r.key(u) {
             queued[u as usize] = l.to_bits();
             heap.push(Reverse((l.to_bits(), u)));
         }
@@ -156,7 +156,7 @@ pub(crate) fn collapse_region(
         let mut ring = std::mem::take(&mut r.ring);
         ring.push(v);
         for &w in &ring {
-            let Some(l) = r.targets(w, &mut targets) else {
+            let Some(l) = r.key(w) else {
                 continue;
             };
             if queued[w as usize] != l.to_bits() || stuck[w as usize] {
@@ -313,6 +313,35 @@ impl Region {
         }
     }
 
+    /// The length of the shortest edge `u` may collapse along (the first of [`Self::targets`],
+    /// without listing them), or `None` for an anchor or a vertex without candidates.
+    fn key(&self, u: u32) -> Option<f64> {
+        if self.fixed[u as usize] {
+            return None;
+        }
+        let pu = self.pos[u as usize];
+        let along = self.along[u as usize];
+        let mut best: Option<f64> = None;
+        let mut consider = |v: u32| {
+            let d = geometry::distance(pu, self.pos[v as usize]);
+            if best.is_none_or(|b| d.total_cmp(&b).is_lt()) {
+                best = Some(d);
+            }
+        };
+        if along[0] != NONE {
+            along.into_iter().for_each(&mut consider);
+        } else {
+            for &t in &self.star[u as usize] {
+                for w in self.tris[t as usize] {
+                    if w != u {
+                        consider(w);
+                    }
+                }
+            }
+        }
+        best
+    }
+
     /// The vertices `u` may collapse into, nearest first, in `out` (`(length, vertex)`); the
     /// shortest length, or `None` for an anchor or a vertex without candidates.
     fn targets(&mut self, u: u32, out: &mut Vec<(f64, u32)>) -> Option<f64> {
@@ -408,7 +437,13 @@ impl Region {
                 self.fan.push((t, q));
             }
         }
-        if self.fan.is_empty() {
+        if self.fan.is_empty()
+            || self
+                .fan
+                .iter()
+                .any(|(_, q)| face_state(q, None) == FaceState::Degenerate)
+        {
+            // (a zero-area fan triangle fails whatever faces it gets: the assignment is skipped)
             return false;
         }
         // faces stay with the triangle that replaces them; those of the removed triangles go

@@ -328,9 +328,10 @@ impl<'a> Mesher<'a> {
         for a in 0..m.anchors.cv.len() as u32 {
             m.place(a);
         }
+        let verts = surf.patch_vertex_counts();
         let regions = (0..np)
             .into_par_iter()
-            .map(|p| m.region(p, euler(surf, loops, p)))
+            .map(|p| m.region(p, euler(surf, loops, p, verts[p])))
             .collect();
         m.regions = regions;
         let (mut cum, mut changed) = (Vec::new(), Vec::new());
@@ -1414,30 +1415,33 @@ impl<'a> Mesher<'a> {
     }
 }
 
-/// Euler characteristic of patch `p`.
-fn euler(surf: &Surface, loops: &Loops, p: usize) -> i64 {
+/// Euler characteristic of patch `p`, which has `verts` vertices.
+fn euler(surf: &Surface, loops: &Loops, p: usize, verts: usize) -> i64 {
     let faces = surf.faces_of(p);
-    let verts = surf.patch_vertices(p);
     let boundary_he: usize = (loops.patch_off[p] as usize..loops.patch_off[p + 1] as usize)
         .map(|l| loops.of(l).len())
         .sum();
     let edges = (3 * faces.len() + boundary_he) / 2;
-    verts.len() as i64 - edges as i64 + faces.len() as i64
+    verts as i64 - edges as i64 + faces.len() as i64
 }
 
 /// Cut vertex → whether it is the corner opposite the longest edge of a zero-area face.
 fn flat_middles(surf: &Surface) -> Vec<bool> {
     let mut out = vec![false; surf.num_vertices()];
-    for (f, &ok) in surf.face_ok.iter().enumerate() {
-        if !ok {
-            continue;
-        }
-        let c = [0, 1, 2].map(|i| surf.cv[3 * f + i]);
-        let q = c.map(|v| surf.pos[v as usize]);
-        if face_state(&q, None) == FaceState::Degenerate {
-            let i = (longest_edge(&q) + 2) % 3;
-            out[c[i] as usize] = true;
-        }
+    let middles: Vec<u32> = (0..surf.face_ok.len())
+        .into_par_iter()
+        .filter_map(|f| {
+            if !surf.face_ok[f] {
+                return None;
+            }
+            let c = [0, 1, 2].map(|i| surf.cv[3 * f + i]);
+            let q = c.map(|v| surf.pos[v as usize]);
+            (face_state(&q, None) == FaceState::Degenerate)
+                .then(|| c[(longest_edge(&q) + 2) % 3])
+        })
+        .collect();
+    for v in middles {
+        out[v as usize] = true;
     }
     out
 }

@@ -230,6 +230,7 @@ impl Surface {
     pub fn drop_flat_components(&mut self) -> usize {
         let nf = self.face_ok.len();
         let flat: Vec<bool> = (0..nf)
+            .into_par_iter()
             .map(|f| {
                 self.face_ok[f] && {
                     let q = [0, 1, 2].map(|i| self.pos[self.cv[3 * f + i] as usize]);
@@ -379,6 +380,24 @@ impl Surface {
         verts.sort_unstable();
         verts.dedup();
         verts
+    }
+
+    /// Number of cut vertices of every patch (`#patches`): what [`Surface::patch_vertices`]
+    /// would count, for all patches in one O(F) pass over the corners.
+    pub fn patch_vertex_counts(&self) -> Vec<usize> {
+        let mut count = vec![0usize; self.num_patches()];
+        let mut seen: Vec<u32> = Vec::new();
+        for v in 0..self.num_vertices() as u32 {
+            seen.clear();
+            for &c in self.corners_of(v) {
+                let p = self.patch[(c / 3) as usize];
+                if p != NONE && !seen.contains(&p) {
+                    seen.push(p);
+                    count[p as usize] += 1;
+                }
+            }
+        }
+        count
     }
 
     /// Corners at cut vertex `v`.
