@@ -32,65 +32,113 @@ pub fn closest_point_on_segment(p: Vec3, a: Vec3, b: Vec3) -> Vec3 {
 /// input, including zero-area triangles (then the closest point on their edges).
 #[inline]
 pub fn closest_point_on_triangle(p: Vec3, a: Vec3, b: Vec3, c: Vec3) -> Vec3 {
-    let ab = geometry::sub(b, a);
-    let ac = geometry::sub(c, a);
-    let ab2 = geometry::norm2(ab);
-    let ac2 = geometry::norm2(ac);
-    let abac = geometry::dot(ab, ac);
-    let gram = ab2 * ac2 - abac * abac;
-    // written so that a NaN (overflowing coordinates) also takes the fallback
-    let proper = gram > DEGENERATE_SIN2 * ab2 * ac2;
-    if !proper {
-        return closest_on_edges(p, a, b, c);
+    TriangleQuery::new(a, b, c).closest(p)
+}
+
+/// A triangle prepared for many closest-point queries: what
+/// [`closest_point_on_triangle`] computes from the triangle alone, computed once (the results
+/// are the same, bit for bit).
+#[derive(Debug, Clone, Copy)]
+pub struct TriangleQuery {
+    a: Vec3,
+    b: Vec3,
+    c: Vec3,
+    ab: Vec3,
+    ac: Vec3,
+    /// Whether the Gram determinant is large enough for the face branch.
+    proper: bool,
+}
+
+impl TriangleQuery {
+    /// Prepares the triangle `(a, b, c)`.
+    #[inline]
+    pub fn new(a: Vec3, b: Vec3, c: Vec3) -> Self {
+        let ab = geometry::sub(b, a);
+        let ac = geometry::sub(c, a);
+        let ab2 = geometry::norm2(ab);
+        let ac2 = geometry::norm2(ac);
+        let abac = geometry::dot(ab, ac);
+        let gram = ab2 * ac2 - abac * abac;
+        // written so that a NaN (overflowing coordinates) also takes the fallback
+        let proper = gram > DEGENERATE_SIN2 * ab2 * ac2;
+        Self {
+            a,
+            b,
+            c,
+            ab,
+            ac,
+            proper,
+        }
     }
 
-    // vertex region a
-    let ap = geometry::sub(p, a);
-    let d1 = geometry::dot(ab, ap);
-    let d2 = geometry::dot(ac, ap);
-    if d1 <= 0.0 && d2 <= 0.0 {
-        return a;
+    /// Squared distance from `p` to the triangle.
+    #[inline]
+    pub fn distance2(&self, p: Vec3) -> f64 {
+        geometry::norm2(geometry::sub(p, self.closest(p)))
     }
-    // vertex region b
-    let bp = geometry::sub(p, b);
-    let d3 = geometry::dot(ab, bp);
-    let d4 = geometry::dot(ac, bp);
-    if d3 >= 0.0 && d4 <= d3 {
-        return b;
+
+    /// Closest point to `p` on the triangle ([`closest_point_on_triangle`]).
+    #[inline]
+    pub fn closest(&self, p: Vec3) -> Vec3 {
+        let Self {
+            a,
+            b,
+            c,
+            ab,
+            ac,
+            proper,
+        } = *self;
+        if !proper {
+            return closest_on_edges(p, a, b, c);
+        }
+        // vertex region a
+        let ap = geometry::sub(p, a);
+        let d1 = geometry::dot(ab, ap);
+        let d2 = geometry::dot(ac, ap);
+        if d1 <= 0.0 && d2 <= 0.0 {
+            return a;
+        }
+        // vertex region b
+        let bp = geometry::sub(p, b);
+        let d3 = geometry::dot(ab, bp);
+        let d4 = geometry::dot(ac, bp);
+        if d3 >= 0.0 && d4 <= d3 {
+            return b;
+        }
+        // edge region ab (d1 - d3 = |ab|² > 0 here)
+        let vc = d1 * d4 - d3 * d2;
+        if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
+            let v = d1 / (d1 - d3);
+            return geometry::add(a, geometry::scale(ab, v));
+        }
+        // vertex region c
+        let cp = geometry::sub(p, c);
+        let d5 = geometry::dot(ab, cp);
+        let d6 = geometry::dot(ac, cp);
+        if d6 >= 0.0 && d5 <= d6 {
+            return c;
+        }
+        // edge region ac (d2 - d6 = |ac|² > 0 here)
+        let vb = d5 * d2 - d1 * d6;
+        if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
+            let w = d2 / (d2 - d6);
+            return geometry::add(a, geometry::scale(ac, w));
+        }
+        // edge region bc ((d4 - d3) + (d5 - d6) = |bc|² > 0 here)
+        let va = d3 * d6 - d5 * d4;
+        if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
+            let w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
+            return geometry::add(b, geometry::scale(geometry::sub(c, b), w));
+        }
+        // face region: va + vb + vc equals the Gram determinant, bounded away from zero above
+        let denom = 1.0 / (va + vb + vc);
+        let v = vb * denom;
+        let w = vc * denom;
+        geometry::add(
+            a,
+            geometry::add(geometry::scale(ab, v), geometry::scale(ac, w)),
+        )
     }
-    // edge region ab (d1 - d3 = |ab|² > 0 here)
-    let vc = d1 * d4 - d3 * d2;
-    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
-        let v = d1 / (d1 - d3);
-        return geometry::add(a, geometry::scale(ab, v));
-    }
-    // vertex region c
-    let cp = geometry::sub(p, c);
-    let d5 = geometry::dot(ab, cp);
-    let d6 = geometry::dot(ac, cp);
-    if d6 >= 0.0 && d5 <= d6 {
-        return c;
-    }
-    // edge region ac (d2 - d6 = |ac|² > 0 here)
-    let vb = d5 * d2 - d1 * d6;
-    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
-        let w = d2 / (d2 - d6);
-        return geometry::add(a, geometry::scale(ac, w));
-    }
-    // edge region bc ((d4 - d3) + (d5 - d6) = |bc|² > 0 here)
-    let va = d3 * d6 - d5 * d4;
-    if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
-        let w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
-        return geometry::add(b, geometry::scale(geometry::sub(c, b), w));
-    }
-    // face region: va + vb + vc equals the Gram determinant, bounded away from zero above
-    let denom = 1.0 / (va + vb + vc);
-    let v = vb * denom;
-    let w = vc * denom;
-    geometry::add(
-        a,
-        geometry::add(geometry::scale(ab, v), geometry::scale(ac, w)),
-    )
 }
 
 /// Squared distance from `p` to the closed triangle `(a, b, c)`.

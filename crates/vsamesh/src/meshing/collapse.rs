@@ -27,7 +27,7 @@
 use super::surface::{Surface, NONE};
 use super::validate::{face_state, longest_edge, FaceState};
 use super::FastMap;
-use crate::eval::distance::point_triangle_distance2;
+use crate::eval::distance::{point_triangle_distance2, TriangleQuery};
 use crate::geometry::{self, Vec3};
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
@@ -87,6 +87,7 @@ pub(crate) fn collapse_region(
         face_centroid: Vec::with_capacity(faces.len()),
         fan: Vec::new(),
         fan_ref: Vec::new(),
+        fan_query: Vec::new(),
         assign: Vec::new(),
     };
     for &f in faces {
@@ -212,6 +213,8 @@ struct Region {
     /// fan triangle each absorbed face goes to.
     fan: Vec<(u32, [Vec3; 3])>,
     fan_ref: Vec<Vec3>,
+    /// Scratch: the fan triangles prepared for the nearest-triangle search.
+    fan_query: Vec<TriangleQuery>,
     assign: Vec<(u32, u32)>,
     /// Scratch: a neighbour set.
     ring: Vec<u32>,
@@ -452,12 +455,18 @@ impl Region {
         self.fan_ref
             .extend(self.fan.iter().map(|&(t, _)| self.refs[t as usize]));
         self.assign.clear();
+        self.fan_query.clear();
+        self.fan_query.extend(
+            self.fan
+                .iter()
+                .map(|(_, q)| TriangleQuery::new(q[0], q[1], q[2])),
+        );
         for &t in shared {
             for &f in &self.absorbed[t as usize] {
                 let g = self.face_centroid[f as usize];
                 let mut best = (f64::INFINITY, 0usize);
-                for (i, (_, q)) in self.fan.iter().enumerate() {
-                    let d = point_triangle_distance2(g, q[0], q[1], q[2]);
+                for (i, q) in self.fan_query.iter().enumerate() {
+                    let d = q.distance2(g);
                     if d < best.0 {
                         best = (d, i);
                     }

@@ -146,46 +146,74 @@ impl Surface {
 
         // cut vertices: the corners around one vertex joined across clean edges (corner c, whose
         // half-edge leaves the vertex, continues as next(opp(c)) in the face across), grouped
-        // vertex by vertex with a small union–find over the vertex's own run
+        // vertex by vertex with a small union–find over the vertex's own run; in parallel over
+        // blocks of vertices, each corner gets the rank of its group at its vertex (groups in
+        // order of first corner), then the groups are numbered in vertex order
+        const BLOCK: usize = 4096;
+        let blocks: Vec<(Vec<u32>, Vec<u32>)> = (0..nvo.div_ceil(BLOCK))
+            .into_par_iter()
+            .map(|b| {
+                let (v0, v1) = (b * BLOCK, ((b + 1) * BLOCK).min(nvo));
+                let mut rank = Vec::with_capacity((off[v1] - off[v0]) as usize);
+                let mut groups = Vec::with_capacity(v1 - v0);
+                let mut parent: Vec<usize> = Vec::new();
+                let mut id_of: Vec<u32> = Vec::new();
+                for a in v0..v1 {
+                    let run = &ring[off[a] as usize..off[a + 1] as usize];
+                    parent.clear();
+                    parent.extend(0..run.len());
+                    let find = |parent: &mut Vec<usize>, mut x: usize| {
+                        while parent[x] != x {
+                            parent[x] = parent[parent[x]];
+                            x = parent[x];
+                        }
+                        x
+                    };
+                    for (j, &(c, _, _)) in run.iter().enumerate() {
+                        let o = opp[c as usize];
+                        if o == NONE {
+                            continue;
+                        }
+                        let other = next(o);
+                        if let Some(k) = run.iter().position(|r| r.0 == other) {
+                            let (x, y) = (find(&mut parent, j), find(&mut parent, k));
+                            if x != y {
+                                parent[x.max(y)] = x.min(y);
+                            }
+                        }
+                    }
+                    id_of.clear();
+                    id_of.resize(run.len(), NONE);
+                    let mut count = 0;
+                    for j in 0..run.len() {
+                        let r = find(&mut parent, j);
+                        if id_of[r] == NONE {
+                            id_of[r] = count;
+                            count += 1;
+                        }
+                        rank.push(id_of[r]);
+                    }
+                    groups.push(count);
+                }
+                (rank, groups)
+            })
+            .collect();
         let mut cv = vec![NONE; 3 * nf];
         let mut orig = Vec::new();
-        let mut parent: Vec<usize> = Vec::new();
-        let mut id_of: Vec<u32> = Vec::new();
-        for a in 0..nvo {
-            let run = &ring[off[a] as usize..off[a + 1] as usize];
-            parent.clear();
-            parent.extend(0..run.len());
-            let find = |parent: &mut Vec<usize>, mut x: usize| {
-                while parent[x] != x {
-                    parent[x] = parent[parent[x]];
-                    x = parent[x];
+        let mut a = 0;
+        for (rank, groups) in &blocks {
+            let mut j = 0;
+            for &count in groups {
+                let base = orig.len() as u32;
+                orig.extend(std::iter::repeat_n(a as u32, count as usize));
+                for &(c, _, _) in &ring[off[a] as usize..off[a + 1] as usize] {
+                    cv[c as usize] = base + rank[j];
+                    j += 1;
                 }
-                x
-            };
-            for (j, &(c, _, _)) in run.iter().enumerate() {
-                let o = opp[c as usize];
-                if o == NONE {
-                    continue;
-                }
-                let other = next(o);
-                if let Some(k) = run.iter().position(|r| r.0 == other) {
-                    let (x, y) = (find(&mut parent, j), find(&mut parent, k));
-                    if x != y {
-                        parent[x.max(y)] = x.min(y);
-                    }
-                }
-            }
-            id_of.clear();
-            id_of.resize(run.len(), NONE);
-            for (j, &(c, _, _)) in run.iter().enumerate() {
-                let r = find(&mut parent, j);
-                if id_of[r] == NONE {
-                    id_of[r] = orig.len() as u32;
-                    orig.push(a as u32);
-                }
-                cv[c as usize] = id_of[r];
+                a += 1;
             }
         }
+        drop(blocks);
         drop(ring);
         let pos: Vec<Vec3> = orig.iter().map(|&v| mesh.positions()[v as usize]).collect();
         let nv = orig.len();
