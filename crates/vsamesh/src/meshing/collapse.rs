@@ -121,6 +121,9 @@ pub(crate) fn collapse_region(
         }
     }
     let mut removed = vec![false; n];
+    // the neighbours of the vertex being collapsed (marked with the number of its pop)
+    let mut near = vec![0u32; n];
+    let mut pops = 0u32;
     while let Some(Reverse((bits, u))) = heap.pop() {
         if removed[u as usize] {
             continue;
@@ -130,6 +133,11 @@ pub(crate) fn collapse_region(
             continue;
         }
         r.targets(u, &mut targets);
+        pops += 1;
+        r.neighbours(u);
+        for &w in &r.ring {
+            near[w as usize] = pops;
+        }
         let Some(v) = targets
             .iter()
             .map(|t| t.1)
@@ -152,11 +160,19 @@ pub(crate) fn collapse_region(
                 }
             }
         }
-        // the star of v changed: its vertices get their new keys (and stuck ones another try)
+        // the star of v changed: its vertices get their new keys (and stuck ones another try);
+        // only v and the former neighbours of u have new edges, the others keep their key
         r.neighbours(v);
         let mut ring = std::mem::take(&mut r.ring);
         ring.push(v);
         for &w in &ring {
+            if w != v && near[w as usize] != pops {
+                if stuck[w as usize] {
+                    stuck[w as usize] = false;
+                    heap.push(Reverse((queued[w as usize], w)));
+                }
+                continue;
+            }
             let Some(l) = r.key(w) else {
                 continue;
             };
