@@ -1436,8 +1436,7 @@ fn flat_middles(surf: &Surface) -> Vec<bool> {
             }
             let c = [0, 1, 2].map(|i| surf.cv[3 * f + i]);
             let q = c.map(|v| surf.pos[v as usize]);
-            (face_state(&q, None) == FaceState::Degenerate)
-                .then(|| c[(longest_edge(&q) + 2) % 3])
+            (face_state(&q, None) == FaceState::Degenerate).then(|| c[(longest_edge(&q) + 2) % 3])
         })
         .collect();
     for v in middles {
