@@ -403,6 +403,7 @@ pub fn extract_mesh(
     let mut merged_regions = 0;
     let mut pass = 0;
     let (mut anchors_s, mut triangulation_s) = (0.0, 0.0);
+    let mut base_reference: Option<ValidationReference> = None;
     let mut t_pass = t_start;
     let (failed, anchor_set, regions, tris, refs, mut counts) = loop {
         let mut round = 0;
@@ -449,7 +450,18 @@ pub fn extract_mesh(
         };
 
         // anchors, chords, discrete triangulation, local refinement
-        let mut mesher = repair::Mesher::new(&surf, &loops, &planes, options, diagonal);
+        // the validator's reference (the cut surface's loops, components and volume: not
+        // the patches) is computed beside the first pass's anchors
+        let mut mesher = if base_reference.is_some() {
+            repair::Mesher::new(&surf, &loops, &planes, options, diagonal)
+        } else {
+            let (m, r) = rayon::join(
+                || repair::Mesher::new(&surf, &loops, &planes, options, diagonal),
+                || surface_reference(&surf),
+            );
+            base_reference = Some(r);
+            m
+        };
         anchors_s += t_pass.elapsed().as_secs_f64();
         let t_tri = Instant::now();
         let failed = mesher.run();
@@ -569,7 +581,7 @@ pub fn extract_mesh(
     let reference = ValidationReference {
         proxy_normals: Some(proxies.iter().map(|p| p.normal).collect()),
         face_normals: Some(face_normals.clone()),
-        ..surface_reference(&surf)
+        ..base_reference.unwrap_or_else(|| surface_reference(&surf))
     };
     let validation = validate(&out_mesh, &reference);
     counts.faces_against_proxy = validate::count_against(&out_mesh, proxies);

@@ -285,8 +285,11 @@ impl<'a> Mesher<'a> {
         let mut counts = RepairCounts::default();
         let mut is_anchor = anchors::junctions(surf, loops);
         counts.loop_anchors = anchors::ensure_loop_anchors(surf, loops, &mut is_anchor);
-        let (arcs, by_chord, by_fixup) =
-            chords::subdivide(surf, loops, &mut is_anchor, planes, options.chord, diagonal);
+        // the chords and the interior vertices of the patches are independent
+        let ((arcs, by_chord, by_fixup), inner) = rayon::join(
+            || chords::subdivide(surf, loops, &mut is_anchor, planes, options.chord, diagonal),
+            || cdt::interiors(surf, loops),
+        );
         counts.chord_anchors = by_chord;
         counts.fixup_anchors = by_fixup;
         let nv = surf.num_vertices();
@@ -295,7 +298,7 @@ impl<'a> Mesher<'a> {
             surf,
             loops,
             planes,
-            inner: cdt::interiors(surf, loops),
+            inner,
             is_anchor,
             pinned: vec![false; nv],
             arcs,
