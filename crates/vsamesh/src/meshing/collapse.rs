@@ -27,7 +27,7 @@
 use super::surface::{Surface, NONE};
 use super::validate::{face_state, longest_edge, FaceState};
 use super::FastMap;
-use crate::eval::distance::point_triangle_distance2;
+use crate::eval::distance::{point_triangle_distance2, TriangleQuery};
 use crate::geometry::{self, Vec3};
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
@@ -87,6 +87,7 @@ pub(crate) fn collapse_region(
         face_centroid: Vec::with_capacity(faces.len()),
         fan: Vec::new(),
         fan_ref: Vec::new(),
+        fan_query: Vec::new(),
         assign: Vec::new(),
     };
     for &f in faces {
@@ -114,12 +115,15 @@ pub(crate) fn collapse_region(
     let mut queued = vec![u64::MAX; n];
     let mut stuck = vec![false; n];
     for u in 0..n as u32 {
-        if let Some(l) = r.targets(u, &mut targets) {
+        if let Some(l) = r.key(u) {
             queued[u as usize] = l.to_bits();
             heap.push(Reverse((l.to_bits(), u)));
         }
     }
     let mut removed = vec![false; n];
+    // the neighbours of the vertex being collapsed (marked with the number of its pop)
+    let mut near = vec![0u32; n];
+    let mut pops = 0u32;
     while let Some(Reverse((bits, u))) = heap.pop() {
         if removed[u as usize] {
             continue;
@@ -129,6 +133,11 @@ pub(crate) fn collapse_region(
             continue;
         }
         r.targets(u, &mut targets);
+        pops += 1;
+        r.neighbours(u);
+        for &w in &r.ring {
+            near[w as usize] = pops;
+        }
         let Some(v) = targets
             .iter()
             .map(|t| t.1)
@@ -151,12 +160,20 @@ pub(crate) fn collapse_region(
                 }
             }
         }
-        // the star of v changed: its vertices get their new keys (and stuck ones another try)
+        // the star of v changed: its vertices get their new keys (and stuck ones another try);
+        // only v and the former neighbours of u have new edges, the others keep their key
         r.neighbours(v);
         let mut ring = std::mem::take(&mut r.ring);
         ring.push(v);
         for &w in &ring {
-            let Some(l) = r.targets(w, &mut targets) else {
+            if w != v && near[w as usize] != pops {
+                if stuck[w as usize] {
+                    stuck[w as usize] = false;
+                    heap.push(Reverse((queued[w as usize], w)));
+                }
+                continue;
+            }
+            let Some(l) = r.key(w) else {
                 continue;
             };
             if queued[w as usize] != l.to_bits() || stuck[w as usize] {
@@ -212,6 +229,8 @@ struct Region {
     /// fan triangle each absorbed face goes to.
     fan: Vec<(u32, [Vec3; 3])>,
     fan_ref: Vec<Vec3>,
+    /// Scratch: the fan triangles prepared for the nearest-triangle search.
+    fan_query: Vec<TriangleQuery>,
     assign: Vec<(u32, u32)>,
     /// Scratch: a neighbour set.
     ring: Vec<u32>,
@@ -313,6 +332,35 @@ impl Region {
         }
     }
 
+    /// The length of the shortest edge `u` may collapse along (the first of [`Self::targets`],
+    /// without listing them), or `None` for an anchor or a vertex without candidates.
+    fn key(&self, u: u32) -> Option<f64> {
+        if self.fixed[u as usize] {
+            return None;
+        }
+        let pu = self.pos[u as usize];
+        let along = self.along[u as usize];
+        let mut best: Option<f64> = None;
+        let mut consider = |v: u32| {
+            let d = geometry::distance(pu, self.pos[v as usize]);
+            if best.is_none_or(|b| d.total_cmp(&b).is_lt()) {
+                best = Some(d);
+            }
+        };
+        if along[0] != NONE {
+            along.into_iter().for_each(&mut consider);
+        } else {
+            for &t in &self.star[u as usize] {
+                for w in self.tris[t as usize] {
+                    if w != u {
+                        consider(w);
+                    }
+                }
+            }
+        }
+        best
+    }
+
     /// The vertices `u` may collapse into, nearest first, in `out` (`(length, vertex)`); the
     /// shortest length, or `None` for an anchor or a vertex without candidates.
     fn targets(&mut self, u: u32, out: &mut Vec<(f64, u32)>) -> Option<f64> {
@@ -408,7 +456,13 @@ impl Region {
                 self.fan.push((t, q));
             }
         }
-        if self.fan.is_empty() {
+        if self.fan.is_empty()
+            || self
+                .fan
+                .iter()
+                .any(|(_, q)| face_state(q, None) == FaceState::Degenerate)
+        {
+            // (a zero-area fan triangle fails whatever faces it gets: the assignment is skipped)
             return false;
         }
         // faces stay with the triangle that replaces them; those of the removed triangles go
@@ -417,12 +471,18 @@ impl Region {
         self.fan_ref
             .extend(self.fan.iter().map(|&(t, _)| self.refs[t as usize]));
         self.assign.clear();
+        self.fan_query.clear();
+        self.fan_query.extend(
+            self.fan
+                .iter()
+                .map(|(_, q)| TriangleQuery::new(q[0], q[1], q[2])),
+        );
         for &t in shared {
             for &f in &self.absorbed[t as usize] {
                 let g = self.face_centroid[f as usize];
                 let mut best = (f64::INFINITY, 0usize);
-                for (i, (_, q)) in self.fan.iter().enumerate() {
-                    let d = point_triangle_distance2(g, q[0], q[1], q[2]);
+                for (i, q) in self.fan_query.iter().enumerate() {
+                    let d = q.distance2(g);
                     if d < best.0 {
                         best = (d, i);
                     }
