@@ -36,6 +36,7 @@ pub mod partition;
 pub mod proxy;
 pub mod shapes;
 pub mod smoothing;
+mod sort;
 
 pub use lloyd::{
     partition, partition_with_progress, ApproxError, Approximator, MergeCandidate, ModelOptions,

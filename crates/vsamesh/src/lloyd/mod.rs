@@ -627,24 +627,61 @@ impl Approximator {
 
     /// Refits every proxy to its region and recomputes the region statistics.
     fn refit(&mut self) {
-        let k = self.planes.len();
-        self.moments = partition::region_moments(&self.data, &self.labels, k);
-        let metric = self.metric;
-        let fitted: Vec<Plane> = self
-            .moments
-            .par_iter()
-            .zip(self.planes.par_iter())
-            .map(|(m, old)| metric::fit(metric, m, old).plane)
-            .collect();
-        self.planes = fitted;
-        self.update_stats();
+        self.refit_regions(None);
     }
 
-    /// Recomputes the region statistics against the current planes (no refit).
-    fn update_stats(&mut self) {
+    /// [`Self::refit`] for the regions `dirty` flags (all with `None`); the others must have
+    /// kept their faces and their fitted plane since the last refit, so that their moments,
+    /// plane and statistics are already those a full refit would give them (a fit from the
+    /// same moments returns the plane it starts from).
+    fn refit_regions(&mut self, dirty: Option<&[bool]>) {
+        let k = self.planes.len();
+        let (data, labels, metric) = (&self.data, &self.labels, self.metric);
+        let moments = with_metric!(metric, M => partition::region_moments::<M>(data, labels, k, dirty));
+        self.moments = match dirty {
+            None => moments,
+            Some(dirty) => (moments.into_iter().enumerate())
+                .map(|(l, m)| if dirty[l] { m } else { self.moments[l] })
+                .collect(),
+        };
+        let fit = |(l, (m, old)): (usize, (&Moments, &mut Plane))| {
+            if dirty.is_none_or(|d| d[l]) {
+                *old = metric::fit(metric, m, old).plane;
+            }
+        };
+        // a fit is too short to pay for a round trip through the thread pool, unless there
+        // are many (an L² fit is an eigen-decomposition, an L²,¹ fit a normalization)
+        let serial = match metric {
+            MetricKind::L21 => k <= 4096,
+            MetricKind::L2 => k <= 32,
+        };
+        if !serial {
+            self.moments
+                .par_iter()
+                .zip(self.planes.par_iter_mut())
+                .enumerate()
+                .for_each(fit);
+        } else {
+            self.moments
+                .iter()
+                .zip(self.planes.iter_mut())
+                .enumerate()
+                .for_each(fit);
+        }
+        self.update_stats(dirty);
+    }
+
+    /// Recomputes the statistics of the regions `dirty` flags (all with `None`) against the
+    /// current planes (no refit).
+    fn update_stats(&mut self, dirty: Option<&[bool]>) {
         let (data, labels, planes) = (&self.data, &self.labels, &self.planes);
-        self.stats =
-            with_metric!(self.metric, M => partition::region_stats::<M>(data, labels, planes));
+        let stats = with_metric!(self.metric, M => partition::region_stats::<M>(data, labels, planes, dirty));
+        self.stats = match dirty {
+            None => stats,
+            Some(dirty) => (stats.into_iter().enumerate())
+                .map(|(l, s)| if dirty[l] { s } else { self.stats[l] })
+                .collect(),
+        };
     }
 
     /// The plane of internal face `f` (seed proxy).

@@ -182,7 +182,9 @@ impl Approximator {
             }
         }
         self.flood_labels(&seeds);
-        self.refit();
+        // the regions not split kept their faces and fitted planes
+        split.resize(self.planes.len(), true);
+        self.refit_regions(Some(&split));
         seeds.len() / 2
     }
 

@@ -24,8 +24,9 @@
 //!
 //! Vertices no kept face uses are removed; output vertices keep the order of the input vertices
 //! they copy (copies of one vertex are consecutive), output faces the order of the input faces
-//! they come from. Deterministic. Cost: a few sorts and union-find passes over the `3F` corners —
-//! O(F log F + V log V), O(F + V) memory, no recursion.
+//! they come from. Deterministic. Cost: a hash of the positions, a few bucket sorts (by vertex)
+//! and union-find passes over the `3F` corners — O(F log F + V) at worst, O(F + V) memory, no
+//! recursion.
 
 use super::stats::analysis::{
     is_degenerate, position_key, Adjacency, Fans, HalfEdges, Orientation,
@@ -282,17 +283,34 @@ pub fn repair(mesh: &TriMesh, options: &RepairOptions) -> Result<Repaired, Repai
 fn weld_map(positions: &[Vec3], weld: bool, report: &mut RepairReport) -> Vec<u32> {
     let mut map: Vec<u32> = (0..positions.len() as u32).collect();
     if weld {
-        let mut keys: Vec<([u64; 3], u32)> = positions
-            .iter()
-            .enumerate()
-            .map(|(v, &p)| (position_key(p), v as u32))
-            .collect();
-        keys.sort_unstable();
-        for run in keys.chunk_by(|a, b| a.0 == b.0) {
-            for &(_, v) in &run[1..] {
-                map[v as usize] = run[0].1;
+        // open addressing over the position keys, vertices visited in order: the first vertex
+        // at a position is the lowest one, and the one the later ones are welded onto
+        const EMPTY: u32 = u32::MAX;
+        let size = (2 * positions.len()).next_power_of_two().max(2);
+        let (mask, shift) = (size - 1, 64 - size.trailing_zeros());
+        let mut table = vec![EMPTY; size];
+        // multiplicative hashing, top bits (which depend on every bit of the key)
+        const C: u64 = 0x9E37_79B9_7F4A_7C15;
+        let hash = |k: [u64; 3]| {
+            let h = ((k[0].wrapping_mul(C) ^ k[1]).wrapping_mul(C) ^ k[2]).wrapping_mul(C);
+            (h >> shift) as usize
+        };
+        for (v, &p) in positions.iter().enumerate() {
+            let key = position_key(p);
+            let mut slot = hash(key) & mask;
+            loop {
+                let w = table[slot];
+                if w == EMPTY {
+                    table[slot] = v as u32;
+                    break;
+                }
+                if position_key(positions[w as usize]) == key {
+                    map[v] = w;
+                    report.welded_vertices += 1;
+                    break;
+                }
+                slot = (slot + 1) & mask;
             }
-            report.welded_vertices += run.len() - 1;
         }
     }
     map
@@ -328,7 +346,7 @@ fn select_faces(
         }
     }
     if options.drop_duplicate_faces {
-        let mut keys: Vec<([u32; 3], u32)> = welded
+        let keys: Vec<([u32; 3], u32)> = welded
             .iter()
             .enumerate()
             .filter(|&(_, &t)| !is_degenerate(t))
@@ -338,7 +356,9 @@ fn select_faces(
                 (k, f as u32)
             })
             .collect();
-        keys.sort_unstable();
+        // bucketed by the lowest vertex
+        let vertices = keys.iter().map(|(k, _)| k[0] as usize + 1).max().unwrap_or(0);
+        let keys = crate::sort::bucket_sort(&keys, vertices, |(k, _)| k[0] as usize);
         for run in keys.chunk_by(|a, b| a.0 == b.0) {
             for &(_, f) in &run[1..] {
                 fate[f as usize] = run[0].1;
@@ -420,7 +440,7 @@ fn renumber_vertices(
     // number the classes by (source vertex, lowest corner)
     let corner_count = 3 * tris.len();
     let mut id = vec![u32::MAX; corner_count];
-    let mut classes: Vec<(u32, u32)> = Vec::new();
+    let mut classes: Vec<(u32, u32)> = Vec::with_capacity(num_vertices);
     for c in 0..corner_count as u32 {
         let r = corners.find(c);
         if id[r as usize] == u32::MAX {
@@ -428,7 +448,7 @@ fn renumber_vertices(
             classes.push((tris[c as usize / 3][c as usize % 3], c));
         }
     }
-    classes.sort_unstable();
+    let classes = crate::sort::bucket_sort(&classes, num_vertices, |&(v, _)| v as usize);
     for (i, &(_, c)) in classes.iter().enumerate() {
         let r = corners.find(c);
         id[r as usize] = i as u32;

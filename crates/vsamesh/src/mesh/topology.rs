@@ -5,8 +5,9 @@
 //! same vertex) are barriers: no region grows across them. Components are the connected parts
 //! of that graph, so every component needs at least one proxy.
 //!
-//! Construction sorts the `3F` half-edges by their undirected key: O(F log F) time, O(F) memory,
-//! no recursion.
+//! Construction sorts the `3F` half-edges by their undirected key (bucketed by lower vertex,
+//! then sorted within each vertex's few edges): O(F + V) time for bounded vertex degrees,
+//! O(F + V) memory, no recursion.
 
 use super::TriMesh;
 
@@ -55,7 +56,10 @@ impl Topology {
                 }
             }
         }
-        half.sort_unstable();
+        // bucketed by the edge's lower vertex
+        let half = crate::sort::bucket_sort(&half, mesh.num_vertices(), |&(key, _)| {
+            (key >> 32) as usize
+        });
 
         let mut neighbors = vec![[NO_FACE; 3]; nf];
         let (mut boundary_edges, mut nonmanifold_edges, mut inconsistent_edges) = (0, 0, 0);

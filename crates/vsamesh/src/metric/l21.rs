@@ -22,6 +22,18 @@ impl Metric for L21 {
     }
 
     /// `[nx, ny, nz, area]`.
+    /// Area, normal sum and first moment only: the fit reads no second moments.
+    #[inline]
+    fn face_moments(data: &FaceData, f: usize) -> Moments {
+        let a = data.area[f];
+        Moments {
+            area: a,
+            normal_sum: geometry::scale(data.normal[f], a),
+            first: geometry::scale(data.centroid[f], a),
+            second: [0.0; 6],
+        }
+    }
+
     type Packed = [f32; 4];
     /// The proxy normal.
     type PackedProxy = [f32; 3];

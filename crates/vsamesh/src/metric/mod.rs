@@ -174,6 +174,14 @@ pub trait Metric: Send + Sync + 'static {
     /// typically the region's previous proxy or its seed face's plane.
     fn fit(m: &Moments, fallback: &Plane) -> Fit;
 
+    /// The moments of face `f` as far as [`Metric::fit`] reads them: all of
+    /// [`FaceData::face_moments`] by default; a metric whose fit does not read the second
+    /// moments leaves them zero (they are the costly part).
+    #[inline]
+    fn face_moments(data: &FaceData, f: usize) -> Moments {
+        data.face_moments(f)
+    }
+
     /// Compact per-face record the flood reads. Single precision: flood priorities are `f32`
     /// keys anyway, and reported errors are always recomputed in `f64` by
     /// [`Metric::face_error`].

@@ -215,26 +215,74 @@ fn prefetch<P>(nodes: &[Node<P>], f: u32) {
     let _ = (nodes, f);
 }
 
-/// Moments of every region: `k` entries, from `labels` (all assigned, `< k`).
-pub fn region_moments(data: &FaceData, labels: &[u32], k: usize) -> Vec<Moments> {
-    let partials: Vec<Vec<Moments>> = labels
-        .par_chunks(CHUNK)
-        .enumerate()
-        .map(|(c, chunk)| {
-            let mut acc = vec![Moments::default(); k];
-            for (i, &l) in chunk.iter().enumerate() {
-                acc[l as usize].add(&data.face_moments(c * CHUNK + i));
+/// A deterministic reduction over faces by label: `face(acc, f, l)` folds face `f` into the
+/// accumulator of its region `l`, chunk by chunk (fixed [`CHUNK`] faces, in parallel), and the
+/// chunks' accumulators are merged in chunk order into `k` results starting from `empty`. With
+/// `only`, faces of the regions it does not flag are skipped (their results stay `empty`); a
+/// flagged region's result is then bit for bit what the full reduction gives it.
+fn reduce_by_label<T: Copy + Send + Sync>(
+    labels: &[u32],
+    k: usize,
+    empty: T,
+    only: Option<&[bool]>,
+    face: impl Fn(&mut T, usize, usize) + Sync,
+    merge: impl Fn(&mut T, &T),
+) -> Vec<T> {
+    let chunk = |c: usize, chunk: &[u32]| {
+        let mut acc = vec![empty; k];
+        let base = c * CHUNK;
+        match only {
+            None => {
+                for (i, &l) in chunk.iter().enumerate() {
+                    face(&mut acc[l as usize], base + i, l as usize);
+                }
             }
-            acc
-        })
-        .collect();
-    let mut total = vec![Moments::default(); k];
+            Some(only) => {
+                for (i, &l) in chunk.iter().enumerate() {
+                    if only[l as usize] {
+                        face(&mut acc[l as usize], base + i, l as usize);
+                    }
+                }
+            }
+        }
+        acc
+    };
+    // one chunk: no thread-pool round trip
+    let partials: Vec<Vec<T>> = if labels.len() <= CHUNK {
+        vec![chunk(0, labels)]
+    } else {
+        labels
+            .par_chunks(CHUNK)
+            .enumerate()
+            .map(|(c, labels)| chunk(c, labels))
+            .collect()
+    };
+    let mut total = vec![empty; k];
     for part in &partials {
         for (t, p) in total.iter_mut().zip(part) {
-            t.add(p);
+            merge(t, p);
         }
     }
     total
+}
+
+/// Moments of every region as metric `M` fits them ([`Metric::face_moments`]): `k` entries,
+/// from `labels` (all assigned, `< k`). With `only`, just the flagged regions (the others are
+/// zero).
+pub fn region_moments<M: Metric>(
+    data: &FaceData,
+    labels: &[u32],
+    k: usize,
+    only: Option<&[bool]>,
+) -> Vec<Moments> {
+    reduce_by_label(
+        labels,
+        k,
+        Moments::default(),
+        only,
+        |acc, f, _| acc.add(&M::face_moments(data, f)),
+        |t, p| t.add(p),
+    )
 }
 
 /// What one pass over a region's faces learns about it.
@@ -306,33 +354,25 @@ impl RegionStats {
     }
 }
 
-/// Per-region error, seed and worst face against `planes`: `k` entries.
+/// Per-region error, seed and worst face against `planes`: `k` entries. With `only`, just the
+/// flagged regions (the others are empty).
 pub fn region_stats<M: Metric>(
     data: &FaceData,
     labels: &[u32],
     planes: &[Plane],
+    only: Option<&[bool]>,
 ) -> Vec<RegionStats> {
-    let k = planes.len();
-    let partials: Vec<Vec<RegionStats>> = labels
-        .par_chunks(CHUNK)
-        .enumerate()
-        .map(|(c, chunk)| {
-            let mut acc = vec![RegionStats::EMPTY; k];
-            for (i, &l) in chunk.iter().enumerate() {
-                let f = c * CHUNK + i;
-                let e = M::face_error(data, f, &planes[l as usize]);
-                acc[l as usize].add_face(f as u32, e, data.area[f] > 0.0);
-            }
-            acc
-        })
-        .collect();
-    let mut total = vec![RegionStats::EMPTY; k];
-    for part in &partials {
-        for (t, p) in total.iter_mut().zip(part) {
-            t.absorb(p);
-        }
-    }
-    total
+    reduce_by_label(
+        labels,
+        planes.len(),
+        RegionStats::EMPTY,
+        only,
+        |acc, f, l| {
+            let e = M::face_error(data, f, &planes[l]);
+            acc.add_face(f as u32, e, data.area[f] > 0.0);
+        },
+        RegionStats::absorb,
+    )
 }
 
 #[cfg(test)]

@@ -35,7 +35,7 @@ pub fn morton_order(points: &[Vec3]) -> Vec<u32> {
     } else {
         0.0
     };
-    let mut keyed: Vec<(u64, u32)> = points
+    let keyed: Vec<(u64, u32)> = points
         .iter()
         .enumerate()
         .map(|(i, p)| {
@@ -46,7 +46,10 @@ pub fn morton_order(points: &[Vec3]) -> Vec<u32> {
             )
         })
         .collect();
-    keyed.sort_unstable();
+    // keys have 63 bits: bucketed by their top ≈ log2(#points) bits
+    let bits = (usize::BITS - points.len().leading_zeros()).clamp(1, 20);
+    let shift = 63 - bits;
+    let keyed = crate::sort::bucket_sort(&keyed, 1 << bits, |&(key, _)| (key >> shift) as usize);
     keyed.into_iter().map(|(_, i)| i).collect()
 }
 

@@ -3,7 +3,7 @@
 //!
 //! Everything here ignores *degenerate* faces (a repeated vertex index): they have no
 //! well-defined edges or corners to reason about and are counted separately. All passes are
-//! sorts or union-find over flat arrays — O(F log F), no recursion.
+//! sorts or union-find over flat arrays — O(F log F) at most, no recursion.
 
 use crate::geometry::Vec3;
 
@@ -73,6 +73,7 @@ pub(crate) struct HalfEdges {
 impl HalfEdges {
     pub(crate) fn new(tris: &[[u32; 3]]) -> Self {
         let mut half = Vec::with_capacity(3 * tris.len());
+        let mut vertices = 0;
         for (f, &t) in tris.iter().enumerate() {
             if is_degenerate(t) {
                 continue;
@@ -80,8 +81,10 @@ impl HalfEdges {
             for s in 0..3 {
                 half.push((edge_key(t[s], t[(s + 1) % 3]), (3 * f + s) as u32));
             }
+            vertices = vertices.max(t[0].max(t[1]).max(t[2]) as usize + 1);
         }
-        half.sort_unstable();
+        // bucketed by the edge's lower vertex
+        let half = crate::sort::bucket_sort(&half, vertices, |&(key, _)| (key >> 32) as usize);
         Self { half }
     }
 
