@@ -49,25 +49,33 @@ impl CliError {
 
 fn main() -> ExitCode {
     let cli = args::Cli::parse();
-    if let Some(n) = cli.threads() {
-        if n == 0 {
-            eprintln!("error: --threads must be at least 1");
-            return ExitCode::from(2);
-        }
-        if let Err(e) = rayon::ThreadPoolBuilder::new()
-            .num_threads(n)
-            .build_global()
-        {
-            eprintln!("error: cannot start {n} threads: {e}");
+    let threads = cli.threads();
+    if threads == Some(0) {
+        eprintln!("error: --threads must be at least 1");
+        return ExitCode::from(2);
+    }
+    // The command runs on a thread of the pool rather than next to it: the library's parallel
+    // steps then start as cheap local joins instead of cross-thread injections, and no more
+    // threads than asked for compete for the cores while the sequential steps run.
+    let pool = match rayon::ThreadPoolBuilder::new()
+        .num_threads(threads.unwrap_or(0))
+        .build()
+    {
+        Ok(pool) => pool,
+        Err(e) => {
+            eprintln!(
+                "error: cannot start {} threads: {e}",
+                threads.map_or_else(|| "worker".to_string(), |n| n.to_string())
+            );
             return ExitCode::from(1);
         }
-    }
+    };
     let quiet = cli.quiet;
     // A panic is a bug: report it as an internal error, not as a crash with a backtrace.
     std::panic::set_hook(Box::new(|info| {
         eprintln!("internal error (please report): {info}");
     }));
-    match std::panic::catch_unwind(|| commands::run(cli)) {
+    match pool.install(|| std::panic::catch_unwind(|| commands::run(cli))) {
         Ok(Ok(())) => ExitCode::SUCCESS,
         Ok(Err(e)) => {
             if !quiet || e.code() != 0 {

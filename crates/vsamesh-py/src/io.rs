@@ -203,6 +203,7 @@ pub(crate) fn save(
         ply_encoding,
         obj_groups,
         colors,
+        ..WriteOptions::default()
     };
     let format = errors::detach(py, move || io::write_mesh(&path, &mesh, &options))?;
     Ok(format.name())

@@ -2,8 +2,9 @@
 //!
 //! Positions are written so that our readers get the same `f64` back: shortest round-trip
 //! decimal (Rust's `{:?}` formatting) in text, `double` in binary PLY. Files are written to a
-//! temporary file in the target's directory, flushed to disk, then renamed over the target, so
-//! a reader never sees a half-written file and a failed write leaves the old file intact.
+//! temporary file in the target's directory (flushed to disk first with
+//! [`WriteOptions::sync`]), then renamed over the target, so a reader never sees a half-written
+//! file and a failed write leaves the old file intact.
 
 use super::{Encoding, Format, IoError};
 use crate::mesh::PolyMesh;
@@ -24,6 +25,12 @@ pub struct WriteOptions {
     /// PLY and OFF: per-face colours from [`proxy_color`] (only when the mesh has proxies).
     /// Default `true`.
     pub colors: bool,
+    /// [`write_mesh`]: flush the temporary file to disk (`fsync`) before renaming it over the
+    /// target, so that the new file also survives a power loss or OS crash right after the
+    /// write. Without it the write is still atomic for every reader and a failed write still
+    /// leaves the old file intact; what it costs is a round trip to the disk (≈ 8 ms, a tenth
+    /// of a whole 13K-face run, on the benchmark machine). Default `false`.
+    pub sync: bool,
 }
 
 impl Default for WriteOptions {
@@ -32,6 +39,7 @@ impl Default for WriteOptions {
             ply_encoding: Encoding::BinaryLittleEndian,
             obj_groups: true,
             colors: true,
+            sync: false,
         }
     }
 }
@@ -93,7 +101,9 @@ pub fn write_mesh(path: &Path, mesh: &PolyMesh, options: &WriteOptions) -> Resul
         let mut w = BufWriter::new(f);
         encode(&mut w, mesh, format, options).map_err(io_err)?;
         let f: File = w.into_inner().map_err(|e| io_err(e.into_error()))?;
-        f.sync_all().map_err(io_err)?;
+        if options.sync {
+            f.sync_all().map_err(io_err)?;
+        }
         drop(f);
         fs::rename(&tmp, path).map_err(io_err)
     })();
