@@ -397,7 +397,7 @@ fn renumber_vertices(
     options: &RepairOptions,
     report: &mut RepairReport,
 ) -> Vec<u32> {
-    let half = HalfEdges::new(tris);
+    let half = HalfEdges::new(tris, num_vertices);
     let mut fans = Fans::new(tris, &half, num_vertices);
     if options.cut_nonmanifold {
         report.nonmanifold_edges_cut = half.edges().filter(|e| e.len() > 2).count();
@@ -468,7 +468,7 @@ fn renumber_vertices(
 /// fewer faces, then smaller area; on a full tie the class of the component's lowest face is
 /// kept. Non-orientable components are counted and left as they are.
 fn orient(tris: &mut [[u32; 3]], positions: &[Vec3], report: &mut RepairReport) {
-    let half = HalfEdges::new(tris);
+    let half = HalfEdges::new(tris, positions.len());
     let adjacency = Adjacency::new(tris, &half);
     drop(half);
     let orientation = Orientation::new(tris, &adjacency);

@@ -9,6 +9,7 @@
 //! then sorted within each vertex's few edges): O(F + V) time for bounded vertex degrees,
 //! O(F + V) memory, no recursion.
 
+use super::stats::analysis::{half_edge, HalfEdges};
 use super::TriMesh;
 
 /// Marker for "no neighbour" in [`Topology::neighbors`].
@@ -34,48 +35,22 @@ pub struct Topology {
     pub num_edges: usize,
 }
 
-/// Undirected key of the edge `(a, b)`.
-#[inline]
-fn edge_key(a: u32, b: u32) -> u64 {
-    let (lo, hi) = if a < b { (a, b) } else { (b, a) };
-    (u64::from(lo) << 32) | u64::from(hi)
-}
-
 impl Topology {
     /// Builds the adjacency of `mesh`. O(F log F).
     pub fn new(mesh: &TriMesh) -> Self {
         let tris = mesh.triangles();
         let nf = tris.len();
-        // collect half-edges (key, face * 3 + slot), skipping degenerate ones
-        let mut half: Vec<(u64, u32)> = Vec::with_capacity(3 * nf);
-        for (f, t) in tris.iter().enumerate() {
-            for i in 0..3 {
-                let (a, b) = (t[i], t[(i + 1) % 3]);
-                if a != b {
-                    half.push((edge_key(a, b), (f * 3 + i) as u32));
-                }
-            }
-        }
-        // bucketed by the edge's lower vertex
-        let half = crate::sort::bucket_sort(&half, mesh.num_vertices(), |&(key, _)| {
-            (key >> 32) as usize
-        });
-
+        // half-edges grouped by undirected edge, skipping degenerate ones
+        let half = HalfEdges::with_faces(tris, mesh.num_vertices(), |_| true);
         let mut neighbors = vec![[NO_FACE; 3]; nf];
         let (mut boundary_edges, mut nonmanifold_edges, mut inconsistent_edges) = (0, 0, 0);
         let mut num_edges = 0;
-        let mut start = 0;
-        while start < half.len() {
-            let key = half[start].0;
-            let mut end = start + 1;
-            while end < half.len() && half[end].0 == key {
-                end += 1;
-            }
+        for edge in half.edges() {
             num_edges += 1;
-            match end - start {
-                1 => boundary_edges += 1,
-                2 => {
-                    let (h0, h1) = (half[start].1 as usize, half[start + 1].1 as usize);
+            match *edge {
+                [_] => boundary_edges += 1,
+                [h0, h1] => {
+                    let (h0, h1) = (half_edge(h0) as usize, half_edge(h1) as usize);
                     let (f0, s0, f1, s1) = (h0 / 3, h0 % 3, h1 / 3, h1 % 3);
                     if f0 == f1 {
                         // a face folded onto itself: treat as a barrier
@@ -90,7 +65,6 @@ impl Topology {
                 }
                 _ => nonmanifold_edges += 1,
             }
-            start = end;
         }
 
         let (component, num_components) = components(&neighbors);

@@ -19,13 +19,6 @@ pub(crate) fn position_key(p: Vec3) -> [u64; 3] {
     p.map(|c| (c + 0.0).to_bits())
 }
 
-/// Undirected key of the edge `(a, b)`.
-#[inline]
-fn edge_key(a: u32, b: u32) -> u64 {
-    let (lo, hi) = if a < b { (a, b) } else { (b, a) };
-    (u64::from(lo) << 32) | u64::from(hi)
-}
-
 /// Disjoint sets over `0..n` with path halving; the smaller id becomes the root, so roots are
 /// deterministic.
 #[derive(Debug, Clone)]
@@ -61,37 +54,77 @@ impl UnionFind {
     }
 }
 
-/// The half-edges of the non-degenerate faces, sorted by undirected edge: each run of equal
-/// keys is one edge, its length the number of faces using it (1 boundary, 2 manifold, ≥ 3
-/// non-manifold). A half-edge `h = 3 f + s` goes from corner `s` to corner `s + 1 mod 3` of
-/// face `f`.
+/// The half-edges of the non-degenerate faces, grouped by undirected edge: each group is one
+/// edge, its length the number of faces using it (1 boundary, 2 manifold, ≥ 3 non-manifold).
+/// A half-edge `h = 3 f + s` goes from corner `s` to corner `s + 1 mod 3` of face `f`.
 #[derive(Debug, Clone)]
 pub(crate) struct HalfEdges {
-    half: Vec<(u64, u32)>,
+    /// Where each vertex's entries start in `half` (`#V + 1` entries).
+    start: Vec<u32>,
+    /// `hi << 32 | h` for every half-edge, bucketed by the edge's lower vertex and sorted
+    /// within the bucket: the order of `(edge key, h)`.
+    half: Vec<u64>,
 }
 
 impl HalfEdges {
-    pub(crate) fn new(tris: &[[u32; 3]]) -> Self {
-        let mut half = Vec::with_capacity(3 * tris.len());
-        let mut vertices = 0;
-        for (f, &t) in tris.iter().enumerate() {
-            if is_degenerate(t) {
-                continue;
-            }
-            for s in 0..3 {
-                half.push((edge_key(t[s], t[(s + 1) % 3]), (3 * f + s) as u32));
-            }
-            vertices = vertices.max(t[0].max(t[1]).max(t[2]) as usize + 1);
-        }
-        // bucketed by the edge's lower vertex
-        let half = crate::sort::bucket_sort(&half, vertices, |&(key, _)| (key >> 32) as usize);
-        Self { half }
+    /// The half-edges of the non-degenerate faces (vertex ids below `num_vertices`).
+    pub(crate) fn new(tris: &[[u32; 3]], num_vertices: usize) -> Self {
+        Self::with_faces(tris, num_vertices, |t| !is_degenerate(t))
     }
 
-    /// The edges, each as the slice of its `(key, half-edge)` entries (sorted by half-edge).
-    pub(crate) fn edges(&self) -> impl Iterator<Item = &[(u64, u32)]> {
-        self.half.chunk_by(|a, b| a.0 == b.0)
+    /// The half-edges of the faces `keep` accepts, skipping degenerate edges (both ends the
+    /// same vertex); every vertex id below `num_vertices`. A counting sort by lower vertex,
+    /// then a sort of each vertex's few entries: O(F + V) for bounded degrees.
+    pub(crate) fn with_faces(
+        tris: &[[u32; 3]],
+        num_vertices: usize,
+        keep: impl Fn([u32; 3]) -> bool,
+    ) -> Self {
+        let each = |f: &mut dyn FnMut(u32, u32, u32)| {
+            for (face, &t) in tris.iter().enumerate() {
+                if keep(t) {
+                    for s in 0..3 {
+                        let (a, b) = (t[s], t[(s + 1) % 3]);
+                        if a != b {
+                            f(a.min(b), a.max(b), (3 * face + s) as u32);
+                        }
+                    }
+                }
+            }
+        };
+        let mut start = vec![0u32; num_vertices + 1];
+        each(&mut |lo, _, _| start[lo as usize + 1] += 1);
+        for v in 0..num_vertices {
+            start[v + 1] += start[v];
+        }
+        let mut half = vec![0u64; start[num_vertices] as usize];
+        let mut next = start.clone();
+        each(&mut |lo, hi, h| {
+            let slot = &mut next[lo as usize];
+            half[*slot as usize] = (u64::from(hi) << 32) | u64::from(h);
+            *slot += 1;
+        });
+        for w in start.windows(2) {
+            let bucket = &mut half[w[0] as usize..w[1] as usize];
+            if bucket.len() > 1 {
+                bucket.sort_unstable();
+            }
+        }
+        Self { start, half }
     }
+
+    /// The edges, each as the slice of its entries (sorted by half-edge; see [`half_edge`]).
+    pub(crate) fn edges(&self) -> impl Iterator<Item = &[u64]> {
+        self.start.windows(2).flat_map(|w| {
+            self.half[w[0] as usize..w[1] as usize].chunk_by(|a, b| a >> 32 == b >> 32)
+        })
+    }
+}
+
+/// The half-edge `3 f + s` of an entry of [`HalfEdges::edges`].
+#[inline]
+pub(crate) fn half_edge(entry: u64) -> u32 {
+    entry as u32
 }
 
 /// `(face, slot)` of half-edge or corner `h`.
@@ -139,7 +172,8 @@ impl Fans {
         }
         let mut corners = UnionFind::new(3 * tris.len());
         for edge in edges.edges() {
-            let &[(_, h0), (_, h1)] = edge else { continue };
+            let &[h0, h1] = edge else { continue };
+            let (h0, h1) = (half_edge(h0), half_edge(h1));
             let (a0, b0) = (h0, next_corner(h0));
             let (a1, b1) = if same_direction(tris, h0, h1) {
                 (h1, next_corner(h1))
@@ -168,7 +202,8 @@ impl Fans {
         let mut ends: Vec<(u32, u32)> = Vec::new();
         let mut count = 0u32;
         for edge in edges.edges() {
-            let &[(_, h)] = edge else { continue };
+            let &[h] = edge else { continue };
+            let h = half_edge(h);
             ends.push((self.corners.find(h), count));
             ends.push((self.corners.find(next_corner(h)), count));
             count += 1;
@@ -205,7 +240,8 @@ impl Adjacency {
         let mut inconsistent = vec![0u8; tris.len()];
         let mut inconsistent_edges = 0;
         for edge in edges.edges() {
-            let &[(_, h0), (_, h1)] = edge else { continue };
+            let &[h0, h1] = edge else { continue };
+            let (h0, h1) = (half_edge(h0), half_edge(h1));
             let ((f0, s0), (f1, s1)) = (split(h0), split(h1));
             neighbors[f0][s0] = f1 as u32;
             neighbors[f1][s1] = f0 as u32;

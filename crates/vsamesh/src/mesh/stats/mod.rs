@@ -139,7 +139,7 @@ impl MeshInfo {
             .count();
 
         // edges, fans, orientation
-        let half = HalfEdges::new(tris);
+        let half = HalfEdges::new(tris, nv);
         let (mut edges, mut boundary_edges, mut nonmanifold_edges) = (0, 0, 0);
         for edge in half.edges() {
             edges += 1;
