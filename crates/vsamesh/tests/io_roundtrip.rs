@@ -67,6 +67,8 @@ fn every_writer_round_trips_positions_polygons_and_proxies() {
         let path = dir.join(name);
         let options = WriteOptions {
             ply_encoding: enc,
+            // both ways of finishing the atomic write
+            sync: name.ends_with(".obj"),
             ..Default::default()
         };
         let format = write_mesh(&path, &mesh, &options).unwrap();
@@ -153,6 +155,7 @@ fn outputs_carry_proxy_groups_and_colours() {
         colors: false,
         obj_groups: false,
         ply_encoding: Encoding::Ascii,
+        sync: false,
     };
     let mut ply = Vec::new();
     write_mesh_to(&mut ply, &mesh, Format::Ply, &plain).unwrap();
