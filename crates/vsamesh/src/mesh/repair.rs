@@ -261,13 +261,14 @@ pub fn repair(mesh: &TriMesh, options: &RepairOptions) -> Result<Repaired, Repai
         input_face,
     } = select_faces(&welded, options, &mut report)?;
     drop(welded);
-    let vertex_source = renumber_vertices(&mut tris, mesh.num_vertices(), options, &mut report);
+    let (vertex_source, half) =
+        renumber_vertices(&mut tris, mesh.num_vertices(), options, &mut report);
     let positions: Vec<Vec3> = vertex_source
         .iter()
         .map(|&v| mesh.positions()[v as usize])
         .collect();
     if options.orient {
-        orient(&mut tris, &positions, &mut report);
+        orient(&mut tris, &positions, half, &mut report);
     }
     Ok(Repaired {
         mesh: TriMesh::new(positions, tris)?,
@@ -390,13 +391,16 @@ fn select_faces(
 
 /// Gives every output vertex a number — one per fan of each vertex when cutting, one per used
 /// vertex otherwise — and rewrites `tris` with them. Output vertices are sorted by the vertex
-/// they copy, then by the lowest corner of their fan. Returns the source vertex of each.
+/// they copy, then by the lowest corner of their fan. Returns the source vertex of each, and
+/// the half-edges of `tris` when they are still those of the renumbered faces: when no vertex
+/// was split, the renumbering keeps the order of vertex ids, hence the grouping and order of
+/// the half-edges.
 fn renumber_vertices(
     tris: &mut [[u32; 3]],
     num_vertices: usize,
     options: &RepairOptions,
     report: &mut RepairReport,
-) -> Vec<u32> {
+) -> (Vec<u32>, Option<HalfEdges>) {
     let half = HalfEdges::new(tris, num_vertices);
     let mut fans = Fans::new(tris, &half, num_vertices);
     if options.cut_nonmanifold {
@@ -408,7 +412,6 @@ fn renumber_vertices(
             }
         }
     }
-    drop(half);
     let corners = &mut fans.corners;
 
     // join corners that must share a vertex beyond the fans: all corners of a vertex when not
@@ -461,14 +464,21 @@ fn renumber_vertices(
     let vertex_source: Vec<u32> = classes.iter().map(|&(v, _)| v).collect();
     let distinct = vertex_source.chunk_by(|a, b| a == b).count();
     report.unreferenced_vertices = num_vertices - report.welded_vertices - distinct;
-    vertex_source
+    let kept = (distinct == vertex_source.len()).then_some(half);
+    (vertex_source, kept)
 }
 
 /// Orients every orientable component consistently, flipping its minority parity class:
 /// fewer faces, then smaller area; on a full tie the class of the component's lowest face is
 /// kept. Non-orientable components are counted and left as they are.
-fn orient(tris: &mut [[u32; 3]], positions: &[Vec3], report: &mut RepairReport) {
-    let half = HalfEdges::new(tris, positions.len());
+/// `half`: the half-edges of `tris` if known.
+fn orient(
+    tris: &mut [[u32; 3]],
+    positions: &[Vec3],
+    half: Option<HalfEdges>,
+    report: &mut RepairReport,
+) {
+    let half = half.unwrap_or_else(|| HalfEdges::new(tris, positions.len()));
     let adjacency = Adjacency::new(tris, &half);
     drop(half);
     let orientation = Orientation::new(tris, &adjacency);
