@@ -20,7 +20,7 @@ mod seeding;
 pub use options::{ModelOptions, PartitionOptions, Seeding, UnknownSeeding};
 
 use crate::geometry::{self, Vec3};
-use crate::mesh::topology::{Topology, NO_FACE};
+use crate::mesh::topology::Topology;
 use crate::mesh::{MeshError, TriMesh};
 use crate::metric::{self, FaceData, MetricKind, Moments, Plane};
 use crate::metric::{L2Face, L2, L21};
@@ -222,34 +222,6 @@ impl Approximator {
             inv[f as usize] = i as u32;
         }
 
-        let (neighbors, mut component, num_components) = {
-            let topo = Topology::new(mesh);
-            let neighbors: Vec<[u32; 3]> = perm
-                .iter()
-                .map(|&f| {
-                    topo.neighbors[f as usize].map(|g| {
-                        if g == NO_FACE {
-                            NO_FACE
-                        } else {
-                            inv[g as usize]
-                        }
-                    })
-                })
-                .collect();
-            let component: Vec<u32> = perm.iter().map(|&f| topo.component[f as usize]).collect();
-            (neighbors, component, topo.num_components)
-        };
-        // renumber components by their first face in internal order
-        let mut remap = vec![u32::MAX; num_components];
-        let mut next = 0u32;
-        for c in component.iter_mut() {
-            if remap[*c as usize] == u32::MAX {
-                remap[*c as usize] = next;
-                next += 1;
-            }
-            *c = remap[*c as usize];
-        }
-
         // vertices renumbered by first use in internal face order, so that a face's corners
         // sit near those of its Morton neighbours
         let (positions, triangles) = {
@@ -272,6 +244,17 @@ impl Approximator {
             positions.shrink_to_fit();
             (positions, triangles)
         };
+
+        // the adjacency of the renumbered faces is that of the input, renumbered (it depends
+        // on which faces share which edges only); built in internal order it is built with
+        // the locality of that order, and its components come numbered by their first face
+        // in internal order
+        let Topology {
+            neighbors,
+            component,
+            num_components,
+            ..
+        } = Topology::from_triangles(&triangles, positions.len());
 
         let mut area = Vec::with_capacity(nf);
         let mut raw_normal = Vec::with_capacity(nf);

@@ -38,10 +38,14 @@ pub struct Topology {
 impl Topology {
     /// Builds the adjacency of `mesh`. O(F log F).
     pub fn new(mesh: &TriMesh) -> Self {
-        let tris = mesh.triangles();
+        Self::from_triangles(mesh.triangles(), mesh.num_vertices())
+    }
+
+    /// [`Topology::new`] of the faces `tris` over vertices `0..num_vertices`.
+    pub(crate) fn from_triangles(tris: &[[u32; 3]], num_vertices: usize) -> Self {
         let nf = tris.len();
         // half-edges grouped by undirected edge, skipping degenerate ones
-        let half = HalfEdges::with_faces(tris, mesh.num_vertices(), |_| true);
+        let half = HalfEdges::with_faces(tris, num_vertices, |_| true);
         let mut neighbors = vec![[NO_FACE; 3]; nf];
         let (mut boundary_edges, mut nonmanifold_edges, mut inconsistent_edges) = (0, 0, 0);
         let mut num_edges = 0;
