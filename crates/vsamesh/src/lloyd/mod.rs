@@ -205,6 +205,7 @@ impl Approximator {
         // internal-order copy exists: the constructor is the pipeline's peak of memory.
         let (perm, centroid) = {
             let centroids_in: Vec<Vec3> = (0..nf)
+                .into_par_iter()
                 .map(|f| {
                     let [a, b, c] = mesh.corners(f);
                     geometry::scale(geometry::add(geometry::add(a, b), c), 1.0 / 3.0)
@@ -212,7 +213,7 @@ impl Approximator {
                 .collect();
             let perm = order::morton_order(&centroids_in);
             let centroid: Vec<Vec3> = perm
-                .iter()
+                .par_iter()
                 .map(|&f| geometry::sub(centroids_in[f as usize], origin))
                 .collect();
             (perm, centroid)
@@ -256,19 +257,20 @@ impl Approximator {
             ..
         } = Topology::from_triangles(&triangles, positions.len());
 
-        let mut area = Vec::with_capacity(nf);
-        let mut raw_normal = Vec::with_capacity(nf);
-        for t in &triangles {
-            let c = t.map(|v| positions[v as usize]);
-            let av = geometry::triangle_area_vector(c[0], c[1], c[2]);
-            let a = geometry::norm(av);
-            area.push(a);
-            raw_normal.push(if a > 0.0 {
-                geometry::normalize(av).unwrap_or([0.0; 3])
-            } else {
-                [0.0; 3]
-            });
-        }
+        let (area, raw_normal): (Vec<f64>, Vec<Vec3>) = triangles
+            .par_iter()
+            .map(|t| {
+                let c = t.map(|v| positions[v as usize]);
+                let av = geometry::triangle_area_vector(c[0], c[1], c[2]);
+                let a = geometry::norm(av);
+                let n = if a > 0.0 {
+                    geometry::normalize(av).unwrap_or([0.0; 3])
+                } else {
+                    [0.0; 3]
+                };
+                (a, n)
+            })
+            .unzip();
         // smoothing shapes the L2,1 normal field only (§3.5); L2 reads positions, and its seed
         // planes and normal orientation use the true face normals
         let normal = match (&options.smoothing, options.metric) {

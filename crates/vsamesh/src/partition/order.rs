@@ -5,6 +5,7 @@
 //! also makes results independent of how the input file happens to order its faces.
 
 use crate::geometry::Vec3;
+use rayon::prelude::*;
 
 /// Spreads the low 21 bits of `x` so that there are two zero bits between consecutive bits.
 #[inline]
@@ -36,7 +37,7 @@ pub fn morton_order(points: &[Vec3]) -> Vec<u32> {
         0.0
     };
     let keyed: Vec<(u64, u32)> = points
-        .iter()
+        .par_iter()
         .enumerate()
         .map(|(i, p)| {
             let q = |d: usize| (((p[d] - lo[d]) * scale) as u64).min((1 << 21) - 1);
