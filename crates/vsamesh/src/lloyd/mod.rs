@@ -635,7 +635,8 @@ impl Approximator {
     fn refit_regions(&mut self, dirty: Option<&[bool]>) {
         let k = self.planes.len();
         let (data, labels, metric) = (&self.data, &self.labels, self.metric);
-        let moments = with_metric!(metric, M => partition::region_moments::<M>(data, labels, k, dirty));
+        let moments =
+            with_metric!(metric, M => partition::region_moments::<M>(data, labels, k, dirty));
         self.moments = match dirty {
             None => moments,
             Some(dirty) => (moments.into_iter().enumerate())

@@ -358,7 +358,11 @@ fn select_faces(
             })
             .collect();
         // bucketed by the lowest vertex
-        let vertices = keys.iter().map(|(k, _)| k[0] as usize + 1).max().unwrap_or(0);
+        let vertices = keys
+            .iter()
+            .map(|(k, _)| k[0] as usize + 1)
+            .max()
+            .unwrap_or(0);
         let keys = crate::sort::bucket_sort(&keys, vertices, |(k, _)| k[0] as usize);
         for run in keys.chunk_by(|a, b| a.0 == b.0) {
             for &(_, f) in &run[1..] {
