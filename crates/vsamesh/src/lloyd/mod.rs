@@ -22,7 +22,7 @@ pub use options::{
 };
 
 use crate::geometry::{self, Vec3};
-use crate::mesh::topology::{Topology, NO_FACE};
+use crate::mesh::topology::Topology;
 use crate::mesh::{MeshError, TriMesh};
 use crate::metric::{self, FaceData, MetricKind, Moments, Plane};
 use crate::metric::{L2Face, L2, L21};
@@ -217,6 +217,7 @@ impl Approximator {
         // internal-order copy exists: the constructor is the pipeline's peak of memory.
         let (perm, centroid) = {
             let centroids_in: Vec<Vec3> = (0..nf)
+                .into_par_iter()
                 .map(|f| {
                     let [a, b, c] = mesh.corners(f);
                     geometry::scale(geometry::add(geometry::add(a, b), c), 1.0 / 3.0)
@@ -224,7 +225,7 @@ impl Approximator {
                 .collect();
             let perm = order::morton_order(&centroids_in);
             let centroid: Vec<Vec3> = perm
-                .iter()
+                .par_iter()
                 .map(|&f| geometry::sub(centroids_in[f as usize], origin))
                 .collect();
             (perm, centroid)
@@ -232,34 +233,6 @@ impl Approximator {
         let mut inv = vec![0u32; nf];
         for (i, &f) in perm.iter().enumerate() {
             inv[f as usize] = i as u32;
-        }
-
-        let (neighbors, mut component, num_components) = {
-            let topo = Topology::new(mesh);
-            let neighbors: Vec<[u32; 3]> = perm
-                .iter()
-                .map(|&f| {
-                    topo.neighbors[f as usize].map(|g| {
-                        if g == NO_FACE {
-                            NO_FACE
-                        } else {
-                            inv[g as usize]
-                        }
-                    })
-                })
-                .collect();
-            let component: Vec<u32> = perm.iter().map(|&f| topo.component[f as usize]).collect();
-            (neighbors, component, topo.num_components)
-        };
-        // renumber components by their first face in internal order
-        let mut remap = vec![u32::MAX; num_components];
-        let mut next = 0u32;
-        for c in component.iter_mut() {
-            if remap[*c as usize] == u32::MAX {
-                remap[*c as usize] = next;
-                next += 1;
-            }
-            *c = remap[*c as usize];
         }
 
         // vertices renumbered by first use in internal face order, so that a face's corners
@@ -285,19 +258,31 @@ impl Approximator {
             (positions, triangles)
         };
 
-        let mut area = Vec::with_capacity(nf);
-        let mut raw_normal = Vec::with_capacity(nf);
-        for t in &triangles {
-            let c = t.map(|v| positions[v as usize]);
-            let av = geometry::triangle_area_vector(c[0], c[1], c[2]);
-            let a = geometry::norm(av);
-            area.push(a);
-            raw_normal.push(if a > 0.0 {
-                geometry::normalize(av).unwrap_or([0.0; 3])
-            } else {
-                [0.0; 3]
-            });
-        }
+        // the adjacency of the renumbered faces is that of the input, renumbered (it depends
+        // on which faces share which edges only); built in internal order it is built with
+        // the locality of that order, and its components come numbered by their first face
+        // in internal order
+        let Topology {
+            neighbors,
+            component,
+            num_components,
+            ..
+        } = Topology::from_triangles(&triangles, positions.len());
+
+        let (area, raw_normal): (Vec<f64>, Vec<Vec3>) = triangles
+            .par_iter()
+            .map(|t| {
+                let c = t.map(|v| positions[v as usize]);
+                let av = geometry::triangle_area_vector(c[0], c[1], c[2]);
+                let a = geometry::norm(av);
+                let n = if a > 0.0 {
+                    geometry::normalize(av).unwrap_or([0.0; 3])
+                } else {
+                    [0.0; 3]
+                };
+                (a, n)
+            })
+            .unzip();
         // smoothing shapes the L2,1 normal field only (§3.5); L2 reads positions, and its seed
         // planes and normal orientation use the true face normals
         let normal = match (&options.smoothing, options.metric) {
@@ -316,6 +301,7 @@ impl Approximator {
                 centroid,
                 positions,
                 triangles,
+                second: Vec::new(),
             },
             raw_area: None,
             neighbors,
@@ -344,7 +330,19 @@ impl Approximator {
         Ok(ap)
     }
 
+    /// Rebuilds what depends on the (weighted) areas: the flood records and, for L², the
+    /// cache of face second moments.
     fn rebuild_nodes(&mut self) {
+        self.data.second = match self.metric {
+            MetricKind::L2 => {
+                let data = &self.data;
+                (0..data.len())
+                    .into_par_iter()
+                    .map(|f| data.face_second_moment(f))
+                    .collect()
+            }
+            MetricKind::L21 => Vec::new(),
+        };
         self.nodes = match self.metric {
             MetricKind::L21 => {
                 Nodes::L21(partition::build_nodes::<L21>(&self.data, &self.neighbors))
@@ -742,24 +740,62 @@ impl Approximator {
         // floods first, and evaluates every boundary face
         self.flooded = false;
         self.relax.forget();
-        let k = self.planes.len();
-        self.moments = partition::region_moments(&self.data, &self.labels, k);
-        let metric = self.metric;
-        let fitted: Vec<Plane> = self
-            .moments
-            .par_iter()
-            .zip(self.planes.par_iter())
-            .map(|(m, old)| metric::fit(metric, m, old).plane)
-            .collect();
-        self.planes = fitted;
-        self.update_stats();
+        self.refit_regions(None);
     }
 
-    /// Recomputes the region statistics against the current planes (no refit).
-    fn update_stats(&mut self) {
+    /// [`Self::refit`] for the regions `dirty` flags (all with `None`); the others must have
+    /// kept their faces and their fitted plane since the last refit, so that their moments,
+    /// plane and statistics are already those a full refit would give them (a fit from the
+    /// same moments returns the plane it starts from).
+    fn refit_regions(&mut self, dirty: Option<&[bool]>) {
+        let k = self.planes.len();
+        let (data, labels, metric) = (&self.data, &self.labels, self.metric);
+        let moments =
+            with_metric!(metric, M => partition::region_moments::<M>(data, labels, k, dirty));
+        self.moments = match dirty {
+            None => moments,
+            Some(dirty) => (moments.into_iter().enumerate())
+                .map(|(l, m)| if dirty[l] { m } else { self.moments[l] })
+                .collect(),
+        };
+        let fit = |(l, (m, old)): (usize, (&Moments, &mut Plane))| {
+            if dirty.is_none_or(|d| d[l]) {
+                *old = metric::fit(metric, m, old).plane;
+            }
+        };
+        // a fit is too short to pay for a round trip through the thread pool, unless there
+        // are many (an L² fit is an eigen-decomposition, an L²,¹ fit a normalization)
+        let serial = match metric {
+            MetricKind::L21 => k <= 4096,
+            MetricKind::L2 => k <= 32,
+        };
+        if !serial {
+            self.moments
+                .par_iter()
+                .zip(self.planes.par_iter_mut())
+                .enumerate()
+                .for_each(fit);
+        } else {
+            self.moments
+                .iter()
+                .zip(self.planes.iter_mut())
+                .enumerate()
+                .for_each(fit);
+        }
+        self.update_stats(dirty);
+    }
+
+    /// Recomputes the statistics of the regions `dirty` flags (all with `None`) against the
+    /// current planes (no refit).
+    fn update_stats(&mut self, dirty: Option<&[bool]>) {
         let (data, labels, planes) = (&self.data, &self.labels, &self.planes);
-        self.stats =
-            with_metric!(self.metric, M => partition::region_stats::<M>(data, labels, planes));
+        let stats = with_metric!(self.metric, M => partition::region_stats::<M>(data, labels, planes, dirty));
+        self.stats = match dirty {
+            None => stats,
+            Some(dirty) => (stats.into_iter().enumerate())
+                .map(|(l, s)| if dirty[l] { s } else { self.stats[l] })
+                .collect(),
+        };
     }
 
     /// The plane of internal face `f` (seed proxy).

@@ -24,8 +24,9 @@
 //!
 //! Vertices no kept face uses are removed; output vertices keep the order of the input vertices
 //! they copy (copies of one vertex are consecutive), output faces the order of the input faces
-//! they come from. Deterministic. Cost: a few sorts and union-find passes over the `3F` corners —
-//! O(F log F + V log V), O(F + V) memory, no recursion.
+//! they come from. Deterministic. Cost: a hash of the positions, a few bucket sorts (by vertex)
+//! and union-find passes over the `3F` corners — O(F log F + V) at worst, O(F + V) memory, no
+//! recursion.
 
 use super::stats::analysis::{
     is_degenerate, position_key, Adjacency, Fans, HalfEdges, Orientation,
@@ -260,13 +261,14 @@ pub fn repair(mesh: &TriMesh, options: &RepairOptions) -> Result<Repaired, Repai
         input_face,
     } = select_faces(&welded, options, &mut report)?;
     drop(welded);
-    let vertex_source = renumber_vertices(&mut tris, mesh.num_vertices(), options, &mut report);
+    let (vertex_source, half) =
+        renumber_vertices(&mut tris, mesh.num_vertices(), options, &mut report);
     let positions: Vec<Vec3> = vertex_source
         .iter()
         .map(|&v| mesh.positions()[v as usize])
         .collect();
     if options.orient {
-        orient(&mut tris, &positions, &mut report);
+        orient(&mut tris, &positions, half, &mut report);
     }
     Ok(Repaired {
         mesh: TriMesh::new(positions, tris)?,
@@ -282,17 +284,34 @@ pub fn repair(mesh: &TriMesh, options: &RepairOptions) -> Result<Repaired, Repai
 fn weld_map(positions: &[Vec3], weld: bool, report: &mut RepairReport) -> Vec<u32> {
     let mut map: Vec<u32> = (0..positions.len() as u32).collect();
     if weld {
-        let mut keys: Vec<([u64; 3], u32)> = positions
-            .iter()
-            .enumerate()
-            .map(|(v, &p)| (position_key(p), v as u32))
-            .collect();
-        keys.sort_unstable();
-        for run in keys.chunk_by(|a, b| a.0 == b.0) {
-            for &(_, v) in &run[1..] {
-                map[v as usize] = run[0].1;
+        // open addressing over the position keys, vertices visited in order: the first vertex
+        // at a position is the lowest one, and the one the later ones are welded onto
+        const EMPTY: u32 = u32::MAX;
+        let size = (2 * positions.len()).next_power_of_two().max(2);
+        let (mask, shift) = (size - 1, 64 - size.trailing_zeros());
+        let mut table = vec![EMPTY; size];
+        // multiplicative hashing, top bits (which depend on every bit of the key)
+        const C: u64 = 0x9E37_79B9_7F4A_7C15;
+        let hash = |k: [u64; 3]| {
+            let h = ((k[0].wrapping_mul(C) ^ k[1]).wrapping_mul(C) ^ k[2]).wrapping_mul(C);
+            (h >> shift) as usize
+        };
+        for (v, &p) in positions.iter().enumerate() {
+            let key = position_key(p);
+            let mut slot = hash(key) & mask;
+            loop {
+                let w = table[slot];
+                if w == EMPTY {
+                    table[slot] = v as u32;
+                    break;
+                }
+                if position_key(positions[w as usize]) == key {
+                    map[v] = w;
+                    report.welded_vertices += 1;
+                    break;
+                }
+                slot = (slot + 1) & mask;
             }
-            report.welded_vertices += run.len() - 1;
         }
     }
     map
@@ -328,7 +347,7 @@ fn select_faces(
         }
     }
     if options.drop_duplicate_faces {
-        let mut keys: Vec<([u32; 3], u32)> = welded
+        let keys: Vec<([u32; 3], u32)> = welded
             .iter()
             .enumerate()
             .filter(|&(_, &t)| !is_degenerate(t))
@@ -338,7 +357,13 @@ fn select_faces(
                 (k, f as u32)
             })
             .collect();
-        keys.sort_unstable();
+        // bucketed by the lowest vertex
+        let vertices = keys
+            .iter()
+            .map(|(k, _)| k[0] as usize + 1)
+            .max()
+            .unwrap_or(0);
+        let keys = crate::sort::bucket_sort(&keys, vertices, |(k, _)| k[0] as usize);
         for run in keys.chunk_by(|a, b| a.0 == b.0) {
             for &(_, f) in &run[1..] {
                 fate[f as usize] = run[0].1;
@@ -370,14 +395,17 @@ fn select_faces(
 
 /// Gives every output vertex a number — one per fan of each vertex when cutting, one per used
 /// vertex otherwise — and rewrites `tris` with them. Output vertices are sorted by the vertex
-/// they copy, then by the lowest corner of their fan. Returns the source vertex of each.
+/// they copy, then by the lowest corner of their fan. Returns the source vertex of each, and
+/// the half-edges of `tris` when they are still those of the renumbered faces: when no vertex
+/// was split, the renumbering keeps the order of vertex ids, hence the grouping and order of
+/// the half-edges.
 fn renumber_vertices(
     tris: &mut [[u32; 3]],
     num_vertices: usize,
     options: &RepairOptions,
     report: &mut RepairReport,
-) -> Vec<u32> {
-    let half = HalfEdges::new(tris);
+) -> (Vec<u32>, Option<HalfEdges>) {
+    let half = HalfEdges::new(tris, num_vertices);
     let mut fans = Fans::new(tris, &half, num_vertices);
     if options.cut_nonmanifold {
         report.nonmanifold_edges_cut = half.edges().filter(|e| e.len() > 2).count();
@@ -388,7 +416,6 @@ fn renumber_vertices(
             }
         }
     }
-    drop(half);
     let corners = &mut fans.corners;
 
     // join corners that must share a vertex beyond the fans: all corners of a vertex when not
@@ -420,7 +447,7 @@ fn renumber_vertices(
     // number the classes by (source vertex, lowest corner)
     let corner_count = 3 * tris.len();
     let mut id = vec![u32::MAX; corner_count];
-    let mut classes: Vec<(u32, u32)> = Vec::new();
+    let mut classes: Vec<(u32, u32)> = Vec::with_capacity(num_vertices);
     for c in 0..corner_count as u32 {
         let r = corners.find(c);
         if id[r as usize] == u32::MAX {
@@ -428,7 +455,7 @@ fn renumber_vertices(
             classes.push((tris[c as usize / 3][c as usize % 3], c));
         }
     }
-    classes.sort_unstable();
+    let classes = crate::sort::bucket_sort(&classes, num_vertices, |&(v, _)| v as usize);
     for (i, &(_, c)) in classes.iter().enumerate() {
         let r = corners.find(c);
         id[r as usize] = i as u32;
@@ -441,14 +468,21 @@ fn renumber_vertices(
     let vertex_source: Vec<u32> = classes.iter().map(|&(v, _)| v).collect();
     let distinct = vertex_source.chunk_by(|a, b| a == b).count();
     report.unreferenced_vertices = num_vertices - report.welded_vertices - distinct;
-    vertex_source
+    let kept = (distinct == vertex_source.len()).then_some(half);
+    (vertex_source, kept)
 }
 
 /// Orients every orientable component consistently, flipping its minority parity class:
 /// fewer faces, then smaller area; on a full tie the class of the component's lowest face is
 /// kept. Non-orientable components are counted and left as they are.
-fn orient(tris: &mut [[u32; 3]], positions: &[Vec3], report: &mut RepairReport) {
-    let half = HalfEdges::new(tris);
+/// `half`: the half-edges of `tris` if known.
+fn orient(
+    tris: &mut [[u32; 3]],
+    positions: &[Vec3],
+    half: Option<HalfEdges>,
+    report: &mut RepairReport,
+) {
+    let half = half.unwrap_or_else(|| HalfEdges::new(tris, positions.len()));
     let adjacency = Adjacency::new(tris, &half);
     drop(half);
     let orientation = Orientation::new(tris, &adjacency);

@@ -21,6 +21,18 @@ impl Metric for L21 {
         data.area[f] * geometry::norm2(d)
     }
 
+    /// Area, normal sum and first moment only: the fit reads no second moments.
+    #[inline]
+    fn face_moments(data: &FaceData, f: usize) -> Moments {
+        let a = data.area[f];
+        Moments {
+            area: a,
+            normal_sum: geometry::scale(data.normal[f], a),
+            first: geometry::scale(data.centroid[f], a),
+            second: [0.0; 6],
+        }
+    }
+
     /// `[nx, ny, nz, area]`.
     type Packed = [f32; 4];
     /// The proxy normal.
@@ -51,17 +63,6 @@ impl Metric for L21 {
     #[inline]
     fn energy_noise(m: &Moments) -> f64 {
         1e-13 * m.area
-    }
-
-    /// Area and area-weighted normal only.
-    #[inline]
-    fn energy_moments(data: &FaceData, f: usize) -> Moments {
-        let a = data.area[f];
-        Moments {
-            area: a,
-            normal_sum: geometry::scale(data.normal[f], a),
-            ..Moments::default()
-        }
     }
 
     fn fit(m: &Moments, fallback: &Plane) -> Fit {

@@ -5,6 +5,7 @@
 //! also makes results independent of how the input file happens to order its faces.
 
 use crate::geometry::Vec3;
+use rayon::prelude::*;
 
 /// Spreads the low 21 bits of `x` so that there are two zero bits between consecutive bits.
 #[inline]
@@ -35,8 +36,8 @@ pub fn morton_order(points: &[Vec3]) -> Vec<u32> {
     } else {
         0.0
     };
-    let mut keyed: Vec<(u64, u32)> = points
-        .iter()
+    let keyed: Vec<(u64, u32)> = points
+        .par_iter()
         .enumerate()
         .map(|(i, p)| {
             let q = |d: usize| (((p[d] - lo[d]) * scale) as u64).min((1 << 21) - 1);
@@ -46,7 +47,10 @@ pub fn morton_order(points: &[Vec3]) -> Vec<u32> {
             )
         })
         .collect();
-    keyed.sort_unstable();
+    // keys have 63 bits: bucketed by their top ≈ log2(#points) bits
+    let bits = (usize::BITS - points.len().leading_zeros()).clamp(1, 20);
+    let shift = 63 - bits;
+    let keyed = crate::sort::bucket_sort(&keyed, 1 << bits, |&(key, _)| (key >> shift) as usize);
     keyed.into_iter().map(|(_, i)| i).collect()
 }
 

@@ -170,7 +170,7 @@ pub fn relax<M: Metric>(
         evaluated[f] = *clock;
         let ai = a as usize;
         let mut best: Option<(f64, u32)> = None;
-        let mf = M::energy_moments(data, f);
+        let mf = M::face_moments(data, f);
         let ma = current(delta, ai);
         let ea = *cached(energy, ai, || M::energy(&ma));
         let mut ma_less = ma;
@@ -375,7 +375,7 @@ mod tests {
     /// Σ of the regions' least distortions, from moments recomputed from the labels.
     fn energy<M: Metric>(data: &FaceData, labels: &[u32], k: usize) -> f64 {
         let fallback = data.face_plane(0, [0.0, 0.0, 1.0]);
-        super::super::region_moments(data, labels, k)
+        super::super::region_moments::<M>(data, labels, k, None)
             .iter()
             .map(|m| M::fit(m, &fallback).error)
             .sum()
@@ -387,7 +387,7 @@ mod tests {
         let topo = Topology::new(mesh);
         let mut labels = bfs_partition(&topo.neighbors, k, salt);
         let k = labels.iter().max().map_or(0, |&l| l as usize + 1);
-        let mut moments = super::super::region_moments(&data, &labels, k);
+        let mut moments = super::super::region_moments::<M>(&data, &labels, k, None);
         let initial = moments.clone();
         let before = energy::<M>(&data, &labels, k);
         let mut scratch = RelaxScratch::default();
@@ -404,7 +404,7 @@ mod tests {
         assert!(moves == 0 || after < before);
         assert!(connected(&topo.neighbors, &labels, k), "a region split");
         // the moments stay those of the labels
-        let exact = super::super::region_moments(&data, &labels, k);
+        let exact = super::super::region_moments::<M>(&data, &labels, k, None);
         for (m, e) in moments.iter().zip(&exact) {
             assert!((m.area - e.area).abs() <= 1e-9 * e.area.max(1.0));
             for d in 0..3 {
@@ -462,7 +462,7 @@ mod tests {
             let start = bfs_partition(&topo.neighbors, k, 3);
             let k = start.iter().max().map_or(0, |&l| l as usize + 1);
             let (mut with, mut without) = (start.clone(), start);
-            let mut mw = super::super::region_moments(&data, &with, k);
+            let mut mw = super::super::region_moments::<L2>(&data, &with, k, None);
             let mut mo = mw.clone();
             let (mut sw, mut so) = (RelaxScratch::default(), RelaxScratch::default());
             for call in 0..8 {
