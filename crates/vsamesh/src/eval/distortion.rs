@@ -151,7 +151,6 @@ fn face_data(mesh: &TriMesh) -> FaceData {
             .map(|&p| geometry::sub(p, origin))
             .collect(),
         triangles: mesh.triangles().to_vec(),
-        second: Vec::new(),
     };
     for f in 0..nf {
         let c = data.corners(f);

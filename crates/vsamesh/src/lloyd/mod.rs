@@ -301,7 +301,6 @@ impl Approximator {
                 centroid,
                 positions,
                 triangles,
-                second: Vec::new(),
             },
             raw_area: None,
             neighbors,
@@ -330,19 +329,7 @@ impl Approximator {
         Ok(ap)
     }
 
-    /// Rebuilds what depends on the (weighted) areas: the flood records and, for L², the
-    /// cache of face second moments.
     fn rebuild_nodes(&mut self) {
-        self.data.second = match self.metric {
-            MetricKind::L2 => {
-                let data = &self.data;
-                (0..data.len())
-                    .into_par_iter()
-                    .map(|f| data.face_second_moment(f))
-                    .collect()
-            }
-            MetricKind::L21 => Vec::new(),
-        };
         self.nodes = match self.metric {
             MetricKind::L21 => {
                 Nodes::L21(partition::build_nodes::<L21>(&self.data, &self.neighbors))

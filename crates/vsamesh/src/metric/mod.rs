@@ -60,11 +60,6 @@ pub struct FaceData {
     /// The three corner vertex ids of each face, into `positions` (`#F` entries); shared
     /// vertices are stored once, which keeps this a third the size of per-face corners.
     pub triangles: Vec<[u32; 3]>,
-    /// Optional cache of every face's second moment, exactly as
-    /// [`FaceData::face_second_moment`] computes it (`#F` entries), or empty (computed when
-    /// needed). The [`crate::Approximator`] keeps it for the L² metric, whose every refit reads
-    /// it; it must be refilled whenever areas or positions change.
-    pub second: Vec<[f64; 6]>,
 }
 
 impl FaceData {
@@ -84,30 +79,20 @@ impl FaceData {
         self.triangles[f].map(|v| self.positions[v as usize])
     }
 
-    /// The moments of the single face `f` (the second moment from [`FaceData::second`] when
-    /// it is filled).
-    #[inline]
+    /// The moments of the single face `f`.
     pub fn face_moments(&self, f: usize) -> Moments {
         let a = self.area[f];
+        let [p, q, r] = self.corners(f);
+        let s = geometry::add(geometry::add(p, q), r);
+        // ∫_T x xᵀ dA = |T|/12 · (Σ v vᵀ + s sᵀ)  (exact for a linear triangle)
+        let c = a / 12.0;
+        let m = |i: usize, j: usize| c * (p[i] * p[j] + q[i] * q[j] + r[i] * r[j] + s[i] * s[j]);
         Moments {
             area: a,
             normal_sum: geometry::scale(self.normal[f], a),
             first: geometry::scale(self.centroid[f], a),
-            second: match self.second.get(f) {
-                Some(&second) => second,
-                None => self.face_second_moment(f),
-            },
+            second: [m(0, 0), m(0, 1), m(0, 2), m(1, 1), m(1, 2), m(2, 2)],
         }
-    }
-
-    /// `∫_T x xᵀ dA` over face `f` (weighted), as `[xx, xy, xz, yy, yz, zz]`.
-    pub fn face_second_moment(&self, f: usize) -> [f64; 6] {
-        let [p, q, r] = self.corners(f);
-        let s = geometry::add(geometry::add(p, q), r);
-        // ∫_T x xᵀ dA = |T|/12 · (Σ v vᵀ + s sᵀ)  (exact for a linear triangle)
-        let c = self.area[f] / 12.0;
-        let m = |i: usize, j: usize| c * (p[i] * p[j] + q[i] * q[j] + r[i] * r[j] + s[i] * s[j]);
-        [m(0, 0), m(0, 1), m(0, 2), m(1, 1), m(1, 2), m(2, 2)]
     }
 
     /// The plane of face `f` itself (its barycenter and normal): the proxy a seed face starts
