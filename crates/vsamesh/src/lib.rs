@@ -8,7 +8,7 @@
 //! Modules follow the pipeline:
 //! * [`mesh`] — the input surface: validated [`TriMesh`], file IO, topology, repair, stats.
 //! * [`metric`] — L²,¹ and L² errors and best fits from additive moments.
-//! * [`partition`] — distortion-minimizing flooding and per-region statistics.
+//! * [`partition`](mod@partition) — distortion-minimizing flooding and per-region statistics.
 //! * [`lloyd`] — the stateful [`Approximator`]: seeding, iterations, insert/merge/split/teleport.
 //! * [`smoothing`] — normal-field smoothing.
 //! * [`meshing`] — anchors, chords, discrete constrained Delaunay triangulation, polygons.

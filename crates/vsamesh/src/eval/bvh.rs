@@ -4,7 +4,7 @@
 //! hierarchies", 2007): at each node the triangle centroids are binned along the longest axis of
 //! their bounding box and the split minimizing `area(L)·|L| + area(R)·|R|` is taken; a median
 //! split replaces it where SAH cannot separate the centroids and below a depth limit, so the
-//! tree depth stays bounded (≤ [`MAX_DEPTH`]) for any input. Nodes are one flat array, children
+//! tree depth stays bounded (≤ `MAX_DEPTH`) for any input. Nodes are one flat array, children
 //! of a node adjacent; triangle corners are copied into leaf order so that a leaf's triangles
 //! are contiguous in memory. Build cost O(F log F).
 //!

@@ -2,7 +2,7 @@
 //! proxy operations of §3.5 (insertion, deletion by merging, splitting, teleportation).
 //!
 //! [`Approximator`] is the stateful engine — build it once per mesh, then `seed`, `run`,
-//! `add_proxies`, `merge_best`, `teleport`… in any order; [`partition`] is the one-call
+//! `add_proxies`, `merge_best`, `teleport`… in any order; [`partition()`] is the one-call
 //! pipeline driven by [`PartitionOptions`].
 //!
 //! Invariant between calls: every face carries a label `< k`, regions are edge-connected and
@@ -878,7 +878,7 @@ pub fn partition(
     partition_with_progress(mesh, options, &mut |_| {})
 }
 
-/// [`partition`] with a progress callback (called on the calling thread).
+/// [`partition()`] with a progress callback (called on the calling thread).
 pub fn partition_with_progress(
     mesh: &TriMesh,
     options: &PartitionOptions,

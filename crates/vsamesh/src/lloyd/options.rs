@@ -123,7 +123,7 @@ pub struct ModelOptions {
     pub smoothing: Option<SmoothingOptions>,
 }
 
-/// Everything [`crate::partition`] needs: model options, target, seeding, iterations.
+/// Everything [`crate::partition()`] needs: model options, target, seeding, iterations.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PartitionOptions {
     /// Model options (metric, weights, smoothing).

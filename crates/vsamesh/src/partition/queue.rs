@@ -72,7 +72,7 @@ impl FloodQueue {
         self.push_key(error_key(error), face, slot);
     }
 
-    /// [`FloodQueue::push`] with the error already as [`error_key`].
+    /// [`FloodQueue::push`] with the error already as `error_key`.
     #[inline]
     pub fn push_key(&mut self, error_key: u32, face: u32, slot: u8) {
         let key = pack_key(error_key, face, slot);
@@ -97,7 +97,7 @@ impl FloodQueue {
 
     /// Pops the entry of least error as `(face, slot)`. `on_enter` is called with each face
     /// that moves from the heap into the look-ahead buffer (it will be popped within
-    /// [`AHEAD`] pops unless smaller entries are pushed meanwhile).
+    /// `AHEAD` pops unless smaller entries are pushed meanwhile).
     #[inline]
     pub fn pop(&mut self, on_enter: impl FnMut(u32)) -> Option<(u32, u8)> {
         if self.len < LOW {
