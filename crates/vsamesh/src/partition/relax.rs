@@ -33,7 +33,6 @@ pub struct RelaxScratch {
     work: Vec<u32>,
     queued: Vec<bool>,
     delta: Vec<Moments>,
-    touched: Vec<bool>,
     changed: Vec<u32>,
     energy: Vec<f64>,
     /// Memo across calls: the move count (`clock`) when each face was last evaluated, and
@@ -85,7 +84,6 @@ pub fn relax<M: Metric>(
         work,
         queued,
         delta,
-        touched,
         changed,
         energy,
         evaluated,
@@ -109,8 +107,6 @@ pub fn relax<M: Metric>(
     queued.resize(n, false);
     delta.clear();
     delta.resize(k, Moments::default());
-    touched.clear();
-    touched.resize(k, false);
     // the boundary faces, in face order (chunks collected in order: thread-independent)
     work.clear();
     {
@@ -138,6 +134,8 @@ pub fn relax<M: Metric>(
     for &f in work.iter() {
         queued[f as usize] = true;
     }
+    // regions with `changed_at` past this changed in this call
+    let start = *clock;
     // The budget only bounds pathological inputs (the state is valid whenever it stops).
     let budget = 16 * n + work.len();
     // the current moments of region l (the ones on entry plus this call's moves) and their
@@ -202,11 +200,8 @@ pub fn relax<M: Metric>(
         *clock += 1;
         changed_at[ai] = *clock;
         changed_at[b as usize] = *clock;
-        let mf = data.face_moments(f);
         delta[ai].sub(&mf);
         delta[b as usize].add(&mf);
-        touched[ai] = true;
-        touched[b as usize] = true;
         energy[ai] = f64::NAN;
         energy[b as usize] = f64::NAN;
         for &g in &nb {
@@ -225,13 +220,8 @@ pub fn relax<M: Metric>(
         );
     }
     changed.clear();
-    for (l, ((m, d), &t)) in moments
-        .iter_mut()
-        .zip(delta.iter())
-        .zip(touched.iter())
-        .enumerate()
-    {
-        if t {
+    for (l, (m, d)) in moments.iter_mut().zip(delta.iter()).enumerate() {
+        if changed_at[l] > start {
             m.add(d);
             changed.push(l as u32);
         }
