@@ -528,53 +528,62 @@ impl Approximator {
     /// moments and the per-region statistics are left stale (the distortion is the one the
     /// moments give), until [`Approximator::settle`].
     fn step(&mut self) -> f64 {
-        let e = match self.assignment {
-            Assignment::Flood => self.flood_step(),
-            Assignment::Boundary if !self.flooded => {
-                let e = self.flood_step();
-                self.flooded = true;
-                e
-            }
-            Assignment::Boundary => {
-                let Self {
-                    data,
-                    neighbors,
-                    labels,
-                    planes,
-                    moments,
-                    relax,
-                    metric,
-                    fit_errors,
-                    stale,
-                    ..
-                } = self;
-                with_metric!(*metric, M => partition::relax::<M>(
-                    data, neighbors, labels, moments, relax
-                ));
-                let metric = *metric;
-                // refit the regions that changed (all of them on the first boundary step
-                // since the last full refit, which also fills the error of every region)
-                let changed: Vec<usize> = if *stale {
-                    relax.changed().iter().map(|&l| l as usize).collect()
-                } else {
-                    fit_errors.clear();
-                    fit_errors.resize(planes.len(), 0.0);
-                    (0..planes.len()).collect()
-                };
-                let fits: Vec<metric::Fit> = changed
-                    .par_iter()
-                    .map(|&l| metric::fit(metric, &moments[l], &planes[l]))
-                    .collect();
-                for (&l, fit) in changed.iter().zip(&fits) {
-                    planes[l] = fit.plane;
-                    fit_errors[l] = fit.error;
-                }
-                *stale = true;
-                fit_errors.iter().sum()
-            }
+        let e = if self.next_step_floods() {
+            let e = self.flood_step();
+            // a boundary iteration after this one relaxes the flooded partition
+            self.flooded = self.assignment == Assignment::Boundary;
+            e
+        } else {
+            self.relax_step()
         };
         self.history.push(e);
         e
+    }
+
+    /// A boundary iteration: relax, then refit the regions that changed; returns the
+    /// distortion the moments give.
+    fn relax_step(&mut self) -> f64 {
+        let Self {
+            data,
+            neighbors,
+            labels,
+            planes,
+            moments,
+            relax,
+            metric,
+            fit_errors,
+            stale,
+            ..
+        } = self;
+        with_metric!(*metric, M => partition::relax::<M>(
+            data, neighbors, labels, moments, relax
+        ));
+        let metric = *metric;
+        // refit the regions that changed (all of them on the first boundary step
+        // since the last full refit, which also fills the error of every region)
+        let changed: Vec<usize> = if *stale {
+            relax.changed().iter().map(|&l| l as usize).collect()
+        } else {
+            fit_errors.clear();
+            fit_errors.resize(planes.len(), 0.0);
+            (0..planes.len()).collect()
+        };
+        let fits: Vec<metric::Fit> = changed
+            .par_iter()
+            .map(|&l| metric::fit(metric, &moments[l], &planes[l]))
+            .collect();
+        for (&l, fit) in changed.iter().zip(&fits) {
+            planes[l] = fit.plane;
+            fit_errors[l] = fit.error;
+        }
+        *stale = true;
+        fit_errors.iter().sum()
+    }
+
+    /// Whether the next [`Approximator::step`] floods: always with [`Assignment::Flood`], and
+    /// with [`Assignment::Boundary`] when the partition does not come from an iteration.
+    fn next_step_floods(&self) -> bool {
+        self.assignment == Assignment::Flood || !self.flooded
     }
 
     /// The paper's iteration: re-seed each region at its face of least error, flood, refit.
@@ -656,13 +665,17 @@ impl Approximator {
         // the state before each of them is a candidate for the best, and so is the last.
         let mut best = None;
         let mut best_error = f64::INFINITY;
+        let mut remember = |ap: &Self, current: f64| {
+            if keep_best && current < best_error {
+                best = Some(ap.snapshot());
+                best_error = current;
+            }
+        };
         let mut current = self.current_error()?;
         let mut prev = current;
         for i in 0..max_iterations {
-            let floods = self.assignment == Assignment::Flood || !self.flooded;
-            if keep_best && floods && current < best_error {
-                best = Some(self.snapshot());
-                best_error = current;
+            if self.next_step_floods() {
+                remember(self, current);
             }
             let e = self.step();
             current = e;
@@ -671,10 +684,7 @@ impl Approximator {
                 && (i + 1) % self.teleport_every == 0
                 && i + 1 < max_iterations
             {
-                if keep_best && current < best_error {
-                    best = Some(self.snapshot());
-                    best_error = current;
-                }
+                remember(self, current);
                 self.settle();
                 self.teleport_batch(self.teleport_max)?;
                 current = self.error();
