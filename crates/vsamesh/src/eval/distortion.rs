@@ -57,7 +57,7 @@ pub fn distortion(
             got: labels.len(),
         });
     }
-    let data = face_data(mesh);
+    let data = FaceData::from_mesh(mesh);
     let mut distinct = labels.to_vec();
     distinct.sort_unstable();
     distinct.dedup();
@@ -132,42 +132,6 @@ pub fn parse_labels(text: &str) -> Result<Vec<u32>, EvalError> {
         }
     }
     Ok(labels)
-}
-
-/// Per-face data of `mesh` for the metrics: unweighted areas, unit normals, centroids and
-/// corners relative to the bounding-box center (as the approximator sees them, unsmoothed).
-fn face_data(mesh: &TriMesh) -> FaceData {
-    let (lo, hi) = mesh.bounding_box();
-    let origin = geometry::scale(geometry::add(lo, hi), 0.5);
-    let nf = mesh.num_faces();
-    let mut data = FaceData {
-        origin,
-        area: Vec::with_capacity(nf),
-        normal: Vec::with_capacity(nf),
-        centroid: Vec::with_capacity(nf),
-        positions: mesh
-            .positions()
-            .iter()
-            .map(|&p| geometry::sub(p, origin))
-            .collect(),
-        triangles: mesh.triangles().to_vec(),
-    };
-    for f in 0..nf {
-        let c = data.corners(f);
-        let av = geometry::triangle_area_vector(c[0], c[1], c[2]);
-        let area = geometry::norm(av);
-        data.area.push(area);
-        data.normal.push(if area > 0.0 {
-            geometry::normalize(av).unwrap_or([0.0; 3])
-        } else {
-            [0.0; 3]
-        });
-        data.centroid.push(geometry::scale(
-            geometry::add(geometry::add(c[0], c[1]), c[2]),
-            1.0 / 3.0,
-        ));
-    }
-    data
 }
 
 #[cfg(test)]

@@ -63,6 +63,43 @@ pub struct FaceData {
 }
 
 impl FaceData {
+    /// Per-face data of `mesh` for the metrics: unweighted areas, unit normals, centroids and
+    /// corners relative to the bounding-box center, in input face order (the quantities the
+    /// approximator uses, unsmoothed and unweighted).
+    pub fn from_mesh(mesh: &crate::TriMesh) -> FaceData {
+        let (lo, hi) = mesh.bounding_box();
+        let origin = geometry::scale(geometry::add(lo, hi), 0.5);
+        let nf = mesh.num_faces();
+        let mut data = FaceData {
+            origin,
+            area: Vec::with_capacity(nf),
+            normal: Vec::with_capacity(nf),
+            centroid: Vec::with_capacity(nf),
+            positions: mesh
+                .positions()
+                .iter()
+                .map(|&p| geometry::sub(p, origin))
+                .collect(),
+            triangles: mesh.triangles().to_vec(),
+        };
+        for f in 0..nf {
+            let c = data.corners(f);
+            let av = geometry::triangle_area_vector(c[0], c[1], c[2]);
+            let area = geometry::norm(av);
+            data.area.push(area);
+            data.normal.push(if area > 0.0 {
+                geometry::normalize(av).unwrap_or([0.0; 3])
+            } else {
+                [0.0; 3]
+            });
+            data.centroid.push(geometry::scale(
+                geometry::add(geometry::add(c[0], c[1]), c[2]),
+                1.0 / 3.0,
+            ));
+        }
+        data
+    }
+
     /// Number of faces.
     pub fn len(&self) -> usize {
         self.area.len()

@@ -318,27 +318,6 @@ mod tests {
         pieces.iter().all(|&p| p == 1)
     }
 
-    fn data_of(mesh: &crate::TriMesh) -> FaceData {
-        let n = mesh.num_faces();
-        let mut data = FaceData {
-            positions: mesh.positions().to_vec(),
-            triangles: mesh.triangles().to_vec(),
-            ..FaceData::default()
-        };
-        for f in 0..n {
-            let [a, b, c] = mesh.corners(f);
-            let av = crate::geometry::triangle_area_vector(a, b, c);
-            data.area.push(crate::geometry::norm(av));
-            data.normal
-                .push(crate::geometry::normalize(av).unwrap_or([0.0; 3]));
-            data.centroid.push(crate::geometry::scale(
-                crate::geometry::add(crate::geometry::add(a, b), c),
-                1.0 / 3.0,
-            ));
-        }
-        data
-    }
-
     /// Regions grown breadth-first from `k` spread seeds (connected by construction).
     fn bfs_partition(neighbors: &[[u32; 3]], k: usize, salt: usize) -> Vec<u32> {
         let n = neighbors.len();
@@ -373,7 +352,7 @@ mod tests {
 
     /// Relaxes a breadth-first partition of `mesh`; returns the moves.
     fn check<M: Metric>(mesh: &crate::TriMesh, k: usize, salt: usize) -> usize {
-        let data = data_of(mesh);
+        let data = FaceData::from_mesh(mesh);
         let topo = Topology::new(mesh);
         let mut labels = bfs_partition(&topo.neighbors, k, salt);
         let k = labels.iter().max().map_or(0, |&l| l as usize + 1);
@@ -446,7 +425,7 @@ mod tests {
     #[test]
     fn the_memo_of_evaluated_faces_changes_nothing() {
         let mesh = crate::shapes::torus(2.0, 0.7, 48, 24);
-        let data = data_of(&mesh);
+        let data = FaceData::from_mesh(&mesh);
         let topo = Topology::new(&mesh);
         for k in [7, 40] {
             let start = bfs_partition(&topo.neighbors, k, 3);
@@ -469,7 +448,7 @@ mod tests {
     #[test]
     fn corner_test_never_disconnects() {
         let mesh = crate::shapes::icosphere(2);
-        let data = data_of(&mesh);
+        let data = FaceData::from_mesh(&mesh);
         let topo = Topology::new(&mesh);
         let nb = &topo.neighbors;
         let mut joined = 0;
