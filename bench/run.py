@@ -826,13 +826,14 @@ def headline(results):
                                        c.get("cgal", {}).get("per_iteration_s")))
     fast = collect(lambda c: ratio(c.get("vs_fast_2t", {}).get("per_iteration_s"),
                                    c.get("cgal", {}).get("per_iteration_s")))
-    fast_err = collect(lambda c: ratio(c.get("vs_exact_1t", {}).get("error"),
-                                       c.get("vs_fast_2t", {}).get("error")))
+    def fast_error(c):
+        return ratio(c.get("vs_exact_1t", {}).get("error"), c.get("vs_fast_2t", {}).get("error"))
+
+    fast_err = collect(fast_error)
     fast_cgal = collect(lambda c: ratio(c.get("cgal", {}).get("error"),
                                         c.get("vs_fast_2t", {}).get("error")))
-    fast_by_metric = {m: collect(lambda c, m=m: ratio(c.get("vs_exact_1t", {}).get("error"),
-                                                      c.get("vs_fast_2t", {}).get("error"))
-                                 if c["metric"] == m else None) for m in ("l21", "l2")}
+    fast_by_metric = {m: collect(lambda c, m=m: fast_error(c) if c["metric"] == m else None)
+                      for m in ("l21", "l2")}
     seed = collect(lambda c: ratio(c.get("vs_default", {}).get("seeding_s"),
                                    c.get("cgal", {}).get("seeding_s")))
     mesh = collect(lambda c: ratio(c.get("vs_default", {}).get("meshing_s"),

@@ -77,6 +77,18 @@ fn check_partition(mesh: &TriMesh, labels: &[u32], k: usize) {
     );
 }
 
+/// An engine for `mesh` with `metric` and default model options.
+fn engine(mesh: &TriMesh, metric: MetricKind) -> Approximator {
+    Approximator::new(
+        mesh,
+        &ModelOptions {
+            metric,
+            ..Default::default()
+        },
+    )
+    .unwrap()
+}
+
 fn opts(k: usize, metric: MetricKind, seeding: Seeding, seed: u64) -> PartitionOptions {
     PartitionOptions {
         k: Some(k),
@@ -172,14 +184,7 @@ fn boundary_assignment_never_raises_the_error() {
     for (name, mesh) in test_meshes() {
         for metric in [MetricKind::L21, MetricKind::L2] {
             for k in [3, 12, 40] {
-                let mut ap = Approximator::new(
-                    &mesh,
-                    &ModelOptions {
-                        metric,
-                        ..Default::default()
-                    },
-                )
-                .unwrap();
+                let mut ap = engine(&mesh, metric);
                 ap.set_assignment(Assignment::Boundary);
                 ap.seed(k, Seeding::Random, 1).unwrap();
                 // rounding of the error sums: relative to the error, and absolute at the scale
@@ -275,14 +280,7 @@ fn rigid_motion_and_uniform_scaling_preserve_the_partition() {
         for s in [1.0, 3.5] {
             let moved = transform(&mesh, s);
             let run = |m: &TriMesh| {
-                let mut ap = Approximator::new(
-                    m,
-                    &ModelOptions {
-                        metric,
-                        ..Default::default()
-                    },
-                )
-                .unwrap();
+                let mut ap = engine(m, metric);
                 ap.seed_faces(&seeds).unwrap();
                 ap.run(10).unwrap();
                 (ap.labels(), ap.error())
@@ -314,14 +312,7 @@ fn error_rises_at_most_slightly_between_lloyd_iterations() {
     for (name, mesh) in test_meshes() {
         for metric in [MetricKind::L21, MetricKind::L2] {
             let mut worst: f64 = 0.0;
-            let mut ap = Approximator::new(
-                &mesh,
-                &ModelOptions {
-                    metric,
-                    ..Default::default()
-                },
-            )
-            .unwrap();
+            let mut ap = engine(&mesh, metric);
             ap.seed(12, Seeding::Hierarchical, 0).unwrap();
             let mut prev = ap.error();
             for _ in 0..20 {
@@ -400,14 +391,7 @@ fn bad_options_are_clear_errors() {
 fn proxy_operations_keep_the_invariants() {
     let mesh = jitter(&shapes::torus(1.0, 0.3, 40, 16), 0.01, 11);
     for metric in [MetricKind::L21, MetricKind::L2] {
-        let mut ap = Approximator::new(
-            &mesh,
-            &ModelOptions {
-                metric,
-                ..Default::default()
-            },
-        )
-        .unwrap();
+        let mut ap = engine(&mesh, metric);
         ap.seed(10, Seeding::Random, 2).unwrap();
         ap.run(3).unwrap();
         assert_eq!(ap.add_proxies(3).unwrap(), 3);
@@ -494,14 +478,7 @@ fn batch_teleportation_fixes_badly_seeded_flat_regions() {
         .collect();
     seeds.push(top_face);
     for metric in [MetricKind::L21, MetricKind::L2] {
-        let mut ap = Approximator::new(
-            &mesh,
-            &ModelOptions {
-                metric,
-                ..Default::default()
-            },
-        )
-        .unwrap();
+        let mut ap = engine(&mesh, metric);
         ap.seed_faces(&seeds).unwrap();
         ap.set_teleport_every(2);
         ap.set_teleport_max(100);
