@@ -568,10 +568,12 @@ impl Approximator {
             fit_errors.resize(planes.len(), 0.0);
             (0..planes.len()).collect()
         };
-        let fits: Vec<metric::Fit> = changed
-            .par_iter()
-            .map(|&l| metric::fit(metric, &moments[l], &planes[l]))
-            .collect();
+        let fit = |&l: &usize| metric::fit(metric, &moments[l], &planes[l]);
+        let fits: Vec<metric::Fit> = if fits_serially(metric, changed.len()) {
+            changed.iter().map(fit).collect()
+        } else {
+            changed.par_iter().map(fit).collect()
+        };
         for (&l, fit) in changed.iter().zip(&fits) {
             planes[l] = fit.plane;
             fit_errors[l] = fit.error;
@@ -760,13 +762,7 @@ impl Approximator {
                 *old = metric::fit(metric, m, old).plane;
             }
         };
-        // a fit is too short to pay for a round trip through the thread pool, unless there
-        // are many (an L² fit is an eigen-decomposition, an L²,¹ fit a normalization)
-        let serial = match metric {
-            MetricKind::L21 => k <= 4096,
-            MetricKind::L2 => k <= 32,
-        };
-        if !serial {
+        if !fits_serially(metric, k) {
             self.moments
                 .par_iter()
                 .zip(self.planes.par_iter_mut())
@@ -817,6 +813,16 @@ impl Approximator {
             });
         }
         Ok(())
+    }
+}
+
+/// Whether `n` proxy fits are better run on the calling thread: a fit is too short to pay for
+/// a round trip through the thread pool, unless there are many (an L² fit is an
+/// eigen-decomposition, an L²,¹ fit a normalization).
+fn fits_serially(metric: MetricKind, n: usize) -> bool {
+    match metric {
+        MetricKind::L21 => n <= 4096,
+        MetricKind::L2 => n <= 32,
     }
 }
 
