@@ -120,18 +120,11 @@ pub(crate) fn to_dict<'py>(py: Python<'py>, m: Meshing) -> PyResult<Bound<'py, P
     d.set_item("signed_volume", v.signed_volume)?;
     out.set_item("validation", d)?;
 
-    let r = &m.repairs;
     let d = PyDict::new(py);
-    d.set_item("loop_anchors", r.loop_anchors)?;
-    d.set_item("chord_anchors", r.chord_anchors)?;
-    d.set_item("fixup_anchors", r.fixup_anchors)?;
-    d.set_item("rejected_regions", r.rejected_regions())?;
-    d.set_item("planar_regions", r.planar)?;
-    d.set_item("steiner_regions", r.steiner_regions)?;
-    d.set_item("steiner_anchors", r.steiner_anchors)?;
-    d.set_item("failed_regions", r.failed_regions)?;
-    d.set_item("flips", r.flips)?;
-    out.set_item("repairs", d)?;
+    for (name, n) in m.refinement.named() {
+        d.set_item(name, n)?;
+    }
+    out.set_item("refinement", d)?;
 
     out.set_item("meshing_s", m.timings.total_s)?;
     let stages = PyDict::new(py);

@@ -88,7 +88,7 @@ def test_meshing_options(fandisk: vsamesh.Mesh) -> None:
     strict = ap.extract_mesh(polygon_angle=1.0)
     assert strict.num_polygons > base.num_polygons
     no_flips = ap.extract_mesh(flip_edges=False)
-    assert no_flips.repairs.flips == 0 and base.repairs.flips > 0
+    assert no_flips.refinement.flips == 0 and base.refinement.flips > 0
     for m in (base, finer, dist, strict, no_flips):
         check_output(m, 40)
 

@@ -225,13 +225,13 @@ fn torus_in_twelve_blocks() {
         "torus: {} vertices, {} faces, {:?}",
         m.mesh.positions.len(),
         m.mesh.num_faces(),
-        m.repairs
+        m.refinement
     );
     assert!(m.validation.closed);
     assert_eq!(m.validation.components, 1);
     // 12 junctions (4 blocks meet at each grid corner) + one chord anchor on each of the 4 arcs
     // that span 90° of the outer equator between blocks at a large angle; genus 1: F = 2V
-    assert_eq!(m.repairs.chord_anchors, 4);
+    assert_eq!(m.refinement.chord_anchors, 4);
     assert_eq!(m.mesh.positions.len(), 16);
     assert_eq!(m.mesh.num_faces(), 32);
 }

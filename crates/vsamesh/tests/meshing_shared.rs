@@ -142,12 +142,12 @@ fn against_nearest(
 fn print_run(r: &Run) {
     match &r.result {
         Ok(m) => {
-            let (v, c) = (&m.validation, &m.repairs);
+            let (v, c) = (&m.validation, &m.refinement);
             eprintln!(
                 "{:20} F={:7} k={:4} {:3} loops={:3} ok={:5} V={:6} F={:6} V/k={:5.2} rejected={:3} rounds={:2} arc+={:4} steiner+={:4} pinned={:3} planar={:2} collapsed={:2} exploded={:2} failed={} handles={} against_nearest={} disp={:.2e} mesh={:.3}s ({:.2}us/F) part={:.2}s {:?}",
                 r.name, r.faces, r.k, r.metric, r.loops, v.ok, v.vertices, v.faces,
                 v.vertices as f64 / r.k as f64, c.rejected_regions(), c.rounds, c.arc_anchors,
-                c.steiner_anchors, c.pinned_anchors, c.planar, c.collapsed_regions,
+                c.steiner_anchors, c.pinned_anchors, c.planar_regions, c.collapsed_regions,
                 c.exploded_regions, c.failed_regions, c.closed_handles, r.against_nearest,
                 m.max_anchor_displacement_relative, m.timings.total_s,
                 m.timings.total_s * 1e6 / r.faces as f64, r.partition_s, v.problems

@@ -84,7 +84,14 @@ pub fn run(a: &ApproximateArgs, quiet: bool, verbose: bool) -> Result<(), CliErr
             "anchors": meshing.anchors,
             "max_anchor_displacement": meshing.max_anchor_displacement,
             "max_anchor_displacement_relative": meshing.max_anchor_displacement_relative,
-            "repaired_regions": meshing.repairs.rejected_regions(),
+            // the old name of refinement.rejected_regions, kept for one release
+            "repaired_regions": meshing.refinement.rejected_regions(),
+            "refinement": meshing
+                .refinement
+                .named()
+                .into_iter()
+                .map(|(k, n)| (k.to_string(), json!(n)))
+                .collect::<serde_json::Map<_, _>>(),
         });
         j["timings"] = json!({
             "load_s": input.load_s,

@@ -31,7 +31,7 @@ from ._errors import (
     VsameshError,
 )
 from ._io import Mesh, Repaired, RepairReport, load, repair, save
-from ._meshing import MeshingRepairs, OutputMesh, Validation
+from ._meshing import MeshingRefinement, MeshingRepairs, OutputMesh, Validation
 from ._vsamesh import __version__
 
 __all__ = [
@@ -45,6 +45,7 @@ __all__ = [
     "Mesh",
     "MeshError",
     "MeshingError",
+    "MeshingRefinement",
     "MeshingRepairs",
     "OptionError",
     "OutputMesh",

@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import os
+import warnings
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, List, Tuple
 
@@ -13,7 +14,7 @@ from numpy.typing import NDArray
 if TYPE_CHECKING:
     import trimesh
 
-__all__ = ["MeshingRepairs", "OutputMesh", "Validation"]
+__all__ = ["MeshingRefinement", "MeshingRepairs", "OutputMesh", "Validation"]
 
 
 @dataclass(frozen=True)
@@ -57,18 +58,32 @@ class Validation:
 
 
 @dataclass(frozen=True)
-class MeshingRepairs:
-    """How often the meshing needed each fallback.
+class MeshingRefinement:
+    """What the meshing's refinement did: anchors added by each stage, regions whose first
+    discrete triangulation was rejected (by reason), and the fallbacks used.
 
-    Attributes:
+    Attributes (all ``int``; the Rust library's ``RefineCounts``, same names):
         loop_anchors: anchors added so that every boundary loop has at least three.
         chord_anchors: anchors added by chord subdivision.
         fixup_anchors: anchors added so that no two chords join the same anchors.
-        rejected_regions: regions whose discrete triangulation was rejected and redone.
-        planar_regions: regions re-triangulated in their proxy plane.
-        steiner_regions, steiner_anchors: regions re-triangulated with interior anchors, and
-            how many anchors that added.
-        failed_regions: regions that could not be repaired (see :class:`Validation`).
+        rejected_regions: regions whose first discrete triangulation was rejected, all
+            reasons together; by reason: ``empty``, ``degenerate``, ``flipped``, ``boundary``,
+            ``edge``, ``duplicate``, ``topology``, ``vertex``, ``conflict``.
+        refined_regions: regions that needed at least one refinement round.
+        arc_anchors: anchors added on boundary arcs by the refinement.
+        steiner_regions, steiner_anchors: regions that got interior anchors, and how many.
+        pinned_anchors: anchors moved back to their input vertex.
+        planar_regions: regions triangulated in their proxy plane.
+        collapsed_regions: regions triangulated by simplifying their input faces.
+        exploded_regions: regions meshed face by face (the last resort).
+        failed_regions: regions that could not be meshed (see :class:`Validation`).
+        closed_handles: handles inside one region closed over (the output's genus is the
+            input's minus this).
+        rounds: refinement rounds after the first triangulation.
+        split_regions: regions covering a whole closed component, split before meshing.
+        flat_flips: zero-area output triangles removed by an edge flip.
+        merged_regions: regions that could not be meshed, merged into a neighbour.
+        faces_against_proxy: output faces whose normal points against their proxy's.
         flips: compactness edge flips made.
     """
 
@@ -76,11 +91,35 @@ class MeshingRepairs:
     chord_anchors: int
     fixup_anchors: int
     rejected_regions: int
-    planar_regions: int
+    empty: int
+    degenerate: int
+    flipped: int
+    boundary: int
+    edge: int
+    duplicate: int
+    topology: int
+    vertex: int
+    conflict: int
+    refined_regions: int
+    arc_anchors: int
     steiner_regions: int
     steiner_anchors: int
+    pinned_anchors: int
+    planar_regions: int
+    collapsed_regions: int
+    exploded_regions: int
     failed_regions: int
+    closed_handles: int
+    rounds: int
+    split_regions: int
+    flat_flips: int
+    merged_regions: int
+    faces_against_proxy: int
     flips: int
+
+
+MeshingRepairs = MeshingRefinement
+"""Deprecated alias of :class:`MeshingRefinement` (its old name), kept for one release."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -100,7 +139,8 @@ class OutputMesh:
             (input units); ``max_anchor_displacement_relative``: the same over the input's
             bounding-box diagonal.
         validation: the validator's :class:`Validation`.
-        repairs: the :class:`MeshingRepairs` fallbacks used.
+        refinement: the :class:`MeshingRefinement` counts (``repairs``: its deprecated old
+            name, kept for one release).
         meshing_s: seconds spent meshing.
         meshing_stages: seconds per stage of the meshing: ``anchors_s`` (cut surface, loops,
             anchors, chords, placement), ``triangulation_s`` (flooding, extraction, checks and
@@ -117,7 +157,7 @@ class OutputMesh:
     max_anchor_displacement: float
     max_anchor_displacement_relative: float
     validation: Validation
-    repairs: MeshingRepairs
+    refinement: MeshingRefinement
     meshing_s: float
     meshing_stages: dict[str, float]
 
@@ -136,10 +176,17 @@ class OutputMesh:
             max_anchor_displacement=d["max_anchor_displacement"],
             max_anchor_displacement_relative=d["max_anchor_displacement_relative"],
             validation=Validation(**v),
-            repairs=MeshingRepairs(**d["repairs"]),
+            refinement=MeshingRefinement(**d["refinement"]),
             meshing_s=d["meshing_s"],
             meshing_stages=dict(d["meshing_stages"]),
         )
+
+    @property
+    def repairs(self) -> MeshingRefinement:
+        """Deprecated: the old name of :attr:`refinement`, kept for one release."""
+        warnings.warn("OutputMesh.repairs is deprecated: use OutputMesh.refinement",
+                      DeprecationWarning, stacklevel=2)
+        return self.refinement
 
     @property
     def num_polygons(self) -> int:

@@ -28,7 +28,7 @@
 //! so the references of a region's triangles add up exactly to the region's own area vector.
 //!
 //! The result is a discrete Voronoi diagram's dual; where it is not a valid triangulation of
-//! the region the refinement takes over ([`super::repair`]).
+//! the region the refinement takes over ([`super::refine`]).
 //!
 //! Cost: O(B) for the boundary (B boundary vertices), O(V log V) for the floods (binary heaps,
 //! parallel over patches), O(F) for the extraction and the references.

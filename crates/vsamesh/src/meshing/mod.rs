@@ -5,14 +5,14 @@
 //! * [`surface`](self) — cut the input into an oriented manifold with boundary and group faces
 //!   into connected patches of equal label (so messy inputs mesh like clean ones); a patch that
 //!   covers a whole closed component (no boundary to build a polygon from) is split in two by a
-//!   small L²,¹ clustering of its normals ([`RepairCounts::split_regions`]);
+//!   small L²,¹ clustering of its normals ([`RefineCounts::split_regions`]);
 //! * [`anchors`] — region boundary loops, junction anchors, at least three anchors per loop,
 //!   anchor positions (projection onto the incident proxies, with a safeguard);
 //! * [`chords`] — recursive chord subdivision of the boundary arcs (paper criterion or plain
 //!   distance), and a fix-up so that no two chords join the same anchors;
 //! * [`cdt`](self) — discrete constrained Delaunay triangulation by multi-source flooding, and
 //!   each triangle's *reference*: the area vector of the input surface it replaces;
-//! * [`repair`] — per-region checks, then local refinement of the regions that fail: anchors
+//! * [`refine`] — per-region checks, then local refinement of the regions that fail: anchors
 //!   added where the defect is (on the arc that strays from its chord, at the dual vertex of a
 //!   bad triangle, between two cells that must not touch), only those regions and their
 //!   neighbours re-flooded; the few regions that still fail are triangulated in their plane or
@@ -27,14 +27,14 @@
 //! and no flipped faces; every face carries its input proxy id; open inputs keep their boundary
 //! loops (a two-edge slit left by a cut non-manifold edge is closed instead) and several
 //! components stay several components. Where a region cannot be meshed
-//! ([`RepairCounts::failed_regions`]), the report says what is wrong instead of hiding it.
+//! ([`RefineCounts::failed_regions`]), the report says what is wrong instead of hiding it.
 //!
 //! **Flipped faces** are defined against the input surface, not against the proxy's normal: a
 //! face is flipped when its area vector points against the area vector of the input surface it
 //! replaces, `½ ∮ x × dx` along the surface paths of its edges (Stokes; see [`cdt`](self)),
 //! reported as [`Meshing::face_normals`]. A region curving by more than 90° (an L² region on a
 //! cylinder, an L²,¹ region at k = 200 on a scan) legitimately has faces turned away from its
-//! mean normal ([`RepairCounts::faces_against_proxy`] counts them), but no face is ever inverted
+//! mean normal ([`RefineCounts::faces_against_proxy`] counts them), but no face is ever inverted
 //! relative to the part of the surface it stands for. Exceptions, documented where they are
 //! made: a region triangulated in its plane is checked against its proxy normal (its chord
 //! polygon projects onto that plane as a simple polygon), and the fan of a collapse against the
@@ -42,20 +42,17 @@
 //!
 //! **Topology.** A handle inside one region (a tunnel that enters and leaves the same region;
 //! scans are full of tiny ones) is closed over rather than preserved, which would take anchors
-//! all around it: the output's genus is the input's minus [`RepairCounts::closed_handles`].
+//! all around it: the output's genus is the input's minus [`RefineCounts::closed_handles`].
 //!
 //! Cost: O(F log F) for the first triangulation (parallel over regions), then O(R log R) per
 //! refined region of R faces and round; about 1 µs per input face in all on the shared meshes.
 
 pub mod anchors;
 mod cdt;
-mod check;
 pub mod chords;
-mod collapse;
 pub mod flips;
-mod planar;
 pub mod polygons;
-pub mod repair;
+pub mod refine;
 mod split;
 mod surface;
 pub mod validate;
@@ -152,7 +149,7 @@ impl Default for MeshingOptions {
 
 /// How often each fallback was needed.
 #[derive(Debug, Clone, Default, PartialEq, Eq)]
-pub struct RepairCounts {
+pub struct RefineCounts {
     /// Anchors added so that every loop has at least three.
     pub loop_anchors: usize,
     /// Anchors added by chord subdivision.
@@ -177,7 +174,7 @@ pub struct RepairCounts {
     pub vertex: usize,
     /// … an edge or triangle also used by another region.
     pub conflict: usize,
-    /// Regions that needed at least one refinement round ([`repair`]).
+    /// Regions that needed at least one refinement round ([`refine`]).
     pub refined_regions: usize,
     /// Anchors added on arcs by the refinement.
     pub arc_anchors: usize,
@@ -188,7 +185,7 @@ pub struct RepairCounts {
     /// Anchors moved back to their input vertex by the refinement.
     pub pinned_anchors: usize,
     /// Regions finally triangulated in their proxy plane.
-    pub planar: usize,
+    pub planar_regions: usize,
     /// Regions triangulated by simplifying their input faces (edge collapses) where the
     /// flooding construction would not become valid.
     pub collapsed_regions: usize,
@@ -217,9 +214,9 @@ pub struct RepairCounts {
     pub flips: usize,
 }
 
-impl RepairCounts {
-    fn count_defect(&mut self, d: check::Defect) {
-        use check::Defect::*;
+impl RefineCounts {
+    fn count_defect(&mut self, d: refine::check::Defect) {
+        use refine::check::Defect::*;
         match d {
             Empty => self.empty += 1,
             Degenerate => self.degenerate += 1,
@@ -233,6 +230,42 @@ impl RepairCounts {
         }
     }
 
+    /// Every count by name, [`Self::rejected_regions`] included: the one list the CLI's JSON
+    /// and the Python report are made from, so a count added here appears everywhere.
+    pub fn named(&self) -> Vec<(&'static str, usize)> {
+        vec![
+            ("loop_anchors", self.loop_anchors),
+            ("chord_anchors", self.chord_anchors),
+            ("fixup_anchors", self.fixup_anchors),
+            ("rejected_regions", self.rejected_regions()),
+            ("empty", self.empty),
+            ("degenerate", self.degenerate),
+            ("flipped", self.flipped),
+            ("boundary", self.boundary),
+            ("edge", self.edge),
+            ("duplicate", self.duplicate),
+            ("topology", self.topology),
+            ("vertex", self.vertex),
+            ("conflict", self.conflict),
+            ("refined_regions", self.refined_regions),
+            ("arc_anchors", self.arc_anchors),
+            ("steiner_regions", self.steiner_regions),
+            ("steiner_anchors", self.steiner_anchors),
+            ("pinned_anchors", self.pinned_anchors),
+            ("planar_regions", self.planar_regions),
+            ("collapsed_regions", self.collapsed_regions),
+            ("exploded_regions", self.exploded_regions),
+            ("failed_regions", self.failed_regions),
+            ("closed_handles", self.closed_handles),
+            ("rounds", self.rounds),
+            ("split_regions", self.split_regions),
+            ("flat_flips", self.flat_flips),
+            ("merged_regions", self.merged_regions),
+            ("faces_against_proxy", self.faces_against_proxy),
+            ("flips", self.flips),
+        ]
+    }
+
     /// Regions whose discrete triangulation was rejected, all reasons together.
     pub fn rejected_regions(&self) -> usize {
         self.empty
@@ -244,6 +277,20 @@ impl RepairCounts {
             + self.topology
             + self.vertex
             + self.conflict
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::RefineCounts;
+
+    #[test]
+    fn named_counts_cover_every_field() {
+        let fields = format!("{:?}", RefineCounts::default())
+            .matches(": ")
+            .count();
+        // every field, and the derived rejected_regions
+        assert_eq!(RefineCounts::default().named().len(), fields + 1);
     }
 }
 
@@ -284,7 +331,7 @@ pub struct Meshing {
     /// The validator's verdict on `mesh`.
     pub validation: ValidationReport,
     /// Fallbacks used.
-    pub repairs: RepairCounts,
+    pub refinement: RefineCounts,
     /// Stage timings.
     pub timings: MeshingTimings,
 }
@@ -370,7 +417,7 @@ const MAX_MERGE_PASSES: usize = 2;
 ///
 /// Returns the mesh with its validation report, or an error for invalid arguments. Cost:
 /// O(F log F) for the first triangulation, then O(R log R) per refined region of R faces
-/// ([`repair`]).
+/// ([`refine`]).
 pub fn extract_mesh(
     mesh: &TriMesh,
     labels: &[u32],
@@ -453,10 +500,10 @@ pub fn extract_mesh(
         // the validator's reference (the cut surface's loops, components and volume: not
         // the patches) is computed beside the first pass's anchors
         let mut mesher = if base_reference.is_some() {
-            repair::Mesher::new(&surf, &loops, &planes, options, diagonal)
+            refine::Mesher::new(&surf, &loops, &planes, options, diagonal)
         } else {
             let (m, r) = rayon::join(
-                || repair::Mesher::new(&surf, &loops, &planes, options, diagonal),
+                || refine::Mesher::new(&surf, &loops, &planes, options, diagonal),
                 || surface_reference(&surf),
             );
             base_reference = Some(r);
@@ -468,7 +515,7 @@ pub fn extract_mesh(
         triangulation_s += t_tri.elapsed().as_secs_f64();
         t_pass = Instant::now();
         if failed.is_empty() || pass >= MAX_MERGE_PASSES {
-            let repair::Mesher {
+            let refine::Mesher {
                 anchors,
                 regions,
                 tris,
@@ -600,7 +647,7 @@ pub fn extract_mesh(
             0.0
         },
         validation,
-        repairs: counts,
+        refinement: counts,
         timings: MeshingTimings {
             anchors_s,
             triangulation_s,

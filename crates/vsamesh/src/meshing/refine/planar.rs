@@ -17,9 +17,9 @@
 //! Cost: O(n²) for the checks and the bridges, O(n²) typical (O(n³) worst) for the clipping,
 //! with n the number of anchors on the region's loops.
 
-use super::edge_key;
-use super::FastSet;
 use crate::geometry::{self, Vec3};
+use crate::meshing::edge_key;
+use crate::meshing::FastSet;
 
 /// A point in the projection plane.
 pub(crate) type P2 = [f64; 2];

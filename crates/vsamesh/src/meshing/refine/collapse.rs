@@ -1,18 +1,18 @@
 //! The last-resort triangulation of a region: its input faces, simplified by half-edge
 //! collapses down to its anchors.
 //!
-//! Where the discrete Voronoi dual of [`super::cdt`] will not become valid (scan regions whose
+//! Where the discrete Voronoi dual of [`crate::meshing::cdt`] will not become valid (scan regions whose
 //! flooding cells stay ragged however many anchors are added), the region's own input faces are
 //! a valid triangulation of it, and collapsing their edges one at a time keeps it valid if every
 //! collapse is checked. Each triangle carries a *reference*: the sum of the area vectors of the
-//! input faces it has absorbed — the surface it replaces, as in [`super::cdt`]. A collapse
+//! input faces it has absorbed — the surface it replaces, as in [`crate::meshing::cdt`]. A collapse
 //! `u → v` of a vertex that is not an anchor is made when
 //! * `u` is inside the region, or on a boundary arc and `v` is its neighbour along that arc
 //!   (arcs shrink toward their chord and never leave the region boundary);
 //! * the link condition holds (the common neighbours of `u` and `v` are exactly the apexes of
 //!   the triangles on `uv`), so the surface stays a manifold with the same boundary loops;
 //! * every moved triangle stays non-degenerate and faces its reference
-//!   ([`super::validate::face_state`]), and no new edge is one that another region uses.
+//!   ([`crate::meshing::validate::face_state`]), and no new edge is one that another region uses.
 //!
 //! Every input face belongs to exactly one triangle, the one that replaces it: a triangle keeps
 //! its faces when it moves, and the faces of the two triangles a collapse removes go to the
@@ -24,11 +24,11 @@
 //!
 //! Cost: O(R log R) for a region of R faces (vertex degrees bounded in practice).
 
-use super::surface::{Surface, NONE};
-use super::validate::{face_state, longest_edge, FaceState};
-use super::FastMap;
 use crate::eval::distance::{point_triangle_distance2, TriangleQuery};
 use crate::geometry::{self, Vec3};
+use crate::meshing::surface::{Surface, NONE};
+use crate::meshing::validate::{face_state, longest_edge, FaceState};
+use crate::meshing::FastMap;
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
@@ -535,7 +535,7 @@ mod tests {
     fn flat_square_collapses_to_two_triangles() {
         let mesh = shapes::grid(8);
         let surf = Surface::new(&mesh, &vec![0; mesh.num_faces()]);
-        let loops = super::super::anchors::boundary_loops(&surf).unwrap();
+        let loops = crate::meshing::anchors::boundary_loops(&surf).unwrap();
         let corner = |v: u32| {
             let p = surf.pos[v as usize];
             (p[0] == 0.0 || p[0] == 1.0) && (p[1] == 0.0 || p[1] == 1.0)

@@ -3,7 +3,7 @@
 //!
 //! A region's triangles are accepted when
 //! * every triangle is non-degenerate and faces its reference — the area vector of the input
-//!   surface it replaces ([`super::cdt::references`], [`super::validate::face_state`]);
+//!   surface it replaces ([`crate::meshing::cdt::references`], [`crate::meshing::validate::face_state`]);
 //! * no directed edge is used twice, every chord of the region's loops is used once in the
 //!   loop's direction, and every other edge is used once each way (so the triangles cover a
 //!   surface bounded exactly by the chords, oriented like the input);
@@ -19,9 +19,9 @@
 //!
 //! Cost: O(T) expected (hash maps) for T triangles.
 
-use super::validate::{face_state, FaceState};
-use super::{FastMap, FastSet};
 use crate::geometry::Vec3;
+use crate::meshing::validate::{face_state, FaceState};
+use crate::meshing::{FastMap, FastSet};
 
 /// Why a region's triangulation was rejected.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -1,0 +1,303 @@
+//! Conflicts between regions: the use counts of output edges and anchor triples across all
+//! regions, the anchors where the regions' triangles form several fans, and the fixes for a
+//! region that clashes with another one (an edge used inside by two regions, an anchor triple
+//! used twice) or whose triangulation falls apart in pieces.
+
+use super::{Mesher, Region};
+use crate::geometry;
+use crate::meshing::surface::NONE;
+use crate::meshing::{edge_key, FastMap};
+
+/// Global use counts of undirected edges and of anchor triples, and the anchors where the
+/// regions' triangles meet in more than one fan.
+#[derive(Default, Clone)]
+pub(super) struct Usage {
+    pub(super) edges: FastMap<u64, u32>,
+    pub(super) triples: FastMap<[u32; 3], u32>,
+    /// Pinched anchor → the highest-numbered patch with a triangle there (the one refined).
+    pinched: FastMap<u32, u32>,
+}
+
+pub(super) fn sorted(t: &[u32; 3]) -> [u32; 3] {
+    let mut s = *t;
+    s.sort_unstable();
+    s
+}
+
+impl Usage {
+    pub(super) fn new(tris: &[Vec<[u32; 3]>]) -> Self {
+        let mut u = Usage::default();
+        for t in tris.iter().flatten() {
+            for i in 0..3 {
+                *u.edges.entry(edge_key(t[i], t[(i + 1) % 3])).or_insert(0) += 1;
+            }
+            *u.triples.entry(sorted(t)).or_insert(0) += 1;
+        }
+        u.pinched = pinched(tris);
+        u
+    }
+
+    /// The triangles of `tris` (patch `p`) at an anchor where the triangles of all regions
+    /// form more than one fan, when `p` is the patch to refine there.
+    pub(super) fn pinch(&self, p: usize, tris: &[[u32; 3]]) -> Vec<u32> {
+        if self.pinched.is_empty() {
+            return Vec::new();
+        }
+        (0..tris.len() as u32)
+            .filter(|&t| {
+                tris[t as usize]
+                    .iter()
+                    .any(|v| self.pinched.get(v).is_some_and(|&q| q as usize == p))
+            })
+            .collect()
+    }
+
+    /// The first triangle of `tris` (region `r`) that clashes with another region's: a
+    /// non-chord edge used elsewhere (an interior edge is used twice by its own region, a chord
+    /// once by each side), or an anchor triple used twice.
+    pub(super) fn conflict(&self, tris: &[[u32; 3]], r: &Region) -> Option<u32> {
+        tris.iter()
+            .position(|t| {
+                self.triples.get(&sorted(t)).copied().unwrap_or(0) > 1
+                    || (0..3).any(|i| {
+                        let k = edge_key(t[i], t[(i + 1) % 3]);
+                        !r.chord_keys.contains(&k) && self.edges.get(&k).copied().unwrap_or(0) > 2
+                    })
+            })
+            .map(|t| t as u32)
+    }
+}
+
+/// Anchors around which the triangles of all patches (`tris[p]`) form more than one fan (their
+/// link has several components: a pinched, non-manifold vertex of the output), each with the
+/// highest-numbered patch that has a triangle there.
+pub(super) fn pinched(tris: &[Vec<[u32; 3]>]) -> FastMap<u32, u32> {
+    // (anchor, link edge, patch)
+    let mut corners: Vec<(u32, u32, u32, u32)> = tris
+        .iter()
+        .enumerate()
+        .flat_map(|(p, ts)| {
+            ts.iter().flat_map(move |t| {
+                (0..3).map(move |i| (t[i], t[(i + 1) % 3], t[(i + 2) % 3], p as u32))
+            })
+        })
+        .collect();
+    corners.sort_unstable();
+    let mut out = FastMap::default();
+    let (mut local, mut parent): (Vec<u32>, Vec<usize>) = (Vec::new(), Vec::new());
+    pub(super) fn root(parent: &mut [usize], mut x: usize) -> usize {
+        while parent[x] != x {
+            parent[x] = parent[parent[x]];
+            x = parent[x];
+        }
+        x
+    }
+    for fan in corners.chunk_by(|a, b| a.0 == b.0) {
+        local.clear();
+        local.extend(fan.iter().flat_map(|c| [c.1, c.2]));
+        local.sort_unstable();
+        local.dedup();
+        parent.clear();
+        parent.extend(0..local.len());
+        let mut components = local.len();
+        for c in fan {
+            let (Ok(a), Ok(b)) = (local.binary_search(&c.1), local.binary_search(&c.2)) else {
+                continue;
+            };
+            let (ra, rb) = (root(&mut parent, a), root(&mut parent, b));
+            if ra != rb {
+                parent[ra] = rb;
+                components -= 1;
+            }
+        }
+        if components > 1 {
+            let top = fan.iter().map(|c| c.3).max().unwrap_or(0);
+            out.insert(fan[0].0, top);
+        }
+    }
+    out
+}
+
+impl Mesher<'_> {
+    /// The fix for triangle `t` of patch `p` clashing with another region: an edge `ab` that
+    /// both use inside (the output would have four faces at it) is broken in the region where
+    /// cells `a` and `b` share the shortest boundary, by an anchor in the middle of that
+    /// boundary; an anchor triple used twice, in the higher-numbered region, at the triangle's
+    /// dual vertex. Both regions come to the same decision, so whichever fails first applies it.
+    pub(super) fn fix_conflict(
+        &self,
+        p: usize,
+        t: usize,
+        usage: &Usage,
+        new_anchors: &mut Vec<u32>,
+    ) {
+        let tri = self.tris[p][t];
+        let region = &self.regions[p];
+        for i in 0..3 {
+            let (a, b) = (tri[i], tri[(i + 1) % 3]);
+            let k = edge_key(a, b);
+            if region.chord_keys.contains(&k) || usage.edges.get(&k).copied().unwrap_or(0) <= 2 {
+                continue;
+            }
+            // the regions using ab inside that can break it, and the a|b boundary length there
+            let mut best: Option<(usize, std::cmp::Reverse<usize>, u32)> = None;
+            for q in self.patches_at(self.anchors.cv[a as usize]) {
+                let uses = self.tris[q]
+                    .iter()
+                    .any(|u| (0..3).any(|j| edge_key(u[j], u[(j + 1) % 3]) == k));
+                if !uses || self.regions[q].chord_keys.contains(&k) {
+                    continue;
+                }
+                if let (n, Some(v)) = self.crossings(q, a, b) {
+                    let key = (n, std::cmp::Reverse(q), v);
+                    if best.is_none_or(|b| key < b) {
+                        best = Some(key);
+                    }
+                }
+            }
+            // the decision is the same whichever of the regions makes it
+            if let Some((_, _, v)) = best {
+                new_anchors.push(v);
+                return;
+            }
+        }
+        // an anchor triple used twice: the highest region that can break it gives way
+        let key = sorted(&tri);
+        let last = self
+            .patches_at(self.anchors.cv[tri[0] as usize])
+            .into_iter()
+            .filter_map(|q| {
+                let u = self.tris[q].iter().position(|u| sorted(u) == key)?;
+                self.dual_vertex(q, u).map(|v| (q, v))
+            })
+            .max();
+        if let Some((_, v)) = last {
+            new_anchors.push(v);
+        }
+    }
+
+    /// The number of input edges of patch `p` joining cells `a` and `b`, and the vertex to
+    /// anchor in the middle of their boundary: the end, not an anchor, farthest from its anchor,
+    /// of the cheapest such edge (the one the shortest path from `a` to `b` crosses).
+    pub(super) fn crossings(&self, p: usize, a: u32, b: u32) -> (usize, Option<u32>) {
+        self.cheapest_cell_edge(p, |cx, cy| (cx == a && cy == b) || (cx == b && cy == a))
+    }
+
+    /// Over the input edges of patch `p` whose end colours `(cx, cy)` pass `accept`: their
+    /// number, and the end (not an anchor) farthest from its anchor of the cheapest one — the
+    /// edge the shortest path between the two cells crosses (cost: distance of one end to its
+    /// anchor + edge length + distance of the other end; ties by vertex ids).
+    pub(super) fn cheapest_cell_edge(
+        &self,
+        p: usize,
+        accept: impl Fn(u32, u32) -> bool,
+    ) -> (usize, Option<u32>) {
+        let (surf, col) = (self.surf, &self.coloring);
+        let mut n = 0;
+        let mut best: Option<(f64, u32, u32)> = None;
+        for &f in surf.faces_of(p) {
+            for i in 0..3 {
+                let (x, y) = (
+                    surf.cv[3 * f as usize + i],
+                    surf.cv[3 * f as usize + (i + 1) % 3],
+                );
+                if !accept(col.color[x as usize], col.color[y as usize]) {
+                    continue;
+                }
+                n += 1;
+                let cost = col.dist[x as usize]
+                    + geometry::distance(surf.pos[x as usize], surf.pos[y as usize])
+                    + col.dist[y as usize];
+                if best.is_none_or(|b| (cost, x.min(y), x.max(y)) < b) {
+                    best = Some((cost, x.min(y), x.max(y)));
+                }
+            }
+        }
+        let v = best.and_then(|(_, x, y)| {
+            [x, y]
+                .into_iter()
+                .filter(|&v| !self.is_anchor[v as usize])
+                .max_by(|&u, &v| col.dist[u as usize].total_cmp(&col.dist[v as usize]))
+        });
+        (n, v)
+    }
+
+    /// For a triangulation of patch `p` in several pieces: the vertex to anchor in the middle of
+    /// the cheapest cell boundary between two pieces (a new cell there joins them).
+    pub(super) fn link_components(&self, p: usize) -> Option<u32> {
+        let tris = &self.tris[p];
+        if tris.is_empty() {
+            return None;
+        }
+        let mut by_edge: FastMap<u64, u32> = FastMap::default();
+        for (i, t) in tris.iter().enumerate() {
+            for j in 0..3 {
+                by_edge.insert(
+                    (u64::from(t[j]) << 32) | u64::from(t[(j + 1) % 3]),
+                    i as u32,
+                );
+            }
+        }
+        let mut comp = vec![NONE; tris.len()];
+        let mut stack = Vec::new();
+        let mut pieces = 0;
+        for s in 0..tris.len() {
+            if comp[s] != NONE {
+                continue;
+            }
+            comp[s] = pieces;
+            stack.push(s);
+            while let Some(x) = stack.pop() {
+                let t = tris[x];
+                for j in 0..3 {
+                    let twin = (u64::from(t[(j + 1) % 3]) << 32) | u64::from(t[j]);
+                    if let Some(&y) = by_edge.get(&twin) {
+                        if comp[y as usize] == NONE {
+                            comp[y as usize] = pieces;
+                            stack.push(y as usize);
+                        }
+                    }
+                }
+            }
+            pieces += 1;
+        }
+        if pieces < 2 {
+            return None;
+        }
+        // anchor → piece (anchors in no triangle form their own piece)
+        let mut piece: FastMap<u32, u32> = FastMap::default();
+        for (t, &c) in tris.iter().zip(&comp) {
+            for &a in t {
+                piece.entry(a).or_insert(c);
+            }
+        }
+        let of = |a: u32| piece.get(&a).copied().unwrap_or(NONE);
+        self.cheapest_cell_edge(p, |cx, cy| {
+            cx != cy && cx != NONE && cy != NONE && of(cx) != of(cy)
+        })
+        .1
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pinched_anchors_are_found_across_patches() {
+        // a closed fan around 0 (four triangles, two patches): manifold
+        let fan = vec![vec![[0, 1, 2], [0, 2, 3]], vec![[0, 3, 4], [0, 4, 1]]];
+        assert!(pinched(&fan).is_empty());
+        // two fans touching only at 0 (a bow tie across patches 0 and 2): pinched, patch 2
+        let bowtie = vec![vec![[0, 1, 2]], vec![], vec![[0, 3, 4]]];
+        let p = pinched(&bowtie);
+        assert_eq!(p.len(), 1);
+        assert_eq!(p.get(&0), Some(&2));
+        let usage = Usage::new(&bowtie);
+        assert_eq!(usage.pinch(2, &bowtie[2]), vec![0]);
+        assert!(usage.pinch(0, &bowtie[0]).is_empty());
+        // an open fan (a boundary vertex) is one component
+        let open = vec![vec![[0, 1, 2], [0, 2, 3], [0, 3, 4]]];
+        assert!(pinched(&open).is_empty());
+    }
+}
