@@ -217,9 +217,13 @@ pub struct PartitionArgs {
 /// Chord subdivision criterion.
 #[derive(Debug, Clone, Copy, ValueEnum, PartialEq, Eq)]
 pub enum ChordArg {
-    /// The paper's d·sin(Ni,Nj)/|ab|.
+    /// Refine arcs and region interiors until the output and the input are within T·diagonal
+    /// of each other, both ways (measured locally); T defaults to 0.01.
+    Deviation,
+    /// The paper's d·sin(Ni,Nj)/|ab| (T defaults to 0.2); no interior refinement.
     Paper,
-    /// Plain distance d relative to the bounding-box diagonal.
+    /// Plain distance d of the arc to its chord relative to the bounding-box diagonal (T
+    /// defaults to 0.005); no interior refinement.
     Distance,
 }
 
@@ -240,8 +244,8 @@ pub struct ApproximateArgs {
         help_heading = "Meshing"
     )]
     pub chord_threshold: Option<f64>,
-    /// Chord subdivision criterion. Default paper.
-    #[arg(long, value_enum, default_value_t = ChordArg::Paper, help_heading = "Meshing")]
+    /// Chord subdivision criterion. Default deviation.
+    #[arg(long, value_enum, default_value_t = ChordArg::Deviation, help_heading = "Meshing")]
     pub chord_criterion: ChordArg,
     /// Output polygons (the default).
     #[arg(long, conflicts_with = "triangles", help_heading = "Meshing")]

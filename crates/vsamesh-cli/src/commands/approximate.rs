@@ -19,8 +19,9 @@ pub fn run(a: &ApproximateArgs, quiet: bool, verbose: bool) -> Result<(), CliErr
         )));
     }
     let threshold = a.chord_threshold.unwrap_or(match a.chord_criterion {
+        ChordArg::Deviation => vsamesh::meshing::DEFAULT_DEVIATION_THRESHOLD,
         ChordArg::Paper => vsamesh::meshing::DEFAULT_CHORD_THRESHOLD,
-        ChordArg::Distance => 0.005,
+        ChordArg::Distance => vsamesh::meshing::DEFAULT_DISTANCE_THRESHOLD,
     });
     if !(threshold.is_finite() && threshold >= 0.0) {
         return Err(CliError::Usage(format!(
@@ -29,6 +30,7 @@ pub fn run(a: &ApproximateArgs, quiet: bool, verbose: bool) -> Result<(), CliErr
     }
     let options = MeshingOptions {
         chord: match a.chord_criterion {
+            ChordArg::Deviation => ChordCriterion::Deviation { threshold },
             ChordArg::Paper => ChordCriterion::Paper { threshold },
             ChordArg::Distance => ChordCriterion::Distance { threshold },
         },

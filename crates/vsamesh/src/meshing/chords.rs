@@ -124,7 +124,10 @@ pub(crate) fn subdivide(
     let new: Vec<Vec<u32>> = (0..arcs.count())
         .into_par_iter()
         .map(|a| {
-            if !arcs.is_canonical(surf, loops, a) {
+            if !arcs.is_canonical(surf, loops, a)
+                || matches!(criterion, ChordCriterion::Deviation { .. })
+            {
+                // (the deviation criterion splits arcs later, by the output's deviation)
                 return Vec::new();
             }
             let other = arcs.across(surf, loops, a);
@@ -236,6 +239,7 @@ fn split_arc(
                     0.0
                 }
             }
+            ChordCriterion::Deviation { .. } => 0.0,
             ChordCriterion::Distance { .. } => {
                 if diagonal > 0.0 {
                     d / diagonal

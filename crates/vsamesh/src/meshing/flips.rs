@@ -25,6 +25,21 @@ fn directed(a: u32, b: u32) -> u64 {
     (u64::from(a) << 32) | u64::from(b)
 }
 
+/// Distance between the segments `ab` and `cd` (`None` if not finite), by alternating
+/// closest points (a few steps suffice for the near-crossing diagonals of a flip; an upper
+/// bound otherwise, which only makes the test stricter).
+fn segment_distance(a: Vec3, b: Vec3, c: Vec3, d: Vec3) -> Option<f64> {
+    use crate::eval::distance::closest_point_on_segment;
+    let mut p = geometry::scale(geometry::add(a, b), 0.5);
+    let mut q = closest_point_on_segment(p, c, d);
+    for _ in 0..8 {
+        p = closest_point_on_segment(q, a, b);
+        q = closest_point_on_segment(p, c, d);
+    }
+    let g = geometry::distance(p, q);
+    g.is_finite().then_some(g)
+}
+
 /// Compactness `4√3 · area / (l₁² + l₂² + l₃²)` of a triangle, in `[0, 1]`.
 pub(crate) fn compactness(a: Vec3, b: Vec3, c: Vec3) -> f64 {
     let area = geometry::norm(geometry::triangle_area_vector(a, b, c));
@@ -46,6 +61,7 @@ pub(crate) fn flip_pass(
     refs: &mut [Vec3],
     pos: &[Vec3],
     chords: &FastSet<u64>,
+    max_gap: f64,
 ) -> usize {
     let mut map: FastMap<u64, (u32, u8)> = FastMap::default();
     map.reserve(3 * tris.len());
@@ -86,6 +102,12 @@ pub(crate) fn flip_pass(
         }
         let n = geometry::add(refs[t1 as usize], refs[t2 as usize]);
         let [pa, pb, pc, pd] = [a, b, c, d].map(|v| pos[v as usize]);
+        // the flip moves the surface by up to the distance between the two diagonals
+        if max_gap.is_finite()
+            && segment_distance(pa, pb, pc, pd).is_none_or(|g| g > max_gap)
+        {
+            continue;
+        }
         let old = compactness(pa, pb, pc).min(compactness(pb, pa, pd));
         let new = compactness(pc, pa, pd).min(compactness(pc, pd, pb));
         if new <= old * (1.0 + 1e-9) + 1e-12 {

@@ -86,29 +86,45 @@ pub enum ChordCriterion {
         /// Threshold, ≥ 0, relative to the bounding-box diagonal.
         threshold: f64,
     },
+    /// Split arcs, and add anchors inside regions, wherever the output deviates from the
+    /// input by more than `threshold · diagonal` in either direction — an input vertex far
+    /// from the output triangles around it, or a point of an output triangle (centroid, edge
+    /// midpoints) far from the input faces it replaces — measured locally once the
+    /// triangulation is valid, until both are within the threshold ([`refine`] explains the
+    /// rounds). Range ≥ 0; e.g. 0.01. Arcs are not split beforehand by any other criterion.
+    Deviation {
+        /// Largest deviation, ≥ 0, relative to the bounding-box diagonal.
+        threshold: f64,
+    },
 }
 
 impl ChordCriterion {
     /// The threshold, whichever the criterion.
     pub fn threshold(self) -> f64 {
         match self {
-            ChordCriterion::Paper { threshold } | ChordCriterion::Distance { threshold } => {
-                threshold
-            }
+            ChordCriterion::Paper { threshold }
+            | ChordCriterion::Distance { threshold }
+            | ChordCriterion::Deviation { threshold } => threshold,
         }
     }
 }
 
 impl Default for ChordCriterion {
     fn default() -> Self {
-        ChordCriterion::Paper {
-            threshold: DEFAULT_CHORD_THRESHOLD,
+        ChordCriterion::Deviation {
+            threshold: DEFAULT_DEVIATION_THRESHOLD,
         }
     }
 }
 
 /// Default threshold of [`ChordCriterion::Paper`].
 pub const DEFAULT_CHORD_THRESHOLD: f64 = 0.2;
+
+/// Default threshold of [`ChordCriterion::Distance`] (fraction of the bounding-box diagonal).
+pub const DEFAULT_DISTANCE_THRESHOLD: f64 = 0.005;
+
+/// Default threshold of [`ChordCriterion::Deviation`] (fraction of the bounding-box diagonal).
+pub const DEFAULT_DEVIATION_THRESHOLD: f64 = 0.01;
 
 /// What [`Meshing::mesh`] holds.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -212,6 +228,10 @@ pub struct RefineCounts {
     pub faces_against_proxy: usize,
     /// Edge flips made.
     pub flips: usize,
+    /// Anchors added by the deviation refinement ([`ChordCriterion::Deviation`]).
+    pub deviation_anchors: usize,
+    /// Rounds of the deviation refinement.
+    pub deviation_rounds: usize,
 }
 
 impl RefineCounts {
@@ -263,6 +283,8 @@ impl RefineCounts {
             ("merged_regions", self.merged_regions),
             ("faces_against_proxy", self.faces_against_proxy),
             ("flips", self.flips),
+            ("deviation_anchors", self.deviation_anchors),
+            ("deviation_rounds", self.deviation_rounds),
         ]
     }
 
@@ -399,6 +421,10 @@ pub enum MeshingError {
     },
 }
 
+/// Largest surface displacement of an edge flip or of a polygon's non-planarity, as a fraction
+/// of the [`ChordCriterion::Deviation`] tolerance.
+const POST_GAP: f64 = 0.25;
+
 /// Most rounds of splitting regions that cover a whole closed component.
 const MAX_CLOSED_SPLITS: usize = 4;
 
@@ -500,10 +526,10 @@ pub fn extract_mesh(
         // the validator's reference (the cut surface's loops, components and volume: not
         // the patches) is computed beside the first pass's anchors
         let mut mesher = if base_reference.is_some() {
-            refine::Mesher::new(&surf, &loops, &planes, options, diagonal)
+            refine::Mesher::new(mesh, &surf, &loops, &planes, options, diagonal)
         } else {
             let (m, r) = rayon::join(
-                || refine::Mesher::new(&surf, &loops, &planes, options, diagonal),
+                || refine::Mesher::new(mesh, &surf, &loops, &planes, options, diagonal),
                 || surface_reference(&surf),
             );
             base_reference = Some(r);
@@ -542,8 +568,13 @@ pub fn extract_mesh(
     counts.split_regions = split_regions;
     counts.merged_regions = merged_regions;
 
-    // flips and polygons
+    // flips and polygons; under the deviation criterion neither may move the surface by more
+    // than a fraction of the tolerance the refinement reached
     let t_poly = Instant::now();
+    let max_gap = match options.chord {
+        ChordCriterion::Deviation { threshold } => POST_GAP * threshold * diagonal,
+        _ => f64::INFINITY,
+    };
     let mut all: Vec<[u32; 3]> = Vec::new();
     let mut all_refs: Vec<Vec3> = Vec::new();
     let mut tri_patch: Vec<u32> = Vec::new();
@@ -570,6 +601,7 @@ pub fn extract_mesh(
             &mut all_refs,
             &anchor_set.pos,
             &chord_keys,
+            max_gap,
         );
     }
     let polys = match options.output {
@@ -580,6 +612,7 @@ pub fn extract_mesh(
             &anchor_set.pos,
             &chord_keys,
             options.polygon_angle_degrees.to_radians(),
+            max_gap,
         ),
         OutputKind::Triangles => polygons::Polygons {
             faces: all.iter().map(|t| t.to_vec()).collect(),

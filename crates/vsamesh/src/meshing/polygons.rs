@@ -92,6 +92,20 @@ fn merged(fa: &[u32], fb: &[u32], a: u32, b: u32) -> Option<Vec<u32>> {
 
 /// Runs both passes over the triangles `tris` (anchor ids) of regions `patch` with reference
 /// area vectors `refs`; `chords` are the undirected chord keys, `max_angle` the polygon angle in
+/// Whether the points `q` lie within `max_gap` of the plane through their centroid with unit
+/// normal `n`: then any triangulation a reader makes of the polygon is within `max_gap` of the
+/// triangles it was merged from (both lie in the slab). Always true for an infinite bound.
+fn flat_within(q: &[Vec3], n: Vec3, max_gap: f64) -> bool {
+    if max_gap.is_infinite() {
+        return true;
+    }
+    let g = q.iter().fold([0.0; 3], |s, &p| geometry::add(s, p));
+    let g = geometry::scale(g, 1.0 / q.len() as f64);
+    let d: Vec<f64> = q.iter().map(|&p| geometry::dot(geometry::sub(p, g), n)).collect();
+    let (lo, hi) = d.iter().fold((0.0f64, 0.0f64), |(l, h), &x| (l.min(x), h.max(x)));
+    hi - lo <= max_gap
+}
+
 /// radians.
 pub(crate) fn merge(
     tris: &[[u32; 3]],
@@ -100,6 +114,7 @@ pub(crate) fn merge(
     pos: &[Vec3],
     chords: &FastSet<u64>,
     max_angle: f64,
+    max_gap: f64,
 ) -> Polygons {
     let cos_max = max_angle.cos();
     let mut faces: Vec<Vec<u32>> = tris.iter().map(|t| t.to_vec()).collect();
@@ -165,6 +180,9 @@ pub(crate) fn merge(
         let Some(qn) = geometry::normalize(area_vector(&buf)) else {
             continue;
         };
+        if !flat_within(&buf, qn, max_gap) {
+            continue;
+        }
         let score = min_corner_sin(pos, &q, qn);
         if score > 1e-6 {
             quads.push((score, a, b));
@@ -208,7 +226,7 @@ pub(crate) fn merge(
             .iter()
             .chain(&members[g as usize])
             .all(|&t| geometry::dot(tri_normal[t as usize], mn) >= cos_max);
-        if !within || min_corner_sin(pos, &m, mn) < -1e-9 {
+        if !within || min_corner_sin(pos, &m, mn) < -1e-9 || !flat_within(&buf, mn, max_gap) {
             return None;
         }
         // at least three strictly convex corners

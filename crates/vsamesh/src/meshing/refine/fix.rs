@@ -33,6 +33,7 @@ impl Mesher<'_> {
         let mut required: FastSet<u32> = FastSet::default();
         for &p in failing {
             self.fails[p] = self.fails[p].saturating_add(1);
+            self.refined[p] = true;
             if self.collapses[p] >= EXPLODE_AFTER && self.mode[p] != Mode::Exploded {
                 moved.extend(self.explode(p, &mut new_anchors));
                 self.mode[p] = Mode::Exploded;
@@ -174,45 +175,7 @@ impl Mesher<'_> {
                 }
             }
         }
-        // new anchors: interior ones re-flood their patch, boundary ones split their arcs; the
-        // refinement never anchors the middle vertex of a zero-area input face (that face could
-        // then only give a zero-area triangle), the simplification's leftovers excepted
-        new_anchors.retain(|&v| !self.flat_middle[v as usize] || required.contains(&v));
-        new_anchors.sort_unstable();
-        new_anchors.dedup();
-        let mut on_arcs = false;
-        for &v in &new_anchors {
-            if self.is_anchor[v as usize] {
-                continue;
-            }
-            let interior = self.inner.is_interior(v);
-            let limit = if interior {
-                self.coloring.dist[v as usize]
-            } else {
-                f64::INFINITY
-            };
-            self.push_anchor(v, limit);
-            for q in self.patches_at(v) {
-                self.seeds[q].push(v);
-                reflood.push(q);
-            }
-            if interior {
-                self.counts.steiner_anchors += 1;
-                let q = self.surf.patch[(self.surf.corners_of(v)[0] / 3) as usize] as usize;
-                self.steiner[q] = true;
-            } else {
-                self.counts.arc_anchors += 1;
-                on_arcs = true;
-            }
-        }
-        if on_arcs {
-            self.arcs = Arcs::new(self.surf, self.loops, &self.is_anchor);
-            for a in self.update_limits() {
-                if self.place(a) {
-                    moved.push(a);
-                }
-            }
-        }
+        let on_arcs = self.insert_new(&mut new_anchors, &required, &mut reflood, &mut moved);
         fresh.extend(inserted);
         // the collapsed patches take their new triangulations as they are (rechecked)
         for (p, c) in collapsed {
@@ -231,34 +194,7 @@ impl Mesher<'_> {
         fresh.sort_unstable();
         // chords and arc colours of the patches whose loops gained anchors
         if on_arcs {
-            let (surf, loops) = (self.surf, self.loops);
-            let (mut cum, mut changed) = (Vec::new(), Vec::new());
-            for &p in &reflood {
-                let e = self.regions[p].euler;
-                self.regions[p] = self.region(p, e);
-                let (l0, l1) = (loops.patch_off[p] as usize, loops.patch_off[p + 1] as usize);
-                for a in self.arcs.loop_off[l0] as usize..self.arcs.loop_off[l1] as usize {
-                    self.coloring.color_arc(
-                        surf,
-                        loops,
-                        &self.arcs,
-                        a,
-                        &self.anchors.id,
-                        &mut cum,
-                        &mut changed,
-                    );
-                }
-                for &x in &changed {
-                    for q in self.patches_at(x) {
-                        self.seeds[q].push(x);
-                    }
-                }
-                changed.clear();
-                if self.mode[p] == Mode::Planar {
-                    // its chords changed: the planar triangulation is void
-                    self.mode[p] = Mode::Flood;
-                }
-            }
+            self.update_chords(&reflood);
         }
         reflood.retain(|p| fresh.binary_search(p).is_err());
         (reflood, moved, fresh)
@@ -441,4 +377,91 @@ impl Mesher<'_> {
         }
         best.map(|b| b.2)
     }
+
+    /// Makes the cut vertices `new_anchors` anchors: interior ones re-flood their patch,
+    /// boundary ones split their arcs (the arcs and the anchors' limits are then rebuilt, the
+    /// anchors that moved pushed on `moved`). The refinement never anchors the middle vertex
+    /// of a zero-area input face (that face could then only give a zero-area triangle), those
+    /// in `required` (the simplification's leftovers) excepted. The patches to re-flood are
+    /// pushed on `reflood`; returns whether an arc gained an anchor.
+    pub(super) fn insert_new(
+        &mut self,
+        new_anchors: &mut Vec<u32>,
+        required: &FastSet<u32>,
+        reflood: &mut Vec<usize>,
+        moved: &mut Vec<u32>,
+    ) -> bool {
+        new_anchors.retain(|&v| !self.flat_middle[v as usize] || required.contains(&v));
+        new_anchors.sort_unstable();
+        new_anchors.dedup();
+        let mut on_arcs = false;
+        for &v in new_anchors.iter() {
+            if self.is_anchor[v as usize] {
+                continue;
+            }
+            let interior = self.inner.is_interior(v);
+            let limit = if interior {
+                self.coloring.dist[v as usize]
+            } else {
+                f64::INFINITY
+            };
+            self.push_anchor(v, limit);
+            for q in self.patches_at(v) {
+                self.seeds[q].push(v);
+                reflood.push(q);
+            }
+            if interior {
+                self.counts.steiner_anchors += 1;
+                let q = self.surf.patch[(self.surf.corners_of(v)[0] / 3) as usize] as usize;
+                self.steiner[q] = true;
+            } else {
+                self.counts.arc_anchors += 1;
+                on_arcs = true;
+            }
+        }
+        if on_arcs {
+            self.arcs = Arcs::new(self.surf, self.loops, &self.is_anchor);
+            for a in self.update_limits() {
+                if self.place(a) {
+                    moved.push(a);
+                }
+            }
+        }
+        on_arcs
+    }
+
+    /// Rebuilds the chord loops and the arc colours of the patches `ps` after their loops
+    /// gained anchors (the vertices whose colour changed become seeds of their patches' next
+    /// floods); a planar triangulation among them is void.
+    pub(super) fn update_chords(&mut self, ps: &[usize]) {
+        let (surf, loops) = (self.surf, self.loops);
+        let (mut cum, mut changed) = (Vec::new(), Vec::new());
+        for &p in ps {
+            let e = self.regions[p].euler;
+            self.regions[p] = self.region(p, e);
+            let (l0, l1) = (loops.patch_off[p] as usize, loops.patch_off[p + 1] as usize);
+            for a in self.arcs.loop_off[l0] as usize..self.arcs.loop_off[l1] as usize {
+                self.coloring.color_arc(
+                    surf,
+                    loops,
+                    &self.arcs,
+                    a,
+                    &self.anchors.id,
+                    &mut cum,
+                    &mut changed,
+                );
+            }
+            for &x in &changed {
+                for q in self.patches_at(x) {
+                    self.seeds[q].push(x);
+                }
+            }
+            changed.clear();
+            if self.mode[p] == Mode::Planar {
+                // its chords changed: the planar triangulation is void
+                self.mode[p] = Mode::Flood;
+            }
+        }
+    }
+
 }

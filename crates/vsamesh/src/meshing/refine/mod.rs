@@ -52,6 +52,7 @@
 pub(super) mod check;
 mod collapse;
 mod conflicts;
+mod deviation;
 mod fallback;
 mod fix;
 mod planar;
@@ -62,11 +63,15 @@ use super::chords::{self, Arcs};
 use super::split::Plane;
 use super::surface::{Surface, NONE};
 use super::validate::{face_state, longest_edge, FaceState};
-use super::{edge_key, FastSet, MeshingOptions, RefineCounts};
+use super::{edge_key, ChordCriterion, FastSet, MeshingOptions, RefineCounts};
 use crate::geometry::{self, Vec3};
 use check::{check_region, Defect, Failure};
 use conflicts::Usage;
+use deviation::MAX_DEVIATION_ROUNDS;
+use crate::eval::bvh::Bvh;
+use crate::mesh::TriMesh;
 use rayon::prelude::*;
+use std::sync::OnceLock;
 
 /// Most refinement rounds after the first triangulation.
 pub const MAX_ROUNDS: usize = 48;
@@ -137,6 +142,10 @@ enum Mode {
 
 /// The meshing state of every patch, refined in place.
 pub(crate) struct Mesher<'a> {
+    /// The input mesh (for the deviation refinement's distances).
+    mesh: &'a TriMesh,
+    /// Its BVH, built when the deviation refinement first needs it.
+    input: OnceLock<Bvh>,
     surf: &'a Surface,
     loops: &'a Loops,
     planes: &'a [Plane],
@@ -157,7 +166,10 @@ pub(crate) struct Mesher<'a> {
     /// One input face dual to every triangle ([`NONE`] for planar triangles).
     dual: Vec<Vec<u32>>,
     mode: Vec<Mode>,
+    /// Failed rounds of each patch in a row (since the last deviation round).
     fails: Vec<u8>,
+    /// Whether each patch failed at least once.
+    refined: Vec<bool>,
     collapses: Vec<u8>,
     /// Whether each patch got interior anchors from the refinement.
     steiner: Vec<bool>,
@@ -170,6 +182,10 @@ pub(crate) struct Mesher<'a> {
     status: Vec<Option<Failure>>,
     /// Handles of each patch closed by its triangulation.
     handles: Vec<u32>,
+    /// Absolute deviation tolerance of the deviation refinement, if it runs.
+    deviation: Option<f64>,
+    /// Whether each patch was found within the deviation tolerance since it last changed.
+    dev_clean: Vec<bool>,
     /// Fallbacks used.
     pub counts: RefineCounts,
 }
@@ -178,6 +194,7 @@ impl<'a> Mesher<'a> {
     /// Anchors, chords, anchor positions and regions of the patches of `surf`, not yet
     /// triangulated.
     pub fn new(
+        mesh: &'a TriMesh,
         surf: &'a Surface,
         loops: &'a Loops,
         planes: &'a [Plane],
@@ -197,6 +214,8 @@ impl<'a> Mesher<'a> {
         let nv = surf.num_vertices();
         let np = surf.num_patches();
         let mut m = Mesher {
+            mesh,
+            input: OnceLock::new(),
             surf,
             loops,
             planes,
@@ -215,6 +234,7 @@ impl<'a> Mesher<'a> {
             dual: vec![Vec::new(); np],
             mode: vec![Mode::Flood; np],
             fails: vec![0; np],
+            refined: vec![false; np],
             collapses: vec![0; np],
             steiner: vec![false; np],
             flooded: vec![false; np],
@@ -222,6 +242,11 @@ impl<'a> Mesher<'a> {
             flat_middle: flat_middles(surf),
             status: vec![None; np],
             handles: vec![0; np],
+            deviation: match options.chord {
+                ChordCriterion::Deviation { threshold } => Some(threshold * diagonal),
+                _ => None,
+            },
+            dev_clean: vec![false; np],
             counts,
         };
         for v in 0..nv {
@@ -355,29 +380,54 @@ impl<'a> Mesher<'a> {
         }
         let mut usage = Usage::new(&self.tris);
         let mut round = 0;
+        let mut deviation_rounds = 0;
         loop {
             let failing = self.failing(&usage);
-            if failing.is_empty() || round >= MAX_ROUNDS {
+            if failing.is_empty() && deviation_rounds < MAX_DEVIATION_ROUNDS {
+                // valid: refine where the output strays from the input
+                if let Some(tol) = self.deviation {
+                    let (reflood, moved) = self.refine_deviation(tol);
+                    if !reflood.is_empty() || !moved.is_empty() {
+                        deviation_rounds += 1;
+                        // every region was valid: the fallbacks count failures afresh
+                        self.fails.fill(0);
+                        self.counts.deviation_rounds = deviation_rounds;
+                        let check = self.around(&reflood, &[], &moved);
+                        self.retriangulate(&reflood, &usage);
+                        self.recheck(&check);
+                        usage = Usage::new(&self.tris);
+                        continue;
+                    }
+                }
+            }
+            // each deviation round may take one more round of fixes
+            if failing.is_empty() || round >= MAX_ROUNDS + deviation_rounds {
                 self.counts.rounds = round;
-                self.counts.refined_regions = self.fails.iter().filter(|&&f| f > 0).count();
+                self.counts.refined_regions = self.refined.iter().filter(|&&f| f).count();
                 self.counts.steiner_regions = self.steiner.iter().filter(|&&s| s).count();
                 self.counts.closed_handles = self.handles.iter().map(|&h| h as usize).sum();
                 return failing;
             }
             round += 1;
             let (reflood, moved, fresh) = self.fix(&failing, &usage);
-            // regions around moved anchors: geometry only
-            let mut check: Vec<usize> = reflood.clone();
-            check.extend(fresh);
-            for &a in &moved {
-                check.extend(self.patches_at(self.anchors.cv[a as usize]));
-            }
-            check.sort_unstable();
-            check.dedup();
+            let check = self.around(&reflood, &fresh, &moved);
             self.retriangulate(&reflood, &usage);
             self.recheck(&check);
             usage = Usage::new(&self.tris);
         }
+    }
+
+    /// The patches to re-check after a round: those re-flooded, those given a fresh
+    /// triangulation, and the regions around anchors that moved (geometry only); ascending.
+    fn around(&self, reflood: &[usize], fresh: &[usize], moved: &[u32]) -> Vec<usize> {
+        let mut check: Vec<usize> = reflood.to_vec();
+        check.extend_from_slice(fresh);
+        for &a in moved {
+            check.extend(self.patches_at(self.anchors.cv[a as usize]));
+        }
+        check.sort_unstable();
+        check.dedup();
+        check
     }
 
     /// The failing patches, in order: their own check failed, or they clash with another
@@ -519,6 +569,7 @@ impl<'a> Mesher<'a> {
             })
             .collect();
         for (&p, s) in ps.iter().zip(status) {
+            self.dev_clean[p] = false;
             match s {
                 Ok(h) => {
                     self.handles[p] = h;
@@ -601,7 +652,7 @@ mod tests {
         ] {
             let (surf, planes) = mesher_for(&mesh, k);
             let loops = boundary_loops(&surf).unwrap();
-            let mut m = Mesher::new(&surf, &loops, &planes, &MeshingOptions::default(), 1.0);
+            let mut m = Mesher::new(&mesh, &surf, &loops, &planes, &MeshingOptions::default(), 1.0);
             assert!(m.run().is_empty());
             for p in 0..surf.num_patches() {
                 if m.mode[p] != Mode::Flood {
@@ -652,7 +703,7 @@ mod tests {
             center: [0.5, 0.5, 0.0],
             normal: [0.0, 0.0, 1.0],
         }];
-        let mut m = Mesher::new(&surf, &loops, &planes, &MeshingOptions::default(), 1.0);
+        let mut m = Mesher::new(&mesh, &surf, &loops, &planes, &MeshingOptions::default(), 1.0);
         m.retriangulate(&[0], &Usage::default());
         // two interior anchors, one at a time, incrementally
         for v in [m.inner.of(0)[100], m.inner.of(0)[333]] {

@@ -1,0 +1,345 @@
+//! Deviation refinement: once every region's triangulation is valid, anchors are added where
+//! the output lies farther than a tolerance `τ` from the input, or the input from the output —
+//! on the boundary arcs (a chord that cuts a corner, a border curve, an arc between nearly
+//! parallel or antiparallel proxies) and inside curved regions alike — until both one-sided
+//! distances are within `τ` or no anchor can be added.
+//!
+//! Both directions are measured locally, against what the flooding construction pairs up:
+//! * *input → output*: every vertex `v` of a region against the output triangles around the
+//!   anchor `v` is coloured by (its discrete Voronoi cell), and, if that is not within `τ`, also
+//!   around the anchors of the cells next to `v`. Those triangles are a subset of the output, so
+//!   the figure is an upper bound of `v`'s distance to the output;
+//! * *output → input*: the centroid and the edge midpoints of every output triangle `abc`
+//!   against the input faces that touch cells `a`, `b` or `c` (a subset of the input: an upper
+//!   bound again). A chord's midpoint is where a chord that cuts across a concave corner is
+//!   farthest from the surface.
+//!
+//! The fix is farthest-point insertion: in each region, the worst violation of every cell
+//! (a vertex too far from the output: that vertex; a sample too far from the input: the input
+//! vertex nearest to it) becomes an anchor, pinned at its input position so that the output
+//! passes through the surface there. A vertex on an arc splits the arc in both regions it
+//! separates, exactly like a chord subdivision; an interior vertex is a Steiner point of the
+//! region's triangulation. A violating vertex that is an anchor displaced by its projection
+//! onto the proxies is pinned back to its vertex instead. The round is then flooded and
+//! checked like any refinement round, so validity comes first and is restored by the usual
+//! fixes before the next deviation round.
+//!
+//! Regions triangulated by a fallback (in their plane, by collapses, face by face) are not
+//! refined here: their triangulation does not follow the flooding's cells.
+//!
+//! Cost per round: O(V · fan) for the vertices plus O(T · cell faces) for the samples, over the
+//! regions that changed since their last evaluation only, in parallel per region.
+
+use super::{Mesher, Mode};
+use crate::eval::bvh::Bvh;
+use crate::eval::distance::TriangleQuery;
+use crate::geometry::{self, Vec3};
+use crate::meshing::surface::NONE;
+use crate::meshing::FastSet;
+use rayon::prelude::*;
+
+/// Most deviation rounds.
+pub const MAX_DEVIATION_ROUNDS: usize = 40;
+
+/// CSR lists keyed by anchor id.
+struct ByAnchor {
+    off: Vec<u32>,
+    items: Vec<u32>,
+}
+
+impl ByAnchor {
+    /// Groups `(anchor, item)` pairs by anchor (`n` anchors), items in the order given.
+    fn new(n: usize, pairs: &[(u32, u32)]) -> Self {
+        let mut off = vec![0u32; n + 1];
+        for &(a, _) in pairs {
+            off[a as usize + 1] += 1;
+        }
+        for i in 0..n {
+            off[i + 1] += off[i];
+        }
+        let mut at = off.clone();
+        let mut items = vec![0u32; pairs.len()];
+        for &(a, x) in pairs {
+            items[at[a as usize] as usize] = x;
+            at[a as usize] += 1;
+        }
+        ByAnchor { off, items }
+    }
+
+    fn of(&self, a: u32) -> &[u32] {
+        &self.items[self.off[a as usize] as usize..self.off[a as usize + 1] as usize]
+    }
+}
+
+/// What the evaluation of one round shares across regions: every output triangle, prepared,
+/// by anchor; every input face by the cells it touches.
+struct Frame {
+    tris: Vec<TriangleQuery>,
+    tris_at: ByAnchor,
+    faces_in: ByAnchor,
+}
+
+impl Mesher<'_> {
+    /// One round of deviation refinement at absolute tolerance `tol`: anchors added and pinned
+    /// where the output strays from the input. Returns the patches to re-flood and the anchors
+    /// that moved (both empty: nothing left to refine, or nothing that can be).
+    pub(super) fn refine_deviation(&mut self, tol: f64) -> (Vec<usize>, Vec<u32>) {
+        let (mut new_anchors, pins) = self.deviation_round(tol);
+        let mut moved = Vec::new();
+        let mut reflood = Vec::new();
+        for v in pins {
+            self.pinned[v as usize] = true;
+            let a = self.anchors.id[v as usize];
+            self.counts.pinned_anchors += 1;
+            if self.place(a) {
+                moved.push(a);
+            }
+        }
+        // the new anchors stay at their input vertex, on the surface
+        for &v in &new_anchors {
+            self.pinned[v as usize] = true;
+        }
+        let before = self.anchors.cv.len();
+        let on_arcs = self.insert_new(&mut new_anchors, &FastSet::default(), &mut reflood, &mut moved);
+        self.counts.deviation_anchors += self.anchors.cv.len() - before;
+        reflood.sort_unstable();
+        reflood.dedup();
+        if on_arcs {
+            self.update_chords(&reflood);
+        }
+        (reflood, moved)
+    }
+
+    /// One deviation round at absolute tolerance `tol` over the regions not known to be within
+    /// it: the anchors to add (cut vertices) and the anchors to pin back, or nothing when every
+    /// evaluated region is within `tol`. Regions found within `tol` are remembered as clean
+    /// until they change.
+    pub(super) fn deviation_round(&mut self, tol: f64) -> (Vec<u32>, Vec<u32>) {
+        let frame = self.frame();
+        let input = self.input_bvh();
+        let this = &*self;
+        let todo: Vec<usize> = (0..self.surf.num_patches())
+            .filter(|&p| !self.dev_clean[p] && self.mode[p] == Mode::Flood)
+            .collect();
+        let found: Vec<(usize, Vec<(f64, u32)>)> = todo
+            .par_iter()
+            .map(|&p| (p, this.violations(p, tol, &frame, input)))
+            .collect();
+        let mut new_anchors = Vec::new();
+        let mut pins = Vec::new();
+        for (p, v) in found {
+            if v.is_empty() {
+                self.dev_clean[p] = true;
+                continue;
+            }
+            for (_, x) in v {
+                let a = self.anchors.id[x as usize];
+                if a == NONE {
+                    new_anchors.push(x);
+                } else if !self.pinned[x as usize] && self.anchors.shift[a as usize] > 0.0 {
+                    pins.push(x);
+                }
+            }
+        }
+        new_anchors.sort_unstable();
+        new_anchors.dedup();
+        pins.sort_unstable();
+        pins.dedup();
+        (new_anchors, pins)
+    }
+
+    /// The BVH of the input surface, built on first use.
+    fn input_bvh(&self) -> &Bvh {
+        self.input.get_or_init(|| Bvh::new(self.mesh))
+    }
+
+    /// The shared lookup structures of a round.
+    fn frame(&self) -> Frame {
+        let (surf, pos) = (self.surf, &self.anchors.pos);
+        let all: Vec<[u32; 3]> = self.tris.iter().flatten().copied().collect();
+        let tris: Vec<TriangleQuery> = all
+            .par_iter()
+            .map(|t| {
+                let [a, b, c] = t.map(|x| pos[x as usize]);
+                TriangleQuery::new(a, b, c)
+            })
+            .collect();
+        let mut pairs: Vec<(u32, u32)> = Vec::with_capacity(3 * all.len());
+        for (i, t) in all.iter().enumerate() {
+            for &a in t {
+                pairs.push((a, i as u32));
+            }
+        }
+        let tris_at = ByAnchor::new(pos.len(), &pairs);
+        let nf = surf.patch.len();
+        pairs.clear();
+        let color = &self.coloring.color;
+        for f in 0..nf {
+            if surf.patch[f] == NONE {
+                continue;
+            }
+            let c = [0, 1, 2].map(|i| color[surf.cv[3 * f + i] as usize]);
+            for i in 0..3 {
+                if c[i] != NONE && !c[..i].contains(&c[i]) {
+                    pairs.push((c[i], f as u32));
+                }
+            }
+        }
+        let faces_in = ByAnchor::new(pos.len(), &pairs);
+        Frame {
+            tris,
+            tris_at,
+            faces_in,
+        }
+    }
+
+    /// The worst violation of `tol` of every cell of patch `p`: `(distance, cut vertex to
+    /// anchor)`, at most one per cell, worst first.
+    fn violations(&self, p: usize, tol: f64, frame: &Frame, input: &Bvh) -> Vec<(f64, u32)> {
+        let (surf, color) = (self.surf, &self.coloring.color);
+        let tol2 = tol * tol;
+        let mut found: Vec<(f64, u32, u32)> = Vec::new(); // (d², vertex, cell)
+        let near_output = |q: Vec3, cell: u32| -> f64 {
+            frame
+                .tris_at
+                .of(cell)
+                .iter()
+                .map(|&t| frame.tris[t as usize].distance2(q))
+                .fold(f64::INFINITY, f64::min)
+        };
+        // input → output, at the patch's vertices (each once: from its first corner) and face
+        // centroids
+        for &f in surf.faces_of(p) {
+            let f = f as usize;
+            let cv = [0, 1, 2].map(|i| surf.cv[3 * f + i]);
+            let cells = cv.map(|v| color[v as usize]);
+            if cells.contains(&NONE) {
+                continue;
+            }
+            for (i, &v) in cv.iter().enumerate() {
+                if surf.corners_of(v)[0] as usize / 3 != f {
+                    continue;
+                }
+                let c = cells[i];
+                let a = self.anchors.id[v as usize];
+                if a != NONE {
+                    // an anchor: how far its projection moved it
+                    let shift = self.anchors.shift[a as usize];
+                    if shift > tol {
+                        found.push((shift * shift, v, c));
+                    }
+                    continue;
+                }
+                let q = surf.pos[v as usize];
+                let mut d2 = near_output(q, c);
+                if d2 > tol2 {
+                    'around: for &k in surf.corners_of(v) {
+                        let g = (k / 3) as usize;
+                        for j in 0..3 {
+                            let cw = color[surf.cv[3 * g + j] as usize];
+                            if cw != NONE && cw != c {
+                                d2 = d2.min(near_output(q, cw));
+                                if d2 <= tol2 {
+                                    break 'around;
+                                }
+                            }
+                        }
+                    }
+                }
+                if d2 > tol2 && d2.is_finite() {
+                    found.push((d2, v, c));
+                }
+            }
+            let q = cv.map(|v| surf.pos[v as usize]);
+            let g = geometry::scale(geometry::add(geometry::add(q[0], q[1]), q[2]), 1.0 / 3.0);
+            let mut d2 = f64::INFINITY;
+            for (i, &c) in cells.iter().enumerate() {
+                if !cells[..i].contains(&c) {
+                    d2 = d2.min(near_output(g, c));
+                }
+            }
+            if d2 > tol2 && d2.is_finite() {
+                // its corner farthest from the output takes the anchor
+                let far = (0..3)
+                    .filter(|&i| self.anchors.id[cv[i] as usize] == NONE)
+                    .map(|i| (near_output(q[i], cells[i]), cv[i], cells[i]))
+                    .max_by(|x, y| x.0.total_cmp(&y.0).then(y.1.cmp(&x.1)));
+                if let Some((_, v, c)) = far {
+                    found.push((d2, v, c));
+                }
+            }
+        }
+        // output → input, at samples of the patch's triangles, against the whole input
+        let pos = &self.anchors.pos;
+        for (t, tri) in self.tris[p].iter().enumerate() {
+            let [a, b, c] = tri.map(|x| pos[x as usize]);
+            let at = |wa: f64, wb: f64, wc: f64| {
+                geometry::add(
+                    geometry::add(geometry::scale(a, wa), geometry::scale(b, wb)),
+                    geometry::scale(c, wc),
+                )
+            };
+            let samples = [
+                at(1.0 / 3.0, 1.0 / 3.0, 1.0 / 3.0),
+                at(0.5, 0.5, 0.0),
+                at(0.0, 0.5, 0.5),
+                at(0.5, 0.0, 0.5),
+                at(2.0 / 3.0, 1.0 / 6.0, 1.0 / 6.0),
+                at(1.0 / 6.0, 2.0 / 3.0, 1.0 / 6.0),
+                at(1.0 / 6.0, 1.0 / 6.0, 2.0 / 3.0),
+            ];
+            let hint = self.dual[p].get(t).copied().filter(|&f| f != NONE);
+            let mut worst: Option<(f64, Vec3, u32)> = None;
+            for s in samples {
+                let near = input.closest(s, hint);
+                if near.distance2 > tol2
+                    && near.distance2.is_finite()
+                    && worst.is_none_or(|w| near.distance2 > w.0)
+                {
+                    worst = Some((near.distance2, near.point, near.face));
+                }
+            }
+            let Some((d2, foot, face)) = worst else {
+                continue;
+            };
+            // the input vertex nearest to the foot of the worst sample, not an anchor: a corner
+            // of the face it falls on, else any vertex of the triangle's cells
+            let corner = (0..3)
+                .map(|i| surf.cv[3 * face as usize + i])
+                .filter(|&w| w != NONE && !self.is_anchor[w as usize])
+                .map(|w| (geometry::norm2(geometry::sub(surf.pos[w as usize], foot)), w))
+                .min_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
+            let best = corner.or_else(|| {
+                let mut best: Option<(f64, u32)> = None;
+                for &cell in tri {
+                    for &f in frame.faces_in.of(cell) {
+                        for i in 0..3 {
+                            let w = surf.cv[3 * f as usize + i];
+                            if self.is_anchor[w as usize] {
+                                continue;
+                            }
+                            let e = geometry::norm2(geometry::sub(surf.pos[w as usize], foot));
+                            if best.is_none_or(|b| (e, w) < b) {
+                                best = Some((e, w));
+                            }
+                        }
+                    }
+                }
+                best
+            });
+            if let Some((_, w)) = best {
+                found.push((d2, w, color[w as usize]));
+            }
+        }
+        // the worst per cell, worst first (ties by vertex id: deterministic)
+        found.sort_unstable_by(|x, y| y.0.total_cmp(&x.0).then(x.1.cmp(&y.1)));
+        let mut cells: FastSet<u32> = FastSet::default();
+        let mut out = Vec::new();
+        for (d2, v, c) in found {
+            if cells.insert(c) {
+                out.push((d2.sqrt(), v));
+            }
+        }
+        out
+    }
+}
