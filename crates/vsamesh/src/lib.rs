@@ -40,7 +40,7 @@ mod sort;
 
 pub use lloyd::{
     partition, partition_with_progress, ApproxError, Approximator, Assignment, MergeCandidate,
-    ModelOptions, Partition, PartitionOptions, Progress, Seeding,
+    ModelOptions, Partition, PartitionOptions, Progress, ProxyEllipse, Seeding,
 };
 pub use mesh::TriMesh;
 pub use metric::MetricKind;

@@ -12,6 +12,8 @@
 //! Internally faces are stored in Morton order (see [`crate::partition::order`]); every face id
 //! and array crossing the public API is in input order.
 
+mod ellipses;
+pub use ellipses::ProxyEllipse;
 mod operations;
 pub use operations::MergeCandidate;
 pub mod options;
@@ -31,6 +33,7 @@ use crate::proxy::Proxy;
 use crate::smoothing;
 use crate::with_metric;
 use rayon::prelude::*;
+use std::ops::ControlFlow;
 use std::time::Instant;
 use thiserror::Error;
 
@@ -620,7 +623,7 @@ impl Approximator {
     /// Runs `n` Lloyd iterations (with teleportation attempts if enabled) and returns the
     /// final distortion.
     pub fn run(&mut self, n: usize) -> Result<f64, ApproxError> {
-        self.lloyd(n, None, false, &mut |_, _| {})
+        self.lloyd(n, None, false, &mut |_, _, _| ControlFlow::Continue(()))
     }
 
     /// Runs Lloyd iterations until one lowers the distortion by less than the fraction
@@ -632,7 +635,9 @@ impl Approximator {
         max_iterations: usize,
     ) -> Result<f64, ApproxError> {
         check_nonneg("tolerance", tolerance)?;
-        self.lloyd(max_iterations, Some(tolerance), false, &mut |_, _| {})
+        self.lloyd(max_iterations, Some(tolerance), false, &mut |_, _, _| {
+            ControlFlow::Continue(())
+        })
     }
 
     /// Like [`Approximator::run`] / [`Approximator::run_to_convergence`], but ends in the
@@ -646,10 +651,27 @@ impl Approximator {
         tolerance: Option<f64>,
         on_iteration: &mut dyn FnMut(usize, f64),
     ) -> Result<f64, ApproxError> {
+        self.run_keep_best_observed(max_iterations, tolerance, &mut |_, i, e| {
+            on_iteration(i, e);
+            ControlFlow::Continue(())
+        })
+    }
+
+    /// [`Approximator::run_keep_best`] for an interactive session: `observe(engine, i, error)`
+    /// sees the engine after each iteration `i` (from 1): its labels, error and history are
+    /// current (with [`Assignment::Boundary`] the per-region statistics of the proxies may lag
+    /// until the run ends). Returning [`ControlFlow::Break`] stops the run there, still ending in
+    /// the state of least distortion met.
+    pub fn run_keep_best_observed(
+        &mut self,
+        max_iterations: usize,
+        tolerance: Option<f64>,
+        observe: &mut dyn FnMut(&Self, usize, f64) -> ControlFlow<()>,
+    ) -> Result<f64, ApproxError> {
         if let Some(t) = tolerance {
             check_nonneg("tolerance", t)?;
         }
-        self.lloyd(max_iterations, tolerance, true, on_iteration)
+        self.lloyd(max_iterations, tolerance, true, observe)
     }
 
     /// The loop of the `run` methods: at most `max_iterations` iterations, a teleportation
@@ -661,7 +683,7 @@ impl Approximator {
         max_iterations: usize,
         tolerance: Option<f64>,
         keep_best: bool,
-        on_iteration: &mut dyn FnMut(usize, f64),
+        on_iteration: &mut dyn FnMut(&Self, usize, f64) -> ControlFlow<()>,
     ) -> Result<f64, ApproxError> {
         // Only floods and teleportations can raise the distortion (boundary steps never do):
         // the state before each of them is a candidate for the best, and so is the last.
@@ -681,7 +703,9 @@ impl Approximator {
             }
             let e = self.step();
             current = e;
-            on_iteration(i + 1, e);
+            if on_iteration(self, i + 1, e).is_break() {
+                break;
+            }
             if self.teleport_every > 0
                 && (i + 1) % self.teleport_every == 0
                 && i + 1 < max_iterations
@@ -735,11 +759,15 @@ impl Approximator {
 
     /// Refits every proxy to its region and recomputes the region statistics.
     fn refit(&mut self) {
-        // labels changed by something else than an iteration: the next boundary iteration
-        // floods first, and evaluates every boundary face
+        self.forget_iteration();
+        self.refit_regions(None);
+    }
+
+    /// The labels changed by something else than an iteration: the next boundary iteration
+    /// floods first, and evaluates every boundary face.
+    fn forget_iteration(&mut self) {
         self.flooded = false;
         self.relax.forget();
-        self.refit_regions(None);
     }
 
     /// [`Self::refit`] for the regions `dirty` flags (all with `None`); the others must have

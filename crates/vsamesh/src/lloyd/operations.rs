@@ -152,6 +152,50 @@ impl Approximator {
         Ok(())
     }
 
+    /// Inserts a proxy at input face `face` (§3.5 insertion at the face of the user's
+    /// choice): the face's region is flooded again from two seeds, its face of least error
+    /// (which keeps the region's proxy) and `face` (seeding a new proxy with its own plane,
+    /// label `k`); the other regions do not change. `face` ends in the new region. Returns the
+    /// new label. The region must have at least two faces.
+    pub fn insert_proxy_at(&mut self, face: usize) -> Result<usize, ApproxError> {
+        if !self.is_seeded() {
+            return Err(ApproxError::NotSeeded);
+        }
+        let nf = self.num_faces();
+        if face >= nf {
+            return Err(ApproxError::NoSuchFace {
+                index: face,
+                count: nf,
+            });
+        }
+        let f = self.inv[face];
+        let region = self.labels[f as usize];
+        let s = self.stats[region as usize];
+        if s.faces < 2 {
+            return Err(ApproxError::CannotSplit(region as usize));
+        }
+        // the region keeps a seed other than the clicked face
+        let keeper = [s.best_face, s.worst_face]
+            .into_iter()
+            .find(|&g| g != f)
+            .or_else(|| (0..nf as u32).find(|&g| g != f && self.labels[g as usize] == region))
+            .ok_or(ApproxError::CannotSplit(region as usize))?;
+        let new = self.planes.len();
+        self.planes.push(self.face_plane(f as usize));
+        for l in self.labels.iter_mut() {
+            if *l == region {
+                *l = UNASSIGNED;
+            }
+        }
+        self.flood_labels(&[(keeper, region), (f, new as u32)]);
+        let mut dirty = vec![false; new + 1];
+        dirty[region as usize] = true;
+        dirty[new] = true;
+        self.forget_iteration();
+        self.refit_regions(Some(&dirty));
+        Ok(new)
+    }
+
     /// Splits each listed region (distinct labels) in two, as [`Approximator::split`] does, with
     /// one flood restricted to those regions' faces: each keeps its proxy at its face of least
     /// error and gains a new proxy at its worst face. Regions of a single face, or whose faces
@@ -184,6 +228,7 @@ impl Approximator {
         self.flood_labels(&seeds);
         // the regions not split kept their faces and fitted planes
         split.resize(self.planes.len(), true);
+        self.forget_iteration();
         self.refit_regions(Some(&split));
         seeds.len() / 2
     }
