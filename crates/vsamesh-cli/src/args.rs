@@ -1,6 +1,7 @@
 //! Command-line syntax. Every option's help states its default and range.
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
+use std::net::IpAddr;
 use std::path::PathBuf;
 
 /// Variational Shape Approximation: partition a triangle mesh into k planar proxies
@@ -26,7 +27,8 @@ impl Cli {
             Command::Partition(a) => a.partition.threads,
             Command::Approximate(a) => a.partition.threads,
             Command::Eval(a) => a.threads,
-            Command::Info(_) => None,
+            Command::View(a) => a.partition.threads,
+            Command::Info(_) | Command::Render(_) => None,
         }
     }
 }
@@ -44,6 +46,13 @@ pub enum Command {
     /// Distances between two meshes (Hausdorff, mean, RMS), or the distortion of a labelled
     /// mesh.
     Eval(EvalArgs),
+    /// Interactive session in the browser (paper §3.5): a local web server showing the
+    /// partition, its proxies and the output mesh, with run / insert / delete / split /
+    /// teleport / paint / mesh / export.
+    View(ViewArgs),
+    /// Draw a mesh to a PNG picture: partition colours (PLY `proxy` property, a labels file,
+    /// or one colour per polygon), region boundaries, optional wireframe.
+    Render(RenderArgs),
 }
 
 /// `vsamesh info`.
@@ -287,4 +296,73 @@ pub struct EvalArgs {
     /// Print one JSON object on stdout.
     #[arg(long)]
     pub json: bool,
+}
+
+/// `vsamesh view`.
+#[derive(Debug, Args)]
+pub struct ViewArgs {
+    /// Partition options (the session's starting partition; --iterations are run, streamed,
+    /// once the page is up).
+    #[command(flatten)]
+    pub partition: PartitionOpts,
+    /// TCP port. Default 0: any free port (the URL printed says which).
+    #[arg(long, default_value_t = 0, help_heading = "Server")]
+    pub port: u16,
+    /// Do not open the system browser (just print the URL).
+    #[arg(long, help_heading = "Server")]
+    pub no_browser: bool,
+    /// Address to listen on. Default 127.0.0.1 (this machine only).
+    #[arg(
+        long,
+        default_value = "127.0.0.1",
+        value_name = "ADDR",
+        help_heading = "Server"
+    )]
+    pub bind: IpAddr,
+}
+
+/// Camera direction of `vsamesh render`.
+#[derive(Debug, Clone, Copy, ValueEnum, PartialEq, Eq)]
+pub enum ViewDir {
+    /// From the front-right-top corner (+x, +y, +z towards the viewer, y up).
+    Iso,
+    /// From +z, y up.
+    Front,
+    /// From -z, y up.
+    Back,
+    /// From -x, y up.
+    Left,
+    /// From +x, y up.
+    Right,
+    /// From +y, -z up.
+    Top,
+    /// From -y, +z up.
+    Bottom,
+}
+
+/// `vsamesh render`.
+#[derive(Debug, Args)]
+pub struct RenderArgs {
+    /// Mesh to draw (.obj, .off, .ply, .stl): a partition PLY from `vsamesh partition -o`
+    /// (coloured by its `proxy` property), an output mesh from `vsamesh approximate` (one
+    /// colour per proxy or per polygon), or any mesh.
+    pub mesh: PathBuf,
+    /// Output picture (.png).
+    #[arg(short, long, value_name = "PNG")]
+    pub output: PathBuf,
+    /// Camera direction. Default iso.
+    #[arg(long, value_enum, default_value_t = ViewDir::Iso)]
+    pub view: ViewDir,
+    /// Picture size in pixels, WxH. Default 640x480, each side 16 ..= 8192.
+    #[arg(long, default_value = "640x480", value_name = "WxH")]
+    pub size: String,
+    /// Colour by a labels file (one integer per line per triangle in input order, -1 = grey).
+    #[arg(long, value_name = "FILE")]
+    pub labels: Option<PathBuf>,
+    /// Draw every edge (thin), not only region boundaries.
+    #[arg(long)]
+    pub wireframe: bool,
+    /// Do not draw region boundaries.
+    #[arg(long)]
+    pub no_boundaries: bool,
 }

@@ -27,6 +27,8 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Command::Partition(a) => partition_cmd(&a, quiet, verbose),
         Command::Approximate(a) => crate::commands::approximate::run(&a, quiet, verbose),
         Command::Eval(a) => eval::run(&a, quiet),
+        Command::View(a) => crate::view::run(&a, quiet, verbose),
+        Command::Render(a) => crate::render::run(&a, quiet),
     }
 }
 

@@ -1,5 +1,5 @@
 //! `vsamesh` — command-line front end of the vsamesh library (Variational Shape
-//! Approximation). Subcommands: `info`, `partition`, `approximate`, `eval`.
+//! Approximation). Subcommands: `info`, `partition`, `approximate`, `eval`, `view`, `render`.
 //!
 //! Data goes to stdout (`--json`) or files; progress and logs go to stderr. Exit codes:
 //! 0 success, 1 internal error (a bug), 2 usage error (bad flags or option values),
@@ -9,7 +9,9 @@
 
 mod args;
 mod commands;
+mod render;
 mod report;
+mod view;
 
 use clap::Parser;
 use std::process::ExitCode;
