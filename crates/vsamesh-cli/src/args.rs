@@ -326,6 +326,8 @@ pub struct ViewArgs {
 pub enum ViewDir {
     /// From the front-right-top corner (+x, +y, +z towards the viewer, y up).
     Iso,
+    /// From the back-left-top corner (-x, +y, -z towards the viewer, y up).
+    IsoBack,
     /// From +z, y up.
     Front,
     /// From -z, y up.

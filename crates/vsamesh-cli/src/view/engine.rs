@@ -384,6 +384,9 @@ impl Engine {
         ap.seed(k, s.seeding, s.seed)?;
         let e = ap.error();
         self.point(e, "seed");
+        if s.iterations == 0 {
+            return Ok(json!({"iterations": 0}));
+        }
         self.status = "running";
         self.publish(None);
         self.run(s.iterations)
@@ -400,9 +403,6 @@ impl Engine {
     /// Keep-best Lloyd run of at most `n` iterations, publishing after each.
     fn run(&mut self, n: usize) -> Result<Value, OpError> {
         if n == 0 || n > MAX_RUN {
-            if n == 0 && self.ap.is_some() {
-                return Ok(json!({"iterations": 0}));
-            }
             return Err(bad(format!("iterations = {n}: expected 1 ..= {MAX_RUN}")));
         }
         self.pause.store(false, Ordering::SeqCst);
