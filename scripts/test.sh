@@ -1,10 +1,11 @@
 #!/usr/bin/env bash
 # Runs every test of the repository: formatting and lints, the Rust test suite (release mode:
 # the integration tests run the real meshes), then the Python package (built and installed
-# into a virtual environment) with pytest and mypy's stubtest.
+# into a virtual environment) with pytest and mypy's stubtest, and the viewer's end-to-end tests
+# in headless Chromium.
 #
 # Needs: a Rust toolchain (cargo, with rustfmt and clippy) and Python >= 3.9 with venv; the
-# Python packages come from the package registry.
+# Python packages come from the package registry, Chromium from apt-get (as root).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -23,5 +24,15 @@ echo "== cargo clippy"
 cargo clippy --workspace --all-targets --release -- -D warnings
 echo "== cargo test"
 cargo test --workspace --release
+echo "== viewer in a browser"
+# `vsamesh view` end to end in headless Chromium: Debian's browser (never one that a tool
+# downloads), driven by Playwright; the tests fail with a clear message if it is missing.
+if [ ! -x /usr/bin/chromium ] && command -v apt-get >/dev/null; then
+  { apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null; } \
+    || echo "warning: could not install chromium with apt-get"
+fi
+"$venv/bin/python" -m pip install --quiet --disable-pip-version-check playwright pytest
+cargo build --release -p vsamesh-cli
+"$venv/bin/python" -m pytest -q crates/vsamesh-cli/tests/browser
 echo "== python"
 bash crates/vsamesh-py/scripts/test.sh

@@ -90,9 +90,9 @@ impl Approximator {
                 };
                 let quad = |a: Vec3, b: Vec3| {
                     let mut q = 0.0;
-                    for i in 0..3 {
-                        for j in 0..3 {
-                            q += a[i] * cov(i, j) * b[j];
+                    for (i, &ai) in a.iter().enumerate() {
+                        for (j, &bj) in b.iter().enumerate() {
+                            q += ai * cov(i, j) * bj;
                         }
                     }
                     q
