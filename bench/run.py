@@ -48,6 +48,18 @@ RESULTS_JSON = BENCH / "results.json"
 RESULTS_MD = BENCH / "RESULTS.md"
 FIG_DISTORTION = BENCH / "fig_distortion.png"
 FIG_HAUSDORFF = BENCH / "fig_hausdorff.png"
+# `vsamesh render` pictures (made by scripts/pictures.sh, not by this script)
+PICTURES = [
+    "## Pictures", "",
+    "Made with `vsamesh render` by `bash scripts/pictures.sh` (pictures in docs/pictures/).", "",
+    "| fandisk, L2,1, k = 50 | fandisk, L2, k = 50 | L2,1 output mesh |",
+    "|---|---|---|",
+    "| ![](../docs/pictures/fandisk-l21.png) | ![](../docs/pictures/fandisk-l2.png) "
+    "| ![](../docs/pictures/fandisk-l21-output.png) |", "",
+    "| armadillo, k = 200 | its output mesh |",
+    "|---|---|",
+    "| ![](../docs/pictures/scan-partition.png) | ![](../docs/pictures/scan-output.png) |", "",
+]
 
 
 def log(*a):
@@ -806,6 +818,7 @@ def report(results):
             vv("meshoptimizer"), h("meshoptimizer"), ok("meshoptimizer"), via]) + " |")
     lines += ["", f"![distortion vs iteration]({FIG_DISTORTION.name})", "",
               f"![Hausdorff vs vertex count]({FIG_HAUSDORFF.name})", ""]
+    lines += PICTURES
     # the hand-written profiles of the targets not met (kept beside this script)
     profiles = BENCH / "PROFILES.md"
     if profiles.exists():

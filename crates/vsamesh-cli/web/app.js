@@ -256,7 +256,7 @@ function fit() {
   const r = mesh.radius || 1;
   const dist = r / Math.sin(THREE.MathUtils.degToRad(camera.fov / 2)) * 1.05;
   const dir = camera.position.clone().sub(controls.target);
-  if (dir.lengthSq() < 1e-12) dir.set(1, 0.8, 1.6);
+  if (dir.lengthSq() < 1e-12) dir.set(-1, 0.75, -1.3);
   dir.normalize();
   controls.target.set(0, 0, 0);
   camera.position.copy(dir.multiplyScalar(dist));
