@@ -29,6 +29,7 @@ use std::net::{IpAddr, Ipv4Addr, SocketAddr};
 use std::sync::atomic::AtomicBool;
 use std::sync::{mpsc, Arc};
 use vsamesh::mesh::topology::Topology;
+use vsamesh::ApproxError;
 
 /// Runs `vsamesh view` until Ctrl-C.
 pub fn run(a: &ViewArgs, quiet: bool, verbose: bool) -> Result<(), CliError> {
@@ -58,6 +59,17 @@ pub fn run(a: &ViewArgs, quiet: bool, verbose: bool) -> Result<(), CliError> {
         smoothing: options.model.smoothing,
         raise_k: options.raise_k,
     };
+    // the cheap checks of k before the URL goes out (the components' one comes with seeding)
+    let faces = input.repaired.mesh.num_faces();
+    match options.k {
+        Some(0) => return Err(CliError::Usage(ApproxError::ZeroK.to_string())),
+        Some(k) if k > faces => {
+            return Err(CliError::Usage(
+                ApproxError::KExceedsFaces { k, faces }.to_string(),
+            ))
+        }
+        _ => {}
+    }
     let mesh_frame = mesh_frame(&input, &o.mesh.display().to_string());
 
     let listener = std::net::TcpListener::bind(SocketAddr::new(a.bind, a.port)).map_err(|e| {
