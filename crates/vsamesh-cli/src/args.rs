@@ -26,6 +26,8 @@ impl Cli {
             Command::Partition(a) => a.partition.threads,
             Command::Approximate(a) => a.partition.threads,
             Command::Eval(a) => a.threads,
+            // one thread per mesh unless asked: the batch is parallel across meshes
+            Command::Batch(a) => Some(a.approximate.partition.threads.unwrap_or(1)),
             Command::Info(_) => None,
         }
     }
@@ -44,6 +46,9 @@ pub enum Command {
     /// Distances between two meshes (Hausdorff, mean, RMS), or the distortion of a labelled
     /// mesh.
     Eval(EvalArgs),
+    /// Approximate many meshes (files, directories, manifests) into a folder, in parallel
+    /// worker processes with time and memory limits, resumably, with a results table.
+    Batch(BatchArgs),
 }
 
 /// `vsamesh info`.
@@ -224,7 +229,7 @@ pub enum ChordArg {
 }
 
 /// `vsamesh approximate`.
-#[derive(Debug, Args)]
+#[derive(Debug, Args, Clone)]
 pub struct ApproximateArgs {
     /// Partition options.
     #[command(flatten)]
@@ -287,4 +292,89 @@ pub struct EvalArgs {
     /// Print one JSON object on stdout.
     #[arg(long)]
     pub json: bool,
+}
+
+/// Output mesh format of `batch`.
+#[derive(Debug, Clone, Copy, ValueEnum, PartialEq, Eq)]
+pub enum FormatArg {
+    /// Binary PLY with per-face proxy ids and colours.
+    Ply,
+    /// Wavefront OBJ, one group per proxy.
+    Obj,
+    /// OFF with per-face colours.
+    Off,
+}
+
+/// `vsamesh batch`: the options of `approximate` (its mesh and `-o` become the inputs and the
+/// output directory) and the batch's own.
+#[derive(Debug, Args)]
+#[command(
+    mut_arg("mesh", |a| a
+        .index(1)
+        .value_name("INPUTS")
+        .help("Input meshes, directories (searched recursively for .obj, .off, .ply, .stl) or \
+               manifests (.txt/.lst: one path per line; .csv/.tsv: a `path` or `file` column)")),
+    mut_arg("output", |a| a
+        .value_name("OUT_DIR")
+        .help("Output directory: one mesh per input (its path relative to the deepest folder \
+               holding all inputs), journal.jsonl and results.csv")),
+    mut_arg("labels", |a| a.hide(true)),
+    mut_arg("weights", |a| a.hide(true)),
+    mut_arg("json", |a| a.help("Print a JSON summary on stdout (counts per status, table path)")),
+    mut_arg("threads", |a| a.help("Threads of each worker process. Default 1: the batch is \
+                                   parallel across meshes (--jobs). Range >= 1")),
+)]
+pub struct BatchArgs {
+    /// The approximation options.
+    #[command(flatten)]
+    pub approximate: ApproximateArgs,
+    /// More inputs, as the first.
+    #[arg(value_name = "INPUTS", index = 2)]
+    pub more: Vec<PathBuf>,
+    /// Meshes processed at once (one worker process each). Default: the number of cores.
+    /// Range >= 1.
+    #[arg(short, long, value_name = "N", help_heading = "Batch")]
+    pub jobs: Option<usize>,
+    /// Skip the meshes that OUT_DIR's journal already has a row for (same input path and
+    /// options). Without it the journal starts afresh.
+    #[arg(long, help_heading = "Batch")]
+    pub resume: bool,
+    /// Seconds a mesh may take (its worker process, start to exit); then it is killed and its
+    /// row says `timeout`. Default: no limit. Range > 0.
+    #[arg(long, value_name = "S", help_heading = "Batch")]
+    pub timeout: Option<f64>,
+    /// Address-space limit of each worker process, MiB (RLIMIT_AS); a mesh that needs more
+    /// fails with `crashed`, "out of memory". Default: no limit. Range > 0.
+    #[arg(long, value_name = "MIB", help_heading = "Batch")]
+    pub max_memory: Option<f64>,
+    /// How many more times a mesh runs when its worker process is killed from outside (an
+    /// operator, the OOM killer). Default 1.
+    #[arg(long, value_name = "N", default_value_t = 1, help_heading = "Batch")]
+    pub retries: u32,
+    /// Output mesh format. Default ply.
+    #[arg(long, value_enum, default_value_t = FormatArg::Ply, help_heading = "Batch")]
+    pub format: FormatArg,
+    /// Also write `<name>.labels.txt`: one proxy id per input triangle (-1 for faces dropped
+    /// by repair), as `approximate --labels` does.
+    #[arg(long, help_heading = "Batch")]
+    pub write_labels: bool,
+    /// Also write `<name>.partition.ply`: the repaired input with a per-face `proxy` property.
+    #[arg(long, help_heading = "Batch")]
+    pub write_partition: bool,
+    /// Also measure the symmetric Hausdorff distance between the repaired input and the
+    /// output file (as `vsamesh eval`).
+    #[arg(long, help_heading = "Batch")]
+    pub hausdorff: bool,
+    /// Samples per surface for --hausdorff. Default 100000, range >= 1.
+    #[arg(
+        long,
+        value_name = "N",
+        default_value_t = 100_000,
+        help_heading = "Batch"
+    )]
+    pub hausdorff_samples: usize,
+    /// Internal: process the one mesh of this task (JSON) and print its row — what the
+    /// worker processes of a batch run.
+    #[arg(long, hide = true, value_name = "TASK")]
+    pub worker: Option<String>,
 }

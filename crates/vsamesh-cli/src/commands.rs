@@ -27,10 +27,12 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Command::Partition(a) => partition_cmd(&a, quiet, verbose),
         Command::Approximate(a) => crate::commands::approximate::run(&a, quiet, verbose),
         Command::Eval(a) => eval::run(&a, quiet),
+        Command::Batch(a) => batch::run(&a, quiet),
     }
 }
 
 mod approximate;
+mod batch;
 mod eval;
 
 /// A loaded and repaired input. The mesh as read is not kept: only the repaired one is
@@ -38,6 +40,8 @@ mod eval;
 pub struct Input {
     /// Number of triangles as read (before repair).
     pub input_faces: usize,
+    /// Number of vertices in the file (STL: three per triangle).
+    pub input_vertices: usize,
     /// The repaired mesh and its correspondence to the loaded one.
     pub repaired: Repaired,
     /// Seconds spent reading.
@@ -86,6 +90,7 @@ fn load_keeping(path: &Path, repair_args: &RepairArgs) -> Result<(LoadedMesh, In
     let repair_s = t.elapsed().as_secs_f64();
     let input = Input {
         input_faces: loaded.mesh.num_faces(),
+        input_vertices: loaded.file_vertices,
         repaired,
         load_s,
         repair_s,
@@ -269,8 +274,8 @@ fn read_weights(path: &Path, input: &Input) -> Result<Vec<f64>, CliError> {
         .collect())
 }
 
-/// Builds the library options from the command line.
-pub fn partition_options(o: &PartitionOpts, input: &Input) -> Result<PartitionOptions, CliError> {
+/// Checks the partition options that do not depend on the mesh.
+pub fn check_partition_options(o: &PartitionOpts) -> Result<(), CliError> {
     for (name, v) in [("--tolerance", o.tolerance), ("--max-error", o.max_error)] {
         if let Some(v) = v {
             if !(v.is_finite() && v >= 0.0) {
@@ -289,6 +294,12 @@ pub fn partition_options(o: &PartitionOpts, input: &Input) -> Result<PartitionOp
     if o.smooth_normals && o.smooth_faces == 0 {
         return Err(CliError::Usage("--smooth-faces must be at least 1".into()));
     }
+    Ok(())
+}
+
+/// Builds the library options from the command line.
+pub fn partition_options(o: &PartitionOpts, input: &Input) -> Result<PartitionOptions, CliError> {
+    check_partition_options(o)?;
     let weights = match &o.weights {
         Some(p) => Some(read_weights(p, input)?),
         None => None,
@@ -398,6 +409,7 @@ pub fn partition_json(o: &PartitionOpts, p: &Partition, input: &Input) -> Value 
         "file": o.mesh.display().to_string(),
         "faces": input.repaired.mesh.num_faces(),
         "input_faces": input.input_faces,
+        "input_vertices": input.input_vertices,
         "proxies": p.k(),
         "metric": p.metric.name(),
         "seeding": seeding(o.seeding).name(),

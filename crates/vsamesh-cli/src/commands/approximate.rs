@@ -1,17 +1,34 @@
 //! `vsamesh approximate`: partition + meshing.
 
-use super::{check_output_format, load, partition_json, run_partition, write_labels};
+use super::{check_output_format, load, partition_json, run_partition, write_labels, Input};
 use crate::args::{ApproximateArgs, ChordArg};
 use crate::CliError;
 use serde_json::json;
 use std::time::Instant;
 use vsamesh::mesh::io::{write_mesh, WriteOptions};
 use vsamesh::meshing::{extract_mesh, ChordCriterion, MeshingError, MeshingOptions, OutputKind};
+use vsamesh::Partition;
 
 /// Runs `approximate`.
 pub fn run(a: &ApproximateArgs, quiet: bool, verbose: bool) -> Result<(), CliError> {
-    let t0 = Instant::now();
-    let o = &a.partition;
+    if let Some(j) = approximate(a, quiet, verbose)?.json {
+        println!("{j}");
+    }
+    Ok(())
+}
+
+/// What [`approximate`] did: the JSON report (with `--json`), the partition and the input.
+pub struct Approximated {
+    /// The `--json` report, or `None` without `--json` (the summary went to stderr).
+    pub json: Option<serde_json::Value>,
+    /// The partition.
+    pub partition: Partition,
+    /// The loaded and repaired input.
+    pub input: Input,
+}
+
+/// The meshing options of the command line, checked.
+pub fn meshing_options(a: &ApproximateArgs) -> Result<MeshingOptions, CliError> {
     if !(0.0..90.0).contains(&a.polygon_angle) {
         return Err(CliError::Usage(format!(
             "--polygon-angle {} is out of range [0, 90)",
@@ -40,6 +57,19 @@ pub fn run(a: &ApproximateArgs, quiet: bool, verbose: bool) -> Result<(), CliErr
         polygon_angle_degrees: a.polygon_angle,
         ..MeshingOptions::default()
     };
+    Ok(options)
+}
+
+/// Runs `approximate`, returning the report instead of printing it (`vsamesh batch` runs
+/// each mesh through this).
+pub fn approximate(
+    a: &ApproximateArgs,
+    quiet: bool,
+    verbose: bool,
+) -> Result<Approximated, CliError> {
+    let t0 = Instant::now();
+    let o = &a.partition;
+    let options = meshing_options(a)?;
     check_output_format(&a.output)?;
     let input = load(&o.mesh, &o.repair)?;
     if verbose && !quiet {
@@ -66,6 +96,7 @@ pub fn run(a: &ApproximateArgs, quiet: bool, verbose: bool) -> Result<(), CliErr
         .map_err(|e| CliError::Output(e.to_string()))?;
     write_labels(o.labels.as_deref(), &p, &input)?;
     let total_s = t0.elapsed().as_secs_f64();
+    let mut json = None;
     if o.json {
         let mut j = partition_json(o, &p, &input);
         j["output"] = json!({
@@ -100,7 +131,7 @@ pub fn run(a: &ApproximateArgs, quiet: bool, verbose: bool) -> Result<(), CliErr
             },
             "total_s": total_s,
         });
-        println!("{j}");
+        json = Some(j);
     } else if !quiet {
         eprintln!(
             "{} faces -> {} vertices, {} {} (valid: {}{}), k = {}, {} error {:.6e}",
@@ -123,5 +154,9 @@ pub fn run(a: &ApproximateArgs, quiet: bool, verbose: bool) -> Result<(), CliErr
             input.load_s, input.repair_s, p.seeding_s, p.iterations_s, meshing_s, total_s
         );
     }
-    Ok(())
+    Ok(Approximated {
+        json,
+        partition: p,
+        input,
+    })
 }

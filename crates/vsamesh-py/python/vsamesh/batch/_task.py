@@ -44,8 +44,10 @@ def _peak_rss_mb(pid: int) -> Optional[float]:
 
 
 def _tail(text: str, limit: int = 600) -> str:
+    """The last ``limit`` characters of ``text``, on one line."""
     text = text.strip()
-    return text if len(text) <= limit else "..." + text[-limit:]
+    text = text if len(text) <= limit else "..." + text[-limit:]
+    return " | ".join(text.splitlines())
 
 
 def _signal_name(number: int) -> str:
@@ -62,12 +64,16 @@ class _Lost(Exception):
 class _Worker:
     """One worker process and the thread that reads its answers."""
 
-    def __init__(self, threads: int) -> None:
+    def __init__(self, threads: int, limited: bool) -> None:
         env = dict(os.environ)
         env["RAYON_NUM_THREADS"] = str(threads)
         for name in _ONE_THREAD:
             env.setdefault(name, "1")
-        self.threads = threads
+        if limited:
+            # glibc reserves 64 MiB of address space per thread arena: with one arena the
+            # address-space limit tracks the heap
+            env.setdefault("MALLOC_ARENA_MAX", "1")
+        self.kind = (threads, limited)
         self.stderr: IO[bytes] = tempfile.TemporaryFile()
         self.proc = subprocess.Popen(
             [sys.executable, "-m", "vsamesh.batch._worker"],
@@ -123,7 +129,10 @@ class _Worker:
             rc = self.proc.wait()
         self.stderr.seek(getattr(self, "stderr_at", 0))
         err = self.stderr.read().decode("utf-8", "replace")
-        out_of_memory = "memory allocation of" in err or "MemoryError" in err
+        # an allocation, or a thread's stack, refused under the address-space limit
+        out_of_memory = any(
+            m in err for m in ("memory allocation of", "MemoryError", "failed to spawn thread")
+        )
         what = (
             f"worker killed by {_signal_name(-rc)}"
             if rc < 0
@@ -161,18 +170,18 @@ class WorkerPool:
         self._idle: List[_Worker] = []
         self._lock = threading.Lock()
 
-    def _take(self, threads: int) -> _Worker:
+    def _take(self, threads: int, limited: bool) -> _Worker:
         with self._lock:
             for i, w in enumerate(self._idle):
-                if w.threads == threads:
+                if w.kind == (threads, limited):
                     return self._idle.pop(i)
-        return _Worker(threads)
+        return _Worker(threads, limited)
 
     def _attempt(
         self, task: Dict[str, Any], timeout: Optional[float]
     ) -> Tuple[Row, bool]:
         try:
-            w = self._take(task["threads"])
+            w = self._take(task["threads"], task.get("max_memory_mb") is not None)
         except (OSError, _Lost) as e:
             return {"status": "crashed", "message": f"cannot start a worker process: {e}"}, True
         # the task's time (and time limit) starts once its process is up

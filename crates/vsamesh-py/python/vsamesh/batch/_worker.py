@@ -76,7 +76,7 @@ def _write_text(path: str, text: str) -> None:
 
 def _message(e: BaseException) -> str:
     text = str(e) or type(e).__name__
-    if isinstance(e, MemoryError):
+    if isinstance(e, MemoryError) and not text.startswith("out of memory"):
         return f"out of memory ({text})"
     return text
 
@@ -137,8 +137,14 @@ def process(task: Dict[str, Any]) -> Row:
     except (KeyboardInterrupt, SystemExit):
         raise
     except BaseException as e:  # a panic of the core is a BaseException
-        if isinstance(e, MemoryError):
+        text = str(e).lower()
+        if isinstance(e, MemoryError) or (
+            task.get("max_memory_mb") is not None
+            and ("out of memory" in text or "cannot allocate memory" in text)
+        ):
+            # refused memory is the limit's doing, not the mesh's fault
             row["status"] = "crashed"
+            e = MemoryError(f"out of memory (max_memory {task.get('max_memory_mb')} MiB): {e}")
         elif stage == "load" or isinstance(e, vsamesh.MeshError):
             row["status"] = "input_error"
         elif stage == "approximate" and isinstance(e, vsamesh.VsameshError):
