@@ -21,7 +21,9 @@ fi
 py="$venv/bin/python"
 export PIP_DISABLE_PIP_VERSION_CHECK=1
 
-"$py" -m pip install --quiet maturin numpy trimesh pytest mypy
+# dask[distributed], pyarrow, tqdm: the batch engines, Parquet table and progress bar
+# (tests/test_batch.py runs a real local Dask cluster)
+"$py" -m pip install --quiet maturin numpy trimesh pytest mypy "dask[distributed]" pyarrow tqdm
 # --force-reinstall: the version does not change between builds of a working tree
 "$py" -m pip install --quiet --force-reinstall --no-deps "$crate"
 

@@ -42,6 +42,7 @@ from ._table import (
     Row,
     empty_row,
     have_pyarrow,
+    optional_module,
     read_csv,
     write_csv,
     write_parquet,
@@ -160,7 +161,7 @@ class _Progress:
         if not enabled:
             return
         try:
-            from tqdm.auto import tqdm
+            tqdm = optional_module("tqdm.auto").tqdm
         except ImportError:
             return
         self.plain = False
@@ -193,7 +194,9 @@ class _Progress:
 Call = Tuple[int, Dict[str, Any]]
 
 
-def _local(calls: List[Call], workers: int, timeout: Any, retries: int) -> Iterator[Tuple[int, Row]]:
+def _local(
+    calls: List[Call], workers: int, timeout: Any, retries: int
+) -> Iterator[Tuple[int, Row]]:
     from concurrent.futures import ThreadPoolExecutor, as_completed
 
     # each thread drives one worker process at a time: the threads bound the processes
@@ -217,7 +220,7 @@ def _dask(
     calls: List[Call], address: Any, workers: Optional[int], timeout: Any, retries: int
 ) -> Iterator[Tuple[int, Row]]:
     try:
-        import distributed
+        distributed = optional_module("distributed")
     except ImportError:
         raise OptionError(
             "engine='dask' needs Dask distributed: pip install 'vsamesh[dask]' "
@@ -280,9 +283,7 @@ def read_table(output_dir: PathLike) -> Any:
 
     out = Path(output_dir)
     if (out / PARQUET_TABLE).exists():
-        import pyarrow.parquet as pq
-
-        return pq.read_table(out / PARQUET_TABLE)
+        return optional_module("pyarrow.parquet").read_table(out / PARQUET_TABLE)
     return arrow_table(read_csv(out / CSV_TABLE))
 
 

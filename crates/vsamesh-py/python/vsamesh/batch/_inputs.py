@@ -52,15 +52,14 @@ def _manifest_entries(manifest: Path) -> List[str]:
     delimiter = "\t" if "\t" in head else ("," if "," in head else None)
     if delimiter is not None:
         columns = [c.strip().lower() for c in head.split(delimiter)]
-        column = next((c for c in ("path", "file") if c in columns), None)
+        column = next((columns.index(c) for c in ("path", "file") if c in columns), None)
         if column is None:
             raise OptionError(
                 f"{manifest}: a table manifest needs a 'path' or 'file' column "
                 f"(its header is {head!r})"
             )
-        reader = csv.DictReader(io.StringIO("\n".join(lines)), delimiter=delimiter)
-        reader.fieldnames = columns
-        return [(row.get(column) or "").strip() for row in reader if (row.get(column) or "")]
+        rows = csv.reader(io.StringIO("\n".join(lines[1:])), delimiter=delimiter)
+        return [r[column].strip() for r in rows if len(r) > column and r[column].strip()]
     return [ln.strip() for ln in lines]
 
 

@@ -10,10 +10,11 @@ journal is reopened. The last line of a key wins.
 from __future__ import annotations
 
 import csv
+import importlib
 import json
 import os
 from pathlib import Path
-from typing import IO, Any, Dict, List, Optional, Tuple
+from typing import IO, Any, Callable, Dict, List, Optional, Tuple
 
 Row = Dict[str, Any]
 
@@ -91,12 +92,18 @@ def _fsync_dir(folder: Path) -> None:
         os.close(fd)
 
 
+def optional_module(name: str) -> Any:
+    """Imports an optional dependency (pyarrow, tqdm, distributed) by name, so the type
+    checker does not analyse it for every user of vsamesh."""
+    return importlib.import_module(name)
+
+
 def replace_atomically(path: Path, write: Any, binary: bool = False) -> None:
     """Calls ``write(file)`` on a temporary file beside ``path``, fsyncs it and renames it
     over ``path``: readers see the old or the new file, never a half-written one."""
     tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
     try:
-        with open(tmp, "wb" if binary else "w", **({} if binary else {"newline": ""})) as f:
+        with open(tmp, "wb" if binary else "w", newline=None if binary else "") as f:
             write(f)
             f.flush()
             os.fsync(f.fileno())
@@ -176,8 +183,7 @@ def write_csv(path: Path, rows: List[Row]) -> None:
 
 def arrow_table(rows: List[Row]) -> Any:
     """``rows`` as a ``pyarrow.Table`` with the :data:`COLUMNS` schema."""
-    import pyarrow as pa
-
+    pa = optional_module("pyarrow")
     types = {"str": pa.string(), "int": pa.int64(), "float": pa.float64(), "bool": pa.bool_()}
     schema = pa.schema([(name, types[kind]) for name, kind in COLUMNS])
     return pa.Table.from_pylist([{c: r.get(c) for c in COLUMN_NAMES} for r in rows], schema)
@@ -185,8 +191,7 @@ def arrow_table(rows: List[Row]) -> Any:
 
 def write_parquet(path: Path, rows: List[Row]) -> None:
     """Writes ``rows`` as Parquet (needs pyarrow), atomically."""
-    import pyarrow.parquet as pq
-
+    pq = optional_module("pyarrow.parquet")
     table = arrow_table(rows)
     replace_atomically(path, lambda f: pq.write_table(table, f), binary=True)
 
@@ -194,7 +199,7 @@ def write_parquet(path: Path, rows: List[Row]) -> None:
 def have_pyarrow() -> bool:
     """Whether pyarrow can be imported (Parquet output)."""
     try:
-        import pyarrow.parquet  # noqa: F401
+        optional_module("pyarrow.parquet")
     except ImportError:
         return False
     return True
@@ -203,7 +208,7 @@ def have_pyarrow() -> bool:
 def read_csv(path: Path) -> List[Row]:
     """Reads a results CSV back into typed rows (None for empty cells)."""
     kinds = dict(COLUMNS)
-    conv = {
+    conv: Dict[str, Callable[[str], Any]] = {
         "str": str,
         "int": int,
         "float": float,

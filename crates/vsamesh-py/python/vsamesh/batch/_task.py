@@ -177,9 +177,7 @@ class WorkerPool:
                     return self._idle.pop(i)
         return _Worker(threads, limited)
 
-    def _attempt(
-        self, task: Dict[str, Any], timeout: Optional[float]
-    ) -> Tuple[Row, bool]:
+    def _attempt(self, task: Dict[str, Any], timeout: Optional[float]) -> Tuple[Row, bool]:
         try:
             w = self._take(task["threads"], task.get("max_memory_mb") is not None)
         except (OSError, _Lost) as e:
