@@ -108,6 +108,7 @@ def main() -> None:
     tiny_inputs = sorted(tiny.iterdir())
 
     results: dict[str, Any] = {"k": a.k, "meshes": [m.name for m in meshes], "runs": []}
+    load_before = os.getloadavg()[0]
     best: dict[tuple[str, int, str], float] = {}
     faces = None
 
@@ -150,9 +151,12 @@ def main() -> None:
     n = len(meshes)
     print(f"### Batch throughput (issue 17): {n} shared meshes up to {a.max_faces} faces, "
           f"k = {a.k}\n")  # fmt: skip
+    load = (load_before, os.getloadavg()[0])
+    results["load_average"] = load
     print(
         f"{faces} input faces in all; statuses {results['statuses']}; best of {a.repeats}; "
-        "2-core VM shared with other jobs.\n"
+        f"{os.cpu_count()} CPUs, load average {load[0]:.1f} before and {load[1]:.1f} after "
+        "(the machine is shared with other jobs).\n"
     )
     print(
         "| engine | workers | wall s | meshes/min | faces/s | overhead per task, ms |"
