@@ -378,10 +378,11 @@ def run(
         hausdorff: also measure the symmetric Hausdorff distance between the repaired
             input and the output file (``vsamesh eval``), with ``hausdorff_samples``
             (default 100000) samples per surface.
-        timeout: seconds a mesh may take (its worker process, start to exit), or ``None``
-            (default: no limit); then it is killed and its row says ``timeout``.
-        max_memory: address-space limit of each worker process in MiB (``RLIMIT_AS``, which
-            counts more than resident memory: allow ~300 MiB for Python and numpy), or
+        timeout: seconds a mesh may take in its worker process (from the task's start to
+            its row; the worker's own start-up is not counted), or ``None`` (default: no
+            limit); then the worker is killed and the row says ``timeout``.
+        max_memory: address-space limit of each worker process in MiB (``RLIMIT_AS``, with
+            glibc's malloc held to one arena; Python and numpy take about 130 MiB of it), or
             ``None`` (default). A mesh that needs more fails with ``crashed``, "out of
             memory".
         retries: how many more times a mesh runs when its worker process is killed from

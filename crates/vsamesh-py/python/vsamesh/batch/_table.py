@@ -64,7 +64,7 @@ COLUMNS: Tuple[Tuple[str, str], ...] = (
     ("partition_s", "float"),
     ("meshing_s", "float"),
     ("hausdorff_s", "float"),
-    ("total_s", "float"),  # wall time of the worker process, start to exit
+    ("total_s", "float"),  # wall time of the mesh, seen from the driver (its worker process)
     ("peak_memory_mb", "float"),  # the worker process's peak resident memory, MiB
 )
 COLUMN_NAMES = tuple(name for name, _ in COLUMNS)
