@@ -21,7 +21,7 @@ use crate::args::{BatchArgs, FormatArg};
 use crate::commands::approximate::meshing_options;
 use crate::commands::check_partition_options;
 use crate::CliError;
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressState, ProgressStyle};
 use inputs::{absolute, expand, Item};
 use serde_json::{json, Value};
 use std::collections::BTreeMap;
@@ -125,9 +125,12 @@ fn bar(quiet: bool, len: u64, done: u64) -> ProgressBar {
         bar.set_draw_target(ProgressDrawTarget::hidden());
     }
     if let Ok(style) = ProgressStyle::with_template(
-        "[{bar:30}] {pos}/{len} meshes, {msg}, {per_sec}, {elapsed} (ETA {eta})",
+        "[{bar:30}] {pos}/{len} meshes, {msg}, {rate}, {elapsed} (ETA {eta})",
     ) {
-        bar.set_style(style.progress_chars("=> "));
+        let rate = |s: &ProgressState, w: &mut dyn std::fmt::Write| {
+            let _ = write!(w, "{:.1} meshes/min", 60.0 * s.per_sec());
+        };
+        bar.set_style(style.with_key("rate", rate).progress_chars("=> "));
     }
     bar.set_position(done);
     bar.enable_steady_tick(Duration::from_millis(200));
