@@ -273,3 +273,36 @@ def test_inputs_manifests_and_options(tmp_path: Path) -> None:
                            progress=False)  # fmt: skip
     assert (r2.ran, r2.rows[0]["k"]) == (1, 10)
     json.dumps(r2.rows)  # rows are plain data
+
+
+def test_cli_batch_writes_the_same_table(tmp_path: Path, cli: Path) -> None:
+    folder = tmp_path / "in"
+    folder.mkdir()
+    for name in ["fandisk.obj", "bunny-small.off"]:
+        (folder / name).symlink_to(DATA / name)
+    anchor = (DATA / "anchor.off").read_bytes()
+    (folder / "truncated.off").write_bytes(anchor[: len(anchor) // 3])
+    nonmanifold(folder / "nonmanifold.obj")
+    options = dict(k=K, labels=True, hausdorff=True, hausdorff_samples=2000)
+    py = vsamesh.batch.run(folder, tmp_path / "py", progress=False, **options)
+    run = subprocess.run(
+        [str(cli), "-q", "batch", str(folder), "-o", str(tmp_path / "cli"), "-k", str(K)]
+        + ["--write-labels", "--hausdorff", "--hausdorff-samples", "2000"],
+        capture_output=True,
+    )
+    assert run.returncode == 0, run.stderr
+    from vsamesh.batch._table import read_csv
+
+    rows = read_csv(tmp_path / "cli" / "results.csv")
+    assert [r["status"] for r in rows] == [r["status"] for r in py.rows] == [
+        "ok", "ok", "ok", "input_error"
+    ]  # fmt: skip
+    for c, p in zip(deterministic(rows), deterministic(py.rows)):
+        if c["status"] == "ok":
+            assert c == p
+        else:  # the CLI's failed rows carry status and message only
+            assert c["message"] == p["message"]
+    for r in py.rows[:3]:
+        for column in ("output", "labels"):
+            a, b = tmp_path / "py" / r[column], tmp_path / "cli" / r[column]
+            assert a.read_bytes() == b.read_bytes()
