@@ -1,5 +1,6 @@
 """vsamesh.batch (issue 17): a real local Dask cluster with 2 worker processes over shared and
-malformed meshes, one worker killed mid-run; the driver killed with kill -9 and resumed; the
+malformed meshes, one Dask worker killed mid-run; a local worker process killed mid-run;
+the driver killed with kill -9 and resumed; the
 table (one row per mesh, statuses, Parquet = CSV) and the outputs, byte-identical to single
 ``vsamesh approximate`` runs with the same options; limits that fail only their rows."""
 
@@ -176,6 +177,18 @@ def children(pid: int) -> List[int]:
     return found
 
 
+def batch_workers(pid: int) -> List[int]:
+    """The children of ``pid`` that are batch worker processes."""
+    found = []
+    for child in children(pid):
+        try:
+            if b"vsamesh.batch._worker" in (Path("/proc") / str(child) / "cmdline").read_bytes():
+                found.append(child)
+        except OSError:
+            pass
+    return found
+
+
 def alive(pid: int) -> bool:
     try:
         return (Path("/proc") / str(pid) / "stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"
@@ -190,9 +203,24 @@ def test_driver_killed_with_kill_9_resumes_to_the_same_table(tmp_path: Path) -> 
         (folder / f"part{i}").mkdir(parents=True)
         for name in ["fandisk.obj", "bunny-small.off"]:
             (folder / f"part{i}" / name).symlink_to(DATA / name)
+    killed: List[int] = []
+
+    def kill_a_worker(row: Dict[str, Any]) -> None:
+        # kill -9 one of this driver's worker processes: its mesh runs again on a fresh one
+        if not killed and batch_workers(os.getpid()):
+            killed.append(batch_workers(os.getpid())[0])
+            os.kill(killed[0], signal.SIGKILL)
+
     reference = vsamesh.batch.run(
-        folder, tmp_path / "reference", k=30, iterations=30, workers=2, progress=False
+        folder,
+        tmp_path / "reference",
+        k=30,
+        iterations=30,
+        workers=2,
+        progress=False,
+        on_row=kill_a_worker,
     )
+    assert killed
     assert reference.counts["ok"] == 12
 
     out = tmp_path / "out"
@@ -201,11 +229,11 @@ def test_driver_killed_with_kill_9_resumes_to_the_same_table(tmp_path: Path) -> 
     journal = out / vsamesh.batch.JOURNAL
     workers: List[int] = []
     while time.monotonic() < deadline:
-        workers = children(driver.pid) or workers
+        workers = batch_workers(driver.pid) or workers
         if journal.exists() and len(journal.read_text().splitlines()) >= 2:
             break
         time.sleep(0.01)
-    workers = children(driver.pid) or workers
+    workers = batch_workers(driver.pid) or workers
     driver.send_signal(signal.SIGKILL)
     driver.wait()
     done = len(journal.read_text().splitlines())
