@@ -1,8 +1,8 @@
 """vsamesh.batch (issue 17): a real local Dask cluster with 2 worker processes over shared and
-malformed meshes, one Dask worker killed mid-run; a local worker process killed mid-run;
-the driver killed with kill -9 and resumed; the
-table (one row per mesh, statuses, Parquet = CSV) and the outputs, byte-identical to single
-``vsamesh approximate`` runs with the same options; limits that fail only their rows."""
+malformed meshes, one Dask worker killed mid-run; a local worker process killed mid-run; the
+driver killed with kill -9 and resumed; the table (one row per mesh, statuses, Parquet = CSV)
+and the outputs, byte-identical to single ``vsamesh approximate`` runs with the same options
+and to the CLI's ``vsamesh batch``; limits that fail only their rows."""
 
 from __future__ import annotations
 
