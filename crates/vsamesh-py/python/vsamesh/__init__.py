@@ -12,12 +12,13 @@ during the work.
 * :func:`load`, :func:`save` — OBJ, OFF, PLY, STL files; :func:`repair` — the load-time
   clean-up (weld, degenerate and duplicate faces, non-manifold cuts, orientation).
 * :mod:`vsamesh.eval` — Hausdorff distances and the distortion of labelled meshes.
+* :mod:`vsamesh.batch` — many meshes at once, locally or on Dask, resumable, with a table.
 * Errors: :class:`VsameshError` and its subclasses :class:`MeshError` (and
   :class:`RepairError`), :class:`OptionError`, :class:`ApproxError`,
   :class:`MeshingError`, :class:`EvalError`, :class:`IoError`, :class:`InternalError`.
 """
 
-from . import eval
+from . import batch, eval
 from ._api import Approximation, Approximator, Merge, Partition, Proxies, approximate, partition
 from ._errors import (
     ApproxError,
@@ -57,6 +58,7 @@ __all__ = [
     "VsameshError",
     "__version__",
     "approximate",
+    "batch",
     "eval",
     "load",
     "partition",
