@@ -311,6 +311,13 @@ def test_cli_batch_writes_the_same_table(tmp_path: Path, cli: Path) -> None:
     anchor = (DATA / "anchor.off").read_bytes()
     (folder / "truncated.off").write_bytes(anchor[: len(anchor) // 3])
     nonmanifold(folder / "nonmanifold.obj")
+    # more components than k: meshing_failed
+    v, f = cube(1)
+    vsamesh.save(
+        folder / "components.off",
+        np.concatenate([v + [2.0 * i, 0.0, 0.0] for i in range(K + 1)]),
+        np.concatenate([f + len(v) * i for i in range(K + 1)]),
+    )
     options = dict(k=K, labels=True, hausdorff=True, hausdorff_samples=2000)
     py = vsamesh.batch.run(folder, tmp_path / "py", progress=False, **options)
     run = subprocess.run(
@@ -323,14 +330,12 @@ def test_cli_batch_writes_the_same_table(tmp_path: Path, cli: Path) -> None:
 
     rows = read_csv(tmp_path / "cli" / "results.csv")
     assert [r["status"] for r in rows] == [r["status"] for r in py.rows] == [
-        "ok", "ok", "ok", "input_error"
+        "ok", "meshing_failed", "ok", "ok", "input_error"
     ]  # fmt: skip
-    for c, p in zip(deterministic(rows), deterministic(py.rows)):
-        if c["status"] == "ok":
-            assert c == p
-        else:  # the CLI's failed rows carry status and message only
-            assert c["message"] == p["message"]
-    for r in py.rows[:3]:
+    assert deterministic(rows) == deterministic(py.rows)
+    for r in py.rows:
+        if r["status"] != "ok":
+            continue
         for column in ("output", "labels"):
             a, b = tmp_path / "py" / r[column], tmp_path / "cli" / r[column]
             assert a.read_bytes() == b.read_bytes()

@@ -351,6 +351,38 @@ fn process(a: &BatchArgs, task: &Task) -> Result<Row, (&'static str, String)> {
     Ok(row)
 }
 
+/// What the row of a mesh that loaded but failed later can still say: its counts and repair
+/// report (the mesh is loaded again: failures are rare, and `approximate` keeps its input).
+fn input_counts(a: &BatchArgs, task: &Task, row: &mut Row) {
+    let Ok(input) = crate::commands::load(&task.input, &a.approximate.partition.repair) else {
+        return;
+    };
+    let r = &input.repaired.report;
+    for (name, value) in [
+        ("input_vertices", input.input_vertices),
+        ("input_faces", input.input_faces),
+        ("faces", input.repaired.mesh.num_faces()),
+        ("repair_welded_vertices", r.welded_vertices),
+        ("repair_degenerate_faces", r.degenerate_faces),
+        ("repair_duplicate_faces", r.duplicate_faces),
+        ("repair_flipped_faces", r.flipped_faces),
+        (
+            "repair_non_orientable_components",
+            r.non_orientable_components,
+        ),
+        ("repair_nonmanifold_edges_cut", r.nonmanifold_edges_cut),
+        (
+            "repair_nonmanifold_vertices_split",
+            r.nonmanifold_vertices_split,
+        ),
+        ("repair_vertices_added", r.vertices_added),
+        ("repair_unreferenced_vertices", r.unreferenced_vertices),
+    ] {
+        row.insert(name.into(), json!(value));
+    }
+    row.insert("load_s".into(), json!(input.load_s + input.repair_s));
+}
+
 /// The worker side: processes the task and prints its row (one JSON line) on stdout. A
 /// failure of the mesh is a row; only a crash ends the process without one.
 pub fn run_worker(a: &BatchArgs, task: &str) -> Result<(), CliError> {
@@ -367,6 +399,9 @@ pub fn run_worker(a: &BatchArgs, task: &str) -> Result<(), CliError> {
         }
         Err((status, message)) => {
             let mut row = Row::new();
+            if status == "meshing_failed" {
+                input_counts(a, &task, &mut row);
+            }
             row.insert("status".into(), json!(status));
             row.insert("message".into(), json!(message));
             row
