@@ -258,6 +258,17 @@ pub struct ApproximateArgs {
         help_heading = "Meshing"
     )]
     pub chord_threshold: Option<f64>,
+    /// Deviation target, fraction of the bounding-box diagonal: refine the meshing (and,
+    /// without -k, choose k among 25, 50, 100, 200, 400) until the output's measured symmetric
+    /// Hausdorff distance to the input is at most D; the figure is reported as
+    /// output.hausdorff_relative. Default: off. Range > 0.
+    #[arg(
+        long,
+        allow_negative_numbers = true,
+        value_name = "D",
+        help_heading = "Meshing"
+    )]
+    pub max_deviation: Option<f64>,
     /// Chord subdivision criterion. Default deviation.
     #[arg(long, value_enum, default_value_t = ChordArg::Deviation, help_heading = "Meshing")]
     pub chord_criterion: ChordArg,

@@ -173,7 +173,7 @@ impl Engine {
         errors::detach(py, move || inner.set_weights(weights.as_deref()))
     }
 
-    #[pyo3(signature = (chord_criterion, chord_threshold, polygon_angle, flip_edges))]
+    #[pyo3(signature = (chord_criterion, chord_threshold, polygon_angle, flip_edges, max_deviation=None))]
     fn extract_mesh<'py>(
         &self,
         py: Python<'py>,
@@ -181,11 +181,23 @@ impl Engine {
         chord_threshold: Option<f64>,
         polygon_angle: f64,
         flip_edges: bool,
+        max_deviation: Option<f64>,
     ) -> PyResult<Bound<'py, PyDict>> {
         let options =
             meshing::options(chord_criterion, chord_threshold, polygon_angle, flip_edges)?;
-        let m = meshing::run(py, &self.mesh, &self.inner, &options)?;
-        meshing::to_dict(py, m)
+        match max_deviation {
+            None => {
+                let m = meshing::run(py, &self.mesh, &self.inner, &options)?;
+                meshing::to_dict(py, m)
+            }
+            Some(d) => {
+                let t = meshing::run_within(py, &self.mesh, &self.inner, &options, d)?;
+                let out = meshing::to_dict(py, t.meshing)?;
+                out.set_item("hausdorff_relative", t.hausdorff_relative)?;
+                out.set_item("target_met", t.target_met)?;
+                Ok(out)
+            }
+        }
     }
 
     fn set_teleport_every(&mut self, n: usize) {

@@ -7,15 +7,15 @@ use numpy::IntoPyArray;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use vsamesh::meshing::{
-    extract_mesh, ChordCriterion, Meshing, MeshingOptions, OutputKind, DEFAULT_CHORD_THRESHOLD,
+    extract_mesh, extract_mesh_within, ChordCriterion, Meshing, MeshingOptions, OutputKind,
+    TargetMeshing, DEFAULT_CHORD_THRESHOLD, DEFAULT_DEVIATION_THRESHOLD,
+    DEFAULT_DISTANCE_THRESHOLD,
 };
 use vsamesh::{Approximator, TriMesh};
 
-/// The CLI's default threshold of the distance criterion (relative to the diagonal).
-const DEFAULT_DISTANCE_THRESHOLD: f64 = 0.005;
-
-/// Meshing options from the Python names: `chord_criterion` `"paper"` or `"distance"`,
-/// `chord_threshold` (None: 0.2 for paper, 0.005 for distance), `polygon_angle` in degrees.
+/// Meshing options from the Python names: `chord_criterion` `"deviation"`, `"paper"` or
+/// `"distance"`, `chord_threshold` (None: the library's default of the criterion),
+/// `polygon_angle` in degrees.
 pub(crate) fn options(
     chord_criterion: &str,
     chord_threshold: Option<f64>,
@@ -23,6 +23,9 @@ pub(crate) fn options(
     flip_edges: bool,
 ) -> Result<MeshingOptions, Error> {
     let chord = match chord_criterion.to_ascii_lowercase().as_str() {
+        "deviation" => ChordCriterion::Deviation {
+            threshold: chord_threshold.unwrap_or(DEFAULT_DEVIATION_THRESHOLD),
+        },
         "paper" => ChordCriterion::Paper {
             threshold: chord_threshold.unwrap_or(DEFAULT_CHORD_THRESHOLD),
         },
@@ -33,7 +36,7 @@ pub(crate) fn options(
             return Err(Error::new(
                 Kind::Option,
                 format!(
-                "unknown chord_criterion {chord_criterion:?}: expected \"paper\" or \"distance\""
+                "unknown chord_criterion {chord_criterion:?}: expected \"deviation\", \"paper\" or \"distance\""
             ),
             ))
         }
@@ -59,6 +62,23 @@ pub(crate) fn run(
     }
     errors::detach(py, move || {
         extract_mesh(mesh, &ap.labels(), &ap.proxies(), options)
+    })
+}
+
+/// Runs the meshing of `ap`'s current partition of `mesh` to a deviation target
+/// (`max_deviation`, fraction of the diagonal) with the GIL released.
+pub(crate) fn run_within(
+    py: Python<'_>,
+    mesh: &TriMesh,
+    ap: &Approximator,
+    options: &MeshingOptions,
+    max_deviation: f64,
+) -> Result<TargetMeshing, Error> {
+    if !ap.is_seeded() {
+        return Err(vsamesh::ApproxError::NotSeeded.into());
+    }
+    errors::detach(py, move || {
+        extract_mesh_within(mesh, &ap.labels(), &ap.proxies(), options, max_deviation)
     })
 }
 

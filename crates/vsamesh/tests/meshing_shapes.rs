@@ -1,7 +1,7 @@
 //! Meshing of procedural shapes with known answers (paper §4).
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use vsamesh::meshing::{self, MeshingOptions, OutputKind};
+use vsamesh::meshing::{self, ChordCriterion, MeshingOptions, OutputKind};
 use vsamesh::{shapes, MetricKind, ModelOptions, PartitionOptions, TriMesh};
 
 fn partition(mesh: &TriMesh, k: usize, metric: MetricKind, seed: u64) -> vsamesh::Partition {
@@ -104,8 +104,13 @@ fn run(
     proxies: &[vsamesh::Proxy],
     output: OutputKind,
 ) -> meshing::Meshing {
+    // the paper's construction (its chord criterion, no deviation refinement): the exact
+    // vertex counts below are its answers
     let options = MeshingOptions {
         output,
+        chord: ChordCriterion::Paper {
+            threshold: meshing::DEFAULT_CHORD_THRESHOLD,
+        },
         ..Default::default()
     };
     let m = meshing::extract_mesh(mesh, labels, proxies, &options).unwrap();
@@ -354,4 +359,119 @@ fn output_triangles_face_like_the_analytic_surface() {
             }
         }
     }
+}
+
+/// The symmetric Hausdorff distance between a mesh and a meshing's triangulation, over the
+/// diagonal.
+fn deviation(mesh: &TriMesh, m: &meshing::Meshing) -> f64 {
+    let out = TriMesh::new(m.mesh.positions.clone(), m.triangles.clone()).unwrap();
+    let options = vsamesh::eval::DistanceOptions {
+        samples: 100_000,
+        ..Default::default()
+    };
+    vsamesh::eval::hausdorff(mesh, &out, &options)
+        .unwrap()
+        .hausdorff_relative
+}
+
+#[test]
+fn deviation_criterion_brings_curved_regions_within_the_threshold() {
+    // a sphere and a torus at small k: the paper's chords and boundary-only regions leave the
+    // surface far away; the deviation criterion refines arcs and interiors until the output
+    // is close (measured globally; the refinement's measure is local, flips and polygons may
+    // add a quarter of the threshold, and the global measure samples inside input faces)
+    for (name, mesh) in [
+        ("sphere", shapes::icosphere(4)),
+        ("torus", shapes::torus(2.0, 0.6, 48, 24)),
+    ] {
+        for metric in [MetricKind::L21, MetricKind::L2] {
+            let p = partition(&mesh, 12, metric, 0);
+            let paper = meshing::extract_mesh(
+                &mesh,
+                &p.labels,
+                &p.proxies,
+                &MeshingOptions {
+                    chord: ChordCriterion::Paper {
+                        threshold: meshing::DEFAULT_CHORD_THRESHOLD,
+                    },
+                    ..Default::default()
+                },
+            )
+            .unwrap();
+            let threshold = 0.01;
+            let dev = meshing::extract_mesh(
+                &mesh,
+                &p.labels,
+                &p.proxies,
+                &MeshingOptions {
+                    chord: ChordCriterion::Deviation { threshold },
+                    ..Default::default()
+                },
+            )
+            .unwrap();
+            assert!(
+                dev.validation.ok,
+                "{name} {metric}: {:?}",
+                dev.validation.problems
+            );
+            let (hp, hd) = (deviation(&mesh, &paper), deviation(&mesh, &dev));
+            assert!(dev.refinement.deviation_anchors > 0, "{name} {metric}");
+            assert!(hd < hp, "{name} {metric}: deviation {hd} vs paper {hp}");
+            assert!(hd <= 1.5 * threshold, "{name} {metric}: {hd}");
+        }
+    }
+}
+
+#[test]
+fn flat_shapes_need_no_deviation_anchors() {
+    // a cube at k = 6: every output face lies on its input faces
+    let mesh = shapes::cube(4);
+    let p = partition(&mesh, 6, MetricKind::L21, 0);
+    let m = mesh_it(&mesh, &p, OutputKind::Polygons);
+    assert_eq!(m.refinement.deviation_anchors, 0);
+    assert_eq!(m.mesh.positions.len(), 8);
+    assert!(deviation(&mesh, &m) < 1e-9);
+}
+
+#[test]
+fn a_deviation_target_is_met_as_measured() {
+    let mesh = shapes::torus(2.0, 0.6, 48, 24);
+    let p = partition(&mesh, 20, MetricKind::L2, 0);
+    let mut last = 0;
+    for d in [0.02, 0.01, 0.005] {
+        let t = meshing::extract_mesh_within(
+            &mesh,
+            &p.labels,
+            &p.proxies,
+            &MeshingOptions::default(),
+            d,
+        )
+        .unwrap();
+        assert!(t.target_met, "D = {d}: {}", t.hausdorff_relative);
+        assert!(t.hausdorff_relative <= d);
+        // the figure reported is the one measured
+        let h = deviation(&mesh, &t.meshing);
+        assert!(
+            (h - t.hausdorff_relative).abs() <= 0.1 * d,
+            "{h} vs {}",
+            t.hausdorff_relative
+        );
+        assert!(t.meshing.validation.ok);
+        // a tighter target needs more vertices (the working thresholds differ from attempt to
+        // attempt: allow a tenth)
+        let n = t.meshing.mesh.positions.len();
+        assert!(
+            10 * n >= 9 * last,
+            "D = {d}: {n} vertices, {last} at the looser target"
+        );
+        last = t.meshing.mesh.positions.len();
+    }
+    assert!(meshing::extract_mesh_within(
+        &mesh,
+        &p.labels,
+        &p.proxies,
+        &MeshingOptions::default(),
+        0.0
+    )
+    .is_err());
 }

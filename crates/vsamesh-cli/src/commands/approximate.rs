@@ -9,6 +9,9 @@ use vsamesh::mesh::io::{write_mesh, WriteOptions};
 use vsamesh::meshing::{extract_mesh, ChordCriterion, MeshingError, MeshingOptions, OutputKind};
 use vsamesh::Partition;
 
+/// The values of k tried by `--max-deviation` without `-k`.
+const TARGET_KS: [usize; 5] = [25, 50, 100, 200, 400];
+
 /// Runs `approximate`.
 pub fn run(a: &ApproximateArgs, quiet: bool, verbose: bool) -> Result<(), CliError> {
     if let Some(j) = approximate(a, quiet, verbose)?.json {
@@ -77,16 +80,74 @@ pub fn approximate(
     if verbose && !quiet {
         eprintln!("repair: {}", input.repaired.report);
     }
-    let (p, _) = run_partition(o, &input, quiet, verbose)?;
-    let t_mesh = Instant::now();
-    let meshing = extract_mesh(&input.repaired.mesh, &p.labels, &p.proxies, &options).map_err(
-        |e| match e {
-            MeshingError::InvalidOption { .. } => CliError::Usage(e.to_string()),
-            MeshingError::ClosedRegion { .. } => CliError::Usage(e.to_string()),
-            _ => CliError::Meshing(e.to_string()),
-        },
-    )?;
-    let meshing_s = t_mesh.elapsed().as_secs_f64();
+    let to_cli = |e: MeshingError| match e {
+        MeshingError::InvalidOption { .. } => CliError::Usage(e.to_string()),
+        MeshingError::ClosedRegion { .. } => CliError::Usage(e.to_string()),
+        _ => CliError::Meshing(e.to_string()),
+    };
+    let (p, meshing, target, meshing_s) = match a.max_deviation {
+        None => {
+            let (p, _) = run_partition(o, &input, quiet, verbose)?;
+            let t_mesh = Instant::now();
+            let meshing = extract_mesh(&input.repaired.mesh, &p.labels, &p.proxies, &options)
+                .map_err(to_cli)?;
+            (p, meshing, None, t_mesh.elapsed().as_secs_f64())
+        }
+        Some(d) => {
+            // with -k (or --max-error) the partition is given; without, k is chosen among
+            // TARGET_KS as the one whose output within the target has the fewest vertices
+            let ks: Vec<Option<usize>> = if o.k.is_some() || o.max_error.is_some() {
+                vec![o.k]
+            } else {
+                TARGET_KS.iter().map(|&k| Some(k)).collect()
+            };
+            let mut best: Option<(Partition, vsamesh::meshing::TargetMeshing, f64)> = None;
+            let mut last_err = None;
+            for k in ks {
+                let mut ok = o.clone();
+                ok.k = k;
+                let p = match run_partition(&ok, &input, quiet, verbose) {
+                    Ok((p, _)) => p,
+                    Err(e @ CliError::Usage(_)) if o.k.is_none() => {
+                        // a candidate k out of range for this mesh
+                        last_err = Some(e);
+                        continue;
+                    }
+                    Err(e) => return Err(e),
+                };
+                let t_mesh = Instant::now();
+                let t = vsamesh::meshing::extract_mesh_within(
+                    &input.repaired.mesh,
+                    &p.labels,
+                    &p.proxies,
+                    &options,
+                    d,
+                )
+                .map_err(to_cli)?;
+                let s = t_mesh.elapsed().as_secs_f64();
+                let key = |t: &vsamesh::meshing::TargetMeshing| {
+                    (!t.target_met, t.meshing.validation.vertices)
+                };
+                if best.as_ref().is_none_or(|b| key(&t) < key(&b.1)) {
+                    best = Some((p, t, s));
+                }
+            }
+            let Some((p, t, s)) = best else {
+                return Err(last_err.unwrap_or_else(|| {
+                    CliError::Usage("no k candidate fits this mesh".to_string())
+                }));
+            };
+            if !t.target_met && !quiet {
+                eprintln!(
+                    "warning: --max-deviation {d} not met: the output is {:.4} of the diagonal \
+                     from the input after {} attempts",
+                    t.hausdorff_relative, t.attempts
+                );
+            }
+            let meshing = t.meshing.clone();
+            (p, meshing, Some(t), s)
+        }
+    };
     let v = &meshing.validation;
     if !v.ok {
         return Err(CliError::Meshing(format!(
@@ -126,6 +187,13 @@ pub fn approximate(
                 .map(|(k, n)| (k.to_string(), json!(n)))
                 .collect::<serde_json::Map<_, _>>(),
         });
+        if let (Some(t), Some(d)) = (&target, a.max_deviation) {
+            j["output"]["max_deviation"] = json!(d);
+            j["output"]["hausdorff_relative"] = json!(t.hausdorff_relative);
+            j["output"]["target_met"] = json!(t.target_met);
+            j["output"]["deviation_threshold"] = json!(t.threshold);
+            j["output"]["deviation_attempts"] = json!(t.attempts);
+        }
         j["timings"] = json!({
             "load_s": input.load_s,
             "repair_s": input.repair_s,

@@ -49,6 +49,7 @@ def _extract(
     polygon_angle: Any,
     flip_edges: Any,
     allow_invalid: bool,
+    max_deviation: Any = None,
 ) -> OutputMesh:
     mesh = OutputMesh._from_dict(
         engine.extract_mesh(
@@ -56,6 +57,7 @@ def _extract(
             _arrays.as_optional_float("chord_threshold", chord_threshold),
             _arrays.as_float("polygon_angle", polygon_angle),
             bool(flip_edges),
+            _arrays.as_optional_float("max_deviation", max_deviation),
         )
     )
     if not mesh.validation.ok and not allow_invalid:
@@ -340,21 +342,29 @@ class Approximator:
     def extract_mesh(
         self,
         *,
-        chord_criterion: str = "paper",
+        chord_criterion: str = "deviation",
         chord_threshold: Optional[float] = None,
         polygon_angle: float = 20.0,
         flip_edges: bool = True,
         allow_invalid: bool = False,
+        max_deviation: Optional[float] = None,
     ) -> OutputMesh:
         """Builds the concise mesh of the current partition: anchors, chords, a discrete
         constrained Delaunay triangulation, edge flips, polygons.
 
         Args:
-            chord_criterion: ``"paper"`` (default: split boundary arcs while
-                ``d·sin(N_i, N_j)/|ab|`` exceeds the threshold) or ``"distance"`` (while
-                ``d / diagonal`` does).
-            chord_threshold: >= 0; ``None`` (default) for 0.2 (paper) or 0.005 (distance).
-                Smaller is finer.
+            chord_criterion: ``"deviation"`` (default: split boundary arcs, and add anchors
+                inside regions, until the output and the input are within
+                ``threshold · diagonal`` of each other both ways, measured locally),
+                ``"paper"`` (split boundary arcs while ``d·sin(N_i, N_j)/|ab|`` exceeds the
+                threshold) or ``"distance"`` (while ``d / diagonal`` does).
+            chord_threshold: >= 0; ``None`` (default) for 0.01 (deviation), 0.2 (paper) or
+                0.005 (distance). Smaller is finer.
+            max_deviation: a target, fraction of the bounding-box diagonal (> 0): the meshing
+                is refined until the output's measured symmetric Hausdorff distance to the
+                input is at most this (``OutputMesh.hausdorff_relative``,
+                ``OutputMesh.target_met``); the chord criterion is then ``"deviation"``.
+                Default ``None`` (off).
             polygon_angle: largest normal deviation, in degrees, when merging triangles into
                 polygons. Default 20, range [0, 90).
             flip_edges: run the compactness edge-flip pass. Default ``True``.
@@ -367,7 +377,13 @@ class Approximator:
             OptionError: an option out of range.
         """
         return _extract(
-            self._engine, chord_criterion, chord_threshold, polygon_angle, flip_edges, allow_invalid
+            self._engine,
+            chord_criterion,
+            chord_threshold,
+            polygon_angle,
+            flip_edges,
+            allow_invalid,
+            max_deviation,
         )
 
     # state
@@ -675,18 +691,20 @@ def approximate(
     weights: Optional[ArrayLike] = None,
     raise_k: bool = False,
     assign: str = "flood",
-    chord_criterion: str = "paper",
+    chord_criterion: str = "deviation",
     chord_threshold: Optional[float] = None,
     polygon_angle: float = 20.0,
     flip_edges: bool = True,
     allow_invalid: bool = False,
+    max_deviation: Optional[float] = None,
 ) -> Approximation:
     """Partitions a triangle mesh into ``k`` planar proxies, then builds the concise
     polygon mesh of the partition (paper §3 and §4) — ``vsamesh approximate``.
 
     {args}
-        chord_criterion, chord_threshold, polygon_angle, flip_edges, allow_invalid: meshing
-            options, see :meth:`Approximator.extract_mesh`.
+        chord_criterion, chord_threshold, polygon_angle, flip_edges, allow_invalid,
+            max_deviation: meshing options, see :meth:`Approximator.extract_mesh` (with
+            ``max_deviation``, ``k`` is used as given: the CLI chooses it when ``-k`` is absent).
 
     Returns:
         An :class:`Approximation`: the :class:`Partition` fields and ``mesh``, the
@@ -725,6 +743,12 @@ def approximate(
         assign,
     )
     mesh = _extract(
-        engine, chord_criterion, chord_threshold, polygon_angle, flip_edges, allow_invalid
+        engine,
+        chord_criterion,
+        chord_threshold,
+        polygon_angle,
+        flip_edges,
+        allow_invalid,
+        max_deviation,
     )
     return Approximation(**_fields(engine, out), mesh=mesh)

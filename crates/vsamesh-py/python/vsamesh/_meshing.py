@@ -6,7 +6,7 @@ from __future__ import annotations
 import os
 import warnings
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, List, Tuple
+from typing import TYPE_CHECKING, Any, List, Optional, Tuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -145,6 +145,9 @@ class OutputMesh:
         meshing_stages: seconds per stage of the meshing: ``anchors_s`` (cut surface, loops,
             anchors, chords, placement), ``triangulation_s`` (flooding, extraction, checks and
             refinement), ``polygons_s`` (flips, polygon merging), ``validation_s``.
+        hausdorff_relative, target_met: with ``max_deviation``, the measured symmetric
+            Hausdorff distance to the input over the diagonal, and whether it is within the
+            target; ``None`` otherwise.
     """
 
     vertices: NDArray[np.float64]
@@ -160,6 +163,8 @@ class OutputMesh:
     refinement: MeshingRefinement
     meshing_s: float
     meshing_stages: dict[str, float]
+    hausdorff_relative: Optional[float] = None
+    target_met: Optional[bool] = None
 
     @classmethod
     def _from_dict(cls, d: dict[str, Any]) -> OutputMesh:
@@ -179,6 +184,8 @@ class OutputMesh:
             refinement=MeshingRefinement(**d["refinement"]),
             meshing_s=d["meshing_s"],
             meshing_stages=dict(d["meshing_stages"]),
+            hausdorff_relative=d.get("hausdorff_relative"),
+            target_met=d.get("target_met"),
         )
 
     @property

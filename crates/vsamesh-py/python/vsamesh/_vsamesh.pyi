@@ -60,6 +60,7 @@ class Engine:
         chord_threshold: Optional[float],
         polygon_angle: float,
         flip_edges: bool,
+        max_deviation: Optional[float] = None,
     ) -> dict[str, Any]: ...
     def adjacent_regions(self) -> NDArray[np.int64]: ...
     @property

@@ -103,9 +103,7 @@ pub(crate) fn flip_pass(
         let n = geometry::add(refs[t1 as usize], refs[t2 as usize]);
         let [pa, pb, pc, pd] = [a, b, c, d].map(|v| pos[v as usize]);
         // the flip moves the surface by up to the distance between the two diagonals
-        if max_gap.is_finite()
-            && segment_distance(pa, pb, pc, pd).is_none_or(|g| g > max_gap)
-        {
+        if max_gap.is_finite() && segment_distance(pa, pb, pc, pd).is_none_or(|g| g > max_gap) {
             continue;
         }
         let old = compactness(pa, pb, pc).min(compactness(pb, pa, pd));

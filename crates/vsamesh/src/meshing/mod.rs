@@ -16,10 +16,14 @@
 //!   added where the defect is (on the arc that strays from its chord, at the dual vertex of a
 //!   bad triangle, between two cells that must not touch), only those regions and their
 //!   neighbours re-flooded; the few regions that still fail are triangulated in their plane or
-//!   by simplifying their own input faces (`collapse`);
+//!   by simplifying their own input faces (`collapse`); then, under
+//!   [`ChordCriterion::Deviation`] (the default), the deviation refinement: anchors where the
+//!   output and the input are farther apart than the threshold, on arcs and inside regions;
 //! * [`flips`] — compactness-improving edge flips inside regions;
 //! * [`polygons`] — quads, then larger convex polygons within an angle bound;
-//! * [`mod@validate`] — the validator (public), run on every result.
+//! * [`mod@validate`] — the validator (public), run on every result;
+//! * [`target`] — [`extract_mesh_within`]: the meshing refined until the measured Hausdorff
+//!   distance to the input is within a target.
 //!
 //! Guarantees, checked by [`validate()`] on every output and reported in
 //! [`Meshing::validation`]: for a closed, manifold, consistently oriented input the output is
@@ -55,8 +59,10 @@ pub mod polygons;
 pub mod refine;
 mod split;
 mod surface;
+pub mod target;
 pub mod validate;
 
+pub use target::{extract_mesh_within, TargetMeshing};
 pub use validate::{validate, ValidationReference, ValidationReport};
 
 use crate::geometry::{self, Vec3};

@@ -101,8 +101,13 @@ fn flat_within(q: &[Vec3], n: Vec3, max_gap: f64) -> bool {
     }
     let g = q.iter().fold([0.0; 3], |s, &p| geometry::add(s, p));
     let g = geometry::scale(g, 1.0 / q.len() as f64);
-    let d: Vec<f64> = q.iter().map(|&p| geometry::dot(geometry::sub(p, g), n)).collect();
-    let (lo, hi) = d.iter().fold((0.0f64, 0.0f64), |(l, h), &x| (l.min(x), h.max(x)));
+    let d: Vec<f64> = q
+        .iter()
+        .map(|&p| geometry::dot(geometry::sub(p, g), n))
+        .collect();
+    let (lo, hi) = d
+        .iter()
+        .fold((0.0f64, 0.0f64), |(l, h), &x| (l.min(x), h.max(x)));
     hi - lo <= max_gap
 }
 

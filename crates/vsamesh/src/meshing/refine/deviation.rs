@@ -95,12 +95,39 @@ impl Mesher<'_> {
                 moved.push(a);
             }
         }
-        // the new anchors stay at their input vertex, on the surface
+        // the new anchors stay at their input vertex, on the surface, and so do the anchors of
+        // the regions they refine: a region that needs them is curved, where the projection
+        // onto its plane only moves its corners off the surface (and next to a pinned anchor
+        // can fold a triangle)
+        let mut refined: Vec<usize> = Vec::new();
         for &v in &new_anchors {
             self.pinned[v as usize] = true;
+            refined.extend(self.patches_at(v));
+        }
+        refined.sort_unstable();
+        refined.dedup();
+        for p in refined {
+            for &f in self.surf.faces_of(p) {
+                for i in 0..3 {
+                    let v = self.surf.cv[3 * f as usize + i];
+                    let a = self.anchors.id[v as usize];
+                    if a != NONE && !self.pinned[v as usize] {
+                        self.pinned[v as usize] = true;
+                        self.counts.pinned_anchors += 1;
+                        if self.place(a) {
+                            moved.push(a);
+                        }
+                    }
+                }
+            }
         }
         let before = self.anchors.cv.len();
-        let on_arcs = self.insert_new(&mut new_anchors, &FastSet::default(), &mut reflood, &mut moved);
+        let on_arcs = self.insert_new(
+            &mut new_anchors,
+            &FastSet::default(),
+            &mut reflood,
+            &mut moved,
+        );
         self.counts.deviation_anchors += self.anchors.cv.len() - before;
         reflood.sort_unstable();
         reflood.dedup();
@@ -307,7 +334,12 @@ impl Mesher<'_> {
             let corner = (0..3)
                 .map(|i| surf.cv[3 * face as usize + i])
                 .filter(|&w| w != NONE && !self.is_anchor[w as usize])
-                .map(|w| (geometry::norm2(geometry::sub(surf.pos[w as usize], foot)), w))
+                .map(|w| {
+                    (
+                        geometry::norm2(geometry::sub(surf.pos[w as usize], foot)),
+                        w,
+                    )
+                })
                 .min_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
             let best = corner.or_else(|| {
                 let mut best: Option<(f64, u32)> = None;

@@ -47,7 +47,8 @@
 //! `check` the per-region checks; `conflicts` the checks across regions and their fixes; `fix`
 //! the decisions of one round; `fallback` the planar, collapse and face-by-face
 //! triangulations, with the triangulators `planar` (ear clipping) and `collapse` (edge
-//! collapses).
+//! collapses); `deviation` the rounds that follow validity under the deviation criterion
+//! (anchors where the output strays from the input, up to `MAX_DEVIATION_ROUNDS`).
 
 pub(super) mod check;
 mod collapse;
@@ -64,12 +65,12 @@ use super::split::Plane;
 use super::surface::{Surface, NONE};
 use super::validate::{face_state, longest_edge, FaceState};
 use super::{edge_key, ChordCriterion, FastSet, MeshingOptions, RefineCounts};
+use crate::eval::bvh::Bvh;
 use crate::geometry::{self, Vec3};
+use crate::mesh::TriMesh;
 use check::{check_region, Defect, Failure};
 use conflicts::Usage;
 use deviation::MAX_DEVIATION_ROUNDS;
-use crate::eval::bvh::Bvh;
-use crate::mesh::TriMesh;
 use rayon::prelude::*;
 use std::sync::OnceLock;
 
@@ -652,7 +653,14 @@ mod tests {
         ] {
             let (surf, planes) = mesher_for(&mesh, k);
             let loops = boundary_loops(&surf).unwrap();
-            let mut m = Mesher::new(&mesh, &surf, &loops, &planes, &MeshingOptions::default(), 1.0);
+            let mut m = Mesher::new(
+                &mesh,
+                &surf,
+                &loops,
+                &planes,
+                &MeshingOptions::default(),
+                1.0,
+            );
             assert!(m.run().is_empty());
             for p in 0..surf.num_patches() {
                 if m.mode[p] != Mode::Flood {
@@ -703,7 +711,14 @@ mod tests {
             center: [0.5, 0.5, 0.0],
             normal: [0.0, 0.0, 1.0],
         }];
-        let mut m = Mesher::new(&mesh, &surf, &loops, &planes, &MeshingOptions::default(), 1.0);
+        let mut m = Mesher::new(
+            &mesh,
+            &surf,
+            &loops,
+            &planes,
+            &MeshingOptions::default(),
+            1.0,
+        );
         m.retriangulate(&[0], &Usage::default());
         // two interior anchors, one at a time, incrementally
         for v in [m.inner.of(0)[100], m.inner.of(0)[333]] {
