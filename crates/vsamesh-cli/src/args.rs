@@ -11,7 +11,8 @@ pub struct Cli {
     /// Print nothing on stderr except errors (no progress bar, no summary).
     #[arg(short, long, global = true)]
     pub quiet: bool,
-    /// More detail on stderr (repair report, per-iteration errors).
+    /// Log each stage on stderr (load and repair, seeding, every iteration or insertion,
+    /// meshing), also when stderr is not a terminal.
     #[arg(short, long, global = true)]
     pub verbose: bool,
     /// The command.
@@ -93,6 +94,7 @@ pub enum SeedingArg {
     /// Random faces (area-weighted).
     Random,
     /// Farthest point: one region at a time at the face of maximum error.
+    #[value(alias = "farthest")]
     Incremental,
 }
 
@@ -110,8 +112,8 @@ pub enum AssignArg {
 pub struct PartitionOpts {
     /// Input mesh (.obj, .off, .ply, .stl).
     pub mesh: PathBuf,
-    /// Number of proxies. Default 50 (with --max-error: the upper bound of the search).
-    /// Range: #components ..= #faces.
+    /// Number of proxies. Default 50 (with --max-error or --max-relative-error: the upper
+    /// bound of the search, default none). Range: #components ..= #faces.
     #[arg(
         allow_negative_numbers = true,
         short = 'k',
@@ -120,10 +122,10 @@ pub struct PartitionOpts {
     )]
     pub k: Option<usize>,
     /// Distortion metric. Default l21.
-    #[arg(long, value_enum, default_value_t = MetricArg::L21)]
+    #[arg(long, value_enum, ignore_case = true, default_value_t = MetricArg::L21)]
     pub metric: MetricArg,
     /// Lloyd iterations after seeding (the maximum with --tolerance). Default 20, range >= 0.
-    #[arg(allow_negative_numbers = true, long, default_value_t = 20)]
+    #[arg(allow_negative_numbers = true, long, default_value_t = vsamesh::DEFAULT_ITERATIONS)]
     pub iterations: usize,
     /// Stop once an iteration lowers the distortion by less than this fraction. Default: off
     /// (run all iterations). Range >= 0.
@@ -132,23 +134,29 @@ pub struct PartitionOpts {
     /// How each Lloyd iteration reassigns faces: `flood` (the paper's, exact) or `boundary`
     /// (relax the region boundaries only: much faster, the error never rises, the partition
     /// differs). Default flood.
-    #[arg(long, value_enum, default_value_t = AssignArg::Flood)]
+    #[arg(long, value_enum, ignore_case = true, default_value_t = AssignArg::Flood)]
     pub assign: AssignArg,
-    /// Absolute distortion tolerance: insert proxies until the distortion is at most E (the
-    /// smallest k found by insertion). Default: off. Range >= 0.
+    /// Absolute distortion target: insert proxies until the distortion is at most E (the
+    /// smallest k found by insertion; -k bounds the search, with a warning when the bound
+    /// stops it). Default: off. Range >= 0.
     #[arg(allow_negative_numbers = true, long, value_name = "E")]
     pub max_error: Option<f64>,
+    /// Relative distortion target: insert proxies until the distortion is at most R times
+    /// the distortion with one proxy per connected component (scale-free). With --max-error
+    /// too, the smaller target applies. Default: off. Range [0, 1].
+    #[arg(allow_negative_numbers = true, long, value_name = "R")]
+    pub max_relative_error: Option<f64>,
     /// Seeding method. Default hierarchical.
-    #[arg(long, value_enum, default_value_t = SeedingArg::Hierarchical)]
+    #[arg(long, value_enum, ignore_case = true, default_value_t = SeedingArg::Hierarchical)]
     pub seeding: SeedingArg,
     /// Random seed. Default 0, range 0 ..= 2^64-1.
-    #[arg(allow_negative_numbers = true, long, default_value_t = 0)]
+    #[arg(allow_negative_numbers = true, long, default_value_t = vsamesh::DEFAULT_SEED)]
     pub seed: u64,
     /// Attempt a region teleportation every N iterations; 0 = never. Default 5.
     #[arg(
         allow_negative_numbers = true,
         long,
-        default_value_t = 5,
+        default_value_t = vsamesh::DEFAULT_TELEPORT_EVERY,
         value_name = "N"
     )]
     pub teleport_every: usize,
@@ -157,7 +165,7 @@ pub struct PartitionOpts {
     #[arg(
         allow_negative_numbers = true,
         long,
-        default_value_t = 1000,
+        default_value_t = vsamesh::DEFAULT_TELEPORT_MAX,
         value_name = "N"
     )]
     pub teleport_max: usize,
@@ -172,7 +180,7 @@ pub struct PartitionOpts {
     #[arg(
         allow_negative_numbers = true,
         long,
-        default_value_t = 10.0,
+        default_value_t = vsamesh::smoothing::DEFAULT_ANGLE_DEGREES,
         value_name = "DEG"
     )]
     pub smooth_angle: f64,
@@ -180,7 +188,7 @@ pub struct PartitionOpts {
     #[arg(
         allow_negative_numbers = true,
         long,
-        default_value_t = 20,
+        default_value_t = vsamesh::smoothing::DEFAULT_MAX_FACES,
         value_name = "N"
     )]
     pub smooth_faces: usize,
@@ -209,7 +217,8 @@ pub struct PartitionArgs {
     /// Partition options.
     #[command(flatten)]
     pub partition: PartitionOpts,
-    /// Output mesh with the partition (.ply gets per-face `proxy` and colour; .obj/.off).
+    /// Output mesh with the partition (.ply gets per-face `proxy` and colour; .obj/.off; .glb:
+    /// glTF 2.0 binary with per-vertex `_PROXY` ids and colours).
     #[arg(short, long, value_name = "OUT")]
     pub output: Option<PathBuf>,
 }
@@ -229,7 +238,9 @@ pub struct ApproximateArgs {
     /// Partition options.
     #[command(flatten)]
     pub partition: PartitionOpts,
-    /// Output mesh (.obj and .off keep polygons; .ply gets per-face proxy id and colour).
+    /// Output mesh (.obj and .off keep polygons; .ply gets per-face proxy id and colour, and
+    /// polygons of mixed sizes as triangles with a `polygon` property; .glb: glTF 2.0 binary,
+    /// triangles with per-vertex `_PROXY` ids and colours).
     #[arg(short, long, value_name = "OUT")]
     pub output: PathBuf,
     /// Chord subdivision threshold (see --chord-criterion). Default: the library's.
@@ -241,7 +252,7 @@ pub struct ApproximateArgs {
     )]
     pub chord_threshold: Option<f64>,
     /// Chord subdivision criterion. Default paper.
-    #[arg(long, value_enum, default_value_t = ChordArg::Paper, help_heading = "Meshing")]
+    #[arg(long, value_enum, ignore_case = true, default_value_t = ChordArg::Paper, help_heading = "Meshing")]
     pub chord_criterion: ChordArg,
     /// Output polygons (the default).
     #[arg(long, conflicts_with = "triangles", help_heading = "Meshing")]
@@ -279,7 +290,7 @@ pub struct EvalArgs {
     #[arg(long, value_name = "FILE")]
     pub labels: Option<PathBuf>,
     /// Metric for the distortion of A. Default: both.
-    #[arg(long, value_enum)]
+    #[arg(long, value_enum, ignore_case = true)]
     pub metric: Option<MetricArg>,
     /// Worker threads. Default: all cores. Range >= 1.
     #[arg(allow_negative_numbers = true, long, value_name = "N")]

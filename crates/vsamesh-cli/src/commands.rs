@@ -4,12 +4,12 @@ use crate::args::{
     AssignArg, Cli, Command, InfoArgs, MetricArg, PartitionArgs, PartitionOpts, RepairArgs,
     SeedingArg,
 };
-use crate::report::{progress_bar, write_text_atomic};
+use crate::report::{write_text_atomic, Reporter};
 use crate::CliError;
 use serde_json::{json, Value};
 use std::path::Path;
 use std::time::Instant;
-use vsamesh::mesh::io::{read_mesh, Format, LoadedMesh};
+use vsamesh::mesh::io::{read_mesh, writable_format, LoadedMesh};
 use vsamesh::mesh::repair::{repair, RepairOptions, RepairReport, Repaired};
 use vsamesh::mesh::stats::MeshInfo;
 use vsamesh::mesh::PolyMesh;
@@ -59,15 +59,12 @@ fn repair_options(a: &RepairArgs) -> RepairOptions {
     }
 }
 
-/// Checks that `path` names a format the writers support, before any work is done.
+/// Checks that `path` names a format the writers support (and is not a directory), before
+/// any work is done.
 pub fn check_output_format(path: &Path) -> Result<(), CliError> {
-    match Format::from_path(path) {
-        Some(Format::Obj | Format::Off | Format::Ply) => Ok(()),
-        _ => Err(CliError::Usage(format!(
-            "{}: cannot write this format (use .obj, .off or .ply)",
-            path.display()
-        ))),
-    }
+    writable_format(path)
+        .map(|_| ())
+        .map_err(|e| CliError::Usage(e.to_string()))
 }
 
 /// Reads and repairs `path`; the mesh as read is dropped once repaired.
@@ -269,31 +266,13 @@ fn read_weights(path: &Path, input: &Input) -> Result<Vec<f64>, CliError> {
         .collect())
 }
 
-/// Builds the library options from the command line.
+/// Builds the library options from the command line (the library checks the ranges).
 pub fn partition_options(o: &PartitionOpts, input: &Input) -> Result<PartitionOptions, CliError> {
-    for (name, v) in [("--tolerance", o.tolerance), ("--max-error", o.max_error)] {
-        if let Some(v) = v {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(CliError::Usage(format!(
-                    "{name} {v} is invalid: expected a finite number >= 0"
-                )));
-            }
-        }
-    }
-    if o.smooth_normals && !(o.smooth_angle > 0.0 && o.smooth_angle <= 180.0) {
-        return Err(CliError::Usage(format!(
-            "--smooth-angle {} is out of range (0, 180]",
-            o.smooth_angle
-        )));
-    }
-    if o.smooth_normals && o.smooth_faces == 0 {
-        return Err(CliError::Usage("--smooth-faces must be at least 1".into()));
-    }
     let weights = match &o.weights {
         Some(p) => Some(read_weights(p, input)?),
         None => None,
     };
-    Ok(PartitionOptions {
+    let options = PartitionOptions {
         model: ModelOptions {
             metric: metric(o.metric),
             weights,
@@ -302,75 +281,84 @@ pub fn partition_options(o: &PartitionOpts, input: &Input) -> Result<PartitionOp
                 max_faces: o.smooth_faces,
             }),
         },
-        k: o.k.or(if o.max_error.is_some() {
-            None
-        } else {
-            Some(50)
-        }),
+        k: o.k,
         max_error: o.max_error,
+        max_relative_error: o.max_relative_error,
         seeding: seeding(o.seeding),
         seed: o.seed,
         iterations: o.iterations,
         assignment: assignment(o.assign),
-        convergence: o.tolerance,
+        tolerance: o.tolerance,
         teleport_every: o.teleport_every,
-        teleport_max: o.teleport_max.max(1),
+        teleport_max: o.teleport_max,
         raise_k: o.raise_k,
         ..PartitionOptions::default()
-    })
+    };
+    options.validate().map_err(approx_error)?;
+    Ok(options)
 }
 
 fn approx_error(e: ApproxError) -> CliError {
     match e {
         ApproxError::Mesh(_) => CliError::Input(format!("{e} (enable load-time repair)")),
-        ApproxError::WeightsLength { .. } | ApproxError::InvalidWeight { .. } => {
-            CliError::Input(e.to_string())
-        }
+        ApproxError::WeightsLength { .. }
+        | ApproxError::InvalidWeight { .. }
+        | ApproxError::UnrepresentableScale { .. } => CliError::Input(e.to_string()),
+        // the library names its options; the command line names them as flags
+        ApproxError::InvalidOption {
+            name,
+            value,
+            expected,
+        } => CliError::Usage(format!(
+            "--{} {value} is invalid: expected {expected}",
+            name.replace('_', "-")
+        )),
         _ => CliError::Usage(e.to_string()),
     }
 }
 
-/// Runs the partition with a progress bar.
-pub fn run_partition(
+/// Runs the partition, reporting through `reporter`: the bar follows the iterations (or, with a
+/// distortion target, the proxies inserted towards the bound `k`), `-v` logs every step, and a
+/// target the bound kept out of reach is a warning.
+pub fn run_partition_with(
     o: &PartitionOpts,
     input: &Input,
-    quiet: bool,
-    verbose: bool,
+    reporter: &Reporter,
 ) -> Result<(Partition, vsamesh::Approximator), CliError> {
     let options = partition_options(o, input)?;
-    let bar = progress_bar(quiet, options.iterations as u64, "seeding");
+    reporter.stage("seeding");
+    let has_target = options.has_target();
     let result =
         vsamesh::partition_with_progress(&input.repaired.mesh, &options, &mut |p| match p {
             Progress::Seeded { k, error } => {
-                bar.set_message("iterating");
-                if verbose {
-                    bar.println(format!("seeded {k} proxies, error {error:.6e}"));
+                match (has_target, options.k) {
+                    (true, Some(bound)) => reporter.steps("k", bound as u64),
+                    (true, None) => reporter.stage("k"),
+                    (false, _) => reporter.steps("iterating", options.iterations as u64),
                 }
+                reporter.advance(if has_target { k as u64 } else { 0 }, None);
+                reporter.log(&format!("seeded {k} proxies, error {error:.6e}"));
             }
             Progress::Iteration {
                 iteration, error, ..
             } => {
-                bar.set_position(iteration as u64);
-                if verbose {
-                    bar.println(format!("iteration {iteration}: error {error:.6e}"));
-                }
+                reporter.advance(iteration as u64, None);
+                reporter.log(&format!("iteration {iteration}: error {error:.6e}"));
             }
             Progress::Inserted { k, error } => {
-                bar.set_message(format!("k = {k}"));
-                if verbose {
-                    bar.println(format!("inserted proxy {k}: error {error:.6e}"));
-                }
+                reporter.advance(k as u64, Some(format!("k = {k}")));
+                reporter.log(&format!("inserted proxy {k}: error {error:.6e}"));
             }
         });
-    bar.finish_and_clear();
     let (p, ap) = result.map_err(approx_error)?;
     if let Some(from) = p.k_raised_from {
-        if !quiet {
-            eprintln!(
-                "note: k raised from {from} to {} (one proxy per connected component)",
-                p.k()
-            );
-        }
+        reporter.note(&format!(
+            "note: k raised from {from} to {} (one proxy per connected component)",
+            p.k()
+        ));
+    }
+    if let Some(w) = p.target_warning() {
+        reporter.note(&format!("warning: {w}"));
     }
     Ok((p, ap))
 }
@@ -408,11 +396,26 @@ pub fn partition_json(o: &PartitionOpts, p: &Partition, input: &Input) -> Value 
         "history": p.history,
         "iterations": p.history.len(),
         "k_raised_from": p.k_raised_from,
+        "max_error": o.max_error,
+        "max_relative_error": o.max_relative_error,
+        "target_error": p.target_error,
+        "target_met": p.target_met,
         "repair": repair_json(&input.repaired.report),
         "regions": p.proxies.iter().map(|q| json!({
             "center": q.center, "normal": q.normal, "area": q.area, "error": q.error, "faces": q.faces,
         })).collect::<Vec<_>>(),
     })
+}
+
+/// Loads and repairs the input of a partitioning command, reporting both stages.
+pub fn load_reported(o: &PartitionOpts, reporter: &Reporter) -> Result<Input, CliError> {
+    reporter.stage("loading");
+    let input = load(&o.mesh, &o.repair)?;
+    reporter.log(&format!(
+        "loaded {} triangles in {:.3} s; repair ({:.3} s): {}",
+        input.input_faces, input.load_s, input.repair_s, input.repaired.report
+    ));
+    Ok(input)
 }
 
 fn partition_cmd(a: &PartitionArgs, quiet: bool, verbose: bool) -> Result<(), CliError> {
@@ -421,11 +424,10 @@ fn partition_cmd(a: &PartitionArgs, quiet: bool, verbose: bool) -> Result<(), Cl
     if let Some(out) = &a.output {
         check_output_format(out)?;
     }
-    let input = load(&o.mesh, &o.repair)?;
-    if verbose && !quiet {
-        eprintln!("repair: {}", input.repaired.report);
-    }
-    let (p, _) = run_partition(o, &input, quiet, verbose)?;
+    let reporter = Reporter::new(quiet, verbose, "loading");
+    let input = load_reported(o, &reporter)?;
+    let (p, _) = run_partition_with(o, &input, &reporter)?;
+    reporter.stage("writing");
     if let Some(out) = &a.output {
         let m = &input.repaired.mesh;
         let poly = PolyMesh::from_triangles(
@@ -438,6 +440,7 @@ fn partition_cmd(a: &PartitionArgs, quiet: bool, verbose: bool) -> Result<(), Cl
             .map_err(|e| CliError::Output(e.to_string()))?;
     }
     write_labels(o.labels.as_deref(), &p, &input)?;
+    reporter.finish();
     let total_s = t0.elapsed().as_secs_f64();
     if o.json {
         let mut v = partition_json(o, &p, &input);

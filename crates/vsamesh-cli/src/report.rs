@@ -11,12 +11,86 @@ pub fn progress_bar(quiet: bool, len: u64, what: &str) -> ProgressBar {
     if quiet || !std::io::stderr().is_terminal() {
         bar.set_draw_target(ProgressDrawTarget::hidden());
     }
-    if let Ok(style) = ProgressStyle::with_template("{msg:>12} [{bar:30}] {pos}/{len} {elapsed}") {
+    if let Ok(style) = ProgressStyle::with_template("{msg:>14} [{bar:30}] {pos}/{len} {elapsed}") {
         bar.set_style(style.progress_chars("=> "));
     }
     bar.set_message(what.to_string());
     bar.enable_steady_tick(Duration::from_millis(200));
     bar
+}
+
+/// Progress and log lines of one command on stderr: a bar through every stage (load, repair,
+/// seeding, iterations or the error-target search, meshing, writing) on a terminal, and with
+/// `-v` log lines whether or not stderr is a terminal (printed above the bar when it is
+/// drawn). `-q` silences both.
+pub struct Reporter {
+    bar: ProgressBar,
+    verbose: bool,
+    quiet: bool,
+}
+
+impl Reporter {
+    /// A reporter whose bar starts at stage `what`, with no length yet (a spinner).
+    pub fn new(quiet: bool, verbose: bool, what: &str) -> Self {
+        let bar = progress_bar(quiet, 0, what);
+        Self {
+            bar,
+            verbose: verbose && !quiet,
+            quiet,
+        }
+    }
+
+    /// Enters a stage without a known length (a spinner).
+    pub fn stage(&self, what: &str) {
+        self.bar.set_length(0);
+        self.bar.set_position(0);
+        self.bar.set_message(what.to_string());
+    }
+
+    /// Enters a stage of `len` steps.
+    pub fn steps(&self, what: &str, len: u64) {
+        self.bar.set_length(len);
+        self.bar.set_position(0);
+        self.bar.set_message(what.to_string());
+    }
+
+    /// Moves the bar to step `pos` of the current stage (and its message, when given).
+    pub fn advance(&self, pos: u64, message: Option<String>) {
+        self.bar.set_position(pos);
+        if let Some(m) = message {
+            self.bar.set_message(m);
+        }
+    }
+
+    /// A log line (`-v` only).
+    pub fn log(&self, line: &str) {
+        if self.verbose {
+            self.note(line);
+        }
+    }
+
+    /// A line shown unless `-q` (warnings, notes).
+    pub fn note(&self, line: &str) {
+        if self.quiet {
+            return;
+        }
+        if self.bar.is_hidden() {
+            eprintln!("{line}");
+        } else {
+            self.bar.suspend(|| eprintln!("{line}"));
+        }
+    }
+
+    /// Removes the bar.
+    pub fn finish(&self) {
+        self.bar.finish_and_clear();
+    }
+}
+
+impl Drop for Reporter {
+    fn drop(&mut self) {
+        self.bar.finish_and_clear();
+    }
 }
 
 /// Writes `text` to `path` atomically: a temporary file in the same folder, then a rename, so

@@ -1,12 +1,15 @@
-//! The stateful approximator and the one-call pipeline, with the GIL released during work.
+//! The stateful approximator and the one-call pipeline, with the GIL released during work and
+//! the long calls interruptible (see [`crate::run`]).
 
 use crate::convert::{self, ProxyArrays};
-use crate::errors::{self, Error, Kind};
+use crate::errors::{self, Error};
 use crate::meshing;
+use crate::run;
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
+use std::sync::Arc;
 use vsamesh::smoothing::SmoothingOptions;
 use vsamesh::{
     ApproxError, Approximator, Assignment, MetricKind, ModelOptions, PartitionOptions, Seeding,
@@ -19,28 +22,16 @@ fn model_options(
     weights: Option<PyReadonlyArray1<'_, f64>>,
     smoothing: Option<(f64, usize)>,
 ) -> Result<ModelOptions, Error> {
-    if let Some((angle, faces)) = smoothing {
-        if !(angle > 0.0 && angle <= 180.0) {
-            return Err(Error::new(
-                Kind::Option,
-                format!("smooth_angle = {angle} is invalid: expected a number in (0, 180]"),
-            ));
-        }
-        if faces == 0 {
-            return Err(Error::new(
-                Kind::Option,
-                "smooth_faces = 0 is invalid: expected an integer >= 1",
-            ));
-        }
-    }
-    Ok(ModelOptions {
+    let options = ModelOptions {
         metric: metric.parse::<MetricKind>()?,
         weights: convert::weights(weights),
         smoothing: smoothing.map(|(angle_degrees, max_faces)| SmoothingOptions {
             angle_degrees,
             max_faces,
         }),
-    })
+    };
+    options.validate()?;
+    Ok(options)
 }
 
 /// `vsamesh.Approximator`'s engine: a core [`Approximator`] and the mesh it partitions (for
@@ -48,13 +39,35 @@ fn model_options(
 #[pyclass(module = "vsamesh._vsamesh", name = "Engine")]
 pub(crate) struct Engine {
     inner: Approximator,
-    mesh: TriMesh,
+    /// Shared with meshing runs that may outlive an interrupted call.
+    mesh: Arc<TriMesh>,
+    /// Worker threads of the long calls (`None`: rayon's global pool).
+    threads: Option<usize>,
+}
+
+impl Engine {
+    /// Runs `f` on the approximator, interruptibly (see [`run::interruptible`]).
+    fn long<T: Send>(
+        &mut self,
+        py: Python<'_>,
+        progress: Option<Py<PyAny>>,
+        f: impl FnOnce(&mut Approximator, &mut dyn FnMut(vsamesh::Progress)) -> Result<T, ApproxError>
+            + Send,
+    ) -> PyResult<T> {
+        let (inner, threads) = (&mut self.inner, self.threads);
+        run::interruptible(py, threads, progress, move |cancel, progress| {
+            inner.set_cancel(cancel.clone());
+            let r = f(inner, progress);
+            inner.set_cancel(vsamesh::Cancel::default());
+            r.map_err(Error::from)
+        })
+    }
 }
 
 #[pymethods]
 impl Engine {
     #[new]
-    #[pyo3(signature = (vertices, faces, metric, weights, smoothing))]
+    #[pyo3(signature = (vertices, faces, metric, weights, smoothing, threads=None))]
     fn new(
         py: Python<'_>,
         vertices: PyReadonlyArray2<'_, f64>,
@@ -62,18 +75,44 @@ impl Engine {
         metric: &str,
         weights: Option<PyReadonlyArray1<'_, f64>>,
         smoothing: Option<(f64, usize)>,
-    ) -> Result<Self, Error> {
+        threads: Option<usize>,
+    ) -> PyResult<Self> {
         let mesh = convert::mesh(&vertices, &faces)?;
         let options = model_options(metric, weights, smoothing)?;
-        errors::detach(py, move || {
-            Approximator::new(&mesh, &options).map(|inner| Self { inner, mesh })
+        run::interruptible(py, threads, None, move |_, _| {
+            Approximator::new(&mesh, &options)
+                .map(|inner| Self {
+                    inner,
+                    mesh: Arc::new(mesh),
+                    threads,
+                })
+                .map_err(Error::from)
         })
     }
 
-    fn seed(&mut self, py: Python<'_>, k: usize, method: &str, seed: u64) -> Result<(), Error> {
-        let method = method.parse::<Seeding>()?;
-        let inner = &mut self.inner;
-        errors::detach(py, move || inner.seed(k, method, seed))
+    /// A copy with its own state (`copy.copy` and `copy.deepcopy` of an `Approximator`).
+    fn copy(&self) -> Self {
+        Self {
+            inner: self.inner.clone(),
+            mesh: Arc::clone(&self.mesh),
+            threads: self.threads,
+        }
+    }
+
+    #[getter]
+    fn threads(&self) -> Option<usize> {
+        self.threads
+    }
+
+    fn set_threads(&mut self, threads: Option<usize>) -> Result<(), Error> {
+        run::check_threads(threads)?;
+        self.threads = threads;
+        Ok(())
+    }
+
+    fn seed(&mut self, py: Python<'_>, k: usize, method: &str, seed: u64) -> PyResult<()> {
+        let method = method.parse::<Seeding>().map_err(Error::from)?;
+        self.long(py, None, move |ap, _| ap.seed(k, method, seed))
     }
 
     fn seed_faces(&mut self, py: Python<'_>, faces: Vec<usize>) -> Result<(), Error> {
@@ -81,38 +120,63 @@ impl Engine {
         errors::detach(py, move || inner.seed_faces(&faces))
     }
 
-    fn iterate(&mut self, py: Python<'_>) -> Result<f64, Error> {
-        let inner = &mut self.inner;
-        errors::detach(py, move || inner.iterate())
+    fn iterate(&mut self, py: Python<'_>) -> PyResult<f64> {
+        self.long(py, None, |ap, _| ap.iterate())
     }
 
-    fn run(&mut self, py: Python<'_>, n: usize) -> Result<f64, Error> {
-        let inner = &mut self.inner;
-        errors::detach(py, move || inner.run(n))
+    #[pyo3(signature = (n, progress=None))]
+    fn run(&mut self, py: Python<'_>, n: usize, progress: Option<Py<PyAny>>) -> PyResult<f64> {
+        self.long(py, progress, move |ap, progress| {
+            ap.run_observed(n, None, false, &mut |iteration, error| {
+                progress(vsamesh::Progress::Iteration {
+                    iteration,
+                    of: n,
+                    error,
+                })
+            })
+        })
     }
 
+    #[pyo3(signature = (tolerance, max_iterations, progress=None))]
     fn run_to_convergence(
         &mut self,
         py: Python<'_>,
         tolerance: f64,
         max_iterations: usize,
-    ) -> Result<f64, Error> {
-        let inner = &mut self.inner;
-        errors::detach(py, move || {
-            inner.run_to_convergence(tolerance, max_iterations)
+        progress: Option<Py<PyAny>>,
+    ) -> PyResult<f64> {
+        self.long(py, progress, move |ap, progress| {
+            ap.run_observed(
+                max_iterations,
+                Some(tolerance),
+                false,
+                &mut |iteration, error| {
+                    progress(vsamesh::Progress::Iteration {
+                        iteration,
+                        of: max_iterations,
+                        error,
+                    })
+                },
+            )
         })
     }
 
-    #[pyo3(signature = (max_iterations, tolerance))]
+    #[pyo3(signature = (max_iterations, tolerance, progress=None))]
     fn run_keep_best(
         &mut self,
         py: Python<'_>,
         max_iterations: usize,
         tolerance: Option<f64>,
-    ) -> Result<f64, Error> {
-        let inner = &mut self.inner;
-        errors::detach(py, move || {
-            inner.run_keep_best(max_iterations, tolerance, &mut |_, _| ())
+        progress: Option<Py<PyAny>>,
+    ) -> PyResult<f64> {
+        self.long(py, progress, move |ap, progress| {
+            ap.run_keep_best(max_iterations, tolerance, &mut |iteration, error| {
+                progress(vsamesh::Progress::Iteration {
+                    iteration,
+                    of: max_iterations,
+                    error,
+                })
+            })
         })
     }
 
@@ -184,7 +248,7 @@ impl Engine {
     ) -> PyResult<Bound<'py, PyDict>> {
         let options =
             meshing::options(chord_criterion, chord_threshold, polygon_angle, flip_edges)?;
-        let m = meshing::run(py, &self.mesh, &self.inner, &options)?;
+        let m = meshing::run(py, &self.mesh, &self.inner, &options, self.threads)?;
         meshing::to_dict(py, m)
     }
 
@@ -246,7 +310,7 @@ impl Engine {
 
     #[getter]
     fn history<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        PyArray1::from_slice(py, self.inner.history())
+        PyArray1::from_vec(py, self.inner.history())
     }
 
     #[getter]
@@ -275,13 +339,14 @@ impl Engine {
     }
 }
 
-/// `vsamesh.approximate`'s core: [`vsamesh::partition`] with the options of the CLI. Returns
-/// the engine and a dict with `labels`, `proxies`, `error`, `seeding_error`, `history`,
-/// `k_raised_from`, `seeding_s`, `iterations_s`.
+/// `vsamesh.approximate`'s core: [`vsamesh::partition_with_cancel`] with the options of the
+/// CLI. Returns the engine and a dict with `labels`, `proxies`, `error`, `seeding_error`,
+/// `history`, `k_raised_from`, `seeding_s`, `iterations_s`, `target_error`, `target_met`.
 #[pyfunction]
 #[pyo3(signature = (
-    vertices, faces, *, k, metric, seeding, seed, iterations, convergence, max_error,
-    refine_iterations, teleport_every, teleport_max, smoothing, weights, raise_k, assign
+    vertices, faces, *, k, metric, seeding, seed, iterations, tolerance, max_error,
+    max_relative_error, refine_iterations, teleport_every, teleport_max, smoothing, weights,
+    raise_k, assign, threads=None, progress=None
 ))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn partition<'py>(
@@ -293,8 +358,9 @@ pub(crate) fn partition<'py>(
     seeding: &str,
     seed: u64,
     iterations: usize,
-    convergence: Option<f64>,
+    tolerance: Option<f64>,
     max_error: Option<f64>,
+    max_relative_error: Option<f64>,
     refine_iterations: usize,
     teleport_every: usize,
     teleport_max: usize,
@@ -302,26 +368,35 @@ pub(crate) fn partition<'py>(
     weights: Option<PyReadonlyArray1<'py, f64>>,
     raise_k: bool,
     assign: &str,
+    threads: Option<usize>,
+    progress: Option<Py<PyAny>>,
 ) -> PyResult<(Engine, Bound<'py, PyDict>)> {
     let mesh = convert::mesh(&vertices, &faces)?;
     let options = PartitionOptions {
         model: model_options(metric, weights, smoothing)?,
         k,
         max_error,
+        max_relative_error,
         refine_iterations,
         seeding: seeding.parse::<Seeding>().map_err(Error::from)?,
         seed,
         iterations,
         assignment: assign.parse::<Assignment>().map_err(Error::from)?,
-        convergence,
+        tolerance,
         teleport_every,
         teleport_max,
         raise_k,
     };
-    let (result, inner, mesh) = errors::detach(py, move || {
-        vsamesh::partition(&mesh, &options).map(|(p, ap)| (p, ap, mesh))
-    })?;
+    options.validate().map_err(Error::from)?;
+    let (result, mut inner, mesh) =
+        run::interruptible(py, threads, progress, move |cancel, progress| {
+            vsamesh::partition_with_cancel(&mesh, &options, cancel, progress)
+                .map(|(p, ap)| (p, ap, mesh))
+                .map_err(Error::from)
+        })?;
+    inner.set_cancel(vsamesh::Cancel::default());
     let out = PyDict::new(py);
+    out.set_item("target_warning", result.target_warning())?;
     out.set_item("labels", convert::labels(py, result.labels))?;
     out.set_item("proxies", convert::proxies(py, &result.proxies)?)?;
     out.set_item("error", result.error)?;
@@ -330,5 +405,14 @@ pub(crate) fn partition<'py>(
     out.set_item("k_raised_from", result.k_raised_from)?;
     out.set_item("seeding_s", result.seeding_s)?;
     out.set_item("iterations_s", result.iterations_s)?;
-    Ok((Engine { inner, mesh }, out))
+    out.set_item("target_error", result.target_error)?;
+    out.set_item("target_met", result.target_met)?;
+    Ok((
+        Engine {
+            inner,
+            mesh: Arc::new(mesh),
+            threads,
+        },
+        out,
+    ))
 }

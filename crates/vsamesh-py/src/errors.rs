@@ -28,6 +28,10 @@ pub(crate) enum Kind {
     Approx,
     /// A mesh file cannot be read or written ([`IoError`]).
     Io,
+    /// A mesh file does not exist (an [`IoError`] that is also a `FileNotFoundError`).
+    NotFound,
+    /// A computation was cancelled (raised as `KeyboardInterrupt`).
+    Interrupted,
     /// Load-time repair leaves no mesh ([`RepairError`]).
     Repair,
     /// The partition cannot be meshed ([`MeshingError`]).
@@ -45,6 +49,8 @@ impl Kind {
             Kind::Option => "OptionError",
             Kind::Approx => "ApproxError",
             Kind::Io => "IoError",
+            Kind::NotFound => "MeshFileNotFoundError",
+            Kind::Interrupted => "KeyboardInterrupt",
             Kind::Repair => "RepairError",
             Kind::Meshing => "MeshingError",
             Kind::Eval => "EvalError",
@@ -77,7 +83,13 @@ impl From<MeshError> for Error {
 
 impl From<IoError> for Error {
     fn from(e: IoError) -> Self {
-        Self::new(Kind::Io, e.to_string())
+        let kind = match &e {
+            IoError::Io { source, .. } if source.kind() == std::io::ErrorKind::NotFound => {
+                Kind::NotFound
+            }
+            _ => Kind::Io,
+        };
+        Self::new(kind, e.to_string())
     }
 }
 
@@ -139,7 +151,7 @@ impl From<UnknownAssignment> for Error {
 impl From<ApproxError> for Error {
     fn from(e: ApproxError) -> Self {
         let kind = match &e {
-            ApproxError::Mesh(_) => Kind::Mesh,
+            ApproxError::Mesh(_) | ApproxError::UnrepresentableScale { .. } => Kind::Mesh,
             ApproxError::ZeroK
             | ApproxError::KExceedsFaces { .. }
             | ApproxError::KBelowComponents { .. }
@@ -152,6 +164,7 @@ impl From<ApproxError> for Error {
             | ApproxError::NotAdjacent(..)
             | ApproxError::CannotSplit(_)
             | ApproxError::NotSeeded => Kind::Approx,
+            ApproxError::Cancelled => Kind::Interrupted,
         };
         Self::new(kind, e.to_string())
     }
@@ -159,6 +172,9 @@ impl From<ApproxError> for Error {
 
 impl From<Error> for PyErr {
     fn from(e: Error) -> Self {
+        if e.kind == Kind::Interrupted {
+            return pyo3::exceptions::PyKeyboardInterrupt::new_err(e.message);
+        }
         Python::attach(|py| match class(py, e.kind) {
             Ok(cls) => PyErr::from_type(cls, e.message),
             // the package is installed without its Python layer: still say what went wrong

@@ -1,7 +1,8 @@
 //! Evaluation: `vsamesh.eval.hausdorff` and `vsamesh.eval.distortion`.
 
 use crate::convert;
-use crate::errors::{self, Error};
+use crate::errors::Error;
+use crate::run;
 use numpy::{IntoPyArray, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -24,7 +25,9 @@ fn one_sided<'py>(py: Python<'py>, s: &OneSided) -> PyResult<Bound<'py, PyDict>>
 
 /// Symmetric and one-sided surface distances between meshes A and B.
 #[pyfunction]
-#[pyo3(signature = (vertices_a, faces_a, vertices_b, faces_b, *, samples, seed, include_vertices))]
+#[pyo3(signature = (
+    vertices_a, faces_a, vertices_b, faces_b, *, samples, seed, include_vertices, threads=None
+))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn hausdorff<'py>(
     py: Python<'py>,
@@ -35,6 +38,7 @@ pub(crate) fn hausdorff<'py>(
     samples: usize,
     seed: u64,
     include_vertices: bool,
+    threads: Option<usize>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let a = convert::mesh(&vertices_a, &faces_a)?;
     let b = convert::mesh(&vertices_b, &faces_b)?;
@@ -43,7 +47,9 @@ pub(crate) fn hausdorff<'py>(
         seed,
         include_vertices,
     };
-    let r = errors::detach(py, move || eval::hausdorff(&a, &b, &options))?;
+    let r = run::abandonable(py, threads, move || {
+        eval::hausdorff(&a, &b, &options).map_err(Error::from)
+    })?;
     let d = PyDict::new(py);
     d.set_item("hausdorff", r.hausdorff)?;
     d.set_item("mean", r.mean)?;
@@ -59,18 +65,21 @@ pub(crate) fn hausdorff<'py>(
 
 /// Distortion of the partition given by per-face labels.
 #[pyfunction]
-#[pyo3(signature = (vertices, faces, labels, metric))]
+#[pyo3(signature = (vertices, faces, labels, metric, threads=None))]
 pub(crate) fn distortion<'py>(
     py: Python<'py>,
     vertices: PyReadonlyArray2<'py, f64>,
     faces: PyReadonlyArray2<'py, u32>,
     labels: PyReadonlyArray1<'py, u32>,
     metric: &str,
+    threads: Option<usize>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let mesh = convert::mesh(&vertices, &faces)?;
     let metric = metric.parse::<MetricKind>().map_err(Error::from)?;
     let labels = labels.as_array().to_vec();
-    let r = errors::detach(py, move || eval::distortion(&mesh, &labels, metric))?;
+    let r = run::abandonable(py, threads, move || {
+        eval::distortion(&mesh, &labels, metric).map_err(Error::from)
+    })?;
     let d = PyDict::new(py);
     d.set_item("metric", r.metric.name())?;
     d.set_item("error", r.error)?;

@@ -6,8 +6,9 @@ use numpy::{IntoPyArray, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use std::path::PathBuf;
-use vsamesh::mesh::io::{self, Encoding, WriteOptions};
+use vsamesh::mesh::io::{self, Encoding, FaceOutput, WriteOptions};
 use vsamesh::mesh::repair::{RepairOptions, RepairReport, Repaired};
+use vsamesh::mesh::stats::MeshInfo;
 use vsamesh::mesh::PolyMesh;
 use vsamesh::TriMesh;
 
@@ -16,7 +17,10 @@ fn indices<'py>(py: Python<'py>, v: impl Iterator<Item = u32>) -> Bound<'py, num
     v.map(i64::from).collect::<Vec<_>>().into_pyarray(py)
 }
 
-fn triangles<'py>(py: Python<'py>, mesh: &TriMesh) -> PyResult<Bound<'py, numpy::PyArray2<i64>>> {
+pub(crate) fn triangles<'py>(
+    py: Python<'py>,
+    mesh: &TriMesh,
+) -> PyResult<Bound<'py, numpy::PyArray2<i64>>> {
     let flat: Vec<i64> = mesh
         .triangles()
         .iter()
@@ -166,7 +170,9 @@ pub(crate) fn repair_mesh<'py>(
 /// (F + 1,), optional uint32 `face_proxy` (F,)) in the format of the path's extension. Returns
 /// the format's name.
 #[pyfunction]
-#[pyo3(signature = (path, vertices, indices, offsets, face_proxy, *, ply_encoding, obj_groups, colors))]
+#[pyo3(signature = (
+    path, vertices, indices, offsets, face_proxy, *, ply_encoding, obj_groups, colors, triangles
+))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn save(
     py: Python<'_>,
@@ -178,6 +184,7 @@ pub(crate) fn save(
     ply_encoding: &str,
     obj_groups: bool,
     colors: bool,
+    triangles: Option<bool>,
 ) -> Result<&'static str, Error> {
     let ply_encoding = match ply_encoding {
         "binary_little_endian" => Encoding::BinaryLittleEndian,
@@ -200,6 +207,11 @@ pub(crate) fn save(
         face_proxy: face_proxy.map(|p| p.as_array().to_vec()),
     };
     let options = WriteOptions {
+        faces: match triangles {
+            None => FaceOutput::Auto,
+            Some(true) => FaceOutput::Triangles,
+            Some(false) => FaceOutput::Polygons,
+        },
         ply_encoding,
         obj_groups,
         colors,
@@ -207,4 +219,101 @@ pub(crate) fn save(
     };
     let format = errors::detach(py, move || io::write_mesh(&path, &mesh, &options))?;
     Ok(format.name())
+}
+
+/// `vsamesh info` of arrays: counts, bounding box, components, boundary, non-manifold
+/// elements, duplicates, degenerate faces, orientation, Euler characteristic and genus.
+#[pyfunction]
+pub(crate) fn info<'py>(
+    py: Python<'py>,
+    vertices: PyReadonlyArray2<'py, f64>,
+    faces: PyReadonlyArray2<'py, u32>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let mesh = convert::mesh(&vertices, &faces)?;
+    let i = errors::detach(py, move || Ok::<_, Error>(MeshInfo::compute(&mesh)))?;
+    let d = PyDict::new(py);
+    d.set_item("vertices", i.vertices)?;
+    d.set_item("faces", i.faces)?;
+    d.set_item("referenced_vertices", i.referenced_vertices)?;
+    d.set_item("unreferenced_vertices", i.unreferenced_vertices)?;
+    d.set_item("bbox_min", i.bbox_min.to_vec().into_pyarray(py))?;
+    d.set_item("bbox_max", i.bbox_max.to_vec().into_pyarray(py))?;
+    d.set_item("diagonal", i.diagonal)?;
+    d.set_item("area", i.area)?;
+    d.set_item("edges", i.edges)?;
+    d.set_item("components", i.components)?;
+    d.set_item("boundary_edges", i.boundary_edges)?;
+    d.set_item("boundary_loops", i.boundary_loops)?;
+    d.set_item("nonmanifold_edges", i.nonmanifold_edges)?;
+    d.set_item("nonmanifold_vertices", i.nonmanifold_vertices)?;
+    d.set_item("duplicate_vertices", i.duplicate_vertices)?;
+    d.set_item("duplicate_faces", i.duplicate_faces)?;
+    d.set_item("degenerate_faces", i.degenerate_faces)?;
+    d.set_item("zero_area_faces", i.zero_area_faces)?;
+    d.set_item("inconsistent_edges", i.inconsistent_edges)?;
+    d.set_item("consistently_oriented", i.consistently_oriented)?;
+    d.set_item("non_orientable_components", i.non_orientable_components)?;
+    d.set_item("closed", i.closed)?;
+    d.set_item("manifold", i.is_manifold())?;
+    d.set_item("euler", i.euler)?;
+    d.set_item("genus", i.genus)?;
+    Ok(d)
+}
+
+/// `(triangles (T, 3) int64, polygon (T,) int64)`.
+type Triangulation<'py> = (
+    Bound<'py, numpy::PyArray2<i64>>,
+    Bound<'py, numpy::PyArray1<i64>>,
+);
+
+/// Triangulates polygons (flat `indices`, `offsets`; a fan when convex, ear clipping
+/// otherwise): `(triangles (T, 3) int64, polygon (T,) int64)`, the polygon of each triangle.
+#[pyfunction]
+pub(crate) fn triangulate<'py>(
+    py: Python<'py>,
+    vertices: PyReadonlyArray2<'py, f64>,
+    indices: PyReadonlyArray1<'py, u32>,
+    offsets: PyReadonlyArray1<'py, u32>,
+) -> PyResult<Triangulation<'py>> {
+    let positions = convert::rows3("vertices", &vertices)?;
+    let (indices, offsets) = (indices.as_array(), offsets.as_array());
+    let n = positions.len();
+    let bad = |m: String| PyErr::from(Error::new(Kind::Mesh, m));
+    if offsets.first() != Some(&0)
+        || offsets.last().map(|&o| o as usize) != Some(indices.len())
+        || offsets.windows(2).into_iter().any(|w| w[0] > w[1])
+    {
+        return Err(bad(
+            "offsets must rise from 0 to the number of indices".into()
+        ));
+    }
+    if let Some(&i) = indices.iter().find(|&&i| i as usize >= n) {
+        return Err(bad(format!("vertex index {i} out of range ({n} vertices)")));
+    }
+    let mut t = io::polygon::Triangulator::new();
+    let (mut tris, mut source) = (Vec::new(), Vec::new());
+    for (p, w) in offsets.windows(2).into_iter().enumerate() {
+        let poly: Vec<u32> = indices
+            .slice(numpy::ndarray::s![w[0] as usize..w[1] as usize])
+            .to_vec();
+        t.triangulate(&positions, &poly, &mut tris);
+        source.resize(tris.len(), p as i64);
+    }
+    let flat: Vec<i64> = tris.iter().flatten().map(|&i| i64::from(i)).collect();
+    let array = numpy::ndarray::Array2::from_shape_vec((tris.len(), 3), flat)
+        .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?;
+    Ok((array.into_pyarray(py), source.into_pyarray(py)))
+}
+
+/// `(n, 3)` uint8 colours of proxy ids, the palette of the PLY, OFF and GLB writers.
+#[pyfunction]
+pub(crate) fn proxy_colors<'py>(
+    py: Python<'py>,
+    ids: PyReadonlyArray1<'py, u32>,
+) -> PyResult<Bound<'py, numpy::PyArray2<u8>>> {
+    let ids = ids.as_array();
+    let flat: Vec<u8> = ids.iter().flat_map(|&i| io::proxy_color(i)).collect();
+    let array = numpy::ndarray::Array2::from_shape_vec((ids.len(), 3), flat)
+        .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?;
+    Ok(array.into_pyarray(py))
 }

@@ -1,11 +1,13 @@
 //! Meshing (paper §4) of an approximator's partition: `Approximator.extract_mesh`.
 
 use crate::convert;
-use crate::errors::{self, Error, Kind};
+use crate::errors::{Error, Kind};
+use crate::run;
 use numpy::ndarray::Array2;
 use numpy::IntoPyArray;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
+use std::sync::Arc;
 use vsamesh::meshing::{
     extract_mesh, ChordCriterion, Meshing, MeshingOptions, OutputKind, DEFAULT_CHORD_THRESHOLD,
 };
@@ -47,18 +49,22 @@ pub(crate) fn options(
     })
 }
 
-/// Runs the meshing of `ap`'s current partition of `mesh` with the GIL released.
+/// Runs the meshing of `ap`'s current partition of `mesh` with the GIL released, on a worker
+/// that a Ctrl-C abandons (meshing does not poll a cancellation token yet).
 pub(crate) fn run(
     py: Python<'_>,
-    mesh: &TriMesh,
+    mesh: &Arc<TriMesh>,
     ap: &Approximator,
     options: &MeshingOptions,
-) -> Result<Meshing, Error> {
+    threads: Option<usize>,
+) -> PyResult<Meshing> {
     if !ap.is_seeded() {
-        return Err(vsamesh::ApproxError::NotSeeded.into());
+        return Err(Error::from(vsamesh::ApproxError::NotSeeded).into());
     }
-    errors::detach(py, move || {
-        extract_mesh(mesh, &ap.labels(), &ap.proxies(), options)
+    let (mesh, labels, proxies, options) =
+        (Arc::clone(mesh), ap.labels(), ap.proxies(), options.clone());
+    run::abandonable(py, threads, move || {
+        extract_mesh(&mesh, &labels, &proxies, &options).map_err(Error::from)
     })
 }
 

@@ -28,17 +28,17 @@ def check_output(m: vsamesh.OutputMesh, k: int) -> None:
     assert m.indices.dtype == np.int64 and m.offsets.dtype == np.int64
     assert m.offsets[0] == 0 and m.offsets[-1] == len(m.indices)
     assert (np.diff(m.offsets) >= 3).all()
-    assert m.num_polygons == len(m.face_proxy) == v.faces
-    assert m.face_proxy.dtype == np.int32 and m.face_proxy.min() >= 0 and m.face_proxy.max() < k
+    assert m.num_polygons == len(m.labels) == v.faces
+    assert m.labels.dtype == np.int32 and m.labels.min() >= 0 and m.labels.max() < k
     assert m.triangles.dtype == np.int64 and m.triangles.shape == (m.num_triangles, 3)
-    assert m.triangle_proxy.dtype == np.int32 and m.triangle_proxy.shape == (m.num_triangles,)
+    assert m.triangle_labels.dtype == np.int32 and m.triangle_labels.shape == (m.num_triangles,)
     assert m.indices.min() >= 0 and m.indices.max() < len(m.vertices)
     assert m.triangles.max() < len(m.vertices)
     polys = m.polygons()
     assert len(polys) == m.num_polygons
     np.testing.assert_array_equal(np.concatenate(polys), m.indices)
     # every proxy has polygons and triangles
-    assert set(np.unique(m.face_proxy)) == set(range(k)) == set(np.unique(m.triangle_proxy))
+    assert set(np.unique(m.labels)) == set(range(k)) == set(np.unique(m.triangle_labels))
     assert m.meshing_s >= 0 and m.max_anchor_displacement >= 0
     stages = ("anchors_s", "triangulation_s", "polygons_s", "validation_s")
     assert sorted(m.meshing_stages) == sorted(stages)
@@ -63,7 +63,8 @@ def test_approximate_fandisk(fandisk: vsamesh.Mesh) -> None:
     assert d.hausdorff_relative < 0.05
     t = r.to_trimesh()
     assert t.is_watertight and t.is_winding_consistent
-    np.testing.assert_array_equal(t.face_attributes["proxy"], r.mesh.triangle_proxy)
+    polygon = t.face_attributes["polygon"]
+    np.testing.assert_array_equal(t.face_attributes["proxy"], r.mesh.labels[polygon])
     # the validator measures the (slightly non-planar) polygons, trimesh the triangles
     assert t.volume == pytest.approx(v.signed_volume, rel=1e-2)
     assert "valid=True" in repr(r) and "polygons=" in repr(r.mesh)
@@ -158,7 +159,7 @@ def test_invalid_output_is_refused_unless_allowed(monkeypatch: pytest.MonkeyPatc
 def test_deterministic(fandisk: vsamesh.Mesh) -> None:
     a = vsamesh.approximate(fandisk, k=60, seeding="random", seed=4)
     b = vsamesh.approximate(fandisk, k=60, seeding="random", seed=4)
-    for name in ("vertices", "indices", "offsets", "face_proxy", "triangles", "triangle_proxy"):
+    for name in ("vertices", "indices", "offsets", "labels", "triangles", "triangle_labels"):
         np.testing.assert_array_equal(getattr(a.mesh, name), getattr(b.mesh, name))
 
 
@@ -169,16 +170,24 @@ def test_save_output_mesh(fandisk: vsamesh.Mesh, tmp_path: Path, suffix: str) ->
     assert m.save(path) == suffix[1:]
     back = vsamesh.load(path, repair=False)
     np.testing.assert_array_equal(back.vertices, m.vertices)
-    assert back.file_faces == m.num_polygons
+    tris, polygon = m.polygon_triangles()
     if suffix == ".ply":
-        assert back.face_proxy is not None
-        np.testing.assert_array_equal(back.face_proxy, m.face_proxy[back.source_face])
+        # polygons of mixed sizes: triangles by default, each naming its polygon
+        assert back.file_faces == len(tris)
+        np.testing.assert_array_equal(back.faces, tris)
+        assert back.labels is not None
+        np.testing.assert_array_equal(back.labels, m.labels[polygon])
+    else:
+        assert back.file_faces == m.num_polygons
+    kept = tmp_path / f"poly{suffix}"
+    m.save(kept, triangles=False)
+    assert vsamesh.load(kept, repair=False).file_faces == m.num_polygons
     tri = tmp_path / f"tri{suffix}"
     m.save(tri, triangles=True, ply_encoding="ascii")
     back = vsamesh.load(tri, repair=False)
-    np.testing.assert_array_equal(back.faces, m.triangles)
+    np.testing.assert_array_equal(back.faces, tris)
     if suffix == ".ply":
-        np.testing.assert_array_equal(back.face_proxy, m.triangle_proxy)
+        np.testing.assert_array_equal(back.labels, m.labels[polygon])
 
 
 def test_output_mesh_is_a_mesh(fandisk: vsamesh.Mesh) -> None:

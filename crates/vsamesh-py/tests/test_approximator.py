@@ -19,7 +19,7 @@ def assert_valid(ap: vsamesh.Approximator) -> None:
     np.testing.assert_array_equal(np.unique(labels), np.arange(k))
     p = ap.proxies
     assert len(p) == k
-    np.testing.assert_array_equal(p.faces, np.bincount(labels, minlength=k))
+    np.testing.assert_array_equal(p.face_counts, np.bincount(labels, minlength=k))
     assert ap.error == pytest.approx(p.errors.sum(), rel=1e-9, abs=1e-12)
 
 

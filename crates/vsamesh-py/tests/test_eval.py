@@ -74,8 +74,8 @@ def test_distortion_equals_partition_error(metric: str) -> None:
     d = vsamesh.eval.distortion(m, labels=r.labels, metric=metric)
     assert d.metric == metric
     assert d.error == pytest.approx(r.error, rel=1e-9)
-    np.testing.assert_array_equal(d.labels, np.arange(40))
-    np.testing.assert_array_equal(d.faces, r.proxies.faces)
+    np.testing.assert_array_equal(d.region_labels, np.arange(40))
+    np.testing.assert_array_equal(d.face_counts, r.proxies.face_counts)
     np.testing.assert_allclose(d.areas, r.proxies.areas, rtol=1e-12)
     np.testing.assert_allclose(d.errors, r.proxies.errors, rtol=1e-7, atol=1e-12)
     np.testing.assert_allclose(np.abs((d.normals * r.proxies.normals).sum(axis=1)), 1.0, atol=1e-9)
@@ -89,9 +89,9 @@ def test_distortion_any_label_values() -> None:
     labels = (side * 2 + sign) * 7 + 100
     d = vsamesh.eval.distortion(v, f, labels=labels)
     assert d.error < 1e-12
-    np.testing.assert_array_equal(d.labels, np.unique(labels))
+    np.testing.assert_array_equal(d.region_labels, np.unique(labels))
     one = vsamesh.eval.distortion(v, f, labels=np.zeros(len(f), dtype=np.uint8), metric="l2")
-    assert one.error > 0 and len(one.labels) == 1
+    assert one.error > 0 and len(one.region_labels) == 1
 
 
 def test_distortion_errors() -> None:

@@ -21,7 +21,7 @@ def test_load_fandisk() -> None:
     assert m.faces.dtype == np.int64 and m.faces.shape == (12946, 3)
     assert m.file_faces == 12946 and m.skipped_faces == 0
     np.testing.assert_array_equal(m.source_face, np.arange(12946))
-    assert m.face_proxy is None
+    assert m.labels is None
     assert m.repair_report is not None and m.repair_report.is_clean
     assert str(m.repair_report) == "nothing to repair"
     assert np.isfinite(m.vertices).all()
@@ -64,16 +64,16 @@ def test_save_load_round_trip(tmp_path: Path, name: str, encoding: str) -> None:
     r = vsamesh.partition(m, k=40, iterations=3)
     path = tmp_path / name
     assert (
-        vsamesh.save(path, m, face_proxy=r.labels, ply_encoding=encoding) == path.suffix[1:].lower()
+        vsamesh.save(path, m, labels=r.labels, ply_encoding=encoding) == path.suffix[1:].lower()
     )
     back = vsamesh.load(path, repair=False)
     np.testing.assert_array_equal(back.vertices, m.vertices)  # bit-identical
     np.testing.assert_array_equal(back.faces, m.faces)
     if path.suffix == ".ply":
-        assert back.face_proxy is not None
-        np.testing.assert_array_equal(back.face_proxy, r.labels)
+        assert back.labels is not None
+        np.testing.assert_array_equal(back.labels, r.labels)
     else:
-        assert back.face_proxy is None
+        assert back.labels is None
 
 
 def test_save_arrays_without_proxies(tmp_path: Path) -> None:
@@ -83,7 +83,7 @@ def test_save_arrays_without_proxies(tmp_path: Path) -> None:
     for p in ("c.obj", "c.ply"):
         back = vsamesh.load(tmp_path / p)
         np.testing.assert_array_equal(back.faces, f)
-        assert back.face_proxy is None
+        assert back.labels is None
 
 
 def test_repair_on_load_welds_a_soup(tmp_path: Path) -> None:
@@ -180,15 +180,15 @@ def test_io_errors(tmp_path: Path) -> None:
     with pytest.raises(vsamesh.IoError, match="empty mesh"):
         vsamesh.load(empty)
     v, f = cube(1)
-    with pytest.raises(vsamesh.IoError, match="can write .obj, .off and .ply"):
+    with pytest.raises(vsamesh.IoError, match="can write .obj, .off, .ply and .glb"):
         vsamesh.save(tmp_path / "x.stl", v, f)
     with pytest.raises(vsamesh.IoError, match="No such file"):
         vsamesh.save(tmp_path / "no" / "dir.ply", v, f)
     with pytest.raises(vsamesh.OptionError, match="unknown ply_encoding"):
         vsamesh.save(tmp_path / "x.ply", v, f, ply_encoding="utf8")
-    with pytest.raises(vsamesh.OptionError, match=r"face_proxy must have shape \(12,\)"):
+    with pytest.raises(vsamesh.OptionError, match=r"labels must have shape \(12,\)"):
         vsamesh.save(tmp_path / "x.ply", v, f, face_proxy=[0, 1])
-    with pytest.raises(vsamesh.OptionError, match="face_proxy values must be in"):
+    with pytest.raises(vsamesh.OptionError, match="labels values must be in"):
         vsamesh.save(tmp_path / "x.ply", v, f, face_proxy=np.full(12, -1))
     with pytest.raises(vsamesh.OptionError, match="integer array"):
         vsamesh.save(tmp_path / "x.ply", v, f, face_proxy=np.zeros(12))

@@ -24,9 +24,9 @@ def check_result(r: vsamesh.Partition, num_faces: int) -> None:
     np.testing.assert_allclose(np.linalg.norm(p.normals, axis=1), 1.0, rtol=1e-12)
     for a in (p.areas, p.errors):
         assert a.dtype == np.float64 and a.shape == (k,)
-    assert p.faces.dtype == np.int64 and p.faces.shape == (k,)
-    np.testing.assert_array_equal(p.faces, np.bincount(r.labels, minlength=k))
-    assert p.faces.sum() == num_faces
+    assert p.face_counts.dtype == np.int64 and p.face_counts.shape == (k,)
+    np.testing.assert_array_equal(p.face_counts, np.bincount(r.labels, minlength=k))
+    assert p.face_counts.sum() == num_faces
     assert np.isfinite(r.error) and r.error >= 0
     assert r.error == pytest.approx(p.errors.sum(), rel=1e-9, abs=1e-12)
     assert r.history.dtype == np.float64
@@ -46,7 +46,7 @@ def test_cube_k6_six_planes_zero_error(metric: str, seeding: str) -> None:
     # one proxy per side: normals are the six axis directions, areas 1
     np.testing.assert_allclose(np.sort(np.abs(r.proxies.normals).max(axis=1)), 1.0, atol=1e-12)
     np.testing.assert_allclose(r.proxies.areas, 1.0, rtol=1e-12)
-    np.testing.assert_array_equal(r.proxies.faces, 32)
+    np.testing.assert_array_equal(r.proxies.face_counts, 32)
 
 
 def test_proxy_areas_sum_to_mesh_area() -> None:
@@ -160,7 +160,7 @@ def test_history_never_rises_much() -> None:
 def test_convergence_stops_early() -> None:
     v, f = bumpy_sphere(8)
     full = vsamesh.partition(v, f, k=20, iterations=50, teleport_every=0)
-    early = vsamesh.partition(v, f, k=20, iterations=50, convergence=0.05, teleport_every=0)
+    early = vsamesh.partition(v, f, k=20, iterations=50, tolerance=0.05, teleport_every=0)
     assert 1 <= len(early.history) < len(full.history) == 50
 
 
@@ -170,8 +170,9 @@ def test_max_error_finds_small_k() -> None:
     r = vsamesh.partition(v, f, k=None, max_error=target)
     assert r.error <= target
     assert 1 <= r.k <= len(f)
-    bounded = vsamesh.partition(v, f, k=5, max_error=0.0)
-    assert bounded.k == 5
+    with pytest.warns(vsamesh.TargetNotMetWarning):
+        bounded = vsamesh.partition(v, f, k=5, max_error=0.0)
+    assert bounded.k == 5 and bounded.target_met is False
 
 
 def test_refine_iterations_change_max_error_search() -> None:

@@ -18,14 +18,14 @@ from conftest import REPO, bumpy_sphere, concat, cube
 FANDISK = REPO / "data" / "fandisk.obj"
 BUNNY = REPO / "data" / "bunny-small.off"
 
-# Python option -> command-line flag (`convergence` is the CLI's `--tolerance`)
+# Python option -> command-line flag
 FLAGS = {
     "k": "--proxies",
     "metric": "--metric",
     "seeding": "--seeding",
     "seed": "--seed",
     "iterations": "--iterations",
-    "convergence": "--tolerance",
+    "tolerance": "--tolerance",
     "max_error": "--max-error",
     "teleport_every": "--teleport-every",
     "teleport_max": "--teleport-max",
@@ -85,7 +85,7 @@ CASES: list[dict[str, Any]] = [
     {"k": 33, "seeding": "random", "seed": 5},
     {"k": 33, "seeding": "incremental", "seed": 2, "metric": "l2"},
     {"k": 12, "iterations": 0},
-    {"k": 12, "iterations": 40, "convergence": 0.01},
+    {"k": 12, "iterations": 40, "tolerance": 0.01},
     {"k": 25, "teleport_every": 0},
     {"k": 25, "teleport_every": 2, "smooth_normals": True},
     {"k": 40, "teleport_every": 1, "teleport_max": 1},

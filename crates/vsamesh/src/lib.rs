@@ -13,6 +13,7 @@
 //! * [`smoothing`] — normal-field smoothing.
 //! * [`meshing`] — anchors, chords, discrete constrained Delaunay triangulation, polygons.
 //! * [`eval`] — Hausdorff and surface distances, distortion of labelled meshes.
+//! * [`cancel`] — the [`Cancel`] token that stops long computations between their steps.
 //!
 //! ```
 //! use vsamesh::{mesh::TriMesh, PartitionOptions};
@@ -26,6 +27,7 @@
 //! assert!(result.error < 1e-12);
 //! ```
 
+pub mod cancel;
 pub mod eval;
 pub mod geometry;
 pub mod lloyd;
@@ -38,9 +40,12 @@ pub mod shapes;
 pub mod smoothing;
 mod sort;
 
+pub use cancel::Cancel;
 pub use lloyd::{
-    partition, partition_with_progress, ApproxError, Approximator, Assignment, MergeCandidate,
-    ModelOptions, Partition, PartitionOptions, Progress, Seeding,
+    partition, partition_with_cancel, partition_with_progress, ApproxError, Approximator,
+    Assignment, MergeCandidate, ModelOptions, Partition, PartitionOptions, Progress, Seeding,
+    DEFAULT_ITERATIONS, DEFAULT_K, DEFAULT_REFINE_ITERATIONS, DEFAULT_SEED, DEFAULT_TELEPORT_EVERY,
+    DEFAULT_TELEPORT_MAX,
 };
 pub use mesh::TriMesh;
 pub use metric::MetricKind;

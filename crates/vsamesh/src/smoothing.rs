@@ -16,6 +16,11 @@ use rayon::prelude::*;
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
+/// Default of [`SmoothingOptions::angle_degrees`] (the paper's).
+pub const DEFAULT_ANGLE_DEGREES: f64 = 10.0;
+/// Default of [`SmoothingOptions::max_faces`].
+pub const DEFAULT_MAX_FACES: usize = 20;
+
 /// Options of [`smooth_normals`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SmoothingOptions {
@@ -29,8 +34,8 @@ pub struct SmoothingOptions {
 impl Default for SmoothingOptions {
     fn default() -> Self {
         Self {
-            angle_degrees: 10.0,
-            max_faces: 20,
+            angle_degrees: DEFAULT_ANGLE_DEGREES,
+            max_faces: DEFAULT_MAX_FACES,
         }
     }
 }

@@ -359,10 +359,10 @@ fn bad_options_are_clear_errors() {
     })
     .contains("exceeds the number of faces (96)"));
     assert!(e(PartitionOptions {
-        convergence: Some(f64::NAN),
+        tolerance: Some(f64::NAN),
         ..base.clone()
     })
-    .contains("convergence"));
+    .contains("tolerance"));
     assert!(e(PartitionOptions {
         max_error: Some(-1.0),
         ..base.clone()

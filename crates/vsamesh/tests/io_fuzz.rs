@@ -4,7 +4,9 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use proptest::prelude::*;
-use vsamesh::mesh::io::{read_mesh_bytes, write_mesh_to, Encoding, Format, WriteOptions};
+use vsamesh::mesh::io::{
+    read_mesh_bytes, write_mesh_to, Encoding, FaceOutput, Format, WriteOptions,
+};
 use vsamesh::mesh::PolyMesh;
 use vsamesh::shapes;
 
@@ -32,6 +34,7 @@ fn seeds() -> Vec<(Format, Vec<u8>)> {
         let mut bytes = Vec::new();
         let options = WriteOptions {
             ply_encoding: enc,
+            faces: FaceOutput::Polygons,
             ..Default::default()
         };
         write_mesh_to(&mut bytes, &poly, format, &options).unwrap();

@@ -23,6 +23,7 @@ fn variant(e: &IoError) -> &'static str {
         IoError::Empty { .. } => "Empty",
         IoError::Mesh { .. } => "Mesh",
         IoError::InvalidOutput { .. } => "InvalidOutput",
+        IoError::IsDirectory { .. } => "IsDirectory",
     }
 }
 

@@ -4,8 +4,8 @@
 
 use std::path::PathBuf;
 use vsamesh::mesh::io::{
-    proxy_color, read_mesh, read_mesh_bytes, write_mesh, write_mesh_to, Encoding, Format, IoError,
-    WriteOptions,
+    proxy_color, read_mesh, read_mesh_bytes, write_mesh, write_mesh_to, Encoding, FaceOutput,
+    Format, IoError, WriteOptions,
 };
 use vsamesh::mesh::PolyMesh;
 use vsamesh::shapes;
@@ -67,6 +67,8 @@ fn every_writer_round_trips_positions_polygons_and_proxies() {
         let path = dir.join(name);
         let options = WriteOptions {
             ply_encoding: enc,
+            // the polygons as they are (by default, a PLY of mixed sizes gets triangles)
+            faces: FaceOutput::Polygons,
             // both ways of finishing the atomic write
             sync: name.ends_with(".obj"),
             ..Default::default()
@@ -136,6 +138,7 @@ fn outputs_carry_proxy_groups_and_colours() {
 
     let options = WriteOptions {
         ply_encoding: Encoding::Ascii,
+        faces: FaceOutput::Polygons,
         ..Default::default()
     };
     let mut ply = Vec::new();
@@ -152,6 +155,7 @@ fn outputs_carry_proxy_groups_and_colours() {
     assert!(ply.contains(&format!("4 5 6 7 8 3 {r} {g} {b}\n")));
 
     let plain = WriteOptions {
+        faces: FaceOutput::Polygons,
         colors: false,
         obj_groups: false,
         ply_encoding: Encoding::Ascii,

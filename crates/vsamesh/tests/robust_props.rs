@@ -15,7 +15,9 @@
 
 use proptest::prelude::*;
 use proptest::test_runner::{RngSeed, TestRunner};
-use vsamesh::mesh::io::{read_mesh_bytes, write_mesh_to, Encoding, Format, WriteOptions};
+use vsamesh::mesh::io::{
+    read_mesh_bytes, write_mesh_to, Encoding, FaceOutput, Format, WriteOptions,
+};
 use vsamesh::mesh::repair::{repair, RepairError, RepairOptions};
 use vsamesh::mesh::stats::MeshInfo;
 use vsamesh::mesh::{PolyMesh, TriMesh};
@@ -143,6 +145,8 @@ fn write(mesh: &PolyMesh, kind: FileKind) -> (Vec<u8>, usize) {
     let mut bytes = Vec::new();
     let ply = |e| WriteOptions {
         ply_encoding: e,
+        // the polygons as generated (by default mixed sizes become triangles)
+        faces: FaceOutput::Polygons,
         ..WriteOptions::default()
     };
     let (tris, _) = mesh.fan_triangles();

@@ -1,7 +1,8 @@
 //! `vsamesh approximate`: partition + meshing.
 
-use super::{check_output_format, load, partition_json, run_partition, write_labels};
+use super::{check_output_format, load_reported, partition_json, run_partition_with, write_labels};
 use crate::args::{ApproximateArgs, ChordArg};
+use crate::report::Reporter;
 use crate::CliError;
 use serde_json::json;
 use std::time::Instant;
@@ -41,11 +42,10 @@ pub fn run(a: &ApproximateArgs, quiet: bool, verbose: bool) -> Result<(), CliErr
         ..MeshingOptions::default()
     };
     check_output_format(&a.output)?;
-    let input = load(&o.mesh, &o.repair)?;
-    if verbose && !quiet {
-        eprintln!("repair: {}", input.repaired.report);
-    }
-    let (p, _) = run_partition(o, &input, quiet, verbose)?;
+    let reporter = Reporter::new(quiet, verbose, "loading");
+    let input = load_reported(o, &reporter)?;
+    let (p, _) = run_partition_with(o, &input, &reporter)?;
+    reporter.stage("meshing");
     let t_mesh = Instant::now();
     let meshing = extract_mesh(&input.repaired.mesh, &p.labels, &p.proxies, &options).map_err(
         |e| match e {
@@ -62,9 +62,15 @@ pub fn run(a: &ApproximateArgs, quiet: bool, verbose: bool) -> Result<(), CliErr
             v.problems.join("; ")
         )));
     }
+    reporter.log(&format!(
+        "meshed in {meshing_s:.3} s: {} vertices, {} faces, valid",
+        v.vertices, v.faces
+    ));
+    reporter.stage("writing");
     write_mesh(&a.output, &meshing.mesh, &WriteOptions::default())
         .map_err(|e| CliError::Output(e.to_string()))?;
     write_labels(o.labels.as_deref(), &p, &input)?;
+    reporter.finish();
     let total_s = t0.elapsed().as_secs_f64();
     if o.json {
         let mut j = partition_json(o, &p, &input);

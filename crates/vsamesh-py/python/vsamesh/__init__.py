@@ -11,30 +11,59 @@ during the work.
   ``merge_best``, ``split``, ``teleport``, ``extract_mesh``... in any order.
 * :func:`load`, :func:`save` — OBJ, OFF, PLY, STL files; :func:`repair` — the load-time
   clean-up (weld, degenerate and duplicate faces, non-manifold cuts, orientation).
-* :mod:`vsamesh.eval` — Hausdorff distances and the distortion of labelled meshes.
+* :func:`info` — what ``vsamesh info`` reports about a mesh.
+* :mod:`vsamesh.eval` — Hausdorff distances and the distortion of labelled meshes (not in
+  ``__all__``: ``from vsamesh import *`` leaves the builtin ``eval`` alone).
 * Errors: :class:`VsameshError` and its subclasses :class:`MeshError` (and
   :class:`RepairError`), :class:`OptionError`, :class:`ApproxError`,
   :class:`MeshingError`, :class:`EvalError`, :class:`IoError`, :class:`InternalError`.
 """
 
 from . import eval
-from ._api import Approximation, Approximator, Merge, Partition, Proxies, approximate, partition
+from ._api import (
+    DEFAULT_ITERATIONS,
+    DEFAULT_K,
+    DEFAULT_REFINE_ITERATIONS,
+    DEFAULT_SEED,
+    DEFAULT_SMOOTH_ANGLE,
+    DEFAULT_SMOOTH_FACES,
+    DEFAULT_TELEPORT_EVERY,
+    DEFAULT_TELEPORT_MAX,
+    Approximation,
+    Approximator,
+    Merge,
+    Partition,
+    Progress,
+    Proxies,
+    TargetNotMetWarning,
+    approximate,
+    partition,
+)
 from ._errors import (
     ApproxError,
     EvalError,
     InternalError,
     IoError,
     MeshError,
+    MeshFileNotFoundError,
     MeshingError,
     OptionError,
     RepairError,
     VsameshError,
 )
-from ._io import Mesh, Repaired, RepairReport, load, repair, save
+from ._io import Mesh, MeshInfo, Repaired, RepairReport, info, load, repair, save
 from ._meshing import MeshingRepairs, OutputMesh, Validation
 from ._vsamesh import __version__
 
 __all__ = [
+    "DEFAULT_ITERATIONS",
+    "DEFAULT_K",
+    "DEFAULT_REFINE_ITERATIONS",
+    "DEFAULT_SEED",
+    "DEFAULT_SMOOTH_ANGLE",
+    "DEFAULT_SMOOTH_FACES",
+    "DEFAULT_TELEPORT_EVERY",
+    "DEFAULT_TELEPORT_MAX",
     "ApproxError",
     "Approximation",
     "Approximator",
@@ -44,20 +73,24 @@ __all__ = [
     "Merge",
     "Mesh",
     "MeshError",
+    "MeshFileNotFoundError",
+    "MeshInfo",
     "MeshingError",
     "MeshingRepairs",
     "OptionError",
     "OutputMesh",
     "Partition",
+    "Progress",
     "Proxies",
     "RepairError",
     "RepairReport",
     "Repaired",
+    "TargetNotMetWarning",
     "Validation",
     "VsameshError",
     "__version__",
     "approximate",
-    "eval",
+    "info",
     "load",
     "partition",
     "repair",

@@ -7,6 +7,10 @@ Both validate and normalize their inputs here, then delegate to the compiled cor
 
 from __future__ import annotations
 
+import copy
+import logging
+import time
+import warnings
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Callable, NamedTuple, Optional, Sequence, TypeVar
 
@@ -17,18 +21,89 @@ if TYPE_CHECKING:
     import trimesh
 
 from . import _arrays, _vsamesh
-from ._errors import MeshingError
+from ._errors import MeshingError, OptionError
 from ._meshing import OutputMesh
 
 __all__ = [
+    "DEFAULT_ITERATIONS",
+    "DEFAULT_K",
+    "DEFAULT_REFINE_ITERATIONS",
+    "DEFAULT_SEED",
+    "DEFAULT_SMOOTH_ANGLE",
+    "DEFAULT_SMOOTH_FACES",
+    "DEFAULT_TELEPORT_EVERY",
+    "DEFAULT_TELEPORT_MAX",
     "Approximation",
     "Approximator",
     "Merge",
     "Partition",
+    "Progress",
     "Proxies",
+    "TargetNotMetWarning",
     "approximate",
     "partition",
 ]
+
+# The library's defaults (one set for the Rust core, the command line and Python).
+DEFAULT_K: int = _vsamesh.DEFAULT_K
+DEFAULT_ITERATIONS: int = _vsamesh.DEFAULT_ITERATIONS
+DEFAULT_REFINE_ITERATIONS: int = _vsamesh.DEFAULT_REFINE_ITERATIONS
+DEFAULT_TELEPORT_EVERY: int = _vsamesh.DEFAULT_TELEPORT_EVERY
+DEFAULT_TELEPORT_MAX: int = _vsamesh.DEFAULT_TELEPORT_MAX
+DEFAULT_SEED: int = _vsamesh.DEFAULT_SEED
+DEFAULT_SMOOTH_ANGLE: float = _vsamesh.DEFAULT_SMOOTH_ANGLE
+DEFAULT_SMOOTH_FACES: int = _vsamesh.DEFAULT_SMOOTH_FACES
+
+_log = logging.getLogger("vsamesh")
+
+
+class TargetNotMetWarning(UserWarning):
+    """A distortion target (``max_error``, ``max_relative_error``) was not met: the bound
+    ``k`` stopped the search first (the result says so in ``target_met``)."""
+
+
+class Progress(NamedTuple):
+    """What a ``progress=`` callback receives, on the calling thread, after each step.
+
+    Attributes:
+        stage: ``"seeded"`` (seeding done), ``"iteration"`` (a Lloyd iteration done),
+            ``"inserted"`` (the error-target search inserted a proxy) or ``"meshing"``
+            (meshing starts; ``error`` is the partition's).
+        iteration: the iteration number, from 1 (``"iteration"`` only, else ``None``).
+        k: the number of proxies (``"seeded"``, ``"inserted"``, ``"meshing"``, else ``None``).
+        error: the total distortion at that point.
+    """
+
+    stage: str
+    iteration: Optional[int]
+    k: Optional[int]
+    error: float
+
+
+ProgressCallback = Callable[[Progress], Any]
+
+
+def _progress(callback: Optional[ProgressCallback]) -> Optional[Callable[..., None]]:
+    """The raw ``(stage, iteration, k, error)`` callback the compiled module calls: the user's
+    callback with a :class:`Progress`, and debug logging. ``None`` when neither is wanted."""
+    if not callable(callback) and callback is not None:
+        raise OptionError(f"progress must be a callable or None, got {callback!r}")
+    logging_on = _log.isEnabledFor(logging.DEBUG)
+    if callback is None and not logging_on:
+        return None
+
+    def raw(stage: str, iteration: Optional[int], k: Optional[int], error: float) -> None:
+        event = Progress(stage, iteration, k, error)
+        if logging_on:
+            _log.debug("%s", event)
+        if callback is not None:
+            callback(event)
+
+    return raw
+
+
+def _threads(threads: Any) -> Optional[int]:
+    return None if threads is None else _arrays.as_int("threads", threads, 1)
 
 
 def _smoothing(
@@ -78,14 +153,23 @@ class Proxies:
         areas: ``(k,)`` float64 — total (unweighted) area of each region.
         errors: ``(k,)`` float64 — each region's distortion ``E(R_i, P_i)`` in the chosen
             metric (weighted); they sum to the total error.
-        faces: ``(k,)`` int64 — number of faces in each region.
+        face_counts: ``(k,)`` int64 — number of faces in each region (``faces``, its old
+            name, is a deprecated alias).
     """
 
     centers: NDArray[np.float64]
     normals: NDArray[np.float64]
     areas: NDArray[np.float64]
     errors: NDArray[np.float64]
-    faces: NDArray[np.int64]
+    face_counts: NDArray[np.int64]
+
+    @property
+    def faces(self) -> NDArray[np.int64]:
+        """Deprecated alias of :attr:`face_counts`."""
+        warnings.warn(
+            "Proxies.faces is deprecated: use Proxies.face_counts", DeprecationWarning, 2
+        )
+        return self.face_counts
 
     def __len__(self) -> int:
         return len(self.areas)
@@ -96,7 +180,7 @@ class Proxies:
 
 def _proxies(arrays: Any) -> Proxies:
     centers, normals, areas, errors, faces = arrays
-    return Proxies(centers=centers, normals=normals, areas=areas, errors=errors, faces=faces)
+    return Proxies(centers=centers, normals=normals, areas=areas, errors=errors, face_counts=faces)
 
 
 class Merge(NamedTuple):
@@ -130,10 +214,28 @@ class Approximator:
         smooth_angle: smoothing: largest angle to the seed normal, degrees. Default 10,
             range (0, 180].
         smooth_faces: smoothing: most faces collected per neighbourhood. Default 20, >= 1.
+        teleport_every: the ``run`` methods attempt a teleportation step after every this
+            many iterations (0 = never); default 5, as :func:`partition`.
+        teleport_max: most proxies one teleportation step moves; default 1000, as
+            :func:`partition` (1: the paper's single teleportation).
+        assign: ``"flood"`` (default) or ``"boundary"``, see :meth:`set_assignment`.
+        keep_best: the ``run`` methods end in the state of least distortion met (as
+            :func:`partition`); default ``True``. ``False``: the state of the last iteration.
+        threads: worker threads of the long calls (``None``, default: all cores, or
+            ``RAYON_NUM_THREADS``); results do not depend on it.
+
+    With the defaults, ``seed(k)`` then ``run(n)`` is exactly ``partition(mesh, k=k,
+    iterations=n)`` (the same defaults, tested).
 
     Raises:
         MeshError: invalid arrays (shape, dtype, index range, NaN, repeated vertex in a face).
         OptionError: unknown metric, invalid weights or smoothing options.
+
+    The long calls (``seed``, ``iterate``, the ``run`` methods, ``extract_mesh``) release the
+    GIL and stop on Ctrl-C (``KeyboardInterrupt``) within about one Lloyd iteration, leaving
+    the approximator in the state of its last completed step. ``copy.copy`` and
+    ``copy.deepcopy`` give independent copies; an approximator cannot be pickled (its engine
+    is native state): pickle the results of :func:`partition` instead.
 
     Faces that repeat a vertex are refused; zero-area faces, boundaries, several components
     and non-manifold edges are fine (every connected component gets its own proxies).
@@ -151,6 +253,7 @@ class Approximator:
     """
 
     _engine: _vsamesh.Engine
+    _keep_best: bool
 
     def __init__(
         self,
@@ -160,8 +263,13 @@ class Approximator:
         metric: str = "l21",
         weights: Optional[ArrayLike] = None,
         smooth_normals: bool = False,
-        smooth_angle: float = 10.0,
-        smooth_faces: int = 20,
+        smooth_angle: float = DEFAULT_SMOOTH_ANGLE,
+        smooth_faces: int = DEFAULT_SMOOTH_FACES,
+        teleport_every: int = DEFAULT_TELEPORT_EVERY,
+        teleport_max: int = DEFAULT_TELEPORT_MAX,
+        assign: str = "flood",
+        keep_best: bool = True,
+        threads: Optional[int] = None,
     ) -> None:
         v, f = _arrays.as_mesh(mesh_or_vertices, faces)
         self._engine = _vsamesh.Engine(
@@ -170,13 +278,52 @@ class Approximator:
             _arrays.as_str("metric", metric),
             _arrays.as_weights(weights),
             _smoothing(smooth_normals, smooth_angle, smooth_faces),
+            _threads(threads),
         )
+        self.set_teleport_every(teleport_every)
+        self.set_teleport_max(teleport_max)
+        self.set_assignment(assign)
+        self._keep_best = bool(keep_best)
 
     @classmethod
     def _from_engine(cls, engine: _vsamesh.Engine) -> Approximator:
         ap = cls.__new__(cls)
         ap._engine = engine
+        ap._keep_best = True
         return ap
+
+    def __copy__(self) -> Approximator:
+        ap = Approximator._from_engine(self._engine.copy())
+        ap._keep_best = self._keep_best
+        return ap
+
+    def __deepcopy__(self, memo: dict[int, Any]) -> Approximator:
+        return self.__copy__()
+
+    def __reduce__(self) -> Any:
+        raise TypeError(
+            "an Approximator cannot be pickled (its engine is native state); pickle the "
+            "result of vsamesh.partition()/approximate() (its approximator is dropped) or "
+            "the labels and proxies"
+        )
+
+    @property
+    def threads(self) -> Optional[int]:
+        """Worker threads of the long calls (``None``: all cores); settable."""
+        return self._engine.threads
+
+    @threads.setter
+    def threads(self, threads: Optional[int]) -> None:
+        self._engine.set_threads(_threads(threads))
+
+    @property
+    def keep_best(self) -> bool:
+        """Whether the ``run`` methods end in the state of least distortion met; settable."""
+        return self._keep_best
+
+    @keep_best.setter
+    def keep_best(self, keep_best: bool) -> None:
+        self._keep_best = bool(keep_best)
 
     def __repr__(self) -> str:
         return (
@@ -224,39 +371,59 @@ class Approximator:
         the new total distortion. Raises :class:`ApproxError` before :meth:`seed`."""
         return self._engine.iterate()
 
-    def run(self, iterations: int) -> float:
+    def run(self, iterations: int, *, progress: Optional[ProgressCallback] = None) -> float:
         """Runs ``iterations`` Lloyd iterations (with a teleportation attempt after every
-        ``teleport_every``, see :meth:`set_teleport_every`); returns the total distortion."""
-        return self._engine.run(_arrays.as_int("iterations", iterations))
+        ``teleport_every``, see :meth:`set_teleport_every`), ending, with ``keep_best`` (the
+        default), in the state of least distortion met; returns the total distortion.
+        ``progress`` is called with a :class:`Progress` after each iteration."""
+        n = _arrays.as_int("iterations", iterations)
+        if self._keep_best:
+            return self._engine.run_keep_best(n, None, _progress(progress))
+        return self._engine.run(n, _progress(progress))
 
-    def run_to_convergence(self, tolerance: float = 1e-3, max_iterations: int = 100) -> float:
+    def run_to_convergence(
+        self,
+        tolerance: float = 1e-3,
+        max_iterations: int = 100,
+        *,
+        progress: Optional[ProgressCallback] = None,
+    ) -> float:
         """Iterates until an iteration lowers the distortion by less than the fraction
         ``tolerance`` (>= 0; default 1e-3) of its previous value, at most
-        ``max_iterations`` (default 100) times; returns the total distortion."""
-        return self._engine.run_to_convergence(
-            _arrays.as_float("tolerance", tolerance),
-            _arrays.as_int("max_iterations", max_iterations),
-        )
+        ``max_iterations`` (default 100) times (ending in the best state met with
+        ``keep_best``); returns the total distortion."""
+        t = _arrays.as_float("tolerance", tolerance)
+        n = _arrays.as_int("max_iterations", max_iterations)
+        if self._keep_best:
+            return self._engine.run_keep_best(n, t, _progress(progress))
+        return self._engine.run_to_convergence(t, n, _progress(progress))
 
-    def run_keep_best(self, iterations: int, tolerance: Optional[float] = None) -> float:
+    def run_keep_best(
+        self,
+        iterations: int,
+        tolerance: Optional[float] = None,
+        *,
+        progress: Optional[ProgressCallback] = None,
+    ) -> float:
         """Like :meth:`run` (or, with a ``tolerance``, :meth:`run_to_convergence`) but ends in
-        the state of least distortion met on the way — what :func:`partition` does (Lloyd
-        steps are not guaranteed to descend, notably with L2 on curved surfaces). Returns
-        the total distortion."""
+        the state of least distortion met on the way whatever ``keep_best`` says — what
+        :func:`partition` does (Lloyd steps are not guaranteed to descend, notably with L2
+        on curved surfaces). Returns the total distortion."""
         return self._engine.run_keep_best(
             _arrays.as_int("iterations", iterations),
             _arrays.as_optional_float("tolerance", tolerance),
+            _progress(progress),
         )
 
     def set_teleport_every(self, n: int) -> None:
         """Makes the ``run`` methods attempt a teleportation step after every ``n`` iterations
-        (0 = never, the default for an :class:`Approximator`; :func:`partition` uses 5)."""
+        (0 = never; default 5, as :func:`partition`)."""
         self._engine.set_teleport_every(_arrays.as_int("n", n))
 
     def set_teleport_max(self, n: int) -> None:
         """Sets how many proxies one teleportation step of the ``run`` methods may move
-        (see :meth:`teleport_batch`); default 1 for an :class:`Approximator` (the paper's
-        single teleportation), :func:`partition` uses 1000. Range >= 1."""
+        (see :meth:`teleport_batch`); default 1000, as :func:`partition` (1: the paper's
+        single teleportation). Range >= 1."""
         self._engine.set_teleport_max(_arrays.as_int("n", n, 1))
 
     def set_assignment(self, assignment: str) -> None:
@@ -439,8 +606,17 @@ class Partition:
             connected components, else ``None``.
         seeding_s: seconds spent seeding.
         iterations_s: seconds spent in the Lloyd iterations after seeding.
+        target_error: the absolute distortion a ``max_error`` / ``max_relative_error``
+            search aimed at (the smaller of the two), ``None`` without a target.
+        target_met: whether ``error <= target_error``; ``False`` when the bound ``k`` stopped
+            the search first (a :class:`TargetNotMetWarning` is also issued), ``None``
+            without a target.
         approximator: the engine in its final state, for further edits (this result is a
-            snapshot: it does not follow them).
+            snapshot: it does not follow them). ``None`` in a result that was pickled
+            (the engine is native state and is not pickled); ``copy.deepcopy`` copies it.
+
+    Results pickle (for multiprocessing, joblib, dask) and deep-copy; everything but the
+    ``approximator`` survives a pickle round trip.
     """
 
     labels: NDArray[np.int32]
@@ -452,7 +628,24 @@ class Partition:
     k_raised_from: Optional[int]
     seeding_s: float
     iterations_s: float
-    approximator: Approximator
+    target_error: Optional[float]
+    target_met: Optional[bool]
+    approximator: Optional[Approximator]
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = dict(self.__dict__)
+        state["approximator"] = None
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        for name, value in state.items():
+            object.__setattr__(self, name, value)
+
+    def __deepcopy__(self, memo: dict[int, Any]) -> Partition:
+        new = object.__new__(type(self))
+        for name, value in self.__dict__.items():
+            object.__setattr__(new, name, copy.deepcopy(value, memo))
+        return new
 
     @property
     def k(self) -> int:
@@ -493,18 +686,26 @@ Args:
             integers; converted to float64 without loss).
         faces: ``(F, 3)`` vertex indices (any integer dtype, or integral floats), when the
             first argument is the vertex array.
-        k: number of proxies, default 50, ``num_components <= k <= F``. With ``max_error``,
-            the upper bound of the search (``None``: up to ``F``).
+        k: number of proxies, ``num_components <= k <= F``; ``None`` (default) means
+            ``DEFAULT_K`` (50). With a target (``max_error``, ``max_relative_error``), the
+            upper bound of the search, ``None`` meaning no bound but ``F``; when the bound
+            stops the search before the target, ``target_met`` is ``False`` and a
+            :class:`TargetNotMetWarning` is issued.
         metric: ``"l21"`` (default) or ``"l2"``.
         seeding: ``"hierarchical"`` (default), ``"incremental"`` or ``"random"``.
         seed: random seed in ``[0, 2**64)``, default 0: same inputs and seed, same result.
         iterations: Lloyd iterations after seeding, default 20 (the maximum when
             ``convergence`` is set).
-        convergence: stop once an iteration lowers the distortion by less than this fraction
+        tolerance: stop once an iteration lowers the distortion by less than this fraction
             (>= 0; the CLI's ``--tolerance``). Default ``None``: run all ``iterations``.
+            ``convergence=`` is its deprecated old name.
         max_error: absolute distortion target (>= 0): proxies are inserted one at a time
             (each followed by ``refine_iterations`` iterations) until the error is at most
             this — the smallest ``k`` found by insertion. Default ``None``.
+        max_relative_error: relative distortion target in [0, 1]: a fraction of the
+            distortion with one proxy per connected component (scale-free, as CGAL's
+            ``min_error_drop``); with ``max_error`` too, the smaller target applies. Default
+            ``None``.
         refine_iterations: iterations after each insertion of the ``max_error`` search,
             default 3.
         teleport_every: attempt a teleportation step (§3.5) after every this many iterations;
@@ -522,7 +723,15 @@ Args:
             in ``k_raised_from``) instead of failing. Default ``False``.
         assign: how each Lloyd iteration reassigns faces: ``"flood"`` (default, the paper's)
             or ``"boundary"`` (one flood, then boundary relaxation: much faster, never raises
-            the distortion, a different partition; README, "Assignment")."""
+            the distortion, a different partition; README, "Assignment").
+        threads: worker threads for this call (``None``, default: all cores, or
+            ``RAYON_NUM_THREADS``); the result does not depend on it.
+        progress: called on the calling thread with a :class:`Progress` after seeding, each
+            iteration and each insertion (an exception it raises stops the call and
+            propagates). Progress is also logged at DEBUG level to the ``"vsamesh"`` logger.
+
+    The call releases the GIL and stops on Ctrl-C (``KeyboardInterrupt``) within about one
+    Lloyd iteration."""
 
 
 _F = TypeVar("_F", bound=Callable[..., Any])
@@ -543,8 +752,10 @@ def _partition(
     seeding: Any,
     seed: Any,
     iterations: Any,
+    tolerance: Any,
     convergence: Any,
     max_error: Any,
+    max_relative_error: Any,
     refine_iterations: Any,
     teleport_every: Any,
     teleport_max: Any,
@@ -554,9 +765,20 @@ def _partition(
     weights: Any,
     raise_k: Any,
     assign: Any,
+    threads: Any,
+    progress: Any,
 ) -> tuple[_vsamesh.Engine, dict[str, Any]]:
-    v, f = _arrays.as_mesh(mesh_or_vertices, faces)
-    return _vsamesh.partition(
+    v, f = _arrays.as_mesh(mesh_or_vertices, faces, k_hint=True)
+    if convergence is not None:
+        warnings.warn(
+            "convergence= is deprecated: use tolerance= (the CLI's --tolerance)",
+            DeprecationWarning,
+            3,
+        )
+        if tolerance is None:
+            tolerance = convergence
+    t0 = time.perf_counter()
+    engine, out = _vsamesh.partition(
         v,
         f,
         k=None if k is None else _arrays.as_int("k", k, 1),
@@ -564,8 +786,9 @@ def _partition(
         seeding=_arrays.as_str("seeding", seeding),
         seed=_arrays.as_int("seed", seed),
         iterations=_arrays.as_int("iterations", iterations),
-        convergence=_arrays.as_optional_float("convergence", convergence),
+        tolerance=_arrays.as_optional_float("tolerance", tolerance),
         max_error=_arrays.as_optional_float("max_error", max_error),
+        max_relative_error=_arrays.as_optional_float("max_relative_error", max_relative_error),
         refine_iterations=_arrays.as_int("refine_iterations", refine_iterations),
         teleport_every=_arrays.as_int("teleport_every", teleport_every),
         teleport_max=_arrays.as_int("teleport_max", teleport_max, 1),
@@ -573,7 +796,22 @@ def _partition(
         weights=_arrays.as_weights(weights),
         raise_k=bool(raise_k),
         assign=_arrays.as_str("assign", assign),
+        threads=_threads(threads),
+        progress=_progress(progress),
     )
+    _log.info(
+        "partition: %d faces, k = %d, %s error %.6e, %d iterations, %.3f s",
+        len(f),
+        len(out["proxies"][2]),
+        engine.metric,
+        out["error"],
+        len(out["history"]),
+        time.perf_counter() - t0,
+    )
+    if out["target_warning"] is not None:
+        _log.warning("%s", out["target_warning"])
+        warnings.warn(out["target_warning"], TargetNotMetWarning, 3)
+    return engine, out
 
 
 def _fields(engine: _vsamesh.Engine, out: dict[str, Any]) -> dict[str, Any]:
@@ -587,6 +825,8 @@ def _fields(engine: _vsamesh.Engine, out: dict[str, Any]) -> dict[str, Any]:
         k_raised_from=out["k_raised_from"],
         seeding_s=out["seeding_s"],
         iterations_s=out["iterations_s"],
+        target_error=out["target_error"],
+        target_met=out["target_met"],
         approximator=Approximator._from_engine(engine),
     )
 
@@ -596,22 +836,26 @@ def partition(
     mesh_or_vertices: Any,
     faces: Optional[ArrayLike] = None,
     *,
-    k: Optional[int] = 50,
+    k: Optional[int] = None,
     metric: str = "l21",
     seeding: str = "hierarchical",
-    seed: int = 0,
-    iterations: int = 20,
-    convergence: Optional[float] = None,
+    seed: int = DEFAULT_SEED,
+    iterations: int = DEFAULT_ITERATIONS,
+    tolerance: Optional[float] = None,
     max_error: Optional[float] = None,
-    refine_iterations: int = 3,
-    teleport_every: int = 5,
-    teleport_max: int = 1000,
+    max_relative_error: Optional[float] = None,
+    refine_iterations: int = DEFAULT_REFINE_ITERATIONS,
+    teleport_every: int = DEFAULT_TELEPORT_EVERY,
+    teleport_max: int = DEFAULT_TELEPORT_MAX,
     smooth_normals: bool = False,
-    smooth_angle: float = 10.0,
-    smooth_faces: int = 20,
+    smooth_angle: float = DEFAULT_SMOOTH_ANGLE,
+    smooth_faces: int = DEFAULT_SMOOTH_FACES,
     weights: Optional[ArrayLike] = None,
     raise_k: bool = False,
     assign: str = "flood",
+    threads: Optional[int] = None,
+    progress: Optional[ProgressCallback] = None,
+    convergence: Optional[float] = None,
 ) -> Partition:
     """Partitions a triangle mesh into ``k`` regions with planar proxies (Variational Shape
     Approximation, Cohen-Steiner, Alliez, Desbrun 2004) — ``vsamesh partition``.
@@ -639,8 +883,10 @@ def partition(
         seeding,
         seed,
         iterations,
+        tolerance,
         convergence,
         max_error,
+        max_relative_error,
         refine_iterations,
         teleport_every,
         teleport_max,
@@ -650,6 +896,8 @@ def partition(
         weights,
         raise_k,
         assign,
+        threads,
+        progress,
     )
     return Partition(**_fields(engine, out))
 
@@ -659,22 +907,26 @@ def approximate(
     mesh_or_vertices: Any,
     faces: Optional[ArrayLike] = None,
     *,
-    k: Optional[int] = 50,
+    k: Optional[int] = None,
     metric: str = "l21",
     seeding: str = "hierarchical",
-    seed: int = 0,
-    iterations: int = 20,
-    convergence: Optional[float] = None,
+    seed: int = DEFAULT_SEED,
+    iterations: int = DEFAULT_ITERATIONS,
+    tolerance: Optional[float] = None,
     max_error: Optional[float] = None,
-    refine_iterations: int = 3,
-    teleport_every: int = 5,
-    teleport_max: int = 1000,
+    max_relative_error: Optional[float] = None,
+    refine_iterations: int = DEFAULT_REFINE_ITERATIONS,
+    teleport_every: int = DEFAULT_TELEPORT_EVERY,
+    teleport_max: int = DEFAULT_TELEPORT_MAX,
     smooth_normals: bool = False,
-    smooth_angle: float = 10.0,
-    smooth_faces: int = 20,
+    smooth_angle: float = DEFAULT_SMOOTH_ANGLE,
+    smooth_faces: int = DEFAULT_SMOOTH_FACES,
     weights: Optional[ArrayLike] = None,
     raise_k: bool = False,
     assign: str = "flood",
+    threads: Optional[int] = None,
+    progress: Optional[ProgressCallback] = None,
+    convergence: Optional[float] = None,
     chord_criterion: str = "paper",
     chord_threshold: Optional[float] = None,
     polygon_angle: float = 20.0,
@@ -712,8 +964,10 @@ def approximate(
         seeding,
         seed,
         iterations,
+        tolerance,
         convergence,
         max_error,
+        max_relative_error,
         refine_iterations,
         teleport_every,
         teleport_max,
@@ -723,8 +977,18 @@ def approximate(
         weights,
         raise_k,
         assign,
+        threads,
+        progress,
     )
+    if progress is not None:
+        progress(Progress("meshing", None, len(out["proxies"][2]), out["error"]))
     mesh = _extract(
         engine, chord_criterion, chord_threshold, polygon_angle, flip_edges, allow_invalid
+    )
+    _log.info(
+        "meshing: %d polygons, %d vertices, %.3f s",
+        mesh.num_polygons,
+        len(mesh.vertices),
+        mesh.meshing_s,
     )
     return Approximation(**_fields(engine, out), mesh=mesh)

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import numbers
 import operator
+import os
 from typing import Any, Optional, Tuple
 
 import numpy as np
@@ -86,12 +87,31 @@ def as_faces(x: Any, num_vertices: int) -> NDArray[np.uint32]:
 
 
 def as_mesh(
-    mesh_or_vertices: Any, faces: Any = None
+    mesh_or_vertices: Any, faces: Any = None, k_hint: bool = False
 ) -> Tuple[NDArray[np.float64], NDArray[np.uint32]]:
     """Vertices and faces from a mesh object (``.vertices`` and ``.faces``: a
     ``trimesh.Trimesh``, a :class:`vsamesh.Mesh`; or ``.vertices`` and ``.triangles``: a
-    :class:`vsamesh.OutputMesh`), a ``(vertices, faces)`` tuple, or two arrays."""
+    :class:`vsamesh.OutputMesh`), a ``(vertices, faces)`` tuple, or two arrays.
+
+    ``k_hint``: the caller's second positional parameter is ``faces`` but users mean ``k``
+    (``partition(mesh, 50)``): say so."""
     m = mesh_or_vertices
+    if isinstance(m, (str, bytes, os.PathLike)):
+        raise MeshError(
+            f"expected a mesh, got the path {m!r}: read it with vsamesh.load(path) and pass "
+            "the result"
+        )
+    if isinstance(faces, numbers.Number) and not isinstance(faces, (bool, np.bool_)):
+        hint = f" (did you mean k={faces!r}? k is keyword-only)" if k_hint else ""
+        raise MeshError(
+            f"faces must be an (F, 3) index array, got the number {faces!r}{hint}"
+        )
+    if faces is None and hasattr(m, "geometry") and not hasattr(m, "faces"):
+        raise MeshError(
+            f"expected a single mesh, got a {type(m).__module__}.{type(m).__name__} (a scene "
+            "of several geometries): pass scene.to_geometry() (older trimesh: "
+            "scene.dump(concatenate=True)), or one of scene.geometry.values()"
+        )
     if faces is None:
         if isinstance(m, tuple) and len(m) == 2:
             vertices, faces = m

@@ -11,6 +11,7 @@ __all__ = [
     "InternalError",
     "IoError",
     "MeshError",
+    "MeshFileNotFoundError",
     "MeshingError",
     "OptionError",
     "RepairError",
@@ -74,6 +75,11 @@ class IoError(VsameshError, OSError):
     records, counts that do not match, out-of-range indices, non-finite coordinates,
     unsupported PLY properties, empty meshes.
     """
+
+
+class MeshFileNotFoundError(IoError, FileNotFoundError):
+    """A mesh file does not exist: an :class:`IoError` that ``except FileNotFoundError``
+    also catches."""
 
 
 class InternalError(VsameshError, RuntimeError):

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import warnings
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Optional, Union
 
@@ -10,12 +11,12 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _arrays, _vsamesh
-from ._errors import MeshError
+from ._errors import MeshError, OptionError, RepairError
 
 if TYPE_CHECKING:
     import trimesh
 
-__all__ = ["Mesh", "RepairReport", "Repaired", "load", "repair", "save"]
+__all__ = ["Mesh", "MeshInfo", "RepairReport", "Repaired", "info", "load", "repair", "save"]
 
 PathLike = Union[str, "os.PathLike[str]"]
 
@@ -77,8 +78,9 @@ class Mesh:
             convex, ear clipping otherwise).
         source_face: ``(F,)`` int64 — the face of the file (0-based, in file order) each
             triangle comes from.
-        face_proxy: ``(F,)`` int32 per-triangle ``proxy`` property of a PLY file written by
-            vsamesh, else ``None``.
+        labels: ``(F,)`` int32 per-triangle ``proxy`` property of a PLY file written by
+            vsamesh (the region of each face), else ``None``. ``face_proxy`` is its
+            deprecated old name.
         format: ``"obj"``, ``"off"``, ``"ply"`` or ``"stl"``.
         file_vertices: number of vertices in the file (STL: 3 × triangles, before welding).
         file_faces: number of faces in the file, skipped ones included.
@@ -92,13 +94,19 @@ class Mesh:
     vertices: NDArray[np.float64]
     faces: NDArray[np.int64]
     source_face: NDArray[np.int64]
-    face_proxy: Optional[NDArray[np.int32]]
+    labels: Optional[NDArray[np.int32]]
     format: str
     file_vertices: int
     file_faces: int
     skipped_faces: int
     repair_report: Optional[RepairReport]
     input_face: NDArray[np.int64]
+
+    @property
+    def face_proxy(self) -> Optional[NDArray[np.int32]]:
+        """Deprecated alias of :attr:`labels`."""
+        warnings.warn("Mesh.face_proxy is deprecated: use Mesh.labels", DeprecationWarning, 2)
+        return self.labels
 
     def to_input_faces(self, values: ArrayLike, missing: Any = -1) -> NDArray[Any]:
         """Carries per-face values (e.g. ``labels``) back to the triangles as read, before
@@ -137,7 +145,8 @@ def load(
 
     Raises:
         IoError: the file cannot be read or is malformed (the message names the file and
-            the line, element or byte).
+            the line, element or byte); :class:`MeshFileNotFoundError` (also a
+            ``FileNotFoundError``) when it does not exist.
         RepairError: every face repeats a vertex index.
 
     Example:
@@ -157,7 +166,7 @@ def load(
         vertices=out["vertices"],
         faces=out["faces"],
         source_face=out["source_face"],
-        face_proxy=out["face_proxy"],
+        labels=out["face_proxy"],
         format=out["format"],
         file_vertices=out["file_vertices"],
         file_faces=out["file_faces"],
@@ -274,43 +283,56 @@ def save(
     mesh_or_vertices: Any,
     faces: Optional[ArrayLike] = None,
     *,
-    face_proxy: Optional[ArrayLike] = None,
+    labels: Optional[ArrayLike] = None,
+    triangles: Optional[bool] = None,
     ply_encoding: str = "binary_little_endian",
     obj_groups: bool = True,
     colors: bool = True,
+    face_proxy: Optional[ArrayLike] = None,
 ) -> str:
-    """Writes a mesh as OBJ, OFF or PLY (by the path's extension), atomically.
+    """Writes a triangle mesh as OBJ, OFF, PLY or glTF binary (by the path's extension),
+    atomically.
 
     Args:
-        path: ``.obj``, ``.off`` or ``.ply``.
+        path: ``.obj``, ``.off``, ``.ply`` or ``.glb``.
         mesh_or_vertices, faces: a triangle mesh, as for :func:`approximate` (an
             :class:`OutputMesh` has its own :meth:`~OutputMesh.save`, which keeps polygons).
-        face_proxy: ``(F,)`` non-negative integer proxy id per face (e.g. ``labels``), or
-            ``None``. PLY gets a per-face ``proxy`` property (read back by :func:`load`)
-            and, like OFF, per-face colours; OBJ a ``g proxy_N`` group per run of faces.
+        labels: ``(F,)`` non-negative integer region (proxy) id per face, e.g. a partition's
+            ``labels``, or ``None``. PLY gets a per-face ``proxy`` property (read back by
+            :func:`load`) and, like OFF and GLB, per-face colours; OBJ a ``g proxy_N``
+            group per run of faces; GLB a ``_PROXY`` vertex attribute. ``face_proxy=`` is
+            its deprecated old name.
+        triangles: ``True`` writes triangles (PLY with an ``int polygon`` face property),
+            ``False`` the faces as they are; ``None`` (default): the format's best — see
+            :meth:`OutputMesh.save`.
         ply_encoding: ``"binary_little_endian"`` (default), ``"binary_big_endian"`` or
             ``"ascii"``.
         obj_groups: write the OBJ groups (default ``True``).
-        colors: write the PLY/OFF face colours (default ``True``).
+        colors: write the PLY/OFF/GLB face colours (default ``True``).
 
     Returns:
-        The format written: ``"obj"``, ``"off"`` or ``"ply"``.
+        The format written: ``"obj"``, ``"off"``, ``"ply"`` or ``"glb"``.
 
     Raises:
-        IoError: unsupported extension, or the file cannot be written (nothing is left
-            behind).
+        IoError: unsupported extension, a directory, or the file cannot be written
+            (nothing is left behind).
         MeshError, OptionError: invalid arrays or options.
     """
+    if face_proxy is not None:
+        warnings.warn("save(face_proxy=) is deprecated: use labels=", DeprecationWarning, 2)
+        if labels is None:
+            labels = face_proxy
     v, f = _arrays.as_mesh(mesh_or_vertices, faces)
     return _save_polygons(
         path,
         v,
         f.reshape(-1),
         np.arange(0, 3 * len(f) + 1, 3),
-        _arrays.as_labels("face_proxy", face_proxy, len(f)),
+        _arrays.as_labels("labels", labels, len(f)),
         ply_encoding,
         obj_groups,
         colors,
+        triangles,
     )
 
 
@@ -323,7 +345,10 @@ def _save_polygons(
     ply_encoding: str,
     obj_groups: bool,
     colors: bool,
+    triangles: Optional[bool],
 ) -> str:
+    if triangles is not None and not isinstance(triangles, (bool, np.bool_)):
+        raise OptionError(f"triangles must be True, False or None, got {triangles!r}")
     return _vsamesh.save(
         os.fspath(path),
         vertices,
@@ -333,4 +358,83 @@ def _save_polygons(
         ply_encoding=_arrays.as_str("ply_encoding", ply_encoding),
         obj_groups=bool(obj_groups),
         colors=bool(colors),
+        triangles=None if triangles is None else bool(triangles),
     )
+
+
+@dataclass(frozen=True)
+class MeshInfo:
+    """What :func:`info` finds (``vsamesh info``); counts refer to the mesh as given.
+
+    Attributes:
+        vertices, faces, referenced_vertices, unreferenced_vertices, edges: counts.
+        bbox_min, bbox_max: ``(3,)`` float64 corners of the bounding box.
+        diagonal: its diagonal.  area: total surface area.
+        components: edge-connected components (the smallest possible ``k``).
+        boundary_edges, boundary_loops: the boundary.  closed: no boundary edge.
+        nonmanifold_edges, nonmanifold_vertices: non-manifold elements.
+            manifold: none of them.
+        duplicate_vertices: vertices at an earlier vertex's exact position.
+        duplicate_faces: faces repeating an earlier face's vertex set.
+        degenerate_faces: faces repeating a vertex index.  zero_area_faces: faces of zero
+            area.
+        inconsistent_edges, consistently_oriented, non_orientable_components: orientation.
+        euler: Euler characteristic ``V - E + F``.  genus: for a closed orientable manifold
+            with one component, else ``None``.
+        repair: what the load-time repair would change (:class:`RepairReport`); ``None``
+            when it would leave nothing (every face repeats a vertex).
+    """
+
+    vertices: int
+    faces: int
+    referenced_vertices: int
+    unreferenced_vertices: int
+    bbox_min: NDArray[np.float64]
+    bbox_max: NDArray[np.float64]
+    diagonal: float
+    area: float
+    edges: int
+    components: int
+    boundary_edges: int
+    boundary_loops: int
+    nonmanifold_edges: int
+    nonmanifold_vertices: int
+    duplicate_vertices: int
+    duplicate_faces: int
+    degenerate_faces: int
+    zero_area_faces: int
+    inconsistent_edges: int
+    consistently_oriented: bool
+    non_orientable_components: int
+    closed: bool
+    manifold: bool
+    euler: int
+    genus: Optional[int]
+    repair: Optional[RepairReport]
+
+
+def info(mesh_or_path: Any, faces: Optional[ArrayLike] = None) -> MeshInfo:
+    """Counts, bounding box, components, boundary, non-manifold elements, duplicates,
+    degenerate faces, orientation, Euler characteristic and genus of a mesh — and what the
+    load-time repair would change: ``vsamesh info`` from Python.
+
+    Args:
+        mesh_or_path: a mesh (as for :func:`approximate`), or a file path (read without
+            repair, as ``vsamesh info`` does).
+        faces: with vertices as first argument, the faces.
+
+    Example:
+        >>> import trimesh
+        >>> i = info(trimesh.creation.box())
+        >>> i.faces, i.closed, i.genus, i.repair.is_clean
+        (12, True, 0, True)
+    """
+    if isinstance(mesh_or_path, (str, os.PathLike)) and faces is None:
+        mesh_or_path = load(mesh_or_path, repair=False)
+    v, f = _arrays.as_mesh(mesh_or_path, faces)
+    d = _vsamesh.info(v, f)
+    try:
+        report: Optional[RepairReport] = repair(v, f).report
+    except RepairError:
+        report = None
+    return MeshInfo(**d, repair=report)

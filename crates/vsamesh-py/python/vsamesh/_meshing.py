@@ -3,12 +3,16 @@
 
 from __future__ import annotations
 
+import importlib
 import os
+import warnings
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, List, Tuple
+from typing import TYPE_CHECKING, Any, List, Optional, Tuple
 
 import numpy as np
 from numpy.typing import NDArray
+
+from . import _vsamesh
 
 if TYPE_CHECKING:
     import trimesh
@@ -92,9 +96,11 @@ class OutputMesh:
         indices: ``(n,)`` int64 polygon corners, concatenated; polygon ``i`` is
             ``indices[offsets[i]:offsets[i + 1]]``, counter-clockwise seen from outside.
         offsets: ``(P + 1,)`` int64, starting at 0.
-        face_proxy: ``(P,)`` int32 proxy of each polygon.
+        labels: ``(P,)`` int32 proxy (region) of each polygon (``face_proxy``: deprecated
+            alias).
         triangles: ``(T, 3)`` int64 triangulation (before polygon merging).
-        triangle_proxy: ``(T,)`` int32 proxy of each triangle.
+        triangle_labels: ``(T,)`` int32 proxy of each triangle (``triangle_proxy``:
+            deprecated alias).
         anchors: number of anchors (``V``).
         max_anchor_displacement: largest distance between an anchor and its input vertex
             (input units); ``max_anchor_displacement_relative``: the same over the input's
@@ -110,9 +116,9 @@ class OutputMesh:
     vertices: NDArray[np.float64]
     indices: NDArray[np.int64]
     offsets: NDArray[np.int64]
-    face_proxy: NDArray[np.int32]
+    labels: NDArray[np.int32]
     triangles: NDArray[np.int64]
-    triangle_proxy: NDArray[np.int32]
+    triangle_labels: NDArray[np.int32]
     anchors: int
     max_anchor_displacement: float
     max_anchor_displacement_relative: float
@@ -129,9 +135,9 @@ class OutputMesh:
             vertices=d["vertices"],
             indices=d["indices"],
             offsets=d["offsets"],
-            face_proxy=d["face_proxy"],
+            labels=d["face_proxy"],
             triangles=d["triangles"],
-            triangle_proxy=d["triangle_proxy"],
+            triangle_labels=d["triangle_proxy"],
             anchors=d["anchors"],
             max_anchor_displacement=d["max_anchor_displacement"],
             max_anchor_displacement_relative=d["max_anchor_displacement_relative"],
@@ -155,49 +161,110 @@ class OutputMesh:
         """The polygons as a list of ``P`` int64 index arrays."""
         return np.split(self.indices, self.offsets[1:-1])
 
+    @property
+    def face_proxy(self) -> NDArray[np.int32]:
+        """Deprecated alias of :attr:`labels`."""
+        warnings.warn(
+            "OutputMesh.face_proxy is deprecated: use OutputMesh.labels", DeprecationWarning, 2
+        )
+        return self.labels
+
+    @property
+    def triangle_proxy(self) -> NDArray[np.int32]:
+        """Deprecated alias of :attr:`triangle_labels`."""
+        warnings.warn(
+            "OutputMesh.triangle_proxy is deprecated: use OutputMesh.triangle_labels",
+            DeprecationWarning,
+            2,
+        )
+        return self.triangle_labels
+
+    def polygon_triangles(self) -> Tuple[NDArray[np.int64], NDArray[np.int64]]:
+        """The polygons triangulated (a fan when convex, ear clipping otherwise):
+        ``(T', 3)`` int64 triangles and ``(T',)`` int64 polygon of each triangle; the
+        triangles of polygon ``i`` are consecutive and cover exactly that polygon."""
+        return _vsamesh.triangulate(
+            self.vertices, self.indices.astype(np.uint32), self.offsets.astype(np.uint32)
+        )
+
     def to_trimesh(self) -> trimesh.Trimesh:
-        """The triangulation as a ``trimesh.Trimesh`` (``process=False``), with the proxy of
-        each triangle in ``face_attributes["proxy"]``."""
+        """The polygons, triangulated, as a ``trimesh.Trimesh`` (``process=False``: nothing
+        merged or reordered): ``face_attributes["polygon"]`` (int64) is the polygon of each
+        triangle, ``face_attributes["proxy"]`` (int32) its proxy, and the face colours are
+        the proxy colours of the PLY/GLB writers."""
         from ._io import _trimesh
 
-        t = _trimesh(self.vertices, self.triangles)
-        t.face_attributes["proxy"] = self.triangle_proxy
+        tris, polygon = self.polygon_triangles()
+        t = _trimesh(self.vertices, tris)
+        proxy = self.labels[polygon]
+        t.face_attributes["polygon"] = polygon
+        t.face_attributes["proxy"] = proxy
+        visual: Any = t.visual  # ColorVisuals for a mesh built from arrays
+        visual.face_colors = _colors(proxy)
         return t
+
+    def to_open3d(self, legacy: bool = False) -> Any:
+        """The polygons, triangulated, as an Open3D mesh.
+
+        Default: an ``open3d.t.geometry.TriangleMesh`` (tensor API) with the triangle
+        attributes ``"polygon"`` (int64), ``"proxy"`` (int32) and ``"colors"`` (float32 RGB
+        in [0, 1], the proxy colours). ``legacy=True``: an ``open3d.geometry.TriangleMesh``
+        with the proxy of each triangle in ``triangle_material_ids`` and per-vertex colours
+        left empty (the legacy type has no other per-triangle data); ``.to_legacy()`` of the
+        default result gives the same.
+        """
+        try:
+            # untyped on purpose: open3d's bundled stubs disagree with its tensor API
+            o3d: Any = importlib.import_module("open3d")
+        except ImportError as e:  # pragma: no cover - depends on the environment
+            raise ImportError("to_open3d() needs open3d: pip install open3d") from e
+        tris, polygon = self.polygon_triangles()
+        proxy = self.labels[polygon]
+        if legacy:
+            m = o3d.geometry.TriangleMesh(
+                o3d.utility.Vector3dVector(self.vertices),
+                o3d.utility.Vector3iVector(tris.astype(np.int32)),
+            )
+            m.triangle_material_ids = o3d.utility.IntVector(proxy.astype(np.int32))
+            return m
+        m = o3d.t.geometry.TriangleMesh()
+        m.vertex.positions = o3d.core.Tensor(self.vertices)
+        m.triangle.indices = o3d.core.Tensor(tris.astype(np.int32))
+        m.triangle["polygon"] = o3d.core.Tensor(polygon)
+        m.triangle["proxy"] = o3d.core.Tensor(proxy.astype(np.int32))
+        m.triangle["colors"] = o3d.core.Tensor((_colors(proxy) / 255.0).astype(np.float32))
+        return m
 
     def save(
         self,
         path: str | os.PathLike[str],
         *,
-        triangles: bool = False,
+        triangles: Optional[bool] = None,
         ply_encoding: str = "binary_little_endian",
         obj_groups: bool = True,
         colors: bool = True,
     ) -> str:
-        """Writes the polygons (or, with ``triangles=True``, the triangles) with their
-        proxies, as :func:`vsamesh.save` does; returns the format written."""
+        """Writes the mesh with its proxies, as :func:`vsamesh.save` does; returns the format
+        written (by the extension: ``.obj``, ``.off``, ``.ply``, ``.glb``).
+
+        ``triangles``: ``None`` (default) writes polygons to OBJ and OFF, polygons to PLY
+        when they all have the same size and triangles otherwise (trimesh's binary PLY
+        reader assumes one face size), with an ``int polygon`` property naming each
+        triangle's polygon, and triangles to GLB (glTF has no polygons). ``True``: the
+        polygons triangulated, in every format. ``False``: the polygons as they are (GLB
+        still triangulates). See the README's table of which reader opens which file."""
         from ._io import _save_polygons
 
-        if triangles:
-            n = len(self.triangles)
-            return _save_polygons(
-                path,
-                self.vertices,
-                self.triangles.reshape(-1),
-                np.arange(0, 3 * n + 1, 3),
-                self.triangle_proxy,
-                ply_encoding,
-                obj_groups,
-                colors,
-            )
         return _save_polygons(
             path,
             self.vertices,
             self.indices,
             self.offsets,
-            self.face_proxy,
+            self.labels,
             ply_encoding,
             obj_groups,
             colors,
+            triangles,
         )
 
     def __repr__(self) -> str:
@@ -205,3 +272,8 @@ class OutputMesh:
             f"OutputMesh(vertices={len(self.vertices)}, polygons={self.num_polygons}, "
             f"triangles={self.num_triangles}, valid={self.validation.ok})"
         )
+
+
+def _colors(labels: NDArray[Any]) -> NDArray[np.uint8]:
+    """``(n, 3)`` uint8 proxy colours (the writers' palette)."""
+    return _vsamesh.proxy_colors(np.asarray(labels, dtype=np.uint32))

@@ -1,20 +1,43 @@
 # Types of the compiled module (src/*.rs). Private: use the documented wrappers in vsamesh.
-from typing import Any, Optional, Tuple, final
+from typing import Any, Callable, Optional, Tuple, final
 
 import numpy as np
 from numpy.typing import NDArray
 
 __all__ = [
+    "DEFAULT_CHORD_THRESHOLD",
+    "DEFAULT_ITERATIONS",
+    "DEFAULT_K",
+    "DEFAULT_REFINE_ITERATIONS",
+    "DEFAULT_SEED",
+    "DEFAULT_SMOOTH_ANGLE",
+    "DEFAULT_SMOOTH_FACES",
+    "DEFAULT_TELEPORT_EVERY",
+    "DEFAULT_TELEPORT_MAX",
     "Engine",
     "__version__",
     "distortion",
     "hausdorff",
+    "info",
     "load",
     "partition",
+    "proxy_colors",
     "repair",
     "save",
+    "triangulate",
 ]
 __version__: str
+DEFAULT_CHORD_THRESHOLD: float
+DEFAULT_ITERATIONS: int
+DEFAULT_K: int
+DEFAULT_REFINE_ITERATIONS: int
+DEFAULT_SEED: int
+DEFAULT_SMOOTH_ANGLE: float
+DEFAULT_SMOOTH_FACES: int
+DEFAULT_TELEPORT_EVERY: int
+DEFAULT_TELEPORT_MAX: int
+
+_Progress = Optional[Callable[[str, Optional[int], Optional[int], float], Any]]
 
 _ProxyArrays = Tuple[
     NDArray[np.float64],
@@ -33,13 +56,22 @@ class Engine:
         metric: str,
         weights: Optional[NDArray[np.float64]],
         smoothing: Optional[Tuple[float, int]],
+        threads: Optional[int] = None,
     ) -> Engine: ...
+    def copy(self) -> Engine: ...
+    @property
+    def threads(self) -> Optional[int]: ...
+    def set_threads(self, threads: Optional[int]) -> None: ...
     def seed(self, k: int, method: str, seed: int) -> None: ...
     def seed_faces(self, faces: list[int]) -> None: ...
     def iterate(self) -> float: ...
-    def run(self, n: int) -> float: ...
-    def run_to_convergence(self, tolerance: float, max_iterations: int) -> float: ...
-    def run_keep_best(self, max_iterations: int, tolerance: Optional[float]) -> float: ...
+    def run(self, n: int, progress: _Progress = None) -> float: ...
+    def run_to_convergence(
+        self, tolerance: float, max_iterations: int, progress: _Progress = None
+    ) -> float: ...
+    def run_keep_best(
+        self, max_iterations: int, tolerance: Optional[float], progress: _Progress = None
+    ) -> float: ...
     def add_proxies(self, n: int) -> int: ...
     def merge(self, i: int, j: int) -> None: ...
     def best_merge(self) -> Optional[Tuple[int, int, float]]: ...
@@ -92,8 +124,9 @@ def partition(
     seeding: str,
     seed: int,
     iterations: int,
-    convergence: Optional[float],
+    tolerance: Optional[float],
     max_error: Optional[float],
+    max_relative_error: Optional[float],
     refine_iterations: int,
     teleport_every: int,
     teleport_max: int,
@@ -101,6 +134,8 @@ def partition(
     weights: Optional[NDArray[np.float64]],
     raise_k: bool,
     assign: str,
+    threads: Optional[int] = None,
+    progress: _Progress = None,
 ) -> Tuple[Engine, dict[str, Any]]: ...
 def load(
     path: str,
@@ -131,6 +166,7 @@ def save(
     ply_encoding: str,
     obj_groups: bool,
     colors: bool,
+    triangles: Optional[bool],
 ) -> str: ...
 def hausdorff(
     vertices_a: NDArray[np.float64],
@@ -141,10 +177,17 @@ def hausdorff(
     samples: int,
     seed: int,
     include_vertices: bool,
+    threads: Optional[int] = None,
 ) -> dict[str, Any]: ...
 def distortion(
     vertices: NDArray[np.float64],
     faces: NDArray[np.uint32],
     labels: NDArray[np.uint32],
     metric: str,
+    threads: Optional[int] = None,
 ) -> dict[str, Any]: ...
+def info(vertices: NDArray[np.float64], faces: NDArray[np.uint32]) -> dict[str, Any]: ...
+def triangulate(
+    vertices: NDArray[np.float64], indices: NDArray[np.uint32], offsets: NDArray[np.uint32]
+) -> Tuple[NDArray[np.int64], NDArray[np.int64]]: ...
+def proxy_colors(ids: NDArray[np.uint32]) -> NDArray[np.uint8]: ...

@@ -8,6 +8,7 @@
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 from typing import Any, Optional
 
@@ -75,6 +76,7 @@ def hausdorff(
     samples: int = 100_000,
     seed: int = 0,
     include_vertices: bool = True,
+    threads: Optional[int] = None,
 ) -> DistanceReport:
     """Symmetric Hausdorff, mean and RMS distances between the surfaces ``a`` and ``b``.
 
@@ -86,6 +88,11 @@ def hausdorff(
         seed: sampling seed, default 0; the result is deterministic in it.
         include_vertices: also use every referenced vertex as a sample for the maxima (not
             for the means). Default ``True``.
+        threads: worker threads for this call (``None``: all cores); the result does not
+            depend on it.
+
+    The call releases the GIL; on Ctrl-C it raises ``KeyboardInterrupt`` at once (the
+    computation finishes in the background and is discarded).
 
     Raises:
         EvalError: a surface has zero area.
@@ -109,6 +116,7 @@ def hausdorff(
         samples=_arrays.as_int("samples", samples),
         seed=_arrays.as_int("seed", seed),
         include_vertices=bool(include_vertices),
+        threads=None if threads is None else _arrays.as_int("threads", threads, 1),
     )
     return DistanceReport(
         **{k: v for k, v in d.items() if k not in ("a_to_b", "b_to_a")},
@@ -125,8 +133,9 @@ class DistortionReport:
         metric: ``"l21"`` or ``"l2"``.
         error: total distortion (L2,1 in units of area, L2 in area × length²).
         area: total surface area.
-        labels: ``(k,)`` int64 distinct labels.
-        faces: ``(k,)`` int64 faces per region.
+        region_labels: ``(k,)`` int64 the distinct labels, one per region (``labels``:
+            deprecated alias).
+        face_counts: ``(k,)`` int64 faces per region (``faces``: deprecated alias).
         areas: ``(k,)`` float64 region areas.
         errors: ``(k,)`` float64 region distortions against their best proxy.
         centers, normals: ``(k, 3)`` float64 best proxy of each region.
@@ -135,12 +144,28 @@ class DistortionReport:
     metric: str
     error: float
     area: float
-    labels: NDArray[np.int64]
-    faces: NDArray[np.int64]
+    region_labels: NDArray[np.int64]
+    face_counts: NDArray[np.int64]
     areas: NDArray[np.float64]
     errors: NDArray[np.float64]
     centers: NDArray[np.float64]
     normals: NDArray[np.float64]
+
+    @property
+    def labels(self) -> NDArray[np.int64]:
+        """Deprecated alias of :attr:`region_labels`."""
+        warnings.warn(
+            "DistortionReport.labels is deprecated: use region_labels", DeprecationWarning, 2
+        )
+        return self.region_labels
+
+    @property
+    def faces(self) -> NDArray[np.int64]:
+        """Deprecated alias of :attr:`face_counts`."""
+        warnings.warn(
+            "DistortionReport.faces is deprecated: use face_counts", DeprecationWarning, 2
+        )
+        return self.face_counts
 
 
 def distortion(
@@ -149,6 +174,7 @@ def distortion(
     *,
     labels: ArrayLike,
     metric: str = "l21",
+    threads: Optional[int] = None,
 ) -> DistortionReport:
     """Distortion of the partition of a mesh given by per-face ``labels`` (``(F,)``
     non-negative integers, any values: one region per distinct value), each region measured
@@ -166,7 +192,15 @@ def distortion(
     lab = np.asarray(labels)
     if lab.ndim != 1:
         raise OptionError(f"labels must have shape (F,), got {lab.shape}")
-    d = _vsamesh.distortion(v, f, _as_label_values(lab), _arrays.as_str("metric", metric))
+    d = _vsamesh.distortion(
+        v,
+        f,
+        _as_label_values(lab),
+        _arrays.as_str("metric", metric),
+        None if threads is None else _arrays.as_int("threads", threads, 1),
+    )
+    d["region_labels"] = d.pop("labels")
+    d["face_counts"] = d.pop("faces")
     return DistortionReport(**d)
 
 

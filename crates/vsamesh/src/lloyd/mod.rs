@@ -19,8 +19,11 @@ mod seeding;
 
 pub use options::{
     Assignment, ModelOptions, PartitionOptions, Seeding, UnknownAssignment, UnknownSeeding,
+    DEFAULT_ITERATIONS, DEFAULT_K, DEFAULT_REFINE_ITERATIONS, DEFAULT_SEED, DEFAULT_TELEPORT_EVERY,
+    DEFAULT_TELEPORT_MAX,
 };
 
+use crate::cancel::Cancel;
 use crate::geometry::{self, Vec3};
 use crate::mesh::topology::Topology;
 use crate::mesh::{MeshError, TriMesh};
@@ -79,7 +82,7 @@ pub enum ApproxError {
         value: f64,
     },
     /// A numeric option is out of its range.
-    #[error("{name} = {value} is invalid: {expected}")]
+    #[error("{name} = {value} is invalid: expected {expected}")]
     InvalidOption {
         /// Option name.
         name: &'static str,
@@ -116,6 +119,42 @@ pub enum ApproxError {
     /// An operation needs a partition but `seed` has not been called.
     #[error("no partition yet: call seed first")]
     NotSeeded,
+    /// The computation was stopped through its [`Cancel`] token; the approximator keeps the
+    /// state of the last completed step.
+    #[error("cancelled")]
+    Cancelled,
+    /// The mesh's size makes its distortion unrepresentable in `f64` (the L² distortion grows
+    /// as length⁴, L²,¹ as length²), or its bounding box is not finite.
+    #[error(
+        "the mesh's bounding-box diagonal is {diagonal:e}: its {metric} distortion (in units of \
+         length^{power}) is out of the range of 64-bit floats; rescale the mesh"
+    )]
+    UnrepresentableScale {
+        /// The bounding-box diagonal.
+        diagonal: f64,
+        /// The metric's name.
+        metric: &'static str,
+        /// The power of length the distortion scales with.
+        power: i32,
+    },
+}
+
+/// Lengths are normalised by a power of two (exact: no rounding) when the bounding-box
+/// diagonal is outside `[2^-SCALE_BAND, 2^SCALE_BAND]`: the flood records hold `f32`s of areas
+/// (L²,¹) and of length⁴ (L²), which under- or overflow on extreme coordinates (measured: a
+/// 2^-100-scaled sphere gave 22x the error). Inside the band nothing is scaled, so typical
+/// meshes compute exactly what they did before.
+const SCALE_BAND: i32 = 20;
+
+/// The exponent `e` such that lengths are computed as `length · 2^e` internally: 0 inside the
+/// band, otherwise the one that brings the diagonal into `[1, 2)`.
+fn scale_exponent(diagonal: f64) -> i32 {
+    if diagonal == 0.0 || (diagonal >= 2f64.powi(-SCALE_BAND) && diagonal <= 2f64.powi(SCALE_BAND))
+    {
+        0
+    } else {
+        -(diagonal.log2().floor() as i32)
+    }
 }
 
 /// A finished partition, in input face order.
@@ -139,12 +178,41 @@ pub struct Partition {
     pub seeding_s: f64,
     /// Wall-clock seconds spent in Lloyd iterations after seeding.
     pub iterations_s: f64,
+    /// The absolute distortion the error-target search aimed at (`max_error`, or
+    /// `max_relative_error` times the one-proxy-per-component error, whichever is smaller);
+    /// `None` without a target.
+    pub target_error: Option<f64>,
+    /// Whether the distortion reached `target_error`: `Some(false)` when the bound `k` (or a
+    /// partition that no insertion can refine) stopped the search first; `None` without a
+    /// target.
+    pub target_met: Option<bool>,
 }
 
 impl Partition {
     /// Number of proxies.
     pub fn k(&self) -> usize {
         self.proxies.len()
+    }
+
+    /// The warning both front ends print when a distortion target was not met, `None`
+    /// otherwise.
+    pub fn target_warning(&self) -> Option<String> {
+        match (self.target_met, self.target_error) {
+            (Some(false), Some(target)) => {
+                let ratio = if target > 0.0 {
+                    format!(" ({:.1}x the target)", self.error / target)
+                } else {
+                    String::new()
+                };
+                Some(format!(
+                    "the distortion target {target:.6e} was not met: the search stopped at \
+                     k = {} with error {:.6e}{ratio}; raise the bound k (or leave it unset)",
+                    self.k(),
+                    self.error,
+                ))
+            }
+            _ => None,
+        }
     }
 }
 
@@ -192,6 +260,15 @@ pub struct Approximator {
     flooded: bool,
     /// While `stale`: each region's distortion as its moments give it.
     fit_errors: Vec<f64>,
+    /// Polled between steps of the long operations (see [`crate::cancel`]).
+    cancel: Cancel,
+    /// Internal length = input length × `length_scale` (a power of two, see
+    /// [`SCALE_BAND`]); every distortion, area and position crossing the public API is
+    /// converted back.
+    length_scale: f64,
+    /// Public distortion = internal distortion × `error_unit` (`length_scale^-p`, p = 2 for
+    /// L²,¹ and 4 for L²).
+    error_unit: f64,
 }
 
 impl Approximator {
@@ -212,6 +289,27 @@ impl Approximator {
         }
         let (lo, hi) = mesh.bounding_box();
         let origin = geometry::scale(geometry::add(lo, hi), 0.5);
+        let diagonal = geometry::norm(geometry::sub(hi, lo));
+        let exponent = scale_exponent(diagonal);
+        let power = match options.metric {
+            MetricKind::L21 => 2,
+            MetricKind::L2 => 4,
+        };
+        let length_scale = 2f64.powi(exponent);
+        let error_unit = 2f64.powi(-power * exponent);
+        // the distortion of a unit-sized shape must stay representable once converted back
+        let representable = diagonal.is_finite()
+            && length_scale.is_finite()
+            && error_unit.is_normal()
+            && (diagonal == 0.0 || (diagonal * length_scale).is_normal());
+        if !representable {
+            return Err(ApproxError::UnrepresentableScale {
+                diagonal,
+                metric: options.metric.name(),
+                power,
+            });
+        }
+        let local = |p: Vec3| geometry::scale(geometry::sub(p, origin), length_scale);
 
         // Built one array at a time, each input-order temporary dropped as soon as its
         // internal-order copy exists: the constructor is the pipeline's peak of memory.
@@ -226,7 +324,7 @@ impl Approximator {
             let perm = order::morton_order(&centroids_in);
             let centroid: Vec<Vec3> = perm
                 .par_iter()
-                .map(|&f| geometry::sub(centroids_in[f as usize], origin))
+                .map(|&f| local(centroids_in[f as usize]))
                 .collect();
             (perm, centroid)
         };
@@ -248,7 +346,7 @@ impl Approximator {
                         let id = &mut new_id[v as usize];
                         if *id == u32::MAX {
                             *id = positions.len() as u32;
-                            positions.push(geometry::sub(input[v as usize], origin));
+                            positions.push(local(input[v as usize]));
                         }
                         *id
                     })
@@ -323,6 +421,9 @@ impl Approximator {
             stale: false,
             flooded: false,
             fit_errors: Vec::new(),
+            cancel: Cancel::default(),
+            length_scale,
+            error_unit,
         };
         ap.apply_weights(options.weights.as_deref());
         ap.rebuild_nodes();
@@ -403,6 +504,24 @@ impl Approximator {
         self.teleport_max = n.max(1);
     }
 
+    /// Sets the cancellation token polled between the steps of the long operations (the
+    /// `run` methods, seeding, the error-target search of [`partition_with_cancel`]): once it
+    /// is set they stop at the next step boundary, leave the approximator in the state of the
+    /// last completed step and return [`ApproxError::Cancelled`]. A clone of the approximator
+    /// shares the token.
+    pub fn set_cancel(&mut self, cancel: Cancel) {
+        self.cancel = cancel;
+    }
+
+    /// [`ApproxError::Cancelled`] once the token of [`Approximator::set_cancel`] is set.
+    fn check_cancel(&self) -> Result<(), ApproxError> {
+        if self.cancel.is_cancelled() {
+            Err(ApproxError::Cancelled)
+        } else {
+            Ok(())
+        }
+    }
+
     /// Sets how the Lloyd iterations reassign faces (default [`Assignment::Flood`]).
     pub fn set_assignment(&mut self, assignment: Assignment) {
         self.assignment = assignment;
@@ -444,17 +563,27 @@ impl Approximator {
 
     /// Current total distortion.
     pub fn error(&self) -> f64 {
+        self.internal_error() * self.error_unit
+    }
+
+    /// Current total distortion in internal units (see [`SCALE_BAND`]).
+    fn internal_error(&self) -> f64 {
         self.stats.iter().map(|s| s.error).sum()
     }
 
     /// Distortion after each Lloyd iteration since the last seeding.
-    pub fn history(&self) -> &[f64] {
-        &self.history
+    pub fn history(&self) -> Vec<f64> {
+        self.history.iter().map(|e| e * self.error_unit).collect()
     }
 
     /// Distortion right after the last seeding.
     pub fn seeding_error(&self) -> f64 {
-        self.seeding_error
+        self.seeding_error * self.error_unit
+    }
+
+    /// An internal distortion (a merge cost, a region's error) in public units.
+    pub(super) fn public_error(&self, e: f64) -> f64 {
+        e * self.error_unit
     }
 
     /// Current labels, `#F` in input face order.
@@ -477,10 +606,13 @@ impl Approximator {
             .zip(&self.stats)
             .zip(area)
             .map(|((p, s), area)| Proxy {
-                center: geometry::add(p.point, self.data.origin),
+                center: geometry::add(
+                    geometry::scale(p.point, 1.0 / self.length_scale),
+                    self.data.origin,
+                ),
                 normal: p.normal,
-                area,
-                error: s.error,
+                area: area / (self.length_scale * self.length_scale),
+                error: s.error * self.error_unit,
                 faces: s.faces as usize,
             })
             .collect()
@@ -501,12 +633,14 @@ impl Approximator {
             labels: self.labels(),
             proxies: self.proxies(),
             error: self.error(),
-            seeding_error: self.seeding_error,
-            history: self.history.clone(),
+            seeding_error: self.seeding_error(),
+            history: self.history(),
             metric: self.metric,
             k_raised_from: None,
             seeding_s: 0.0,
             iterations_s: 0.0,
+            target_error: None,
+            target_met: None,
         }
     }
 
@@ -598,7 +732,7 @@ impl Approximator {
             .collect();
         self.reflood(&seeds);
         self.refit();
-        self.error()
+        self.internal_error()
     }
 
     /// Makes moments, proxies and statistics exact again after boundary steps (a full refit);
@@ -610,7 +744,7 @@ impl Approximator {
             let (flooded, relax) = (self.flooded, std::mem::take(&mut self.relax));
             self.refit();
             (self.flooded, self.relax) = (flooded, relax);
-            let e = self.error();
+            let e = self.internal_error();
             if let Some(last) = self.history.last_mut() {
                 *last = e;
             }
@@ -652,6 +786,23 @@ impl Approximator {
         self.lloyd(max_iterations, tolerance, true, on_iteration)
     }
 
+    /// The general form of the `run` methods: at most `max_iterations` iterations (stopping
+    /// early as [`Approximator::run_to_convergence`] does when `tolerance` is set), ending in
+    /// the state of least distortion met with `keep_best` (as [`Approximator::run_keep_best`]);
+    /// `on_iteration(i, error)` is called after each iteration `i` (from 1).
+    pub fn run_observed(
+        &mut self,
+        max_iterations: usize,
+        tolerance: Option<f64>,
+        keep_best: bool,
+        on_iteration: &mut dyn FnMut(usize, f64),
+    ) -> Result<f64, ApproxError> {
+        if let Some(t) = tolerance {
+            check_nonneg("tolerance", t)?;
+        }
+        self.lloyd(max_iterations, tolerance, keep_best, on_iteration)
+    }
+
     /// The loop of the `run` methods: at most `max_iterations` iterations, a teleportation
     /// attempt after every `teleport_every` (but the last), stopping early when an iteration
     /// lowers the distortion by less than the fraction `tolerance`; with `keep_best`, ending
@@ -675,13 +826,18 @@ impl Approximator {
         };
         let mut current = self.current_error()?;
         let mut prev = current;
+        let mut cancelled = false;
         for i in 0..max_iterations {
+            if self.cancel.is_cancelled() {
+                cancelled = true;
+                break;
+            }
             if self.next_step_floods() {
                 remember(self, current);
             }
             let e = self.step();
             current = e;
-            on_iteration(i + 1, e);
+            on_iteration(i + 1, e * self.error_unit);
             if self.teleport_every > 0
                 && (i + 1) % self.teleport_every == 0
                 && i + 1 < max_iterations
@@ -689,7 +845,7 @@ impl Approximator {
                 remember(self, current);
                 self.settle();
                 self.teleport_batch(self.teleport_max)?;
-                current = self.error();
+                current = self.internal_error();
             }
             if let Some(t) = tolerance {
                 if prev <= 0.0 || (prev - e) / prev < t {
@@ -700,9 +856,12 @@ impl Approximator {
         }
         self.settle();
         if let Some(best) = best {
-            if self.error() > best_error {
+            if self.internal_error() > best_error {
                 self.restore(best);
             }
+        }
+        if cancelled {
+            return Err(ApproxError::Cancelled);
         }
         Ok(self.error())
     }
@@ -718,9 +877,10 @@ impl Approximator {
         self.refit();
     }
 
+    /// The internal distortion, once seeded.
     fn current_error(&self) -> Result<f64, ApproxError> {
         if self.is_seeded() {
-            Ok(self.error())
+            Ok(self.internal_error())
         } else {
             Err(ApproxError::NotSeeded)
         }
@@ -885,13 +1045,14 @@ pub enum Progress {
 
 /// One-call pipeline: builds an [`Approximator`], seeds it and runs the Lloyd iterations that
 /// `options` ask for, ending in the state of least distortion met (see
-/// [`Approximator::run_keep_best`]). Returns the partition and the engine (for meshing or
+/// [`Approximator::run_keep_best`]) — or, with a distortion target, inserts proxies until it
+/// is met or the bound `k` is reached. Returns the partition and the engine (for meshing or
 /// further edits).
 pub fn partition(
     mesh: &TriMesh,
     options: &PartitionOptions,
 ) -> Result<(Partition, Approximator), ApproxError> {
-    partition_with_progress(mesh, options, &mut |_| {})
+    partition_with_cancel(mesh, options, &Cancel::default(), &mut |_| {})
 }
 
 /// [`partition()`] with a progress callback (called on the calling thread).
@@ -900,29 +1061,44 @@ pub fn partition_with_progress(
     options: &PartitionOptions,
     progress: &mut dyn FnMut(Progress),
 ) -> Result<(Partition, Approximator), ApproxError> {
+    partition_with_cancel(mesh, options, &Cancel::default(), progress)
+}
+
+/// [`partition_with_progress`] that stops with [`ApproxError::Cancelled`] soon after `cancel`
+/// is set (it is polled between iterations, seeding levels and insertions).
+pub fn partition_with_cancel(
+    mesh: &TriMesh,
+    options: &PartitionOptions,
+    cancel: &Cancel,
+    progress: &mut dyn FnMut(Progress),
+) -> Result<(Partition, Approximator), ApproxError> {
+    options.validate()?;
     let mut ap = Approximator::new(mesh, &options.model)?;
-    if let Some(t) = options.convergence {
-        check_nonneg("convergence", t)?;
-    }
-    if let Some(e) = options.max_error {
-        check_nonneg("max_error", e)?;
-    }
+    ap.set_cancel(cancel.clone());
     ap.set_teleport_every(options.teleport_every);
     ap.set_teleport_max(options.teleport_max);
     ap.set_assignment(options.assignment);
-    let mut k = options.k.unwrap_or(if options.max_error.is_some() {
-        ap.num_components()
+    let components = ap.num_components();
+    let requested = if options.has_target() {
+        options.k
     } else {
-        50
-    });
+        Some(options.k.unwrap_or(DEFAULT_K))
+    };
     let mut raised = None;
-    if options.max_error.is_some() {
-        // the search starts at the smallest possible k
-        k = ap.num_components().max(1);
-    } else if options.raise_k && k < ap.num_components() {
-        raised = Some(k);
-        k = ap.num_components();
-    }
+    let bound = match requested {
+        Some(k) if k < components && options.raise_k => {
+            raised = Some(k);
+            components
+        }
+        Some(k) => k,
+        None => ap.num_faces(),
+    };
+    // the search starts at the smallest possible k (a bound below it is refused by `seed`)
+    let k = if options.has_target() {
+        components.min(bound).max(1)
+    } else {
+        bound
+    };
     let t0 = Instant::now();
     ap.seed(k, options.seeding, options.seed)?;
     let seeding_s = t0.elapsed().as_secs_f64();
@@ -931,36 +1107,50 @@ pub fn partition_with_progress(
         error: ap.error(),
     });
     let t1 = Instant::now();
-    match options.max_error {
-        Some(target) => {
-            let max_k = options.k.unwrap_or(ap.num_faces()).min(ap.num_faces());
-            ap.run(options.refine_iterations)?;
-            while ap.error() > target && ap.num_proxies() < max_k {
-                if ap.add_proxies(1)? == 0 {
-                    break;
-                }
-                ap.run(options.refine_iterations)?;
-                progress(Progress::Inserted {
-                    k: ap.num_proxies(),
-                    error: ap.error(),
-                });
+    let mut target_error = None;
+    let mut target_met = None;
+    if options.has_target() {
+        // with one proxy per component, seeding's flood and fit give each component its best
+        // plane: the reference of the relative target
+        let one_proxy = ap.error();
+        let target = [
+            options.max_error,
+            options.max_relative_error.map(|r| r * one_proxy),
+        ]
+        .into_iter()
+        .flatten()
+        .fold(f64::INFINITY, f64::min);
+        let max_k = bound.min(ap.num_faces());
+        ap.run(options.refine_iterations)?;
+        while ap.error() > target && ap.num_proxies() < max_k {
+            ap.check_cancel()?;
+            if ap.add_proxies(1)? == 0 {
+                break;
             }
+            ap.run(options.refine_iterations)?;
+            progress(Progress::Inserted {
+                k: ap.num_proxies(),
+                error: ap.error(),
+            });
         }
-        None => {
-            let of = options.iterations;
-            ap.run_keep_best(of, options.convergence, &mut |iteration, error| {
-                progress(Progress::Iteration {
-                    iteration,
-                    of,
-                    error,
-                })
-            })?;
-        }
+        target_error = Some(target);
+        target_met = Some(ap.error() <= target);
+    } else {
+        let of = options.iterations;
+        ap.run_keep_best(of, options.tolerance, &mut |iteration, error| {
+            progress(Progress::Iteration {
+                iteration,
+                of,
+                error,
+            })
+        })?;
     }
     let iterations_s = t1.elapsed().as_secs_f64();
     let mut p = ap.partition();
     p.k_raised_from = raised;
     p.seeding_s = seeding_s;
     p.iterations_s = iterations_s;
+    p.target_error = target_error;
+    p.target_met = target_met;
     Ok((p, ap))
 }

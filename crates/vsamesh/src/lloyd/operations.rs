@@ -77,7 +77,9 @@ impl Approximator {
     /// The merge of two adjacent regions that adds the least distortion, or `None` when no
     /// two regions touch.
     pub fn best_merge(&self) -> Option<MergeCandidate> {
-        self.merge_candidates().into_iter().min_by(by_cost)
+        let mut best = self.merge_candidates().into_iter().min_by(by_cost)?;
+        best.cost = self.public_error(best.cost);
+        Some(best)
     }
 
     /// Merges regions `i` and `j` (which must be adjacent) into one proxy: the merged region

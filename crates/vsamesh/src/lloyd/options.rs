@@ -1,5 +1,6 @@
 //! Options of the Lloyd pipeline.
 
+use super::ApproxError;
 use crate::metric::MetricKind;
 use crate::smoothing::SmoothingOptions;
 use std::fmt;
@@ -123,57 +124,163 @@ pub struct ModelOptions {
     pub smoothing: Option<SmoothingOptions>,
 }
 
+/// Default number of proxies without a distortion target ([`PartitionOptions::k`]).
+pub const DEFAULT_K: usize = 50;
+/// Default number of Lloyd iterations after seeding ([`PartitionOptions::iterations`]).
+pub const DEFAULT_ITERATIONS: usize = 20;
+/// Default Lloyd iterations after each insertion of the error-target search
+/// ([`PartitionOptions::refine_iterations`]).
+pub const DEFAULT_REFINE_ITERATIONS: usize = 3;
+/// Default teleportation period in iterations ([`PartitionOptions::teleport_every`]).
+pub const DEFAULT_TELEPORT_EVERY: usize = 5;
+/// Default most proxies moved by one teleportation step ([`PartitionOptions::teleport_max`]).
+pub const DEFAULT_TELEPORT_MAX: usize = 1000;
+/// Default random seed ([`PartitionOptions::seed`]).
+pub const DEFAULT_SEED: u64 = 0;
+
 /// Everything [`crate::partition()`] needs: model options, target, seeding, iterations.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PartitionOptions {
     /// Model options (metric, weights, smoothing).
     pub model: ModelOptions,
-    /// Target number of proxies. Default 50. With `max_error` set, the upper bound of the
-    /// search (`None`: up to the number of faces).
+    /// Number of proxies. Without a distortion target (`max_error`, `max_relative_error`)
+    /// `None` means [`DEFAULT_K`]; with one, `k` is the upper bound of the search and `None`
+    /// means no bound but the number of faces. Default `None`. Range: #components ..= #faces.
     pub k: Option<usize>,
-    /// Absolute distortion tolerance: when set, proxies are inserted one at a time (each
+    /// Absolute distortion target: when set, proxies are inserted one at a time (each
     /// followed by `refine_iterations` Lloyd iterations) until the distortion is at most this
-    /// — the smallest k found by insertion. Default: none. Range ≥ 0.
+    /// — the smallest k found by insertion — or `k` is reached (then
+    /// [`crate::Partition::target_met`] is `Some(false)`). Default: none. Range ≥ 0.
     pub max_error: Option<f64>,
-    /// Lloyd iterations run during the `max_error` search after each insertion. Default 3.
+    /// Relative distortion target: the fraction of the distortion with one proxy per
+    /// connected component (the error of the best single plane of each component) to reach,
+    /// as CGAL's `min_error_drop`; scale-free, unlike `max_error`. With both, the smaller
+    /// absolute target applies. Default: none. Range [0, 1].
+    pub max_relative_error: Option<f64>,
+    /// Lloyd iterations run during the error-target search after each insertion. Default
+    /// [`DEFAULT_REFINE_ITERATIONS`].
     pub refine_iterations: usize,
     /// Seeding method. Default [`Seeding::Hierarchical`].
     pub seeding: Seeding,
     /// Random seed (used by every seeding method to choose the first face of each component
-    /// and by random seeding). Default 0.
+    /// and by random seeding). Default [`DEFAULT_SEED`].
     pub seed: u64,
-    /// Lloyd iterations after seeding (the maximum when `convergence` is set). Default 20.
+    /// Lloyd iterations after seeding (the maximum when `tolerance` is set). Default
+    /// [`DEFAULT_ITERATIONS`].
     pub iterations: usize,
     /// How each Lloyd iteration reassigns faces. Default [`Assignment::Flood`] (the paper's).
     pub assignment: Assignment,
     /// Stop early once an iteration lowers the distortion by less than this fraction.
     /// Default: none (run all `iterations`). Range ≥ 0.
-    pub convergence: Option<f64>,
-    /// Attempt a teleportation (§3.5) after every this many iterations; 0 = never. Default 5.
+    pub tolerance: Option<f64>,
+    /// Attempt a teleportation (§3.5) after every this many iterations; 0 = never. Default
+    /// [`DEFAULT_TELEPORT_EVERY`].
     pub teleport_every: usize,
     /// Most proxies teleported at once (one flood for all, see
-    /// [`crate::Approximator::teleport_batch`]). Default 1000 (in practice: every move that
-    /// passes the paper's test). Range ≥ 1.
+    /// [`crate::Approximator::teleport_batch`]). Default [`DEFAULT_TELEPORT_MAX`] (in
+    /// practice: every move that passes the paper's test). Range ≥ 1.
     pub teleport_max: usize,
     /// When `k` is below the number of connected components, raise it to that number (and
     /// report it) instead of failing. Default false.
     pub raise_k: bool,
 }
 
+impl PartitionOptions {
+    /// Whether a distortion target (`max_error` or `max_relative_error`) is set.
+    pub fn has_target(&self) -> bool {
+        self.max_error.is_some() || self.max_relative_error.is_some()
+    }
+
+    /// Checks every value range (not those that depend on the mesh, such as `k` against the
+    /// number of faces, which [`crate::partition()`] checks).
+    ///
+    /// # Errors
+    /// [`ApproxError::ZeroK`] for `k = 0`, [`ApproxError::InvalidOption`] naming the first
+    /// option out of its range.
+    pub fn validate(&self) -> Result<(), ApproxError> {
+        if self.k == Some(0) {
+            return Err(ApproxError::ZeroK);
+        }
+        for (name, value) in [("tolerance", self.tolerance), ("max_error", self.max_error)] {
+            if let Some(v) = value {
+                check_range(name, v, 0.0, f64::INFINITY, "a finite number >= 0")?;
+            }
+        }
+        if let Some(v) = self.max_relative_error {
+            check_range("max_relative_error", v, 0.0, 1.0, "a number in [0, 1]")?;
+        }
+        if self.teleport_max == 0 {
+            return Err(ApproxError::InvalidOption {
+                name: "teleport_max",
+                value: 0.0,
+                expected: "an integer >= 1",
+            });
+        }
+        self.model.validate()
+    }
+}
+
+impl ModelOptions {
+    /// Checks the smoothing ranges (weights are checked against the mesh when the
+    /// [`crate::Approximator`] is built).
+    ///
+    /// # Errors
+    /// [`ApproxError::InvalidOption`] naming the option out of its range.
+    pub fn validate(&self) -> Result<(), ApproxError> {
+        if let Some(s) = &self.smoothing {
+            if !(s.angle_degrees > 0.0 && s.angle_degrees <= 180.0) {
+                return Err(ApproxError::InvalidOption {
+                    name: "smooth_angle",
+                    value: s.angle_degrees,
+                    expected: "a number in (0, 180]",
+                });
+            }
+            if s.max_faces == 0 {
+                return Err(ApproxError::InvalidOption {
+                    name: "smooth_faces",
+                    value: 0.0,
+                    expected: "an integer >= 1",
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
+/// `Ok` when `lo <= value <= hi` and `value` is finite.
+fn check_range(
+    name: &'static str,
+    value: f64,
+    lo: f64,
+    hi: f64,
+    expected: &'static str,
+) -> Result<(), ApproxError> {
+    if value.is_finite() && value >= lo && value <= hi {
+        Ok(())
+    } else {
+        Err(ApproxError::InvalidOption {
+            name,
+            value,
+            expected,
+        })
+    }
+}
+
 impl Default for PartitionOptions {
     fn default() -> Self {
         Self {
             model: ModelOptions::default(),
-            k: Some(50),
+            k: None,
             max_error: None,
-            refine_iterations: 3,
+            max_relative_error: None,
+            refine_iterations: DEFAULT_REFINE_ITERATIONS,
             seeding: Seeding::default(),
-            seed: 0,
-            iterations: 20,
+            seed: DEFAULT_SEED,
+            iterations: DEFAULT_ITERATIONS,
             assignment: Assignment::Flood,
-            convergence: None,
-            teleport_every: 5,
-            teleport_max: 1000,
+            tolerance: None,
+            teleport_every: DEFAULT_TELEPORT_EVERY,
+            teleport_max: DEFAULT_TELEPORT_MAX,
             raise_k: false,
         }
     }

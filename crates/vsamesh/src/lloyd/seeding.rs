@@ -27,6 +27,10 @@ impl Rng {
 impl Approximator {
     /// Seeds `k` proxies with `method` and random `seed`, replacing any current partition,
     /// then floods and fits once. Validates `1 ≤ #components ≤ k ≤ #F`.
+    ///
+    /// The cancellation token ([`Approximator::set_cancel`]) is polled between the levels of
+    /// hierarchical seeding and the floods of incremental seeding: a cancelled seeding leaves
+    /// a valid partition with fewer proxies and returns [`ApproxError::Cancelled`].
     pub fn seed(&mut self, k: usize, method: Seeding, seed: u64) -> Result<(), ApproxError> {
         self.check_k(k)?;
         let mut rng = Rng::new(seed);
@@ -39,7 +43,7 @@ impl Approximator {
             Seeding::Incremental => self.seed_incremental(k, &first),
             Seeding::Hierarchical => {
                 self.start_from_faces(&first);
-                while self.num_proxies() < k {
+                while self.num_proxies() < k && !self.cancel.is_cancelled() {
                     let want = self.num_proxies().min(k - self.num_proxies());
                     let regions = self.worst_regions(want);
                     if self.split_regions(&regions) == 0 {
@@ -54,8 +58,8 @@ impl Approximator {
             }
         }
         self.history.clear();
-        self.seeding_error = self.error();
-        Ok(())
+        self.seeding_error = self.internal_error();
+        self.check_cancel()
     }
 
     /// Seeds one proxy per given face (input face ids; every component must have one, no face
@@ -94,7 +98,7 @@ impl Approximator {
         }
         self.start_from_faces(&internal);
         self.history.clear();
-        self.seeding_error = self.error();
+        self.seeding_error = self.internal_error();
         Ok(())
     }
 
@@ -185,7 +189,7 @@ impl Approximator {
                 .map(|(l, &f)| (f, l as u32))
                 .collect();
             self.reflood(&seeds);
-            if faces.len() >= k {
+            if faces.len() >= k || self.cancel.is_cancelled() {
                 break;
             }
             let worst = with_metric!(self.metric, M => self.worst_face::<M>(&is_seed));

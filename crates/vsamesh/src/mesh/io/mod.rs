@@ -4,8 +4,10 @@
 //!   map from each triangle back to the face (polygon) of the file it came from, the per-face
 //!   `proxy` ids of a PLY file written by vsamesh, and what the reader welded or skipped.
 //! * [`write_mesh`] / [`write_mesh_to`]: a [`PolyMesh`](super::PolyMesh) as OBJ (polygons kept, a `g proxy_N`
-//!   group per proxy run), OFF (per-face colours) or PLY (binary little-endian by default, per-face
-//!   `int proxy` and `uchar red/green/blue` from [`proxy_color`]). File writes are atomic.
+//!   group per proxy run), OFF (per-face colours), PLY (binary little-endian by default, per-face
+//!   `int proxy` and `uchar red/green/blue` from [`proxy_color`]; polygons of mixed sizes are
+//!   written as triangles with an `int polygon` property, see [`FaceOutput`]) or glTF 2.0 binary
+//!   (`.glb`: triangles, `_PROXY` and `COLOR_0` vertex attributes). File writes are atomic.
 //!
 //! # Why the parsers are written by hand
 //! The crates made for these formats were checked (sources read, the PLY one measured)
@@ -52,7 +54,9 @@ mod stl;
 mod text;
 mod write;
 
-pub use write::{proxy_color, write_mesh, write_mesh_to, WriteOptions};
+pub use write::{
+    proxy_color, writable_format, write_mesh, write_mesh_to, FaceOutput, WriteOptions,
+};
 
 use super::{MeshError, TriMesh, MAX_ELEMENTS};
 use crate::geometry::Vec3;
@@ -71,6 +75,8 @@ pub enum Format {
     Ply,
     /// STL, ASCII or binary (read only).
     Stl,
+    /// glTF 2.0 binary (`.glb`; written only): triangles, per-vertex proxy ids and colours.
+    Glb,
 }
 
 impl Format {
@@ -81,6 +87,7 @@ impl Format {
             "off" => Some(Self::Off),
             "ply" => Some(Self::Ply),
             "stl" => Some(Self::Stl),
+            "glb" => Some(Self::Glb),
             _ => None,
         }
     }
@@ -98,6 +105,9 @@ impl Format {
         let bytes = text::strip_bom(bytes);
         if bytes.starts_with(b"ply\n") || bytes.starts_with(b"ply\r\n") {
             return Some(Self::Ply);
+        }
+        if bytes.starts_with(b"glTF") {
+            return Some(Self::Glb);
         }
         if stl::looks_binary(bytes) || stl::looks_ascii(bytes) {
             return Some(Self::Stl);
@@ -122,13 +132,15 @@ impl Format {
         }
     }
 
-    /// Lower-case name (`"obj"`, `"off"`, `"ply"`, `"stl"`), also the usual extension.
+    /// Lower-case name (`"obj"`, `"off"`, `"ply"`, `"stl"`, `"glb"`), also the usual
+    /// extension.
     pub fn name(self) -> &'static str {
         match self {
             Self::Obj => "obj",
             Self::Off => "off",
             Self::Ply => "ply",
             Self::Stl => "stl",
+            Self::Glb => "glb",
         }
     }
 }
@@ -226,6 +238,12 @@ pub enum IoError {
         /// The underlying error.
         #[source]
         source: std::io::Error,
+    },
+    /// An output path names a directory.
+    #[error("{file} is a directory: give a file name ending in .obj, .off, .ply or .glb")]
+    IsDirectory {
+        /// The path.
+        file: String,
     },
     /// Neither the extension nor the content names a supported format.
     #[error("{file}: unknown mesh format ({detail})")]
@@ -375,7 +393,8 @@ impl IoError {
             | Self::AbsurdCount { file, .. }
             | Self::Empty { file, .. }
             | Self::Mesh { file, .. }
-            | Self::InvalidOutput { file, .. } => file,
+            | Self::InvalidOutput { file, .. }
+            | Self::IsDirectory { file } => file,
         }
     }
 
@@ -481,6 +500,12 @@ pub fn read_mesh_bytes(
         Format::Off => off::read(bytes, name)?,
         Format::Ply => ply::read(bytes, name)?,
         Format::Stl => stl::read(bytes, name)?,
+        Format::Glb => {
+            return Err(IoError::UnknownFormat {
+                file: name.to_owned(),
+                detail: "glTF (.glb) is written, not read: read .obj, .off, .ply or .stl".into(),
+            })
+        }
     };
     raw.finish(format, name)
 }
