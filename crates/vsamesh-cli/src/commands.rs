@@ -402,7 +402,9 @@ pub fn partition_json(o: &PartitionOpts, p: &Partition, input: &Input) -> Value 
         "target_met": p.target_met,
         "repair": repair_json(&input.repaired.report),
         "regions": p.proxies.iter().map(|q| json!({
-            "center": q.center, "normal": q.normal, "area": q.area, "error": q.error, "faces": q.faces,
+            "center": q.center, "normal": q.normal, "area": q.area, "error": q.error,
+            // `face_count` is the name shared with Python; `faces` is kept one release
+            "faces": q.faces, "face_count": q.faces,
         })).collect::<Vec<_>>(),
     })
 }

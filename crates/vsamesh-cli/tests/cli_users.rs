@@ -66,6 +66,14 @@ fn a_max_error_the_bound_k_keeps_out_of_reach_is_reported_not_silent() {
     // no target: no verdict
     let v = json_of(&vsamesh(&["partition", &bunny, "-k", "5", "--json", "-q"]));
     assert_eq!(v["target_met"], Value::Null);
+    // per-region face counts under the Python name too
+    let regions = v["regions"].as_array().unwrap();
+    assert!(regions.iter().all(|r| r["face_count"] == r["faces"]));
+    let total: u64 = regions
+        .iter()
+        .map(|r| r["face_count"].as_u64().unwrap())
+        .sum();
+    assert_eq!(total, 3674);
 }
 
 #[test]

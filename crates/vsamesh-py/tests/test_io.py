@@ -187,11 +187,11 @@ def test_io_errors(tmp_path: Path) -> None:
     with pytest.raises(vsamesh.OptionError, match="unknown ply_encoding"):
         vsamesh.save(tmp_path / "x.ply", v, f, ply_encoding="utf8")
     with pytest.raises(vsamesh.OptionError, match=r"labels must have shape \(12,\)"):
-        vsamesh.save(tmp_path / "x.ply", v, f, face_proxy=[0, 1])
+        vsamesh.save(tmp_path / "x.ply", v, f, labels=[0, 1])
     with pytest.raises(vsamesh.OptionError, match="labels values must be in"):
-        vsamesh.save(tmp_path / "x.ply", v, f, face_proxy=np.full(12, -1))
+        vsamesh.save(tmp_path / "x.ply", v, f, labels=np.full(12, -1))
     with pytest.raises(vsamesh.OptionError, match="integer array"):
-        vsamesh.save(tmp_path / "x.ply", v, f, face_proxy=np.zeros(12))
+        vsamesh.save(tmp_path / "x.ply", v, f, labels=np.zeros(12))
     assert not list(tmp_path.glob("x.*"))
 
 
