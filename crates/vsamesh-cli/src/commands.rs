@@ -333,7 +333,7 @@ pub fn run_partition_with(
             Progress::Seeded { k, error } => {
                 match (has_target, options.k) {
                     (true, Some(bound)) => reporter.steps("k", bound as u64),
-                    (true, None) => reporter.stage("k"),
+                    (true, None) => reporter.stage(&format!("k = {k}")),
                     (false, _) => reporter.steps("iterating", options.iterations as u64),
                 }
                 reporter.advance(if has_target { k as u64 } else { 0 }, None);
@@ -346,7 +346,7 @@ pub fn run_partition_with(
                 reporter.log(&format!("iteration {iteration}: error {error:.6e}"));
             }
             Progress::Inserted { k, error } => {
-                reporter.advance(k as u64, Some(format!("k = {k}")));
+                reporter.advance(k as u64, Some(format!("k = {k}, error {error:.3e}")));
                 reporter.log(&format!("inserted proxy {k}: error {error:.6e}"));
             }
         });

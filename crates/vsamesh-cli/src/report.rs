@@ -5,18 +5,11 @@ use std::io::IsTerminal;
 use std::path::Path;
 use std::time::Duration;
 
-/// A progress bar on stderr, hidden when stderr is not a terminal or with `-q`.
-pub fn progress_bar(quiet: bool, len: u64, what: &str) -> ProgressBar {
-    let bar = ProgressBar::with_draw_target(Some(len), ProgressDrawTarget::stderr());
-    if quiet || !std::io::stderr().is_terminal() {
-        bar.set_draw_target(ProgressDrawTarget::hidden());
-    }
-    if let Ok(style) = ProgressStyle::with_template("{msg:>14} [{bar:30}] {pos}/{len} {elapsed}") {
-        bar.set_style(style.progress_chars("=> "));
-    }
-    bar.set_message(what.to_string());
-    bar.enable_steady_tick(Duration::from_millis(200));
-    bar
+/// The bar of a stage with a known number of steps.
+fn bar_style() -> ProgressStyle {
+    ProgressStyle::with_template("{msg:>14} [{bar:30}] {pos}/{len} {elapsed}")
+        .map(|s| s.progress_chars("=> "))
+        .unwrap_or_else(|_| ProgressStyle::default_bar())
 }
 
 /// Progress and log lines of one command on stderr: a bar through every stage (load, repair,
@@ -32,16 +25,27 @@ pub struct Reporter {
 impl Reporter {
     /// A reporter whose bar starts at stage `what`, with no length yet (a spinner).
     pub fn new(quiet: bool, verbose: bool, what: &str) -> Self {
-        let bar = progress_bar(quiet, 0, what);
-        Self {
-            bar,
+        // hidden when stderr is not a terminal or with `-q`
+        let target = if quiet || !std::io::stderr().is_terminal() {
+            ProgressDrawTarget::hidden()
+        } else {
+            ProgressDrawTarget::stderr()
+        };
+        let r = Self {
+            bar: ProgressBar::with_draw_target(Some(0), target),
             verbose: verbose && !quiet,
             quiet,
-        }
+        };
+        r.stage(what);
+        r.bar.enable_steady_tick(Duration::from_millis(200));
+        r
     }
 
     /// Enters a stage without a known length (a spinner).
     pub fn stage(&self, what: &str) {
+        if let Ok(style) = ProgressStyle::with_template("{spinner} {msg} {elapsed}") {
+            self.bar.set_style(style);
+        }
         self.bar.set_length(0);
         self.bar.set_position(0);
         self.bar.set_message(what.to_string());
@@ -49,6 +53,7 @@ impl Reporter {
 
     /// Enters a stage of `len` steps.
     pub fn steps(&self, what: &str, len: u64) {
+        self.bar.set_style(bar_style());
         self.bar.set_length(len);
         self.bar.set_position(0);
         self.bar.set_message(what.to_string());
