@@ -292,13 +292,21 @@ def test_progress_and_threads(bunny: vsamesh.Mesh) -> None:
 
 
 @pytest.mark.parametrize("scale", [2.0**-133, 2.0**-66, 2.0**66, 2.0**133], ids=["1e-40", "1e-20", "1e20", "1e40"])
-def test_extreme_scales_give_the_same_partition_or_a_clear_error(scale: float) -> None:
+def test_extreme_scales_give_the_same_partition(scale: float) -> None:
+    # before: 22x the error at 2^-100 and beyond (f32 flood records under/overflowing)
     v, f = bumpy_sphere(8)
     ref = vsamesh.partition(v, f, k=20, metric="l21")
-    try:
-        r = vsamesh.partition(v * scale, f, k=20, metric="l21")
-    except vsamesh.MeshError as e:
-        assert "rescale" in str(e)
-        return
+    r = vsamesh.partition(v * scale, f, k=20, metric="l21")
     np.testing.assert_array_equal(r.labels, ref.labels)
     assert r.error == pytest.approx(ref.error * scale**2, rel=1e-9)
+    # and the meshing of it (measured: valid, the same 36 polygons at every scale)
+    out = vsamesh.approximate(v * scale, f, k=20).mesh
+    assert out.validation.ok
+    assert out.num_polygons == vsamesh.approximate(v, f, k=20).mesh.num_polygons
+
+
+def test_unrepresentable_scales_are_refused_clearly() -> None:
+    v, f = bumpy_sphere(4)
+    for e in (-300, 300):
+        with pytest.raises(vsamesh.MeshError, match="rescale the mesh"):
+            vsamesh.partition(v * 2.0**e, f, k=10, metric="l2")
