@@ -291,14 +291,19 @@ def test_progress_and_threads(bunny: vsamesh.Mesh) -> None:
 # 9. extreme coordinates
 
 
-@pytest.mark.parametrize("scale", [2.0**-133, 2.0**-66, 2.0**66, 2.0**133], ids=["1e-40", "1e-20", "1e20", "1e40"])
+@pytest.mark.parametrize(
+    "scale",
+    [2.0**-133, 2.0**-66, 2.0**-21, 2.0**-19, 2.0**19, 2.0**21, 2.0**66, 2.0**133],
+    ids=["1e-40", "1e-20", "band-", "in-band-", "in-band+", "band+", "1e20", "1e40"],
+)
 def test_extreme_scales_give_the_same_partition(scale: float) -> None:
     # before: 22x the error at 2^-100 and beyond (f32 flood records under/overflowing)
     v, f = bumpy_sphere(8)
-    ref = vsamesh.partition(v, f, k=20, metric="l21")
-    r = vsamesh.partition(v * scale, f, k=20, metric="l21")
-    np.testing.assert_array_equal(r.labels, ref.labels)
-    assert r.error == pytest.approx(ref.error * scale**2, rel=1e-9)
+    for metric, power in (("l21", 2), ("l2", 4)):
+        ref = vsamesh.partition(v, f, k=20, metric=metric)
+        r = vsamesh.partition(v * scale, f, k=20, metric=metric)
+        np.testing.assert_array_equal(r.labels, ref.labels)
+        assert r.error == pytest.approx(ref.error * scale**power, rel=1e-9)
     # and the meshing of it (measured: valid, the same 36 polygons at every scale)
     out = vsamesh.approximate(v * scale, f, k=20).mesh
     assert out.validation.ok
