@@ -5,18 +5,97 @@ use std::io::IsTerminal;
 use std::path::Path;
 use std::time::Duration;
 
-/// A progress bar on stderr, hidden when stderr is not a terminal or with `-q`.
-pub fn progress_bar(quiet: bool, len: u64, what: &str) -> ProgressBar {
-    let bar = ProgressBar::with_draw_target(Some(len), ProgressDrawTarget::stderr());
-    if quiet || !std::io::stderr().is_terminal() {
-        bar.set_draw_target(ProgressDrawTarget::hidden());
+/// The bar of a stage with a known number of steps.
+fn bar_style() -> ProgressStyle {
+    ProgressStyle::with_template("{msg:>14} [{bar:30}] {pos}/{len} {elapsed}")
+        .map(|s| s.progress_chars("=> "))
+        .unwrap_or_else(|_| ProgressStyle::default_bar())
+}
+
+/// Progress and log lines of one command on stderr: a bar through every stage (load, repair,
+/// seeding, iterations or the error-target search, meshing, writing) on a terminal, and with
+/// `-v` log lines whether or not stderr is a terminal (printed above the bar when it is
+/// drawn). `-q` silences both.
+pub struct Reporter {
+    bar: ProgressBar,
+    verbose: bool,
+    quiet: bool,
+}
+
+impl Reporter {
+    /// A reporter whose bar starts at stage `what`, with no length yet (a spinner).
+    pub fn new(quiet: bool, verbose: bool, what: &str) -> Self {
+        // hidden when stderr is not a terminal or with `-q`
+        let target = if quiet || !std::io::stderr().is_terminal() {
+            ProgressDrawTarget::hidden()
+        } else {
+            ProgressDrawTarget::stderr()
+        };
+        let r = Self {
+            bar: ProgressBar::with_draw_target(Some(0), target),
+            verbose: verbose && !quiet,
+            quiet,
+        };
+        r.stage(what);
+        r.bar.enable_steady_tick(Duration::from_millis(200));
+        r
     }
-    if let Ok(style) = ProgressStyle::with_template("{msg:>12} [{bar:30}] {pos}/{len} {elapsed}") {
-        bar.set_style(style.progress_chars("=> "));
+
+    /// Enters a stage without a known length (a spinner).
+    pub fn stage(&self, what: &str) {
+        if let Ok(style) = ProgressStyle::with_template("{spinner} {msg} {elapsed}") {
+            self.bar.set_style(style);
+        }
+        self.bar.set_length(0);
+        self.bar.set_position(0);
+        self.bar.set_message(what.to_string());
     }
-    bar.set_message(what.to_string());
-    bar.enable_steady_tick(Duration::from_millis(200));
-    bar
+
+    /// Enters a stage of `len` steps.
+    pub fn steps(&self, what: &str, len: u64) {
+        self.bar.set_style(bar_style());
+        self.bar.set_length(len);
+        self.bar.set_position(0);
+        self.bar.set_message(what.to_string());
+    }
+
+    /// Moves the bar to step `pos` of the current stage (and its message, when given).
+    pub fn advance(&self, pos: u64, message: Option<String>) {
+        self.bar.set_position(pos);
+        if let Some(m) = message {
+            self.bar.set_message(m);
+        }
+    }
+
+    /// A log line (`-v` only).
+    pub fn log(&self, line: &str) {
+        if self.verbose {
+            self.note(line);
+        }
+    }
+
+    /// A line shown unless `-q` (warnings, notes).
+    pub fn note(&self, line: &str) {
+        if self.quiet {
+            return;
+        }
+        if self.bar.is_hidden() {
+            eprintln!("{line}");
+        } else {
+            self.bar.suspend(|| eprintln!("{line}"));
+        }
+    }
+
+    /// Removes the bar.
+    pub fn finish(&self) {
+        self.bar.finish_and_clear();
+    }
+}
+
+impl Drop for Reporter {
+    fn drop(&mut self) {
+        self.bar.finish_and_clear();
+    }
 }
 
 /// Writes `text` to `path` atomically: a temporary file in the same folder, then a rename, so

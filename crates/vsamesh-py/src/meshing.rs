@@ -1,11 +1,13 @@
 //! Meshing (paper §4) of an approximator's partition: `Approximator.extract_mesh`.
 
 use crate::convert;
-use crate::errors::{self, Error, Kind};
+use crate::errors::{Error, Kind};
+use crate::run;
 use numpy::ndarray::Array2;
 use numpy::IntoPyArray;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
+use std::sync::Arc;
 use vsamesh::meshing::{
     extract_mesh, extract_mesh_within, ChordCriterion, Meshing, MeshingOptions, OutputKind,
     TargetMeshing, DEFAULT_CHORD_THRESHOLD, DEFAULT_DEVIATION_THRESHOLD,
@@ -50,18 +52,22 @@ pub(crate) fn options(
     })
 }
 
-/// Runs the meshing of `ap`'s current partition of `mesh` with the GIL released.
+/// Runs the meshing of `ap`'s current partition of `mesh` with the GIL released, on a worker
+/// that a Ctrl-C abandons (meshing does not poll a cancellation token yet).
 pub(crate) fn run(
     py: Python<'_>,
-    mesh: &TriMesh,
+    mesh: &Arc<TriMesh>,
     ap: &Approximator,
     options: &MeshingOptions,
-) -> Result<Meshing, Error> {
+    threads: Option<usize>,
+) -> PyResult<Meshing> {
     if !ap.is_seeded() {
-        return Err(vsamesh::ApproxError::NotSeeded.into());
+        return Err(Error::from(vsamesh::ApproxError::NotSeeded).into());
     }
-    errors::detach(py, move || {
-        extract_mesh(mesh, &ap.labels(), &ap.proxies(), options)
+    let (mesh, labels, proxies, options) =
+        (Arc::clone(mesh), ap.labels(), ap.proxies(), options.clone());
+    run::abandonable(py, threads, move || {
+        extract_mesh(&mesh, &labels, &proxies, &options).map_err(Error::from)
     })
 }
 
@@ -69,16 +75,19 @@ pub(crate) fn run(
 /// (`max_deviation`, fraction of the diagonal) with the GIL released.
 pub(crate) fn run_within(
     py: Python<'_>,
-    mesh: &TriMesh,
+    mesh: &Arc<TriMesh>,
     ap: &Approximator,
     options: &MeshingOptions,
     max_deviation: f64,
-) -> Result<TargetMeshing, Error> {
+    threads: Option<usize>,
+) -> PyResult<TargetMeshing> {
     if !ap.is_seeded() {
-        return Err(vsamesh::ApproxError::NotSeeded.into());
+        return Err(Error::from(vsamesh::ApproxError::NotSeeded).into());
     }
-    errors::detach(py, move || {
-        extract_mesh_within(mesh, &ap.labels(), &ap.proxies(), options, max_deviation)
+    let (mesh, labels, proxies, options) =
+        (Arc::clone(mesh), ap.labels(), ap.proxies(), options.clone());
+    run::abandonable(py, threads, move || {
+        extract_mesh_within(&mesh, &labels, &proxies, &options, max_deviation).map_err(Error::from)
     })
 }
 

@@ -1,7 +1,10 @@
 //! `vsamesh approximate`: partition + meshing.
 
-use super::{check_output_format, load, partition_json, run_partition, write_labels, Input};
+use super::{
+    check_output_format, load_reported, partition_json, run_partition_with, write_labels, Input,
+};
 use crate::args::{ApproximateArgs, ChordArg};
+use crate::report::Reporter;
 use crate::CliError;
 use serde_json::json;
 use std::time::Instant;
@@ -76,10 +79,8 @@ pub fn approximate(
     let o = &a.partition;
     let options = meshing_options(a)?;
     check_output_format(&a.output)?;
-    let input = load(&o.mesh, &o.repair)?;
-    if verbose && !quiet {
-        eprintln!("repair: {}", input.repaired.report);
-    }
+    let reporter = Reporter::new(quiet, verbose, "loading");
+    let input = load_reported(o, &reporter)?;
     let to_cli = |e: MeshingError| match e {
         MeshingError::InvalidOption { .. } => CliError::Usage(e.to_string()),
         MeshingError::ClosedRegion { .. } => CliError::Usage(e.to_string()),
@@ -87,7 +88,8 @@ pub fn approximate(
     };
     let (p, meshing, target, meshing_s) = match a.max_deviation {
         None => {
-            let (p, _) = run_partition(o, &input, quiet, verbose)?;
+            let (p, _) = run_partition_with(o, &input, &reporter)?;
+            reporter.stage("meshing");
             let t_mesh = Instant::now();
             let meshing = extract_mesh(&input.repaired.mesh, &p.labels, &p.proxies, &options)
                 .map_err(to_cli)?;
@@ -106,7 +108,7 @@ pub fn approximate(
             for k in ks {
                 let mut ok = o.clone();
                 ok.k = k;
-                let p = match run_partition(&ok, &input, quiet, verbose) {
+                let p = match run_partition_with(&ok, &input, &reporter) {
                     Ok((p, _)) => p,
                     Err(e @ CliError::Usage(_)) if o.k.is_none() => {
                         // a candidate k out of range for this mesh
@@ -115,6 +117,7 @@ pub fn approximate(
                     }
                     Err(e) => return Err(e),
                 };
+                reporter.stage("meshing");
                 let t_mesh = Instant::now();
                 let t = vsamesh::meshing::extract_mesh_within(
                     &input.repaired.mesh,
@@ -155,9 +158,15 @@ pub fn approximate(
             v.problems.join("; ")
         )));
     }
+    reporter.log(&format!(
+        "meshed in {meshing_s:.3} s: {} vertices, {} faces, valid",
+        v.vertices, v.faces
+    ));
+    reporter.stage("writing");
     write_mesh(&a.output, &meshing.mesh, &WriteOptions::default())
         .map_err(|e| CliError::Output(e.to_string()))?;
     write_labels(o.labels.as_deref(), &p, &input)?;
+    reporter.finish();
     let total_s = t0.elapsed().as_secs_f64();
     let mut json = None;
     if o.json {

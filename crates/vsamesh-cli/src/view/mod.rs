@@ -52,7 +52,7 @@ pub fn run(a: &ViewArgs, quiet: bool, verbose: bool) -> Result<(), CliError> {
         seed: options.seed,
         assignment: options.assignment,
         iterations: options.iterations,
-        tolerance: options.convergence,
+        tolerance: options.tolerance,
         teleport_every: options.teleport_every,
         teleport_max: options.teleport_max,
         max_error: options.max_error,
