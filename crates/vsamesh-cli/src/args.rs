@@ -280,12 +280,12 @@ pub struct ApproximateArgs {
         help_heading = "Meshing"
     )]
     pub max_deviation: Option<f64>,
-    /// Chord subdivision criterion. Default deviation.
+    /// Chord subdivision criterion. Default paper.
     #[arg(
         long,
         value_enum,
         ignore_case = true,
-        default_value_t = ChordArg::Deviation,
+        default_value_t = ChordArg::Paper,
         help_heading = "Meshing"
     )]
     pub chord_criterion: ChordArg,

@@ -427,7 +427,11 @@ fn flat_shapes_need_no_deviation_anchors() {
     // a cube at k = 6: every output face lies on its input faces
     let mesh = shapes::cube(4);
     let p = partition(&mesh, 6, MetricKind::L21, 0);
-    let m = mesh_it(&mesh, &p, OutputKind::Polygons);
+    let options = MeshingOptions {
+        chord: ChordCriterion::Deviation { threshold: 0.001 },
+        ..Default::default()
+    };
+    let m = meshing::extract_mesh(&mesh, &p.labels, &p.proxies, &options).unwrap();
     assert_eq!(m.refinement.deviation_anchors, 0);
     assert_eq!(m.mesh.positions.len(), 8);
     assert!(deviation(&mesh, &m) < 1e-9);

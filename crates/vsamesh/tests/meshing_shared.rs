@@ -314,3 +314,88 @@ fn repaired_shared_meshes_mesh_validly_and_concisely() {
         assert_eq!(got, want, "runs over the conciseness bound changed");
     }
 }
+
+/// The deviation criterion on shared meshes it was not tuned on (the tuning used fandisk,
+/// mech-holes-shark, max-planck, homer and armadillo): every output valid, and the measured
+/// symmetric Hausdorff distance within 1.5 times the threshold (the refinement's measure is
+/// local and at vertices, centroids and triangle samples; flips and polygons may add a
+/// quarter of the threshold).
+#[test]
+#[cfg_attr(
+    debug_assertions,
+    ignore = "release-mode test: cargo test --release --test meshing_shared"
+)]
+fn deviation_criterion_is_valid_and_within_its_threshold_on_shared_meshes() {
+    let Some(dir) = meshing_support::shared_meshes() else {
+        eprintln!("no shared meshes; skipped");
+        return;
+    };
+    let threshold = 0.01;
+    let mut bad = Vec::new();
+    for (name, path, _) in meshing_support::manifest(&dir) {
+        if ![
+            "fertility",
+            "rotor",
+            "anchor",
+            "bunny-small",
+            "couplingdown",
+            "screwdriver",
+        ]
+        .contains(&name.as_str())
+        {
+            continue;
+        }
+        let mesh = meshing_support::load(&path);
+        for metric in [MetricKind::L21, MetricKind::L2] {
+            let options = PartitionOptions {
+                k: Some(50),
+                iterations: 5,
+                raise_k: true,
+                model: ModelOptions {
+                    metric,
+                    ..Default::default()
+                },
+                ..Default::default()
+            };
+            let (p, _) = vsamesh::partition(&mesh, &options).unwrap();
+            let m = meshing::extract_mesh(
+                &mesh,
+                &p.labels,
+                &p.proxies,
+                &MeshingOptions {
+                    chord: meshing::ChordCriterion::Deviation { threshold },
+                    ..Default::default()
+                },
+            )
+            .unwrap();
+            let out = TriMesh::new(m.mesh.positions.clone(), m.triangles.clone()).unwrap();
+            let h = vsamesh::eval::hausdorff(
+                &mesh,
+                &out,
+                &vsamesh::eval::DistanceOptions {
+                    samples: 100_000,
+                    ..Default::default()
+                },
+            )
+            .unwrap()
+            .hausdorff_relative;
+            eprintln!(
+                "{name} k=50 {metric}: {} vertices, H = {:.3} %",
+                m.validation.vertices,
+                100.0 * h
+            );
+            assert!(
+                m.validation.ok,
+                "{name} {metric}: {:?}",
+                m.validation.problems
+            );
+            if h > 1.5 * threshold {
+                bad.push(format!("{name} {metric}"));
+            }
+        }
+    }
+    // over the bound today (valid): couplingdown (genus 9) with L²,¹ reads 1.77 %, its worst
+    // point in a region the local measure does not flag. The list must shrink, never grow.
+    const KNOWN_OVER: &[&str] = &["couplingdown l21"];
+    assert_eq!(bad, KNOWN_OVER, "runs over 1.5x the threshold");
+}

@@ -509,7 +509,7 @@ class Approximator:
     def extract_mesh(
         self,
         *,
-        chord_criterion: str = "deviation",
+        chord_criterion: str = "paper",
         chord_threshold: Optional[float] = None,
         polygon_angle: float = 20.0,
         flip_edges: bool = True,
@@ -520,11 +520,11 @@ class Approximator:
         constrained Delaunay triangulation, edge flips, polygons.
 
         Args:
-            chord_criterion: ``"deviation"`` (default: split boundary arcs, and add anchors
+            chord_criterion: ``"paper"`` (default: split boundary arcs while
+                ``d·sin(N_i, N_j)/|ab|`` exceeds the threshold), ``"distance"`` (while
+                ``d / diagonal`` does) or ``"deviation"`` (split boundary arcs, and add anchors
                 inside regions, until the output and the input are within
-                ``threshold · diagonal`` of each other both ways, measured locally),
-                ``"paper"`` (split boundary arcs while ``d·sin(N_i, N_j)/|ab|`` exceeds the
-                threshold) or ``"distance"`` (while ``d / diagonal`` does).
+                ``threshold · diagonal`` of each other both ways, measured locally).
             chord_threshold: >= 0; ``None`` (default) for 0.01 (deviation), 0.2 (paper) or
                 0.005 (distance). Smaller is finer.
             max_deviation: a target, fraction of the bounding-box diagonal (> 0): the meshing
@@ -943,7 +943,7 @@ def approximate(
     threads: Optional[int] = None,
     progress: Optional[ProgressCallback] = None,
     convergence: Optional[float] = None,
-    chord_criterion: str = "deviation",
+    chord_criterion: str = "paper",
     chord_threshold: Optional[float] = None,
     polygon_angle: float = 20.0,
     flip_edges: bool = True,

@@ -116,9 +116,11 @@ impl ChordCriterion {
 }
 
 impl Default for ChordCriterion {
+    /// The paper's criterion. (The deviation criterion is not the default yet: see the README's
+    /// "Faithful meshing" for what it does not meet.)
     fn default() -> Self {
-        ChordCriterion::Deviation {
-            threshold: DEFAULT_DEVIATION_THRESHOLD,
+        ChordCriterion::Paper {
+            threshold: DEFAULT_CHORD_THRESHOLD,
         }
     }
 }
