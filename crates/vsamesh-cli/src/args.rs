@@ -223,6 +223,15 @@ pub enum ChordArg {
     Distance,
 }
 
+/// Sampling choice of `eval`.
+#[derive(Debug, Clone, Copy, ValueEnum, PartialEq, Eq)]
+pub enum SamplingArg {
+    /// Vertices, edges (by length) and faces (by area), as Metro.
+    Metro,
+    /// Faces (by area) and vertices.
+    Faces,
+}
+
 /// `vsamesh approximate`.
 #[derive(Debug, Args)]
 pub struct ApproximateArgs {
@@ -269,12 +278,21 @@ pub struct EvalArgs {
     /// The approximation B. Without B: the distortion of A's partition (labels from
     /// --labels, or A's PLY `proxy` face property).
     pub b: Option<PathBuf>,
-    /// Surface samples per mesh. Default 100000, range >= 1.
-    #[arg(allow_negative_numbers = true, long, default_value_t = 100_000)]
+    /// Area-uniform face samples per mesh, and as many edge samples with --sampling metro.
+    /// Default 100000, range >= 1.
+    #[arg(allow_negative_numbers = true, long, default_value_t = vsamesh::eval::DEFAULT_SAMPLES)]
     pub samples: usize,
     /// Sampling seed. Default 0.
     #[arg(allow_negative_numbers = true, long, default_value_t = 0)]
     pub seed: u64,
+    /// Which points are samples: metro (every vertex, --samples points along the edges by
+    /// length, --samples area-uniform points on the faces, as Metro and MeshLab) or faces (the
+    /// face samples and the vertices). Default metro.
+    #[arg(long, value_enum, default_value_t = SamplingArg::Metro)]
+    pub sampling: SamplingArg,
+    /// Do not use the vertices as samples (with --sampling faces: area-uniform samples only).
+    #[arg(long)]
+    pub no_vertices: bool,
     /// Labels file for the distortion of A (one integer per line, input face order).
     #[arg(long, value_name = "FILE")]
     pub labels: Option<PathBuf>,

@@ -8,7 +8,7 @@ use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
 use pyo3::types::PyType;
 use std::panic::{catch_unwind, AssertUnwindSafe};
-use vsamesh::eval::EvalError;
+use vsamesh::eval::{EvalError, UnknownSampling};
 use vsamesh::lloyd::{UnknownAssignment, UnknownSeeding};
 use vsamesh::mesh::io::IoError;
 use vsamesh::mesh::repair::RepairError;
@@ -111,6 +111,7 @@ impl From<EvalError> for Error {
         let kind = match &e {
             EvalError::InvalidOption { .. } => Kind::Option,
             EvalError::ZeroArea { .. }
+            | EvalError::NoEdgeLength { .. }
             | EvalError::LabelCount { .. }
             | EvalError::BadLabel { .. } => Kind::Eval,
         };
@@ -120,6 +121,12 @@ impl From<EvalError> for Error {
 
 impl From<UnknownMetric> for Error {
     fn from(e: UnknownMetric) -> Self {
+        Self::new(Kind::Option, e.to_string())
+    }
+}
+
+impl From<UnknownSampling> for Error {
+    fn from(e: UnknownSampling) -> Self {
         Self::new(Kind::Option, e.to_string())
     }
 }

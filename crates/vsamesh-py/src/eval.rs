@@ -5,7 +5,7 @@ use crate::errors::{self, Error};
 use numpy::{IntoPyArray, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use vsamesh::eval::{self, DistanceOptions, OneSided};
+use vsamesh::eval::{self, DistanceOptions, OneSided, Sampling};
 use vsamesh::MetricKind;
 
 fn one_sided<'py>(py: Python<'py>, s: &OneSided) -> PyResult<Bound<'py, PyDict>> {
@@ -18,13 +18,15 @@ fn one_sided<'py>(py: Python<'py>, s: &OneSided) -> PyResult<Bound<'py, PyDict>>
     d.set_item("rms_relative", s.rms_relative)?;
     d.set_item("samples", s.samples)?;
     d.set_item("vertex_samples", s.vertex_samples)?;
+    d.set_item("edge_samples", s.edge_samples)?;
     d.set_item("max_at", s.max_at.to_vec().into_pyarray(py))?;
+    d.set_item("max_on", s.max_on.name())?;
     Ok(d)
 }
 
 /// Symmetric and one-sided surface distances between meshes A and B.
 #[pyfunction]
-#[pyo3(signature = (vertices_a, faces_a, vertices_b, faces_b, *, samples, seed, include_vertices))]
+#[pyo3(signature = (vertices_a, faces_a, vertices_b, faces_b, *, samples, seed, include_vertices, sampling))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn hausdorff<'py>(
     py: Python<'py>,
@@ -35,13 +37,16 @@ pub(crate) fn hausdorff<'py>(
     samples: usize,
     seed: u64,
     include_vertices: bool,
+    sampling: &str,
 ) -> PyResult<Bound<'py, PyDict>> {
+    let sampling = sampling.parse::<Sampling>().map_err(Error::from)?;
     let a = convert::mesh(&vertices_a, &faces_a)?;
     let b = convert::mesh(&vertices_b, &faces_b)?;
     let options = DistanceOptions {
         samples,
         seed,
         include_vertices,
+        sampling,
     };
     let r = errors::detach(py, move || eval::hausdorff(&a, &b, &options))?;
     let d = PyDict::new(py);
@@ -54,6 +59,7 @@ pub(crate) fn hausdorff<'py>(
     d.set_item("diagonal", r.diagonal)?;
     d.set_item("a_to_b", one_sided(py, &r.a_to_b)?)?;
     d.set_item("b_to_a", one_sided(py, &r.b_to_a)?)?;
+    d.set_item("sampling", options.sampling.name())?;
     Ok(d)
 }
 

@@ -2,7 +2,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use proptest::prelude::*;
-use vsamesh::eval::{self, distance, Bvh, DistanceOptions, EvalError};
+use vsamesh::eval::{self, distance, Bvh, DistanceOptions, EvalError, Sampling};
 use vsamesh::geometry::{self, Vec3};
 use vsamesh::{shapes, TriMesh};
 
@@ -128,7 +128,7 @@ fn results_do_not_depend_on_threads_and_follow_the_seed() {
                 &DistanceOptions {
                     samples: 30_000,
                     seed,
-                    include_vertices: true,
+                    ..Default::default()
                 },
             )
             .unwrap()
@@ -280,7 +280,9 @@ proptest! {
         let target = shapes::icosphere(1);
         let bvh = Bvh::new(&target);
         let s = eval::sample_surface(&mesh, 300, seed).unwrap();
-        let o = DistanceOptions { samples: 300, seed, include_vertices: false };
+        let o = DistanceOptions {
+            samples: 300, seed, include_vertices: false, sampling: Sampling::Faces,
+        };
         let r = eval::one_sided(&mesh, &bvh, &o, mesh.diagonal()).unwrap();
         let d: Vec<f64> = s.points.iter().map(|&p| {
             (0..target.num_faces()).map(|f| {

@@ -16,7 +16,7 @@
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
-use vsamesh::eval::{self, DistanceOptions};
+use vsamesh::eval::{self, DistanceOptions, Sampling};
 use vsamesh::TriMesh;
 
 /// Face samples per direction, for both tools.
@@ -151,6 +151,7 @@ fn hausdorff_agrees_with_pymeshlab() {
                     samples: SAMPLES,
                     seed,
                     include_vertices: false,
+                    sampling: Sampling::Faces,
                 };
                 eval::hausdorff(&a, &b, &o).unwrap()
             })

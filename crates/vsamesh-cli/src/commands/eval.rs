@@ -1,9 +1,9 @@
 //! `vsamesh eval`: distances between two meshes, or the distortion of a labelled mesh.
 
-use crate::args::{EvalArgs, MetricArg};
+use crate::args::{EvalArgs, MetricArg, SamplingArg};
 use crate::CliError;
 use serde_json::{json, Value};
-use vsamesh::eval::{distortion, hausdorff, parse_labels, DistanceOptions, OneSided};
+use vsamesh::eval::{distortion, hausdorff, parse_labels, DistanceOptions, OneSided, Sampling};
 use vsamesh::mesh::io::read_mesh;
 use vsamesh::MetricKind;
 
@@ -11,7 +11,8 @@ fn one_sided(s: &OneSided) -> Value {
     json!({
         "max": s.max, "mean": s.mean, "rms": s.rms,
         "max_relative": s.max_relative, "mean_relative": s.mean_relative, "rms_relative": s.rms_relative,
-        "samples": s.samples, "vertex_samples": s.vertex_samples, "max_at": s.max_at,
+        "samples": s.samples, "face_samples": s.samples, "vertex_samples": s.vertex_samples,
+        "edge_samples": s.edge_samples, "max_at": s.max_at, "max_on": s.max_on.name(),
     })
 }
 
@@ -25,7 +26,11 @@ pub fn run(a: &EvalArgs, quiet: bool) -> Result<(), CliError> {
             let options = DistanceOptions {
                 samples: a.samples,
                 seed: a.seed,
-                ..DistanceOptions::default()
+                include_vertices: !a.no_vertices,
+                sampling: match a.sampling {
+                    SamplingArg::Metro => Sampling::Metro,
+                    SamplingArg::Faces => Sampling::Faces,
+                },
             };
             let r = hausdorff(&ma.mesh, &mb.mesh, &options)
                 .map_err(|e| CliError::Usage(e.to_string()))?;
@@ -39,6 +44,8 @@ pub fn run(a: &EvalArgs, quiet: bool) -> Result<(), CliError> {
                         "rms_relative": r.rms_relative, "diagonal": r.diagonal,
                         "a_to_b": one_sided(&r.a_to_b), "b_to_a": one_sided(&r.b_to_a),
                         "samples_a": r.a_to_b.samples, "samples_b": r.b_to_a.samples,
+                        "sampling": options.sampling.name(),
+                        "include_vertices": options.include_vertices,
                     })
                 );
             } else if !quiet {
@@ -54,14 +61,19 @@ pub fn run(a: &EvalArgs, quiet: bool) -> Result<(), CliError> {
                     100.0 * r.mean_relative
                 );
                 println!("rms        {:.6e} ({:.4} %)", r.rms, 100.0 * r.rms_relative);
-                println!(
-                    "A -> B     max {:.6e}, mean {:.6e}, rms {:.6e} ({} samples)",
-                    r.a_to_b.max, r.a_to_b.mean, r.a_to_b.rms, r.a_to_b.samples
-                );
-                println!(
-                    "B -> A     max {:.6e}, mean {:.6e}, rms {:.6e} ({} samples)",
-                    r.b_to_a.max, r.b_to_a.mean, r.b_to_a.rms, r.b_to_a.samples
-                );
+                for (name, s) in [("A -> B", &r.a_to_b), ("B -> A", &r.b_to_a)] {
+                    println!(
+                        "{name}     max {:.6e} (on a {}), mean {:.6e}, rms {:.6e} \
+                         ({} face, {} edge, {} vertex samples)",
+                        s.max,
+                        s.max_on.name(),
+                        s.mean,
+                        s.rms,
+                        s.samples,
+                        s.edge_samples,
+                        s.vertex_samples
+                    );
+                }
             }
         }
         None => {

@@ -141,6 +141,7 @@ def hausdorff(
     samples: int,
     seed: int,
     include_vertices: bool,
+    sampling: str,
 ) -> dict[str, Any]: ...
 def distortion(
     vertices: NDArray[np.float64],

@@ -1,7 +1,7 @@
 """Evaluation: distances between two surfaces, and the distortion of a labelled mesh.
 
-* :func:`hausdorff` — symmetric and one-sided Hausdorff, mean and RMS distances by
-  area-uniform sampling and exact point–triangle distances (``vsamesh eval A B``).
+* :func:`hausdorff` — symmetric and one-sided Hausdorff, mean and RMS distances by Metro's
+  vertex + edge + face sampling and exact point–triangle distances (``vsamesh eval A B``).
 * :func:`distortion` — the L2 or L2,1 distortion of a partition given as face labels, each
   region against its best-fitting plane (``vsamesh eval A --labels``).
 """
@@ -25,13 +25,15 @@ class OneSided:
     """Distances from the samples of one surface to the other surface.
 
     Attributes:
-        max: largest sample distance (area samples and, with ``include_vertices``, vertices).
+        max: largest sample distance (face, edge and vertex samples).
         mean: mean distance over the area samples.
         rms: root mean square distance over the area samples.
         max_relative, mean_relative, rms_relative: the same over the diagonal of A's
             bounding box.
-        samples: number of area samples.  vertex_samples: number of vertex samples.
+        samples: number of area (face) samples.  vertex_samples: number of vertex samples.
+        edge_samples: number of edge samples (0 with ``sampling="faces"``).
         max_at: ``(3,)`` float64 sample at which ``max`` is attained.
+        max_on: what kind of sample ``max_at`` is: ``"face"``, ``"edge"`` or ``"vertex"``.
     """
 
     max: float
@@ -42,7 +44,9 @@ class OneSided:
     rms_relative: float
     samples: int
     vertex_samples: int
+    edge_samples: int
     max_at: NDArray[np.float64]
+    max_on: str
 
 
 @dataclass(frozen=True, eq=False)
@@ -55,6 +59,7 @@ class DistanceReport:
         hausdorff_relative, mean_relative, rms_relative: the same over ``diagonal``.
         diagonal: diagonal of A's bounding box (the unit of every ``*_relative`` value).
         a_to_b: from samples of A to the surface B.  b_to_a: from samples of B to A.
+        sampling: the sampling used, ``"metro"`` or ``"faces"``.
     """
 
     hausdorff: float
@@ -66,6 +71,7 @@ class DistanceReport:
     diagonal: float
     a_to_b: OneSided
     b_to_a: OneSided
+    sampling: str
 
 
 def hausdorff(
@@ -75,21 +81,26 @@ def hausdorff(
     samples: int = 100_000,
     seed: int = 0,
     include_vertices: bool = True,
+    sampling: str = "metro",
 ) -> DistanceReport:
     """Symmetric Hausdorff, mean and RMS distances between the surfaces ``a`` and ``b``.
 
     Args:
         a, b: triangle meshes: a ``trimesh.Trimesh``, a :class:`vsamesh.Mesh`, a
             :class:`vsamesh.OutputMesh` (its triangles), or a ``(vertices, faces)`` tuple.
-        samples: area-uniform samples on each surface. Default 100000 (as ``vsamesh eval``),
-            range >= 1.
+        samples: area-uniform samples on each surface, and as many edge samples with
+            ``sampling="metro"``. Default 100000 (as ``vsamesh eval``), range >= 1.
         seed: sampling seed, default 0; the result is deterministic in it.
         include_vertices: also use every referenced vertex as a sample for the maxima (not
             for the means). Default ``True``.
+        sampling: ``"metro"`` (default: the face samples, ``samples`` points evenly spaced
+            along the edges by length and the vertices, as Metro and MeshLab's Hausdorff
+            filter) or ``"faces"`` (the face samples and the vertices). The means and RMS are
+            over the face samples in both.
 
     Raises:
         EvalError: a surface has zero area.
-        OptionError: ``samples`` < 1.
+        OptionError: ``samples`` < 1, unknown ``sampling``.
         MeshError: invalid arrays.
 
     Example:
@@ -109,6 +120,7 @@ def hausdorff(
         samples=_arrays.as_int("samples", samples),
         seed=_arrays.as_int("seed", seed),
         include_vertices=bool(include_vertices),
+        sampling=_arrays.as_str("sampling", sampling),
     )
     return DistanceReport(
         **{k: v for k, v in d.items() if k not in ("a_to_b", "b_to_a")},

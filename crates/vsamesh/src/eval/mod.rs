@@ -1,11 +1,13 @@
-//! Evaluation: how close two surfaces are (Hausdorff, mean and RMS distances by area-uniform
-//! sampling and exact point–triangle distances), and the distortion of a labelled mesh.
+//! Evaluation: how close two surfaces are (Hausdorff, mean and RMS distances by Metro's
+//! vertex + edge + face sampling and exact point–triangle distances), and the distortion of a
+//! labelled mesh.
 //!
 //! * [`hausdorff`] — symmetric and one-sided surface distances between two meshes
 //!   ([`DistanceOptions`] → [`DistanceReport`]).
 //! * [`distortion`] — the L² or L²,¹ distortion of a partition given as face labels
 //!   ([`DistortionReport`]); [`parse_labels`] reads a labels file.
-//! * [`sampling`] — area-uniform, stratified, deterministic surface samples.
+//! * [`sampling`] — deterministic surface samples: area-uniform on faces, evenly spaced on
+//!   edges.
 //! * [`bvh`] — a bounding-volume hierarchy for closest-point queries.
 //! * [`distance`] — exact closest points on triangles and segments.
 
@@ -17,8 +19,11 @@ pub mod sampling;
 
 pub use bvh::{Bvh, Closest};
 pub use distortion::{distortion, parse_labels, DistortionReport, RegionDistortion};
-pub use hausdorff::{hausdorff, one_sided, DistanceOptions, DistanceReport, OneSided};
-pub use sampling::{sample_surface, Samples};
+pub use hausdorff::{
+    hausdorff, one_sided, DistanceOptions, DistanceReport, OneSided, SampleKind, Sampling,
+    UnknownSampling, DEFAULT_SAMPLES,
+};
+pub use sampling::{sample_edges, sample_surface, Samples};
 
 use thiserror::Error;
 
@@ -32,6 +37,15 @@ pub enum EvalError {
         mesh: &'static str,
         /// Its total area (0, or infinite for coordinates near the `f64` range).
         area: f64,
+    },
+    /// A surface whose edges are to be sampled has no finite positive total edge length
+    /// (possible only for coordinates near the `f64` range: a surface with area has edges).
+    #[error("mesh {mesh} has no finite positive total edge length ({length}): its edges cannot be sampled")]
+    NoEdgeLength {
+        /// Which mesh: `"A"`, `"B"`, or `"input"` for a single mesh.
+        mesh: &'static str,
+        /// Its total edge length.
+        length: f64,
     },
     /// The labels do not have one entry per face.
     #[error("expected {expected} labels (one per face), got {got}")]
@@ -62,10 +76,13 @@ pub enum EvalError {
 }
 
 impl EvalError {
-    /// Names the mesh a [`EvalError::ZeroArea`] is about.
+    /// Names the mesh a [`EvalError::ZeroArea`] or [`EvalError::NoEdgeLength`] is about.
     fn on_mesh(self, name: &'static str) -> Self {
         match self {
             EvalError::ZeroArea { area, .. } => EvalError::ZeroArea { mesh: name, area },
+            EvalError::NoEdgeLength { length, .. } => {
+                EvalError::NoEdgeLength { mesh: name, length }
+            }
             other => other,
         }
     }

@@ -1,10 +1,17 @@
-//! Area-uniform, stratified, deterministic sampling of a triangle mesh surface.
+//! Deterministic surface samples of a triangle mesh: area-uniform points on its faces, and
+//! points evenly spaced along its edges.
 //!
-//! Stratification by triangle (systematic sampling along the cumulative area `C_f = Σ_{g ≤ f} a_g`
-//! of total `A`): with one random offset `u ∈ [0, 1)`, face `f` receives
+//! Faces, stratified by triangle (systematic sampling along the cumulative area
+//! `C_f = Σ_{g ≤ f} a_g` of total `A`): with one random offset `u ∈ [0, 1)`, face `f` receives
 //! `⌊n C_f / A + u⌋ − ⌊n C_{f−1} / A + u⌋` samples, which is `⌊n a_f / A⌋` or `⌈n a_f / A⌉` —
 //! exactly `n` in total, and every face with more than `A / n` of area is hit. Inside a face the
 //! points are uniform (the parallelogram fold of two uniform numbers).
+//!
+//! Edges (the edge sampling of Metro: P. Cignoni, C. Rocchini, R. Scopigno, "Metro: measuring
+//! error on simplified surfaces", 1998): the distinct edges laid end to end in a fixed order,
+//! total length `L`, carry `n` points spaced exactly `L / n` apart, the first at `(1 − u) L / n`
+//! (the same systematic rule, lengths for areas): every point of an edge lies within `L / (2n)`
+//! of a sample or of one of the edge's two ends.
 //!
 //! The random numbers come from a counter-based generator (SplitMix64 of `seed`, face and sample
 //! index), so the samples are the same whatever the number of threads and are generated in
@@ -12,6 +19,7 @@
 
 use super::EvalError;
 use crate::geometry::{self, Vec3};
+use crate::mesh::stats::analysis::{half_edge, HalfEdges};
 use crate::mesh::TriMesh;
 use rayon::prelude::*;
 
@@ -36,27 +44,7 @@ pub fn sample_surface(mesh: &TriMesh, count: usize, seed: u64) -> Result<Samples
             area: total,
         });
     }
-    // samples before cumulative area C: ⌊C n / A + u⌋ (strata of width A / n, offset by u)
-    let u = uniform(mix(seed, u64::MAX, 0));
-    let per_area = count as f64 / total;
-    let mut offsets = Vec::with_capacity(nf + 1);
-    offsets.push(0usize);
-    let mut cumulative = 0.0;
-    let mut taken = 0usize;
-    for &a in &areas {
-        cumulative += a;
-        let upto = ((cumulative * per_area + u).floor() as usize).min(count);
-        taken = taken.max(upto);
-        offsets.push(taken);
-    }
-    // rounding may leave the last stratum unassigned: give it to the last face with area
-    if taken < count {
-        if let Some(last) = areas.iter().rposition(|&a| a > 0.0) {
-            for o in &mut offsets[last + 1..] {
-                *o = count;
-            }
-        }
-    }
+    let offsets = strata(&areas, total, count, uniform(mix(seed, u64::MAX, 0)));
     let mut points = vec![[0.0; 3]; count];
     let mut faces = vec![0u32; count];
     // split the output at face boundaries so each face writes its own slice in parallel
@@ -93,6 +81,104 @@ pub fn sample_surface(mesh: &TriMesh, count: usize, seed: u64) -> Result<Samples
         }
     });
     Ok(Samples { points, faces })
+}
+
+/// Where `count` systematic samples fall among items of the given non-negative `weights`
+/// (total `total > 0`): `#items + 1` non-decreasing offsets from 0 to `count`, item `i` holding
+/// the samples `offsets[i]..offsets[i + 1]` — those `j` with `⌊n C_{i−1} / W + u⌋ ≤ j <
+/// ⌊n C_i / W + u⌋` for the cumulative weights `C`.
+fn strata(weights: &[f64], total: f64, count: usize, u: f64) -> Vec<usize> {
+    // samples before cumulative weight C: ⌊C n / W + u⌋ (strata of width W / n, offset by u)
+    let per_weight = count as f64 / total;
+    let mut offsets = Vec::with_capacity(weights.len() + 1);
+    offsets.push(0usize);
+    let mut cumulative = 0.0;
+    let mut taken = 0usize;
+    for &w in weights {
+        cumulative += w;
+        let upto = ((cumulative * per_weight + u).floor() as usize).min(count);
+        taken = taken.max(upto);
+        offsets.push(taken);
+    }
+    // rounding may leave the last stratum unassigned: give it to the last item with weight
+    if taken < count {
+        if let Some(last) = weights.iter().rposition(|&w| w > 0.0) {
+            for o in &mut offsets[last + 1..] {
+                *o = count;
+            }
+        }
+    }
+    offsets
+}
+
+/// The distinct undirected edges of `mesh` (pairs of different vertex indices used by a
+/// face), `[lower, higher]`, sorted. O(F + V).
+pub fn distinct_edges(mesh: &TriMesh) -> Vec<[u32; 2]> {
+    let tris = mesh.triangles();
+    let half = HalfEdges::with_faces(tris, mesh.num_vertices(), |_| true);
+    half.edges()
+        .map(|entries| {
+            let h = half_edge(entries[0]) as usize;
+            let (a, b) = (tris[h / 3][h % 3], tris[h / 3][(h % 3 + 1) % 3]);
+            [a.min(b), a.max(b)]
+        })
+        .collect()
+}
+
+/// Samples `count` points evenly spaced along the distinct edges of `mesh` ([`distinct_edges`]
+/// laid end to end, spacing `L / count` for the total length `L`, offset by a random fraction
+/// of the spacing), deterministic in `seed`. Fails with [`EvalError::NoEdgeLength`] when the
+/// total length is not finite and positive (and `count > 0`). O(F + V + n).
+pub fn sample_edges(mesh: &TriMesh, count: usize, seed: u64) -> Result<Vec<Vec3>, EvalError> {
+    if count == 0 {
+        return Ok(Vec::new());
+    }
+    let p = mesh.positions();
+    let edges = distinct_edges(mesh);
+    let lengths: Vec<f64> = edges
+        .par_iter()
+        .map(|&[a, b]| geometry::distance(p[a as usize], p[b as usize]))
+        .collect();
+    let total: f64 = lengths.iter().sum();
+    if !(total > 0.0 && total.is_finite()) {
+        return Err(EvalError::NoEdgeLength {
+            mesh: "input",
+            length: total,
+        });
+    }
+    let u = uniform(mix(seed, u64::MAX, 1));
+    let offsets = strata(&lengths, total, count, u);
+    // sample j lies at arc length (j + 1 − u) L / n along the edges laid end to end
+    let spacing = total / count as f64;
+    let mut starts = Vec::with_capacity(edges.len());
+    let mut cumulative = 0.0;
+    for &l in &lengths {
+        starts.push(cumulative);
+        cumulative += l;
+    }
+    let mut points = vec![[0.0; 3]; count];
+    let mut jobs = Vec::with_capacity(edges.len());
+    let mut rest: &mut [Vec3] = &mut points;
+    for e in 0..edges.len() {
+        let n = offsets[e + 1] - offsets[e];
+        if n == 0 {
+            continue;
+        }
+        let (mine, tail) = rest.split_at_mut(n);
+        rest = tail;
+        jobs.push((e, mine));
+    }
+    jobs.into_par_iter().for_each(|(e, out)| {
+        let [a, b] = edges[e].map(|v| p[v as usize]);
+        let ab = geometry::sub(b, a);
+        for (i, pt) in out.iter_mut().enumerate() {
+            let j = offsets[e] + i;
+            let along = (j as f64 + 1.0 - u) * spacing - starts[e];
+            let t = (along / lengths[e]).clamp(0.0, 1.0);
+            *pt = geometry::add(a, geometry::scale(ab, t));
+        }
+    });
+    Ok(points)
 }
 
 /// The distinct vertices referenced by a face, in increasing index order.
