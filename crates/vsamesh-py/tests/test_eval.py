@@ -20,6 +20,7 @@ def test_identical_meshes() -> None:
     d = vsamesh.eval.hausdorff(m, m, samples=5000)
     assert max(d.hausdorff, d.mean, d.rms) < 1e-15  # rounding of the closest-point computation
     assert d.a_to_b.samples == 5000 and d.a_to_b.vertex_samples == len(m.vertices)
+    assert d.a_to_b.edge_samples == 5000 and d.sampling == "metro"
     assert d.diagonal == pytest.approx(np.linalg.norm(m.bounds[1] - m.bounds[0]))
 
 
@@ -46,6 +47,32 @@ def test_shifted_plane_one_sided() -> None:
     no_vertices = vsamesh.eval.hausdorff(a, b, samples=20000, include_vertices=False)
     assert no_vertices.a_to_b.vertex_samples == 0
     assert no_vertices.a_to_b.max <= 0.5
+
+
+def test_sampling_metro_and_faces() -> None:
+    # a square pyramid of height 1 over the unit square: the apex (a vertex) is the farthest
+    # point; face and edge samples come close to it, only the vertex sample reaches it
+    v = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [0.5, 0.5, 1]], dtype=float)
+    f = np.array([[0, 2, 1], [0, 3, 2], [0, 1, 4], [1, 2, 4], [2, 3, 4], [3, 0, 4]])
+    square = grid(4)
+    metro = vsamesh.eval.hausdorff((v, f), square, samples=5000)
+    assert metro.a_to_b.max == 1.0 and metro.a_to_b.max_on == "vertex"
+    np.testing.assert_array_equal(metro.a_to_b.max_at, [0.5, 0.5, 1.0])
+    faces = vsamesh.eval.hausdorff((v, f), square, samples=5000, sampling="faces")
+    assert faces.sampling == "faces" and faces.a_to_b.edge_samples == 0
+    assert faces.a_to_b.max == 1.0  # the vertices are still samples
+    bare = vsamesh.eval.hausdorff(
+        (v, f), square, samples=5000, sampling="faces", include_vertices=False
+    )
+    assert 0.9 < bare.a_to_b.max < 1.0 and bare.a_to_b.max_on == "face"
+    edges = vsamesh.eval.hausdorff((v, f), square, samples=5000, include_vertices=False)
+    assert bare.a_to_b.max < edges.a_to_b.max < 1.0 and edges.a_to_b.max_on == "edge"
+    # the means are over the face samples in both samplings
+    assert metro.mean == faces.mean and metro.rms == faces.rms
+    with pytest.raises(vsamesh.OptionError, match="unknown sampling"):
+        vsamesh.eval.hausdorff((v, f), square, sampling="edges")
+    with pytest.raises(vsamesh.OptionError, match="sampling must be a string"):
+        vsamesh.eval.hausdorff((v, f), square, sampling=1)
 
 
 def test_deterministic_and_seeded() -> None:

@@ -2,7 +2,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use proptest::prelude::*;
-use vsamesh::eval::{self, distance, Bvh, DistanceOptions, EvalError, Sampling};
+use vsamesh::eval::{self, distance, Bvh, DistanceOptions, EvalError, SampleKind, Sampling};
 use vsamesh::geometry::{self, Vec3};
 use vsamesh::{shapes, TriMesh};
 
@@ -34,7 +34,101 @@ fn parallel_unit_squares_at_distance_h() {
         assert!((r.hausdorff_relative - h / 2f64.sqrt()).abs() < 1e-12);
         assert_eq!(r.a_to_b.samples, 20_000);
         assert_eq!(r.a_to_b.vertex_samples, 81);
+        assert_eq!(r.a_to_b.edge_samples, 20_000);
+        let faces = DistanceOptions {
+            sampling: Sampling::Faces,
+            ..opts(20_000)
+        };
+        let f = eval::hausdorff(&a, &b, &faces).unwrap();
+        assert!((f.hausdorff - h).abs() < 1e-12 * (1.0 + h));
+        assert_eq!(f.a_to_b.edge_samples, 0);
     }
+}
+
+#[test]
+fn a_pyramid_apex_is_missed_by_face_samples_and_found_exactly_at_its_vertex() {
+    // A: a square pyramid of height 1 (base included) over B, the unit square. The farthest
+    // point of A from B is the apex, at distance exactly 1: a vertex, which no face sample
+    // hits (the edge search of the Metro sampling reaches it too, up to rounding).
+    let apex = [0.5, 0.5, 1.0];
+    let p = vec![
+        [0.0, 0.0, 0.0],
+        [1.0, 0.0, 0.0],
+        [1.0, 1.0, 0.0],
+        [0.0, 1.0, 0.0],
+        apex,
+    ];
+    let t = vec![
+        [0, 2, 1],
+        [0, 3, 2],
+        [0, 1, 4],
+        [1, 2, 4],
+        [2, 3, 4],
+        [3, 0, 4],
+    ];
+    let a = TriMesh::new(p, t).unwrap();
+    let b = shapes::grid(4);
+    for sampling in [Sampling::Metro, Sampling::Faces] {
+        let o = DistanceOptions {
+            sampling,
+            ..opts(10_000)
+        };
+        let r = eval::hausdorff(&a, &b, &o).unwrap();
+        assert_eq!(r.a_to_b.max, 1.0, "{sampling}");
+        assert_eq!(r.a_to_b.max_at, apex);
+        assert_eq!(r.a_to_b.max_on, SampleKind::Vertex);
+        assert_eq!(r.hausdorff, 1.0);
+    }
+    let bare = DistanceOptions {
+        include_vertices: false,
+        sampling: Sampling::Faces,
+        ..opts(10_000)
+    };
+    let r = eval::hausdorff(&a, &b, &bare).unwrap();
+    assert!(r.a_to_b.max < 1.0 && r.a_to_b.max > 0.9, "{}", r.a_to_b.max);
+    assert_eq!(r.a_to_b.max_on, SampleKind::Face);
+    let edges = DistanceOptions {
+        include_vertices: false,
+        ..opts(10_000)
+    };
+    let r = eval::hausdorff(&a, &b, &edges).unwrap();
+    assert!((r.a_to_b.max - 1.0).abs() < 1e-15, "{}", r.a_to_b.max);
+    assert_eq!(r.a_to_b.max_on, SampleKind::Edge);
+}
+
+#[test]
+fn a_zero_area_needle_is_seen_by_edge_samples_only() {
+    // B: the unit square plus a needle (a zero-area face) up to z = 1 at its center; A: the
+    // square and its copy at z = 1. Along the needle the distance to A is min(z, 1 − z), largest
+    // (1/2) at its middle: no face sample lies on the needle, its vertices are at distance 0,
+    // and only the edge samples find it.
+    let n = 4;
+    let square = shapes::grid(n);
+    let a = shapes::concat(&[square.clone(), shapes::translated(&square, [0.0, 0.0, 1.0])]);
+    let (mut p, mut t) = square.into_parts();
+    let base = p.iter().position(|q| *q == [0.5, 0.5, 0.0]).unwrap() as u32;
+    p.push([0.5, 0.5, 1.0]);
+    let tip = p.len() as u32 - 1;
+    t.push([base, tip, tip]);
+    let b = TriMesh::new(p, t).unwrap();
+    let samples = 20_000;
+    let faces = DistanceOptions {
+        sampling: Sampling::Faces,
+        ..opts(samples)
+    };
+    assert!(eval::hausdorff(&a, &b, &faces).unwrap().b_to_a.max < 1e-12);
+    let r = eval::hausdorff(&a, &b, &opts(samples)).unwrap();
+    // edges of the n × n grid: 2 n (n + 1) sides of length 1 / n and n² diagonals
+    let length = 2.0 * (n * (n + 1)) as f64 / n as f64 + (n * n) as f64 * 2f64.sqrt() / n as f64;
+    let spacing = (length + 1.0) / samples as f64;
+    // the samples come within spacing / 2 of the middle, the search around the largest ones
+    // within spacing / 8⁴
+    assert!(
+        r.b_to_a.max <= 0.5 && r.b_to_a.max >= 0.5 - spacing / 4096.0,
+        "{}",
+        r.b_to_a.max
+    );
+    assert_eq!(r.b_to_a.max_on, SampleKind::Edge);
 }
 
 #[test]
@@ -116,28 +210,31 @@ fn sphere_against_its_inscribed_icosahedron() {
 fn results_do_not_depend_on_threads_and_follow_the_seed() {
     let a = shapes::icosphere(3);
     let b = scaled_about(&shapes::torus(1.0, 0.3, 20, 10), [0.0; 3], 1.1);
-    let run = |threads: usize, seed: u64| {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap();
-        pool.install(|| {
-            eval::hausdorff(
-                &a,
-                &b,
-                &DistanceOptions {
-                    samples: 30_000,
-                    seed,
-                    ..Default::default()
-                },
-            )
-            .unwrap()
-        })
-    };
-    let one = run(1, 5);
-    assert_eq!(one, run(2, 5));
-    assert_eq!(one, run(3, 5));
-    assert_ne!(one.mean, run(2, 6).mean);
+    for sampling in [Sampling::Metro, Sampling::Faces] {
+        let run = |threads: usize, seed: u64| {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            pool.install(|| {
+                eval::hausdorff(
+                    &a,
+                    &b,
+                    &DistanceOptions {
+                        samples: 30_000,
+                        seed,
+                        sampling,
+                        ..Default::default()
+                    },
+                )
+                .unwrap()
+            })
+        };
+        let one = run(1, 5);
+        assert_eq!(one, run(2, 5));
+        assert_eq!(one, run(3, 5));
+        assert_ne!(one.mean, run(2, 6).mean);
+    }
 }
 
 #[test]

@@ -15,13 +15,21 @@
 //! samples find only approximately. On fandisk against its quadric decimation to 10 % of the
 //! faces, 10⁵ face samples (with the vertices) read H 4.5 % low; the edge samples find it.
 //!
+//! The distance along an edge is 1-Lipschitz, so between two edge samples `h = L / n` apart a
+//! narrow peak (the typical maximum: a kink where the closest feature changes) reads up to
+//! `h / 2` low — 1 % of H at `n = 10⁵` on fertility against its decimation to 50 %. Metro
+//! sampling therefore also searches the edge around the 32 largest edge samples, on grids
+//! narrowing to `h / 8⁴` (4 × 17 queries each): the estimate then no longer depends on `n`
+//! (within 0.01 % from `n = 3·10⁴` to `10⁶` on the meshes of the README), and `n` matters for
+//! the mean and RMS only.
+//!
 //! Cost: O((F_A + F_B) log F + (V + 2n) log F) per side; samples are processed in parallel in
 //! fixed chunks and reduced in chunk order, so results do not depend on the number of threads.
 
 use super::bvh::Bvh;
-use super::sampling::{referenced_vertices, sample_edges, sample_surface};
+use super::sampling::{referenced_vertices, sample_edges, sample_surface, EdgeSamples};
 use super::EvalError;
-use crate::geometry::Vec3;
+use crate::geometry::{self, Vec3};
 use crate::mesh::TriMesh;
 use rayon::prelude::*;
 use std::fmt;
@@ -29,6 +37,14 @@ use std::str::FromStr;
 
 /// Samples per parallel work unit (also the reduction granularity).
 const CHUNK: usize = 1024;
+/// With [`Sampling::Metro`], the edge samples of largest distance whose neighbourhood along
+/// their edge is searched again, finer.
+const POLISHED: usize = 32;
+/// Points per round of that search; each round spans two grid steps of the previous one
+/// around its best point (the first: the sample ± the edge sample spacing).
+const POLISH_POINTS: usize = 17;
+/// Rounds of that search: the last one's grid step is `spacing / 8⁴`.
+const POLISH_ROUNDS: usize = 4;
 
 /// Default of [`DistanceOptions::samples`] (and of `vsamesh eval --samples`): face samples,
 /// and as many edge samples, per surface.
@@ -250,17 +266,21 @@ pub fn one_sided(
     };
     let edges = match options.sampling {
         Sampling::Metro => sample_edges(from, options.samples, options.seed)?,
-        Sampling::Faces => Vec::new(),
+        Sampling::Faces => EdgeSamples::default(),
     };
-    let on_faces = scan(&faces, to);
+    let on_faces = scan(&faces, to, 0);
     let mut max = (on_faces.max, faces[on_faces.arg], SampleKind::Face);
-    for (points, kind) in [(&vertices, SampleKind::Vertex), (&edges, SampleKind::Edge)] {
-        if points.is_empty() {
-            continue;
-        }
-        let s = scan(points, to);
+    if !vertices.is_empty() {
+        let s = scan(&vertices, to, 0);
         if s.max > max.0 {
-            max = (s.max, points[s.arg], kind);
+            max = (s.max, vertices[s.arg], SampleKind::Vertex);
+        }
+    }
+    if !edges.points.is_empty() {
+        let s = scan(&edges.points, to, POLISHED);
+        let (d, at) = polish(&edges, &s.top, to);
+        if d > max.0 {
+            max = (d, at, SampleKind::Edge);
         }
     }
     let n = faces.len() as f64;
@@ -275,64 +295,169 @@ pub fn one_sided(
         rms_relative: relative(rms, diagonal),
         samples: faces.len(),
         vertex_samples: vertices.len(),
-        edge_samples: edges.len(),
+        edge_samples: edges.points.len(),
         max_at: max.1,
         max_on: max.2,
     })
 }
 
 /// Distances from a list of points to a surface: the largest (and its first index), their sum
-/// and the sum of their squares.
-#[derive(Debug, Clone, Copy)]
+/// and the sum of their squares, and the largest few with their indices.
+#[derive(Debug, Clone)]
 struct Scan {
     max: f64,
     arg: usize,
     sum: f64,
     sum2: f64,
+    /// `(distance, index)` of the `top` largest distances, by decreasing distance (then
+    /// increasing index).
+    top: Vec<(f64, usize)>,
 }
 
-/// [`Scan`] of `points` (non-empty) against `to`, in parallel chunks reduced in chunk order
-/// (the same result for any number of threads); within a chunk each query is hinted with the
-/// previous answer's face (samples are generated in spatially coherent order).
-fn scan(points: &[Vec3], to: &Bvh) -> Scan {
-    let empty = Scan {
-        max: f64::NEG_INFINITY,
-        arg: 0,
-        sum: 0.0,
-        sum2: 0.0,
-    };
+impl Scan {
+    fn new() -> Self {
+        Scan {
+            max: f64::NEG_INFINITY,
+            arg: 0,
+            sum: 0.0,
+            sum2: 0.0,
+            top: Vec::new(),
+        }
+    }
+}
+
+/// Orders `(distance, index)` pairs by decreasing distance, then increasing index.
+fn by_distance(x: &(f64, usize), y: &(f64, usize)) -> std::cmp::Ordering {
+    y.0.total_cmp(&x.0).then(x.1.cmp(&y.1))
+}
+
+/// [`Scan`] of `points` (non-empty) against `to`, keeping the `top` largest distances, in
+/// parallel chunks reduced in chunk order (the same result for any number of threads); within
+/// a chunk each query is hinted with the previous answer's face (samples are generated in
+/// spatially coherent order).
+fn scan(points: &[Vec3], to: &Bvh, top: usize) -> Scan {
     let partial: Vec<Scan> = points
         .par_chunks(CHUNK)
         .enumerate()
         .map(|(c, pts)| {
-            let mut acc = empty;
+            let mut acc = Scan::new();
             let mut hint = None;
             for (i, &p) in pts.iter().enumerate() {
                 let q = to.closest(p, hint);
                 hint = Some(q.face);
                 let d = q.distance2.sqrt();
+                let j = c * CHUNK + i;
                 if d > acc.max {
                     acc.max = d;
-                    acc.arg = c * CHUNK + i;
+                    acc.arg = j;
                 }
                 acc.sum += d;
                 acc.sum2 += q.distance2;
+                // indices increase within the chunk, so ties keep the earlier sample
+                if top > 0 && (acc.top.len() < top || d > acc.top[top - 1].0) {
+                    let at = acc.top.partition_point(|x| x.0 >= d);
+                    acc.top.insert(at, (d, j));
+                    acc.top.truncate(top);
+                }
             }
             acc
         })
         .collect();
-    partial.into_iter().fold(empty, |mut acc, s| {
+    let mut out = partial.into_iter().fold(Scan::new(), |mut acc, s| {
         if s.max > acc.max {
             acc.max = s.max;
             acc.arg = s.arg;
         }
         acc.sum += s.sum;
         acc.sum2 += s.sum2;
+        acc.top.extend(s.top);
         acc
-    })
+    });
+    out.top.sort_by(by_distance);
+    out.top.truncate(top);
+    out
+}
+
+/// The largest distance to `to` found by searching, finer, the edge around each of the `top`
+/// edge samples (`(distance, index)`): the distance function is 1-Lipschitz along an edge, so
+/// a narrow peak between two samples (an edge crossing a concave crease, the tip of a fin)
+/// reads up to `spacing / 2` low at the samples; a grid over the sample ± `spacing`, then
+/// grids of the same size around the best point each spanning two steps of the previous one,
+/// find it to `spacing / 8⁴`. Returns the best distance and point, starting from the samples'
+/// own (`(-∞, origin)` when `top` is empty). Deterministic: candidates are reduced in order.
+fn polish(edges: &EdgeSamples, top: &[(f64, usize)], to: &Bvh) -> (f64, Vec3) {
+    let found: Vec<(f64, Vec3)> = top
+        .par_iter()
+        .map(|&(d, j)| {
+            let p = edges.points[j];
+            let [a, b] = edges.edges[edges.edge_of[j] as usize];
+            let ab = geometry::sub(b, a);
+            let length = geometry::norm(ab);
+            let mut best = (d, geometry::distance(p, a) / length, p);
+            if length.is_nan() || length <= 0.0 {
+                return (best.0, best.2);
+            }
+            let mut half = edges.spacing / length;
+            let mut hint = None;
+            for _ in 0..POLISH_ROUNDS {
+                let lo = (best.1 - half).max(0.0);
+                let hi = (best.1 + half).min(1.0);
+                let step = (hi - lo) / (POLISH_POINTS - 1) as f64;
+                for i in 0..POLISH_POINTS {
+                    let t = lo + step * i as f64;
+                    let x = geometry::add(a, geometry::scale(ab, t));
+                    let q = to.closest(x, hint);
+                    hint = Some(q.face);
+                    let d = q.distance2.sqrt();
+                    if d > best.0 {
+                        best = (d, t, x);
+                    }
+                }
+                half = step;
+            }
+            (best.0, best.2)
+        })
+        .collect();
+    found
+        .into_iter()
+        .fold((f64::NEG_INFINITY, [0.0; 3]), |acc, x| {
+            if x.0 > acc.0 {
+                x
+            } else {
+                acc
+            }
+        })
 }
 
 /// `x / diagonal` (the diagonal is positive: both surfaces were sampled, so have area).
 fn relative(x: f64, diagonal: f64) -> f64 {
     x / diagonal
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+    use crate::shapes;
+
+    #[test]
+    fn scan_keeps_the_largest_distances_in_order() {
+        let to = Bvh::new(&shapes::grid(3));
+        // more points than one chunk, with repeated distances (ties keep the lower index)
+        let points: Vec<Vec3> = (0..3000)
+            .map(|i| [(i % 7) as f64 * 0.1, 0.5, ((i * 37) % 101) as f64 * 0.01])
+            .collect();
+        let s = scan(&points, &to, 10);
+        let mut all: Vec<(f64, usize)> = points
+            .iter()
+            .enumerate()
+            .map(|(i, &p)| (to.closest(p, None).distance2.sqrt(), i))
+            .collect();
+        all.sort_by(by_distance);
+        assert_eq!(s.top, all[..10].to_vec());
+        assert_eq!((s.max, s.arg), all[0]);
+        let sum: f64 = all.iter().map(|x| x.0).sum();
+        assert!((s.sum - sum).abs() < 1e-9 * sum);
+        assert!(scan(&points, &to, 0).top.is_empty());
+    }
 }

@@ -125,19 +125,35 @@ pub fn distinct_edges(mesh: &TriMesh) -> Vec<[u32; 2]> {
         .collect()
 }
 
+/// Points evenly spaced along the edges of a mesh ([`sample_edges`]).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct EdgeSamples {
+    /// `n` points on the edges.
+    pub points: Vec<Vec3>,
+    /// `n` indices into `edges`: `edge_of[i]` holds `points[i]`; non-decreasing.
+    pub edge_of: Vec<u32>,
+    /// The distinct edges ([`distinct_edges`]) as their end positions.
+    pub edges: Vec<[Vec3; 2]>,
+    /// Distance between consecutive samples along the edges laid end to end (`L / n`).
+    pub spacing: f64,
+}
+
 /// Samples `count` points evenly spaced along the distinct edges of `mesh` ([`distinct_edges`]
 /// laid end to end, spacing `L / count` for the total length `L`, offset by a random fraction
 /// of the spacing), deterministic in `seed`. Fails with [`EvalError::NoEdgeLength`] when the
 /// total length is not finite and positive (and `count > 0`). O(F + V + n).
-pub fn sample_edges(mesh: &TriMesh, count: usize, seed: u64) -> Result<Vec<Vec3>, EvalError> {
+pub fn sample_edges(mesh: &TriMesh, count: usize, seed: u64) -> Result<EdgeSamples, EvalError> {
     if count == 0 {
-        return Ok(Vec::new());
+        return Ok(EdgeSamples::default());
     }
     let p = mesh.positions();
-    let edges = distinct_edges(mesh);
+    let edges: Vec<[Vec3; 2]> = distinct_edges(mesh)
+        .into_iter()
+        .map(|e| e.map(|v| p[v as usize]))
+        .collect();
     let lengths: Vec<f64> = edges
         .par_iter()
-        .map(|&[a, b]| geometry::distance(p[a as usize], p[b as usize]))
+        .map(|&[a, b]| geometry::distance(a, b))
         .collect();
     let total: f64 = lengths.iter().sum();
     if !(total > 0.0 && total.is_finite()) {
@@ -157,28 +173,37 @@ pub fn sample_edges(mesh: &TriMesh, count: usize, seed: u64) -> Result<Vec<Vec3>
         cumulative += l;
     }
     let mut points = vec![[0.0; 3]; count];
+    let mut edge_of = vec![0u32; count];
     let mut jobs = Vec::with_capacity(edges.len());
-    let mut rest: &mut [Vec3] = &mut points;
+    let (mut rest_p, mut rest_e): (&mut [Vec3], &mut [u32]) = (&mut points, &mut edge_of);
     for e in 0..edges.len() {
         let n = offsets[e + 1] - offsets[e];
         if n == 0 {
             continue;
         }
-        let (mine, tail) = rest.split_at_mut(n);
-        rest = tail;
-        jobs.push((e, mine));
+        let (mine_p, tail_p) = rest_p.split_at_mut(n);
+        let (mine_e, tail_e) = rest_e.split_at_mut(n);
+        rest_p = tail_p;
+        rest_e = tail_e;
+        jobs.push((e, mine_p, mine_e));
     }
-    jobs.into_par_iter().for_each(|(e, out)| {
-        let [a, b] = edges[e].map(|v| p[v as usize]);
+    jobs.into_par_iter().for_each(|(e, out, of)| {
+        let [a, b] = edges[e];
         let ab = geometry::sub(b, a);
-        for (i, pt) in out.iter_mut().enumerate() {
+        for (i, (pt, o)) in out.iter_mut().zip(of.iter_mut()).enumerate() {
             let j = offsets[e] + i;
             let along = (j as f64 + 1.0 - u) * spacing - starts[e];
             let t = (along / lengths[e]).clamp(0.0, 1.0);
             *pt = geometry::add(a, geometry::scale(ab, t));
+            *o = e as u32;
         }
     });
-    Ok(points)
+    Ok(EdgeSamples {
+        points,
+        edge_of,
+        edges,
+        spacing,
+    })
 }
 
 /// The distinct vertices referenced by a face, in increasing index order.
@@ -252,6 +277,60 @@ mod tests {
         }
         assert_eq!(s, sample_surface(&mesh, 5000, 11).unwrap());
         assert_ne!(s.points, sample_surface(&mesh, 5000, 12).unwrap().points);
+    }
+
+    #[test]
+    fn edge_samples_are_evenly_spaced_along_the_distinct_edges() {
+        let mesh = shapes::cube(2);
+        let edges = distinct_edges(&mesh);
+        // a closed genus-0 surface: E = V + F − 2 (Euler)
+        assert_eq!(edges.len(), mesh.num_vertices() + mesh.num_faces() - 2);
+        assert!(edges.windows(2).all(|w| w[0] < w[1]));
+        let total: f64 = edges
+            .iter()
+            .map(|e| {
+                geometry::distance(
+                    mesh.positions()[e[0] as usize],
+                    mesh.positions()[e[1] as usize],
+                )
+            })
+            .sum();
+        for n in [1usize, 10, 777, 5000] {
+            let s = sample_edges(&mesh, n, 4).unwrap();
+            assert_eq!(s.points.len(), n);
+            assert!((s.spacing - total / n as f64).abs() < 1e-12 * s.spacing);
+            assert!(s.edge_of.windows(2).all(|w| w[0] <= w[1]));
+            for (i, (&p, &e)) in s.points.iter().zip(&s.edge_of).enumerate() {
+                let [a, b] = s.edges[e as usize];
+                let q = super::super::distance::closest_point_on_segment(p, a, b);
+                assert!(geometry::distance(p, q) < 1e-12);
+                // consecutive samples on one edge are one spacing apart
+                if i > 0 && s.edge_of[i - 1] == e {
+                    let d = geometry::distance(p, s.points[i - 1]);
+                    assert!(
+                        (d - s.spacing).abs() < 1e-9 * s.spacing,
+                        "{d} vs {}",
+                        s.spacing
+                    );
+                }
+            }
+            assert_eq!(s, sample_edges(&mesh, n, 4).unwrap());
+        }
+        assert_ne!(
+            sample_edges(&mesh, 100, 1).unwrap().points,
+            sample_edges(&mesh, 100, 2).unwrap().points
+        );
+        assert!(sample_edges(&mesh, 0, 0).unwrap().points.is_empty());
+    }
+
+    #[test]
+    fn an_overflowing_edge_length_is_an_error() {
+        let p = vec![[-1e308, 0.0, 0.0], [1e308, 0.0, 0.0], [0.0, 1e-300, 0.0]];
+        let mesh = TriMesh::new(p, vec![[0, 1, 2]]).unwrap();
+        assert!(matches!(
+            sample_edges(&mesh, 10, 0),
+            Err(EvalError::NoEdgeLength { .. })
+        ));
     }
 
     #[test]
