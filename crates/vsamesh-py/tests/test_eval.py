@@ -51,7 +51,8 @@ def test_shifted_plane_one_sided() -> None:
 
 def test_sampling_metro_and_faces() -> None:
     # a square pyramid of height 1 over the unit square: the apex (a vertex) is the farthest
-    # point; face and edge samples come close to it, only the vertex sample reaches it
+    # point; face samples come close to it, the vertex sample reaches it (and the search along
+    # the edges around the largest edge samples, up to rounding)
     v = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [0.5, 0.5, 1]], dtype=float)
     f = np.array([[0, 2, 1], [0, 3, 2], [0, 1, 4], [1, 2, 4], [2, 3, 4], [3, 0, 4]])
     square = grid(4)
@@ -66,7 +67,7 @@ def test_sampling_metro_and_faces() -> None:
     )
     assert 0.9 < bare.a_to_b.max < 1.0 and bare.a_to_b.max_on == "face"
     edges = vsamesh.eval.hausdorff((v, f), square, samples=5000, include_vertices=False)
-    assert bare.a_to_b.max < edges.a_to_b.max < 1.0 and edges.a_to_b.max_on == "edge"
+    assert edges.a_to_b.max == pytest.approx(1.0, abs=1e-15) and edges.a_to_b.max_on == "edge"
     # the means are over the face samples in both samplings
     assert metro.mean == faces.mean and metro.rms == faces.rms
     with pytest.raises(vsamesh.OptionError, match="unknown sampling"):

@@ -1,17 +1,24 @@
-//! Cross-check of `eval::hausdorff` against MeshLab's Hausdorff filter (PyPI `pymeshlab`),
-//! issue 4: on the meshes in `data/` against their quadric-decimated version (pymeshlab's own
-//! `meshing_decimation_quadric_edge_collapse`, to 10 % of the faces), both directions, at equal
-//! sampling density (face samples only), the one-sided max, mean and RMS agree within 2 %.
+//! Cross-check of `eval::hausdorff` against MeshLab's Hausdorff filter (PyPI `pymeshlab`) on
+//! the meshes in `data/` against their quadric-decimated version (pymeshlab's own
+//! `meshing_decimation_quadric_edge_collapse`, to 10 % of the faces), both directions:
+//!
+//! * issue 4: at equal sampling density (face samples only), the one-sided max, mean and RMS
+//!   agree within 2 %;
+//! * issue 12: the default (Metro) sampling — vertices, edges and faces, 10⁵ each — agrees
+//!   with MeshLab's vertex + edge + face sampling at 10⁶ within 1 % on the symmetric Hausdorff
+//!   distance, where the former default (10⁵ face samples and the vertices) reads more than
+//!   1 % low on fandisk.
 //!
 //! The Python side (run with `$VSAMESH_PYTHON -c`, default `python3 -c`) loads the mesh, decimates it, writes both meshes as
 //! OFF with round-trip float precision and measures them with pymeshlab from exactly those
 //! arrays; this side reads the same files. Sampled maxima are noisy estimates from below, so
-//! both tools sample densely (`SAMPLES`) and each tool's figure is the largest over `RUNS` sampling seeds —
-//! a tighter estimate of the same supremum, obtained the same way on both sides.
+//! for the face-only check both tools sample densely (`SAMPLES`) and each tool's figure is the
+//! largest over `RUNS` sampling seeds — a tighter estimate of the same supremum, obtained the
+//! same way on both sides.
 //!
 //! Skipped (with a message) when `python3 -c "import pymeshlab"` fails, unless
 //! `VSAMESH_REQUIRE_PYMESHLAB=1` is set, which makes that a failure. Ignored in debug builds
-//! (minutes there, ≈ 40 s in release): `cargo test --release -p vsamesh --test eval_pymeshlab`.
+//! (minutes there, ≈ 60 s in release): `cargo test --release -p vsamesh --test eval_pymeshlab`.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use std::path::{Path, PathBuf};
@@ -24,12 +31,17 @@ const SAMPLES: usize = 1_000_000;
 /// Runs per tool (different sampling seeds) whose largest maximum is kept.
 const RUNS: usize = 3;
 const TOLERANCE: f64 = 0.02;
+/// Samples per kind (vertices: all) of MeshLab's vertex + edge + face sampling.
+const METRO_SAMPLES: usize = 1_000_000;
+/// Largest relative difference of the symmetric Hausdorff distance, default sampling.
+const METRO_TOLERANCE: f64 = 0.01;
 
 const MESHES: [&str; 3] = ["fandisk.obj", "bunny-small.off", "anchor.off"];
 
 const PYTHON: &str = r#"
 import json, sys, pymeshlab
-src, out, n, runs = sys.argv[1], sys.argv[2], int(sys.argv[3]), int(sys.argv[4])
+src, out, n, runs, metro = (sys.argv[1], sys.argv[2], int(sys.argv[3]), int(sys.argv[4]),
+                            int(sys.argv[5]))
 ms = pymeshlab.MeshSet()
 ms.load_new_mesh(src)
 m = ms.current_mesh()
@@ -58,6 +70,10 @@ for name, s, t in (("a_to_b", 0, 1), ("b_to_a", 1, 0)):
           for _ in range(runs)]
     res[name] = {"max": max(r["max"] for r in rs), "mean": rs[0]["mean"],
                  "rms": rs[0]["RMS"], "samples": rs[0]["n_samples"]}
+    r = ms.get_hausdorff_distance(sampledmesh=s, targetmesh=t, samplevert=True,
+                                  sampleedge=True, sampleface=True, samplenum=metro,
+                                  maxdist=pymeshlab.PercentageValue(100))
+    res["metro_" + name] = {"max": r["max"]}
 print(json.dumps(res))
 "#;
 
@@ -113,7 +129,7 @@ fn json_number(json: &str, side: &str, key: &str) -> f64 {
     debug_assertions,
     ignore = "minutes in a debug build: cargo test --release -p vsamesh --test eval_pymeshlab"
 )]
-fn hausdorff_agrees_with_pymeshlab() {
+fn hausdorff_agrees_with_pymeshlab_by_face_and_by_metro_sampling() {
     if !python_has_pymeshlab() {
         assert!(
             std::env::var_os("VSAMESH_REQUIRE_PYMESHLAB").is_none(),
@@ -134,6 +150,7 @@ fn hausdorff_agrees_with_pymeshlab() {
             .arg(&stem)
             .arg(SAMPLES.to_string())
             .arg(RUNS.to_string())
+            .arg(METRO_SAMPLES.to_string())
             .output()
             .unwrap();
         assert!(
@@ -144,6 +161,40 @@ fn hausdorff_agrees_with_pymeshlab() {
         let json = String::from_utf8(out.stdout).unwrap();
         let a = read_off(&PathBuf::from(format!("{}_a.off", stem.display())));
         let b = read_off(&PathBuf::from(format!("{}_b.off", stem.display())));
+        // the default sampling against MeshLab's vertex + edge + face sampling
+        let theirs = json_number(&json, "metro_a_to_b", "max").max(json_number(
+            &json,
+            "metro_b_to_a",
+            "max",
+        ));
+        let t0 = std::time::Instant::now();
+        let ours = eval::hausdorff(&a, &b, &DistanceOptions::default()).unwrap();
+        let dt = t0.elapsed().as_secs_f64();
+        let former = DistanceOptions {
+            sampling: Sampling::Faces,
+            ..DistanceOptions::default()
+        };
+        let former = eval::hausdorff(&a, &b, &former).unwrap().hausdorff;
+        let rel = |x: f64| (x - theirs) / theirs;
+        eprintln!(
+            "{name} symmetric H: vsamesh {:.6e} ({dt:.2} s) pymeshlab v+e+f {theirs:.6e} \
+             ({:+.2} %); face sampling {former:.6e} ({:+.2} %)",
+            ours.hausdorff,
+            100.0 * rel(ours.hausdorff),
+            100.0 * rel(former)
+        );
+        if rel(ours.hausdorff).abs() > METRO_TOLERANCE {
+            failures.push(format!(
+                "{name} symmetric H, default sampling: {} vs pymeshlab v+e+f {theirs}",
+                ours.hausdorff
+            ));
+        }
+        if name == "fandisk.obj" && rel(former) > -METRO_TOLERANCE {
+            failures.push(format!(
+                "{name}: face sampling no longer reads low ({former} vs {theirs}): \
+                 the case does not show what the edge samples are for"
+            ));
+        }
         let t0 = std::time::Instant::now();
         let runs: Vec<_> = (1..=RUNS as u64)
             .map(|seed| {
@@ -181,5 +232,5 @@ fn hausdorff_agrees_with_pymeshlab() {
         }
     }
     std::fs::remove_dir_all(&tmp).ok();
-    assert!(failures.is_empty(), "disagreements over 2 %: {failures:#?}");
+    assert!(failures.is_empty(), "disagreements: {failures:#?}");
 }
