@@ -291,6 +291,8 @@ fn eval_json_has_the_documented_keys() {
         "b_to_a",
         "samples_a",
         "samples_b",
+        "sampling",
+        "include_vertices",
     ] {
         assert!(v.get(key).is_some(), "missing {key}");
     }
@@ -300,6 +302,41 @@ fn eval_json_has_the_documented_keys() {
         (v["hausdorff_relative"].as_f64().unwrap() - h / v["diagonal"].as_f64().unwrap()).abs()
             < 1e-12
     );
+    // the default sampling: every vertex, --samples edge and face samples
+    assert_eq!(v["sampling"], "metro");
+    let side = &v["a_to_b"];
+    assert_eq!(side["face_samples"], 5000);
+    assert_eq!(side["samples"], 5000);
+    assert_eq!(side["edge_samples"], 5000);
+    assert_eq!(side["vertex_samples"], 6475);
+    assert!(["vertex", "edge", "face"].contains(&side["max_on"].as_str().unwrap()));
+    let bare = json_of(&vsamesh(&[
+        "eval",
+        &data("fandisk.obj"),
+        approx.to_str().unwrap(),
+        "--samples",
+        "5000",
+        "--sampling",
+        "faces",
+        "--no-vertices",
+        "--json",
+    ]));
+    assert_eq!(bare["sampling"], "faces");
+    assert_eq!(bare["include_vertices"], false);
+    assert_eq!(bare["b_to_a"]["edge_samples"], 0);
+    assert_eq!(bare["b_to_a"]["vertex_samples"], 0);
+    assert_eq!(bare["b_to_a"]["max_on"], "face");
+    // the same face samples: the same mean; the maximum over fewer samples is no larger
+    assert_eq!(bare["mean"], v["mean"]);
+    assert!(bare["hausdorff"].as_f64().unwrap() <= h);
+    let bad = vsamesh(&[
+        "eval",
+        &data("fandisk.obj"),
+        approx.to_str().unwrap(),
+        "--sampling",
+        "edges",
+    ]);
+    assert_eq!(bad.status.code(), Some(2));
 }
 
 #[test]
