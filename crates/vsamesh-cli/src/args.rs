@@ -293,6 +293,10 @@ pub struct EvalArgs {
     /// Do not use the vertices as samples (with --sampling faces: area-uniform samples only).
     #[arg(long)]
     pub no_vertices: bool,
+    /// Also compute a certified upper bound on the Hausdorff distance (hausdorff_upper),
+    /// refined to 1 % above the estimate where the work allows.
+    #[arg(long)]
+    pub upper_bound: bool,
     /// Labels file for the distortion of A (one integer per line, input face order).
     #[arg(long, value_name = "FILE")]
     pub labels: Option<PathBuf>,

@@ -21,12 +21,13 @@ fn one_sided<'py>(py: Python<'py>, s: &OneSided) -> PyResult<Bound<'py, PyDict>>
     d.set_item("edge_samples", s.edge_samples)?;
     d.set_item("max_at", s.max_at.to_vec().into_pyarray(py))?;
     d.set_item("max_on", s.max_on.name())?;
+    d.set_item("max_upper", s.max_upper)?;
     Ok(d)
 }
 
 /// Symmetric and one-sided surface distances between meshes A and B.
 #[pyfunction]
-#[pyo3(signature = (vertices_a, faces_a, vertices_b, faces_b, *, samples, seed, include_vertices, sampling))]
+#[pyo3(signature = (vertices_a, faces_a, vertices_b, faces_b, *, samples, seed, include_vertices, sampling, upper_bound))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn hausdorff<'py>(
     py: Python<'py>,
@@ -38,6 +39,7 @@ pub(crate) fn hausdorff<'py>(
     seed: u64,
     include_vertices: bool,
     sampling: &str,
+    upper_bound: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
     let sampling = sampling.parse::<Sampling>().map_err(Error::from)?;
     let a = convert::mesh(&vertices_a, &faces_a)?;
@@ -47,6 +49,7 @@ pub(crate) fn hausdorff<'py>(
         seed,
         include_vertices,
         sampling,
+        upper_bound,
     };
     let r = errors::detach(py, move || eval::hausdorff(&a, &b, &options))?;
     let d = PyDict::new(py);
@@ -60,6 +63,11 @@ pub(crate) fn hausdorff<'py>(
     d.set_item("a_to_b", one_sided(py, &r.a_to_b)?)?;
     d.set_item("b_to_a", one_sided(py, &r.b_to_a)?)?;
     d.set_item("sampling", options.sampling.name())?;
+    d.set_item("hausdorff_upper", r.hausdorff_upper)?;
+    d.set_item(
+        "hausdorff_upper_relative",
+        r.hausdorff_upper.map(|u| u / r.diagonal),
+    )?;
     Ok(d)
 }
 

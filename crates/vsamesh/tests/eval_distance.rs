@@ -35,6 +35,16 @@ fn parallel_unit_squares_at_distance_h() {
         assert_eq!(r.a_to_b.samples, 20_000);
         assert_eq!(r.a_to_b.vertex_samples, 81);
         assert_eq!(r.a_to_b.edge_samples, 20_000);
+        assert_eq!(r.hausdorff_upper, None);
+        let bounded = DistanceOptions {
+            upper_bound: true,
+            ..opts(20_000)
+        };
+        let u = eval::hausdorff(&a, &b, &bounded)
+            .unwrap()
+            .hausdorff_upper
+            .unwrap();
+        assert!((u - h).abs() < 1e-12 * (1.0 + h), "h = {h}: upper {u}");
         let faces = DistanceOptions {
             sampling: Sampling::Faces,
             ..opts(20_000)
@@ -204,6 +214,45 @@ fn sphere_against_its_inscribed_icosahedron() {
         r.b_to_a.max
     );
     assert!(r.mean < expected && r.mean > 0.0);
+    // the certified bound holds the exact distance (less the sag), within 1 % of the estimate
+    let bounded = DistanceOptions {
+        upper_bound: true,
+        ..opts(20_000)
+    };
+    let r = eval::hausdorff(&ico, &sphere, &bounded).unwrap();
+    let u = r.hausdorff_upper.unwrap();
+    assert!(
+        u >= expected - 4e-5 && u >= r.hausdorff,
+        "{u} vs {expected}"
+    );
+    assert!(
+        u <= (1.0 + eval::UPPER_BOUND_TOLERANCE) * r.hausdorff + 1e-15,
+        "{u}"
+    );
+    assert!(r.a_to_b.max_upper.unwrap() <= u && r.b_to_a.max_upper.unwrap() <= u);
+}
+
+#[test]
+fn the_upper_bound_holds_a_mesh_and_its_rotated_copy() {
+    // a torus against itself turned by a small angle about its axis: no closed form, but the
+    // bound is above a dense sampling of both sides and within 1 % of the default estimate
+    let a = shapes::torus(1.0, 0.35, 24, 12);
+    let (c, s) = (0.05f64.cos(), 0.05f64.sin());
+    let p = a
+        .positions()
+        .iter()
+        .map(|q| [c * q[0] - s * q[1], s * q[0] + c * q[1], q[2]])
+        .collect();
+    let b = TriMesh::new(p, a.triangles().to_vec()).unwrap();
+    let bounded = DistanceOptions {
+        upper_bound: true,
+        ..Default::default()
+    };
+    let r = eval::hausdorff(&a, &b, &bounded).unwrap();
+    let dense = eval::hausdorff(&a, &b, &opts(500_000)).unwrap();
+    let u = r.hausdorff_upper.unwrap();
+    assert!(u >= dense.hausdorff, "{u} vs {}", dense.hausdorff);
+    assert!(u <= 1.01 * r.hausdorff + 1e-15, "{u} vs {}", r.hausdorff);
 }
 
 #[test]
@@ -224,6 +273,7 @@ fn results_do_not_depend_on_threads_and_follow_the_seed() {
                         samples: 30_000,
                         seed,
                         sampling,
+                        upper_bound: true,
                         ..Default::default()
                     },
                 )
@@ -379,6 +429,7 @@ proptest! {
         let s = eval::sample_surface(&mesh, 300, seed).unwrap();
         let o = DistanceOptions {
             samples: 300, seed, include_vertices: false, sampling: Sampling::Faces,
+            ..Default::default()
         };
         let r = eval::one_sided(&mesh, &bvh, &o, mesh.diagonal()).unwrap();
         let d: Vec<f64> = s.points.iter().map(|&p| {
@@ -391,5 +442,27 @@ proptest! {
         let mean = d.iter().sum::<f64>() / d.len() as f64;
         prop_assert_eq!(r.max, max);
         prop_assert!((r.mean - mean).abs() <= 1e-12 * (1.0 + mean));
+    }
+}
+
+proptest! {
+    // each case refines a bound over up to 60 large random triangles: fewer cases
+    #![proptest_config(ProptestConfig::with_cases(48))]
+
+    #[test]
+    fn the_upper_bound_is_above_every_sample(mesh in soup(), seed in 0u64..1000) {
+        // certified up to rounding: samples may lie an ulp off their triangle
+        prop_assume!(mesh.area() > 1e-9);
+        let above = |u: f64, x: f64| u >= x * (1.0 - 1e-12);
+        let target = shapes::icosphere(1);
+        let o = DistanceOptions { samples: 500, seed, upper_bound: true, ..Default::default() };
+        let r = eval::hausdorff(&mesh, &target, &o).unwrap();
+        let (ab, ba) = (r.a_to_b.max_upper.unwrap(), r.b_to_a.max_upper.unwrap());
+        prop_assert!(above(r.hausdorff_upper.unwrap(), r.hausdorff));
+        prop_assert!(above(ab, r.a_to_b.max) && above(ba, r.b_to_a.max), "{r:?}");
+        // denser samples of the soup, another seed: still below the bound
+        let dense = DistanceOptions { samples: 5000, seed: seed + 1, ..Default::default() };
+        let d = eval::hausdorff(&mesh, &target, &dense).unwrap();
+        prop_assert!(above(ab, d.a_to_b.max) && above(ba, d.b_to_a.max), "{r:?} {d:?}");
     }
 }

@@ -203,6 +203,7 @@ fn hausdorff_agrees_with_pymeshlab_by_face_and_by_metro_sampling() {
                     seed,
                     include_vertices: false,
                     sampling: Sampling::Faces,
+                    upper_bound: false,
                 };
                 eval::hausdorff(&a, &b, &o).unwrap()
             })

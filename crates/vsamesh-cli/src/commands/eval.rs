@@ -13,6 +13,7 @@ fn one_sided(s: &OneSided) -> Value {
         "max_relative": s.max_relative, "mean_relative": s.mean_relative, "rms_relative": s.rms_relative,
         "samples": s.samples, "face_samples": s.samples, "vertex_samples": s.vertex_samples,
         "edge_samples": s.edge_samples, "max_at": s.max_at, "max_on": s.max_on.name(),
+        "max_upper": s.max_upper,
     })
 }
 
@@ -31,6 +32,7 @@ pub fn run(a: &EvalArgs, quiet: bool) -> Result<(), CliError> {
                     SamplingArg::Metro => Sampling::Metro,
                     SamplingArg::Faces => Sampling::Faces,
                 },
+                upper_bound: a.upper_bound,
             };
             let r = hausdorff(&ma.mesh, &mb.mesh, &options)
                 .map_err(|e| CliError::Usage(e.to_string()))?;
@@ -45,6 +47,8 @@ pub fn run(a: &EvalArgs, quiet: bool) -> Result<(), CliError> {
                         "a_to_b": one_sided(&r.a_to_b), "b_to_a": one_sided(&r.b_to_a),
                         "samples_a": r.a_to_b.samples, "samples_b": r.b_to_a.samples,
                         "sampling": options.sampling.name(),
+                        "hausdorff_upper": r.hausdorff_upper,
+                        "hausdorff_upper_relative": r.hausdorff_upper.map(|u| u / r.diagonal),
                         "include_vertices": options.include_vertices,
                     })
                 );
@@ -55,6 +59,13 @@ pub fn run(a: &EvalArgs, quiet: bool) -> Result<(), CliError> {
                     100.0 * r.hausdorff_relative,
                     r.diagonal
                 );
+                if let Some(u) = r.hausdorff_upper {
+                    println!(
+                        "upper      {:.6e} ({:.4} %): a certified bound, H lies in [hausdorff, upper]",
+                        u,
+                        100.0 * u / r.diagonal
+                    );
+                }
                 println!(
                     "mean       {:.6e} ({:.4} %)",
                     r.mean,

@@ -142,6 +142,7 @@ def hausdorff(
     seed: int,
     include_vertices: bool,
     sampling: str,
+    upper_bound: bool,
 ) -> dict[str, Any]: ...
 def distortion(
     vertices: NDArray[np.float64],

@@ -34,6 +34,8 @@ class OneSided:
         edge_samples: number of edge samples (0 with ``sampling="faces"``).
         max_at: ``(3,)`` float64 sample at which ``max`` is attained.
         max_on: what kind of sample ``max_at`` is: ``"face"``, ``"edge"`` or ``"vertex"``.
+        max_upper: with ``upper_bound=True``, a certified upper bound on the one-sided
+            distance (refined only as far as the symmetric bound needs), else ``None``.
     """
 
     max: float
@@ -47,6 +49,7 @@ class OneSided:
     edge_samples: int
     max_at: NDArray[np.float64]
     max_on: str
+    max_upper: Optional[float]
 
 
 @dataclass(frozen=True, eq=False)
@@ -60,6 +63,9 @@ class DistanceReport:
         diagonal: diagonal of A's bounding box (the unit of every ``*_relative`` value).
         a_to_b: from samples of A to the surface B.  b_to_a: from samples of B to A.
         sampling: the sampling used, ``"metro"`` or ``"faces"``.
+        hausdorff_upper: with ``upper_bound=True``, a certified upper bound on the symmetric
+            Hausdorff distance (the true distance lies in ``[hausdorff, hausdorff_upper]``),
+            else ``None``.  hausdorff_upper_relative: the same over ``diagonal``.
     """
 
     hausdorff: float
@@ -72,6 +78,8 @@ class DistanceReport:
     a_to_b: OneSided
     b_to_a: OneSided
     sampling: str
+    hausdorff_upper: Optional[float]
+    hausdorff_upper_relative: Optional[float]
 
 
 def hausdorff(
@@ -82,6 +90,7 @@ def hausdorff(
     seed: int = 0,
     include_vertices: bool = True,
     sampling: str = "metro",
+    upper_bound: bool = False,
 ) -> DistanceReport:
     """Symmetric Hausdorff, mean and RMS distances between the surfaces ``a`` and ``b``.
 
@@ -97,6 +106,9 @@ def hausdorff(
             along the edges by length and the vertices, as Metro and MeshLab's Hausdorff
             filter) or ``"faces"`` (the face samples and the vertices). The means and RMS are
             over the face samples in both.
+        upper_bound: also compute ``hausdorff_upper``, a certified upper bound (branch and
+            bound over the triangles, refined to 1 % above the estimate where its work budget
+            allows). Default ``False``.
 
     Raises:
         EvalError: a surface has zero area.
@@ -121,6 +133,7 @@ def hausdorff(
         seed=_arrays.as_int("seed", seed),
         include_vertices=bool(include_vertices),
         sampling=_arrays.as_str("sampling", sampling),
+        upper_bound=bool(upper_bound),
     )
     return DistanceReport(
         **{k: v for k, v in d.items() if k not in ("a_to_b", "b_to_a")},

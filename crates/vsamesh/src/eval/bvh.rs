@@ -221,6 +221,17 @@ impl Bvh {
         best
     }
 
+    /// Squared distance from `p` to the input face `face` (`+∞` when out of range).
+    pub fn face_distance2(&self, p: Vec3, face: u32) -> f64 {
+        match self.slot_of.get(face as usize) {
+            Some(&slot) => {
+                let [a, b, c] = self.tris[slot as usize];
+                distance::point_triangle_distance2(p, a, b, c)
+            }
+            None => f64::INFINITY,
+        }
+    }
+
     #[inline]
     fn visit(&self, p: Vec3, slot: usize, best: &mut Closest) {
         let [a, b, c] = self.tris[slot];

@@ -26,8 +26,9 @@
 //! Cost: O((F_A + F_B) log F + (V + 2n) log F) per side; samples are processed in parallel in
 //! fixed chunks and reduced in chunk order, so results do not depend on the number of threads.
 
+use super::bound::upper_bound;
 use super::bvh::Bvh;
-use super::sampling::{referenced_vertices, sample_edges, sample_surface, EdgeSamples};
+use super::sampling::{lerp, referenced_vertices, sample_edges, sample_surface, EdgeSamples};
 use super::EvalError;
 use crate::geometry::{self, Vec3};
 use crate::mesh::TriMesh;
@@ -45,6 +46,15 @@ const POLISHED: usize = 32;
 const POLISH_POINTS: usize = 17;
 /// Rounds of that search: the last one's grid step is `spacing / 8⁴`.
 const POLISH_ROUNDS: usize = 4;
+
+/// With [`DistanceOptions::upper_bound`], the refinement stops once every triangle's bound is
+/// within this fraction above the estimate.
+pub const UPPER_BOUND_TOLERANCE: f64 = 0.01;
+/// With [`DistanceOptions::upper_bound`], triangles split at most, per face of the two meshes
+/// (plus [`UPPER_BOUND_SPLITS`]); past it the bound stays valid, only looser.
+const SPLITS_PER_FACE: usize = 8;
+/// See [`SPLITS_PER_FACE`].
+const UPPER_BOUND_SPLITS: usize = 1 << 20;
 
 /// Default of [`DistanceOptions::samples`] (and of `vsamesh eval --samples`): face samples,
 /// and as many edge samples, per surface.
@@ -131,6 +141,10 @@ pub struct DistanceOptions {
     pub include_vertices: bool,
     /// Which points are samples. Default [`Sampling::Metro`].
     pub sampling: Sampling,
+    /// Also compute a certified upper bound on each one-sided distance (branch and bound over
+    /// the triangles, `bound` module), refined to [`UPPER_BOUND_TOLERANCE`] above the symmetric
+    /// estimate. Default false.
+    pub upper_bound: bool,
 }
 
 impl Default for DistanceOptions {
@@ -140,6 +154,7 @@ impl Default for DistanceOptions {
             seed: 0,
             include_vertices: true,
             sampling: Sampling::Metro,
+            upper_bound: false,
         }
     }
 }
@@ -184,6 +199,9 @@ pub struct OneSided {
     /// What kind of sample `max_at` is (the first kind in the order face, vertex, edge to
     /// attain `max`).
     pub max_on: SampleKind,
+    /// With [`DistanceOptions::upper_bound`]: a certified upper bound on the one-sided
+    /// distance `sup_{x∈A} d(x, B)` (up to floating-point rounding), else `None`.
+    pub max_upper: Option<f64>,
 }
 
 /// Result of [`hausdorff`]: both one-sided distances and their symmetric combination.
@@ -211,6 +229,10 @@ pub struct DistanceReport {
     pub a_to_b: OneSided,
     /// From samples of B to the surface A.
     pub b_to_a: OneSided,
+    /// With [`DistanceOptions::upper_bound`]: a certified upper bound on the symmetric
+    /// Hausdorff distance (the larger one-sided bound), else `None`. The true distance lies in
+    /// `[hausdorff, hausdorff_upper]`.
+    pub hausdorff_upper: Option<f64>,
 }
 
 /// Symmetric Hausdorff, mean and RMS distances between the surfaces `a` and `b`, absolute and
@@ -225,8 +247,21 @@ pub fn hausdorff(
     options.validate()?;
     let diagonal = a.diagonal();
     let (bvh_a, bvh_b) = rayon::join(|| Bvh::new(a), || Bvh::new(b));
-    let ab = one_sided(a, &bvh_b, options, diagonal).map_err(|e| e.on_mesh("A"))?;
-    let ba = one_sided(b, &bvh_a, options, diagonal).map_err(|e| e.on_mesh("B"))?;
+    let mut ab = one_sided(a, &bvh_b, options, diagonal).map_err(|e| e.on_mesh("A"))?;
+    let mut ba = one_sided(b, &bvh_a, options, diagonal).map_err(|e| e.on_mesh("B"))?;
+    let mut hausdorff_upper = None;
+    if options.upper_bound {
+        // both sides refined to the symmetric estimate: the nearer side rarely needs a split
+        let target = (1.0 + UPPER_BOUND_TOLERANCE) * ab.max.max(ba.max);
+        let budget = SPLITS_PER_FACE * (a.num_faces() + b.num_faces()) + UPPER_BOUND_SPLITS;
+        let (u_ab, u_ba) = rayon::join(
+            || upper_bound(a, &bvh_b, target, UPPER_BOUND_TOLERANCE, budget),
+            || upper_bound(b, &bvh_a, target, UPPER_BOUND_TOLERANCE, budget),
+        );
+        ab.max_upper = Some(u_ab.value);
+        ba.max_upper = Some(u_ba.value);
+        hausdorff_upper = Some(u_ab.value.max(u_ba.value));
+    }
     let n = (ab.samples + ba.samples) as f64;
     let mean = (ab.mean * ab.samples as f64 + ba.mean * ba.samples as f64) / n;
     let rms =
@@ -243,6 +278,7 @@ pub fn hausdorff(
         diagonal,
         a_to_b: ab,
         b_to_a: ba,
+        hausdorff_upper,
     })
 }
 
@@ -298,6 +334,7 @@ pub fn one_sided(
         edge_samples: edges.points.len(),
         max_at: max.1,
         max_on: max.2,
+        max_upper: None,
     })
 }
 
@@ -391,8 +428,7 @@ fn polish(edges: &EdgeSamples, top: &[(f64, usize)], to: &Bvh) -> (f64, Vec3) {
         .map(|&(d, j)| {
             let p = edges.points[j];
             let [a, b] = edges.edges[edges.edge_of[j] as usize];
-            let ab = geometry::sub(b, a);
-            let length = geometry::norm(ab);
+            let length = geometry::distance(a, b);
             let mut best = (d, geometry::distance(p, a) / length, p);
             if length.is_nan() || length <= 0.0 {
                 return (best.0, best.2);
@@ -405,7 +441,7 @@ fn polish(edges: &EdgeSamples, top: &[(f64, usize)], to: &Bvh) -> (f64, Vec3) {
                 let step = (hi - lo) / (POLISH_POINTS - 1) as f64;
                 for i in 0..POLISH_POINTS {
                     let t = lo + step * i as f64;
-                    let x = geometry::add(a, geometry::scale(ab, t));
+                    let x = lerp(a, b, t);
                     let q = to.closest(x, hint);
                     hint = Some(q.face);
                     let d = q.distance2.sqrt();

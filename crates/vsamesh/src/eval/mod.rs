@@ -8,9 +8,11 @@
 //!   ([`DistortionReport`]); [`parse_labels`] reads a labels file.
 //! * [`sampling`] — deterministic surface samples: area-uniform on faces, evenly spaced on
 //!   edges.
+//! * `bound` — a certified upper bound on a one-sided Hausdorff distance (branch and bound).
 //! * [`bvh`] — a bounding-volume hierarchy for closest-point queries.
 //! * [`distance`] — exact closest points on triangles and segments.
 
+mod bound;
 pub mod bvh;
 pub mod distance;
 mod distortion;
@@ -21,7 +23,7 @@ pub use bvh::{Bvh, Closest};
 pub use distortion::{distortion, parse_labels, DistortionReport, RegionDistortion};
 pub use hausdorff::{
     hausdorff, one_sided, DistanceOptions, DistanceReport, OneSided, SampleKind, Sampling,
-    UnknownSampling, DEFAULT_SAMPLES,
+    UnknownSampling, DEFAULT_SAMPLES, UPPER_BOUND_TOLERANCE,
 };
 pub use sampling::{sample_edges, sample_surface, Samples};
 

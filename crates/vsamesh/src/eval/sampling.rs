@@ -189,12 +189,11 @@ pub fn sample_edges(mesh: &TriMesh, count: usize, seed: u64) -> Result<EdgeSampl
     }
     jobs.into_par_iter().for_each(|(e, out, of)| {
         let [a, b] = edges[e];
-        let ab = geometry::sub(b, a);
         for (i, (pt, o)) in out.iter_mut().zip(of.iter_mut()).enumerate() {
             let j = offsets[e] + i;
             let along = (j as f64 + 1.0 - u) * spacing - starts[e];
             let t = (along / lengths[e]).clamp(0.0, 1.0);
-            *pt = geometry::add(a, geometry::scale(ab, t));
+            *pt = lerp(a, b, t);
             *o = e as u32;
         }
     });
@@ -204,6 +203,13 @@ pub fn sample_edges(mesh: &TriMesh, count: usize, seed: u64) -> Result<EdgeSampl
         edges,
         spacing,
     })
+}
+
+/// The point `(1 − t) a + t b`: exactly `a` at `t = 0` and `b` at `t = 1` (where
+/// `a + t (b − a)` may round past `b`).
+#[inline]
+pub(crate) fn lerp(a: Vec3, b: Vec3, t: f64) -> Vec3 {
+    geometry::add(geometry::scale(a, 1.0 - t), geometry::scale(b, t))
 }
 
 /// The distinct vertices referenced by a face, in increasing index order.
