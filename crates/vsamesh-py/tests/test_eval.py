@@ -20,6 +20,7 @@ def test_identical_meshes() -> None:
     d = vsamesh.eval.hausdorff(m, m, samples=5000)
     assert max(d.hausdorff, d.mean, d.rms) < 1e-15  # rounding of the closest-point computation
     assert d.a_to_b.samples == 5000 and d.a_to_b.vertex_samples == len(m.vertices)
+    assert d.a_to_b.edge_samples == 5000 and d.sampling == "metro"
     assert d.diagonal == pytest.approx(np.linalg.norm(m.bounds[1] - m.bounds[0]))
 
 
@@ -30,6 +31,19 @@ def test_parallel_planes_closed_form() -> None:
     assert d.hausdorff == pytest.approx(0.25, rel=1e-12)
     assert d.mean == pytest.approx(0.25, rel=1e-12) and d.rms == pytest.approx(0.25, rel=1e-12)
     assert d.hausdorff_relative == pytest.approx(0.25 / np.sqrt(2), rel=1e-12)
+
+
+def test_upper_bound() -> None:
+    a = grid(4)
+    b = translated(grid(4), [0.0, 0.0, 0.25])
+    d = vsamesh.eval.hausdorff(a, b, samples=2000)
+    assert d.hausdorff_upper is None and d.a_to_b.max_upper is None
+    u = vsamesh.eval.hausdorff(a, b, samples=2000, upper_bound=True)
+    assert u.hausdorff_upper == pytest.approx(0.25, rel=1e-12)
+    assert u.hausdorff_upper_relative == pytest.approx(0.25 / np.sqrt(2), rel=1e-12)
+    s = vsamesh.eval.hausdorff(bumpy_sphere(8), trimesh.creation.icosphere(2), upper_bound=True)
+    assert s.hausdorff <= s.hausdorff_upper <= 1.01 * s.hausdorff + 1e-15
+    assert s.a_to_b.max_upper is not None and s.a_to_b.max <= s.a_to_b.max_upper
 
 
 def test_shifted_plane_one_sided() -> None:
@@ -46,6 +60,33 @@ def test_shifted_plane_one_sided() -> None:
     no_vertices = vsamesh.eval.hausdorff(a, b, samples=20000, include_vertices=False)
     assert no_vertices.a_to_b.vertex_samples == 0
     assert no_vertices.a_to_b.max <= 0.5
+
+
+def test_sampling_metro_and_faces() -> None:
+    # a square pyramid of height 1 over the unit square: the apex (a vertex) is the farthest
+    # point; face samples come close to it, the vertex sample reaches it (and the search along
+    # the edges around the largest edge samples, up to rounding)
+    v = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [0.5, 0.5, 1]], dtype=float)
+    f = np.array([[0, 2, 1], [0, 3, 2], [0, 1, 4], [1, 2, 4], [2, 3, 4], [3, 0, 4]])
+    square = grid(4)
+    metro = vsamesh.eval.hausdorff((v, f), square, samples=5000)
+    assert metro.a_to_b.max == 1.0 and metro.a_to_b.max_on == "vertex"
+    np.testing.assert_array_equal(metro.a_to_b.max_at, [0.5, 0.5, 1.0])
+    faces = vsamesh.eval.hausdorff((v, f), square, samples=5000, sampling="faces")
+    assert faces.sampling == "faces" and faces.a_to_b.edge_samples == 0
+    assert faces.a_to_b.max == 1.0  # the vertices are still samples
+    bare = vsamesh.eval.hausdorff(
+        (v, f), square, samples=5000, sampling="faces", include_vertices=False
+    )
+    assert 0.9 < bare.a_to_b.max < 1.0 and bare.a_to_b.max_on == "face"
+    edges = vsamesh.eval.hausdorff((v, f), square, samples=5000, include_vertices=False)
+    assert edges.a_to_b.max == pytest.approx(1.0, abs=1e-15) and edges.a_to_b.max_on == "edge"
+    # the means are over the face samples in both samplings
+    assert metro.mean == faces.mean and metro.rms == faces.rms
+    with pytest.raises(vsamesh.OptionError, match="unknown sampling"):
+        vsamesh.eval.hausdorff((v, f), square, sampling="edges")
+    with pytest.raises(vsamesh.OptionError, match="sampling must be a string"):
+        vsamesh.eval.hausdorff((v, f), square, sampling=1)
 
 
 def test_deterministic_and_seeded() -> None:

@@ -2,7 +2,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use proptest::prelude::*;
-use vsamesh::eval::{self, distance, Bvh, DistanceOptions, EvalError};
+use vsamesh::eval::{self, distance, Bvh, DistanceOptions, EvalError, SampleKind, Sampling};
 use vsamesh::geometry::{self, Vec3};
 use vsamesh::{shapes, TriMesh};
 
@@ -34,7 +34,111 @@ fn parallel_unit_squares_at_distance_h() {
         assert!((r.hausdorff_relative - h / 2f64.sqrt()).abs() < 1e-12);
         assert_eq!(r.a_to_b.samples, 20_000);
         assert_eq!(r.a_to_b.vertex_samples, 81);
+        assert_eq!(r.a_to_b.edge_samples, 20_000);
+        assert_eq!(r.hausdorff_upper, None);
+        let bounded = DistanceOptions {
+            upper_bound: true,
+            ..opts(20_000)
+        };
+        let u = eval::hausdorff(&a, &b, &bounded)
+            .unwrap()
+            .hausdorff_upper
+            .unwrap();
+        assert!((u - h).abs() < 1e-12 * (1.0 + h), "h = {h}: upper {u}");
+        let faces = DistanceOptions {
+            sampling: Sampling::Faces,
+            ..opts(20_000)
+        };
+        let f = eval::hausdorff(&a, &b, &faces).unwrap();
+        assert!((f.hausdorff - h).abs() < 1e-12 * (1.0 + h));
+        assert_eq!(f.a_to_b.edge_samples, 0);
     }
+}
+
+#[test]
+fn a_pyramid_apex_is_missed_by_face_samples_and_found_exactly_at_its_vertex() {
+    // A: a square pyramid of height 1 (base included) over B, the unit square. The farthest
+    // point of A from B is the apex, at distance exactly 1: a vertex, which no face sample
+    // hits (the edge search of the Metro sampling reaches it too, up to rounding).
+    let apex = [0.5, 0.5, 1.0];
+    let p = vec![
+        [0.0, 0.0, 0.0],
+        [1.0, 0.0, 0.0],
+        [1.0, 1.0, 0.0],
+        [0.0, 1.0, 0.0],
+        apex,
+    ];
+    let t = vec![
+        [0, 2, 1],
+        [0, 3, 2],
+        [0, 1, 4],
+        [1, 2, 4],
+        [2, 3, 4],
+        [3, 0, 4],
+    ];
+    let a = TriMesh::new(p, t).unwrap();
+    let b = shapes::grid(4);
+    for sampling in [Sampling::Metro, Sampling::Faces] {
+        let o = DistanceOptions {
+            sampling,
+            ..opts(10_000)
+        };
+        let r = eval::hausdorff(&a, &b, &o).unwrap();
+        assert_eq!(r.a_to_b.max, 1.0, "{sampling}");
+        assert_eq!(r.a_to_b.max_at, apex);
+        assert_eq!(r.a_to_b.max_on, SampleKind::Vertex);
+        assert_eq!(r.hausdorff, 1.0);
+    }
+    let bare = DistanceOptions {
+        include_vertices: false,
+        sampling: Sampling::Faces,
+        ..opts(10_000)
+    };
+    let r = eval::hausdorff(&a, &b, &bare).unwrap();
+    assert!(r.a_to_b.max < 1.0 && r.a_to_b.max > 0.9, "{}", r.a_to_b.max);
+    assert_eq!(r.a_to_b.max_on, SampleKind::Face);
+    let edges = DistanceOptions {
+        include_vertices: false,
+        ..opts(10_000)
+    };
+    let r = eval::hausdorff(&a, &b, &edges).unwrap();
+    assert!((r.a_to_b.max - 1.0).abs() < 1e-15, "{}", r.a_to_b.max);
+    assert_eq!(r.a_to_b.max_on, SampleKind::Edge);
+}
+
+#[test]
+fn a_zero_area_needle_is_seen_by_edge_samples_only() {
+    // B: the unit square plus a needle (a zero-area face) up to z = 1 at its center; A: the
+    // square and its copy at z = 1. Along the needle the distance to A is min(z, 1 − z), largest
+    // (1/2) at its middle: no face sample lies on the needle, its vertices are at distance 0,
+    // and only the edge samples find it.
+    let n = 4;
+    let square = shapes::grid(n);
+    let a = shapes::concat(&[square.clone(), shapes::translated(&square, [0.0, 0.0, 1.0])]);
+    let (mut p, mut t) = square.into_parts();
+    let base = p.iter().position(|q| *q == [0.5, 0.5, 0.0]).unwrap() as u32;
+    p.push([0.5, 0.5, 1.0]);
+    let tip = p.len() as u32 - 1;
+    t.push([base, tip, tip]);
+    let b = TriMesh::new(p, t).unwrap();
+    let samples = 20_000;
+    let faces = DistanceOptions {
+        sampling: Sampling::Faces,
+        ..opts(samples)
+    };
+    assert!(eval::hausdorff(&a, &b, &faces).unwrap().b_to_a.max < 1e-12);
+    let r = eval::hausdorff(&a, &b, &opts(samples)).unwrap();
+    // edges of the n × n grid: 2 n (n + 1) sides of length 1 / n and n² diagonals
+    let length = 2.0 * (n * (n + 1)) as f64 / n as f64 + (n * n) as f64 * 2f64.sqrt() / n as f64;
+    let spacing = (length + 1.0) / samples as f64;
+    // the samples come within spacing / 2 of the middle, the search around the largest ones
+    // within spacing / 8⁴
+    assert!(
+        r.b_to_a.max <= 0.5 && r.b_to_a.max >= 0.5 - spacing / 4096.0,
+        "{}",
+        r.b_to_a.max
+    );
+    assert_eq!(r.b_to_a.max_on, SampleKind::Edge);
 }
 
 #[test]
@@ -110,34 +214,77 @@ fn sphere_against_its_inscribed_icosahedron() {
         r.b_to_a.max
     );
     assert!(r.mean < expected && r.mean > 0.0);
+    // the certified bound holds the exact distance (less the sag), within 1 % of the estimate
+    let bounded = DistanceOptions {
+        upper_bound: true,
+        ..opts(20_000)
+    };
+    let r = eval::hausdorff(&ico, &sphere, &bounded).unwrap();
+    let u = r.hausdorff_upper.unwrap();
+    assert!(
+        u >= expected - 4e-5 && u >= r.hausdorff,
+        "{u} vs {expected}"
+    );
+    assert!(
+        u <= (1.0 + eval::UPPER_BOUND_TOLERANCE) * r.hausdorff + 1e-15,
+        "{u}"
+    );
+    assert!(r.a_to_b.max_upper.unwrap() <= u && r.b_to_a.max_upper.unwrap() <= u);
+}
+
+#[test]
+fn the_upper_bound_holds_a_mesh_and_its_rotated_copy() {
+    // a torus against itself turned by a small angle about its axis: no closed form, but the
+    // bound is above a dense sampling of both sides and within 1 % of the default estimate
+    let a = shapes::torus(1.0, 0.35, 24, 12);
+    let (c, s) = (0.05f64.cos(), 0.05f64.sin());
+    let p = a
+        .positions()
+        .iter()
+        .map(|q| [c * q[0] - s * q[1], s * q[0] + c * q[1], q[2]])
+        .collect();
+    let b = TriMesh::new(p, a.triangles().to_vec()).unwrap();
+    let bounded = DistanceOptions {
+        upper_bound: true,
+        ..Default::default()
+    };
+    let r = eval::hausdorff(&a, &b, &bounded).unwrap();
+    let dense = eval::hausdorff(&a, &b, &opts(500_000)).unwrap();
+    let u = r.hausdorff_upper.unwrap();
+    assert!(u >= dense.hausdorff, "{u} vs {}", dense.hausdorff);
+    assert!(u <= 1.01 * r.hausdorff + 1e-15, "{u} vs {}", r.hausdorff);
 }
 
 #[test]
 fn results_do_not_depend_on_threads_and_follow_the_seed() {
     let a = shapes::icosphere(3);
     let b = scaled_about(&shapes::torus(1.0, 0.3, 20, 10), [0.0; 3], 1.1);
-    let run = |threads: usize, seed: u64| {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap();
-        pool.install(|| {
-            eval::hausdorff(
-                &a,
-                &b,
-                &DistanceOptions {
-                    samples: 30_000,
-                    seed,
-                    include_vertices: true,
-                },
-            )
-            .unwrap()
-        })
-    };
-    let one = run(1, 5);
-    assert_eq!(one, run(2, 5));
-    assert_eq!(one, run(3, 5));
-    assert_ne!(one.mean, run(2, 6).mean);
+    for sampling in [Sampling::Metro, Sampling::Faces] {
+        let run = |threads: usize, seed: u64| {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            pool.install(|| {
+                eval::hausdorff(
+                    &a,
+                    &b,
+                    &DistanceOptions {
+                        samples: 30_000,
+                        seed,
+                        sampling,
+                        upper_bound: true,
+                        ..Default::default()
+                    },
+                )
+                .unwrap()
+            })
+        };
+        let one = run(1, 5);
+        assert_eq!(one, run(2, 5));
+        assert_eq!(one, run(3, 5));
+        assert_ne!(one.mean, run(2, 6).mean);
+    }
 }
 
 #[test]
@@ -280,7 +427,10 @@ proptest! {
         let target = shapes::icosphere(1);
         let bvh = Bvh::new(&target);
         let s = eval::sample_surface(&mesh, 300, seed).unwrap();
-        let o = DistanceOptions { samples: 300, seed, include_vertices: false };
+        let o = DistanceOptions {
+            samples: 300, seed, include_vertices: false, sampling: Sampling::Faces,
+            ..Default::default()
+        };
         let r = eval::one_sided(&mesh, &bvh, &o, mesh.diagonal()).unwrap();
         let d: Vec<f64> = s.points.iter().map(|&p| {
             (0..target.num_faces()).map(|f| {
@@ -292,5 +442,27 @@ proptest! {
         let mean = d.iter().sum::<f64>() / d.len() as f64;
         prop_assert_eq!(r.max, max);
         prop_assert!((r.mean - mean).abs() <= 1e-12 * (1.0 + mean));
+    }
+}
+
+proptest! {
+    // each case refines a bound over up to 60 large random triangles: fewer cases
+    #![proptest_config(ProptestConfig::with_cases(48))]
+
+    #[test]
+    fn the_upper_bound_is_above_every_sample(mesh in soup(), seed in 0u64..1000) {
+        // certified up to rounding: samples may lie an ulp off their triangle
+        prop_assume!(mesh.area() > 1e-9);
+        let above = |u: f64, x: f64| u >= x * (1.0 - 1e-12);
+        let target = shapes::icosphere(1);
+        let o = DistanceOptions { samples: 500, seed, upper_bound: true, ..Default::default() };
+        let r = eval::hausdorff(&mesh, &target, &o).unwrap();
+        let (ab, ba) = (r.a_to_b.max_upper.unwrap(), r.b_to_a.max_upper.unwrap());
+        prop_assert!(above(r.hausdorff_upper.unwrap(), r.hausdorff));
+        prop_assert!(above(ab, r.a_to_b.max) && above(ba, r.b_to_a.max), "{r:?}");
+        // denser samples of the soup, another seed: still below the bound
+        let dense = DistanceOptions { samples: 5000, seed: seed + 1, ..Default::default() };
+        let d = eval::hausdorff(&mesh, &target, &dense).unwrap();
+        prop_assert!(above(ab, d.a_to_b.max) && above(ba, d.b_to_a.max), "{r:?} {d:?}");
     }
 }

@@ -178,6 +178,8 @@ def hausdorff(
     samples: int,
     seed: int,
     include_vertices: bool,
+    sampling: str,
+    upper_bound: bool,
     threads: Optional[int] = None,
 ) -> dict[str, Any]: ...
 def distortion(

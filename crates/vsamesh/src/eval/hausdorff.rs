@@ -2,52 +2,181 @@
 //! Metro: P. Cignoni, C. Rocchini, R. Scopigno, "Metro: measuring error on simplified surfaces",
 //! 1998).
 //!
-//! Each surface is sampled area-uniformly ([`super::sampling`]); for every sample the exact
-//! distance to the other surface is found through a [`Bvh`]. The one-sided maximum, mean and RMS
-//! of those distances estimate `max_{x∈A} d(x, B)`, `(1/|A|) ∫_A d(x, B) dx` and
-//! `((1/|A|) ∫_A d(x, B)² dx)^½`; optionally every vertex is a sample for the maximum too
-//! (a decimated mesh's largest deviations are often at its vertices).
+//! Each surface is sampled ([`super::sampling`]) and for every sample the exact distance to the
+//! other surface is found through a [`Bvh`]. The samples are, as Metro and MeshLab's Hausdorff
+//! filter take them ([`Sampling::Metro`], the default): every vertex, `n` points evenly spaced
+//! along the edges (by length) and `n` area-uniform points on the faces. The one-sided maximum
+//! over all of them estimates `max_{x∈A} d(x, B)` from below; the mean and RMS over the face
+//! samples estimate `(1/|A|) ∫_A d(x, B) dx` and `((1/|A|) ∫_A d(x, B)² dx)^½` (vertex and edge
+//! samples are not area-weighted, so they are left out of those).
 //!
-//! Cost: O((F_A + F_B) log F + n log F) for `n` samples per side; samples are processed in
-//! parallel in fixed chunks and reduced in chunk order, so results do not depend on the number
-//! of threads.
+//! Why edges: a decimated mesh's largest deviations lie on its vertices and edges (a long edge
+//! cutting across a concave crease, a vertex moved off a corner), a set of area zero that face
+//! samples find only approximately. On fandisk against its quadric decimation to 10 % of the
+//! faces, 10⁵ face samples (with the vertices) read H 4.5 % low; the edge samples find it.
+//!
+//! The distance along an edge is 1-Lipschitz, so between two edge samples `h = L / n` apart a
+//! narrow peak (the typical maximum: a kink where the closest feature changes) reads up to
+//! `h / 2` low — 1 % of H at `n = 10⁵` on fertility against its decimation to 50 %. Metro
+//! sampling therefore also searches the edge around the 32 largest edge samples, on grids
+//! narrowing to `h / 8⁴` (4 × 17 queries each): the estimate then no longer depends on `n`
+//! (within 0.01 % from `n = 3·10⁴` to `10⁶` on the meshes of the README), and `n` matters for
+//! the mean and RMS only.
+//!
+//! Cost: O((F_A + F_B) log F + (V + 2n) log F) per side; samples are processed in parallel in
+//! fixed chunks and reduced in chunk order, so results do not depend on the number of threads.
 
+use super::bound::upper_bound;
 use super::bvh::Bvh;
-use super::sampling::{referenced_vertices, sample_surface};
+use super::sampling::{lerp, referenced_vertices, sample_edges, sample_surface, EdgeSamples};
 use super::EvalError;
-use crate::geometry::Vec3;
+use crate::geometry::{self, Vec3};
 use crate::mesh::TriMesh;
 use rayon::prelude::*;
+use std::fmt;
+use std::str::FromStr;
 
 /// Samples per parallel work unit (also the reduction granularity).
 const CHUNK: usize = 1024;
+/// With [`Sampling::Metro`], the edge samples of largest distance whose neighbourhood along
+/// their edge is searched again, finer.
+const POLISHED: usize = 32;
+/// Points per round of that search; each round spans two grid steps of the previous one
+/// around its best point (the first: the sample ± the edge sample spacing).
+const POLISH_POINTS: usize = 17;
+/// Rounds of that search: the last one's grid step is `spacing / 8⁴`.
+const POLISH_ROUNDS: usize = 4;
+
+/// With [`DistanceOptions::upper_bound`], the refinement stops once every triangle's bound is
+/// within this fraction above the estimate.
+pub const UPPER_BOUND_TOLERANCE: f64 = 0.01;
+/// With [`DistanceOptions::upper_bound`], triangles split at most, per face of the two meshes
+/// (plus [`UPPER_BOUND_SPLITS`]); past it the bound stays valid, only looser.
+const SPLITS_PER_FACE: usize = 8;
+/// See [`SPLITS_PER_FACE`].
+const UPPER_BOUND_SPLITS: usize = 1 << 20;
+
+/// Default of [`DistanceOptions::samples`] (and of `vsamesh eval --samples`): face samples,
+/// and as many edge samples, per surface.
+pub const DEFAULT_SAMPLES: usize = 100_000;
+
+/// Which points of a surface are samples.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum Sampling {
+    /// Metro's: `samples` area-uniform points on the faces and `samples` points evenly spaced
+    /// along the distinct edges (with [`DistanceOptions::include_vertices`], the default, also
+    /// every vertex). The default.
+    #[default]
+    Metro,
+    /// `samples` area-uniform points on the faces only (with
+    /// [`DistanceOptions::include_vertices`], also every vertex).
+    Faces,
+}
+
+impl Sampling {
+    /// Canonical lower-case name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Sampling::Metro => "metro",
+            Sampling::Faces => "faces",
+        }
+    }
+}
+
+impl fmt::Display for Sampling {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// The error of parsing an unknown sampling name.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("unknown sampling {0:?}: expected \"metro\" or \"faces\"")]
+pub struct UnknownSampling(pub String);
+
+impl FromStr for Sampling {
+    type Err = UnknownSampling;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s.to_ascii_lowercase().as_str() {
+            "metro" => Ok(Sampling::Metro),
+            "faces" => Ok(Sampling::Faces),
+            _ => Err(UnknownSampling(s.to_string())),
+        }
+    }
+}
+
+/// Where a sample lies: what kind of sample attains a maximum.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum SampleKind {
+    /// A vertex of the mesh.
+    Vertex,
+    /// A point on an edge.
+    Edge,
+    /// An area-uniform point on a face.
+    Face,
+}
+
+impl SampleKind {
+    /// Lower-case name: `"vertex"`, `"edge"` or `"face"`.
+    pub fn name(self) -> &'static str {
+        match self {
+            SampleKind::Vertex => "vertex",
+            SampleKind::Edge => "edge",
+            SampleKind::Face => "face",
+        }
+    }
+}
 
 /// Options of [`hausdorff`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct DistanceOptions {
-    /// Area-uniform samples on each surface. Default 1,000,000. Range ≥ 1.
+    /// Area-uniform samples on each surface, and as many edge samples with
+    /// [`Sampling::Metro`]. Default [`DEFAULT_SAMPLES`]. Range ≥ 1.
     pub samples: usize,
     /// Random seed of the sampling (both surfaces use it). Default 0.
     pub seed: u64,
     /// Also use every referenced vertex of each surface as a sample for the maximum (not for
     /// the mean and RMS, which stay area-weighted). Default true.
     pub include_vertices: bool,
+    /// Which points are samples. Default [`Sampling::Metro`].
+    pub sampling: Sampling,
+    /// Also compute a certified upper bound on each one-sided distance (branch and bound over
+    /// the triangles, `bound` module), refined to [`UPPER_BOUND_TOLERANCE`] above the symmetric
+    /// estimate. Default false.
+    pub upper_bound: bool,
 }
 
 impl Default for DistanceOptions {
     fn default() -> Self {
         Self {
-            samples: 1_000_000,
+            samples: DEFAULT_SAMPLES,
             seed: 0,
             include_vertices: true,
+            sampling: Sampling::Metro,
+            upper_bound: false,
         }
+    }
+}
+
+impl DistanceOptions {
+    /// Checks the ranges: `samples ≥ 1`.
+    pub fn validate(&self) -> Result<(), EvalError> {
+        if self.samples == 0 {
+            return Err(EvalError::InvalidOption {
+                name: "samples",
+                value: 0.0,
+                expected: "at least 1",
+            });
+        }
+        Ok(())
     }
 }
 
 /// Distances from the samples of one surface to the other surface.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct OneSided {
-    /// Largest sample distance (area samples and, if enabled, vertices).
+    /// Largest sample distance (over the face, edge and vertex samples).
     pub max: f64,
     /// Mean distance over the area samples.
     pub mean: f64,
@@ -59,12 +188,20 @@ pub struct OneSided {
     pub mean_relative: f64,
     /// `rms` divided by the diagonal of A's bounding box.
     pub rms_relative: f64,
-    /// Number of area samples.
+    /// Number of area (face) samples.
     pub samples: usize,
     /// Number of vertex samples (0 unless `include_vertices`).
     pub vertex_samples: usize,
+    /// Number of edge samples (0 unless [`Sampling::Metro`]).
+    pub edge_samples: usize,
     /// The sample at which `max` is attained.
     pub max_at: Vec3,
+    /// What kind of sample `max_at` is (the first kind in the order face, vertex, edge to
+    /// attain `max`).
+    pub max_on: SampleKind,
+    /// With [`DistanceOptions::upper_bound`]: a certified upper bound on the one-sided
+    /// distance `sup_{x∈A} d(x, B)` (up to floating-point rounding), else `None`.
+    pub max_upper: Option<f64>,
 }
 
 /// Result of [`hausdorff`]: both one-sided distances and their symmetric combination.
@@ -92,6 +229,10 @@ pub struct DistanceReport {
     pub a_to_b: OneSided,
     /// From samples of B to the surface A.
     pub b_to_a: OneSided,
+    /// With [`DistanceOptions::upper_bound`]: a certified upper bound on the symmetric
+    /// Hausdorff distance (the larger one-sided bound), else `None`. The true distance lies in
+    /// `[hausdorff, hausdorff_upper]`.
+    pub hausdorff_upper: Option<f64>,
 }
 
 /// Symmetric Hausdorff, mean and RMS distances between the surfaces `a` and `b`, absolute and
@@ -103,17 +244,24 @@ pub fn hausdorff(
     b: &TriMesh,
     options: &DistanceOptions,
 ) -> Result<DistanceReport, EvalError> {
-    if options.samples == 0 {
-        return Err(EvalError::InvalidOption {
-            name: "samples",
-            value: 0.0,
-            expected: "at least 1",
-        });
-    }
+    options.validate()?;
     let diagonal = a.diagonal();
     let (bvh_a, bvh_b) = rayon::join(|| Bvh::new(a), || Bvh::new(b));
-    let ab = one_sided(a, &bvh_b, options, diagonal).map_err(|e| e.on_mesh("A"))?;
-    let ba = one_sided(b, &bvh_a, options, diagonal).map_err(|e| e.on_mesh("B"))?;
+    let mut ab = one_sided(a, &bvh_b, options, diagonal).map_err(|e| e.on_mesh("A"))?;
+    let mut ba = one_sided(b, &bvh_a, options, diagonal).map_err(|e| e.on_mesh("B"))?;
+    let mut hausdorff_upper = None;
+    if options.upper_bound {
+        // both sides refined to the symmetric estimate: the nearer side rarely needs a split
+        let target = (1.0 + UPPER_BOUND_TOLERANCE) * ab.max.max(ba.max);
+        let budget = SPLITS_PER_FACE * (a.num_faces() + b.num_faces()) + UPPER_BOUND_SPLITS;
+        let (u_ab, u_ba) = rayon::join(
+            || upper_bound(a, &bvh_b, target, UPPER_BOUND_TOLERANCE, budget),
+            || upper_bound(b, &bvh_a, target, UPPER_BOUND_TOLERANCE, budget),
+        );
+        ab.max_upper = Some(u_ab.value);
+        ba.max_upper = Some(u_ba.value);
+        hausdorff_upper = Some(u_ab.value.max(u_ba.value));
+    }
     let n = (ab.samples + ba.samples) as f64;
     let mean = (ab.mean * ab.samples as f64 + ba.mean * ba.samples as f64) / n;
     let rms =
@@ -130,98 +278,222 @@ pub fn hausdorff(
         diagonal,
         a_to_b: ab,
         b_to_a: ba,
+        hausdorff_upper,
     })
 }
 
 /// Distances from samples of `from` to the surface indexed by `to`; `*_relative` values are
 /// divided by `diagonal`.
+///
+/// Fails when `options.samples` is 0, when `from` has zero area (or, with [`Sampling::Metro`],
+/// no finite edge length).
 pub fn one_sided(
     from: &TriMesh,
     to: &Bvh,
     options: &DistanceOptions,
     diagonal: f64,
 ) -> Result<OneSided, EvalError> {
-    let samples = sample_surface(from, options.samples, options.seed)?;
-    // per chunk: (max, index of max, Σd, Σd²); the hint is the previous sample's closest face
-    let partial: Vec<(f64, usize, f64, f64)> = samples
-        .points
+    options.validate()?;
+    let faces = sample_surface(from, options.samples, options.seed)?.points;
+    let vertices = if options.include_vertices {
+        referenced_vertices(from)
+    } else {
+        Vec::new()
+    };
+    let edges = match options.sampling {
+        Sampling::Metro => sample_edges(from, options.samples, options.seed)?,
+        Sampling::Faces => EdgeSamples::default(),
+    };
+    let on_faces = scan(&faces, to, 0);
+    let mut max = (on_faces.max, faces[on_faces.arg], SampleKind::Face);
+    if !vertices.is_empty() {
+        let s = scan(&vertices, to, 0);
+        if s.max > max.0 {
+            max = (s.max, vertices[s.arg], SampleKind::Vertex);
+        }
+    }
+    if !edges.points.is_empty() {
+        let s = scan(&edges.points, to, POLISHED);
+        let (d, at) = polish(&edges, &s.top, to);
+        if d > max.0 {
+            max = (d, at, SampleKind::Edge);
+        }
+    }
+    let n = faces.len() as f64;
+    let mean = on_faces.sum / n;
+    let rms = (on_faces.sum2 / n).sqrt();
+    Ok(OneSided {
+        max: max.0,
+        mean,
+        rms,
+        max_relative: relative(max.0, diagonal),
+        mean_relative: relative(mean, diagonal),
+        rms_relative: relative(rms, diagonal),
+        samples: faces.len(),
+        vertex_samples: vertices.len(),
+        edge_samples: edges.points.len(),
+        max_at: max.1,
+        max_on: max.2,
+        max_upper: None,
+    })
+}
+
+/// Distances from a list of points to a surface: the largest (and its first index), their sum
+/// and the sum of their squares, and the largest few with their indices.
+#[derive(Debug, Clone)]
+struct Scan {
+    max: f64,
+    arg: usize,
+    sum: f64,
+    sum2: f64,
+    /// `(distance, index)` of the `top` largest distances, by decreasing distance (then
+    /// increasing index).
+    top: Vec<(f64, usize)>,
+}
+
+impl Scan {
+    fn new() -> Self {
+        Scan {
+            max: f64::NEG_INFINITY,
+            arg: 0,
+            sum: 0.0,
+            sum2: 0.0,
+            top: Vec::new(),
+        }
+    }
+}
+
+/// Orders `(distance, index)` pairs by decreasing distance, then increasing index.
+fn by_distance(x: &(f64, usize), y: &(f64, usize)) -> std::cmp::Ordering {
+    y.0.total_cmp(&x.0).then(x.1.cmp(&y.1))
+}
+
+/// [`Scan`] of `points` (non-empty) against `to`, keeping the `top` largest distances, in
+/// parallel chunks reduced in chunk order (the same result for any number of threads); within
+/// a chunk each query is hinted with the previous answer's face (samples are generated in
+/// spatially coherent order).
+fn scan(points: &[Vec3], to: &Bvh, top: usize) -> Scan {
+    let partial: Vec<Scan> = points
         .par_chunks(CHUNK)
         .enumerate()
         .map(|(c, pts)| {
-            let mut acc = (f64::NEG_INFINITY, 0usize, 0.0, 0.0);
+            let mut acc = Scan::new();
             let mut hint = None;
             for (i, &p) in pts.iter().enumerate() {
                 let q = to.closest(p, hint);
                 hint = Some(q.face);
                 let d = q.distance2.sqrt();
-                if d > acc.0 {
-                    acc.0 = d;
-                    acc.1 = c * CHUNK + i;
+                let j = c * CHUNK + i;
+                if d > acc.max {
+                    acc.max = d;
+                    acc.arg = j;
                 }
-                acc.2 += d;
-                acc.3 += q.distance2;
+                acc.sum += d;
+                acc.sum2 += q.distance2;
+                // indices increase within the chunk, so ties keep the earlier sample
+                if top > 0 && (acc.top.len() < top || d > acc.top[top - 1].0) {
+                    let at = acc.top.partition_point(|x| x.0 >= d);
+                    acc.top.insert(at, (d, j));
+                    acc.top.truncate(top);
+                }
             }
             acc
         })
         .collect();
-    let (mut max, mut arg, mut sum, mut sum2) = (f64::NEG_INFINITY, 0usize, 0.0, 0.0);
-    for (m, i, s, s2) in partial {
-        if m > max {
-            max = m;
-            arg = i;
+    let mut out = partial.into_iter().fold(Scan::new(), |mut acc, s| {
+        if s.max > acc.max {
+            acc.max = s.max;
+            acc.arg = s.arg;
         }
-        sum += s;
-        sum2 += s2;
-    }
-    let mut max_at = samples.points[arg];
-    let mut vertex_samples = 0;
-    if options.include_vertices {
-        let verts = referenced_vertices(from);
-        vertex_samples = verts.len();
-        let best = verts
-            .par_chunks(CHUNK)
-            .enumerate()
-            .map(|(c, pts)| {
-                let mut acc = (f64::NEG_INFINITY, 0usize);
-                let mut hint = None;
-                for (i, &p) in pts.iter().enumerate() {
-                    let q = to.closest(p, hint);
+        acc.sum += s.sum;
+        acc.sum2 += s.sum2;
+        acc.top.extend(s.top);
+        acc
+    });
+    out.top.sort_by(by_distance);
+    out.top.truncate(top);
+    out
+}
+
+/// The largest distance to `to` found by searching, finer, the edge around each of the `top`
+/// edge samples (`(distance, index)`): the distance function is 1-Lipschitz along an edge, so
+/// a narrow peak between two samples (an edge crossing a concave crease, the tip of a fin)
+/// reads up to `spacing / 2` low at the samples; a grid over the sample ± `spacing`, then
+/// grids of the same size around the best point each spanning two steps of the previous one,
+/// find it to `spacing / 8⁴`. Returns the best distance and point, starting from the samples'
+/// own (`(-∞, origin)` when `top` is empty). Deterministic: candidates are reduced in order.
+fn polish(edges: &EdgeSamples, top: &[(f64, usize)], to: &Bvh) -> (f64, Vec3) {
+    let found: Vec<(f64, Vec3)> = top
+        .par_iter()
+        .map(|&(d, j)| {
+            let p = edges.points[j];
+            let [a, b] = edges.edges[edges.edge_of[j] as usize];
+            let length = geometry::distance(a, b);
+            let mut best = (d, geometry::distance(p, a) / length, p);
+            if length.is_nan() || length <= 0.0 {
+                return (best.0, best.2);
+            }
+            let mut half = edges.spacing / length;
+            let mut hint = None;
+            for _ in 0..POLISH_ROUNDS {
+                let lo = (best.1 - half).max(0.0);
+                let hi = (best.1 + half).min(1.0);
+                let step = (hi - lo) / (POLISH_POINTS - 1) as f64;
+                for i in 0..POLISH_POINTS {
+                    let t = lo + step * i as f64;
+                    let x = lerp(a, b, t);
+                    let q = to.closest(x, hint);
                     hint = Some(q.face);
-                    if q.distance2 > acc.0 {
-                        acc = (q.distance2, c * CHUNK + i);
+                    let d = q.distance2.sqrt();
+                    if d > best.0 {
+                        best = (d, t, x);
                     }
                 }
+                half = step;
+            }
+            (best.0, best.2)
+        })
+        .collect();
+    found
+        .into_iter()
+        .fold((f64::NEG_INFINITY, [0.0; 3]), |acc, x| {
+            if x.0 > acc.0 {
+                x
+            } else {
                 acc
-            })
-            .collect::<Vec<_>>()
-            .into_iter()
-            .fold(
-                (f64::NEG_INFINITY, 0usize),
-                |b, x| if x.0 > b.0 { x } else { b },
-            );
-        let d = best.0.sqrt();
-        if d > max {
-            max = d;
-            max_at = verts[best.1];
-        }
-    }
-    let n = samples.points.len() as f64;
-    let mean = sum / n;
-    let rms = (sum2 / n).sqrt();
-    Ok(OneSided {
-        max,
-        mean,
-        rms,
-        max_relative: relative(max, diagonal),
-        mean_relative: relative(mean, diagonal),
-        rms_relative: relative(rms, diagonal),
-        samples: samples.points.len(),
-        vertex_samples,
-        max_at,
-    })
+            }
+        })
 }
 
 /// `x / diagonal` (the diagonal is positive: both surfaces were sampled, so have area).
 fn relative(x: f64, diagonal: f64) -> f64 {
     x / diagonal
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+    use crate::shapes;
+
+    #[test]
+    fn scan_keeps_the_largest_distances_in_order() {
+        let to = Bvh::new(&shapes::grid(3));
+        // more points than one chunk, with repeated distances (ties keep the lower index)
+        let points: Vec<Vec3> = (0..3000)
+            .map(|i| [(i % 7) as f64 * 0.1, 0.5, ((i * 37) % 101) as f64 * 0.01])
+            .collect();
+        let s = scan(&points, &to, 10);
+        let mut all: Vec<(f64, usize)> = points
+            .iter()
+            .enumerate()
+            .map(|(i, &p)| (to.closest(p, None).distance2.sqrt(), i))
+            .collect();
+        all.sort_by(by_distance);
+        assert_eq!(s.top, all[..10].to_vec());
+        assert_eq!((s.max, s.arg), all[0]);
+        let sum: f64 = all.iter().map(|x| x.0).sum();
+        assert!((s.sum - sum).abs() < 1e-9 * sum);
+        assert!(scan(&points, &to, 0).top.is_empty());
+    }
 }
