@@ -16,7 +16,7 @@ def ev(a,b):
     e=subprocess.run([BIN,"eval",a,b,"--json","--samples","200000"],capture_output=True,text=True)
     return json.loads(e.stdout)["hausdorff_relative"]*100
 def vs(mesh,k,metric,extra,tag):
-    out=fos.environ.get("TMPDIR", "/tmp") + "/sw_{tag}.obj"
+    out=os.environ.get("TMPDIR", "/tmp") + f"/sw_{tag}.obj"
     r=subprocess.run([BIN,"approximate",M+FILES[mesh],"-k",str(k),"--metric",metric,"-o",out,"--json","-q","--threads","2"]+extra,capture_output=True,text=True)
     if r.returncode: return {"failed": r.stderr[-200:]}
     j=json.loads(r.stdout); o=j["output"]
