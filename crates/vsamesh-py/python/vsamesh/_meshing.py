@@ -88,6 +88,8 @@ class MeshingRefinement:
         merged_regions: regions that could not be meshed, merged into a neighbour.
         faces_against_proxy: output faces whose normal points against their proxy's.
         flips: compactness edge flips made.
+        deviation_anchors, deviation_rounds: anchors added, and rounds made, by the deviation
+            refinement (``chord_criterion="deviation"`` or ``max_deviation``).
     """
 
     loop_anchors: int
@@ -119,6 +121,8 @@ class MeshingRefinement:
     merged_regions: int
     faces_against_proxy: int
     flips: int
+    deviation_anchors: int
+    deviation_rounds: int
 
 
 MeshingRepairs = MeshingRefinement
