@@ -118,7 +118,9 @@ def process(task: Dict[str, Any]) -> Row:
         row["manifold"] = v.manifold
 
         stage = "write"
-        r.mesh.save(task["output"], triangles=task["triangles"])
+        # as `vsamesh approximate -o` writes: triangles when asked, else the writer's choice
+        # (polygons, or triangles with their polygon ids in a PLY of mixed face sizes)
+        r.mesh.save(task["output"], triangles=True if task["triangles"] else None)
         if task.get("labels"):
             labels = mesh.to_input_faces(r.labels)
             _write_text(task["labels"], "".join(f"{x}\n" for x in labels.tolist()))
