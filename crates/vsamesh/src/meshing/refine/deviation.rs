@@ -107,19 +107,7 @@ impl Mesher<'_> {
         refined.sort_unstable();
         refined.dedup();
         for p in refined {
-            for &f in self.surf.faces_of(p) {
-                for i in 0..3 {
-                    let v = self.surf.cv[3 * f as usize + i];
-                    let a = self.anchors.id[v as usize];
-                    if a != NONE && !self.pinned[v as usize] {
-                        self.pinned[v as usize] = true;
-                        self.counts.pinned_anchors += 1;
-                        if self.place(a) {
-                            moved.push(a);
-                        }
-                    }
-                }
-            }
+            self.pin_region(p, &mut moved);
         }
         let before = self.anchors.cv.len();
         let on_arcs = self.insert_new(

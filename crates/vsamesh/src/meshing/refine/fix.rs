@@ -84,19 +84,7 @@ impl Mesher<'_> {
                     self.counts.collapsed_regions += 1;
                 }
                 // its anchors stay at their vertices, like the input faces around them
-                for &f in self.surf.faces_of(p) {
-                    for i in 0..3 {
-                        let v = self.surf.cv[3 * f as usize + i];
-                        let a = self.anchors.id[v as usize];
-                        if a != NONE && !self.pinned[v as usize] {
-                            self.pinned[v as usize] = true;
-                            self.counts.pinned_anchors += 1;
-                            if self.place(a) {
-                                moved.push(a);
-                            }
-                        }
-                    }
-                }
+                self.pin_region(p, &mut moved);
                 to_collapse.push(p);
                 continue;
             }
@@ -376,6 +364,24 @@ impl Mesher<'_> {
             }
         }
         best.map(|b| b.2)
+    }
+
+    /// Pins every anchor of patch `p` at its input vertex (those that move are pushed on
+    /// `moved`).
+    pub(super) fn pin_region(&mut self, p: usize, moved: &mut Vec<u32>) {
+        for &f in self.surf.faces_of(p) {
+            for i in 0..3 {
+                let v = self.surf.cv[3 * f as usize + i];
+                let a = self.anchors.id[v as usize];
+                if a != NONE && !self.pinned[v as usize] {
+                    self.pinned[v as usize] = true;
+                    self.counts.pinned_anchors += 1;
+                    if self.place(a) {
+                        moved.push(a);
+                    }
+                }
+            }
+        }
     }
 
     /// Makes the cut vertices `new_anchors` anchors: interior ones re-flood their patch,
