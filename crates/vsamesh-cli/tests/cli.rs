@@ -329,6 +329,20 @@ fn eval_json_has_the_documented_keys() {
     // the same face samples: the same mean; the maximum over fewer samples is no larger
     assert_eq!(bare["mean"], v["mean"]);
     assert!(bare["hausdorff"].as_f64().unwrap() <= h);
+    assert_eq!(v["hausdorff_upper"], Value::Null);
+    let bounded = json_of(&vsamesh(&[
+        "eval",
+        &data("fandisk.obj"),
+        approx.to_str().unwrap(),
+        "--samples",
+        "5000",
+        "--upper-bound",
+        "--json",
+    ]));
+    let u = bounded["hausdorff_upper"].as_f64().unwrap();
+    assert!(u >= h && u <= 1.02 * h, "{u} vs {h}");
+    assert_eq!(bounded["upper_converged"], true);
+    assert!(bounded["a_to_b"]["max_upper"].as_f64().unwrap() <= u);
     let bad = vsamesh(&[
         "eval",
         &data("fandisk.obj"),

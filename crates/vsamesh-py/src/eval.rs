@@ -64,6 +64,7 @@ pub(crate) fn hausdorff<'py>(
     d.set_item("b_to_a", one_sided(py, &r.b_to_a)?)?;
     d.set_item("sampling", options.sampling.name())?;
     d.set_item("hausdorff_upper", r.hausdorff_upper)?;
+    d.set_item("upper_converged", r.upper_converged)?;
     d.set_item(
         "hausdorff_upper_relative",
         r.hausdorff_upper.map(|u| u / r.diagonal),

@@ -37,9 +37,9 @@ def test_upper_bound() -> None:
     a = grid(4)
     b = translated(grid(4), [0.0, 0.0, 0.25])
     d = vsamesh.eval.hausdorff(a, b, samples=2000)
-    assert d.hausdorff_upper is None and d.a_to_b.max_upper is None
+    assert d.hausdorff_upper is None and d.a_to_b.max_upper is None and d.upper_converged is None
     u = vsamesh.eval.hausdorff(a, b, samples=2000, upper_bound=True)
-    assert u.hausdorff_upper == pytest.approx(0.25, rel=1e-12)
+    assert u.hausdorff_upper == pytest.approx(0.25, rel=1e-12) and u.upper_converged
     assert u.hausdorff_upper_relative == pytest.approx(0.25 / np.sqrt(2), rel=1e-12)
     s = vsamesh.eval.hausdorff(bumpy_sphere(8), trimesh.creation.icosphere(2), upper_bound=True)
     assert s.hausdorff <= s.hausdorff_upper <= 1.01 * s.hausdorff + 1e-15

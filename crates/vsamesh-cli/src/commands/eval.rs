@@ -48,6 +48,7 @@ pub fn run(a: &EvalArgs, quiet: bool) -> Result<(), CliError> {
                         "samples_a": r.a_to_b.samples, "samples_b": r.b_to_a.samples,
                         "sampling": options.sampling.name(),
                         "hausdorff_upper": r.hausdorff_upper,
+                        "upper_converged": r.upper_converged,
                         "hausdorff_upper_relative": r.hausdorff_upper.map(|u| u / r.diagonal),
                         "include_vertices": options.include_vertices,
                     })

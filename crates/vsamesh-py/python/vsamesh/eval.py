@@ -66,6 +66,9 @@ class DistanceReport:
         hausdorff_upper: with ``upper_bound=True``, a certified upper bound on the symmetric
             Hausdorff distance (the true distance lies in ``[hausdorff, hausdorff_upper]``),
             else ``None``.  hausdorff_upper_relative: the same over ``diagonal``.
+        upper_converged: with ``upper_bound=True``, whether the bound was refined to 1 %
+            above the estimate within its work budget (if not it is still a bound, only
+            looser), else ``None``.
     """
 
     hausdorff: float
@@ -80,6 +83,7 @@ class DistanceReport:
     sampling: str
     hausdorff_upper: Optional[float]
     hausdorff_upper_relative: Optional[float]
+    upper_converged: Optional[bool]
 
 
 def hausdorff(

@@ -29,6 +29,9 @@ use crate::geometry::{self, Vec3};
 use crate::mesh::TriMesh;
 use rayon::prelude::*;
 
+/// Triangles split per parallel batch (bounds the memory of one batch's children).
+const SPLIT_CHUNK: usize = 1 << 15;
+
 /// Result of [`upper_bound`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct UpperBound {
@@ -159,26 +162,39 @@ pub(crate) fn upper_bound(
             settled = settled.max(u);
         }
     }
+    // level by level; a level is split only if the budget allows all of it, and at most as
+    // many children are kept as the budget could still split (the others only count as open
+    // bounds), so memory stays within about twice the budget
     let mut splits = 0usize;
+    let mut open = 0.0f64;
     while !pending.is_empty() && splits + pending.len() <= budget {
         splits += pending.len();
-        let children: Vec<([(Tri, f64); 4], f64)> =
-            pending.par_iter().map(|(t, _)| split(t, to)).collect();
+        let room = budget - splits;
         let tau = threshold(lower);
-        pending = Vec::new();
-        for (four, met) in children {
-            lower = lower.max(met);
-            for (t, u) in four {
-                if u > tau {
-                    pending.push((t, u));
-                } else {
-                    settled = settled.max(u);
+        let mut next = Vec::new();
+        for chunk in pending.chunks(SPLIT_CHUNK) {
+            let children: Vec<([(Tri, f64); 4], f64)> =
+                chunk.par_iter().map(|(t, _)| split(t, to)).collect();
+            for (four, met) in children {
+                lower = lower.max(met);
+                for (t, u) in four {
+                    if u <= tau {
+                        settled = settled.max(u);
+                    } else if next.len() < room {
+                        next.push((t, u));
+                    } else {
+                        open = open.max(u);
+                    }
                 }
             }
         }
+        pending = next;
+        if open > 0.0 {
+            break;
+        }
     }
-    let converged = pending.is_empty();
-    let open = pending.iter().map(|x| x.1).fold(0.0, f64::max);
+    let converged = pending.is_empty() && open == 0.0;
+    let open = pending.iter().map(|x| x.1).fold(open, f64::max);
     UpperBound {
         value: settled.max(open).max(lower),
         lower,
@@ -266,6 +282,10 @@ mod tests {
         let loose = upper_bound(&a, &b, 0.0, 0.01, 0);
         let tight = upper_bound(&a, &b, 0.0, 0.01, 1_000_000);
         assert!(!loose.converged && loose.splits == 0);
+        // a budget that runs out within a level: still a bound, above the converged one
+        let short = upper_bound(&a, &b, 0.0, 0.01, 50);
+        assert!(!short.converged && short.splits <= 50, "{short:?}");
+        assert!(short.value >= tight.value && short.value <= loose.value);
         assert!(tight.converged, "{tight:?}");
         assert!(loose.value >= tight.value);
         // the true supremum lies in [sampled, tight.value], and tight.value ≤ 1.01 lower

@@ -50,9 +50,10 @@ const POLISH_ROUNDS: usize = 4;
 /// With [`DistanceOptions::upper_bound`], the refinement stops once every triangle's bound is
 /// within this fraction above the estimate.
 pub const UPPER_BOUND_TOLERANCE: f64 = 0.01;
-/// With [`DistanceOptions::upper_bound`], triangles split at most, per face of the two meshes
-/// (plus [`UPPER_BOUND_SPLITS`]); past it the bound stays valid, only looser.
-const SPLITS_PER_FACE: usize = 8;
+/// With [`DistanceOptions::upper_bound`], triangles split at most per side, per face of the two
+/// meshes (plus [`UPPER_BOUND_SPLITS`]); past it the bound stays valid, only looser. Each split
+/// costs three queries and about 240 bytes while its level is pending.
+const SPLITS_PER_FACE: usize = 2;
 /// See [`SPLITS_PER_FACE`].
 const UPPER_BOUND_SPLITS: usize = 1 << 20;
 
@@ -233,6 +234,10 @@ pub struct DistanceReport {
     /// Hausdorff distance (the larger one-sided bound), else `None`. The true distance lies in
     /// `[hausdorff, hausdorff_upper]`.
     pub hausdorff_upper: Option<f64>,
+    /// With [`DistanceOptions::upper_bound`]: whether the refinement brought every bound
+    /// within [`UPPER_BOUND_TOLERANCE`] of the estimate inside its budget (if not,
+    /// `hausdorff_upper` is still a bound, only looser), else `None`.
+    pub upper_converged: Option<bool>,
 }
 
 /// Symmetric Hausdorff, mean and RMS distances between the surfaces `a` and `b`, absolute and
@@ -250,6 +255,7 @@ pub fn hausdorff(
     let mut ab = one_sided(a, &bvh_b, options, diagonal).map_err(|e| e.on_mesh("A"))?;
     let mut ba = one_sided(b, &bvh_a, options, diagonal).map_err(|e| e.on_mesh("B"))?;
     let mut hausdorff_upper = None;
+    let mut upper_converged = None;
     if options.upper_bound {
         // both sides refined to the symmetric estimate: the nearer side rarely needs a split
         let target = (1.0 + UPPER_BOUND_TOLERANCE) * ab.max.max(ba.max);
@@ -261,6 +267,7 @@ pub fn hausdorff(
         ab.max_upper = Some(u_ab.value);
         ba.max_upper = Some(u_ba.value);
         hausdorff_upper = Some(u_ab.value.max(u_ba.value));
+        upper_converged = Some(u_ab.converged && u_ba.converged);
     }
     let n = (ab.samples + ba.samples) as f64;
     let mean = (ab.mean * ab.samples as f64 + ba.mean * ba.samples as f64) / n;
@@ -279,6 +286,7 @@ pub fn hausdorff(
         a_to_b: ab,
         b_to_a: ba,
         hausdorff_upper,
+        upper_converged,
     })
 }
 
