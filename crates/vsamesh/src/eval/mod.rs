@@ -25,7 +25,7 @@ pub use hausdorff::{
     hausdorff, one_sided, DistanceOptions, DistanceReport, OneSided, SampleKind, Sampling,
     UnknownSampling, DEFAULT_SAMPLES, UPPER_BOUND_TOLERANCE,
 };
-pub use sampling::{sample_edges, sample_surface, Samples};
+pub use sampling::{sample_edges, sample_surface, EdgeSamples, Samples};
 
 use thiserror::Error;
 
