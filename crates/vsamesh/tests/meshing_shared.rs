@@ -394,8 +394,7 @@ fn deviation_criterion_is_valid_and_within_its_threshold_on_shared_meshes() {
             }
         }
     }
-    // over the bound today (valid): couplingdown (genus 9) with L²,¹ reads 1.77 %, its worst
-    // point in a region the local measure does not flag. The list must shrink, never grow.
-    const KNOWN_OVER: &[&str] = &["couplingdown l21"];
-    assert_eq!(bad, KNOWN_OVER, "runs over 1.5x the threshold");
+    // (couplingdown L²,¹ read 1.77 % while the regions simplified by collapses went unmeasured
+    // and long input slivers were checked at their centroids only; 1.02 % since)
+    assert!(bad.is_empty(), "runs over 1.5x the threshold: {bad:?}");
 }

@@ -8,11 +8,13 @@
 //! * *input → output*: every vertex `v` of a region against the output triangles around the
 //!   anchor `v` is coloured by (its discrete Voronoi cell), and, if that is not within `τ`, also
 //!   around the anchors of the cells next to `v`. Those triangles are a subset of the output, so
-//!   the figure is an upper bound of `v`'s distance to the output;
-//! * *output → input*: the centroid and the edge midpoints of every output triangle `abc`
-//!   against the input faces that touch cells `a`, `b` or `c` (a subset of the input: an upper
-//!   bound again). A chord's midpoint is where a chord that cuts across a concave corner is
-//!   farthest from the surface.
+//!   the figure is an upper bound of `v`'s distance to the output; likewise every face's
+//!   centroid, and on a face longer than `τ` (CAD parts have slivers a tenth of the diagonal
+//!   long, whose vertices say nothing of their middle) a grid of points `τ` apart;
+//! * *output → input*: the centroid, the edge midpoints and three inner points of every output
+//!   triangle, or a grid of points `τ` apart on one longer than `2τ` (a long chord over a
+//!   concave corner is farthest from the surface wherever the corner is, not at its middle),
+//!   against the whole input (a BVH).
 //!
 //! The fix is farthest-point insertion: in each region, the worst violation of every cell
 //! (a vertex too far from the output: that vertex; a sample too far from the input: the input
@@ -24,8 +26,10 @@
 //! checked like any refinement round, so validity comes first and is restored by the usual
 //! fixes before the next deviation round.
 //!
-//! Regions triangulated by a fallback (in their plane, by collapses, face by face) are not
-//! refined here: their triangulation does not follow the flooding's cells.
+//! A region simplified by collapses (the fallback of scan regions and handles) is measured on
+//! its own: its input vertices and face samples against its own triangles, its triangles'
+//! samples against the input; its new anchors are fixed vertices of the next collapse. Regions
+//! triangulated in their plane or face by face are not refined here.
 //!
 //! Cost per round: O(V · fan) for the vertices plus O(T · cell faces) for the samples, over the
 //! regions that changed since their last evaluation only, in parallel per region.
@@ -134,11 +138,18 @@ impl Mesher<'_> {
         let input = self.input_bvh();
         let this = &*self;
         let todo: Vec<usize> = (0..self.surf.num_patches())
-            .filter(|&p| !self.dev_clean[p] && self.mode[p] == Mode::Flood)
+            .filter(|&p| !self.dev_clean[p] && matches!(self.mode[p], Mode::Flood | Mode::Collapsed))
             .collect();
         let found: Vec<(usize, Vec<(f64, u32)>)> = todo
             .par_iter()
-            .map(|&p| (p, this.violations(p, tol, &frame, input)))
+            .map(|&p| {
+                let v = if this.mode[p] == Mode::Flood {
+                    this.violations(p, tol, &frame, input)
+                } else {
+                    this.collapsed_violations(p, tol, input)
+                };
+                (p, v)
+            })
             .collect();
         let mut new_anchors = Vec::new();
         let mut pins = Vec::new();
@@ -266,12 +277,17 @@ impl Mesher<'_> {
                 }
             }
             let q = cv.map(|v| surf.pos[v as usize]);
-            let g = geometry::scale(geometry::add(geometry::add(q[0], q[1]), q[2]), 1.0 / 3.0);
-            let mut d2 = f64::INFINITY;
-            for (i, &c) in cells.iter().enumerate() {
-                if !cells[..i].contains(&c) {
-                    d2 = d2.min(near_output(g, c));
+            // the centroid, and on a face longer than `tol` (CAD parts: slivers as long as a
+            // tenth of the diagonal) points `tol` apart over the face
+            let mut d2: f64 = 0.0;
+            for s in samples(q, tol, true) {
+                let mut e2 = f64::INFINITY;
+                for (i, &c) in cells.iter().enumerate() {
+                    if !cells[..i].contains(&c) {
+                        e2 = e2.min(near_output(s, c));
+                    }
                 }
+                d2 = d2.max(e2);
             }
             if d2 > tol2 && d2.is_finite() {
                 // its corner farthest from the output takes the anchor
@@ -287,25 +303,10 @@ impl Mesher<'_> {
         // output → input, at samples of the patch's triangles, against the whole input
         let pos = &self.anchors.pos;
         for (t, tri) in self.tris[p].iter().enumerate() {
-            let [a, b, c] = tri.map(|x| pos[x as usize]);
-            let at = |wa: f64, wb: f64, wc: f64| {
-                geometry::add(
-                    geometry::add(geometry::scale(a, wa), geometry::scale(b, wb)),
-                    geometry::scale(c, wc),
-                )
-            };
-            let samples = [
-                at(1.0 / 3.0, 1.0 / 3.0, 1.0 / 3.0),
-                at(0.5, 0.5, 0.0),
-                at(0.0, 0.5, 0.5),
-                at(0.5, 0.0, 0.5),
-                at(2.0 / 3.0, 1.0 / 6.0, 1.0 / 6.0),
-                at(1.0 / 6.0, 2.0 / 3.0, 1.0 / 6.0),
-                at(1.0 / 6.0, 1.0 / 6.0, 2.0 / 3.0),
-            ];
+            let corners = tri.map(|x| pos[x as usize]);
             let hint = self.dual[p].get(t).copied().filter(|&f| f != NONE);
             let mut worst: Option<(f64, Vec3, u32)> = None;
-            for s in samples {
+            for s in samples(corners, tol, false) {
                 let near = input.closest(s, hint);
                 if near.distance2 > tol2
                     && near.distance2.is_finite()
@@ -362,4 +363,183 @@ impl Mesher<'_> {
         }
         out
     }
+
+    /// [`Self::violations`] for a region simplified by collapses (its triangles do not follow
+    /// the flooding's cells): its input vertices and face samples against its own triangles,
+    /// its triangles' samples against the whole input; the worst violation nearest each of its
+    /// triangles, worst first. A sample too far from the input gives the input vertex nearest
+    /// its foot that is no anchor; a face too far from the output its corner farthest from it.
+    fn collapsed_violations(&self, p: usize, tol: f64, input: &Bvh) -> Vec<(f64, u32)> {
+        let (surf, pos) = (self.surf, &self.anchors.pos);
+        let tol2 = tol * tol;
+        let tris: Vec<TriangleQuery> = self.tris[p]
+            .iter()
+            .map(|t| {
+                let [a, b, c] = t.map(|x| pos[x as usize]);
+                TriangleQuery::new(a, b, c)
+            })
+            .collect();
+        if tris.is_empty() {
+            return Vec::new();
+        }
+        // (d², the nearest triangle), stopping at the first triangle within `tol`
+        let near = |q: Vec3| -> (f64, usize) {
+            let mut best = (f64::INFINITY, 0);
+            for (i, t) in tris.iter().enumerate() {
+                let d2 = t.distance2(q);
+                if d2 < best.0 {
+                    best = (d2, i);
+                    if d2 <= tol2 {
+                        break;
+                    }
+                }
+            }
+            best
+        };
+        let mut found: Vec<(f64, u32, usize)> = Vec::new(); // (d², vertex, triangle)
+        for &f in surf.faces_of(p) {
+            let f = f as usize;
+            let cv = [0, 1, 2].map(|i| surf.cv[3 * f + i]);
+            let q = cv.map(|v| surf.pos[v as usize]);
+            for (i, &v) in cv.iter().enumerate() {
+                if surf.corners_of(v)[0] as usize / 3 != f {
+                    continue;
+                }
+                let a = self.anchors.id[v as usize];
+                if a != NONE {
+                    let shift = self.anchors.shift[a as usize];
+                    if shift > tol {
+                        found.push((shift * shift, v, usize::MAX));
+                    }
+                    continue;
+                }
+                let (d2, t) = near(q[i]);
+                if d2 > tol2 && d2.is_finite() {
+                    found.push((d2, v, t));
+                }
+            }
+            let mut worst: Option<(f64, usize)> = None;
+            for s in samples(q, tol, true) {
+                let (d2, t) = near(s);
+                if d2 > tol2 && d2.is_finite() && worst.is_none_or(|w| d2 > w.0) {
+                    worst = Some((d2, t));
+                }
+            }
+            if let Some((d2, t)) = worst {
+                let far = (0..3)
+                    .filter(|&i| self.anchors.id[cv[i] as usize] == NONE)
+                    .map(|i| (near(q[i]).0, cv[i]))
+                    .max_by(|x, y| x.0.total_cmp(&y.0).then(y.1.cmp(&x.1)));
+                if let Some((_, v)) = far {
+                    found.push((d2, v, t));
+                }
+            }
+        }
+        for (t, tri) in self.tris[p].iter().enumerate() {
+            let corners = tri.map(|x| pos[x as usize]);
+            let mut worst: Option<(f64, Vec3, u32)> = None;
+            for s in samples(corners, tol, false) {
+                let c = input.closest(s, None);
+                if c.distance2 > tol2
+                    && c.distance2.is_finite()
+                    && worst.is_none_or(|w| c.distance2 > w.0)
+                {
+                    worst = Some((c.distance2, c.point, c.face));
+                }
+            }
+            let Some((d2, foot, face)) = worst else {
+                continue;
+            };
+            let corner = (0..3)
+                .map(|i| surf.cv[3 * face as usize + i])
+                .filter(|&w| w != NONE && !self.is_anchor[w as usize])
+                .map(|w| {
+                    (
+                        geometry::norm2(geometry::sub(surf.pos[w as usize], foot)),
+                        w,
+                    )
+                })
+                .min_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
+            // a foot on another region's face: this region's own vertex nearest the foot
+            let own = corner.filter(|&(_, w)| self.patches_at(w).contains(&p)).or_else(|| {
+                surf.faces_of(p)
+                    .iter()
+                    .flat_map(|&f| (0..3).map(move |i| surf.cv[3 * f as usize + i]))
+                    .filter(|&w| !self.is_anchor[w as usize])
+                    .map(|w| {
+                        (
+                            geometry::norm2(geometry::sub(surf.pos[w as usize], foot)),
+                            w,
+                        )
+                    })
+                    .min_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)))
+            });
+            if let Some((_, w)) = own {
+                found.push((d2, w, t));
+            }
+        }
+        found.sort_unstable_by(|x, y| y.0.total_cmp(&x.0).then(x.1.cmp(&y.1)));
+        let mut taken: FastSet<usize> = FastSet::default();
+        let mut out = Vec::new();
+        for (d2, v, t) in found {
+            if t == usize::MAX || taken.insert(t) {
+                out.push((d2.sqrt(), v));
+            }
+        }
+        out
+    }
+}
+
+/// Most samples per edge of [`samples`]: a triangle gets at most `(n + 1)(n + 2) / 2`.
+const MAX_SAMPLES_PER_EDGE: usize = 12;
+
+/// Sample points of triangle `q` for a deviation check at tolerance `tol`: the points of a
+/// barycentric grid whose spacing is at most `tol` along the longest edge (at most
+/// [`MAX_SAMPLES_PER_EDGE`] per edge), corners excluded. A triangle shorter than `tol` gets its
+/// centroid only when `small_centroid_only` (input faces: their vertices are checked on their
+/// own), else the centroid, the edge midpoints and three inner points (output triangles).
+fn samples(q: [Vec3; 3], tol: f64, small_centroid_only: bool) -> Vec<Vec3> {
+    let at = |wa: f64, wb: f64, wc: f64| {
+        geometry::add(
+            geometry::add(geometry::scale(q[0], wa), geometry::scale(q[1], wb)),
+            geometry::scale(q[2], wc),
+        )
+    };
+    let longest = (0..3)
+        .map(|i| geometry::norm2(geometry::sub(q[i], q[(i + 1) % 3])))
+        .fold(0.0, f64::max)
+        .sqrt();
+    let n = if tol > 0.0 && longest.is_finite() {
+        ((longest / tol).ceil() as usize).min(MAX_SAMPLES_PER_EDGE)
+    } else {
+        1
+    };
+    let third = 1.0 / 3.0;
+    if n <= 2 {
+        if small_centroid_only && n <= 1 {
+            return vec![at(third, third, third)];
+        }
+        return vec![
+            at(third, third, third),
+            at(0.5, 0.5, 0.0),
+            at(0.0, 0.5, 0.5),
+            at(0.5, 0.0, 0.5),
+            at(2.0 / 3.0, 1.0 / 6.0, 1.0 / 6.0),
+            at(1.0 / 6.0, 2.0 / 3.0, 1.0 / 6.0),
+            at(1.0 / 6.0, 1.0 / 6.0, 2.0 / 3.0),
+        ];
+    }
+    let step = 1.0 / n as f64;
+    let mut out = Vec::with_capacity((n + 1) * (n + 2) / 2);
+    out.push(at(third, third, third));
+    for i in 0..=n {
+        for j in 0..=n - i {
+            let k = n - i - j;
+            if i == n || j == n || k == n {
+                continue;
+            }
+            out.push(at(i as f64 * step, j as f64 * step, k as f64 * step));
+        }
+    }
+    out
 }
