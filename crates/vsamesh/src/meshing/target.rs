@@ -4,9 +4,12 @@
 //! [`extract_mesh_within`] runs [`extract_mesh`] under [`ChordCriterion::Deviation`] at a
 //! working threshold below the target (the refinement's local measure and the quarter-tolerance
 //! allowance of flips and polygons leave a margin), measures the output against the input with
-//! [`crate::eval::hausdorff`] (vertex and area samples both ways), and, while the measure exceeds
-//! the target, meshes again at a threshold scaled down by the overshoot — at most
-//! [`MAX_ATTEMPTS`] times. The result says whether the target was met and what was measured.
+//! [`crate::eval::hausdorff`] (vertex, edge and area samples both ways), and, while the measure
+//! exceeds the target (or the output is invalid), meshes again at a threshold scaled down by the
+//! overshoot; while it is well within (below [`SLACK`] of the target), at a larger threshold
+//! (fewer vertices), bisecting between the thresholds known to be within and over — at most
+//! [`MAX_ATTEMPTS`] times. The result is the valid output within the target with the fewest
+//! vertices (else the last attempt), with whether the target was met and what was measured.
 //! The measure is of the triangulation; the polygons are flat to within a quarter of the
 //! working threshold, so any triangulation of them is within the same bound.
 
@@ -20,6 +23,10 @@ pub const MAX_ATTEMPTS: usize = 6;
 
 /// The first working threshold, as a fraction of the target.
 const FIRST_THRESHOLD: f64 = 0.75;
+
+/// A result within the target and above this fraction of it is kept; below it, a larger
+/// threshold is tried (fewer vertices).
+const SLACK: f64 = 0.85;
 
 /// Surface samples per mesh of the measure (vertices are always sampled too).
 pub const TARGET_SAMPLES: usize = 200_000;
@@ -59,6 +66,11 @@ pub fn extract_mesh_within(
     }
     let mut threshold = FIRST_THRESHOLD * max_deviation;
     let mut attempts = 0;
+    // the output within the target with the fewest vertices so far, and the last one over it
+    let mut best: Option<TargetMeshing> = None;
+    let mut last: Option<TargetMeshing> = None;
+    // the largest threshold known to overshoot
+    let mut over = f64::INFINITY;
     loop {
         attempts += 1;
         let opts = MeshingOptions {
@@ -67,19 +79,55 @@ pub fn extract_mesh_within(
         };
         let meshing = extract_mesh(mesh, labels, proxies, &opts)?;
         let h = measure(mesh, &meshing)?;
-        let target_met = h <= max_deviation;
-        if target_met || attempts >= MAX_ATTEMPTS {
-            return Ok(TargetMeshing {
-                meshing,
-                hausdorff_relative: h,
-                target_met,
-                threshold,
-                attempts,
-            });
+        let target_met = h <= max_deviation && meshing.validation.ok;
+        let t = TargetMeshing {
+            meshing,
+            hausdorff_relative: h,
+            target_met,
+            threshold,
+            attempts,
+        };
+        let next = if target_met {
+            // within: while well within the target, try a larger threshold (fewer vertices),
+            // below any that overshot
+            let tight = h >= SLACK * max_deviation;
+            let v = t.meshing.validation.vertices;
+            if best
+                .as_ref()
+                .is_none_or(|b| v < b.meshing.validation.vertices)
+            {
+                best = Some(t);
+            }
+            let mut up = threshold * (0.97 * max_deviation / h.max(f64::MIN_POSITIVE)).min(1.5);
+            if up >= over {
+                up = 0.5 * (threshold + over);
+            }
+            (!tight && up > 1.05 * threshold).then_some(up)
+        } else {
+            // over (or invalid): scale down by the overshoot and by at least a fifth, or halve
+            // the way to a threshold that was within
+            over = over.min(threshold);
+            last = Some(t);
+            match &best {
+                Some(b) => {
+                    let mid = 0.5 * (b.threshold + threshold);
+                    (mid > 1.05 * b.threshold).then_some(mid)
+                }
+                None => Some(threshold * (0.95 * max_deviation / h).min(0.8)),
+            }
+        };
+        match next {
+            Some(n) if attempts < MAX_ATTEMPTS && n.is_finite() && n > 0.0 => threshold = n,
+            _ => break,
         }
-        // scale down by the overshoot, and by at least a fifth
-        threshold *= (0.95 * max_deviation / h).min(0.8);
     }
+    // the loop makes at least one attempt, so one of the two is set
+    let mut out = best.or(last).ok_or_else(|| MeshingError::Internal {
+        stage: "deviation target",
+        detail: "no meshing attempt".to_string(),
+    })?;
+    out.attempts = attempts;
+    Ok(out)
 }
 
 /// The symmetric Hausdorff distance between `mesh` and the triangulation of `meshing`, over

@@ -16,7 +16,8 @@
 //!   concave corner is farthest from the surface wherever the corner is, not at its middle),
 //!   against the whole input (a BVH).
 //!
-//! The fix is farthest-point insertion: in each region, the worst violation of every cell
+//! The fix is farthest-point insertion: in each region, worst first, the worst violation of a
+//! cell none of whose neighbouring cells took one this round
 //! (a vertex too far from the output: that vertex; a sample too far from the input: the input
 //! vertex nearest to it) becomes an anchor, pinned at its input position so that the output
 //! passes through the surface there. A vertex on an arc splits the arc in both regions it
@@ -43,7 +44,7 @@ use crate::meshing::FastSet;
 use rayon::prelude::*;
 
 /// Most deviation rounds.
-pub const MAX_DEVIATION_ROUNDS: usize = 40;
+pub const MAX_DEVIATION_ROUNDS: usize = 80;
 
 /// CSR lists keyed by anchor id.
 struct ByAnchor {
@@ -79,6 +80,7 @@ impl ByAnchor {
 /// by anchor; every input face by the cells it touches.
 struct Frame {
     tris: Vec<TriangleQuery>,
+    corners: Vec<[u32; 3]>,
     tris_at: ByAnchor,
     faces_in: ByAnchor,
 }
@@ -138,7 +140,9 @@ impl Mesher<'_> {
         let input = self.input_bvh();
         let this = &*self;
         let todo: Vec<usize> = (0..self.surf.num_patches())
-            .filter(|&p| !self.dev_clean[p] && matches!(self.mode[p], Mode::Flood | Mode::Collapsed))
+            .filter(|&p| {
+                !self.dev_clean[p] && matches!(self.mode[p], Mode::Flood | Mode::Collapsed)
+            })
             .collect();
         let found: Vec<(usize, Vec<(f64, u32)>)> = todo
             .par_iter()
@@ -214,13 +218,14 @@ impl Mesher<'_> {
         let faces_in = ByAnchor::new(pos.len(), &pairs);
         Frame {
             tris,
+            corners: all,
             tris_at,
             faces_in,
         }
     }
 
-    /// The worst violation of `tol` of every cell of patch `p`: `(distance, cut vertex to
-    /// anchor)`, at most one per cell, worst first.
+    /// The worst violations of `tol` in patch `p`: `(distance, cut vertex to anchor)`, worst
+    /// first, at most one per cell and none in a cell next to a cell that has one.
     fn violations(&self, p: usize, tol: f64, frame: &Frame, input: &Bvh) -> Vec<(f64, u32)> {
         let (surf, color) = (self.surf, &self.coloring.color);
         let tol2 = tol * tol;
@@ -352,13 +357,19 @@ impl Mesher<'_> {
                 found.push((d2, w, color[w as usize]));
             }
         }
-        // the worst per cell, worst first (ties by vertex id: deterministic)
+        // worst first (ties by vertex id: deterministic), at most one per neighbourhood: a cell
+        // that takes an anchor blocks the cells it shares a triangle with for this round (the
+        // violations of a neighbourhood usually have one cause, which one anchor fixes — a
+        // chord too far from the surface is reported by every cell along it)
         found.sort_unstable_by(|x, y| y.0.total_cmp(&x.0).then(x.1.cmp(&y.1)));
-        let mut cells: FastSet<u32> = FastSet::default();
+        let mut blocked: FastSet<u32> = FastSet::default();
         let mut out = Vec::new();
         for (d2, v, c) in found {
-            if cells.insert(c) {
+            if blocked.insert(c) {
                 out.push((d2.sqrt(), v));
+                for &t in frame.tris_at.of(c) {
+                    blocked.extend(frame.corners[t as usize]);
+                }
             }
         }
         out
@@ -461,19 +472,21 @@ impl Mesher<'_> {
                 })
                 .min_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
             // a foot on another region's face: this region's own vertex nearest the foot
-            let own = corner.filter(|&(_, w)| self.patches_at(w).contains(&p)).or_else(|| {
-                surf.faces_of(p)
-                    .iter()
-                    .flat_map(|&f| (0..3).map(move |i| surf.cv[3 * f as usize + i]))
-                    .filter(|&w| !self.is_anchor[w as usize])
-                    .map(|w| {
-                        (
-                            geometry::norm2(geometry::sub(surf.pos[w as usize], foot)),
-                            w,
-                        )
-                    })
-                    .min_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)))
-            });
+            let own = corner
+                .filter(|&(_, w)| self.patches_at(w).contains(&p))
+                .or_else(|| {
+                    surf.faces_of(p)
+                        .iter()
+                        .flat_map(|&f| (0..3).map(move |i| surf.cv[3 * f as usize + i]))
+                        .filter(|&w| !self.is_anchor[w as usize])
+                        .map(|w| {
+                            (
+                                geometry::norm2(geometry::sub(surf.pos[w as usize], foot)),
+                                w,
+                            )
+                        })
+                        .min_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)))
+                });
             if let Some((_, w)) = own {
                 found.push((d2, w, t));
             }
