@@ -365,6 +365,11 @@ impl Mesher<'_> {
         let mut blocked: FastSet<u32> = FastSet::default();
         let mut out = Vec::new();
         for (d2, v, c) in found {
+            // a violation no anchor can fix (the middle vertex of a zero-area face, an anchor
+            // already at its vertex) must not shadow its neighbours round after round
+            if !self.actionable(v) {
+                continue;
+            }
             if blocked.insert(c) {
                 out.push((d2.sqrt(), v));
                 for &t in frame.tris_at.of(c) {
@@ -373,6 +378,17 @@ impl Mesher<'_> {
             }
         }
         out
+    }
+
+    /// Whether a deviation round can act on cut vertex `v`: make it an anchor, or pin it back
+    /// to its input position.
+    fn actionable(&self, v: u32) -> bool {
+        let a = self.anchors.id[v as usize];
+        if a == NONE {
+            !self.flat_middle[v as usize]
+        } else {
+            !self.pinned[v as usize] && self.anchors.shift[a as usize] > 0.0
+        }
     }
 
     /// [`Self::violations`] for a region simplified by collapses (its triangles do not follow
@@ -495,6 +511,9 @@ impl Mesher<'_> {
         let mut taken: FastSet<usize> = FastSet::default();
         let mut out = Vec::new();
         for (d2, v, t) in found {
+            if !self.actionable(v) {
+                continue;
+            }
             if t == usize::MAX || taken.insert(t) {
                 out.push((d2.sqrt(), v));
             }
