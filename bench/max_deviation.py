@@ -6,7 +6,7 @@ both % of the diagonal; one JSON line per run on stdout.
 Usage:
   python bench/max_deviation.py [--d 0.0025,0.005,0.01,0.02] [--mesh a,b] [--skip stanford-dragon]
                                 [--timeout 600] [--metric l21] > bench/max_deviation.jsonl
-  python bench/max_deviation.py --table bench/max_deviation.jsonl   # the RESULTS.md table
+  python bench/max_deviation.py --table bench/max_deviation.jsonl [--base OLD.jsonl]  # RESULTS.md
 Needs: target/release/vsamesh; ../shared/meshes (MANIFEST.tsv).
 """
 import argparse, json, os, subprocess, sys, time
@@ -50,8 +50,21 @@ def run(name, path, d, metric, timeout):
     return row
 
 
-def table(path):
-    rows = [json.loads(line) for line in open(path) if line.strip()]
+def table(paths, base=None):
+    # several runs: a later row replaces an earlier one of the same (mesh, D)
+    keyed = {}
+    for path in paths:
+        for line in open(path):
+            if line.strip():
+                r = json.loads(line)
+                keyed.pop((r["mesh"], r["D"]), None)
+                keyed[(r["mesh"], r["D"])] = r
+    rows = list(keyed.values())
+    before = {}
+    if base:
+        for line in open(base):
+            r = json.loads(line)
+            before[(r["mesh"], r["D"])] = r
     ds = sorted({r["D"] for r in rows})
     names = list(dict.fromkeys(r["mesh"] for r in rows))
     by = {(r["mesh"], r["D"]): r for r in rows}
@@ -73,7 +86,9 @@ def table(path):
             else:
                 ok += r["ok"]
                 mark = "" if r["ok"] else " **over**" if r["valid"] else " **invalid**"
-                cells.append(f"{r['V']}, {r['H']:.3f}, {r['k']}{mark}")
+                b = before.get((n, d), {}).get("V")
+                was = f" (was {b})" if b else ""
+                cells.append(f"{r['V']}{was}, {r['H']:.3f}, {r['k']}{mark}")
         print(f"| {n} | " + " | ".join(cells) + " |")
     print(f"\nH ≤ D and valid: {ok} / {total}")
 
@@ -85,10 +100,11 @@ def main():
     ap.add_argument("--skip", default="")
     ap.add_argument("--metric", default="l21")
     ap.add_argument("--timeout", type=float, default=600)
-    ap.add_argument("--table")
+    ap.add_argument("--table", nargs="+", help="runs to tabulate (later rows replace earlier)")
+    ap.add_argument("--base", help="an earlier run whose vertex counts are shown beside")
     a = ap.parse_args()
     if a.table:
-        return table(a.table)
+        return table(a.table, a.base)
     want = set(filter(None, a.mesh.split(",")))
     skip = set(filter(None, a.skip.split(",")))
     for name, file, _faces in manifest():

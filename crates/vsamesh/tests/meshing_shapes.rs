@@ -438,6 +438,38 @@ fn flat_shapes_need_no_deviation_anchors() {
 }
 
 #[test]
+fn a_deviation_target_keeps_the_most_concise_output_within_it() {
+    // the first attempt (at 0.75 D) is within D here; the search may only find fewer vertices
+    let mesh = shapes::torus(2.0, 0.6, 48, 24);
+    let p = partition(&mesh, 20, MetricKind::L2, 0);
+    let d = 0.01;
+    let first = meshing::extract_mesh(
+        &mesh,
+        &p.labels,
+        &p.proxies,
+        &MeshingOptions {
+            chord: ChordCriterion::Deviation {
+                threshold: 0.75 * d,
+            },
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    assert!(deviation(&mesh, &first) <= d);
+    let t =
+        meshing::extract_mesh_within(&mesh, &p.labels, &p.proxies, &MeshingOptions::default(), d)
+            .unwrap();
+    assert!(t.target_met && t.hausdorff_relative <= d && t.meshing.validation.ok);
+    assert!(t.attempts <= meshing::target::MAX_ATTEMPTS);
+    assert!(
+        t.meshing.mesh.positions.len() <= first.mesh.positions.len(),
+        "{} vertices, the first attempt {}",
+        t.meshing.mesh.positions.len(),
+        first.mesh.positions.len()
+    );
+}
+
+#[test]
 fn a_deviation_target_is_met_as_measured() {
     let mesh = shapes::torus(2.0, 0.6, 48, 24);
     let p = partition(&mesh, 20, MetricKind::L2, 0);

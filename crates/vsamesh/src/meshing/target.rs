@@ -40,7 +40,7 @@ pub struct TargetMeshing {
     pub hausdorff_relative: f64,
     /// Whether `hausdorff_relative` is within the target.
     pub target_met: bool,
-    /// The working threshold of the last attempt (fraction of the diagonal).
+    /// The working threshold of the output kept (fraction of the diagonal).
     pub threshold: f64,
     /// Meshing attempts made.
     pub attempts: usize,
