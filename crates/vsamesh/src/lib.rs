@@ -8,7 +8,7 @@
 //! Modules follow the pipeline:
 //! * [`mesh`] — the input surface: validated [`TriMesh`], file IO, topology, repair, stats.
 //! * [`metric`] — L²,¹ and L² errors and best fits from additive moments.
-//! * [`partition`](mod@partition) — distortion-minimizing flooding and per-region statistics.
+//! * [`flood`] — distortion-minimizing flooding and per-region statistics.
 //! * [`lloyd`] — the stateful [`Approximator`]: seeding, iterations, insert/merge/split/teleport.
 //! * [`smoothing`] — normal-field smoothing.
 //! * [`meshing`] — anchors, chords, discrete constrained Delaunay triangulation, polygons.
@@ -29,12 +29,12 @@
 
 pub mod cancel;
 pub mod eval;
+pub mod flood;
 pub mod geometry;
 pub mod lloyd;
 pub mod mesh;
 pub mod meshing;
 pub mod metric;
-pub mod partition;
 pub mod proxy;
 pub mod shapes;
 pub mod smoothing;

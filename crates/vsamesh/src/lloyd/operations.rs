@@ -1,9 +1,10 @@
-//! Proxy deletion (merge), splitting and teleportation (paper §3.5).
+//! The interactive operations of paper §3.5: proxy insertion at the worst faces, deletion
+//! (merge), splitting and teleportation.
 
 use super::{ApproxError, Approximator};
+use crate::flood::UNASSIGNED;
 use crate::mesh::topology::NO_FACE;
 use crate::metric;
-use crate::partition::UNASSIGNED;
 use rayon::prelude::*;
 
 /// Cheapest first; ties by labels (a total order, for determinism).
@@ -26,6 +27,53 @@ pub struct MergeCandidate {
 }
 
 impl Approximator {
+    /// Up to `n` regions that can take another proxy (two faces or more, not all of equal
+    /// error), by decreasing error of their worst face; ties by label.
+    pub(super) fn worst_regions(&self, n: usize) -> Vec<usize> {
+        let mut order: Vec<usize> = (0..self.num_proxies())
+            .filter(|&l| {
+                self.stats[l].faces > 1 && self.stats[l].worst_face != self.stats[l].best_face
+            })
+            .collect();
+        // largest error first; ties by label for determinism
+        order.sort_by(|&a, &b| {
+            self.stats[b]
+                .worst_error
+                .total_cmp(&self.stats[a].worst_error)
+                .then(a.cmp(&b))
+        });
+        order.truncate(n);
+        order
+    }
+
+    /// Inserts up to `n` proxies (paper §3.5 insertion): the worst face of each of the `n`
+    /// regions of largest distortion becomes a new seed; then floods and refits once. Regions
+    /// of a single face are skipped. Returns the number inserted.
+    pub fn add_proxies(&mut self, n: usize) -> Result<usize, ApproxError> {
+        if !self.is_seeded() {
+            return Err(ApproxError::NotSeeded);
+        }
+        let order = self.worst_regions(n);
+        let n_new = order.len();
+        if n_new == 0 {
+            return Ok(0);
+        }
+        let mut seeds: Vec<(u32, u32)> = self
+            .stats
+            .iter()
+            .enumerate()
+            .map(|(l, s)| (s.best_face, l as u32))
+            .collect();
+        for &l in &order {
+            let w = self.stats[l].worst_face;
+            seeds.push((w, self.planes.len() as u32));
+            self.planes.push(self.face_plane(w as usize));
+        }
+        self.reflood(&seeds);
+        self.refit();
+        Ok(n_new)
+    }
+
     /// Pairs `(i, j)`, `i < j`, of regions sharing at least one edge, sorted.
     pub fn adjacent_regions(&self) -> Vec<(usize, usize)> {
         let mut pairs: Vec<u64> = self

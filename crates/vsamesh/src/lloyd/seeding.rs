@@ -1,9 +1,8 @@
-//! Initial seeding (paper §3.3 "Initial Seeding", §3.5 "Farthest-point Initialization") and
-//! batch insertion at the worst faces.
+//! Initial seeding (paper §3.3 "Initial Seeding", §3.5 "Farthest-point Initialization").
 
 use super::{ApproxError, Approximator, Seeding};
+use crate::flood::UNASSIGNED;
 use crate::metric::Metric;
-use crate::partition::UNASSIGNED;
 use crate::with_metric;
 use rand_pcg::Pcg64Mcg;
 
@@ -214,52 +213,5 @@ impl Approximator {
             }
         }
         best.map(|(_, f)| f)
-    }
-
-    /// Up to `n` regions that can take another proxy (two faces or more, not all of equal
-    /// error), by decreasing error of their worst face; ties by label.
-    pub(super) fn worst_regions(&self, n: usize) -> Vec<usize> {
-        let mut order: Vec<usize> = (0..self.num_proxies())
-            .filter(|&l| {
-                self.stats[l].faces > 1 && self.stats[l].worst_face != self.stats[l].best_face
-            })
-            .collect();
-        // largest error first; ties by label for determinism
-        order.sort_by(|&a, &b| {
-            self.stats[b]
-                .worst_error
-                .total_cmp(&self.stats[a].worst_error)
-                .then(a.cmp(&b))
-        });
-        order.truncate(n);
-        order
-    }
-
-    /// Inserts up to `n` proxies (paper §3.5 insertion): the worst face of each of the `n`
-    /// regions of largest distortion becomes a new seed; then floods and refits once. Regions
-    /// of a single face are skipped. Returns the number inserted.
-    pub fn add_proxies(&mut self, n: usize) -> Result<usize, ApproxError> {
-        if !self.is_seeded() {
-            return Err(ApproxError::NotSeeded);
-        }
-        let order = self.worst_regions(n);
-        let n_new = order.len();
-        if n_new == 0 {
-            return Ok(0);
-        }
-        let mut seeds: Vec<(u32, u32)> = self
-            .stats
-            .iter()
-            .enumerate()
-            .map(|(l, s)| (s.best_face, l as u32))
-            .collect();
-        for &l in &order {
-            let w = self.stats[l].worst_face;
-            seeds.push((w, self.planes.len() as u32));
-            self.planes.push(self.face_plane(w as usize));
-        }
-        self.reflood(&seeds);
-        self.refit();
-        Ok(n_new)
     }
 }

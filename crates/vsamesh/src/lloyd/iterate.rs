@@ -1,0 +1,393 @@
+//! Lloyd iterations (paper §3.2–3.4): flooding or boundary relaxation, then refitting
+//! every proxy (§3.4), the run loops and the bookkeeping of per-region statistics.
+
+use super::approximator::Approximator;
+use super::{ApproxError, Assignment};
+use crate::flood::{self, UNASSIGNED};
+use crate::metric::{self, MetricKind, Moments, Plane};
+use crate::with_metric;
+use rayon::prelude::*;
+use std::ops::ControlFlow;
+
+impl Approximator {
+    /// One Lloyd iteration: with [`Assignment::Flood`], re-seed each region at its face of
+    /// least error, flood with the current proxies, refit; with [`Assignment::Boundary`],
+    /// relax the region boundaries against the current proxies, refit. Returns the new total
+    /// distortion.
+    pub fn iterate(&mut self) -> Result<f64, ApproxError> {
+        if !self.is_seeded() {
+            return Err(ApproxError::NotSeeded);
+        }
+        self.step();
+        self.settle();
+        Ok(self.error())
+    }
+
+    /// One iteration (see [`Approximator::iterate`]); its distortion goes into the history.
+    /// With [`Assignment::Boundary`] the proxies are refitted from incrementally updated
+    /// moments and the per-region statistics are left stale (the distortion is the one the
+    /// moments give), until [`Approximator::settle`].
+    pub(super) fn step(&mut self) -> f64 {
+        let e = if self.next_step_floods() {
+            let e = self.flood_step();
+            // a boundary iteration after this one relaxes the flooded partition
+            self.flooded = self.assignment == Assignment::Boundary;
+            e
+        } else {
+            self.relax_step()
+        };
+        self.history.push(e);
+        e
+    }
+
+    /// A boundary iteration: relax, then refit the regions that changed; returns the
+    /// distortion the moments give.
+    pub(super) fn relax_step(&mut self) -> f64 {
+        let Self {
+            data,
+            neighbors,
+            labels,
+            planes,
+            moments,
+            relax,
+            metric,
+            fit_errors,
+            stale,
+            ..
+        } = self;
+        with_metric!(*metric, M => flood::relax::<M>(
+            data, neighbors, labels, moments, relax
+        ));
+        let metric = *metric;
+        // refit the regions that changed (all of them on the first boundary step
+        // since the last full refit, which also fills the error of every region)
+        let changed: Vec<usize> = if *stale {
+            relax.changed().iter().map(|&l| l as usize).collect()
+        } else {
+            fit_errors.clear();
+            fit_errors.resize(planes.len(), 0.0);
+            (0..planes.len()).collect()
+        };
+        let fit = |&l: &usize| metric::fit(metric, &moments[l], &planes[l]);
+        let fits: Vec<metric::Fit> = if fits_serially(metric, changed.len()) {
+            changed.iter().map(fit).collect()
+        } else {
+            changed.par_iter().map(fit).collect()
+        };
+        for (&l, fit) in changed.iter().zip(&fits) {
+            planes[l] = fit.plane;
+            fit_errors[l] = fit.error;
+        }
+        *stale = true;
+        fit_errors.iter().sum()
+    }
+
+    /// Whether the next [`Approximator::step`] floods: always with [`Assignment::Flood`], and
+    /// with [`Assignment::Boundary`] when the partition does not come from an iteration.
+    pub(super) fn next_step_floods(&self) -> bool {
+        self.assignment == Assignment::Flood || !self.flooded
+    }
+
+    /// The paper's iteration: re-seed each region at its face of least error, flood, refit.
+    pub(super) fn flood_step(&mut self) -> f64 {
+        let seeds: Vec<(u32, u32)> = self
+            .stats
+            .iter()
+            .enumerate()
+            .map(|(l, s)| (s.best_face, l as u32))
+            .collect();
+        self.reflood(&seeds);
+        self.refit();
+        self.internal_error()
+    }
+
+    /// Makes moments, proxies and statistics exact again after boundary steps (a full refit);
+    /// the last history entry becomes the exact distortion.
+    pub(super) fn settle(&mut self) {
+        if self.stale {
+            self.stale = false;
+            // the labels do not change: the relaxation's memo stays valid
+            let (flooded, relax) = (self.flooded, std::mem::take(&mut self.relax));
+            self.refit();
+            (self.flooded, self.relax) = (flooded, relax);
+            let e = self.internal_error();
+            if let Some(last) = self.history.last_mut() {
+                *last = e;
+            }
+        }
+    }
+
+    /// Runs `n` Lloyd iterations (with teleportation attempts if enabled) and returns the
+    /// final distortion.
+    pub fn run(&mut self, n: usize) -> Result<f64, ApproxError> {
+        self.lloyd(n, None, false, &mut |_, _, _| ControlFlow::Continue(()))
+    }
+
+    /// Runs Lloyd iterations until one lowers the distortion by less than the fraction
+    /// `tolerance` of its previous value (or the distortion is zero), at most
+    /// `max_iterations`. Returns the final distortion.
+    pub fn run_to_convergence(
+        &mut self,
+        tolerance: f64,
+        max_iterations: usize,
+    ) -> Result<f64, ApproxError> {
+        check_nonneg("tolerance", tolerance)?;
+        self.lloyd(max_iterations, Some(tolerance), false, &mut |_, _, _| {
+            ControlFlow::Continue(())
+        })
+    }
+
+    /// Like [`Approximator::run`] / [`Approximator::run_to_convergence`], but ends in the
+    /// state of least distortion met on the way (Lloyd steps with flooding are not guaranteed
+    /// to descend, notably with L² on curved surfaces; boundary steps are). `tolerance = None`
+    /// runs all `max_iterations`.
+    /// `on_iteration(i, error)` is called after each iteration `i` (from 1).
+    pub fn run_keep_best(
+        &mut self,
+        max_iterations: usize,
+        tolerance: Option<f64>,
+        on_iteration: &mut dyn FnMut(usize, f64),
+    ) -> Result<f64, ApproxError> {
+        self.run_keep_best_observed(max_iterations, tolerance, &mut |_, i, e| {
+            on_iteration(i, e);
+            ControlFlow::Continue(())
+        })
+    }
+
+    /// [`Approximator::run_keep_best`] for an interactive session: `observe(engine, i, error)`
+    /// sees the engine after each iteration `i` (from 1): its labels, error and history are
+    /// current (with [`Assignment::Boundary`] the per-region statistics of the proxies may lag
+    /// until the run ends). Returning [`ControlFlow::Break`] stops the run there, still ending in
+    /// the state of least distortion met.
+    pub fn run_keep_best_observed(
+        &mut self,
+        max_iterations: usize,
+        tolerance: Option<f64>,
+        observe: &mut dyn FnMut(&Self, usize, f64) -> ControlFlow<()>,
+    ) -> Result<f64, ApproxError> {
+        if let Some(t) = tolerance {
+            check_nonneg("tolerance", t)?;
+        }
+        self.lloyd(max_iterations, tolerance, true, observe)
+    }
+
+    /// The general form of the `run` methods: at most `max_iterations` iterations (stopping
+    /// early as [`Approximator::run_to_convergence`] does when `tolerance` is set), ending in
+    /// the state of least distortion met with `keep_best` (as [`Approximator::run_keep_best`]);
+    /// `on_iteration(i, error)` is called after each iteration `i` (from 1).
+    pub fn run_observed(
+        &mut self,
+        max_iterations: usize,
+        tolerance: Option<f64>,
+        keep_best: bool,
+        on_iteration: &mut dyn FnMut(usize, f64),
+    ) -> Result<f64, ApproxError> {
+        if let Some(t) = tolerance {
+            check_nonneg("tolerance", t)?;
+        }
+        self.lloyd(max_iterations, tolerance, keep_best, &mut |_, i, e| {
+            on_iteration(i, e);
+            ControlFlow::Continue(())
+        })
+    }
+
+    /// The loop of the `run` methods: at most `max_iterations` iterations, a teleportation
+    /// attempt after every `teleport_every` (but the last), stopping early when an iteration
+    /// lowers the distortion by less than the fraction `tolerance`; with `keep_best`, ending
+    /// in the state of least distortion met.
+    pub(super) fn lloyd(
+        &mut self,
+        max_iterations: usize,
+        tolerance: Option<f64>,
+        keep_best: bool,
+        on_iteration: &mut dyn FnMut(&Self, usize, f64) -> ControlFlow<()>,
+    ) -> Result<f64, ApproxError> {
+        // Only floods and teleportations can raise the distortion (boundary steps never do):
+        // the state before each of them is a candidate for the best, and so is the last.
+        let mut best = None;
+        let mut best_error = f64::INFINITY;
+        let mut remember = |ap: &Self, current: f64| {
+            if keep_best && current < best_error {
+                best = Some(ap.snapshot());
+                best_error = current;
+            }
+        };
+        let mut current = self.current_error()?;
+        let mut prev = current;
+        let mut cancelled = false;
+        for i in 0..max_iterations {
+            if self.cancel.is_cancelled() {
+                cancelled = true;
+                break;
+            }
+            if self.next_step_floods() {
+                remember(self, current);
+            }
+            let e = self.step();
+            current = e;
+            if on_iteration(self, i + 1, e * self.error_unit).is_break() {
+                break;
+            }
+            if self.teleport_every > 0
+                && (i + 1) % self.teleport_every == 0
+                && i + 1 < max_iterations
+            {
+                remember(self, current);
+                self.settle();
+                self.teleport_batch(self.teleport_max)?;
+                current = self.internal_error();
+            }
+            if let Some(t) = tolerance {
+                if prev <= 0.0 || (prev - e) / prev < t {
+                    break;
+                }
+            }
+            prev = e;
+        }
+        self.settle();
+        if let Some(best) = best {
+            if self.internal_error() > best_error {
+                self.restore(best);
+            }
+        }
+        if cancelled {
+            return Err(ApproxError::Cancelled);
+        }
+        Ok(self.error())
+    }
+
+    /// The current labels and proxies (internal order), to return to with `restore`.
+    pub(super) fn snapshot(&self) -> (Vec<u32>, Vec<Plane>) {
+        (self.labels.clone(), self.planes.clone())
+    }
+
+    /// Returns to a snapshot taken by `snapshot` (the history is kept).
+    pub(super) fn restore(&mut self, snap: (Vec<u32>, Vec<Plane>)) {
+        (self.labels, self.planes) = snap;
+        self.refit();
+    }
+
+    /// The internal distortion, once seeded.
+    pub(super) fn current_error(&self) -> Result<f64, ApproxError> {
+        if self.is_seeded() {
+            Ok(self.internal_error())
+        } else {
+            Err(ApproxError::NotSeeded)
+        }
+    }
+
+    /// Floods from `seeds` (internal face, label) with the current planes, over all faces.
+    pub(super) fn reflood(&mut self, seeds: &[(u32, u32)]) {
+        self.labels.clear();
+        self.labels.resize(self.perm.len(), UNASSIGNED);
+        self.flood_labels(seeds);
+    }
+
+    /// Refits every proxy to its region and recomputes the region statistics.
+    pub(super) fn refit(&mut self) {
+        self.forget_iteration();
+        self.refit_regions(None);
+    }
+
+    /// The labels changed by something else than an iteration: the next boundary iteration
+    /// floods first, and evaluates every boundary face.
+    pub(super) fn forget_iteration(&mut self) {
+        self.flooded = false;
+        self.relax.forget();
+    }
+
+    /// [`Self::refit`] for the regions `dirty` flags (all with `None`); the others must have
+    /// kept their faces and their fitted plane since the last refit, so that their moments,
+    /// plane and statistics are already those a full refit would give them (a fit from the
+    /// same moments returns the plane it starts from).
+    pub(super) fn refit_regions(&mut self, dirty: Option<&[bool]>) {
+        let k = self.planes.len();
+        let (data, labels, metric) = (&self.data, &self.labels, self.metric);
+        let moments = with_metric!(metric, M => flood::region_moments::<M>(data, labels, k, dirty));
+        self.moments = match dirty {
+            None => moments,
+            Some(dirty) => (moments.into_iter().enumerate())
+                .map(|(l, m)| if dirty[l] { m } else { self.moments[l] })
+                .collect(),
+        };
+        let fit = |(l, (m, old)): (usize, (&Moments, &mut Plane))| {
+            if dirty.is_none_or(|d| d[l]) {
+                *old = metric::fit(metric, m, old).plane;
+            }
+        };
+        if !fits_serially(metric, k) {
+            self.moments
+                .par_iter()
+                .zip(self.planes.par_iter_mut())
+                .enumerate()
+                .for_each(fit);
+        } else {
+            self.moments
+                .iter()
+                .zip(self.planes.iter_mut())
+                .enumerate()
+                .for_each(fit);
+        }
+        self.update_stats(dirty);
+    }
+
+    /// Recomputes the statistics of the regions `dirty` flags (all with `None`) against the
+    /// current planes (no refit).
+    pub(super) fn update_stats(&mut self, dirty: Option<&[bool]>) {
+        let (data, labels, planes) = (&self.data, &self.labels, &self.planes);
+        let stats =
+            with_metric!(self.metric, M => flood::region_stats::<M>(data, labels, planes, dirty));
+        self.stats = match dirty {
+            None => stats,
+            Some(dirty) => (stats.into_iter().enumerate())
+                .map(|(l, s)| if dirty[l] { s } else { self.stats[l] })
+                .collect(),
+        };
+    }
+
+    /// The plane of internal face `f` (seed proxy).
+    pub(super) fn face_plane(&self, f: usize) -> Plane {
+        self.data.face_plane(f, [0.0, 0.0, 1.0])
+    }
+
+    pub(super) fn check_k(&self, k: usize) -> Result<(), ApproxError> {
+        if k == 0 {
+            return Err(ApproxError::ZeroK);
+        }
+        if k > self.num_faces() {
+            return Err(ApproxError::KExceedsFaces {
+                k,
+                faces: self.num_faces(),
+            });
+        }
+        if k < self.num_components {
+            return Err(ApproxError::KBelowComponents {
+                k,
+                components: self.num_components,
+            });
+        }
+        Ok(())
+    }
+}
+
+/// Whether `n` proxy fits are better run on the calling thread: a fit is too short to pay for
+/// a round trip through the thread pool, unless there are many (an L² fit is an
+/// eigen-decomposition, an L²,¹ fit a normalization).
+fn fits_serially(metric: MetricKind, n: usize) -> bool {
+    match metric {
+        MetricKind::L21 => n <= 4096,
+        MetricKind::L2 => n <= 32,
+    }
+}
+
+fn check_nonneg(name: &'static str, value: f64) -> Result<(), ApproxError> {
+    if value.is_finite() && value >= 0.0 {
+        Ok(())
+    } else {
+        Err(ApproxError::InvalidOption {
+            name,
+            value,
+            expected: "a finite number >= 0",
+        })
+    }
+}
