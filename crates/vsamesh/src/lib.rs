@@ -29,7 +29,7 @@
 
 pub mod cancel;
 pub mod eval;
-pub mod flood;
+pub(crate) mod flood;
 pub mod geometry;
 pub mod lloyd;
 pub mod mesh;

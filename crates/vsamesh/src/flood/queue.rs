@@ -67,7 +67,7 @@ impl FloodQueue {
     }
 
     /// Pushes face `face` (< 2³⁰) reached through edge slot `slot` (< 3) with priority `error`.
-    #[inline]
+    #[cfg(test)]
     pub fn push(&mut self, error: f32, face: u32, slot: u8) {
         self.push_key(error_key(error), face, slot);
     }
@@ -184,14 +184,11 @@ impl FloodQueue {
     }
 
     /// Number of entries.
+    #[cfg(test)]
     pub fn len(&self) -> usize {
         self.heap.len() + self.len
     }
 
-    /// Whether the queue is empty.
-    pub fn is_empty(&self) -> bool {
-        self.len() == 0
-    }
 }
 
 #[cfg(test)]

@@ -51,16 +51,16 @@
 //! Cost: O(F log F) for the first triangulation (parallel over regions), then O(R log R) per
 //! refined region of R faces and round; about 1 µs per input face in all on the shared meshes.
 
-pub mod anchors;
+mod anchors;
 mod cdt;
-pub mod chords;
-pub mod flips;
-pub mod polygons;
-pub mod refine;
+mod chords;
+mod flips;
+mod polygons;
+mod refine;
 mod split;
 mod surface;
-pub mod target;
-pub mod validate;
+mod target;
+mod validate;
 
 pub use target::{extract_mesh_within, TargetMeshing};
 pub use validate::{validate, ValidationReference, ValidationReport};
