@@ -225,6 +225,8 @@ fn approximate_json_reports_output_and_meshing_time() {
     assert_eq!(o["valid"], true);
     assert_eq!(o["closed"], true);
     assert!(o["vertices"].as_u64().unwrap() > 3);
+    // built from the partition as given
+    assert_eq!(o["relabelled_faces"], 0);
     // the PLY carries proxy ids: eval reads them back as a labelled mesh
     let d = json_of(&vsamesh(&["eval", out_path.to_str().unwrap(), "--json"]));
     assert!(d["l2"]["error"].as_f64().unwrap() >= 0.0);

@@ -118,6 +118,8 @@ pub(crate) fn to_dict<'py>(py: Python<'py>, m: Meshing) -> PyResult<Bound<'py, P
         .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?;
     out.set_item("triangles", triangles.into_pyarray(py))?;
     out.set_item("triangle_proxy", convert::labels(py, m.triangle_proxy))?;
+    out.set_item("input_labels", convert::labels(py, m.labels))?;
+    out.set_item("relabelled_faces", m.relabelled_faces)?;
     out.set_item("anchors", m.anchors)?;
     out.set_item("max_anchor_displacement", m.max_anchor_displacement)?;
     out.set_item(

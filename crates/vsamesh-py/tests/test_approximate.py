@@ -57,6 +57,9 @@ def test_approximate_fandisk(fandisk: vsamesh.Mesh) -> None:
     p = vsamesh.partition(fandisk, k=50)
     np.testing.assert_array_equal(r.labels, p.labels)
     assert r.error == p.error
+    # and the output was built from that partition, unchanged
+    np.testing.assert_array_equal(r.mesh.input_labels, p.labels)
+    assert r.mesh.relabelled_faces == 0
     # a concise mesh: far fewer faces than the input, close to it
     assert r.mesh.num_polygons < 150
     d = vsamesh.eval.hausdorff(fandisk, r.mesh, samples=20_000)

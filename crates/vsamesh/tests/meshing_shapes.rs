@@ -479,3 +479,49 @@ fn a_deviation_target_is_met_as_measured() {
     )
     .is_err());
 }
+
+#[test]
+fn meshing_returns_the_partition_it_was_built_from() {
+    // a 2 x 1 rectangle with a zero-area face (a, b, m) along its bottom edge, m the midpoint
+    // of ab: given a region of its own, that face has nothing a valid output face could
+    // stand for, and the meshing gives it to the region around it
+    let p = vec![
+        [0.0, 0.0, 0.0],
+        [1.0, 0.0, 0.0],
+        [2.0, 0.0, 0.0],
+        [0.0, 1.0, 0.0],
+        [1.0, 1.0, 0.0],
+        [2.0, 1.0, 0.0],
+        [0.5, 0.0, 0.0],
+    ];
+    let (a, b, c, d, e, f, m) = (0, 1, 2, 3, 4, 5, 6);
+    let t = vec![
+        [a, m, d],
+        [m, b, e],
+        [m, e, d],
+        [b, c, f],
+        [b, f, e],
+        [a, b, m],
+    ];
+    let mesh = TriMesh::new(p, t).unwrap();
+    let plane = vsamesh::Proxy {
+        center: [1.0, 0.5, 0.0],
+        normal: [0.0, 0.0, 1.0],
+        area: 2.0,
+        error: 0.0,
+        faces: 5,
+    };
+    let labels = vec![0, 0, 0, 0, 0, 1];
+    let out = meshing::extract_mesh(&mesh, &labels, &[plane.clone(), plane], &Default::default())
+        .unwrap();
+    assert!(out.validation.ok, "{:?}", out.validation.problems);
+    assert_eq!(out.labels, vec![0; 6]);
+    assert_eq!(out.relabelled_faces, 1);
+    assert!(out.mesh.face_proxy.unwrap().iter().all(|&l| l == 0));
+
+    // an ordinary partition comes back as given
+    let mesh = shapes::cube(2);
+    let p = partition(&mesh, 6, MetricKind::L21, 0);
+    let out = mesh_it(&mesh, &p, OutputKind::Polygons);
+    assert_eq!((out.labels, out.relabelled_faces), (p.labels, 0));
+}

@@ -165,7 +165,19 @@ pub fn approximate(
     reporter.stage("writing");
     write_mesh(&a.output, &meshing.mesh, &WriteOptions::default())
         .map_err(|e| CliError::Output(e.to_string()))?;
-    write_labels(o.labels.as_deref(), &p, &input)?;
+    // the labels written are those of the partition the output was built from (the meshing
+    // changes it only where it cannot mesh a region as given: `relabelled_faces`)
+    let built_from;
+    let labelled = if meshing.relabelled_faces == 0 {
+        &p
+    } else {
+        built_from = Partition {
+            labels: meshing.labels.clone(),
+            ..p.clone()
+        };
+        &built_from
+    };
+    write_labels(o.labels.as_deref(), labelled, &input)?;
     reporter.finish();
     let total_s = t0.elapsed().as_secs_f64();
     let mut json = None;
@@ -187,6 +199,7 @@ pub fn approximate(
             "anchors": meshing.anchors,
             "max_anchor_displacement": meshing.max_anchor_displacement,
             "max_anchor_displacement_relative": meshing.max_anchor_displacement_relative,
+            "relabelled_faces": meshing.relabelled_faces,
             // the old name of refinement.rejected_regions, kept for one release
             "repaired_regions": meshing.refinement.rejected_regions(),
             "refinement": meshing

@@ -157,6 +157,11 @@ class OutputMesh:
         hausdorff_relative, target_met: with ``max_deviation``, the measured symmetric
             Hausdorff distance to the input over the diagonal, and whether it is within the
             target; ``None`` otherwise.
+        input_labels: ``(F,)`` int32 proxy of each input face in the partition the output
+            was actually built from: the partition's labels, except where the meshing had to
+            change them (a region it could not mesh joins a neighbour; flat slivers are
+            absorbed); ``relabelled_faces`` counts the faces that changed (0 on every shared
+            test mesh).
     """
 
     vertices: NDArray[np.float64]
@@ -174,6 +179,8 @@ class OutputMesh:
     meshing_stages: dict[str, float]
     hausdorff_relative: Optional[float] = None
     target_met: Optional[bool] = None
+    input_labels: Optional[NDArray[np.int32]] = None
+    relabelled_faces: int = 0
 
     @classmethod
     def _from_dict(cls, d: dict[str, Any]) -> OutputMesh:
@@ -195,6 +202,8 @@ class OutputMesh:
             meshing_stages=dict(d["meshing_stages"]),
             hausdorff_relative=d.get("hausdorff_relative"),
             target_met=d.get("target_met"),
+            input_labels=d["input_labels"],
+            relabelled_faces=d["relabelled_faces"],
         )
 
     @property

@@ -348,6 +348,15 @@ pub struct Meshing {
     pub triangles: Vec<[u32; 3]>,
     /// `#T` proxy ids of `triangles`.
     pub triangle_proxy: Vec<u32>,
+    /// The partition the output was built from: `#F` proxy ids in input face order. It is the
+    /// given `labels` except where the meshing had to change the partition — faces of a
+    /// region it could not mesh join a neighbouring region, and flat slivers are absorbed by
+    /// their neighbour ([`Meshing::relabelled_faces`] counts them). Regions split because
+    /// they covered a whole closed component keep their proxy id.
+    pub labels: Vec<u32>,
+    /// Number of faces whose label in [`Meshing::labels`] differs from the given one (0 on
+    /// every shared test mesh).
+    pub relabelled_faces: usize,
     /// Reference orientation of each face of `mesh` (unit vectors): the direction of the area
     /// vector of the input surface the face replaces ([`cdt`](self) explains how it is
     /// computed). The validator checks flips against it.
@@ -644,6 +653,12 @@ pub fn extract_mesh(
         }
     }
     let proxy_of_patch = |p: u32| parent[surf.patch_label[p as usize] as usize];
+    let out_labels: Vec<u32> = work_labels.iter().map(|&l| parent[l as usize]).collect();
+    let relabelled_faces = out_labels
+        .iter()
+        .zip(labels)
+        .filter(|(a, b)| a != b)
+        .count();
     let triangles: Vec<[u32; 3]> = all.iter().map(|t| t.map(|a| out_id[a as usize])).collect();
     let triangle_proxy: Vec<u32> = tri_patch.iter().map(|&p| proxy_of_patch(p)).collect();
     let mut indices = Vec::new();
@@ -680,6 +695,8 @@ pub fn extract_mesh(
         mesh: out_mesh,
         triangles,
         triangle_proxy,
+        labels: out_labels,
+        relabelled_faces,
         face_normals,
         max_anchor_displacement: max_shift,
         max_anchor_displacement_relative: if diagonal > 0.0 {
