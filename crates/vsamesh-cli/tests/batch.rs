@@ -6,11 +6,13 @@
 
 use serde_json::Value;
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::path::Path;
+use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-const EXE: &str = env!("CARGO_BIN_EXE_vsamesh");
+mod support;
+use support::{data_path, scratch, vsamesh_ok, EXE};
+
 /// Columns that vary between runs of the same batch.
 const TIMING: [&str; 6] = [
     "load_s",
@@ -20,29 +22,6 @@ const TIMING: [&str; 6] = [
     "total_s",
     "peak_memory_mb",
 ];
-
-fn data(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../data")
-        .join(name)
-}
-
-fn vsamesh(args: &[&str]) -> Output {
-    let out = Command::new(EXE).args(args).output().unwrap();
-    assert!(
-        out.status.success(),
-        "{args:?}: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    out
-}
-
-fn scratch(test: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("vsamesh-batch-{}-{test}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
 
 /// Parses a CSV written by `batch` (quoted fields may hold commas, quotes and newlines).
 fn read_csv(path: &Path) -> Vec<BTreeMap<String, String>> {
@@ -128,10 +107,14 @@ fn rows_statuses_and_outputs_match_approximate() {
     let input = dir.join("in");
     std::fs::create_dir_all(input.join("sub")).unwrap();
     for m in ["fandisk.obj", "anchor.off"] {
-        std::fs::copy(data(m), input.join(m)).unwrap();
+        std::fs::copy(data_path(m), input.join(m)).unwrap();
     }
-    std::fs::copy(data("bunny-small.off"), input.join("sub/bunny-small.off")).unwrap();
-    let anchor = std::fs::read(data("anchor.off")).unwrap();
+    std::fs::copy(
+        data_path("bunny-small.off"),
+        input.join("sub/bunny-small.off"),
+    )
+    .unwrap();
+    let anchor = std::fs::read(data_path("anchor.off")).unwrap();
     std::fs::write(input.join("truncated.off"), &anchor[..anchor.len() / 3]).unwrap();
     nan_obj(&input.join("nan.obj"));
     nonmanifold_obj(&input.join("nonmanifold.obj"));
@@ -154,7 +137,7 @@ fn rows_statuses_and_outputs_match_approximate() {
         "2000",
         "--json",
     ];
-    let summary: Value = serde_json::from_slice(&vsamesh(&args).stdout).unwrap();
+    let summary: Value = serde_json::from_slice(&vsamesh_ok(&args).stdout).unwrap();
     assert_eq!(summary["meshes"], 7, "{summary}");
     assert_eq!(summary["counts"]["ok"], 4, "{summary}");
     assert_eq!(summary["counts"]["input_error"], 3, "{summary}");
@@ -200,7 +183,7 @@ fn rows_statuses_and_outputs_match_approximate() {
         // the output and labels are those of a single `approximate` run
         let single = dir.join("single.ply");
         let labels = dir.join("single.labels.txt");
-        vsamesh(&[
+        vsamesh_ok(&[
             "-q",
             "approximate",
             &r["path"],
@@ -265,8 +248,8 @@ fn killed_worker_and_driver_resume_to_the_same_table() {
     for i in 0..8 {
         let sub = input.join(format!("part{i}"));
         std::fs::create_dir_all(&sub).unwrap();
-        std::fs::copy(data("fandisk.obj"), sub.join("fandisk.obj")).unwrap();
-        std::fs::copy(data("bunny-small.off"), sub.join("bunny.off")).unwrap();
+        std::fs::copy(data_path("fandisk.obj"), sub.join("fandisk.obj")).unwrap();
+        std::fs::copy(data_path("bunny-small.off"), sub.join("bunny.off")).unwrap();
     }
     let run = |out: &Path, resume: bool| {
         let mut c = Command::new(EXE);
@@ -345,14 +328,14 @@ fn killed_worker_and_driver_resume_to_the_same_table() {
 #[test]
 fn exceeded_limits_fail_only_their_rows() {
     let dir = scratch("limits");
-    let fandisk = data("fandisk.obj");
+    let fandisk = data_path("fandisk.obj");
     let f = fandisk.to_str().unwrap();
     for (flags, status, needle) in [
         (["--timeout", "0.01"], "timeout", "time limit"),
         (["--max-memory", "4"], "crashed", "out of memory"),
     ] {
         let out = dir.join(status);
-        vsamesh(&[
+        vsamesh_ok(&[
             "-q",
             "batch",
             f,

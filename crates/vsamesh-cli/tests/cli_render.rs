@@ -1,26 +1,8 @@
 //! `vsamesh render` pictures and the usage errors of `render` and `view`.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-fn vsamesh(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_vsamesh"))
-        .args(args)
-        .output()
-        .expect("the binary runs")
-}
-
-fn scratch(test: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("vsamesh-render-{}-{test}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
+mod support;
+use support::{repo, scratch, vsamesh};
 
 /// Width, height and colour type from a PNG's IHDR.
 fn png_header(bytes: &[u8]) -> (u32, u32, u8) {

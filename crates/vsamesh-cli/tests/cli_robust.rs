@@ -6,32 +6,11 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
+mod support;
+use support::{repo, scratch, stderr, vsamesh};
 
 fn malformed_dir() -> PathBuf {
     repo().join("crates/vsamesh/tests/data/malformed")
-}
-
-fn vsamesh(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_vsamesh"))
-        .args(args)
-        .output()
-        .expect("the binary runs")
-}
-
-/// A fresh empty folder for one test.
-fn scratch(test: &str) -> PathBuf {
-    let dir =
-        std::env::temp_dir().join(format!("vsamesh-cli-robust-{}-{test}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn stderr(out: &Output) -> String {
-    String::from_utf8_lossy(&out.stderr).into_owned()
 }
 
 /// Asserts the exit code, an empty stdout and a non-empty `error:` message containing every
