@@ -3,37 +3,15 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use std::ops::ControlFlow;
-use vsamesh::mesh::topology::{Topology, NO_FACE};
+use vsamesh::mesh::topology::Topology;
 use vsamesh::{shapes, ApproxError, Approximator, ModelOptions, Seeding, TriMesh};
+
+mod support;
 
 fn engine(mesh: &TriMesh, k: usize) -> Approximator {
     let mut ap = Approximator::new(mesh, &ModelOptions::default()).unwrap();
     ap.seed(k, Seeding::Hierarchical, 0).unwrap();
     ap
-}
-
-/// Every region is non-empty and edge-connected.
-fn regions_connected(mesh: &TriMesh, labels: &[u32], k: usize) -> bool {
-    let topo = Topology::new(mesh);
-    let mut seen = vec![false; labels.len()];
-    let mut regions = 0;
-    for start in 0..labels.len() {
-        if seen[start] {
-            continue;
-        }
-        regions += 1;
-        let mut stack = vec![start];
-        seen[start] = true;
-        while let Some(f) = stack.pop() {
-            for &g in &topo.neighbors[f] {
-                if g != NO_FACE && !seen[g as usize] && labels[g as usize] == labels[f] {
-                    seen[g as usize] = true;
-                    stack.push(g as usize);
-                }
-            }
-        }
-    }
-    regions == k
 }
 
 #[test]
@@ -56,7 +34,7 @@ fn insert_at_a_face_adds_one_proxy_that_owns_the_face_and_leaves_other_regions_a
                 assert!(*a == region || *a == new as u32);
             }
         }
-        assert!(regions_connected(&mesh, &after, 7));
+        assert!(support::regions_connected(&Topology::new(&mesh), &after, 7));
         assert_eq!(
             ap.proxies()[new].faces,
             after.iter().filter(|&&l| l == 7 - 1).count()
@@ -73,7 +51,11 @@ fn insert_at_the_seed_face_of_a_region_still_gives_the_face_to_the_new_proxy() {
         let mut a = ap.clone();
         let new = a.insert_proxy_at(face).unwrap();
         assert_eq!(a.labels()[face], new as u32);
-        assert!(regions_connected(&mesh, &a.labels(), 2));
+        assert!(support::regions_connected(
+            &Topology::new(&mesh),
+            &a.labels(),
+            2
+        ));
     }
     ap.run(1).unwrap();
 }

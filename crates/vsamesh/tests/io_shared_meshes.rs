@@ -7,32 +7,11 @@
 //! io_shared_meshes -- --nocapture`).
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-mod common;
+mod support;
 
 use std::time::Instant;
 use vsamesh::mesh::io::{read_mesh, read_mesh_bytes, write_mesh_to, Format, WriteOptions};
 use vsamesh::mesh::PolyMesh;
-
-/// `name → (file, vertices, faces, notes)` from the manifest.
-fn manifest(dir: &std::path::Path) -> Vec<(String, usize, usize, String)> {
-    let text = std::fs::read_to_string(dir.join("MANIFEST.tsv")).unwrap();
-    let mut lines = text.lines();
-    let head: Vec<&str> = lines.next().unwrap().split('\t').collect();
-    let col = |name: &str| head.iter().position(|h| *h == name).unwrap();
-    let (file, v, f, notes) = (col("file"), col("vertices"), col("faces"), col("notes"));
-    lines
-        .filter(|l| !l.trim().is_empty())
-        .map(|l| {
-            let c: Vec<&str> = l.split('\t').collect();
-            (
-                c[file].to_owned(),
-                c[v].parse().unwrap(),
-                c[f].parse().unwrap(),
-                c[notes].to_owned(),
-            )
-        })
-        .collect()
-}
 
 /// "…, 1796 unique positions …" in the notes of an STL soup.
 fn unique_positions(notes: &str) -> Option<usize> {
@@ -42,13 +21,20 @@ fn unique_positions(notes: &str) -> Option<usize> {
 
 #[test]
 fn every_shared_mesh_loads_with_the_manifest_counts() {
-    let Some(dir) = common::shared_meshes() else {
+    let Some(dir) = support::shared_meshes() else {
         return;
     };
-    let entries = manifest(&dir);
+    let entries = support::manifest(&dir);
     assert_eq!(entries.len(), 21, "the manifest lists 21 meshes");
-    for (file, vertices, faces, notes) in entries {
-        let path = dir.join(&file);
+    for support::Entry {
+        file,
+        path,
+        vertices,
+        faces,
+        notes,
+        ..
+    } in entries
+    {
         let t = Instant::now();
         let loaded = read_mesh(&path).unwrap_or_else(|e| panic!("{file}: {e}"));
         let secs = t.elapsed().as_secs_f64();

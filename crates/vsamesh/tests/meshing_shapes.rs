@@ -512,8 +512,7 @@ fn meshing_returns_the_partition_it_was_built_from() {
         faces: 5,
     };
     let labels = vec![0, 0, 0, 0, 0, 1];
-    let out = meshing::extract_mesh(&mesh, &labels, &[plane.clone(), plane], &Default::default())
-        .unwrap();
+    let out = meshing::extract_mesh(&mesh, &labels, &[plane, plane], &Default::default()).unwrap();
     assert!(out.validation.ok, "{:?}", out.validation.problems);
     assert_eq!(out.labels, vec![0; 6]);
     assert_eq!(out.relabelled_faces, 1);

@@ -12,7 +12,7 @@
 //! `VSA_MESHES=a,b` and `VSA_K=20,50` restrict the runs.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-mod meshing_support;
+mod support;
 
 use std::time::Instant;
 use vsamesh::meshing::{self, Meshing, MeshingOptions};
@@ -178,18 +178,19 @@ fn selected(name: &str) -> bool {
     ignore = "release-mode test: cargo test --release --test meshing_shared"
 )]
 fn raw_shared_meshes_mesh_validly() {
-    let Some(dir) = meshing_support::shared_meshes() else {
+    let Some(dir) = support::shared_meshes() else {
         eprintln!("no shared meshes; skipped");
         return;
     };
     let mut failures = Vec::new();
     let mut others = Vec::new();
     let mut runs = Vec::new();
-    for (name, path, closed) in meshing_support::manifest(&dir) {
+    for e in support::manifest(&dir) {
+        let (name, path, closed) = (e.name.clone(), e.path.clone(), e.closed_manifold());
         if name == "stanford-dragon" || !selected(&name) {
             continue;
         }
-        let mesh = meshing_support::load(&path);
+        let mesh = support::load(&path);
         let start = runs.len();
         sweep(&name, &mesh, &ks(), &mut runs);
         for r in &runs[start..] {
@@ -226,12 +227,12 @@ fn raw_shared_meshes_mesh_validly() {
     ignore = "release-mode test: cargo test --release --test meshing_shared"
 )]
 fn repaired_shared_meshes_mesh_validly_and_concisely() {
-    let Some(dir) = meshing_support::shared_meshes() else {
+    let Some(dir) = support::shared_meshes() else {
         eprintln!("no shared meshes; skipped");
         return;
     };
     let mut runs = Vec::new();
-    for (name, path, _) in meshing_support::manifest(&dir) {
+    for support::Entry { name, path, .. } in support::manifest(&dir) {
         if !selected(&name) {
             continue;
         }
@@ -326,13 +327,13 @@ fn repaired_shared_meshes_mesh_validly_and_concisely() {
     ignore = "release-mode test: cargo test --release --test meshing_shared"
 )]
 fn deviation_criterion_is_valid_and_within_its_threshold_on_shared_meshes() {
-    let Some(dir) = meshing_support::shared_meshes() else {
+    let Some(dir) = support::shared_meshes() else {
         eprintln!("no shared meshes; skipped");
         return;
     };
     let threshold = 0.01;
     let mut bad = Vec::new();
-    for (name, path, _) in meshing_support::manifest(&dir) {
+    for support::Entry { name, path, .. } in support::manifest(&dir) {
         if ![
             "fertility",
             "rotor",
@@ -345,7 +346,7 @@ fn deviation_criterion_is_valid_and_within_its_threshold_on_shared_meshes() {
         {
             continue;
         }
-        let mesh = meshing_support::load(&path);
+        let mesh = support::load(&path);
         for metric in [MetricKind::L21, MetricKind::L2] {
             let options = PartitionOptions {
                 k: Some(50),

@@ -7,7 +7,7 @@
 //! `cargo test --release -p vsamesh --test repair_manifest -- --nocapture`.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-mod common;
+mod support;
 
 use std::time::Instant;
 use vsamesh::mesh::io::read_mesh;
@@ -155,17 +155,15 @@ fn check_notes(name: &str, notes: &str, info: &MeshInfo, mesh: &TriMesh) -> Vec<
 
 #[test]
 fn info_matches_manifest_and_repair_cleans_every_shared_mesh() {
-    let Some(dir) = common::shared_meshes() else {
+    let Some(dir) = support::shared_meshes() else {
         eprintln!("note: shared meshes not found (set VSAMESH_MESHES); skipping");
         return;
     };
-    let manifest = std::fs::read_to_string(dir.join("MANIFEST.tsv")).unwrap();
     let mut bad = Vec::new();
     let (mut checked, mut skipped) = (0, 0);
-    for line in manifest.lines().skip(1) {
-        let cols: Vec<&str> = line.split('\t').collect();
-        let (name, file, notes) = (cols[0], cols[1], cols[7]);
-        if cfg!(debug_assertions) && cols[3].parse::<usize>().unwrap() > 200_000 {
+    for e in support::manifest(&dir) {
+        let (name, file, notes) = (e.name.as_str(), e.file.as_str(), e.notes.as_str());
+        if cfg!(debug_assertions) && e.faces > 200_000 {
             println!("{name}: skipped in debug builds (run with --release)");
             skipped += 1;
             continue;
@@ -175,7 +173,7 @@ fn info_matches_manifest_and_repair_cleans_every_shared_mesh() {
         let info = MeshInfo::compute(&mesh);
         let info_s = t.elapsed().as_secs_f64();
         bad.extend(check_notes(name, notes, &info, &mesh));
-        assert_eq!(info.faces.to_string(), cols[3], "{name}");
+        assert_eq!(info.faces, e.faces, "{name}");
 
         let t = Instant::now();
         let fixed = repair(&mesh, &RepairOptions::default()).unwrap();

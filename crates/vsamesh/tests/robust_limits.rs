@@ -6,10 +6,10 @@
 //!
 //! Ignored by default (about half a minute in release mode):
 //! `cargo test --release -p vsamesh --test robust_limits -- --ignored --nocapture`.
-//! The shared meshes are found by `common::shared_meshes` (`VSAMESH_MESHES` overrides).
+//! The shared meshes are found by `support::shared_meshes` (`VSAMESH_MESHES` overrides).
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-mod common;
+mod support;
 
 use std::path::PathBuf;
 use std::time::Instant;
@@ -27,7 +27,7 @@ fn stack() -> usize {
 }
 
 fn dragon() -> Option<PathBuf> {
-    let path = common::shared_meshes()?.join("stanford-dragon.ply");
+    let path = support::shared_meshes()?.join("stanford-dragon.ply");
     if path.is_file() {
         Some(path)
     } else {

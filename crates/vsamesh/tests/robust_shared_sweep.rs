@@ -3,13 +3,13 @@
 //! number of components) with both metrics. Asserts no panic, no NaN, and a valid meshing or a
 //! documented error; prints one table row per run.
 //!
-//! The collection is found by `common::shared_meshes` (`VSAMESH_MESHES` overrides); without it
+//! The collection is found by `support::shared_meshes` (`VSAMESH_MESHES` overrides); without it
 //! the test prints a note and passes. Meant
 //! for release mode (about two minutes on two cores, most of it the 871 K-face dragon):
 //! `cargo test --release -p vsamesh --test robust_shared_sweep -- --nocapture`.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-mod common;
+mod support;
 
 use std::time::Instant;
 use vsamesh::mesh::io::read_mesh;
@@ -77,7 +77,7 @@ fn run(mesh: &vsamesh::TriMesh, k: usize, metric: MetricKind) -> Result<String, 
     ignore = "release-mode test: cargo test --release -p vsamesh --test robust_shared_sweep"
 )]
 fn every_shared_mesh_through_the_pipeline() {
-    let Some(dir) = common::shared_meshes() else {
+    let Some(dir) = support::shared_meshes() else {
         return;
     };
     let t_all = Instant::now();
@@ -86,7 +86,7 @@ fn every_shared_mesh_through_the_pipeline() {
         "{:28} {:>7} {:>7}  {:44} {:>4} {:4}  {:>7}  result",
         "mesh", "faces", "comps", "repair", "k", "", "time s"
     );
-    for path in common::manifest_files(&dir) {
+    for path in support::manifest_files(&dir) {
         let file = path.file_name().unwrap().to_string_lossy().into_owned();
         let t = Instant::now();
         let loaded = read_mesh(&path).unwrap_or_else(|e| panic!("{file}: {e}"));

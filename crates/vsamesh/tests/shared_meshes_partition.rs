@@ -3,55 +3,21 @@
 //! covering every face.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-mod common;
+mod support;
 
 use std::time::Instant;
 use vsamesh::mesh::io::read_mesh;
 use vsamesh::mesh::repair::{repair, RepairOptions};
 use vsamesh::mesh::stats::MeshInfo;
-use vsamesh::mesh::topology::{Topology, NO_FACE};
+use vsamesh::mesh::topology::Topology;
 use vsamesh::{MetricKind, ModelOptions, PartitionOptions, Seeding};
-
-fn regions_connected(topo: &Topology, labels: &[u32], k: usize) -> bool {
-    // count, per label, the faces reachable from its first face inside the label
-    let mut seen = vec![false; labels.len()];
-    let mut done = vec![false; k];
-    let mut count = vec![0usize; k];
-    for &l in labels {
-        count[l as usize] += 1;
-    }
-    let mut stack = Vec::new();
-    for f in 0..labels.len() {
-        let l = labels[f] as usize;
-        if done[l] {
-            continue;
-        }
-        done[l] = true;
-        let mut reached = 0;
-        seen[f] = true;
-        stack.push(f);
-        while let Some(g) = stack.pop() {
-            reached += 1;
-            for &h in &topo.neighbors[g] {
-                if h != NO_FACE && !seen[h as usize] && labels[h as usize] as usize == l {
-                    seen[h as usize] = true;
-                    stack.push(h as usize);
-                }
-            }
-        }
-        if reached != count[l] {
-            return false;
-        }
-    }
-    done.iter().all(|&d| d)
-}
 
 #[test]
 fn every_shared_mesh_partitions_at_k10_and_k200_with_both_metrics() {
-    let Some(dir) = common::shared_meshes() else {
+    let Some(dir) = support::shared_meshes() else {
         return;
     };
-    let files = common::manifest_files(&dir);
+    let files = support::manifest_files(&dir);
     assert!(files.len() >= 21, "manifest lists {} meshes", files.len());
     for path in files {
         let name = path.file_name().unwrap().to_string_lossy().into_owned();
@@ -103,7 +69,7 @@ fn every_shared_mesh_partitions_at_k10_and_k200_with_both_metrics() {
                 }
                 assert_eq!(p.labels.len(), mesh.num_faces());
                 assert!(
-                    regions_connected(&topo, &p.labels, k_used),
+                    support::regions_connected(&topo, &p.labels, k_used),
                     "{name} k={k} {metric}: disconnected region"
                 );
                 eprintln!(
@@ -121,7 +87,7 @@ fn every_shared_mesh_partitions_at_k10_and_k200_with_both_metrics() {
 fn piecewise_planar_blade_is_exact_at_k200_with_defaults() {
     // blade is made of fewer than 200 planar facets: the default pipeline must find them all
     // (this pins the teleportation inside hierarchical seeding; without it the error is 0.40)
-    let Some(dir) = common::shared_meshes() else {
+    let Some(dir) = support::shared_meshes() else {
         return;
     };
     let loaded = read_mesh(&dir.join("blade.off")).unwrap();
