@@ -89,3 +89,27 @@ pub fn bounding_box(points: &[Vec3]) -> Option<(Vec3, Vec3)> {
     }
     Some((lo, hi))
 }
+
+/// A plane through `point` with unit `normal`: a proxy `P = (X, N)` of the metrics, a region's
+/// plane in the meshing.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Plane {
+    /// A point on the plane (the region's area-weighted barycenter after fitting).
+    pub point: Vec3,
+    /// Unit normal.
+    pub normal: Vec3,
+}
+
+impl Plane {
+    /// Signed distance of `p` to the plane.
+    #[inline]
+    pub fn signed_distance(&self, p: Vec3) -> f64 {
+        dot(self.normal, sub(p, self.point))
+    }
+
+    /// Orthogonal projection of `p` onto the plane.
+    #[inline]
+    pub fn project(&self, p: Vec3) -> Vec3 {
+        sub(p, scale(self.normal, self.signed_distance(p)))
+    }
+}

@@ -39,6 +39,7 @@ pub mod proxy;
 pub mod shapes;
 pub mod smoothing;
 mod sort;
+mod union_find;
 
 pub use cancel::Cancel;
 pub use lloyd::{

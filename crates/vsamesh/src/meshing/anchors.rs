@@ -22,9 +22,9 @@
 //!
 //! Cost: linear in the number of boundary half-edges (loops, fix-up) and anchors (placement).
 
-use super::split::Plane;
 use super::surface::{next, Surface, NONE};
 use super::MeshingError;
+use crate::geometry::Plane;
 use crate::geometry::{self, Vec3};
 
 /// Largest anchor displacement, as a fraction of the shortest chord incident to the anchor.
@@ -232,7 +232,7 @@ pub(crate) fn project(p: Vec3, labels: &[u32], planes: &[Plane], limit: f64) -> 
     let mut sum = [0.0; 3];
     for &l in labels {
         let pr = &planes[l as usize];
-        let d = geometry::dot(geometry::sub(p, pr.center), pr.normal);
+        let d = geometry::dot(geometry::sub(p, pr.point), pr.normal);
         sum = geometry::add(sum, geometry::sub(p, geometry::scale(pr.normal, d)));
     }
     let q = geometry::scale(sum, 1.0 / labels.len() as f64);

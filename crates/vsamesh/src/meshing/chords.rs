@@ -23,9 +23,9 @@
 //! arcs are split at their arc-length midpoint until no pair repeats.
 
 use super::anchors::{self, Loops};
-use super::split::Plane;
 use super::surface::{Surface, NONE};
 use super::{ChordCriterion, FastMap};
+use crate::geometry::Plane;
 use crate::geometry::{self, Vec3};
 use rayon::prelude::*;
 

@@ -480,10 +480,10 @@ pub fn extract_mesh(
 
     // patches and their loops; a patch without boundary (a whole closed component) is split
     let mut work_labels = labels.to_vec();
-    let mut planes: Vec<split::Plane> = proxies
+    let mut planes: Vec<geometry::Plane> = proxies
         .iter()
-        .map(|p| split::Plane {
-            center: p.center,
+        .map(|p| geometry::Plane {
+            point: p.center,
             normal: p.normal,
         })
         .collect();

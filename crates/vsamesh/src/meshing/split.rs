@@ -12,21 +12,13 @@
 //! Cost: O(R log R) for a region of R faces.
 
 use super::surface::{Surface, NONE};
+use crate::geometry::Plane;
 use crate::geometry::{self, Vec3};
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
 /// Lloyd rounds of the two-part split.
 pub const LLOYD_ITERATIONS: usize = 3;
-
-/// A plane for meshing: point and unit normal.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub(crate) struct Plane {
-    /// A point of the plane.
-    pub center: Vec3,
-    /// Unit normal.
-    pub normal: Vec3,
-}
 
 /// Area-weighted centroid and mean unit normal of `faces`, or `fallback`'s normal when the
 /// normals cancel.
@@ -49,7 +41,7 @@ pub(crate) fn fit(surf: &Surface, faces: &[u32], fallback: Vec3) -> Plane {
         corners(surf, faces[0])[0]
     };
     Plane {
-        center,
+        point: center,
         normal: geometry::normalize(area_vec).unwrap_or(fallback),
     }
 }

@@ -21,6 +21,7 @@
 
 use crate::geometry::Vec3;
 use crate::mesh::TriMesh;
+use crate::union_find::UnionFind;
 use rayon::prelude::*;
 
 /// "No such element" marker in the flat arrays of this module.
@@ -156,19 +157,11 @@ impl Surface {
                 let (v0, v1) = (b * BLOCK, ((b + 1) * BLOCK).min(nvo));
                 let mut rank = Vec::with_capacity((off[v1] - off[v0]) as usize);
                 let mut groups = Vec::with_capacity(v1 - v0);
-                let mut parent: Vec<usize> = Vec::new();
+                let mut sets = UnionFind::default();
                 let mut id_of: Vec<u32> = Vec::new();
                 for a in v0..v1 {
                     let run = &ring[off[a] as usize..off[a + 1] as usize];
-                    parent.clear();
-                    parent.extend(0..run.len());
-                    let find = |parent: &mut Vec<usize>, mut x: usize| {
-                        while parent[x] != x {
-                            parent[x] = parent[parent[x]];
-                            x = parent[x];
-                        }
-                        x
-                    };
+                    sets.reset(run.len());
                     for (j, &(c, _, _)) in run.iter().enumerate() {
                         let o = opp[c as usize];
                         if o == NONE {
@@ -176,17 +169,14 @@ impl Surface {
                         }
                         let other = next(o);
                         if let Some(k) = run.iter().position(|r| r.0 == other) {
-                            let (x, y) = (find(&mut parent, j), find(&mut parent, k));
-                            if x != y {
-                                parent[x.max(y)] = x.min(y);
-                            }
+                            sets.union(j as u32, k as u32);
                         }
                     }
                     id_of.clear();
                     id_of.resize(run.len(), NONE);
                     let mut count = 0;
                     for j in 0..run.len() {
-                        let r = find(&mut parent, j);
+                        let r = sets.find(j as u32) as usize;
                         if id_of[r] == NONE {
                             id_of[r] = count;
                             count += 1;

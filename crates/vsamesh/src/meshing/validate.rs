@@ -19,6 +19,7 @@
 
 use crate::geometry::{self, Vec3};
 use crate::mesh::PolyMesh;
+use crate::union_find::UnionFind;
 
 /// Faces whose area is at most this fraction of their squared longest edge count as zero-area.
 pub const DEGENERATE_RATIO: f64 = 1e-12;
@@ -155,29 +156,6 @@ pub(crate) fn count_against(mesh: &PolyMesh, proxies: &[crate::proxy::Proxy]) ->
         .count()
 }
 
-/// Union–find over `n` elements (path halving).
-struct Dsu(Vec<u32>);
-
-impl Dsu {
-    fn new(n: usize) -> Self {
-        Self((0..n as u32).collect())
-    }
-    fn find(&mut self, mut x: u32) -> u32 {
-        while self.0[x as usize] != x {
-            let p = self.0[x as usize];
-            self.0[x as usize] = self.0[p as usize];
-            x = self.0[x as usize];
-        }
-        x
-    }
-    fn union(&mut self, a: u32, b: u32) {
-        let (ra, rb) = (self.find(a), self.find(b));
-        if ra != rb {
-            self.0[ra.max(rb) as usize] = ra.min(rb);
-        }
-    }
-}
-
 /// Validates `mesh` against `reference` (see the module documentation).
 pub fn validate(mesh: &PolyMesh, reference: &ValidationReference) -> ValidationReport {
     let nv = mesh.positions.len();
@@ -294,9 +272,9 @@ pub fn validate(mesh: &PolyMesh, reference: &ValidationReference) -> ValidationR
         Ok(i) => i,
         Err(i) => i - 1,
     };
-    let mut corner_dsu = Dsu::new(mesh.indices.len());
-    let mut face_dsu = Dsu::new(nf);
-    let mut boundary_dsu = Dsu::new(nv);
+    let mut corner_dsu = UnionFind::new(mesh.indices.len());
+    let mut face_dsu = UnionFind::new(nf);
+    let mut boundary_dsu = UnionFind::new(nv);
     let mut on_boundary = vec![false; nv];
     let mut start = 0;
     while start < half.len() {

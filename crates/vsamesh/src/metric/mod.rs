@@ -14,32 +14,10 @@ mod l21;
 pub use l2::{L2Face, L2};
 pub use l21::L21;
 
+pub use crate::geometry::Plane;
 use crate::geometry::{self, Vec3};
 use std::fmt;
 use std::str::FromStr;
-
-/// A planar proxy `P = (X, N)`: the plane through `point` with unit `normal`.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Plane {
-    /// A point on the plane (the region's area-weighted barycenter after fitting).
-    pub point: Vec3,
-    /// Unit normal.
-    pub normal: Vec3,
-}
-
-impl Plane {
-    /// Signed distance of `p` to the plane.
-    #[inline]
-    pub fn signed_distance(&self, p: Vec3) -> f64 {
-        geometry::dot(self.normal, geometry::sub(p, self.point))
-    }
-
-    /// Orthogonal projection of `p` onto the plane.
-    #[inline]
-    pub fn project(&self, p: Vec3) -> Vec3 {
-        geometry::sub(p, geometry::scale(self.normal, self.signed_distance(p)))
-    }
-}
 
 /// Per-face data every metric reads, in one flat array per quantity (`#F` entries each).
 ///

@@ -6,6 +6,7 @@
 //! sorts or union-find over flat arrays — O(F log F) at most, no recursion.
 
 use crate::geometry::Vec3;
+use crate::union_find::UnionFind;
 
 /// Whether a triangle repeats a vertex index.
 #[inline]
@@ -17,41 +18,6 @@ pub(crate) fn is_degenerate(t: [u32; 3]) -> bool {
 #[inline]
 pub(crate) fn position_key(p: Vec3) -> [u64; 3] {
     p.map(|c| (c + 0.0).to_bits())
-}
-
-/// Disjoint sets over `0..n` with path halving; the smaller id becomes the root, so roots are
-/// deterministic.
-#[derive(Debug, Clone)]
-pub(crate) struct UnionFind {
-    parent: Vec<u32>,
-}
-
-impl UnionFind {
-    pub(crate) fn new(n: usize) -> Self {
-        Self {
-            parent: (0..n as u32).collect(),
-        }
-    }
-
-    pub(crate) fn find(&mut self, mut x: u32) -> u32 {
-        while self.parent[x as usize] != x {
-            let grand = self.parent[self.parent[x as usize] as usize];
-            self.parent[x as usize] = grand;
-            x = grand;
-        }
-        x
-    }
-
-    /// Joins the sets of `a` and `b`; `true` if they were different.
-    pub(crate) fn union(&mut self, a: u32, b: u32) -> bool {
-        let (ra, rb) = (self.find(a), self.find(b));
-        if ra == rb {
-            return false;
-        }
-        let (lo, hi) = if ra < rb { (ra, rb) } else { (rb, ra) };
-        self.parent[hi as usize] = lo;
-        true
-    }
 }
 
 /// The half-edges of the non-degenerate faces, grouped by undirected edge: each group is one

@@ -7,6 +7,7 @@ use super::{Mesher, Region};
 use crate::geometry;
 use crate::meshing::surface::NONE;
 use crate::meshing::{edge_key, FastMap};
+use crate::union_find::UnionFind;
 
 /// Global use counts of undirected edges and of anchor triples, and the anchors where the
 /// regions' triangles meet in more than one fan.
@@ -84,29 +85,19 @@ pub(super) fn pinched(tris: &[Vec<[u32; 3]>]) -> FastMap<u32, u32> {
         .collect();
     corners.sort_unstable();
     let mut out = FastMap::default();
-    let (mut local, mut parent): (Vec<u32>, Vec<usize>) = (Vec::new(), Vec::new());
-    pub(super) fn root(parent: &mut [usize], mut x: usize) -> usize {
-        while parent[x] != x {
-            parent[x] = parent[parent[x]];
-            x = parent[x];
-        }
-        x
-    }
+    let (mut local, mut sets): (Vec<u32>, UnionFind) = (Vec::new(), UnionFind::default());
     for fan in corners.chunk_by(|a, b| a.0 == b.0) {
         local.clear();
         local.extend(fan.iter().flat_map(|c| [c.1, c.2]));
         local.sort_unstable();
         local.dedup();
-        parent.clear();
-        parent.extend(0..local.len());
+        sets.reset(local.len());
         let mut components = local.len();
         for c in fan {
             let (Ok(a), Ok(b)) = (local.binary_search(&c.1), local.binary_search(&c.2)) else {
                 continue;
             };
-            let (ra, rb) = (root(&mut parent, a), root(&mut parent, b));
-            if ra != rb {
-                parent[ra] = rb;
+            if sets.union(a as u32, b as u32) {
                 components -= 1;
             }
         }

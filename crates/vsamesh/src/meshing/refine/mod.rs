@@ -61,11 +61,11 @@ mod planar;
 use super::anchors::{self, Loops, SHIFT_LIMIT};
 use super::cdt::{self, Coloring, Interiors};
 use super::chords::{self, Arcs};
-use super::split::Plane;
 use super::surface::{Surface, NONE};
 use super::validate::{face_state, longest_edge, FaceState};
 use super::{edge_key, ChordCriterion, FastSet, MeshingOptions, RefineCounts};
 use crate::eval::bvh::Bvh;
+use crate::geometry::Plane;
 use crate::geometry::{self, Vec3};
 use crate::mesh::TriMesh;
 use check::{check_region, Defect, Failure};
@@ -636,7 +636,7 @@ mod tests {
             .proxies
             .iter()
             .map(|q| Plane {
-                center: q.center,
+                point: q.center,
                 normal: q.normal,
             })
             .collect();
@@ -708,7 +708,7 @@ mod tests {
         let surf = Surface::new(&mesh, &vec![0; mesh.num_faces()]);
         let loops = boundary_loops(&surf).unwrap();
         let planes = vec![Plane {
-            center: [0.5, 0.5, 0.0],
+            point: [0.5, 0.5, 0.0],
             normal: [0.0, 0.0, 1.0],
         }];
         let mut m = Mesher::new(
