@@ -275,25 +275,7 @@ fn read_weights(path: &Path, input: &Input) -> Result<Vec<f64>, CliError> {
 
 /// Checks the partition options that do not depend on the mesh.
 pub fn check_partition_options(o: &PartitionOpts) -> Result<(), CliError> {
-    for (name, v) in [("--tolerance", o.tolerance), ("--max-error", o.max_error)] {
-        if let Some(v) = v {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(CliError::Usage(format!(
-                    "{name} {v} is invalid: expected a finite number >= 0"
-                )));
-            }
-        }
-    }
-    if o.smooth_normals && !(o.smooth_angle > 0.0 && o.smooth_angle <= 180.0) {
-        return Err(CliError::Usage(format!(
-            "--smooth-angle {} is out of range (0, 180]",
-            o.smooth_angle
-        )));
-    }
-    if o.smooth_normals && o.smooth_faces == 0 {
-        return Err(CliError::Usage("--smooth-faces must be at least 1".into()));
-    }
-    Ok(())
+    library_options(o, None).map(|_| ())
 }
 
 /// Builds the library options from the command line.
@@ -303,6 +285,15 @@ pub fn partition_options(o: &PartitionOpts, input: &Input) -> Result<PartitionOp
         Some(p) => Some(read_weights(p, input)?),
         None => None,
     };
+    library_options(o, weights)
+}
+
+/// The library options of the command line with `weights`, checked by the library's own
+/// [`PartitionOptions::validate`] (its errors name the flags).
+fn library_options(
+    o: &PartitionOpts,
+    weights: Option<Vec<f64>>,
+) -> Result<PartitionOptions, CliError> {
     let options = PartitionOptions {
         model: ModelOptions {
             metric: metric(o.metric),

@@ -35,22 +35,11 @@ pub struct Approximated {
 
 /// The meshing options of the command line, checked.
 pub fn meshing_options(a: &ApproximateArgs) -> Result<MeshingOptions, CliError> {
-    if !(0.0..90.0).contains(&a.polygon_angle) {
-        return Err(CliError::Usage(format!(
-            "--polygon-angle {} is out of range [0, 90)",
-            a.polygon_angle
-        )));
-    }
     let threshold = a.chord_threshold.unwrap_or(match a.chord_criterion {
         ChordArg::Deviation => vsamesh::meshing::DEFAULT_DEVIATION_THRESHOLD,
         ChordArg::Paper => vsamesh::meshing::DEFAULT_CHORD_THRESHOLD,
         ChordArg::Distance => vsamesh::meshing::DEFAULT_DISTANCE_THRESHOLD,
     });
-    if !(threshold.is_finite() && threshold >= 0.0) {
-        return Err(CliError::Usage(format!(
-            "--chord-threshold {threshold} is invalid: expected a finite number >= 0"
-        )));
-    }
     let options = MeshingOptions {
         chord: match a.chord_criterion {
             ChordArg::Deviation => ChordCriterion::Deviation { threshold },
@@ -65,6 +54,18 @@ pub fn meshing_options(a: &ApproximateArgs) -> Result<MeshingOptions, CliError> 
         polygon_angle_degrees: a.polygon_angle,
         ..MeshingOptions::default()
     };
+    // the library checks the ranges; the command line names its options as flags
+    options.validate().map_err(|e| match e {
+        MeshingError::InvalidOption {
+            name,
+            value,
+            expected,
+        } => CliError::Usage(format!(
+            "--{} {value} is invalid: {expected}",
+            name.replace(' ', "-")
+        )),
+        e => CliError::Usage(e.to_string()),
+    })?;
     Ok(options)
 }
 

@@ -171,6 +171,33 @@ impl Default for MeshingOptions {
     }
 }
 
+impl MeshingOptions {
+    /// Checks every value range: the chord threshold (finite, ≥ 0) and the polygon angle
+    /// (degrees in [0, 90)).
+    ///
+    /// # Errors
+    /// [`MeshingError::InvalidOption`] naming the first option out of its range.
+    pub fn validate(&self) -> Result<(), MeshingError> {
+        let t = self.chord.threshold();
+        if !(t.is_finite() && t >= 0.0) {
+            return Err(MeshingError::InvalidOption {
+                name: "chord threshold",
+                value: t,
+                expected: "a finite number >= 0",
+            });
+        }
+        let a = self.polygon_angle_degrees;
+        if !(a.is_finite() && (0.0..90.0).contains(&a)) {
+            return Err(MeshingError::InvalidOption {
+                name: "polygon angle",
+                value: a,
+                expected: "degrees in [0, 90)",
+            });
+        }
+        Ok(())
+    }
+}
+
 /// How often each fallback was needed.
 #[derive(Debug, Clone, Default, PartialEq, Eq)]
 pub struct RefineCounts {
@@ -831,22 +858,7 @@ fn check_arguments(
             });
         }
     }
-    let t = options.chord.threshold();
-    if !(t.is_finite() && t >= 0.0) {
-        return Err(MeshingError::InvalidOption {
-            name: "chord threshold",
-            value: t,
-            expected: "a finite number >= 0",
-        });
-    }
-    let a = options.polygon_angle_degrees;
-    if !(a.is_finite() && (0.0..90.0).contains(&a)) {
-        return Err(MeshingError::InvalidOption {
-            name: "polygon angle",
-            value: a,
-            expected: "degrees in [0, 90)",
-        });
-    }
+    options.validate()?;
     Ok(())
 }
 
