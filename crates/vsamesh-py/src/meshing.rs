@@ -10,8 +10,7 @@ use pyo3::types::PyDict;
 use std::sync::Arc;
 use vsamesh::meshing::{
     extract_mesh, extract_mesh_within, ChordCriterion, Meshing, MeshingOptions, OutputKind,
-    TargetMeshing, DEFAULT_CHORD_THRESHOLD, DEFAULT_DEVIATION_THRESHOLD,
-    DEFAULT_DISTANCE_THRESHOLD,
+    TargetMeshing,
 };
 use vsamesh::{Approximator, TriMesh};
 
@@ -24,24 +23,20 @@ pub(crate) fn options(
     polygon_angle: f64,
     flip_edges: bool,
 ) -> Result<MeshingOptions, Error> {
-    let chord = match chord_criterion.to_ascii_lowercase().as_str() {
-        "deviation" => ChordCriterion::Deviation {
-            threshold: chord_threshold.unwrap_or(DEFAULT_DEVIATION_THRESHOLD),
-        },
-        "paper" => ChordCriterion::Paper {
-            threshold: chord_threshold.unwrap_or(DEFAULT_CHORD_THRESHOLD),
-        },
-        "distance" => ChordCriterion::Distance {
-            threshold: chord_threshold.unwrap_or(DEFAULT_DISTANCE_THRESHOLD),
-        },
-        _ => {
-            return Err(Error::new(
+    let chord: ChordCriterion = chord_criterion.parse().map_err(
+        |e: vsamesh::meshing::UnknownChordCriterion| {
+            Error::new(
                 Kind::Option,
                 format!(
-                "unknown chord_criterion {chord_criterion:?}: expected \"deviation\", \"paper\" or \"distance\""
-            ),
-            ))
-        }
+                    "unknown chord_criterion {:?}: expected \"deviation\", \"paper\" or \"distance\"",
+                    e.0
+                ),
+            )
+        },
+    )?;
+    let chord = match chord_threshold {
+        Some(t) => chord.with_threshold(t),
+        None => chord,
     };
     Ok(MeshingOptions {
         chord,

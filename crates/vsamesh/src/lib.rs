@@ -8,7 +8,7 @@
 //! Modules follow the pipeline:
 //! * [`mesh`] — the input surface: validated [`TriMesh`], file IO, topology, repair, stats.
 //! * [`metric`] — L²,¹ and L² errors and best fits from additive moments.
-//! * [`flood`] — distortion-minimizing flooding and per-region statistics.
+//! * `flood` (internal) — distortion-minimizing flooding, boundary relaxation, Morton order.
 //! * [`lloyd`] — the stateful [`Approximator`]: seeding, iterations, insert/merge/split/teleport.
 //! * [`smoothing`] — normal-field smoothing.
 //! * [`meshing`] — anchors, chords, discrete constrained Delaunay triangulation, polygons.

@@ -317,7 +317,7 @@ impl Approximator {
     }
 
     /// Sets the cancellation token polled between the steps of the long operations (the
-    /// `run` methods, seeding, the error-target search of [`partition_with_cancel`]): once it
+    /// `run` methods, seeding, the error-target search of [`crate::partition_with_cancel`]): once it
     /// is set they stop at the next step boundary, leave the approximator in the state of the
     /// last completed step and return [`ApproxError::Cancelled`]. A clone of the approximator
     /// shares the token.

@@ -85,7 +85,7 @@ pub enum ApproxError {
     /// An operation needs a partition but `seed` has not been called.
     #[error("no partition yet: call seed first")]
     NotSeeded,
-    /// The computation was stopped through its [`Cancel`] token; the approximator keeps the
+    /// The computation was stopped through its [`crate::Cancel`] token; the approximator keeps the
     /// state of the last completed step.
     #[error("cancelled")]
     Cancelled,

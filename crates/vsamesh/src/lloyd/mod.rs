@@ -9,7 +9,7 @@
 //! non-empty, each proxy is the best fit of its region, and the per-region statistics (error,
 //! next seed, worst face) are those of the current labels and proxies.
 //!
-//! Internally faces are stored in Morton order (see [`crate::flood::order`]); every face id
+//! Internally faces are stored in Morton order (see the internal module `flood::order`); every face id
 //! and array crossing the public API is in input order.
 
 mod approximator;

@@ -66,7 +66,7 @@ pub enum Assignment {
     /// mesh again from those seeds. The default; O(F log F) per iteration.
     #[default]
     Flood,
-    /// One flood, then boundary relaxation ([`crate::flood::relax`]): the first iteration
+    /// One flood, then boundary relaxation (module `flood::relax`): the first iteration
     /// after seeding or any other change of the partition (insertion, merge, split,
     /// teleportation) floods as [`Assignment::Flood`] does; each following one moves faces on
     /// region boundaries to an adjacent region wherever that lowers the two regions'

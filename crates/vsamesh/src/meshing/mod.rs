@@ -6,23 +6,23 @@
 //!   into connected patches of equal label (so messy inputs mesh like clean ones); a patch that
 //!   covers a whole closed component (no boundary to build a polygon from) is split in two by a
 //!   small L²,¹ clustering of its normals ([`RefineCounts::split_regions`]);
-//! * [`anchors`] — region boundary loops, junction anchors, at least three anchors per loop,
+//! * `anchors` — region boundary loops, junction anchors, at least three anchors per loop,
 //!   anchor positions (projection onto the incident proxies, with a safeguard);
-//! * [`chords`] — recursive chord subdivision of the boundary arcs (paper criterion or plain
+//! * `chords` — recursive chord subdivision of the boundary arcs (paper criterion or plain
 //!   distance), and a fix-up so that no two chords join the same anchors;
 //! * [`cdt`](self) — discrete constrained Delaunay triangulation by multi-source flooding, and
 //!   each triangle's *reference*: the area vector of the input surface it replaces;
-//! * [`refine`] — per-region checks, then local refinement of the regions that fail: anchors
+//! * `refine` — per-region checks, then local refinement of the regions that fail: anchors
 //!   added where the defect is (on the arc that strays from its chord, at the dual vertex of a
 //!   bad triangle, between two cells that must not touch), only those regions and their
 //!   neighbours re-flooded; the few regions that still fail are triangulated in their plane or
 //!   by simplifying their own input faces (`collapse`); then, under
 //!   [`ChordCriterion::Deviation`] (the default), the deviation refinement: anchors where the
 //!   output and the input are farther apart than the threshold, on arcs and inside regions;
-//! * [`flips`] — compactness-improving edge flips inside regions;
-//! * [`polygons`] — quads, then larger convex polygons within an angle bound;
-//! * [`mod@validate`] — the validator (public), run on every result;
-//! * [`target`] — [`extract_mesh_within`]: the meshing refined until the measured Hausdorff
+//! * `flips` — compactness-improving edge flips inside regions;
+//! * `polygons` — quads, then larger convex polygons within an angle bound;
+//! * `mod@validate` — the validator (public), run on every result;
+//! * `target` — `extract_mesh_within`: the meshing refined until the measured Hausdorff
 //!   distance to the input is within a target.
 //!
 //! Guarantees, checked by [`validate()`] on every output and reported in
@@ -96,7 +96,7 @@ pub enum ChordCriterion {
     /// input by more than `threshold · diagonal` in either direction — an input vertex far
     /// from the output triangles around it, or a point of an output triangle (centroid, edge
     /// midpoints) far from the input faces it replaces — measured locally once the
-    /// triangulation is valid, until both are within the threshold ([`refine`] explains the
+    /// triangulation is valid, until both are within the threshold (`refine` explains the
     /// rounds). Range ≥ 0; e.g. 0.01. Arcs are not split beforehand by any other criterion.
     Deviation {
         /// Largest deviation, ≥ 0, relative to the bounding-box diagonal.
@@ -111,6 +111,69 @@ impl ChordCriterion {
             ChordCriterion::Paper { threshold }
             | ChordCriterion::Distance { threshold }
             | ChordCriterion::Deviation { threshold } => threshold,
+        }
+    }
+}
+
+impl ChordCriterion {
+    /// The criterion's name: `"paper"`, `"distance"` or `"deviation"`.
+    pub fn name(self) -> &'static str {
+        match self {
+            ChordCriterion::Paper { .. } => "paper",
+            ChordCriterion::Distance { .. } => "distance",
+            ChordCriterion::Deviation { .. } => "deviation",
+        }
+    }
+
+    /// The same criterion with another threshold.
+    pub fn with_threshold(self, threshold: f64) -> Self {
+        match self {
+            ChordCriterion::Paper { .. } => ChordCriterion::Paper { threshold },
+            ChordCriterion::Distance { .. } => ChordCriterion::Distance { threshold },
+            ChordCriterion::Deviation { .. } => ChordCriterion::Deviation { threshold },
+        }
+    }
+}
+
+/// The error of parsing an unknown chord criterion name.
+#[derive(Debug, Clone, PartialEq, Eq, Error)]
+#[error("unknown chord criterion {0:?}: expected \"deviation\", \"paper\" or \"distance\"")]
+pub struct UnknownChordCriterion(pub String);
+
+impl std::str::FromStr for ChordCriterion {
+    type Err = UnknownChordCriterion;
+
+    /// A criterion by name (case-insensitive), with its default threshold.
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s.to_ascii_lowercase().as_str() {
+            "paper" => Ok(ChordCriterion::Paper {
+                threshold: DEFAULT_CHORD_THRESHOLD,
+            }),
+            "distance" => Ok(ChordCriterion::Distance {
+                threshold: DEFAULT_DISTANCE_THRESHOLD,
+            }),
+            "deviation" => Ok(ChordCriterion::Deviation {
+                threshold: DEFAULT_DEVIATION_THRESHOLD,
+            }),
+            _ => Err(UnknownChordCriterion(s.to_string())),
+        }
+    }
+}
+
+/// The error of parsing an unknown output kind name.
+#[derive(Debug, Clone, PartialEq, Eq, Error)]
+#[error("unknown output kind {0:?}: expected \"polygons\" or \"triangles\"")]
+pub struct UnknownOutputKind(pub String);
+
+impl std::str::FromStr for OutputKind {
+    type Err = UnknownOutputKind;
+
+    /// `"polygons"` or `"triangles"` (case-insensitive).
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s.to_ascii_lowercase().as_str() {
+            "polygons" => Ok(OutputKind::Polygons),
+            "triangles" => Ok(OutputKind::Triangles),
+            _ => Err(UnknownOutputKind(s.to_string())),
         }
     }
 }
@@ -225,7 +288,7 @@ pub struct RefineCounts {
     pub vertex: usize,
     /// … an edge or triangle also used by another region.
     pub conflict: usize,
-    /// Regions that needed at least one refinement round ([`refine`]).
+    /// Regions that needed at least one refinement round (`refine`).
     pub refined_regions: usize,
     /// Anchors added on arcs by the refinement.
     pub arc_anchors: usize,
@@ -339,7 +402,24 @@ impl RefineCounts {
 
 #[cfg(test)]
 mod tests {
-    use super::RefineCounts;
+    use super::{ChordCriterion, OutputKind, RefineCounts};
+
+    #[test]
+    fn option_enums_parse_their_names() {
+        for c in [
+            ChordCriterion::Paper { threshold: 0.2 },
+            ChordCriterion::Distance { threshold: 0.005 },
+            ChordCriterion::Deviation { threshold: 0.01 },
+        ] {
+            let parsed: ChordCriterion = c.name().to_uppercase().parse().unwrap();
+            assert_eq!(parsed, c);
+            assert_eq!(parsed.with_threshold(0.5).threshold(), 0.5);
+        }
+        assert!("sagitta".parse::<ChordCriterion>().is_err());
+        assert_eq!("Triangles".parse(), Ok(OutputKind::Triangles));
+        assert_eq!("polygons".parse(), Ok(OutputKind::Polygons));
+        assert!("quads".parse::<OutputKind>().is_err());
+    }
 
     #[test]
     fn named_counts_cover_every_field() {
@@ -487,7 +567,7 @@ const MAX_MERGE_PASSES: usize = 2;
 ///
 /// Returns the mesh with its validation report, or an error for invalid arguments. Cost:
 /// O(F log F) for the first triangulation, then O(R log R) per refined region of R faces
-/// ([`refine`]).
+/// (`refine`).
 pub fn extract_mesh(
     mesh: &TriMesh,
     labels: &[u32],
