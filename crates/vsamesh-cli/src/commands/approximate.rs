@@ -35,22 +35,11 @@ pub struct Approximated {
 
 /// The meshing options of the command line, checked.
 pub fn meshing_options(a: &ApproximateArgs) -> Result<MeshingOptions, CliError> {
-    if !(0.0..90.0).contains(&a.polygon_angle) {
-        return Err(CliError::Usage(format!(
-            "--polygon-angle {} is out of range [0, 90)",
-            a.polygon_angle
-        )));
-    }
     let threshold = a.chord_threshold.unwrap_or(match a.chord_criterion {
         ChordArg::Deviation => vsamesh::meshing::DEFAULT_DEVIATION_THRESHOLD,
         ChordArg::Paper => vsamesh::meshing::DEFAULT_CHORD_THRESHOLD,
         ChordArg::Distance => vsamesh::meshing::DEFAULT_DISTANCE_THRESHOLD,
     });
-    if !(threshold.is_finite() && threshold >= 0.0) {
-        return Err(CliError::Usage(format!(
-            "--chord-threshold {threshold} is invalid: expected a finite number >= 0"
-        )));
-    }
     let options = MeshingOptions {
         chord: match a.chord_criterion {
             ChordArg::Deviation => ChordCriterion::Deviation { threshold },
@@ -65,6 +54,18 @@ pub fn meshing_options(a: &ApproximateArgs) -> Result<MeshingOptions, CliError> 
         polygon_angle_degrees: a.polygon_angle,
         ..MeshingOptions::default()
     };
+    // the library checks the ranges; the command line names its options as flags
+    options.validate().map_err(|e| match e {
+        MeshingError::InvalidOption {
+            name,
+            value,
+            expected,
+        } => CliError::Usage(format!(
+            "--{} {value} is invalid: {expected}",
+            name.replace(' ', "-")
+        )),
+        e => CliError::Usage(e.to_string()),
+    })?;
     Ok(options)
 }
 
@@ -165,7 +166,19 @@ pub fn approximate(
     reporter.stage("writing");
     write_mesh(&a.output, &meshing.mesh, &WriteOptions::default())
         .map_err(|e| CliError::Output(e.to_string()))?;
-    write_labels(o.labels.as_deref(), &p, &input)?;
+    // the labels written are those of the partition the output was built from (the meshing
+    // changes it only where it cannot mesh a region as given: `relabelled_faces`)
+    let built_from;
+    let labelled = if meshing.relabelled_faces == 0 {
+        &p
+    } else {
+        built_from = Partition {
+            labels: meshing.labels.clone(),
+            ..p.clone()
+        };
+        &built_from
+    };
+    write_labels(o.labels.as_deref(), labelled, &input)?;
     reporter.finish();
     let total_s = t0.elapsed().as_secs_f64();
     let mut json = None;
@@ -187,6 +200,7 @@ pub fn approximate(
             "anchors": meshing.anchors,
             "max_anchor_displacement": meshing.max_anchor_displacement,
             "max_anchor_displacement_relative": meshing.max_anchor_displacement_relative,
+            "relabelled_faces": meshing.relabelled_faces,
             // the old name of refinement.rejected_regions, kept for one release
             "repaired_regions": meshing.refinement.rejected_regions(),
             "refinement": meshing
