@@ -212,14 +212,19 @@ def report(paths, plot, max_dev=None):
                                  and (metric is None or x.get("metric") == metric))
                     if pts:
                         lab = tool + (f" {metric}" if metric else "")
-                        ax.plot(*zip(*pts), st, label=lab, ms=4, lw=1,
-                                alpha=1.0 if metric in (None, "l21") else 0.5)
+                        color = f"C{list(style).index(tool)}"
+                        ax.plot(*zip(*pts), st, label=lab, ms=4, lw=1, color=color,
+                                alpha=1.0 if metric in (None, "l21") else 0.45)
             ax.set_xscale("log"); ax.set_yscale("log"); ax.set_title(m, fontsize=9)
             ax.set_xlabel("output vertices", fontsize=8); ax.set_ylabel("Hausdorff % diag", fontsize=8)
             ax.tick_params(labelsize=7)
         for ax in axs[n:]:
             ax.axis("off")
-        axs[0].legend(fontsize=6)
+        handles = {}
+        for ax in axs[:n]:
+            for h, lab in zip(*ax.get_legend_handles_labels()):
+                handles.setdefault(lab, h)
+        fig.legend(handles.values(), handles.keys(), fontsize=7, loc="lower right")
         fig.tight_layout()
         fig.savefig(plot, dpi=110)
 
