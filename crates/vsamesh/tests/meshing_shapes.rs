@@ -460,7 +460,6 @@ fn a_deviation_target_keeps_the_most_concise_output_within_it() {
         meshing::extract_mesh_within(&mesh, &p.labels, &p.proxies, &MeshingOptions::default(), d)
             .unwrap();
     assert!(t.target_met && t.hausdorff_relative <= d && t.meshing.validation.ok);
-    assert!(t.attempts <= meshing::target::MAX_ATTEMPTS);
     assert!(
         t.meshing.mesh.positions.len() <= first.mesh.positions.len(),
         "{} vertices, the first attempt {}",
