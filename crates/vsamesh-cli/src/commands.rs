@@ -10,6 +10,7 @@ use serde_json::{json, Value};
 use std::path::Path;
 use std::time::Instant;
 use vsamesh::mesh::io::{read_mesh, writable_format, LoadedMesh};
+use vsamesh::mesh::per_face::{self, PerFaceError};
 use vsamesh::mesh::repair::{repair, RepairOptions, RepairReport, Repaired};
 use vsamesh::mesh::stats::MeshInfo;
 use vsamesh::mesh::PolyMesh;
@@ -234,43 +235,31 @@ fn assignment(a: AssignArg) -> Assignment {
     }
 }
 
-/// Reads a weights file: one finite number ≥ 0 per line (blank lines and `#` comments
-/// ignored), one per loaded triangle; returned per repaired face.
+/// Reads a weights file ([`vsamesh::mesh::per_face`]: one finite number ≥ 0 per input
+/// triangle, in input order); returned per repaired face.
 fn read_weights(path: &Path, input: &Input) -> Result<Vec<f64>, CliError> {
     let text = std::fs::read_to_string(path)
         .map_err(|e| CliError::Input(format!("{}: {e}", path.display())))?;
-    let mut w = Vec::new();
-    for (n, line) in text.lines().enumerate() {
-        let s = line.split('#').next().unwrap_or("").trim();
-        if s.is_empty() {
-            continue;
-        }
-        let v: f64 = s.parse().map_err(|_| {
-            CliError::Input(format!("{}:{}: not a number: {s:?}", path.display(), n + 1))
-        })?;
-        if !(v.is_finite() && v >= 0.0) {
-            return Err(CliError::Input(format!(
-                "{}:{}: weight {v} is invalid: weights must be finite and >= 0",
-                path.display(),
-                n + 1
-            )));
-        }
-        w.push(v);
-    }
-    let expected = input.input_faces;
-    if w.len() != expected {
-        return Err(CliError::Input(format!(
-            "{}: {} weights for {expected} faces (one per triangle, in input order)",
-            path.display(),
-            w.len()
-        )));
-    }
-    Ok(input
-        .repaired
-        .face_map
-        .iter()
-        .map(|&f| w[f as usize])
-        .collect())
+    let bad = |e: PerFaceError| {
+        let file = path.display();
+        CliError::Input(match e {
+            PerFaceError::Count { expected, got } => {
+                format!(
+                    "{file}: {got} weights for {expected} faces (one per triangle, in input order)"
+                )
+            }
+            // the line number joins the path, as compilers print it
+            e => {
+                let what = e.to_string();
+                match what.strip_prefix("line ").and_then(|w| w.split_once(": ")) {
+                    Some((line, what)) => format!("{file}:{line}: {what}"),
+                    None => format!("{file}: {what}"),
+                }
+            }
+        })
+    };
+    let w = per_face::parse_weights(&text).map_err(bad)?;
+    per_face::to_repaired_faces(&w, input.input_faces, &input.repaired.face_map).map_err(bad)
 }
 
 /// Checks the partition options that do not depend on the mesh.

@@ -114,24 +114,20 @@ pub fn distortion(
     })
 }
 
-/// Parses a labels file: non-negative integers (< 2³²) separated by whitespace or commas, one
-/// per face in face order; `#` starts a comment that runs to the end of the line.
+/// Parses a labels file ([`crate::mesh::per_face`]'s grammar: non-negative integers (< 2³²)
+/// separated by whitespace or commas, one per face in face order; `#` starts a comment that
+/// runs to the end of the line).
 pub fn parse_labels(text: &str) -> Result<Vec<u32>, EvalError> {
-    let mut labels = Vec::new();
-    for (i, line) in text.lines().enumerate() {
-        let content = line.split('#').next().unwrap_or("");
-        for token in content.split(|c: char| c.is_whitespace() || c == ',') {
-            if token.is_empty() {
-                continue;
-            }
-            let value = token.parse::<u32>().map_err(|_| EvalError::BadLabel {
-                line: i + 1,
-                token: token.chars().take(40).collect(),
-            })?;
-            labels.push(value);
+    crate::mesh::per_face::parse_labels(text).map_err(|e| match e {
+        crate::mesh::per_face::PerFaceError::BadToken { line, token, .. } => {
+            EvalError::BadLabel { line, token }
         }
-    }
-    Ok(labels)
+        // labels have no other failure
+        other => EvalError::BadLabel {
+            line: 0,
+            token: other.to_string(),
+        },
+    })
 }
 
 #[cfg(test)]

@@ -10,6 +10,7 @@
 //! * [`stats`] — the numbers `vsamesh info` prints.
 
 pub mod io;
+pub mod per_face;
 pub mod poly;
 pub mod repair;
 pub mod stats;
