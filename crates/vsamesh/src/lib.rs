@@ -12,6 +12,7 @@
 //! * [`lloyd`] — the stateful [`Approximator`]: seeding, iterations, insert/merge/split/teleport.
 //! * [`smoothing`] — normal-field smoothing.
 //! * [`meshing`] — anchors, chords, discrete constrained Delaunay triangulation, polygons.
+//! * [`points`] — point clouds: files, neighbours, normals, density weights, planar extents.
 //! * [`eval`] — Hausdorff and surface distances, distortion of labelled meshes.
 //! * [`cancel`] — the [`Cancel`] token that stops long computations between their steps.
 //!
@@ -35,6 +36,7 @@ pub mod mesh;
 pub mod meshing;
 pub mod metric;
 pub mod partition;
+pub mod points;
 pub mod proxy;
 pub mod shapes;
 pub mod smoothing;

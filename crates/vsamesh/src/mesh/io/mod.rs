@@ -48,11 +48,11 @@
 
 mod obj;
 mod off;
-mod ply;
+pub(crate) mod ply;
 pub mod polygon;
 mod stl;
-mod text;
-mod write;
+pub(crate) mod text;
+pub(crate) mod write;
 
 pub use write::{
     proxy_color, writable_format, write_mesh, write_mesh_to, FaceOutput, WriteOptions,
@@ -519,6 +519,10 @@ pub(crate) struct RawMesh {
     /// Polygon `i` is `indices[offsets[i]..offsets[i + 1]]`; starts with 0.
     pub offsets: Vec<u32>,
     pub face_proxy: Option<Vec<u32>>,
+    /// PLY read for a point cloud: the per-vertex `nx ny nz`, when the file has them.
+    pub normals: Option<Vec<Vec3>>,
+    /// PLY read for a point cloud: the per-vertex colours, when the file has them.
+    pub colors: Option<Vec<[u8; 3]>>,
     pub encoding: Encoding,
     pub file_vertices: usize,
     pub welded_vertices: usize,

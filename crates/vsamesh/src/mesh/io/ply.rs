@@ -77,6 +77,10 @@ enum Role {
     Indices,
     Strip,
     Proxy,
+    /// Vertex normal component (point clouds only).
+    Normal(usize),
+    /// Vertex colour channel (point clouds only).
+    Color(usize),
 }
 
 #[derive(Debug)]
@@ -249,8 +253,10 @@ fn parse_header(bytes: &[u8], name: &str) -> Result<Header, IoError> {
     })
 }
 
-/// Assigns roles to the properties of the elements vsamesh reads; checks their types.
-fn assign_roles(header: &mut Header, name: &str) -> Result<(), IoError> {
+/// Assigns roles to the properties of the elements vsamesh reads; checks their types. With
+/// `attributes`, the vertex normals (`nx ny nz`) and colours (`red green blue`, or
+/// `r g b`, `diffuse_red …`) get roles too, when all three of a kind are scalars.
+fn assign_roles(header: &mut Header, name: &str, attributes: bool) -> Result<(), IoError> {
     let file = || name.to_owned();
     let mut seen_vertex = false;
     for elem in &mut header.elements {
@@ -278,6 +284,9 @@ fn assign_roles(header: &mut Header, name: &str) -> Result<(), IoError> {
                         });
                     }
                     p.role = Role::Coord(d);
+                }
+                if attributes {
+                    assign_attributes(&mut elem.props);
                 }
             }
             "face" | "tristrips" => {
@@ -324,10 +333,70 @@ fn assign_roles(header: &mut Header, name: &str) -> Result<(), IoError> {
     Ok(())
 }
 
+/// Gives the vertex normal and colour properties their roles, for each kind whose three
+/// properties all exist as scalars (a partial set is skipped, as unknown properties are).
+fn assign_attributes(props: &mut [Property]) {
+    type Names = &'static [[&'static [u8]; 3]];
+    type MakeRole = fn(usize) -> Role;
+    let kinds: [(Names, MakeRole); 2] = [
+        (
+            &[
+                [b"nx", b"ny", b"nz"],
+                [b"normal_x", b"normal_y", b"normal_z"],
+            ],
+            Role::Normal,
+        ),
+        (
+            &[
+                [b"red", b"green", b"blue"],
+                [b"r", b"g", b"b"],
+                [b"diffuse_red", b"diffuse_green", b"diffuse_blue"],
+            ],
+            Role::Color,
+        ),
+    ];
+    for (names, role) in kinds {
+        for set in names {
+            let found: Vec<Option<usize>> = set
+                .iter()
+                .map(|n| {
+                    props
+                        .iter()
+                        .position(|p| p.name == *n && matches!(p.kind, Kind::Scalar(_)))
+                })
+                .collect();
+            if found.iter().all(Option::is_some) {
+                for (d, i) in found.into_iter().flatten().enumerate() {
+                    props[i].role = role(d);
+                }
+                break;
+            }
+        }
+    }
+}
+
+/// Whether the header of the PLY file `bytes` declares no face: no `face` or `tristrips`
+/// element, or only empty ones — a point cloud. `None` when the header cannot be parsed.
+pub(crate) fn declares_no_faces(bytes: &[u8]) -> Option<bool> {
+    let header = parse_header(bytes, "").ok()?;
+    Some(
+        header
+            .elements
+            .iter()
+            .all(|e| !(e.name == "face" || e.name == "tristrips") || e.count == 0),
+    )
+}
+
 pub(crate) fn read(bytes: &[u8], name: &str) -> Result<RawMesh, IoError> {
+    read_with(bytes, name, false)
+}
+
+/// [`read`]; with `attributes`, also the per-vertex normals and colours
+/// ([`RawMesh::normals`], [`RawMesh::colors`]), for point clouds.
+pub(crate) fn read_with(bytes: &[u8], name: &str, attributes: bool) -> Result<RawMesh, IoError> {
     let file = || name.to_owned();
     let mut header = parse_header(bytes, name)?;
-    assign_roles(&mut header, name)?;
+    assign_roles(&mut header, name, attributes)?;
     let remaining = bytes.len().saturating_sub(header.body);
 
     // counts against limits and against what the remaining bytes can hold
@@ -372,11 +441,24 @@ pub(crate) fn read(bytes: &[u8], name: &str) -> Result<RawMesh, IoError> {
     };
     let mut raw = RawMesh::with_capacity(cap_v, cap_f);
     raw.encoding = header.encoding;
+    let mut float_color = false;
+    if let Some(v) = header.elements.iter().find(|e| e.used == Use::Vertices) {
+        if v.props.iter().any(|p| matches!(p.role, Role::Normal(_))) {
+            raw.normals = Some(Vec::with_capacity(cap_v));
+        }
+        if v.props.iter().any(|p| matches!(p.role, Role::Color(_))) {
+            raw.colors = Some(Vec::with_capacity(cap_v));
+            float_color = v.props.iter().any(|p| {
+                matches!(p.role, Role::Color(_)) && matches!(p.kind, Kind::Scalar(s) if !s.is_int())
+            });
+        }
+    }
     let mut sink = Sink {
         raw,
         nv,
         proxy: None,
         strip: Strip::default(),
+        float_color,
     };
     let body = bytes.get(header.body..).unwrap_or_default();
     match header.encoding {
@@ -397,6 +479,8 @@ struct Sink {
     nv: usize,
     proxy: Option<Vec<u32>>,
     strip: Strip,
+    /// Whether the vertex colours are floats in `[0, 1]` (else integers in `0..=255`).
+    float_color: bool,
 }
 
 /// The last two indices of the current triangle strip and the parity of the next triangle.
@@ -504,6 +588,7 @@ fn read_ascii(header: &Header, body: &[u8], name: &str, sink: &mut Sink) -> Resu
             let at = || Location::text(&elem.name, i, no);
             let mut toks = text::tokens(line);
             let mut p = [0.0; 3];
+            let mut attr = Attributes::default();
             let mut proxy = 0;
             for prop in &elem.props {
                 let mut next = || {
@@ -525,9 +610,18 @@ fn read_ascii(header: &Header, body: &[u8], name: &str, sink: &mut Sink) -> Resu
                     })
                 };
                 match (prop.kind, prop.role) {
-                    (Kind::Scalar(_), Role::Coord(d)) => {
+                    (
+                        Kind::Scalar(_),
+                        role @ (Role::Coord(_) | Role::Normal(_) | Role::Color(_)),
+                    ) => {
                         let tok = next()?;
-                        p[d] = match text::parse_f64(tok) {
+                        let slot = match role {
+                            Role::Normal(d) => &mut attr.normal[d],
+                            Role::Color(d) => &mut attr.color[d],
+                            Role::Coord(d) => &mut p[d],
+                            _ => continue,
+                        };
+                        *slot = match text::parse_f64(tok) {
                             Ok(v) => v,
                             Err(NumError::NonFinite(value)) => {
                                 return Err(IoError::NonFinite {
@@ -541,7 +635,7 @@ fn read_ascii(header: &Header, body: &[u8], name: &str, sink: &mut Sink) -> Resu
                                     file: file(),
                                     at: at(),
                                     token: text::show(tok),
-                                    expected: "a coordinate",
+                                    expected: "a number",
                                 })
                             }
                         };
@@ -605,7 +699,8 @@ fn read_ascii(header: &Header, body: &[u8], name: &str, sink: &mut Sink) -> Resu
                     ),
                 });
             }
-            finish_element(elem, sink, p, proxy).map_err(|()| too_many_corners(name, at()))?;
+            finish_element(elem, sink, p, &attr, proxy)
+                .map_err(|()| too_many_corners(name, at()))?;
         }
     }
     if let Some((no, _)) = lines.next_content(false) {
@@ -618,11 +713,37 @@ fn read_ascii(header: &Header, body: &[u8], name: &str, sink: &mut Sink) -> Resu
     Ok(())
 }
 
+/// The per-vertex attributes of one vertex as read (point clouds only).
+#[derive(Default)]
+struct Attributes {
+    normal: [f64; 3],
+    /// As written: `0..=255` for integer channels, `[0, 1]` for float ones.
+    color: [f64; 3],
+}
+
 /// Stores a finished vertex or face.
 #[inline]
-fn finish_element(elem: &Element, sink: &mut Sink, p: [f64; 3], proxy: u32) -> Result<(), ()> {
+fn finish_element(
+    elem: &Element,
+    sink: &mut Sink,
+    p: [f64; 3],
+    attr: &Attributes,
+    proxy: u32,
+) -> Result<(), ()> {
     match elem.used {
-        Use::Vertices => sink.raw.positions.push(p),
+        Use::Vertices => {
+            sink.raw.positions.push(p);
+            if let Some(n) = &mut sink.raw.normals {
+                n.push(attr.normal);
+            }
+            if let Some(c) = &mut sink.raw.colors {
+                let scale = if sink.float_color { 255.0 } else { 1.0 };
+                c.push(
+                    attr.color
+                        .map(|v| (v * scale).round().clamp(0.0, 255.0) as u8),
+                );
+            }
+        }
         Use::Faces => sink.end_face(proxy)?,
         Use::Strips => sink.strip = Strip::default(),
         Use::Skip => {}
@@ -735,11 +856,15 @@ fn read_binary(header: &Header, bytes: &[u8], name: &str, sink: &mut Sink) -> Re
                 ),
             };
             let mut p = [0.0; 3];
+            let mut attr = Attributes::default();
             let mut proxy = 0;
             for prop in &elem.props {
                 let start = r.pos;
                 match (prop.kind, prop.role) {
-                    (Kind::Scalar(s), Role::Coord(d)) => {
+                    (
+                        Kind::Scalar(s),
+                        role @ (Role::Coord(_) | Role::Normal(_) | Role::Color(_)),
+                    ) => {
                         let v = r.f64(s).ok_or_else(|| truncated(start))?;
                         if !v.is_finite() {
                             return Err(IoError::NonFinite {
@@ -748,7 +873,12 @@ fn read_binary(header: &Header, bytes: &[u8], name: &str, sink: &mut Sink) -> Re
                                 value: v,
                             });
                         }
-                        p[d] = v;
+                        match role {
+                            Role::Normal(d) => attr.normal[d] = v,
+                            Role::Color(d) => attr.color[d] = v,
+                            Role::Coord(d) => p[d] = v,
+                            _ => {}
+                        }
                     }
                     (Kind::Scalar(s), Role::Proxy) => {
                         let v = r.int(s).ok_or_else(|| truncated(start))?;
@@ -797,7 +927,8 @@ fn read_binary(header: &Header, bytes: &[u8], name: &str, sink: &mut Sink) -> Re
                 }
             }
             let pos = r.pos;
-            finish_element(elem, sink, p, proxy).map_err(|()| too_many_corners(name, at(pos)))?;
+            finish_element(elem, sink, p, &attr, proxy)
+                .map_err(|()| too_many_corners(name, at(pos)))?;
         }
     }
     let rest = bytes.get(r.pos..).unwrap_or_default();

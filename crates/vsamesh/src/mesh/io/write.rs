@@ -108,6 +108,20 @@ pub fn write_mesh(path: &Path, mesh: &PolyMesh, options: &WriteOptions) -> Resul
     let file = path.display().to_string();
     let format = writable_format(path)?;
     check(mesh, &file)?;
+    write_atomic(path, options.sync, &mut |w| {
+        encode(w, mesh, format, options)
+    })?;
+    Ok(format)
+}
+
+/// Writes what `encode` produces to `path` atomically: into a temporary file beside it
+/// (synced with `sync`), then renamed over it; the temporary file is removed on failure.
+pub(crate) fn write_atomic(
+    path: &Path,
+    sync: bool,
+    encode: &mut dyn FnMut(&mut dyn Write) -> std::io::Result<()>,
+) -> Result<(), IoError> {
+    let file = path.display().to_string();
     let io_err = |source| IoError::Io {
         file: file.clone(),
         source,
@@ -120,9 +134,9 @@ pub fn write_mesh(path: &Path, mesh: &PolyMesh, options: &WriteOptions) -> Resul
             .open(&tmp)
             .map_err(io_err)?;
         let mut w = BufWriter::new(f);
-        encode(&mut w, mesh, format, options).map_err(io_err)?;
+        encode(&mut w).map_err(io_err)?;
         let f: File = w.into_inner().map_err(|e| io_err(e.into_error()))?;
-        if options.sync {
+        if sync {
             f.sync_all().map_err(io_err)?;
         }
         drop(f);
@@ -132,7 +146,7 @@ pub fn write_mesh(path: &Path, mesh: &PolyMesh, options: &WriteOptions) -> Resul
         // best effort: the error being reported is the one that matters
         let _ = fs::remove_file(&tmp);
     }
-    result.map(|()| format)
+    result
 }
 
 /// The format `path` names, if it is one the writers support. Front ends call it before any
