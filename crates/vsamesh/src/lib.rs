@@ -9,6 +9,7 @@
 //! * [`mesh`] — the input surface: validated [`TriMesh`], file IO, topology, repair, stats.
 //! * [`metric`] — L²,¹ and L² errors and best fits from additive moments.
 //! * [`partition`](mod@partition) — distortion-minimizing flooding and per-region statistics.
+//! * [`graph`] — the variable-degree element graph: extra neighbours beyond mesh edges.
 //! * [`lloyd`] — the stateful [`Approximator`]: seeding, iterations, insert/merge/split/teleport.
 //! * [`smoothing`] — normal-field smoothing.
 //! * [`meshing`] — anchors, chords, discrete constrained Delaunay triangulation, polygons.
@@ -30,6 +31,7 @@
 pub mod cancel;
 pub mod eval;
 pub mod geometry;
+pub mod graph;
 pub mod lloyd;
 pub mod mesh;
 pub mod meshing;
@@ -41,6 +43,7 @@ pub mod smoothing;
 mod sort;
 
 pub use cancel::Cancel;
+pub use graph::{Elements, Neighbours};
 pub use lloyd::{
     partition, partition_with_cancel, partition_with_progress, ApproxError, Approximator,
     Assignment, MergeCandidate, ModelOptions, Partition, PartitionOptions, Progress, ProxyEllipse,

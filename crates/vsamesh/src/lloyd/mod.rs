@@ -27,7 +27,8 @@ pub use options::{
 
 use crate::cancel::Cancel;
 use crate::geometry::{self, Vec3};
-use crate::mesh::topology::Topology;
+use crate::graph::{self, Elements, Neighbours};
+use crate::mesh::topology::{Topology, NO_FACE};
 use crate::mesh::{MeshError, TriMesh};
 use crate::metric::{self, FaceData, MetricKind, Moments, Plane};
 use crate::metric::{L2Face, L2, L21};
@@ -119,6 +120,15 @@ pub enum ApproxError {
     /// The region cannot be split (it has a single face).
     #[error("region {0} has a single face and cannot be split")]
     CannotSplit(usize),
+    /// The elements given to [`Approximator::from_elements`] are not usable.
+    #[error("invalid elements: {0}")]
+    InvalidElements(String),
+    /// Meshing was asked of an approximator built from elements that are not a triangle mesh.
+    #[error(
+        "meshing needs a triangle mesh: this approximator was built from elements (e.g. the \
+         points of a point cloud), which have no surface to mesh"
+    )]
+    NotAMesh,
     /// An operation needs a partition but `seed` has not been called.
     #[error("no partition yet: call seed first")]
     NotSeeded,
@@ -157,6 +167,113 @@ fn scale_exponent(diagonal: f64) -> i32 {
         0
     } else {
         -(diagonal.log2().floor() as i32)
+    }
+}
+
+/// The element graph of an engine, internal order.
+struct Graph {
+    neighbors: Vec<[u32; 3]>,
+    extra: Neighbours,
+    component: Vec<u32>,
+    num_components: usize,
+}
+
+/// The internal frame of coordinates: positions relative to the bounding-box center, scaled
+/// by a power of two (see [`SCALE_BAND`]).
+struct Frame {
+    origin: Vec3,
+    length_scale: f64,
+    error_unit: f64,
+}
+
+impl Frame {
+    /// The frame of the bounding box `(lo, hi)` for `metric`, or
+    /// [`ApproxError::UnrepresentableScale`].
+    fn new((lo, hi): (Vec3, Vec3), metric: MetricKind) -> Result<Self, ApproxError> {
+        let origin = geometry::scale(geometry::add(lo, hi), 0.5);
+        let diagonal = geometry::norm(geometry::sub(hi, lo));
+        let exponent = scale_exponent(diagonal);
+        let power = match metric {
+            MetricKind::L21 => 2,
+            MetricKind::L2 => 4,
+        };
+        let length_scale = 2f64.powi(exponent);
+        let error_unit = 2f64.powi(-power * exponent);
+        // the distortion of a unit-sized shape must stay representable once converted back
+        let representable = diagonal.is_finite()
+            && length_scale.is_finite()
+            && error_unit.is_normal()
+            && (diagonal == 0.0 || (diagonal * length_scale).is_normal());
+        if !representable {
+            return Err(ApproxError::UnrepresentableScale {
+                diagonal,
+                metric: metric.name(),
+                power,
+            });
+        }
+        Ok(Self {
+            origin,
+            length_scale,
+            error_unit,
+        })
+    }
+
+    /// An input position in the frame.
+    fn local(&self, p: Vec3) -> Vec3 {
+        geometry::scale(geometry::sub(p, self.origin), self.length_scale)
+    }
+
+    /// The Morton order of `n` elements by their (input) centroids: the permutation
+    /// (internal → input), its inverse, and the centroids in the frame, internal order.
+    // Built one array at a time, each input-order temporary dropped as soon as its
+    // internal-order copy exists: the constructor is the pipeline's peak of memory.
+    fn order(
+        &self,
+        n: usize,
+        centroid: impl Fn(usize) -> Vec3 + Sync + Send,
+    ) -> (Vec<u32>, Vec<u32>, Vec<Vec3>) {
+        let (perm, centroid) = {
+            let centroids_in: Vec<Vec3> = (0..n).into_par_iter().map(&centroid).collect();
+            let perm = order::morton_order(&centroids_in);
+            let centroid: Vec<Vec3> = perm
+                .par_iter()
+                .map(|&f| self.local(centroids_in[f as usize]))
+                .collect();
+            (perm, centroid)
+        };
+        let mut inv = vec![0u32; n];
+        for (i, &f) in perm.iter().enumerate() {
+            inv[f as usize] = i as u32;
+        }
+        (perm, inv, centroid)
+    }
+
+    /// Vertices renumbered by first use in internal element order, so that an element's
+    /// corners sit near those of its Morton neighbours: positions in the frame, and the
+    /// corners of each element, internal order.
+    fn renumber(
+        &self,
+        input: &[Vec3],
+        corners: &[[u32; 3]],
+        perm: &[u32],
+    ) -> (Vec<Vec3>, Vec<[u32; 3]>) {
+        let mut new_id = vec![u32::MAX; input.len()];
+        let mut positions = Vec::with_capacity(input.len());
+        let triangles: Vec<[u32; 3]> = perm
+            .iter()
+            .map(|&f| {
+                corners[f as usize].map(|v| {
+                    let id = &mut new_id[v as usize];
+                    if *id == u32::MAX {
+                        *id = positions.len() as u32;
+                        positions.push(self.local(input[v as usize]));
+                    }
+                    *id
+                })
+            })
+            .collect();
+        positions.shrink_to_fit();
+        (positions, triangles)
     }
 }
 
@@ -236,6 +353,12 @@ pub struct Approximator {
     raw_area: Option<Vec<f64>>,
     /// `#F` neighbour triples (internal ids, [`NO_FACE`] across barriers).
     neighbors: Vec<[u32; 3]>,
+    /// Extra neighbours beyond the edge ones (internal ids; empty for a plain mesh): the
+    /// flood, the relaxation, merges and components walk them too.
+    extra: Neighbours,
+    /// Whether the elements are a mesh's triangles (`false`: built by
+    /// [`Approximator::from_elements`], which meshing does not apply to).
+    triangles: bool,
     /// The flood's per-face records (rebuilt when weights or normals change).
     nodes: Nodes,
     component: Vec<u32>,
@@ -290,74 +413,12 @@ impl Approximator {
         if let Some(w) = &options.weights {
             validate_weights(w, nf)?;
         }
-        let (lo, hi) = mesh.bounding_box();
-        let origin = geometry::scale(geometry::add(lo, hi), 0.5);
-        let diagonal = geometry::norm(geometry::sub(hi, lo));
-        let exponent = scale_exponent(diagonal);
-        let power = match options.metric {
-            MetricKind::L21 => 2,
-            MetricKind::L2 => 4,
-        };
-        let length_scale = 2f64.powi(exponent);
-        let error_unit = 2f64.powi(-power * exponent);
-        // the distortion of a unit-sized shape must stay representable once converted back
-        let representable = diagonal.is_finite()
-            && length_scale.is_finite()
-            && error_unit.is_normal()
-            && (diagonal == 0.0 || (diagonal * length_scale).is_normal());
-        if !representable {
-            return Err(ApproxError::UnrepresentableScale {
-                diagonal,
-                metric: options.metric.name(),
-                power,
-            });
-        }
-        let local = |p: Vec3| geometry::scale(geometry::sub(p, origin), length_scale);
-
-        // Built one array at a time, each input-order temporary dropped as soon as its
-        // internal-order copy exists: the constructor is the pipeline's peak of memory.
-        let (perm, centroid) = {
-            let centroids_in: Vec<Vec3> = (0..nf)
-                .into_par_iter()
-                .map(|f| {
-                    let [a, b, c] = mesh.corners(f);
-                    geometry::scale(geometry::add(geometry::add(a, b), c), 1.0 / 3.0)
-                })
-                .collect();
-            let perm = order::morton_order(&centroids_in);
-            let centroid: Vec<Vec3> = perm
-                .par_iter()
-                .map(|&f| local(centroids_in[f as usize]))
-                .collect();
-            (perm, centroid)
-        };
-        let mut inv = vec![0u32; nf];
-        for (i, &f) in perm.iter().enumerate() {
-            inv[f as usize] = i as u32;
-        }
-
-        // vertices renumbered by first use in internal face order, so that a face's corners
-        // sit near those of its Morton neighbours
-        let (positions, triangles) = {
-            let input = mesh.positions();
-            let mut new_id = vec![u32::MAX; input.len()];
-            let mut positions = Vec::with_capacity(input.len());
-            let triangles: Vec<[u32; 3]> = perm
-                .iter()
-                .map(|&f| {
-                    mesh.triangles()[f as usize].map(|v| {
-                        let id = &mut new_id[v as usize];
-                        if *id == u32::MAX {
-                            *id = positions.len() as u32;
-                            positions.push(local(input[v as usize]));
-                        }
-                        *id
-                    })
-                })
-                .collect();
-            positions.shrink_to_fit();
-            (positions, triangles)
-        };
+        let frame = Frame::new(mesh.bounding_box(), options.metric)?;
+        let (perm, inv, centroid) = frame.order(nf, |f| {
+            let [a, b, c] = mesh.corners(f);
+            geometry::scale(geometry::add(geometry::add(a, b), c), 1.0 / 3.0)
+        });
+        let (positions, triangles) = frame.renumber(mesh.positions(), mesh.triangles(), &perm);
 
         // the adjacency of the renumbered faces is that of the input, renumbered (it depends
         // on which faces share which edges only); built in internal order it is built with
@@ -392,19 +453,125 @@ impl Approximator {
             }
             _ => raw_normal,
         };
+        let data = FaceData {
+            origin: frame.origin,
+            area,
+            normal,
+            centroid,
+            positions,
+            triangles,
+        };
+        let graph = Graph {
+            neighbors,
+            extra: Neighbours::none(),
+            component,
+            num_components,
+        };
+        Ok(Self::assemble(
+            options, data, graph, perm, inv, &frame, true,
+        ))
+    }
 
+    /// Prepares the engine for arbitrary elements — triangles, or points of a point cloud —
+    /// with their own neighbour graph: the constructor for inputs that are not a [`TriMesh`].
+    ///
+    /// Every element has an area weight, a unit normal and three corners (see [`Elements`]:
+    /// a point element's three corners are the same point, which makes its L² moments those
+    /// of a point mass, `a·p` and `a·p pᵀ`, and its L² error `a·d²` for the distance `d` of
+    /// the point to the proxy); its neighbours are `elements.neighbours` only (no edge
+    /// adjacency is derived from shared corners). L²,¹ uses `area · normal`. The options'
+    /// weights multiply the areas; normal smoothing does not apply (it walks mesh edges) and
+    /// is refused. Regions are connected in the neighbour graph; k must be at least its
+    /// number of components ([`Approximator::num_components`]). The partition is used as
+    /// for a mesh (seed, run, merge, teleport…), but meshing does not apply
+    /// ([`Approximator::check_meshable`] fails).
+    ///
+    /// Fails with [`ApproxError::InvalidElements`] on inconsistent lengths, out-of-range
+    /// corners or neighbours, non-finite positions, normals that are not finite and non-zero,
+    /// areas that are not finite and ≥ 0, or no elements.
+    pub fn from_elements(elements: &Elements, options: &ModelOptions) -> Result<Self, ApproxError> {
+        let n = elements.corners.len();
+        elements.validate().map_err(ApproxError::InvalidElements)?;
+        if options.smoothing.is_some() {
+            return Err(ApproxError::InvalidElements(
+                "normal smoothing walks mesh edges and does not apply to elements".into(),
+            ));
+        }
+        if let Some(w) = &options.weights {
+            validate_weights(w, n)?;
+        }
+        let positions_in = &elements.positions;
+        let corner = |f: usize| elements.corners[f].map(|v| positions_in[v as usize]);
+        let mut lo = [f64::INFINITY; 3];
+        let mut hi = [f64::NEG_INFINITY; 3];
+        for f in 0..n {
+            for p in corner(f) {
+                for d in 0..3 {
+                    lo[d] = lo[d].min(p[d]);
+                    hi[d] = hi[d].max(p[d]);
+                }
+            }
+        }
+        let frame = Frame::new((lo, hi), options.metric)?;
+        let (perm, inv, centroid) = frame.order(n, |f| {
+            let [a, b, c] = corner(f);
+            geometry::scale(geometry::add(geometry::add(a, b), c), 1.0 / 3.0)
+        });
+        let (positions, triangles) = frame.renumber(positions_in, &elements.corners, &perm);
+        let area2 = frame.length_scale * frame.length_scale;
+        let area = perm
+            .iter()
+            .map(|&f| elements.area[f as usize] * area2)
+            .collect();
+        let normal = perm
+            .iter()
+            .map(|&f| geometry::normalize(elements.normal[f as usize]).unwrap_or([0.0; 3]))
+            .collect();
+        let neighbors = vec![[NO_FACE; 3]; n];
+        let extra = elements.neighbours.renumbered(&inv);
+        let (component, num_components) = graph::components(&neighbors, &extra);
+        let data = FaceData {
+            origin: frame.origin,
+            area,
+            normal,
+            centroid,
+            positions,
+            triangles,
+        };
+        let graph = Graph {
+            neighbors,
+            extra,
+            component,
+            num_components,
+        };
+        Ok(Self::assemble(
+            options, data, graph, perm, inv, &frame, false,
+        ))
+    }
+
+    /// The engine over prepared elements (internal order).
+    fn assemble(
+        options: &ModelOptions,
+        data: FaceData,
+        graph: Graph,
+        perm: Vec<u32>,
+        inv: Vec<u32>,
+        frame: &Frame,
+        triangles: bool,
+    ) -> Self {
+        let Graph {
+            neighbors,
+            extra,
+            component,
+            num_components,
+        } = graph;
         let mut ap = Self {
             metric: options.metric,
-            data: FaceData {
-                origin,
-                area,
-                normal,
-                centroid,
-                positions,
-                triangles,
-            },
+            data,
             raw_area: None,
             neighbors,
+            extra,
+            triangles,
             nodes: Nodes::L21(Vec::new()),
             component,
             num_components,
@@ -425,12 +592,29 @@ impl Approximator {
             flooded: false,
             fit_errors: Vec::new(),
             cancel: Cancel::default(),
-            length_scale,
-            error_unit,
+            length_scale: frame.length_scale,
+            error_unit: frame.error_unit,
         };
         ap.apply_weights(options.weights.as_deref());
         ap.rebuild_nodes();
-        Ok(ap)
+        ap
+    }
+
+    /// `Ok` when the elements are a mesh's triangles, so that the partition can be meshed;
+    /// [`ApproxError::NotAMesh`] for an approximator built by
+    /// [`Approximator::from_elements`].
+    pub fn check_meshable(&self) -> Result<(), ApproxError> {
+        if self.triangles {
+            Ok(())
+        } else {
+            Err(ApproxError::NotAMesh)
+        }
+    }
+
+    /// Number of extra neighbour pairs the engine walks beyond the mesh edges (0 for a plain
+    /// mesh).
+    pub fn num_extra_neighbours(&self) -> usize {
+        self.extra.num_edges()
     }
 
     fn rebuild_nodes(&mut self) {
@@ -446,8 +630,8 @@ impl Approximator {
     fn flood_labels(&mut self, seeds: &[(u32, u32)]) {
         let (planes, labels, queue) = (&self.planes, &mut self.labels, &mut self.queue);
         match &mut self.nodes {
-            Nodes::L21(n) => partition::flood::<L21>(n, planes, seeds, labels, queue),
-            Nodes::L2(n) => partition::flood::<L2>(n, planes, seeds, labels, queue),
+            Nodes::L21(n) => partition::flood::<L21>(n, &self.extra, planes, seeds, labels, queue),
+            Nodes::L2(n) => partition::flood::<L2>(n, &self.extra, planes, seeds, labels, queue),
         }
         debug_assert!(self.labels.iter().all(|&l| l != UNASSIGNED));
     }
@@ -683,6 +867,7 @@ impl Approximator {
         let Self {
             data,
             neighbors,
+            extra,
             labels,
             planes,
             moments,
@@ -693,7 +878,7 @@ impl Approximator {
             ..
         } = self;
         with_metric!(*metric, M => partition::relax::<M>(
-            data, neighbors, labels, moments, relax
+            data, neighbors, extra, labels, moments, relax
         ));
         let metric = *metric;
         // refit the regions that changed (all of them on the first boundary step

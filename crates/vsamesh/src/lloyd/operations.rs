@@ -26,20 +26,25 @@ pub struct MergeCandidate {
 }
 
 impl Approximator {
-    /// Pairs `(i, j)`, `i < j`, of regions sharing at least one edge, sorted.
+    /// Pairs `(i, j)`, `i < j`, of regions sharing at least one edge (or an extra
+    /// neighbour pair, see [`crate::graph`]), sorted.
     pub fn adjacent_regions(&self) -> Vec<(usize, usize)> {
         let mut pairs: Vec<u64> = self
             .labels
             .par_iter()
             .enumerate()
             .flat_map_iter(|(f, &l)| {
-                self.neighbors[f].into_iter().filter_map(move |g| {
-                    if g == NO_FACE {
-                        return None;
-                    }
-                    let m = self.labels[g as usize];
-                    (l < m).then_some((u64::from(l) << 32) | u64::from(m))
-                })
+                let extra = self.extra.of(f).iter().copied();
+                self.neighbors[f]
+                    .into_iter()
+                    .chain(extra)
+                    .filter_map(move |g| {
+                        if g == NO_FACE {
+                            return None;
+                        }
+                        let m = self.labels[g as usize];
+                        (l < m).then_some((u64::from(l) << 32) | u64::from(m))
+                    })
             })
             .collect();
         pairs.par_sort_unstable();
@@ -116,6 +121,7 @@ impl Approximator {
             l == i
                 && self.neighbors[f]
                     .iter()
+                    .chain(self.extra.of(f))
                     .any(|&g| g != NO_FACE && self.labels[g as usize] == j)
         })
     }

@@ -20,6 +20,7 @@ pub mod order;
 mod queue;
 mod relax;
 
+use crate::graph::Neighbours;
 use crate::mesh::topology::NO_FACE;
 use crate::metric::{FaceData, Metric, Moments, Plane};
 use rayon::prelude::*;
@@ -82,9 +83,12 @@ pub fn build_nodes<M: Metric>(data: &FaceData, neighbors: &[[u32; 3]]) -> Vec<No
 /// faces that must not change (this is how a split floods inside a single region); on exit the
 /// flooded labels. `seeds` are `(face, label)` pairs: each seed face is given its label and
 /// grows region `label` with proxy `planes[label]`. A face reached by no seed stays
-/// [`UNASSIGNED`].
+/// [`UNASSIGNED`]. Regions grow across the edge neighbours of the nodes and the `extra`
+/// neighbours (entries pushed through an extra neighbour carry slot 3; with none, the flood is
+/// the triangle-only one, instruction for instruction).
 pub fn flood<M: Metric>(
     nodes: &mut [Node<M::Packed>],
+    extra: &Neighbours,
     planes: &[Plane],
     seeds: &[(u32, u32)],
     labels: &mut [u32],
@@ -95,15 +99,23 @@ pub fn flood<M: Metric>(
     }
     let proxies: Vec<M::PackedProxy> = planes.iter().map(M::pack_proxy).collect();
     let filter = proxies.len() <= LABEL_MASK as usize;
-    flood_nodes::<M>(nodes, &proxies, seeds, queue, filter);
+    if extra.is_empty() {
+        flood_nodes::<M, false>(nodes, extra, &proxies, seeds, queue, filter);
+    } else {
+        flood_nodes::<M, true>(nodes, extra, &proxies, seeds, queue, filter);
+    }
     for (l, n) in labels.iter_mut().zip(nodes.iter()) {
         *l = n.label;
     }
 }
 
-/// The flood proper, over node labels.
-fn flood_nodes<M: Metric>(
+/// Slot of the queue entries pushed through an extra neighbour (edge slots are 0..3).
+const EXTRA_SLOT: u32 = 3;
+
+/// The flood proper, over node labels; `EXTRA` walks the extra neighbours too.
+fn flood_nodes<M: Metric, const EXTRA: bool>(
     nodes: &mut [Node<M::Packed>],
+    extra: &Neighbours,
     proxies: &[M::PackedProxy],
     seeds: &[(u32, u32)],
     queue: &mut FloodQueue,
@@ -121,47 +133,72 @@ fn flood_nodes<M: Metric>(
     // third of all pushes) without changing when any face is labelled or with what, so the
     // labels are those of the plain flood bit for bit. With 2²⁹ regions or more the label has
     // no room: every entry is pushed and the label comes from the face across the entry's
-    // edge (`filter` false).
+    // edge (`filter` false; through an extra neighbour, from the labelled extra neighbour of
+    // least error, then least label).
     #[inline(always)]
-    fn push_neighbors<M: Metric>(
+    fn push_one<M: Metric>(
         nodes: &mut [Node<M::Packed>],
-        f: usize,
+        g: u32,
+        slot: u32,
         proxies: &[M::PackedProxy],
         l: u32,
         filter: bool,
         queue: &mut FloodQueue,
     ) {
         let proxy = &proxies[l as usize];
+        let node = &mut nodes[g as usize];
+        if node.label < QUEUED {
+            return;
+        }
+        let key = queue::error_key(M::packed_error(&node.data, proxy));
+        if filter {
+            if node.label != UNASSIGNED {
+                let old = (node.label & LABEL_MASK) as usize;
+                let old_key = queue::error_key(M::packed_error(&node.data, &proxies[old]));
+                let old_slot = (node.label >> 29) & 3;
+                if (key, slot) >= (old_key, old_slot) {
+                    return;
+                }
+                if key == old_key {
+                    // the queued entry pops exactly when this one would (only entries of
+                    // this face lie between them): it takes this one's label instead
+                    node.label = QUEUED | slot << 29 | l;
+                    return;
+                }
+            }
+            node.label = QUEUED | slot << 29 | l;
+        }
+        queue.push_key(key, g, slot as u8);
+    }
+    #[inline(always)]
+    fn push_neighbors<M: Metric, const EXTRA: bool>(
+        nodes: &mut [Node<M::Packed>],
+        extra: &Neighbours,
+        f: usize,
+        proxies: &[M::PackedProxy],
+        l: u32,
+        filter: bool,
+        queue: &mut FloodQueue,
+    ) {
         let nbr = nodes[f].nbr;
         for packed in nbr {
             if packed == NO_NODE {
                 continue;
             }
-            let g = packed & NO_NODE;
-            let node = &mut nodes[g as usize];
-            if node.label < QUEUED {
-                continue;
+            push_one::<M>(
+                nodes,
+                packed & NO_NODE,
+                packed >> 30,
+                proxies,
+                l,
+                filter,
+                queue,
+            );
+        }
+        if EXTRA {
+            for &g in extra.of(f) {
+                push_one::<M>(nodes, g, EXTRA_SLOT, proxies, l, filter, queue);
             }
-            let key = queue::error_key(M::packed_error(&node.data, proxy));
-            let slot = packed >> 30;
-            if filter {
-                if node.label != UNASSIGNED {
-                    let old = (node.label & LABEL_MASK) as usize;
-                    let old_key = queue::error_key(M::packed_error(&node.data, &proxies[old]));
-                    let old_slot = (node.label >> 29) & 3;
-                    if (key, slot) >= (old_key, old_slot) {
-                        continue;
-                    }
-                    if key == old_key {
-                        // the queued entry pops exactly when this one would (only entries of
-                        // this face lie between them): it takes this one's label instead
-                        node.label = QUEUED | slot << 29 | l;
-                        continue;
-                    }
-                }
-                node.label = QUEUED | slot << 29 | l;
-            }
-            queue.push_key(key, g, slot as u8);
         }
     }
     for &(f, l) in seeds {
@@ -171,7 +208,7 @@ fn flood_nodes<M: Metric>(
     }
     for &(f, _) in seeds {
         let l = nodes[f as usize].label;
-        push_neighbors::<M>(nodes, f as usize, proxies, l, filter, queue);
+        push_neighbors::<M, EXTRA>(nodes, extra, f as usize, proxies, l, filter, queue);
     }
     while let Some((g, slot)) = queue.pop(|f| prefetch(nodes, f)) {
         // The face popped PEEK pops from now had its record prefetched when it entered the
@@ -191,12 +228,37 @@ fn flood_nodes<M: Metric>(
         }
         let l = if filter {
             queued & LABEL_MASK
+        } else if EXTRA && u32::from(slot) == EXTRA_SLOT {
+            least_extra_label::<M>(nodes, extra, g, proxies)
         } else {
             nodes[(nodes[g].nbr[slot as usize] & NO_NODE) as usize].label
         };
         nodes[g].label = l;
-        push_neighbors::<M>(nodes, g, proxies, l, filter, queue);
+        push_neighbors::<M, EXTRA>(nodes, extra, g, proxies, l, filter, queue);
     }
+}
+
+/// The label of the labelled extra neighbour of `g` whose proxy gives `g` the least error
+/// (ties: least label), for the unfiltered flood's entries through extra neighbours.
+fn least_extra_label<M: Metric>(
+    nodes: &[Node<M::Packed>],
+    extra: &Neighbours,
+    g: usize,
+    proxies: &[M::PackedProxy],
+) -> u32 {
+    let mut best: Option<(u32, u32)> = None;
+    for &h in extra.of(g) {
+        let l = nodes[h as usize].label;
+        if l >= QUEUED {
+            continue;
+        }
+        let key = queue::error_key(M::packed_error(&nodes[g].data, &proxies[l as usize]));
+        if best.is_none_or(|b| (key, l) < b) {
+            best = Some((key, l));
+        }
+    }
+    // an entry through an extra neighbour was pushed by a labelled one
+    best.map_or(UNASSIGNED, |(_, l)| l)
 }
 
 /// Flag of an unassigned face's label while the face has an entry in the queue ([`UNASSIGNED`]
@@ -389,11 +451,13 @@ mod tests {
     use std::cmp::Reverse;
     use std::collections::BinaryHeap;
 
-    /// The plain flood (a binary heap of every entry, labels from the pushing face), on the
-    /// same `f32` errors.
+    /// The plain flood (a binary heap of every entry, each with the label of the face that
+    /// pushed it; entries through extra neighbours have slot 3 and pop in push order among
+    /// equals), on the same `f32` errors.
     fn reference<M: Metric>(
         data: &FaceData,
         neighbors: &[[u32; 3]],
+        extra: &Neighbours,
         planes: &[Plane],
         seeds: &[(u32, u32)],
         mut labels: Vec<u32>,
@@ -401,16 +465,22 @@ mod tests {
         let faces: Vec<M::Packed> = (0..data.len()).map(|f| M::pack_face(data, f)).collect();
         let proxies: Vec<M::PackedProxy> = planes.iter().map(M::pack_proxy).collect();
         let mut heap = BinaryHeap::new();
-        let push = |heap: &mut BinaryHeap<_>, labels: &[u32], f: usize| {
-            let l = labels[f] as usize;
-            for &g in &neighbors[f] {
-                if g != NO_FACE && labels[g as usize] == UNASSIGNED {
-                    let back = neighbors[g as usize]
-                        .iter()
-                        .position(|&h| h as usize == f)
-                        .unwrap();
-                    let e = M::packed_error(&faces[g as usize], &proxies[l]);
-                    heap.push(Reverse((queue::error_key(e), g, back)));
+        let mut seq = 0usize;
+        let mut push = |heap: &mut BinaryHeap<_>, labels: &[u32], f: usize| {
+            let l = labels[f];
+            let edges = neighbors[f].iter().filter(|&&g| g != NO_FACE).map(|&g| {
+                let back = neighbors[g as usize]
+                    .iter()
+                    .position(|&h| h as usize == f)
+                    .unwrap();
+                (g, back)
+            });
+            let extras = extra.of(f).iter().map(|&g| (g, 3));
+            for (g, slot) in edges.chain(extras).collect::<Vec<_>>() {
+                if labels[g as usize] == UNASSIGNED {
+                    let e = M::packed_error(&faces[g as usize], &proxies[l as usize]);
+                    seq += 1;
+                    heap.push(Reverse((queue::error_key(e), g, slot, seq, l)));
                 }
             }
         };
@@ -422,16 +492,22 @@ mod tests {
         for &(f, _) in seeds {
             push(&mut heap, &labels, f as usize);
         }
-        while let Some(Reverse((_, g, slot))) = heap.pop() {
+        while let Some(Reverse((_, g, _, _, l))) = heap.pop() {
             if labels[g as usize] == UNASSIGNED {
-                labels[g as usize] = labels[neighbors[g as usize][slot] as usize];
+                labels[g as usize] = l;
                 push(&mut heap, &labels, g as usize);
             }
         }
         labels
     }
 
-    fn check<M: Metric>(data: &FaceData, neighbors: &[[u32; 3]], planes: &[Plane], rng: u64) {
+    fn check<M: Metric>(
+        data: &FaceData,
+        neighbors: &[[u32; 3]],
+        extra: &Neighbours,
+        planes: &[Plane],
+        rng: u64,
+    ) {
         let n = data.len();
         let mut nodes = build_nodes::<M>(data, neighbors);
         let mut queue = FloodQueue::new();
@@ -456,18 +532,35 @@ mod tests {
             let seeds: Vec<(u32, u32)> = (0..planes.len())
                 .map(|l| ((next() % n) as u32, l as u32))
                 .collect();
-            let want = reference::<M>(data, neighbors, planes, &seeds, init.clone());
+            let want = reference::<M>(data, neighbors, extra, planes, &seeds, init.clone());
             let mut got = init.clone();
-            flood::<M>(&mut nodes, planes, &seeds, &mut got, &mut queue);
+            flood::<M>(&mut nodes, extra, planes, &seeds, &mut got, &mut queue);
             assert_eq!(got, want, "round {round}");
-            // the path for 2²⁹ regions or more
+            // the path for 2²⁹ regions or more (through extra neighbours it may break ties
+            // differently: there it must still give every face a label of a neighbour)
             for (node, &l) in nodes.iter_mut().zip(&init) {
                 node.label = l;
             }
             let proxies: Vec<M::PackedProxy> = planes.iter().map(M::pack_proxy).collect();
-            flood_nodes::<M>(&mut nodes, &proxies, &seeds, &mut queue, false);
-            let got: Vec<u32> = nodes.iter().map(|node| node.label).collect();
-            assert_eq!(got, want, "round {round}, unfiltered");
+            if extra.is_empty() {
+                flood_nodes::<M, false>(&mut nodes, extra, &proxies, &seeds, &mut queue, false);
+                let got: Vec<u32> = nodes.iter().map(|node| node.label).collect();
+                assert_eq!(got, want, "round {round}, unfiltered");
+            } else {
+                flood_nodes::<M, true>(&mut nodes, extra, &proxies, &seeds, &mut queue, false);
+                for (f, node) in nodes.iter().enumerate() {
+                    let l = node.label;
+                    assert_eq!(l == UNASSIGNED, want[f] == UNASSIGNED, "face {f}");
+                    let own = init[f] == l
+                        || seeds.contains(&(f as u32, l))
+                        || neighbors[f]
+                            .iter()
+                            .filter(|&&g| g != NO_FACE)
+                            .chain(extra.of(f))
+                            .any(|&g| nodes[g as usize].label == l);
+                    assert!(own, "face {f}: label {l} of no neighbour");
+                }
+            }
         }
     }
 
@@ -489,6 +582,7 @@ mod tests {
         ] {
             let topo = Topology::new(&mesh);
             let n = mesh.num_faces();
+            let none = Neighbours::none();
             let mut data = FaceData {
                 area: (0..n).map(|f| [1.0, 0.5, 2.0][f % 3]).collect(),
                 normal: (0..n).map(|f| dirs[(f * 7 + f / 5) % 4]).collect(),
@@ -503,8 +597,8 @@ mod tests {
                     normal: dirs[i % 4],
                 })
                 .collect();
-            check::<L21>(&data, &topo.neighbors, &planes, salt);
-            check::<L2>(&data, &topo.neighbors, &planes, salt + 10);
+            check::<L21>(&data, &topo.neighbors, &none, &planes, salt);
+            check::<L2>(&data, &topo.neighbors, &none, &planes, salt + 10);
             // the real data of the shape, fewer ties
             data.normal = (0..n)
                 .map(|f| {
@@ -513,7 +607,24 @@ mod tests {
                         .unwrap_or([0.0, 0.0, 1.0])
                 })
                 .collect();
-            check::<L21>(&data, &topo.neighbors, &planes, salt + 20);
+            check::<L21>(&data, &topo.neighbors, &none, &planes, salt + 20);
+            // extra neighbours: links between faces far apart, and duplicates of nothing
+            let pairs = (0..n as u32)
+                .filter(|f| f % 5 == 0)
+                .map(|f| (f, (f * 7 + 3) % n as u32));
+            let extra = Neighbours::from_pairs(n, pairs)
+                .unwrap()
+                .without_edges_of(&topo.neighbors);
+            check::<L21>(&data, &topo.neighbors, &extra, &planes, salt + 30);
+            check::<L2>(&data, &topo.neighbors, &extra, &planes, salt + 40);
+            // a graph of extra neighbours only, as a point cloud's
+            let lone = vec![[NO_FACE; 3]; n];
+            let knn = Neighbours::from_pairs(
+                n,
+                (0..n as u32).flat_map(|f| [(f, (f + 1) % n as u32), (f, (f * 13 + 5) % n as u32)]),
+            )
+            .unwrap();
+            check::<L21>(&data, &lone, &knn, &planes, salt + 50);
         }
     }
 }

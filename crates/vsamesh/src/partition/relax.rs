@@ -14,18 +14,25 @@
 //! such neighbours leaves only if they are joined around their common corner by faces of the
 //! region (a bounded walk around the vertex); otherwise it stays, which can only keep a
 //! better move from happening, never disconnect a region. A face whose region has no other
-//! face next to it (the region's last face) never moves, so no region empties.
+//! face next to it (the region's last face) never moves, so no region empties. Over extra
+//! neighbours ([`crate::graph`]) a face with two or more own-region neighbours, one of them an
+//! extra one, leaves only if a bounded breadth-first search inside its region, not through it,
+//! reaches all of them from the first.
 //!
 //! The face order is fixed (Morton order, then the order in which moves put faces back on the
 //! list), so the result is deterministic and independent of the number of threads.
 
 use super::CHUNK;
+use crate::graph::Neighbours;
 use crate::mesh::topology::NO_FACE;
 use crate::metric::{FaceData, Metric, Moments};
 use rayon::prelude::*;
 
 /// Faces walked around a corner before the connectivity test gives up (and the face stays).
 const FAN_LIMIT: usize = 32;
+/// Elements the breadth-first connectivity test over extra neighbours visits before it gives
+/// up (and the element stays).
+const SEARCH_LIMIT: usize = 256;
 
 /// Reusable buffers of [`relax`] (allocated once per mesh).
 #[derive(Debug, Clone, Default)]
@@ -42,6 +49,11 @@ pub struct RelaxScratch {
     evaluated: Vec<u32>,
     changed_at: Vec<u32>,
     clock: u32,
+    /// The breadth-first connectivity test's visit marks (`mark[f] == stamp`: visited) and
+    /// its queue.
+    mark: Vec<u32>,
+    stamp: u32,
+    search: Vec<u32>,
 }
 
 impl RelaxScratch {
@@ -69,11 +81,13 @@ fn better(gain: f64, b: u32, best: Option<(f64, u32)>) -> bool {
 /// docs), updating `labels` (all `< moments.len()`) and `moments` (each region's; the moments
 /// of the moved faces are subtracted and added). Returns the number of moves.
 ///
-/// `neighbors` are the faces' neighbour triples ([`NO_FACE`] across barriers) and
-/// `data.triangles` their corners, in the same (internal) order as `labels`.
+/// `neighbors` are the faces' neighbour triples ([`NO_FACE`] across barriers), `extra` their
+/// extra neighbours and `data.triangles` their corners, in the same (internal) order as
+/// `labels`.
 pub fn relax<M: Metric>(
     data: &FaceData,
     neighbors: &[[u32; 3]],
+    extra: &Neighbours,
     labels: &mut [u32],
     moments: &mut [Moments],
     scratch: &mut RelaxScratch,
@@ -89,6 +103,9 @@ pub fn relax<M: Metric>(
         evaluated,
         changed_at,
         clock,
+        mark,
+        stamp,
+        search,
     } = scratch;
     // (a call makes at most `budget` moves, below)
     if *clock == 0
@@ -122,6 +139,7 @@ pub fn relax<M: Metric>(
                     .filter(|&(i, nb)| {
                         let l = labels[base + i];
                         nb.iter().any(|&g| g != NO_FACE && labels[g as usize] != l)
+                            || extra.of(base + i).iter().any(|&g| labels[g as usize] != l)
                     })
                     .map(|(i, _)| (base + i) as u32)
                     .collect()
@@ -149,11 +167,16 @@ pub fn relax<M: Metric>(
         queued[f] = false;
         let a = labels[f];
         let nb = neighbors[f];
-        let own = nb
+        let ex = extra.of(f);
+        let own_edges = nb
             .iter()
             .filter(|&&g| g != NO_FACE && labels[g as usize] == a)
             .count();
-        if own == 0 || own == 3 || data.area[f] <= 0.0 {
+        let own = own_edges + ex.iter().filter(|&&g| labels[g as usize] == a).count();
+        // (no other region to move to: every neighbour slot is own, or every real one)
+        let interior = own == 3 + ex.len()
+            || (!ex.is_empty() && own == ex.len() + nb.iter().filter(|&&g| g != NO_FACE).count());
+        if own == 0 || interior || data.area[f] <= 0.0 {
             continue;
         }
         let seen = evaluated[f];
@@ -162,6 +185,9 @@ pub fn relax<M: Metric>(
             && nb
                 .iter()
                 .all(|&g| g == NO_FACE || changed_at[labels[g as usize] as usize] < seen)
+            && ex
+                .iter()
+                .all(|&g| changed_at[labels[g as usize] as usize] < seen)
         {
             continue;
         }
@@ -174,7 +200,7 @@ pub fn relax<M: Metric>(
         let mut ma_less = ma;
         ma_less.sub(&mf);
         let ea_less = M::energy(&ma_less);
-        for &g in &nb {
+        for &g in nb.iter().chain(ex) {
             if g == NO_FACE {
                 continue;
             }
@@ -192,8 +218,15 @@ pub fn relax<M: Metric>(
             }
         }
         let Some((_, b)) = best else { continue };
-        if own == 2 && !joined_around_corner(f, a, &nb, data, neighbors, labels) {
-            continue;
+        if own >= 2 {
+            let keeps = if own == 2 && own_edges == 2 {
+                joined_around_corner(f, a, &nb, data, neighbors, labels)
+            } else {
+                joined_without(f, a, neighbors, extra, labels, mark, stamp, search)
+            };
+            if !keeps {
+                continue;
+            }
         }
         labels[f] = b;
         moves += 1;
@@ -204,7 +237,7 @@ pub fn relax<M: Metric>(
         delta[b as usize].add(&mf);
         energy[ai] = f64::NAN;
         energy[b as usize] = f64::NAN;
-        for &g in &nb {
+        for &g in nb.iter().chain(ex) {
             if g != NO_FACE && !queued[g as usize] {
                 queued[g as usize] = true;
                 work.push(g);
@@ -236,6 +269,64 @@ fn cached(cache: &mut [f64], l: usize, value: impl FnOnce() -> f64) -> &f64 {
         cache[l] = value();
     }
     &cache[l]
+}
+
+/// Whether the neighbours of `f` labelled `a` (its own label; at least two, edge or extra ones)
+/// are joined by elements labelled `a` other than `f`: a breadth-first search from the first,
+/// inside region `a` without `f`, of at most [`SEARCH_LIMIT`] elements.
+#[allow(clippy::too_many_arguments)]
+fn joined_without(
+    f: usize,
+    a: u32,
+    neighbors: &[[u32; 3]],
+    extra: &Neighbours,
+    labels: &[u32],
+    mark: &mut Vec<u32>,
+    stamp: &mut u32,
+    search: &mut Vec<u32>,
+) -> bool {
+    let n = labels.len();
+    if mark.len() != n || *stamp == u32::MAX {
+        mark.clear();
+        mark.resize(n, 0);
+        *stamp = 0;
+    }
+    *stamp += 1;
+    let s = *stamp;
+    let own = |g: &u32| *g != NO_FACE && labels[*g as usize] == a;
+    let mut targets: Vec<u32> = neighbors[f]
+        .iter()
+        .chain(extra.of(f))
+        .copied()
+        .filter(own)
+        .collect();
+    let Some(start) = targets.pop() else {
+        return true;
+    };
+    mark[f] = s;
+    mark[start as usize] = s;
+    search.clear();
+    search.push(start);
+    let mut remaining = targets.len();
+    let mut head = 0;
+    while head < search.len() && remaining > 0 {
+        if search.len() > SEARCH_LIMIT {
+            return false;
+        }
+        let g = search[head] as usize;
+        head += 1;
+        for &h in neighbors[g].iter().chain(extra.of(g)) {
+            if !own(&h) || mark[h as usize] == s {
+                continue;
+            }
+            mark[h as usize] = s;
+            if targets.contains(&h) {
+                remaining -= 1;
+            }
+            search.push(h);
+        }
+    }
+    remaining == 0
 }
 
 /// Whether the two neighbours of `f` labelled `a` (its own label; `f` has exactly two) are
@@ -295,8 +386,13 @@ mod tests {
     use crate::mesh::topology::Topology;
     use crate::metric::{L2, L21};
 
-    /// Whether every label's faces form one edge-connected piece.
-    fn connected(neighbors: &[[u32; 3]], labels: &[u32], k: usize) -> bool {
+    /// Whether every label's faces form one connected piece (over edge and extra neighbours).
+    fn connected_over(
+        neighbors: &[[u32; 3]],
+        extra: &Neighbours,
+        labels: &[u32],
+        k: usize,
+    ) -> bool {
         let mut seen = vec![false; labels.len()];
         let mut pieces = vec![0usize; k];
         for s in 0..labels.len() {
@@ -307,7 +403,7 @@ mod tests {
             seen[s] = true;
             let mut stack = vec![s];
             while let Some(f) = stack.pop() {
-                for &g in &neighbors[f] {
+                for &g in neighbors[f].iter().chain(extra.of(f)) {
                     if g != NO_FACE && !seen[g as usize] && labels[g as usize] == labels[f] {
                         seen[g as usize] = true;
                         stack.push(g as usize);
@@ -318,8 +414,23 @@ mod tests {
         pieces.iter().all(|&p| p == 1)
     }
 
+    /// Whether every label's faces form one edge-connected piece.
+    fn connected(neighbors: &[[u32; 3]], labels: &[u32], k: usize) -> bool {
+        connected_over(neighbors, &Neighbours::none(), labels, k)
+    }
+
     /// Regions grown breadth-first from `k` spread seeds (connected by construction).
     fn bfs_partition(neighbors: &[[u32; 3]], k: usize, salt: usize) -> Vec<u32> {
+        bfs_partition_over(neighbors, &Neighbours::none(), k, salt)
+    }
+
+    /// [`bfs_partition`] over edge and extra neighbours.
+    fn bfs_partition_over(
+        neighbors: &[[u32; 3]],
+        extra: &Neighbours,
+        k: usize,
+        salt: usize,
+    ) -> Vec<u32> {
         let n = neighbors.len();
         let mut labels = vec![u32::MAX; n];
         let mut queue = std::collections::VecDeque::new();
@@ -331,7 +442,7 @@ mod tests {
             }
         }
         while let Some(f) = queue.pop_front() {
-            for &g in &neighbors[f] {
+            for &g in neighbors[f].iter().chain(extra.of(f)) {
                 if g != NO_FACE && labels[g as usize] == u32::MAX {
                     labels[g as usize] = labels[f];
                     queue.push_back(g as usize);
@@ -352,9 +463,19 @@ mod tests {
 
     /// Relaxes a breadth-first partition of `mesh`; returns the moves.
     fn check<M: Metric>(mesh: &crate::TriMesh, k: usize, salt: usize) -> usize {
+        check_over::<M>(mesh, &Neighbours::none(), k, salt)
+    }
+
+    /// [`check`] with extra neighbours.
+    fn check_over<M: Metric>(
+        mesh: &crate::TriMesh,
+        extra: &Neighbours,
+        k: usize,
+        salt: usize,
+    ) -> usize {
         let data = FaceData::from_mesh(mesh);
         let topo = Topology::new(mesh);
-        let mut labels = bfs_partition(&topo.neighbors, k, salt);
+        let mut labels = bfs_partition_over(&topo.neighbors, extra, k, salt);
         let k = labels.iter().max().map_or(0, |&l| l as usize + 1);
         let mut moments = super::super::region_moments::<M>(&data, &labels, k, None);
         let initial = moments.clone();
@@ -363,6 +484,7 @@ mod tests {
         let moves = relax::<M>(
             &data,
             &topo.neighbors,
+            extra,
             &mut labels,
             &mut moments,
             &mut scratch,
@@ -371,7 +493,10 @@ mod tests {
         let tol = 1e-12 * before.max(1e-300);
         assert!(after <= before + tol, "{after} > {before}");
         assert!(moves == 0 || after < before);
-        assert!(connected(&topo.neighbors, &labels, k), "a region split");
+        assert!(
+            connected_over(&topo.neighbors, extra, &labels, k),
+            "a region split"
+        );
         // the moments stay those of the labels
         let exact = super::super::region_moments::<M>(&data, &labels, k, None);
         for (m, e) in moments.iter().zip(&exact) {
@@ -392,13 +517,17 @@ mod tests {
         let again = relax::<M>(
             &data,
             &topo.neighbors,
+            extra,
             &mut labels,
             &mut moments,
             &mut scratch,
         );
         assert!(energy::<M>(&data, &labels, k) <= after + tol);
         assert!(again <= moves, "{again} moves after {moves}");
-        assert!(connected(&topo.neighbors, &labels, k), "a region split");
+        assert!(
+            connected_over(&topo.neighbors, extra, &labels, k),
+            "a region split"
+        );
         moves
     }
 
@@ -420,6 +549,80 @@ mod tests {
         }
     }
 
+    /// Over extra neighbours (links between two separate spheres and a few long links within
+    /// each, as proximity adds them) moves still lower the energy and keep regions connected,
+    /// and regions that span both spheres appear.
+    #[test]
+    fn moves_keep_regions_connected_over_extra_neighbours() {
+        let a = crate::shapes::icosphere(3);
+        let n = a.num_faces() as u32;
+        let mut p = a.positions().to_vec();
+        let nv = p.len() as u32;
+        p.extend(a.positions().iter().map(|q| [q[0] + 2.5, q[1], q[2]]));
+        let mut t = a.triangles().to_vec();
+        t.extend(a.triangles().iter().map(|f| f.map(|v| v + nv)));
+        let mesh = crate::TriMesh::new(p, t).unwrap();
+        let topo = Topology::new(&mesh);
+        let pairs = (0..n).step_by(37).map(|f| (f, n + (f * 11) % n));
+        let extra = Neighbours::from_pairs(2 * n as usize, pairs)
+            .unwrap()
+            .without_edges_of(&topo.neighbors);
+        let mut moves = [0, 0];
+        for (k, salt) in [(2, 0), (5, 1), (12, 2), (30, 3)] {
+            moves[0] += check_over::<L21>(&mesh, &extra, k, salt);
+            moves[1] += check_over::<L2>(&mesh, &extra, k, salt);
+        }
+        assert!(moves[0] > 0 && moves[1] > 0, "{moves:?}");
+    }
+
+    /// The breadth-first connectivity test against a brute-force check, on every element with
+    /// two or more own-label neighbours of random partitions of a graph of extra neighbours
+    /// only (a point cloud's).
+    #[test]
+    fn search_test_never_disconnects() {
+        let n = 400u32;
+        let lone = vec![[NO_FACE; 3]; n as usize];
+        let extra = Neighbours::from_pairs(
+            n as usize,
+            (0..n).flat_map(|e| [(e, (e + 1) % n), (e, (e * 7 + 20) % n), (e, (e + 20) % n)]),
+        )
+        .unwrap();
+        let mut scratch = RelaxScratch::default();
+        let (mut joined, mut refused) = (0, 0);
+        for salt in 0..30 {
+            let k = 2 + salt % 13;
+            let labels = bfs_partition_over(&lone, &extra, k, salt);
+            let k = *labels.iter().max().unwrap() as usize + 1;
+            for f in 0..n as usize {
+                let a = labels[f];
+                let own = extra
+                    .of(f)
+                    .iter()
+                    .filter(|&&g| labels[g as usize] == a)
+                    .count();
+                if own < 2 {
+                    continue;
+                }
+                let RelaxScratch {
+                    mark,
+                    stamp,
+                    search,
+                    ..
+                } = &mut scratch;
+                let mut l2 = labels.clone();
+                l2[f] = k as u32;
+                let truth = connected_over(&lone, &extra, &l2, k + 1);
+                if joined_without(f, a, &lone, &extra, &labels, mark, stamp, search) {
+                    joined += 1;
+                    assert!(truth, "element {f} (salt {salt})");
+                } else if !truth {
+                    refused += 1;
+                }
+            }
+        }
+        assert!(joined > 0 && refused > 0, "{joined} {refused}");
+    }
+
     /// Skipping the faces whose regions did not change since their last evaluation changes
     /// nothing: calls with the memo and calls with it dropped move the same faces.
     #[test]
@@ -427,6 +630,7 @@ mod tests {
         let mesh = crate::shapes::torus(2.0, 0.7, 48, 24);
         let data = FaceData::from_mesh(&mesh);
         let topo = Topology::new(&mesh);
+        let none = Neighbours::none();
         for k in [7, 40] {
             let start = bfs_partition(&topo.neighbors, k, 3);
             let k = start.iter().max().map_or(0, |&l| l as usize + 1);
@@ -436,8 +640,15 @@ mod tests {
             let (mut sw, mut so) = (RelaxScratch::default(), RelaxScratch::default());
             for call in 0..8 {
                 so.forget();
-                let a = relax::<L2>(&data, &topo.neighbors, &mut with, &mut mw, &mut sw);
-                let b = relax::<L2>(&data, &topo.neighbors, &mut without, &mut mo, &mut so);
+                let a = relax::<L2>(&data, &topo.neighbors, &none, &mut with, &mut mw, &mut sw);
+                let b = relax::<L2>(
+                    &data,
+                    &topo.neighbors,
+                    &none,
+                    &mut without,
+                    &mut mo,
+                    &mut so,
+                );
                 assert_eq!((a, &with), (b, &without), "k = {k}, call {call}");
             }
         }
