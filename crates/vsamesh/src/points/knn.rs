@@ -8,9 +8,10 @@
 //!
 //! Cost: O(n log n) to build the tree, O(n · k log n) for the queries (in parallel, each
 //! point's answer independent of the others, so the result does not depend on the number of
-//! threads), O(n · k) for the graph.
+//! threads), O(n k log(n k)) for the graph.
 
 use crate::geometry::Vec3;
+use crate::graph::{GraphError, Neighbours};
 use kiddo::immutable::float::kdtree::ImmutableKdTree;
 use kiddo::SquaredEuclidean;
 use rayon::prelude::*;
@@ -103,111 +104,17 @@ pub fn k_nearest(positions: &[Vec3], k: usize) -> Neighborhoods {
     }
 }
 
-/// An undirected graph in compressed sparse rows: the neighbours of node `i` are
-/// `targets[offsets[i]..offsets[i + 1]]`, sorted by id, without `i` itself or repeats.
-#[derive(Debug, Clone, PartialEq, Eq, Default)]
-pub struct Graph {
-    /// `#P + 1` offsets into `targets`, starting at 0.
-    pub offsets: Vec<usize>,
-    /// Concatenated neighbour ids.
-    pub targets: Vec<u32>,
-}
-
-impl Graph {
-    /// Number of nodes.
-    pub fn len(&self) -> usize {
-        self.offsets.len().saturating_sub(1)
-    }
-
-    /// Whether the graph has no node.
-    pub fn is_empty(&self) -> bool {
-        self.len() == 0
-    }
-
-    /// The neighbours of node `i`.
-    #[inline]
-    pub fn neighbors(&self, i: usize) -> &[u32] {
-        &self.targets[self.offsets[i]..self.offsets[i + 1]]
-    }
-
-    /// The symmetrised kNN graph: `{i, j}` is an edge when either point is among the other's
-    /// nearest.
-    pub fn symmetric_knn(nb: &Neighborhoods) -> Graph {
-        let n = nb.len();
-        let mut degree = vec![0usize; n];
-        for i in 0..n {
-            for &j in nb.of(i) {
-                degree[i] += 1;
-                degree[j as usize] += 1;
-            }
-        }
-        let mut offsets = Vec::with_capacity(n + 1);
-        offsets.push(0);
-        let mut total = 0;
-        for d in &degree {
-            total += d;
-            offsets.push(total);
-        }
-        let mut fill = offsets[..n].to_vec();
-        let mut targets = vec![0u32; total];
-        for i in 0..n {
-            for &j in nb.of(i) {
-                targets[fill[i]] = j;
-                fill[i] += 1;
-                targets[fill[j as usize]] = i as u32;
-                fill[j as usize] += 1;
-            }
-        }
-        // sort and deduplicate each row, compacting in place
-        let mut out = 0;
-        let mut start = 0;
-        for i in 0..n {
-            let end = offsets[i + 1];
-            let row = &mut targets[start..end];
-            row.sort_unstable();
-            let mut last = u32::MAX;
-            let begin = out;
-            for r in start..end {
-                let v = targets[r];
-                if v != last {
-                    targets[out] = v;
-                    out += 1;
-                    last = v;
-                }
-            }
-            offsets[i] = begin;
-            start = end;
-        }
-        offsets[n] = out;
-        targets.truncate(out);
-        Graph { offsets, targets }
-    }
-
-    /// Connected components: a component id per node (numbered by their smallest node) and
-    /// the count.
-    pub fn components(&self) -> (Vec<u32>, usize) {
-        let n = self.len();
-        let mut comp = vec![u32::MAX; n];
-        let mut count = 0u32;
-        let mut stack = Vec::new();
-        for s in 0..n {
-            if comp[s] != u32::MAX {
-                continue;
-            }
-            comp[s] = count;
-            stack.push(s as u32);
-            while let Some(v) = stack.pop() {
-                for &w in self.neighbors(v as usize) {
-                    if comp[w as usize] == u32::MAX {
-                        comp[w as usize] = count;
-                        stack.push(w);
-                    }
-                }
-            }
-            count += 1;
-        }
-        (comp, count as usize)
-    }
+/// The symmetrised kNN graph as the engine's neighbour list: `{i, j}` is an edge when
+/// either point is among the other's nearest.
+///
+/// # Errors
+/// [`GraphError::TooManyElements`] beyond the engine's element ids.
+pub fn knn_graph(nb: &Neighborhoods) -> Result<Neighbours, GraphError> {
+    let n = nb.len();
+    Neighbours::from_pairs(
+        n,
+        (0..n).flat_map(|i| nb.of(i).iter().map(move |&j| (i as u32, j))),
+    )
 }
 
 #[cfg(test)]
@@ -261,35 +168,23 @@ mod tests {
     }
 
     #[test]
-    fn symmetric_graph_is_undirected_sorted_and_without_loops() {
+    fn knn_graph_is_undirected_and_holds_every_knn_pair() {
         let pts: Vec<Vec3> = (0..50)
             .map(|i| [(i as f64).powf(1.7), (i % 7) as f64, 0.0])
             .collect();
         let nb = k_nearest(&pts, 3);
-        let g = Graph::symmetric_knn(&nb);
-        assert_eq!(g.len(), 50);
+        let g = knn_graph(&nb).unwrap();
         for i in 0..50 {
-            let row = g.neighbors(i);
+            let row = g.of(i);
             assert!(row.windows(2).all(|w| w[0] < w[1]));
             assert!(!row.contains(&(i as u32)));
             assert!(row.len() >= 3);
             for &j in row {
-                assert!(g.neighbors(j as usize).contains(&(i as u32)));
+                assert!(g.of(j as usize).contains(&(i as u32)));
             }
             for &j in nb.of(i) {
                 assert!(row.contains(&j));
             }
         }
-    }
-
-    #[test]
-    fn two_far_clusters_are_two_components() {
-        let mut pts: Vec<Vec3> = (0..10).map(|i| [i as f64, 0.0, 0.0]).collect();
-        pts.extend((0..10).map(|i| [i as f64, 1000.0, 0.0]));
-        let g = Graph::symmetric_knn(&k_nearest(&pts, 3));
-        let (comp, count) = g.components();
-        assert_eq!(count, 2);
-        assert!(comp[..10].iter().all(|&c| c == 0));
-        assert!(comp[10..].iter().all(|&c| c == 1));
     }
 }

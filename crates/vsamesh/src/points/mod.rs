@@ -35,9 +35,14 @@ pub mod extent;
 pub mod io;
 pub mod knn;
 pub mod normals;
+mod pipeline;
+
+pub use pipeline::{partition_points, partition_points_with_cancel};
 
 use crate::geometry::{self, Vec3};
+use crate::graph::{self, Neighbours};
 use crate::mesh::io::IoError;
+use crate::mesh::topology::NO_FACE;
 use crate::metric::{MetricKind, Plane};
 use crate::{ApproxError, PartitionOptions};
 use nalgebra::{Matrix3, SymmetricEigen};
@@ -97,6 +102,14 @@ pub enum PointError {
         points: usize,
         /// Number of distinct positions.
         distinct: usize,
+    },
+    /// More distinct points than the engine can index.
+    #[error("{points} distinct points: at most {max} are supported")]
+    TooManyPoints {
+        /// Number of distinct points.
+        points: usize,
+        /// The most supported.
+        max: usize,
     },
     /// All points lie on one line: no plane is defined.
     #[error("all {points} distinct points are collinear: no plane is defined")]
@@ -309,12 +322,14 @@ pub struct PreparedCloud {
     pub positions: Vec<Vec3>,
     /// Unit normals, oriented.
     pub normals: Vec<Vec3>,
-    /// Area each point stands for (times the user weights; all 1 without density weights).
+    /// Area each point stands for (all 1 without density weights).
     pub areas: Vec<f64>,
+    /// User weights per distinct point (the mean of its copies'), when given.
+    pub weights: Option<Vec<f64>>,
     /// The neighbour count used.
     pub neighbors: usize,
     /// The symmetrised kNN graph.
-    pub graph: knn::Graph,
+    pub graph: Neighbours,
     /// Connected components of the graph.
     pub components: usize,
     /// Whether normals were estimated (else taken from the cloud).
@@ -380,6 +395,12 @@ impl PreparedCloud {
         if collinear(&positions) {
             return Err(PointError::Collinear { points: n });
         }
+        if n > graph::MAX_ELEMENTS {
+            return Err(PointError::TooManyPoints {
+                points: n,
+                max: graph::MAX_ELEMENTS,
+            });
+        }
         let k = options.neighbors;
         if k < MIN_NEIGHBORS || k >= n {
             return Err(PointError::InvalidNeighbors {
@@ -389,8 +410,11 @@ impl PreparedCloud {
             });
         }
         let nb = knn::k_nearest(&positions, k);
-        let graph = knn::Graph::symmetric_knn(&nb);
-        let (_, components) = graph.components();
+        let graph = knn::knn_graph(&nb).map_err(|_| PointError::TooManyPoints {
+            points: n,
+            max: graph::MAX_ELEMENTS,
+        })?;
+        let (_, components) = graph::components(&vec![[NO_FACE; 3]; n], &graph);
         let given = match options.normals {
             NormalSource::Auto => cloud.normals(),
             NormalSource::Estimate => None,
@@ -403,7 +427,7 @@ impl PreparedCloud {
                 (nrm, count)
             }
         };
-        let mut areas: Vec<f64> = if options.density_weights {
+        let areas: Vec<f64> = if options.density_weights {
             (0..n)
                 .map(|i| {
                     let r = nb.distances_of(i)[k - 1];
@@ -413,24 +437,26 @@ impl PreparedCloud {
         } else {
             vec![1.0; n]
         };
-        if let Some(w) = &options.partition.model.weights {
-            // a merged point carries the sum of its copies' weights' mean: one weight per spot
+        // a merged point stands for one spot: it takes the mean of its copies' weights
+        let weights = options.partition.model.weights.as_ref().map(|w| {
             let mut sum = vec![0.0; n];
             let mut count = vec![0u32; n];
             for (i, &d) in map.iter().enumerate() {
                 sum[d as usize] += w[i];
                 count[d as usize] += 1;
             }
-            for d in 0..n {
-                areas[d] *= sum[d] / f64::from(count[d]);
-            }
-        }
+            sum.iter()
+                .zip(&count)
+                .map(|(s, &c)| s / f64::from(c))
+                .collect()
+        });
         Ok(Self {
             map,
             first,
             positions,
             normals,
             areas,
+            weights,
             neighbors: k,
             graph,
             components,
@@ -540,8 +566,8 @@ pub struct PointPartition {
     pub proxies: Vec<PointProxy>,
     /// `#P` unit normals used (given or estimated), in input order.
     pub normals: Vec<Vec3>,
-    /// `#P` area weights used (density area times user weight), in input order; a duplicate
-    /// has its first copy's, which stands for all copies.
+    /// `#P` density areas (`π r_k² / k`, or 1 with density weights off), in input order; a
+    /// duplicate has its first copy's, which stands for all copies.
     pub areas: Vec<f64>,
     /// Total distortion.
     pub error: f64,

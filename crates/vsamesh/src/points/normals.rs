@@ -19,8 +19,9 @@
 //! Limitation: like every propagation scheme, two sheets closer than the neighbourhood size
 //! (a thin plate sampled on both sides) can receive the same orientation.
 
-use super::knn::{Graph, Neighborhoods};
+use super::knn::Neighborhoods;
 use crate::geometry::{self, Vec3};
+use crate::graph::Neighbours;
 use nalgebra::{Matrix3, SymmetricEigen};
 use rayon::prelude::*;
 use std::cmp::Reverse;
@@ -103,7 +104,7 @@ fn line_direction(positions: &[Vec3], nb: &Neighborhoods, i: usize) -> Option<Ve
 pub fn orient(
     positions: &[Vec3],
     nb: &Neighborhoods,
-    graph: &Graph,
+    graph: &Neighbours,
     normals: &mut [Vec3],
     degenerate: &[bool],
 ) -> usize {
@@ -119,28 +120,34 @@ pub fn orient(
         ((1.0 - c) * (1u64 << 52) as f64) as u64
     }
     let mut done = vec![false; n];
-    // roots in order of their component's topmost point (largest z, then smallest id)
-    let (comp, count) = graph.components();
-    let mut root: Vec<Option<usize>> = vec![None; count];
-    for i in 0..n {
-        let c = comp[i] as usize;
-        let better = match root[c] {
-            None => true,
-            Some(r) => positions[i][2] > positions[r][2],
-        };
-        if better {
-            root[c] = Some(i);
-        }
-    }
+    // Prim from the highest point not reached yet: by then every point above it is in an
+    // earlier tree, so it is the topmost point of its component (ties: the smaller id)
+    let mut by_height: Vec<u32> = (0..n as u32).collect();
+    by_height.sort_by(|&a, &b| {
+        positions[b as usize][2]
+            .total_cmp(&positions[a as usize][2])
+            .then(a.cmp(&b))
+    });
     let mut heap: BinaryHeap<Reverse<(u64, u32, u32)>> = BinaryHeap::new();
-    for r in root.into_iter().flatten() {
+    for r in by_height {
+        let r = r as usize;
+        if done[r] {
+            continue;
+        }
         if degenerate[r] {
-            normals[r] = [0.0, 0.0, 1.0];
+            // perpendicular to its line, as close to +z as possible
+            let up = [0.0, 0.0, 1.0];
+            let dir = line_direction(positions, nb, r);
+            normals[r] = dir
+                .and_then(|d| {
+                    geometry::normalize(geometry::sub(up, geometry::scale(d, geometry::dot(up, d))))
+                })
+                .unwrap_or_else(|| dir.map_or(up, |d| super::extent::plane_basis(d).0));
         } else if normals[r][2] < 0.0 {
             normals[r] = geometry::scale(normals[r], -1.0);
         }
         done[r] = true;
-        for &j in graph.neighbors(r) {
+        for &j in graph.of(r) {
             heap.push(Reverse((
                 weight(normals, degenerate, r, j as usize),
                 j,
@@ -164,7 +171,7 @@ pub fn orient(
             } else if geometry::dot(normals[v], pn) < 0.0 {
                 normals[v] = geometry::scale(normals[v], -1.0);
             }
-            for &j in graph.neighbors(v) {
+            for &j in graph.of(v) {
                 if !done[j as usize] {
                     heap.push(Reverse((
                         weight(normals, degenerate, v, j as usize),
@@ -200,7 +207,7 @@ mod tests {
     fn sphere_normals_point_outwards_everywhere() {
         let pts = sphere(2000);
         let nb = k_nearest(&pts, 10);
-        let g = Graph::symmetric_knn(&nb);
+        let g = super::super::knn::knn_graph(&nb).unwrap();
         let (mut normals, degenerate) = pca_normals(&pts, &nb);
         assert!(degenerate.iter().all(|&d| !d));
         orient(&pts, &nb, &g, &mut normals, &degenerate);
@@ -224,7 +231,7 @@ mod tests {
             pts.push([-(i as f64), 10.0, 0.0]);
         }
         let nb = k_nearest(&pts, 4);
-        let g = Graph::symmetric_knn(&nb);
+        let g = super::super::knn::knn_graph(&nb).unwrap();
         let (mut normals, degenerate) = pca_normals(&pts, &nb);
         assert!(degenerate.iter().filter(|&&d| d).count() >= 5);
         orient(&pts, &nb, &g, &mut normals, &degenerate);
