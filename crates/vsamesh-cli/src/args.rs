@@ -124,7 +124,8 @@ pub enum AssignArg {
 /// Options shared by `partition` and `approximate`.
 #[derive(Debug, Args, Clone)]
 pub struct PartitionOpts {
-    /// Input mesh (.obj, .off, .ply, .stl).
+    /// Input mesh (.obj, .off, .ply, .stl); for `partition`, also a point cloud (a .ply
+    /// without faces, .xyz, .pts).
     pub mesh: PathBuf,
     /// Number of proxies. Default 50 (with --max-error or --max-relative-error: the upper
     /// bound of the search, default none). Range: #components ..= #faces.
@@ -232,9 +233,36 @@ pub struct PartitionArgs {
     #[command(flatten)]
     pub partition: PartitionOpts,
     /// Output mesh with the partition (.ply gets per-face `proxy` and colour; .obj/.off; .glb:
-    /// glTF 2.0 binary with per-vertex `_PROXY` ids and colours).
+    /// glTF 2.0 binary with per-vertex `_PROXY` ids and colours). For a point cloud: .ply
+    /// (points with normals, per-point `proxy` and colour) or .json (the report).
     #[arg(short, long, value_name = "OUT")]
     pub output: Option<PathBuf>,
+    /// Point-cloud options (used when the input is a point cloud).
+    #[command(flatten)]
+    pub points: PointArgs,
+}
+
+/// Options of `vsamesh partition` on a point cloud: a PLY without faces, or .xyz / .pts text.
+#[derive(Debug, Args, Clone)]
+pub struct PointArgs {
+    /// Nearest neighbours per point, for the normals, the density weights and the flood
+    /// graph. Default 10, range 2 ..= #points - 1.
+    #[arg(
+        long,
+        allow_negative_numbers = true,
+        default_value_t = vsamesh::points::DEFAULT_NEIGHBORS,
+        value_name = "N",
+        help_heading = "Point clouds"
+    )]
+    pub neighbors: usize,
+    /// Estimate the normals (PCA over the neighbours, oriented by propagation) even when the
+    /// file has normals.
+    #[arg(long, help_heading = "Point clouds")]
+    pub estimate_normals: bool,
+    /// Weigh every point 1 instead of the area it stands for (pi r^2 / N, r the distance to
+    /// its N-th neighbour): the errors then count points, and denser parts weigh more.
+    #[arg(long, help_heading = "Point clouds")]
+    pub no_density_weights: bool,
 }
 
 /// Chord subdivision criterion.

@@ -36,6 +36,7 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
 mod approximate;
 mod batch;
 mod eval;
+mod points;
 
 /// A loaded and repaired input. The mesh as read is not kept: only the repaired one is
 /// needed downstream, and holding both would add a full mesh to the pipeline's peak memory.
@@ -81,7 +82,16 @@ pub fn load(path: &Path, repair_args: &RepairArgs) -> Result<Input, CliError> {
 /// [`load`], also returning the mesh as read.
 fn load_keeping(path: &Path, repair_args: &RepairArgs) -> Result<(LoadedMesh, Input), CliError> {
     let t = Instant::now();
-    let loaded = read_mesh(path).map_err(|e| CliError::Input(e.to_string()))?;
+    let loaded = read_mesh(path).map_err(|e| {
+        if points::is_point_cloud(path) {
+            CliError::Input(format!(
+                "{}: a point cloud (no faces): only `vsamesh partition` reads point clouds",
+                path.display()
+            ))
+        } else {
+            CliError::Input(e.to_string())
+        }
+    })?;
     let load_s = t.elapsed().as_secs_f64();
     let t = Instant::now();
     let repaired = repair(&loaded.mesh, &repair_options(repair_args))
@@ -453,6 +463,9 @@ pub fn load_reported(o: &PartitionOpts, reporter: &Reporter) -> Result<Input, Cl
 }
 
 fn partition_cmd(a: &PartitionArgs, quiet: bool, verbose: bool) -> Result<(), CliError> {
+    if points::is_point_cloud(&a.partition.mesh) {
+        return points::partition_cloud(a, quiet, verbose);
+    }
     let t0 = Instant::now();
     let o = &a.partition;
     if let Some(out) = &a.output {

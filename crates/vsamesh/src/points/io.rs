@@ -130,10 +130,10 @@ pub fn read_points_bytes(
         }
     };
     if positions.is_empty() {
-        return Err(IoError::Empty {
+        return Err(IoError::Malformed {
             file: name.to_owned(),
-            vertices: 0,
-            faces: 0,
+            at: Location::default(),
+            detail: "empty point cloud: the file holds no point".into(),
         });
     }
     let cloud = PointCloud::new(positions, normals)

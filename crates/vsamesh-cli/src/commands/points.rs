@@ -1,0 +1,285 @@
+//! `vsamesh partition` on a point cloud: a PLY without faces, or .xyz / .pts text.
+
+use super::{approx_error, assignment, check_partition_options, metric, seeding};
+use crate::args::PartitionArgs;
+use crate::report::{write_text_atomic, Reporter};
+use crate::CliError;
+use serde_json::{json, Value};
+use std::io::Read;
+use std::path::Path;
+use std::time::Instant;
+use vsamesh::points::io::{is_point_file, read_points, write_points_ply, LoadedPoints};
+use vsamesh::points::{
+    partition_points_with_cancel, NormalSource, PointError, PointOptions, PointPartition,
+};
+use vsamesh::{Cancel, ModelOptions, Progress};
+
+/// Bytes read from the start of a file to tell a point cloud from a mesh (a PLY header).
+const SNIFF_BYTES: u64 = 1 << 20;
+
+/// Whether `path` is a point cloud: a .xyz / .pts file, or a PLY whose header declares no
+/// face. Unreadable files are not (the mesh reader then reports why).
+pub fn is_point_cloud(path: &Path) -> bool {
+    let mut head = Vec::new();
+    if let Ok(f) = std::fs::File::open(path) {
+        // a read error leaves a prefix the sniffer rejects
+        let _ = f.take(SNIFF_BYTES).read_to_end(&mut head);
+    }
+    is_point_file(path, &head)
+}
+
+fn point_error(e: PointError) -> CliError {
+    match e {
+        PointError::Approx(e) => approx_error(e),
+        PointError::InvalidNeighbors { .. } => CliError::Usage(format!("--{e}")),
+        PointError::KExceedsPoints { .. } | PointError::KBelowComponents { .. } => {
+            CliError::Usage(e.to_string())
+        }
+        _ => CliError::Input(e.to_string()),
+    }
+}
+
+/// Reads per-point weights: one finite number >= 0 per line (blank lines and `#` comments
+/// ignored), one per point of the file.
+fn read_point_weights(path: &Path, points: usize) -> Result<Vec<f64>, CliError> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| CliError::Input(format!("{}: {e}", path.display())))?;
+    let mut w = Vec::new();
+    for (n, line) in text.lines().enumerate() {
+        let s = line.split('#').next().unwrap_or("").trim();
+        if s.is_empty() {
+            continue;
+        }
+        let v: f64 = s.parse().map_err(|_| {
+            CliError::Input(format!("{}:{}: not a number: {s:?}", path.display(), n + 1))
+        })?;
+        w.push(v);
+    }
+    if w.len() != points {
+        return Err(CliError::Input(format!(
+            "{}: {} weights for {points} points (one per point, in file order)",
+            path.display(),
+            w.len()
+        )));
+    }
+    Ok(w)
+}
+
+/// The point-cloud JSON report (`--json`, `-o out.json`).
+fn report_json(a: &PartitionArgs, loaded: &LoadedPoints, p: &PointPartition) -> Value {
+    let o = &a.partition;
+    json!({
+        "file": o.mesh.display().to_string(),
+        "input": "points",
+        "format": loaded.format.name(),
+        "points": loaded.cloud.len(),
+        "distinct_points": loaded.cloud.len() - p.duplicates,
+        "duplicates": p.duplicates,
+        "neighbors": p.neighbors,
+        "components": p.components,
+        "normals": if p.estimated_normals { "estimated" } else { "file" },
+        "degenerate_neighborhoods": p.degenerate_neighborhoods,
+        "density_weights": !a.points.no_density_weights,
+        "proxies": p.k(),
+        "metric": p.metric.name(),
+        "seeding": seeding(o.seeding).name(),
+        "assign": assignment(o.assign).name(),
+        "seed": o.seed,
+        "error": p.error,
+        "seeding_error": p.seeding_error,
+        "history": p.history,
+        "iterations": p.history.len(),
+        "k_raised_from": p.k_raised_from,
+        "max_error": o.max_error,
+        "max_relative_error": o.max_relative_error,
+        "target_error": p.target_error,
+        "target_met": p.target_met,
+        "regions": p.proxies.iter().map(|q| json!({
+            "center": q.center, "normal": q.normal, "area": q.area, "error": q.error,
+            "points": q.points, "rms": q.rms, "max_distance": q.max_distance,
+            "extent": q.extent, "extent_area": q.extent_area,
+        })).collect::<Vec<_>>(),
+    })
+}
+
+/// `vsamesh partition` on a point cloud.
+pub fn partition_cloud(a: &PartitionArgs, quiet: bool, verbose: bool) -> Result<(), CliError> {
+    let t0 = Instant::now();
+    let o = &a.partition;
+    check_partition_options(o)?;
+    if o.smooth_normals {
+        return Err(CliError::Usage(
+            "--smooth-normals walks mesh edges: it does not apply to point clouds".into(),
+        ));
+    }
+    let out_kind = match &a.output {
+        None => None,
+        Some(out) => {
+            let ext = out
+                .extension()
+                .and_then(|e| e.to_str())
+                .map(str::to_ascii_lowercase);
+            match ext.as_deref() {
+                _ if out.is_dir() => {
+                    return Err(CliError::Usage(format!(
+                        "{} is a directory: give a file name ending in .ply or .json",
+                        out.display()
+                    )))
+                }
+                Some("ply") => Some(false),
+                Some("json") => Some(true),
+                _ => {
+                    return Err(CliError::Usage(format!(
+                        "{}: a partitioned point cloud is written as .ply or .json",
+                        out.display()
+                    )))
+                }
+            }
+        }
+    };
+    let reporter = Reporter::new(quiet, verbose, "loading");
+    let loaded = read_points(&o.mesh).map_err(|e| CliError::Input(e.to_string()))?;
+    let load_s = t0.elapsed().as_secs_f64();
+    reporter.log(&format!(
+        "loaded {} points ({}{}{}) in {load_s:.3} s",
+        loaded.cloud.len(),
+        loaded.format.name(),
+        if loaded.cloud.normals().is_some() {
+            ", normals"
+        } else {
+            ""
+        },
+        if loaded.cloud.colors().is_some() {
+            ", colours"
+        } else {
+            ""
+        },
+    ));
+    let weights = match &o.weights {
+        Some(path) => Some(read_point_weights(path, loaded.cloud.len())?),
+        None => None,
+    };
+    let mut options = PointOptions::default();
+    options.neighbors = a.points.neighbors;
+    options.normals = if a.points.estimate_normals {
+        NormalSource::Estimate
+    } else {
+        NormalSource::Auto
+    };
+    options.density_weights = !a.points.no_density_weights;
+    let po = &mut options.partition;
+    po.model = ModelOptions {
+        metric: metric(o.metric),
+        weights,
+        smoothing: None,
+    };
+    po.k = o.k;
+    po.max_error = o.max_error;
+    po.max_relative_error = o.max_relative_error;
+    po.seeding = seeding(o.seeding);
+    po.seed = o.seed;
+    po.iterations = o.iterations;
+    po.assignment = assignment(o.assign);
+    po.tolerance = o.tolerance;
+    po.teleport_every = o.teleport_every;
+    po.teleport_max = o.teleport_max;
+    po.raise_k = o.raise_k;
+    po.validate().map_err(approx_error)?;
+    reporter.stage("neighbours and normals");
+    let has_target = po.has_target();
+    let (bound, iterations) = (po.k, po.iterations);
+    let p =
+        partition_points_with_cancel(
+            &loaded.cloud,
+            &options,
+            &Cancel::default(),
+            &mut |p| match p {
+                Progress::Seeded { k, error } => {
+                    match (has_target, bound) {
+                        (true, Some(bound)) => reporter.steps("k", bound as u64),
+                        (true, None) => reporter.stage(&format!("k = {k}")),
+                        (false, _) => reporter.steps("iterating", iterations as u64),
+                    }
+                    reporter.advance(if has_target { k as u64 } else { 0 }, None);
+                    reporter.log(&format!("seeded {k} proxies, error {error:.6e}"));
+                }
+                Progress::Iteration {
+                    iteration, error, ..
+                } => {
+                    reporter.advance(iteration as u64, None);
+                    reporter.log(&format!("iteration {iteration}: error {error:.6e}"));
+                }
+                Progress::Inserted { k, error } => {
+                    reporter.advance(k as u64, Some(format!("k = {k}, error {error:.3e}")));
+                    reporter.log(&format!("inserted proxy {k}: error {error:.6e}"));
+                }
+            },
+        )
+        .map_err(point_error)?;
+    if let Some(from) = p.k_raised_from {
+        reporter.note(&format!(
+            "note: k raised from {from} to {} (one proxy per separate part of the point cloud)",
+            p.k()
+        ));
+    }
+    if let (Some(false), Some(target)) = (p.target_met, p.target_error) {
+        reporter.note(&format!(
+            "warning: the distortion target {target:.6e} was not met: the search stopped at k = \
+             {} with error {:.6e}; raise the bound k (or leave it unset)",
+            p.k(),
+            p.error
+        ));
+    }
+    reporter.stage("writing");
+    let total = || t0.elapsed().as_secs_f64();
+    let with_timings = |mut v: Value| {
+        v["timings"] = json!({
+            "load_s": load_s,
+            "prepare_s": p.prepare_s,
+            "seeding_s": p.seeding_s,
+            "iterations_s": p.iterations_s,
+            "total_s": total(),
+        });
+        v
+    };
+    if let (Some(out), Some(is_json)) = (&a.output, out_kind) {
+        if is_json {
+            let text = format!("{}\n", with_timings(report_json(a, &loaded, &p)));
+            write_text_atomic(out, &text)
+                .map_err(|e| CliError::Output(format!("{}: {e}", out.display())))?;
+        } else {
+            let labels: Vec<i64> = p.labels.iter().map(|&l| i64::from(l)).collect();
+            write_points_ply(out, loaded.cloud.positions(), Some(&p.normals), &labels)
+                .map_err(|e| CliError::Output(e.to_string()))?;
+        }
+    }
+    if let Some(path) = &o.labels {
+        let mut text = String::with_capacity(p.labels.len() * 4);
+        for l in &p.labels {
+            text.push_str(&l.to_string());
+            text.push('\n');
+        }
+        write_text_atomic(path, &text)
+            .map_err(|e| CliError::Output(format!("{}: {e}", path.display())))?;
+    }
+    reporter.finish();
+    if o.json {
+        println!("{}", with_timings(report_json(a, &loaded, &p)));
+    } else if !quiet {
+        let worst = p.proxies.iter().map(|q| q.rms).fold(0.0, f64::max);
+        eprintln!(
+            "{} points ({} duplicates), k = {}, {} error {:.6e} (seeding {:.6e}), worst region \
+             RMS {:.3e}, {} iterations, {:.3} s",
+            loaded.cloud.len(),
+            p.duplicates,
+            p.k(),
+            p.metric,
+            p.error,
+            p.seeding_error,
+            worst,
+            p.history.len(),
+            total()
+        );
+    }
+    Ok(())
+}
