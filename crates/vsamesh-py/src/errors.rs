@@ -170,7 +170,9 @@ impl From<ApproxError> for Error {
             | ApproxError::InvalidSeeds(_)
             | ApproxError::NotAdjacent(..)
             | ApproxError::CannotSplit(_)
-            | ApproxError::NotSeeded => Kind::Approx,
+            | ApproxError::NotSeeded
+            | ApproxError::NotAMesh => Kind::Approx,
+            ApproxError::InvalidElements(_) => Kind::Mesh,
             ApproxError::Cancelled => Kind::Interrupted,
         };
         Self::new(kind, e.to_string())

@@ -12,6 +12,7 @@ mod errors;
 mod eval;
 mod io;
 mod meshing;
+mod points;
 mod run;
 
 use pyo3::prelude::*;
@@ -51,5 +52,7 @@ fn _vsamesh(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(io::proxy_colors, m)?)?;
     m.add_function(wrap_pyfunction!(eval::hausdorff, m)?)?;
     m.add_function(wrap_pyfunction!(eval::distortion, m)?)?;
+    m.add_function(wrap_pyfunction!(points::partition_points, m)?)?;
+    m.add("DEFAULT_NEIGHBORS", vsamesh::points::DEFAULT_NEIGHBORS)?;
     Ok(())
 }

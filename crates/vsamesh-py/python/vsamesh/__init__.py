@@ -7,6 +7,7 @@ during the work.
 
 * :func:`partition` — the Lloyd pipeline (options as in ``vsamesh partition``).
 * :func:`approximate` — partition + meshing (as ``vsamesh approximate``).
+* :func:`partition_points` — planar proxies of a point cloud (as ``vsamesh partition cloud.ply``).
 * :class:`Approximator` — the stateful engine: ``seed``, ``run``, ``add_proxies``,
   ``merge_best``, ``split``, ``teleport``, ``extract_mesh``... in any order.
 * :func:`load`, :func:`save` — OBJ, OFF, PLY, STL files; :func:`repair` — the load-time
@@ -54,9 +55,13 @@ from ._errors import (
 )
 from ._io import Mesh, MeshInfo, Repaired, RepairReport, info, load, repair, save
 from ._meshing import MeshingRefinement, MeshingRepairs, OutputMesh, Validation
+from ._points import DEFAULT_NEIGHBORS, PointPartition, partition_points
 from ._vsamesh import __version__
 
 __all__ = [
+    "DEFAULT_NEIGHBORS",
+    "PointPartition",
+    "partition_points",
     "DEFAULT_ITERATIONS",
     "DEFAULT_K",
     "DEFAULT_REFINE_ITERATIONS",

@@ -30,6 +30,7 @@ __version__: str
 DEFAULT_CHORD_THRESHOLD: float
 DEFAULT_ITERATIONS: int
 DEFAULT_K: int
+DEFAULT_NEIGHBORS: int
 DEFAULT_REFINE_ITERATIONS: int
 DEFAULT_SEED: int
 DEFAULT_SMOOTH_ANGLE: float
@@ -194,3 +195,27 @@ def triangulate(
     vertices: NDArray[np.float64], indices: NDArray[np.uint32], offsets: NDArray[np.uint32]
 ) -> Tuple[NDArray[np.int64], NDArray[np.int64]]: ...
 def proxy_colors(ids: NDArray[np.uint32]) -> NDArray[np.uint8]: ...
+def partition_points(
+    points: NDArray[np.float64],
+    normals: Optional[NDArray[np.float64]],
+    *,
+    k: Optional[int],
+    neighbors: int,
+    metric: str,
+    seeding: str,
+    seed: int,
+    iterations: int,
+    tolerance: Optional[float],
+    max_error: Optional[float],
+    max_relative_error: Optional[float],
+    refine_iterations: int,
+    teleport_every: int,
+    teleport_max: int,
+    weights: Optional[NDArray[np.float64]],
+    raise_k: bool,
+    assign: str,
+    estimate_normals: bool,
+    density_weights: bool,
+    threads: Optional[int] = None,
+    progress: _Progress = None,
+) -> dict[str, Any]: ...
