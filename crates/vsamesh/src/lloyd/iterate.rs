@@ -46,6 +46,7 @@ impl Approximator {
         let Self {
             data,
             neighbors,
+            extra,
             labels,
             planes,
             moments,
@@ -56,7 +57,7 @@ impl Approximator {
             ..
         } = self;
         with_metric!(*metric, M => flood::relax::<M>(
-            data, neighbors, labels, moments, relax
+            data, neighbors, extra, labels, moments, relax
         ));
         let metric = *metric;
         // refit the regions that changed (all of them on the first boundary step
