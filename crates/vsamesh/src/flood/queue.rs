@@ -188,7 +188,6 @@ impl FloodQueue {
     pub fn len(&self) -> usize {
         self.heap.len() + self.len
     }
-
 }
 
 #[cfg(test)]

@@ -26,6 +26,11 @@ pub(crate) fn read(bytes: &[u8], name: &str) -> Result<RawMesh, IoError> {
         let Some(key) = toks.next() else { continue };
         match key {
             b"v" => {
+                // the common case in one pass; anything else is read (and reported) below
+                if let Some(p) = text::fast_point(&mut toks.clone()) {
+                    raw.positions.push(p);
+                    continue;
+                }
                 let mut p = [0.0; 3];
                 for (d, c) in p.iter_mut().enumerate() {
                     let Some(tok) = toks.next() else {
@@ -57,6 +62,9 @@ pub(crate) fn read(bytes: &[u8], name: &str) -> Result<RawMesh, IoError> {
                 raw.positions.push(p);
             }
             b"f" | b"fo" => {
+                if fast_face(&mut toks.clone(), &mut raw) {
+                    continue;
+                }
                 let nv = raw.positions.len() as i64;
                 for tok in toks {
                     let head = match tok.iter().position(|&b| b == b'/') {
@@ -107,4 +115,27 @@ pub(crate) fn read(bytes: &[u8], name: &str) -> Result<RawMesh, IoError> {
         }
     }
     Ok(raw)
+}
+
+/// A face line of plain 1-based indices of vertices already defined (`f 1 2 3`), read in one
+/// pass into `raw`; `false` (and `raw` unchanged) for anything else — `v/vt/vn` corners,
+/// negative or forward references, errors — which the general reader then handles.
+#[inline]
+fn fast_face(toks: &mut text::Tokens<'_>, raw: &mut RawMesh) -> bool {
+    let nv = raw.positions.len() as u64;
+    let start = raw.indices.len();
+    while toks.skip_space() {
+        match toks.next_u64() {
+            Some(v) if (1..=nv).contains(&v) => raw.indices.push((v - 1) as u32),
+            _ => {
+                raw.indices.truncate(start);
+                return false;
+            }
+        }
+    }
+    if raw.end_face().is_none() {
+        raw.indices.truncate(start);
+        return false;
+    }
+    true
 }

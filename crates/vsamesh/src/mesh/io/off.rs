@@ -124,6 +124,11 @@ pub(crate) fn read(bytes: &[u8], name: &str) -> Result<RawMesh, IoError> {
             return Err(truncated(name, lines.line(), "vertices", i, nv));
         };
         let mut toks = text::tokens(line);
+        // the common case in one pass; anything else is read (and reported) below
+        if let Some(p) = text::fast_point(&mut toks.clone()) {
+            raw.positions.push(p);
+            continue;
+        }
         let mut p = [0.0; 3];
         for (d, c) in p.iter_mut().enumerate() {
             let tok = toks.next().ok_or_else(|| IoError::CountMismatch {
@@ -159,6 +164,9 @@ pub(crate) fn read(bytes: &[u8], name: &str) -> Result<RawMesh, IoError> {
         };
         let at = || Location::text("face", i, no);
         let mut toks = text::tokens(line);
+        if fast_face(&mut toks.clone(), nv as u64, &mut raw) {
+            continue;
+        }
         let tok = toks.next().unwrap_or_default();
         let n = text::parse_u64(tok).ok_or_else(|| IoError::BadNumber {
             file: file(),
@@ -212,4 +220,28 @@ fn truncated(name: &str, line: usize, what: &str, found: usize, declared: usize)
         at: Location::line(line),
         detail: format!("the file ends after {found} of the {declared} {what} the header declares"),
     }
+}
+
+/// A face line `n i₁ … iₙ [colour…]` with every index in `0..nv`, read in one pass into `raw`;
+/// `false` (and `raw` unchanged) for anything else, which the general reader then reports.
+#[inline]
+fn fast_face(toks: &mut text::Tokens<'_>, nv: u64, raw: &mut RawMesh) -> bool {
+    let Some(n) = toks.next_u64() else {
+        return false;
+    };
+    let start = raw.indices.len();
+    for _ in 0..n {
+        match toks.next_u64() {
+            Some(v) if v < nv => raw.indices.push(v as u32),
+            _ => {
+                raw.indices.truncate(start);
+                return false;
+            }
+        }
+    }
+    if raw.end_face().is_none() {
+        raw.indices.truncate(start);
+        return false;
+    }
+    true
 }

@@ -488,6 +488,7 @@ fn read_ascii(header: &Header, body: &[u8], name: &str, sink: &mut Sink) -> Resu
         if elem.props.iter().any(|p| p.role == Role::Proxy) {
             sink.start_proxies();
         }
+        let fast = FastLine::of(elem);
         // bounded by the check against the remaining bytes
         let count = elem.count as usize;
         for i in 0..count {
@@ -501,6 +502,9 @@ fn read_ascii(header: &Header, body: &[u8], name: &str, sink: &mut Sink) -> Resu
                     ),
                 });
             };
+            if fast.read(elem, line, sink) {
+                continue;
+            }
             let at = || Location::text(&elem.name, i, no);
             let mut toks = text::tokens(line);
             let mut p = [0.0; 3];
@@ -616,6 +620,84 @@ fn read_ascii(header: &Header, body: &[u8], name: &str, sink: &mut Sink) -> Resu
         });
     }
     Ok(())
+}
+
+/// The common element layouts read without the general per-property dispatch: a vertex of
+/// scalars only, a face of one `vertex_indices` list. A line the fast reader cannot take whole
+/// (anything malformed, an index out of range) is left untouched for the general reader, which
+/// then reports it, so errors are the same.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum FastLine {
+    Vertex,
+    Face,
+    None,
+}
+
+impl FastLine {
+    fn of(elem: &Element) -> Self {
+        match elem.used {
+            Use::Vertices if elem.props.iter().all(|p| matches!(p.kind, Kind::Scalar(_))) => {
+                Self::Vertex
+            }
+            Use::Faces
+                if elem.props.len() == 1
+                    && matches!(elem.props[0].kind, Kind::List { .. })
+                    && elem.props[0].role == Role::Indices =>
+            {
+                Self::Face
+            }
+            _ => Self::None,
+        }
+    }
+
+    /// Reads `line` into `sink` when it is a well-formed element of this layout; `false`
+    /// (and `sink` unchanged) otherwise.
+    #[inline]
+    fn read(self, elem: &Element, line: &[u8], sink: &mut Sink) -> bool {
+        let mut toks = text::tokens(line);
+        match self {
+            Self::Vertex => {
+                let mut p = [0.0; 3];
+                for prop in &elem.props {
+                    if let Role::Coord(d) = prop.role {
+                        let Some(v) = toks.next_f64() else {
+                            return false;
+                        };
+                        p[d] = v;
+                    } else if toks.next().is_none() {
+                        return false;
+                    }
+                }
+                if toks.next().is_some() {
+                    return false;
+                }
+                sink.raw.positions.push(p);
+                true
+            }
+            Self::Face => {
+                let Some(n) = toks.next_u64() else {
+                    return false;
+                };
+                let start = sink.raw.indices.len();
+                let nv = sink.nv as u64;
+                for _ in 0..n {
+                    match toks.next_u64() {
+                        Some(v) if v < nv => sink.raw.indices.push(v as u32),
+                        _ => {
+                            sink.raw.indices.truncate(start);
+                            return false;
+                        }
+                    }
+                }
+                if toks.next().is_some() || sink.end_face(0).is_err() {
+                    sink.raw.indices.truncate(start);
+                    return false;
+                }
+                true
+            }
+            Self::None => false,
+        }
+    }
 }
 
 /// Stores a finished vertex or face.

@@ -61,7 +61,7 @@ impl<'a> Iterator for Lines<'a> {
         if self.rest.is_empty() {
             return None;
         }
-        let (line, consumed) = match self.rest.iter().position(|&b| b == b'\n') {
+        let (line, consumed) = match memchr::memchr(b'\n', self.rest) {
             Some(i) => (&self.rest[..i], i + 1),
             None => (self.rest, self.rest.len()),
         };
@@ -75,8 +75,20 @@ impl<'a> Iterator for Lines<'a> {
 /// ASCII whitespace as the text formats mean it (space, tab, CR, vertical tab, form feed).
 #[inline]
 pub fn is_space(b: u8) -> bool {
-    matches!(b, b' ' | b'\t' | b'\r' | b'\n' | 0x0b | 0x0c)
+    SPACE[usize::from(b)]
 }
+
+/// [`is_space`] as a table: one load per byte in the tokenizer's loops.
+static SPACE: [bool; 256] = {
+    let mut t = [false; 256];
+    t[b' ' as usize] = true;
+    let mut b = b'\t';
+    while b <= b'\r' {
+        t[b as usize] = true;
+        b += 1;
+    }
+    t
+};
 
 /// The part of a line before a `#` comment.
 #[inline]
@@ -85,6 +97,13 @@ pub fn strip_comment(line: &[u8]) -> &[u8] {
         Some(i) => &line[..i],
         None => line,
     }
+}
+
+/// Reads three coordinates with [`Tokens::next_f64`], for the fast paths of the readers
+/// (`None` when any is missing or not a short finite number: the slow path then reports why).
+#[inline]
+pub fn fast_point(toks: &mut Tokens<'_>) -> Option<[f64; 3]> {
+    Some([toks.next_f64()?, toks.next_f64()?, toks.next_f64()?])
 }
 
 /// Whitespace-separated tokens of a line.
@@ -104,11 +123,114 @@ impl<'a> Iterator for Tokens<'a> {
 
     #[inline]
     fn next(&mut self) -> Option<&'a [u8]> {
-        let start = self.rest.iter().position(|&b| !is_space(b))?;
-        let rest = &self.rest[start..];
-        let end = rest.iter().position(|&b| is_space(b)).unwrap_or(rest.len());
-        self.rest = &rest[end..];
-        Some(&rest[..end])
+        let r = self.rest;
+        let mut i = 0;
+        while i < r.len() && is_space(r[i]) {
+            i += 1;
+        }
+        if i == r.len() {
+            self.rest = &[];
+            return None;
+        }
+        let start = i;
+        while i < r.len() && !is_space(r[i]) {
+            i += 1;
+        }
+        self.rest = &r[i..];
+        Some(&r[start..i])
+    }
+}
+
+impl Tokens<'_> {
+    /// Skips leading whitespace; whether anything is left.
+    #[inline]
+    pub fn skip_space(&mut self) -> bool {
+        let r = self.rest;
+        let mut i = 0;
+        while i < r.len() && is_space(r[i]) {
+            i += 1;
+        }
+        self.rest = &r[i..];
+        !self.rest.is_empty()
+    }
+
+    /// The next token as a finite `f64` (as [`parse_f64`]), read in one pass when it is a short
+    /// decimal; `None` when there is no token or it is not such a number (the token is then
+    /// consumed: callers fall back to a slower reader that reports why).
+    #[inline]
+    pub fn next_f64(&mut self) -> Option<f64> {
+        if !self.skip_space() {
+            return None;
+        }
+        let r = self.rest;
+        let (neg, mut i) = match r[0] {
+            b'-' => (true, 1),
+            b'+' => (false, 1),
+            _ => (false, 0),
+        };
+        let first = i;
+        let mut m: u64 = 0;
+        // wraps only past 19 digits, which are refused below
+        while let Some(d) = r.get(i).map(|b| b.wrapping_sub(b'0')).filter(|&d| d <= 9) {
+            m = m.wrapping_mul(10).wrapping_add(u64::from(d));
+            i += 1;
+        }
+        let mut digits = i - first;
+        let mut frac = 0;
+        if r.get(i) == Some(&b'.') {
+            i += 1;
+            let start = i;
+            while let Some(d) = r.get(i).map(|b| b.wrapping_sub(b'0')).filter(|&d| d <= 9) {
+                m = m.wrapping_mul(10).wrapping_add(u64::from(d));
+                i += 1;
+            }
+            frac = i - start;
+            digits += frac;
+        }
+        // Clinger's exact case (see parse_f64_exact), ended by whitespace or the line's end
+        if digits > 0
+            && digits <= 19
+            && m <= 1 << 53
+            && frac <= 22
+            && r.get(i).is_none_or(|&b| is_space(b))
+        {
+            self.rest = &r[i..];
+            let v = m as f64 / EXACT_POW10[frac];
+            return Some(if neg { -v } else { v });
+        }
+        // longer numbers: the general reader, on the token in place
+        match fast_float2::parse_partial::<f64, _>(r) {
+            Ok((v, n)) if v.is_finite() && r.get(n).is_none_or(|&b| is_space(b)) => {
+                self.rest = &r[n..];
+                Some(v)
+            }
+            _ => {
+                self.next();
+                None
+            }
+        }
+    }
+
+    /// The next token as a non-negative decimal integer (as [`parse_u64`]) in one pass; `None`
+    /// when there is none or it is something else (the token is then consumed).
+    #[inline]
+    pub fn next_u64(&mut self) -> Option<u64> {
+        if !self.skip_space() {
+            return None;
+        }
+        let r = self.rest;
+        let mut i = 0;
+        let mut v: u64 = 0;
+        while let Some(d) = r.get(i).map(|b| b.wrapping_sub(b'0')).filter(|&d| d <= 9) {
+            // wraps only past 19 digits, which are refused below
+            v = v.wrapping_mul(10).wrapping_add(u64::from(d));
+            i += 1;
+        }
+        if i > 0 && i <= 18 && r.get(i).is_none_or(|&b| is_space(b)) {
+            self.rest = &r[i..];
+            return Some(v);
+        }
+        parse_u64(self.next()?)
     }
 }
 
@@ -121,24 +243,86 @@ pub enum NumError {
     NonFinite(f64),
 }
 
-/// Parses a finite `f64` (decimal or exponent notation, optional sign).
+/// Parses a finite `f64` (decimal or exponent notation, optional sign), correctly rounded:
+/// the same bits as `str::parse`. Short decimals (the common case of mesh files) take Clinger's
+/// exact path inline; the others go to the `fast-float2` crate (Eisel–Lemire, then big-decimal
+/// arithmetic), which needs no UTF-8 check.
 #[inline]
 pub fn parse_f64(tok: &[u8]) -> Result<f64, NumError> {
-    let parsed = std::str::from_utf8(tok)
-        .ok()
-        .and_then(|s| s.parse::<f64>().ok());
-    match parsed {
-        Some(v) if v.is_finite() => Ok(v),
-        Some(v) => Err(NumError::NonFinite(v)),
-        None => {
-            let lower = tok.to_ascii_lowercase();
-            let has = |pat: &[u8]| lower.windows(pat.len()).any(|w| w == pat);
-            if has(b"nan") || has(b"inf") || has(b"#ind") {
-                Err(NumError::NonFinite(f64::NAN))
-            } else {
-                Err(NumError::Bad)
-            }
+    if let Some(v) = parse_f64_exact(tok) {
+        return Ok(v);
+    }
+    match fast_float2::parse::<f64, _>(tok) {
+        Ok(v) if v.is_finite() => Ok(v),
+        Ok(v) => Err(NumError::NonFinite(v)),
+        Err(_) => not_a_number(tok),
+    }
+}
+
+/// Powers of ten that are exact in `f64`.
+const EXACT_POW10: [f64; 23] = [
+    1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16,
+    1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
+];
+
+/// Clinger's fast path (W. D. Clinger, "How to read floating point numbers accurately",
+/// PLDI 1990), the one the standard library and fast_float try first: a token
+/// `[+-]digits[.digits]` whose digits make an integer `m ≤ 2⁵³` with at most 22 of them after
+/// the point is `m / 10^frac`, both operands exact, so the one IEEE division gives the
+/// correctly rounded value. `None` for anything else (exponents, more digits, malformed).
+#[inline]
+fn parse_f64_exact(tok: &[u8]) -> Option<f64> {
+    let (neg, digits) = match tok.first()? {
+        b'-' => (true, &tok[1..]),
+        b'+' => (false, &tok[1..]),
+        _ => (false, tok),
+    };
+    // at most 19 digits: no u64 overflow
+    if digits.is_empty() || digits.len() > 19 {
+        return None;
+    }
+    let mut m: u64 = 0;
+    let mut i = 0;
+    while i < digits.len() {
+        let d = digits[i].wrapping_sub(b'0');
+        if d > 9 {
+            break;
         }
+        m = m * 10 + u64::from(d);
+        i += 1;
+    }
+    let mut frac = 0;
+    if i < digits.len() {
+        if digits[i] != b'.' || digits.len() == 1 {
+            return None;
+        }
+        for &b in &digits[i + 1..] {
+            let d = b.wrapping_sub(b'0');
+            if d > 9 {
+                return None;
+            }
+            m = m * 10 + u64::from(d);
+        }
+        frac = digits.len() - 1 - i;
+    }
+    // m ≤ 2⁵³ is exact, and so is 10^frac for frac ≤ 22
+    if m > 1 << 53 || frac > 22 {
+        return None;
+    }
+    let v = m as f64 / EXACT_POW10[frac];
+    Some(if neg { -v } else { v })
+}
+
+/// Why a token that does not parse is no number: a spelling of NaN or infinity (`-nan(ind)`,
+/// `1.#IND`, `1.#INF`) or anything else.
+#[cold]
+fn not_a_number(tok: &[u8]) -> Result<f64, NumError> {
+    let lower = tok.to_ascii_lowercase();
+    let has = |pat: &[u8]| lower.windows(pat.len()).any(|w| w == pat);
+    if has(b"nan") || has(b"inf") || has(b"#ind") {
+        Err(NumError::NonFinite(f64::NAN))
+    } else {
+        Err(NumError::Bad)
     }
 }
 
@@ -198,6 +382,122 @@ mod tests {
                 (4, &b"c"[..])
             ]
         );
+    }
+
+    /// The same values as the standard library, and the same tokens refused.
+    #[test]
+    fn floats_match_the_standard_library() {
+        let fixed = [
+            "0",
+            "-0",
+            "+0",
+            "-0.0",
+            "1",
+            "1.",
+            ".5",
+            "-.5",
+            "1.e5",
+            "1e5",
+            "1E+5",
+            "1e-5",
+            "0.032027",
+            "-0.0503644",
+            "9007199254740992",
+            "9007199254740993",
+            "1e22",
+            "1e23",
+            "1e-22",
+            "1e-23",
+            "123456789012345678",
+            "1234567890123456789",
+            "12345678901234567890",
+            "0.1",
+            "0.3",
+            "3.141592653589793",
+            "-0.35444599999999998",
+            "2.718281828459045e-3",
+            "1e",
+            "1e+",
+            "e5",
+            ".",
+            "-",
+            "+",
+            "",
+            "1.5x",
+            "1..5",
+            "1e5.0",
+            "--1",
+            "+-1",
+            "0x10",
+            "1_0",
+            "00000000000000000001",
+            "1e0004",
+            "1e00004",
+            "4.9406564584124654e-324",
+            "2.4703282292062327e-324",
+            "1.7976931348623157e308",
+            "1e-400",
+            "1e400",
+            "1.00000000000000011102230246251565404236316680908203125",
+        ];
+        let check = |t: &str| {
+            let std = t
+                .parse::<f64>()
+                .ok()
+                .filter(|v| v.is_finite())
+                .map(f64::to_bits);
+            assert_eq!(parse_f64(t.as_bytes()).ok().map(f64::to_bits), std, "{t:?}");
+        };
+        fixed.into_iter().for_each(check);
+        // a deterministic sweep of mantissas, exponents and spellings
+        let mut x: u64 = 0x9E37_79B9_7F4A_7C15;
+        for i in 0..100_000u64 {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            let m = x >> (x % 50);
+            let e = (x >> 56) as i32 % 40 - 20;
+            let t = match i % 5 {
+                0 => format!("{m}e{e}"),
+                1 => format!("-{}", m as f64 * 10f64.powi(e)),
+                2 => format!("{:.*}", (i % 18) as usize, m as f64 / 1e6),
+                3 => format!("{:.17}", f64::from_bits(x) % 1e3),
+                _ => format!("{}.{:07}", m % 1000, x % 10_000_000),
+            };
+            check(&t);
+        }
+    }
+
+    /// The one-pass readers give what the token readers give, or decline.
+    #[test]
+    fn one_pass_readers_agree_with_the_token_readers() {
+        let lines = [
+            "0.032027 0.056575 -0.0503644 ",
+            "-0.35444599999999998 0.351858 0.21984200000000001",
+            "1e5 +2 .5",
+            "1. -0 00012",
+            "3 17 4 99999",
+            "1.5x 2 3",
+            "nan 1 2",
+            "inf",
+            "12345678901234567890 1",
+            "+7 -1 2",
+            "1e999 4",
+            "0x10 5",
+            "  \t 9\r",
+        ];
+        for line in lines {
+            let mut a = tokens(line.as_bytes());
+            for tok in tokens(line.as_bytes()) {
+                assert_eq!(
+                    a.clone().next_f64(),
+                    parse_f64(tok).ok(),
+                    "{line:?} {tok:?}"
+                );
+                assert_eq!(a.next_u64(), parse_u64(tok), "{line:?} {tok:?}");
+            }
+            assert!(!a.skip_space(), "{line:?}");
+        }
     }
 
     #[test]
