@@ -481,6 +481,7 @@ fn partition_cmd(a: &PartitionArgs, quiet: bool, verbose: bool) -> Result<(), Cl
         v["timings"] = json!({
             "load_s": input.load_s,
             "repair_s": input.repair_s,
+            "setup_s": p.setup_s,
             "seeding_s": p.seeding_s,
             "iterations_s": p.iterations_s,
             "total_s": total_s,

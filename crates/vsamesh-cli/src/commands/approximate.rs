@@ -163,8 +163,10 @@ pub fn approximate(
         v.vertices, v.faces
     ));
     reporter.stage("writing");
+    let t_write = Instant::now();
     write_mesh(&a.output, &meshing.mesh, &WriteOptions::default())
         .map_err(|e| CliError::Output(e.to_string()))?;
+    let write_s = t_write.elapsed().as_secs_f64();
     write_labels(o.labels.as_deref(), &p, &input)?;
     reporter.finish();
     let total_s = t0.elapsed().as_secs_f64();
@@ -206,6 +208,7 @@ pub fn approximate(
         j["timings"] = json!({
             "load_s": input.load_s,
             "repair_s": input.repair_s,
+            "setup_s": p.setup_s,
             "seeding_s": p.seeding_s,
             "iterations_s": p.iterations_s,
             "meshing_s": meshing_s,
@@ -215,6 +218,7 @@ pub fn approximate(
                 "polygons_s": meshing.timings.polygons_s,
                 "validation_s": meshing.timings.validation_s,
             },
+            "write_s": write_s,
             "total_s": total_s,
         });
         json = Some(j);

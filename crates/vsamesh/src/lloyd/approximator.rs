@@ -449,6 +449,7 @@ impl Approximator {
             history: self.history(),
             metric: self.metric,
             k_raised_from: None,
+            setup_s: 0.0,
             seeding_s: 0.0,
             iterations_s: 0.0,
             target_error: None,

@@ -25,6 +25,9 @@ pub struct Partition {
     pub metric: MetricKind,
     /// `Some(k)` when the requested k was raised to the number of components.
     pub k_raised_from: Option<usize>,
+    /// Wall-clock seconds spent building the [`Approximator`] before seeding: the face
+    /// adjacency (topology), the per-face fitting data and the flood order.
+    pub setup_s: f64,
     /// Wall-clock seconds spent seeding.
     pub seeding_s: f64,
     /// Wall-clock seconds spent in Lloyd iterations after seeding.
@@ -124,7 +127,9 @@ pub fn partition_with_cancel(
     progress: &mut dyn FnMut(Progress),
 ) -> Result<(Partition, Approximator), ApproxError> {
     options.validate()?;
+    let t_setup = Instant::now();
     let mut ap = Approximator::new(mesh, &options.model)?;
+    let setup_s = t_setup.elapsed().as_secs_f64();
     ap.set_cancel(cancel.clone());
     ap.set_teleport_every(options.teleport_every);
     ap.set_teleport_max(options.teleport_max);
@@ -199,6 +204,7 @@ pub fn partition_with_cancel(
     let iterations_s = t1.elapsed().as_secs_f64();
     let mut p = ap.partition();
     p.k_raised_from = raised;
+    p.setup_s = setup_s;
     p.seeding_s = seeding_s;
     p.iterations_s = iterations_s;
     p.target_error = target_error;
