@@ -563,16 +563,21 @@ def qem_row(args, tools, m, k, metric, cfg, results, work):
     """Hausdorff of vsamesh / CGAL outputs and of QEM at the same vertex count."""
     if tools.pymeshlab is None:
         return
+    # QEM aims at the vertex count of vsamesh at its defaults (what a user runs), else of its
+    # exact run, else CGAL's; its time is that of the simplification alone (arrays in memory)
     ref = None
-    for key in ("vs_exact_1t", "cgal"):
+    for key in ("vs_default", "vs_exact_1t", "cgal"):
         s = cfg.get(key)
-        if s and s.get("out_vertices"):
+        if s and s.get("out_vertices") and "meshing_failed" not in s:
             ref = ref or s["out_vertices"]
     if not ref:
         return
     v, f = mesh_arrays(m["file"])
     diag = diagonal(v)
     row = {"mesh": m["name"], "k": k, "metric": metric, "target_vertices": ref, "diagonal": diag}
+    d = cfg.get("vs_default") or {}
+    if d.get("total_s") is not None and "meshing_failed" not in d:
+        row["vs_default"] = {"out_vertices": d.get("out_vertices"), "total_s": d["total_s"]}
     for key in ("vs_exact_1t", "cgal"):
         s = cfg.get(key)
         if s and s.get("output"):
@@ -788,11 +793,15 @@ def report(results):
         "## Symmetric Hausdorff distance at equal output vertex count",
         "",
         "Distances in % of the input's bounding-box diagonal; `V` is the output vertex count "
-        "(QEM targets vsamesh's, or CGAL's when vsamesh did not run).",
+        "(QEM targets that of vsamesh at its defaults, else of its exact run, else CGAL's). "
+        "`t` columns: ms to that vertex count, load excluded — vsamesh's `total` at its defaults "
+        "(seeding, iterations, meshing, write; all threads), the QEM peers' simplification call "
+        "alone on arrays in memory (their Python bindings, one thread).",
         "",
         "| mesh | k | metric | V vsamesh | H vsamesh | V CGAL | H CGAL | V fast-simpl. | H | valid | "
-        "V pymeshlab | H | valid | V meshopt | H | valid | via |",
-        "|" + "---|" * 17,
+        "V pymeshlab | H | valid | V meshopt | H | valid | via | V vs dflt | t vs dflt | "
+        "t fast-simpl. | t pymeshlab | t meshopt |",
+        "|" + "---|" * 22,
     ]
     for q in results.get("qem", []):
         diag = q["diagonal"]
@@ -811,11 +820,17 @@ def report(results):
 
         via = next((q[k].get("tool") for k in ("vs_exact_1t", "cgal", "pymeshlab")
                     if isinstance(q.get(k), dict) and q[k].get("tool")), "–")
+        def t(key, field="time_s"):
+            e = q.get(key) or {}
+            return fmt(e.get(field), "ms") if "failed" not in e else "failed"
+
         lines.append("| " + " | ".join([
             q["mesh"], str(q["k"]), q["metric"], vv("vs_exact_1t"), h("vs_exact_1t"), vv("cgal"),
             h("cgal"), vv("fast-simplification"), h("fast-simplification"),
             ok("fast-simplification"), vv("pymeshlab"), h("pymeshlab"), ok("pymeshlab"),
-            vv("meshoptimizer"), h("meshoptimizer"), ok("meshoptimizer"), via]) + " |")
+            vv("meshoptimizer"), h("meshoptimizer"), ok("meshoptimizer"), via,
+            vv("vs_default"), t("vs_default", "total_s"), t("fast-simplification"),
+            t("pymeshlab"), t("meshoptimizer")]) + " |")
     lines += ["", f"![distortion vs iteration]({FIG_DISTORTION.name})", "",
               f"![Hausdorff vs vertex count]({FIG_HAUSDORFF.name})", ""]
     lines += PICTURES
@@ -858,6 +873,16 @@ def headline(results):
     mem = collect(lambda c: ratio(c.get("vs_default", {}).get("rss_mb"),
                                   c.get("cgal", {}).get("rss_mb"))
                   if c["mesh"] == "stanford-dragon" and meshed(c) else None)
+    # issue 15: the dragon at k = 200, defaults, against meshoptimizer at the same vertex count
+    dragon = next((q for q in results.get("qem", []) if q["mesh"] == "stanford-dragon"
+                   and q["k"] == 200 and q["metric"] == "l21"), None)
+    dragon_row = "not measured"
+    if dragon and (dragon.get("vs_default") or {}).get("total_s") \
+            and (dragon.get("meshoptimizer") or {}).get("time_s"):
+        vs, mo = dragon["vs_default"], dragon["meshoptimizer"]
+        dragon_row = (f"vsamesh {vs['total_s']:.2f} s (V = {vs.get('out_vertices')}), "
+                      f"meshoptimizer {mo['time_s']:.2f} s (V = {mo.get('out_vertices')}): "
+                      f"{vs['total_s'] / mo['time_s']:.2f}×")
     cgal_ns = [(c["mesh_faces"], c["cgal"]["per_iteration_s"] / c["cgal"]["faces"] * 1e9)
                for c in cfgs if c.get("cgal", {}).get("per_iteration_s")]
     # flatness: per (metric, k), max / min over meshes of vsamesh's time per face; worst group
@@ -892,6 +917,8 @@ def headline(results):
         f"| total, defaults vs CGAL default pipeline (load excluded) | ≥ 10× | {g(total)} |",
         f"| final error, vsamesh defaults / CGAL | ≤ 1 | {g(err)} |",
         f"| peak memory on the dragon, CGAL / vsamesh | ≥ 4× | {g(mem)} |",
+        f"| dragon -k 200 total vs meshoptimizer (vsamesh defaults, load excluded / QEM "
+        f"simplification to the same V) | ≤ 1× | {dragon_row} |",
         f"| vsamesh time per face per iteration, max / min over meshes (worst metric, k) | ≤ 2 | "
         f"{fmt(flat) if flat else 'not measured'} |",
         "",
