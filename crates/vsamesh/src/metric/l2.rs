@@ -130,6 +130,8 @@ impl Metric for L2 {
         1e-12 * (m.second[0] + m.second[3] + m.second[5]).abs()
     }
 
+    /// §3.4: the barycenter `X` and the eigenvector of the covariance (appendix B) with the
+    /// least eigenvalue as `N`; the error is that eigenvalue.
     fn fit(m: &Moments, fallback: &Plane) -> Fit {
         let Some(x) = m.barycenter() else {
             return Fit {

@@ -65,6 +65,8 @@ impl Metric for L21 {
         1e-13 * m.area
     }
 
+    /// §3.4: `N` is the normalised area-weighted sum of the face normals, `X` the barycenter;
+    /// the error is `2·area − 2·|Σ |T| n|`.
     fn fit(m: &Moments, fallback: &Plane) -> Fit {
         let len = geometry::norm(m.normal_sum);
         // Below this the direction of the normal sum is rounding noise (e.g. a whole closed

@@ -197,7 +197,10 @@ pub trait Metric: Send + Sync + 'static {
     /// input.
     fn face_error(data: &FaceData, f: usize, plane: &Plane) -> f64;
 
-    /// Best proxy of a region with moments `m` and its error. `fallback` is used where the
+    /// Best proxy of a region with moments `m` and its error (paper §3.4, "Proxy Fitting":
+    /// L²,¹ takes the area-weighted mean normal through the barycenter, L² the plane through
+    /// the barycenter normal to the least eigenvector of the covariance, appendix B's closed
+    /// forms). `fallback` is used where the
     /// moments do not determine a plane (zero area, or a normal sum that vanishes); it is
     /// typically the region's previous proxy or its seed face's plane.
     fn fit(m: &Moments, fallback: &Plane) -> Fit;
