@@ -10,6 +10,7 @@ use serde_json::{json, Value};
 use std::path::Path;
 use std::time::Instant;
 use vsamesh::mesh::io::{read_mesh, writable_format, LoadedMesh};
+use vsamesh::mesh::per_face::{self, PerFaceError};
 use vsamesh::mesh::repair::{repair, RepairOptions, RepairReport, Repaired};
 use vsamesh::mesh::stats::MeshInfo;
 use vsamesh::mesh::PolyMesh;
@@ -36,6 +37,7 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
 mod approximate;
 mod batch;
 mod eval;
+mod points;
 
 /// A loaded and repaired input. The mesh as read is not kept: only the repaired one is
 /// needed downstream, and holding both would add a full mesh to the pipeline's peak memory.
@@ -81,7 +83,16 @@ pub fn load(path: &Path, repair_args: &RepairArgs) -> Result<Input, CliError> {
 /// [`load`], also returning the mesh as read.
 fn load_keeping(path: &Path, repair_args: &RepairArgs) -> Result<(LoadedMesh, Input), CliError> {
     let t = Instant::now();
-    let loaded = read_mesh(path).map_err(|e| CliError::Input(e.to_string()))?;
+    let loaded = read_mesh(path).map_err(|e| {
+        if points::is_point_cloud(path) {
+            CliError::Input(format!(
+                "{}: a point cloud (no faces): only `vsamesh partition` reads point clouds",
+                path.display()
+            ))
+        } else {
+            CliError::Input(e.to_string())
+        }
+    })?;
     let load_s = t.elapsed().as_secs_f64();
     let t = Instant::now();
     let repaired = repair(&loaded.mesh, &repair_options(repair_args))
@@ -234,43 +245,31 @@ fn assignment(a: AssignArg) -> Assignment {
     }
 }
 
-/// Reads a weights file: one finite number ≥ 0 per line (blank lines and `#` comments
-/// ignored), one per loaded triangle; returned per repaired face.
+/// Reads a weights file ([`vsamesh::mesh::per_face`]: one finite number ≥ 0 per input
+/// triangle, in input order); returned per repaired face.
 fn read_weights(path: &Path, input: &Input) -> Result<Vec<f64>, CliError> {
     let text = std::fs::read_to_string(path)
         .map_err(|e| CliError::Input(format!("{}: {e}", path.display())))?;
-    let mut w = Vec::new();
-    for (n, line) in text.lines().enumerate() {
-        let s = line.split('#').next().unwrap_or("").trim();
-        if s.is_empty() {
-            continue;
-        }
-        let v: f64 = s.parse().map_err(|_| {
-            CliError::Input(format!("{}:{}: not a number: {s:?}", path.display(), n + 1))
-        })?;
-        if !(v.is_finite() && v >= 0.0) {
-            return Err(CliError::Input(format!(
-                "{}:{}: weight {v} is invalid: weights must be finite and >= 0",
-                path.display(),
-                n + 1
-            )));
-        }
-        w.push(v);
-    }
-    let expected = input.input_faces;
-    if w.len() != expected {
-        return Err(CliError::Input(format!(
-            "{}: {} weights for {expected} faces (one per triangle, in input order)",
-            path.display(),
-            w.len()
-        )));
-    }
-    Ok(input
-        .repaired
-        .face_map
-        .iter()
-        .map(|&f| w[f as usize])
-        .collect())
+    let bad = |e: PerFaceError| {
+        let file = path.display();
+        CliError::Input(match e {
+            PerFaceError::Count { expected, got } => {
+                format!(
+                    "{file}: {got} weights for {expected} faces (one per triangle, in input order)"
+                )
+            }
+            // the line number joins the path, as compilers print it
+            e => {
+                let what = e.to_string();
+                match what.strip_prefix("line ").and_then(|w| w.split_once(": ")) {
+                    Some((line, what)) => format!("{file}:{line}: {what}"),
+                    None => format!("{file}: {what}"),
+                }
+            }
+        })
+    };
+    let w = per_face::parse_weights(&text).map_err(bad)?;
+    per_face::to_repaired_faces(&w, input.input_faces, &input.repaired.face_map).map_err(bad)
 }
 
 /// Checks the partition options that do not depend on the mesh.
@@ -444,6 +443,9 @@ pub fn load_reported(o: &PartitionOpts, reporter: &Reporter) -> Result<Input, Cl
 }
 
 fn partition_cmd(a: &PartitionArgs, quiet: bool, verbose: bool) -> Result<(), CliError> {
+    if points::is_point_cloud(&a.partition.mesh) {
+        return points::partition_cloud(a, quiet, verbose);
+    }
     let t0 = Instant::now();
     let o = &a.partition;
     if let Some(out) = &a.output {
@@ -472,6 +474,7 @@ fn partition_cmd(a: &PartitionArgs, quiet: bool, verbose: bool) -> Result<(), Cl
         v["timings"] = json!({
             "load_s": input.load_s,
             "repair_s": input.repair_s,
+            "setup_s": p.setup_s,
             "seeding_s": p.seeding_s,
             "iterations_s": p.iterations_s,
             "total_s": total_s,

@@ -9,9 +9,11 @@
 //! * [`mesh`] — the input surface: validated [`TriMesh`], file IO, topology, repair, stats.
 //! * [`metric`] — L²,¹ and L² errors and best fits from additive moments.
 //! * `flood` (internal) — distortion-minimizing flooding, boundary relaxation, Morton order.
+//! * [`graph`] — the variable-degree element graph: extra neighbours beyond mesh edges.
 //! * [`lloyd`] — the stateful [`Approximator`]: seeding, iterations, insert/merge/split/teleport.
 //! * [`smoothing`] — normal-field smoothing.
 //! * [`meshing`] — anchors, chords, discrete constrained Delaunay triangulation, polygons.
+//! * [`points`] — point clouds: files, neighbours, normals, density weights, planar extents.
 //! * [`eval`] — Hausdorff and surface distances, distortion of labelled meshes.
 //! * [`cancel`] — the [`Cancel`] token that stops long computations between their steps.
 //!
@@ -31,10 +33,12 @@ pub mod cancel;
 pub mod eval;
 pub(crate) mod flood;
 pub mod geometry;
+pub mod graph;
 pub mod lloyd;
 pub mod mesh;
 pub mod meshing;
 pub mod metric;
+pub mod points;
 pub mod proxy;
 pub mod shapes;
 pub mod smoothing;
@@ -42,6 +46,7 @@ mod sort;
 mod union_find;
 
 pub use cancel::Cancel;
+pub use graph::{Elements, Neighbours};
 pub use lloyd::{
     partition, partition_with_cancel, partition_with_progress, ApproxError, Approximator,
     Assignment, MergeCandidate, ModelOptions, Partition, PartitionOptions, Progress, ProxyEllipse,

@@ -82,6 +82,15 @@ pub enum ApproxError {
     /// The region cannot be split (it has a single face).
     #[error("region {0} has a single face and cannot be split")]
     CannotSplit(usize),
+    /// The elements given to [`crate::Approximator::from_elements`] are not usable.
+    #[error("invalid elements: {0}")]
+    InvalidElements(String),
+    /// Meshing was asked of an approximator built from elements that are not a triangle mesh.
+    #[error(
+        "meshing needs a triangle mesh: this approximator was built from elements (e.g. the \
+         points of a point cloud), which have no surface to mesh"
+    )]
+    NotAMesh,
     /// An operation needs a partition but `seed` has not been called.
     #[error("no partition yet: call seed first")]
     NotSeeded,
