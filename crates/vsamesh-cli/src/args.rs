@@ -121,6 +121,17 @@ pub enum AssignArg {
     Boundary,
 }
 
+/// `--components` choice.
+#[derive(Debug, Clone, Copy, ValueEnum, PartialEq, Eq)]
+pub enum ComponentsArg {
+    /// Proximity adjacency when k is below the number of components.
+    Auto,
+    /// Nearby faces of different components are neighbours; far ones are bridged.
+    Proximity,
+    /// Regions never cross components (k >= #components).
+    Separate,
+}
+
 /// Options shared by `partition` and `approximate`.
 #[derive(Debug, Args, Clone)]
 pub struct PartitionOpts {
@@ -210,6 +221,11 @@ pub struct PartitionOpts {
     /// failing. Default: off.
     #[arg(long)]
     pub raise_k: bool,
+    /// Whether regions may span connected components: auto (proximity when k is below the
+    /// number of components and --raise-k is not given), proximity (always link nearby
+    /// components), separate (one proxy per component at least). Default auto.
+    #[arg(long, value_enum, ignore_case = true, default_value_t = ComponentsArg::Auto)]
+    pub components: ComponentsArg,
     /// Write the partition labels, one integer per line in input face order (-1 for faces
     /// dropped by repair).
     #[arg(long, value_name = "FILE")]

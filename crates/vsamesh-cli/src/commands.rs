@@ -1,8 +1,8 @@
 //! The subcommands: each parses files, calls the library, and reports.
 
 use crate::args::{
-    AssignArg, Cli, Command, InfoArgs, MetricArg, PartitionArgs, PartitionOpts, RepairArgs,
-    SeedingArg,
+    AssignArg, Cli, Command, ComponentsArg, InfoArgs, MetricArg, PartitionArgs, PartitionOpts,
+    RepairArgs, SeedingArg,
 };
 use crate::report::{write_text_atomic, Reporter};
 use crate::CliError;
@@ -15,8 +15,8 @@ use vsamesh::mesh::stats::MeshInfo;
 use vsamesh::mesh::PolyMesh;
 use vsamesh::smoothing::SmoothingOptions;
 use vsamesh::{
-    ApproxError, Assignment, MetricKind, ModelOptions, Partition, PartitionOptions, Progress,
-    Seeding,
+    ApproxError, Assignment, Components, MetricKind, ModelOptions, Partition, PartitionOptions,
+    Progress, Seeding,
 };
 
 /// Runs the parsed command line.
@@ -227,6 +227,14 @@ fn seeding(s: SeedingArg) -> Seeding {
     }
 }
 
+fn components(a: ComponentsArg) -> Components {
+    match a {
+        ComponentsArg::Auto => Components::Auto,
+        ComponentsArg::Proximity => Components::Proximity,
+        ComponentsArg::Separate => Components::Separate,
+    }
+}
+
 fn assignment(a: AssignArg) -> Assignment {
     match a {
         AssignArg::Flood => Assignment::Flood,
@@ -311,6 +319,7 @@ pub fn partition_options(o: &PartitionOpts, input: &Input) -> Result<PartitionOp
                 angle_degrees: o.smooth_angle,
                 max_faces: o.smooth_faces,
             }),
+            components: components(o.components),
         },
         k: o.k,
         max_error: o.max_error,
@@ -428,6 +437,8 @@ pub fn partition_json(o: &PartitionOpts, p: &Partition, input: &Input) -> Value 
         "history": p.history,
         "iterations": p.history.len(),
         "k_raised_from": p.k_raised_from,
+        "components": components(o.components).name(),
+        "proximity_links": p.proximity_links,
         "max_error": o.max_error,
         "max_relative_error": o.max_relative_error,
         "target_error": p.target_error,

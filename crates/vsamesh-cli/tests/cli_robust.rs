@@ -213,8 +213,27 @@ fn bad_option_values_exit_2_with_a_clear_message() {
         (vec!["partition", c, "-k", "49"], &["49", "48"]),
         (vec!["partition", c, "-k", "-3"], &["-3"]),
         (vec!["partition", c, "-k", "many"], &["many"]),
-        (vec!["partition", t, "-k", "1"], &["component"]),
-        (vec!["approximate", t, "-k", "1", "-o", o], &["component"]),
+        (
+            vec!["partition", t, "-k", "1", "--components", "separate"],
+            &["k = 1 is below the number of connected components (2)"],
+        ),
+        (
+            vec![
+                "approximate",
+                t,
+                "-k",
+                "1",
+                "-o",
+                o,
+                "--components",
+                "separate",
+            ],
+            &["component"],
+        ),
+        (
+            vec!["partition", t, "-k", "1", "--components", "sideways"],
+            &["--components"],
+        ),
         (vec!["partition", c, "--tolerance", "-0.5"], &["tolerance"]),
         (vec!["partition", c, "--tolerance", "NaN"], &["tolerance"]),
         (vec!["partition", c, "--tolerance", "inf"], &["tolerance"]),
@@ -323,6 +342,20 @@ fn bad_option_values_exit_2_with_a_clear_message() {
     let r = vsamesh(&["partition", t, "-k", "1", "--raise-k", "--json"]);
     assert!(r.status.success(), "{}", stderr(&r));
     assert!(stderr(&r).contains("raised"), "{}", stderr(&r));
+    // by default (--components auto) k below the components links them by proximity
+    for mode in ["auto", "proximity"] {
+        let r = vsamesh(&["partition", t, "-k", "1", "--components", mode, "--json"]);
+        assert!(r.status.success(), "{}", stderr(&r));
+        let v: serde_json::Value = serde_json::from_slice(&r.stdout).unwrap();
+        assert_eq!(v["proxies"], 1, "{mode}");
+        assert_eq!(v["k_raised_from"], serde_json::Value::Null);
+        assert!(v["proximity_links"].as_u64().unwrap() >= 1, "{mode}");
+    }
+    let r = vsamesh(&["approximate", t, "-k", "1", "-o", o, "--json", "-q"]);
+    assert!(r.status.success(), "{}", stderr(&r));
+    let v: serde_json::Value = serde_json::from_slice(&r.stdout).unwrap();
+    assert_eq!(v["output"]["valid"], true, "{v}");
+    let _ = std::fs::remove_file(o);
     let _ = std::fs::remove_dir_all(&dir);
 }
 

@@ -12,8 +12,8 @@ use pyo3::types::PyDict;
 use std::sync::Arc;
 use vsamesh::smoothing::SmoothingOptions;
 use vsamesh::{
-    ApproxError, Approximator, Assignment, MetricKind, ModelOptions, PartitionOptions, Seeding,
-    TriMesh,
+    ApproxError, Approximator, Assignment, Components, MetricKind, ModelOptions, PartitionOptions,
+    Seeding, TriMesh,
 };
 
 /// `smoothing`: `(angle_degrees, max_faces)` when normal smoothing is on.
@@ -21,8 +21,10 @@ fn model_options(
     metric: &str,
     weights: Option<PyReadonlyArray1<'_, f64>>,
     smoothing: Option<(f64, usize)>,
+    components: &str,
 ) -> Result<ModelOptions, Error> {
     let options = ModelOptions {
+        components: components.parse::<Components>()?,
         metric: metric.parse::<MetricKind>()?,
         weights: convert::weights(weights),
         smoothing: smoothing.map(|(angle_degrees, max_faces)| SmoothingOptions {
@@ -67,7 +69,8 @@ impl Engine {
 #[pymethods]
 impl Engine {
     #[new]
-    #[pyo3(signature = (vertices, faces, metric, weights, smoothing, threads=None))]
+    #[pyo3(signature = (vertices, faces, metric, weights, smoothing, threads=None, components="auto"))]
+    #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
         vertices: PyReadonlyArray2<'_, f64>,
@@ -76,9 +79,10 @@ impl Engine {
         weights: Option<PyReadonlyArray1<'_, f64>>,
         smoothing: Option<(f64, usize)>,
         threads: Option<usize>,
+        components: &str,
     ) -> PyResult<Self> {
         let mesh = convert::mesh(&vertices, &faces)?;
-        let options = model_options(metric, weights, smoothing)?;
+        let options = model_options(metric, weights, smoothing, components)?;
         run::interruptible(py, threads, None, move |_, _| {
             Approximator::new(&mesh, &options)
                 .map(|inner| Self {
@@ -359,7 +363,7 @@ impl Engine {
 #[pyo3(signature = (
     vertices, faces, *, k, metric, seeding, seed, iterations, tolerance, max_error,
     max_relative_error, refine_iterations, teleport_every, teleport_max, smoothing, weights,
-    raise_k, assign, threads=None, progress=None
+    raise_k, assign, components="auto", threads=None, progress=None
 ))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn partition<'py>(
@@ -381,12 +385,13 @@ pub(crate) fn partition<'py>(
     weights: Option<PyReadonlyArray1<'py, f64>>,
     raise_k: bool,
     assign: &str,
+    components: &str,
     threads: Option<usize>,
     progress: Option<Py<PyAny>>,
 ) -> PyResult<(Engine, Bound<'py, PyDict>)> {
     let mesh = convert::mesh(&vertices, &faces)?;
     let options = PartitionOptions {
-        model: model_options(metric, weights, smoothing)?,
+        model: model_options(metric, weights, smoothing, components)?,
         k,
         max_error,
         max_relative_error,
@@ -416,6 +421,7 @@ pub(crate) fn partition<'py>(
     out.set_item("seeding_error", result.seeding_error)?;
     out.set_item("history", result.history.into_pyarray(py))?;
     out.set_item("k_raised_from", result.k_raised_from)?;
+    out.set_item("proximity_links", result.proximity_links)?;
     out.set_item("seeding_s", result.seeding_s)?;
     out.set_item("iterations_s", result.iterations_s)?;
     out.set_item("target_error", result.target_error)?;

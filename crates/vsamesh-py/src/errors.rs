@@ -9,7 +9,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyType;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use vsamesh::eval::{EvalError, UnknownSampling};
-use vsamesh::lloyd::{UnknownAssignment, UnknownSeeding};
+use vsamesh::lloyd::{UnknownAssignment, UnknownComponents, UnknownSeeding};
 use vsamesh::mesh::io::IoError;
 use vsamesh::mesh::repair::RepairError;
 use vsamesh::mesh::MeshError;
@@ -155,10 +155,18 @@ impl From<UnknownAssignment> for Error {
     }
 }
 
+impl From<UnknownComponents> for Error {
+    fn from(e: UnknownComponents) -> Self {
+        Self::new(Kind::Option, e.to_string())
+    }
+}
+
 impl From<ApproxError> for Error {
     fn from(e: ApproxError) -> Self {
         let kind = match &e {
-            ApproxError::Mesh(_) | ApproxError::UnrepresentableScale { .. } => Kind::Mesh,
+            ApproxError::Mesh(_)
+            | ApproxError::UnrepresentableScale { .. }
+            | ApproxError::InvalidElements(_) => Kind::Mesh,
             ApproxError::ZeroK
             | ApproxError::KExceedsFaces { .. }
             | ApproxError::KBelowComponents { .. }
@@ -170,7 +178,8 @@ impl From<ApproxError> for Error {
             | ApproxError::InvalidSeeds(_)
             | ApproxError::NotAdjacent(..)
             | ApproxError::CannotSplit(_)
-            | ApproxError::NotSeeded => Kind::Approx,
+            | ApproxError::NotSeeded
+            | ApproxError::NotAMesh => Kind::Approx,
             ApproxError::Cancelled => Kind::Interrupted,
         };
         Self::new(kind, e.to_string())

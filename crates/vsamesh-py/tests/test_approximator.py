@@ -164,7 +164,7 @@ def test_teleport_every_and_max_in_run() -> None:
 
 
 def test_components_get_their_own_proxies() -> None:
-    ap = vsamesh.Approximator(*concat(cube(2), cube(2)))
+    ap = vsamesh.Approximator(*concat(cube(2), cube(2)), components="separate")
     assert ap.num_components == 2
     with pytest.raises(vsamesh.OptionError, match="connected components"):
         ap.seed(1)

@@ -101,7 +101,9 @@ def test_repair_on_load_welds_a_soup(tmp_path: Path) -> None:
     # the welded soup is one closed component again: k = 6 gives the six sides exactly
     assert vsamesh.partition(fixed, k=6).error < 1e-12
     with pytest.raises(vsamesh.OptionError, match="connected components"):
-        vsamesh.partition(raw, k=6)
+        vsamesh.partition(raw, k=6, components="separate")
+    # by default the 12 loose triangles are linked by proximity: the six sides again
+    assert vsamesh.partition(raw, k=6).error < 1e-12
 
 
 def test_polygons_are_triangulated_with_source_faces(tmp_path: Path) -> None:

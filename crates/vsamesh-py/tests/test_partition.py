@@ -244,13 +244,30 @@ def test_weights() -> None:
 def test_raise_k_with_components() -> None:
     v, f = concat(cube(2), cube(2), cube(2))
     with pytest.raises(vsamesh.OptionError, match="connected components"):
-        vsamesh.partition(v, f, k=2)
+        vsamesh.partition(v, f, k=2, components="separate")
     r = vsamesh.partition(v, f, k=2, raise_k=True)
     assert r.k == 3 and r.k_raised_from == 2
     # every component gets its own regions
     for c in range(3):
         assert len(np.unique(r.labels[c * 48 : (c + 1) * 48])) == 1
     assert vsamesh.partition(v, f, k=18).k_raised_from is None
+
+
+def test_components_keyword() -> None:
+    # three unit cubes in a row, 2 apart: with proximity one region may span several
+    v, f = concat(cube(2), cube(2), cube(2))
+    r = vsamesh.partition(v, f, k=2)  # auto: k below the 3 components
+    assert r.k == 2 and r.k_raised_from is None
+    assert len(np.unique(r.labels)) == 2
+    p = vsamesh.partition(v, f, k=2, components="proximity", threads=1)
+    assert np.array_equal(p.labels, vsamesh.partition(v, f, k=2, components="proximity").labels)
+    assert np.array_equal(p.labels, r.labels)
+    ap = vsamesh.Approximator(v, f, components="proximity")
+    assert ap.num_components == 1
+    ap.seed(1)
+    assert len(np.unique(ap.labels)) == 1
+    with pytest.raises(vsamesh.OptionError, match="components mode"):
+        vsamesh.partition(v, f, k=2, components="sideways")
 
 
 def test_result_keeps_the_engine() -> None:

@@ -37,6 +37,7 @@ pub mod lloyd;
 pub mod mesh;
 pub mod meshing;
 pub mod metric;
+pub mod proximity;
 pub mod proxy;
 pub mod shapes;
 pub mod smoothing;
@@ -46,8 +47,8 @@ pub use cancel::Cancel;
 pub use graph::{Elements, Neighbours};
 pub use lloyd::{
     partition, partition_with_cancel, partition_with_progress, ApproxError, Approximator,
-    Assignment, MergeCandidate, ModelOptions, Partition, PartitionOptions, Progress, ProxyEllipse,
-    Seeding, DEFAULT_ITERATIONS, DEFAULT_K, DEFAULT_REFINE_ITERATIONS, DEFAULT_SEED,
+    Assignment, Components, MergeCandidate, ModelOptions, Partition, PartitionOptions, Progress,
+    ProxyEllipse, Seeding, DEFAULT_ITERATIONS, DEFAULT_K, DEFAULT_REFINE_ITERATIONS, DEFAULT_SEED,
     DEFAULT_TELEPORT_EVERY, DEFAULT_TELEPORT_MAX,
 };
 pub use mesh::TriMesh;

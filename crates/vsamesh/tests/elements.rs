@@ -2,7 +2,9 @@
 
 #![allow(clippy::unwrap_used)]
 
-use vsamesh::{ApproxError, Approximator, Elements, MetricKind, ModelOptions, Neighbours, Seeding};
+use vsamesh::{
+    ApproxError, Approximator, Components, Elements, MetricKind, ModelOptions, Neighbours, Seeding,
+};
 
 /// Points of a `n × n` grid on the floor z = 0 and on the wall x = 0 (two planes meeting at
 /// a right angle along the y axis), each linked to its grid neighbours; the two grids share
@@ -73,13 +75,22 @@ fn points_on_two_planes_give_two_exact_proxies() {
 fn elements_without_links_are_components_and_bad_inputs_are_named() {
     let mut el = floor_and_wall(3);
     el.neighbours = Neighbours::none();
-    let ap = Approximator::from_elements(&el, &ModelOptions::default()).unwrap();
+    let separate = ModelOptions {
+        components: Components::Separate,
+        ..Default::default()
+    };
+    let mut ap = Approximator::from_elements(&el, &separate).unwrap();
     assert_eq!(ap.num_components(), 18);
-    let mut ap = ap;
     assert!(matches!(
         ap.seed(2, Seeding::Random, 0),
         Err(ApproxError::KBelowComponents { components: 18, .. })
     ));
+    // by default the lone points are bridged into one component (proximity adjacency)
+    let mut ap = Approximator::from_elements(&el, &ModelOptions::default()).unwrap();
+    ap.seed(2, Seeding::Hierarchical, 0).unwrap();
+    assert!(ap.components_linked() && ap.num_components() == 1);
+    ap.run(5).unwrap();
+    assert!(ap.error() < 1e-12, "{}", ap.error());
     type Spoil = Box<dyn Fn(&mut Elements)>;
     let cases: Vec<(Spoil, &str)> = vec![
         (Box::new(|e| e.area[3] = f64::NAN), "area of element 3"),

@@ -348,9 +348,11 @@ fn bad_options_are_clear_errors() {
         ..base.clone()
     })
     .contains("at least 1"));
+    let mut separate = base.clone();
+    separate.model.components = vsamesh::Components::Separate;
     assert!(e(PartitionOptions {
         k: Some(1),
-        ..base.clone()
+        ..separate
     })
     .contains("connected components (2)"));
     assert!(e(PartitionOptions {

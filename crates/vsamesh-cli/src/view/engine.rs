@@ -352,6 +352,7 @@ impl Engine {
                 metric: s.metric,
                 weights: self.painted().then(|| self.weights.clone()),
                 smoothing: s.smoothing,
+                ..ModelOptions::default()
             };
             let mut ap = Approximator::new(&self.input.repaired.mesh, &model)?;
             ap.set_teleport_every(s.teleport_every);

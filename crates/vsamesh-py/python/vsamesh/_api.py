@@ -272,6 +272,7 @@ class Approximator:
         assign: str = "flood",
         keep_best: bool = True,
         threads: Optional[int] = None,
+        components: str = "auto",
     ) -> None:
         v, f = _arrays.as_mesh(mesh_or_vertices, faces)
         self._engine = _vsamesh.Engine(
@@ -281,6 +282,7 @@ class Approximator:
             _arrays.as_weights(weights),
             _smoothing(smooth_normals, smooth_angle, smooth_faces),
             _threads(threads),
+            _arrays.as_str("components", components),
         )
         self.set_teleport_every(teleport_every)
         self.set_teleport_max(teleport_max)
@@ -737,6 +739,11 @@ Args:
             metric, or ``None`` (default: all 1).
         raise_k: when ``k`` is below the number of connected components, raise it (reported
             in ``k_raised_from``) instead of failing. Default ``False``.
+        components: whether regions may span connected components (the CLI's
+            ``--components``): ``"auto"`` (default: proximity adjacency when ``k`` is below
+            the number of components and ``raise_k`` is off), ``"proximity"`` (always link
+            nearby components, bridging far ones) or ``"separate"`` (one proxy per component
+            at least). README, "Many parts: proximity adjacency".
         assign: how each Lloyd iteration reassigns faces: ``"flood"`` (default, the paper's)
             or ``"boundary"`` (one flood, then boundary relaxation: much faster, never raises
             the distortion, a different partition; README, "Assignment").
@@ -781,6 +788,7 @@ def _partition(
     weights: Any,
     raise_k: Any,
     assign: Any,
+    components: Any,
     threads: Any,
     progress: Any,
 ) -> tuple[_vsamesh.Engine, dict[str, Any]]:
@@ -812,6 +820,7 @@ def _partition(
         weights=_arrays.as_weights(weights),
         raise_k=bool(raise_k),
         assign=_arrays.as_str("assign", assign),
+        components=_arrays.as_str("components", components),
         threads=_threads(threads),
         progress=_progress(progress),
     )
@@ -872,6 +881,7 @@ def partition(
     threads: Optional[int] = None,
     progress: Optional[ProgressCallback] = None,
     convergence: Optional[float] = None,
+    components: str = "auto",
 ) -> Partition:
     """Partitions a triangle mesh into ``k`` regions with planar proxies (Variational Shape
     Approximation, Cohen-Steiner, Alliez, Desbrun 2004) — ``vsamesh partition``.
@@ -912,6 +922,7 @@ def partition(
         weights,
         raise_k,
         assign,
+        components,
         threads,
         progress,
     )
@@ -943,6 +954,7 @@ def approximate(
     threads: Optional[int] = None,
     progress: Optional[ProgressCallback] = None,
     convergence: Optional[float] = None,
+    components: str = "auto",
     chord_criterion: str = "paper",
     chord_threshold: Optional[float] = None,
     polygon_angle: float = 20.0,
@@ -995,6 +1007,7 @@ def approximate(
         weights,
         raise_k,
         assign,
+        components,
         threads,
         progress,
     )

@@ -57,6 +57,7 @@ class Engine:
         weights: Optional[NDArray[np.float64]],
         smoothing: Optional[Tuple[float, int]],
         threads: Optional[int] = None,
+        components: str = "auto",
     ) -> Engine: ...
     def copy(self) -> Engine: ...
     @property
@@ -135,6 +136,7 @@ def partition(
     weights: Optional[NDArray[np.float64]],
     raise_k: bool,
     assign: str,
+    components: str = "auto",
     threads: Optional[int] = None,
     progress: _Progress = None,
 ) -> Tuple[Engine, dict[str, Any]]: ...

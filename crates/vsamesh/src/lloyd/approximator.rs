@@ -1,7 +1,7 @@
 //! The [`Approximator`]: the per-face data of one mesh in internal (Morton) order, its
 //! current partition and proxies, construction, weights and accessors.
 
-use super::{ApproxError, Assignment, ModelOptions, Partition};
+use super::{ApproxError, Assignment, Components, ModelOptions, Partition};
 use crate::cancel::Cancel;
 use crate::flood::{self, order, FloodQueue, Node, RegionStats, RelaxScratch, UNASSIGNED};
 use crate::geometry::{self, Vec3};
@@ -161,6 +161,10 @@ pub struct Approximator {
     /// Whether the elements are a mesh's triangles (`false`: built by
     /// [`Approximator::from_elements`], which meshing does not apply to).
     pub(super) triangles: bool,
+    /// Whether regions may cross components (see [`Components`]).
+    pub(super) components: Components,
+    /// Whether [`Approximator::link_components`] ran.
+    pub(super) components_linked: bool,
     /// The flood's per-face records (rebuilt when weights or normals change).
     pub(super) nodes: Nodes,
     pub(super) component: Vec<u32>,
@@ -374,6 +378,8 @@ impl Approximator {
             neighbors,
             extra,
             triangles,
+            components: options.components,
+            components_linked: false,
             nodes: Nodes::L21(Vec::new()),
             component,
             num_components,
@@ -399,7 +405,79 @@ impl Approximator {
         };
         ap.apply_weights(options.weights.as_deref());
         ap.rebuild_nodes();
+        if ap.components == Components::Proximity {
+            ap.link_components();
+        }
         ap
+    }
+
+    /// Links the connected components by proximity adjacency ([`crate::proximity`]): nearby
+    /// faces of different components become neighbours, and the closest faces of components
+    /// still apart are bridged, until the elements are one component of the extended graph
+    /// (then [`Approximator::num_components`] is 1 and any k ≥ 1 can be seeded). Nothing
+    /// happens with one component, or when already linked. The current partition stays valid
+    /// (its regions are still connected). Called by [`crate::Components::Proximity`] at
+    /// construction and, with [`crate::Components::Auto`], by seeding when k is below the
+    /// number of components.
+    pub fn link_components(&mut self) {
+        if self.num_components < 2 || self.components_linked {
+            return;
+        }
+        let size: Vec<f64> = (0..self.data.len())
+            .into_par_iter()
+            .map(|f| {
+                let [a, b, c] = self.data.corners(f);
+                [(a, b), (b, c), (c, a)]
+                    .iter()
+                    .map(|&(p, q)| geometry::norm(geometry::sub(p, q)))
+                    .fold(0.0, f64::max)
+            })
+            .collect();
+        let pairs = crate::proximity::proximity_pairs(
+            &self.data.centroid,
+            &size,
+            &self.component,
+            self.num_components,
+        );
+        let links =
+            Neighbours::from_pairs(self.data.len(), pairs.into_iter().chain(self.extra.pairs()))
+                .unwrap_or_default();
+        self.extra = links;
+        (self.component, self.num_components) = graph::components(&self.neighbors, &self.extra);
+        self.components_linked = true;
+        self.relax.forget();
+    }
+
+    /// With [`Components::Auto`], links the components when `k` is below their number (and
+    /// at least 1).
+    pub(super) fn link_components_for(&mut self, k: usize) {
+        if self.components == Components::Auto && k >= 1 && k < self.num_components {
+            self.link_components();
+        }
+    }
+
+    /// The extra neighbour pairs the regions grow across beyond mesh edges (proximity links,
+    /// or the graph given to [`Approximator::from_elements`]), as `(a, b)` input element ids,
+    /// `a < b`, sorted.
+    pub fn extra_neighbours(&self) -> Vec<(usize, usize)> {
+        let mut pairs: Vec<(usize, usize)> = self
+            .extra
+            .pairs()
+            .map(|(a, b)| {
+                let (a, b) = (
+                    self.perm[a as usize] as usize,
+                    self.perm[b as usize] as usize,
+                );
+                (a.min(b), a.max(b))
+            })
+            .collect();
+        pairs.sort_unstable();
+        pairs
+    }
+
+    /// Whether the components were linked by proximity ([`Approximator::link_components`]).
+    pub fn components_linked(&self) -> bool {
+        self.components_linked
     }
 
     /// `Ok` when the elements are a mesh's triangles, so that the partition can be meshed;
@@ -628,6 +706,11 @@ impl Approximator {
             iterations_s: 0.0,
             target_error: None,
             target_met: None,
+            proximity_links: if self.components_linked {
+                self.extra.num_edges()
+            } else {
+                0
+            },
         }
     }
 }

@@ -29,7 +29,7 @@ pub mod options;
 mod seeding;
 
 pub use options::{
-    Assignment, ModelOptions, PartitionOptions, Seeding, UnknownAssignment, UnknownSeeding,
-    DEFAULT_ITERATIONS, DEFAULT_K, DEFAULT_REFINE_ITERATIONS, DEFAULT_SEED, DEFAULT_TELEPORT_EVERY,
-    DEFAULT_TELEPORT_MAX,
+    Assignment, Components, ModelOptions, PartitionOptions, Seeding, UnknownAssignment,
+    UnknownComponents, UnknownSeeding, DEFAULT_ITERATIONS, DEFAULT_K, DEFAULT_REFINE_ITERATIONS,
+    DEFAULT_SEED, DEFAULT_TELEPORT_EVERY, DEFAULT_TELEPORT_MAX,
 };

@@ -111,6 +111,59 @@ impl FromStr for Assignment {
     }
 }
 
+/// Whether regions may span several connected components (through proximity adjacency,
+/// [`crate::proximity`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum Components {
+    /// [`Components::Proximity`] when it is needed: when a k below the number of connected
+    /// components is asked (and not raised by `raise_k`); otherwise [`Components::Separate`].
+    /// The default.
+    #[default]
+    Auto,
+    /// Faces of different components near each other are neighbours, and the closest faces
+    /// of components left apart are bridged, so the mesh is one component of the extended
+    /// graph: any k ≥ 1 works, a region may own faces of several components.
+    Proximity,
+    /// Regions never cross components: every component needs its own proxy (k below their
+    /// number is refused, or raised with `raise_k`).
+    Separate,
+}
+
+impl Components {
+    /// Canonical lower-case name (`"auto"`, `"proximity"`, `"separate"`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Components::Auto => "auto",
+            Components::Proximity => "proximity",
+            Components::Separate => "separate",
+        }
+    }
+}
+
+impl fmt::Display for Components {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// The error of parsing an unknown components mode.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("unknown components mode {0:?}: expected \"auto\", \"proximity\" or \"separate\"")]
+pub struct UnknownComponents(pub String);
+
+impl FromStr for Components {
+    type Err = UnknownComponents;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s.to_ascii_lowercase().as_str() {
+            "auto" => Ok(Components::Auto),
+            "proximity" => Ok(Components::Proximity),
+            "separate" => Ok(Components::Separate),
+            _ => Err(UnknownComponents(s.to_string())),
+        }
+    }
+}
+
 /// Options fixed when an [`crate::Approximator`] is built: they change the per-face data.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct ModelOptions {
@@ -122,6 +175,9 @@ pub struct ModelOptions {
     /// Normal-field smoothing before partitioning (§3.5); affects L²,¹ only (L² ignores it).
     /// Default: off.
     pub smoothing: Option<SmoothingOptions>,
+    /// Whether regions may span connected components (proximity adjacency). Default
+    /// [`Components::Auto`]: only when a k below the number of components is asked.
+    pub components: Components,
 }
 
 /// Default number of proxies without a distortion target ([`PartitionOptions::k`]).

@@ -37,6 +37,9 @@ pub struct Partition {
     /// partition that no insertion can refine) stopped the search first; `None` without a
     /// target.
     pub target_met: Option<bool>,
+    /// Number of proximity links between components the regions could grow across (0 when
+    /// the components were not linked, see [`crate::Components`]).
+    pub proximity_links: usize,
 }
 
 impl Partition {

@@ -25,12 +25,15 @@ impl Rng {
 
 impl Approximator {
     /// Seeds `k` proxies with `method` and random `seed`, replacing any current partition,
-    /// then floods and fits once. Validates `1 ≤ #components ≤ k ≤ #F`.
+    /// then floods and fits once. Validates `1 ≤ #components ≤ k ≤ #F`; with
+    /// [`crate::Components::Auto`], a k below the number of components first links the
+    /// components by proximity ([`Approximator::link_components`]).
     ///
     /// The cancellation token ([`Approximator::set_cancel`]) is polled between the levels of
     /// hierarchical seeding and the floods of incremental seeding: a cancelled seeding leaves
     /// a valid partition with fewer proxies and returns [`ApproxError::Cancelled`].
     pub fn seed(&mut self, k: usize, method: Seeding, seed: u64) -> Result<(), ApproxError> {
+        self.link_components_for(k);
         self.check_k(k)?;
         let mut rng = Rng::new(seed);
         let first = self.component_seeds(&mut rng);
@@ -64,6 +67,7 @@ impl Approximator {
     /// Seeds one proxy per given face (input face ids; every component must have one, no face
     /// twice), each starting with its face's plane, then floods and fits once.
     pub fn seed_faces(&mut self, faces: &[usize]) -> Result<(), ApproxError> {
+        self.link_components_for(faces.len());
         self.check_k(faces.len())?;
         let nf = self.num_faces();
         let mut internal = Vec::with_capacity(faces.len());
