@@ -266,11 +266,19 @@ pub fn proximity_pairs(
     for &(a, b) in &pairs {
         sets.union(component[a as usize], component[b as usize]);
     }
+    // a face's distance to the nearest face of another component only grows as components
+    // merge: the last round's is a lower bound, and a component's faces are searched in
+    // increasing order of it, stopping once it exceeds the best pair found
+    let mut lower = vec![0.0f64; n];
     loop {
         let current: Vec<u32> = component.iter().map(|&c| sets.find(c)).collect();
-        // faces by current component, in face order
+        // faces by current component, by lower bound, then id
         let mut order: Vec<u32> = (0..n as u32).collect();
-        order.sort_by_key(|&f| (current[f as usize], f));
+        order.sort_by(|&a, &b| {
+            (current[a as usize], lower[a as usize], a)
+                .partial_cmp(&(current[b as usize], lower[b as usize], b))
+                .unwrap_or(std::cmp::Ordering::Equal)
+        });
         let mut groups: Vec<&[u32]> = Vec::new();
         let mut s = 0;
         for i in 1..=n {
@@ -283,37 +291,45 @@ pub fn proximity_pairs(
             break;
         }
         tree.set_components(&current);
-        let best: Vec<Option<(f64, u32, u32)>> = groups
+        let found: Vec<(Option<(f64, u32, u32)>, Vec<(u32, f64)>)> = groups
             .par_iter()
             .map(|faces| {
                 let mut best: Option<(f64, u32, u32)> = None;
                 let mut scratch = Vec::with_capacity(1);
+                let mut bounds = Vec::new();
                 for &f in faces.iter() {
                     let bound = best.map_or(f64::INFINITY, |b| b.0);
+                    if lower[f as usize] > bound {
+                        break;
+                    }
                     let own = current[f as usize];
-                    tree.nearest_others(
-                        centroid[f as usize],
-                        own,
-                        &current,
-                        bound,
-                        1,
-                        &mut scratch,
-                    );
-                    if let Some(&(d2, g)) = scratch.first() {
-                        let cand = (d2, f.min(g), f.max(g));
-                        if best.is_none_or(|b| cand < b) {
-                            best = Some(cand);
+                    let p = centroid[f as usize];
+                    tree.nearest_others(p, own, &current, bound, 1, &mut scratch);
+                    match scratch.first() {
+                        Some(&(d2, g)) => {
+                            bounds.push((f, d2));
+                            let cand = (d2, f.min(g), f.max(g));
+                            if best.is_none_or(|b| cand < b) {
+                                best = Some(cand);
+                            }
                         }
+                        // nothing within the bound: the bound is a lower bound
+                        None => bounds.push((f, bound)),
                     }
                 }
-                best
+                (best, bounds)
             })
             .collect();
         let mut added = false;
-        for (_, a, b) in best.into_iter().flatten() {
-            if sets.union(component[a as usize], component[b as usize]) {
-                pairs.push((a, b));
-                added = true;
+        for (best, bounds) in found {
+            for (f, d2) in bounds {
+                lower[f as usize] = lower[f as usize].max(d2);
+            }
+            if let Some((_, a, b)) = best {
+                if sets.union(component[a as usize], component[b as usize]) {
+                    pairs.push((a, b));
+                    added = true;
+                }
             }
         }
         if !added {
