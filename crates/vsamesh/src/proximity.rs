@@ -35,6 +35,8 @@ const LEAF: usize = 8;
 
 /// A point found by a search: `(distance², id)`.
 type Near = (f64, u32);
+/// A candidate bridge: `(distance², lower face, higher face)`.
+type Bridge = (f64, u32, u32);
 
 /// "Several components" in a node's component field.
 const MIXED: u32 = u32::MAX;
@@ -291,10 +293,10 @@ pub fn proximity_pairs(
             break;
         }
         tree.set_components(&current);
-        let found: Vec<(Option<(f64, u32, u32)>, Vec<(u32, f64)>)> = groups
+        let found: Vec<(Option<Bridge>, Vec<(u32, f64)>)> = groups
             .par_iter()
             .map(|faces| {
-                let mut best: Option<(f64, u32, u32)> = None;
+                let mut best: Option<Bridge> = None;
                 let mut scratch = Vec::with_capacity(1);
                 let mut bounds = Vec::new();
                 for &f in faces.iter() {
