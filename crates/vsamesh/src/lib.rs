@@ -8,7 +8,7 @@
 //! Modules follow the pipeline:
 //! * [`mesh`] — the input surface: validated [`TriMesh`], file IO, topology, repair, stats.
 //! * [`metric`] — L²,¹ and L² errors and best fits from additive moments.
-//! * [`flood`] — distortion-minimizing flooding and per-region statistics.
+//! * `flood` (internal) — distortion-minimizing flooding, boundary relaxation, Morton order.
 //! * [`graph`] — the variable-degree element graph: extra neighbours beyond mesh edges.
 //! * [`lloyd`] — the stateful [`Approximator`]: seeding, iterations, insert/merge/split/teleport.
 //! * [`smoothing`] — normal-field smoothing.
@@ -30,7 +30,7 @@
 
 pub mod cancel;
 pub mod eval;
-pub mod flood;
+pub(crate) mod flood;
 pub mod geometry;
 pub mod graph;
 pub mod lloyd;
@@ -42,6 +42,7 @@ pub mod proxy;
 pub mod shapes;
 pub mod smoothing;
 mod sort;
+mod union_find;
 
 pub use cancel::Cancel;
 pub use graph::{Elements, Neighbours};

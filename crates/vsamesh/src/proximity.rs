@@ -21,6 +21,7 @@
 //! links do not depend on the number of threads.
 
 use crate::geometry::{self, Vec3};
+use crate::union_find::UnionFind;
 use rayon::prelude::*;
 
 /// Local links join faces whose centroids are at most this many times the longer of the two
@@ -37,6 +38,8 @@ const LEAF: usize = 8;
 type Near = (f64, u32);
 /// A candidate bridge: `(distance², lower face, higher face)`.
 type Bridge = (f64, u32, u32);
+/// A component's best bridge and the lower bounds its search learnt: `(face, distance²)`.
+type Round = (Option<Bridge>, Vec<(u32, f64)>);
 
 /// "Several components" in a node's component field.
 const MIXED: u32 = u32::MAX;
@@ -203,31 +206,6 @@ fn box_distance2(p: Vec3, lo: Vec3, hi: Vec3) -> f64 {
     s
 }
 
-/// Union-find with path halving.
-struct Sets(Vec<u32>);
-
-impl Sets {
-    fn find(&mut self, mut x: u32) -> u32 {
-        while self.0[x as usize] != x {
-            let up = self.0[self.0[x as usize] as usize];
-            self.0[x as usize] = up;
-            x = up;
-        }
-        x
-    }
-
-    /// Joins the sets of `a` and `b` (the lower root stays); whether they were apart.
-    fn union(&mut self, a: u32, b: u32) -> bool {
-        let (a, b) = (self.find(a), self.find(b));
-        if a == b {
-            return false;
-        }
-        let (lo, hi) = (a.min(b), a.max(b));
-        self.0[hi as usize] = lo;
-        true
-    }
-}
-
 /// The proximity pairs `(f, g)`, `f < g`, of faces with centroids `centroid`, longest edges
 /// `size` and components `component` (`0..num_components`): local links, then bridges until
 /// the extended graph is connected (see the module documentation). Sorted, no repeats.
@@ -264,7 +242,7 @@ pub fn proximity_pairs(
     pairs.par_sort_unstable();
     pairs.dedup();
     // bridges: Borůvka rounds over the components the local links left
-    let mut sets = Sets((0..num_components as u32).collect());
+    let mut sets = UnionFind::new(num_components);
     for &(a, b) in &pairs {
         sets.union(component[a as usize], component[b as usize]);
     }
@@ -293,7 +271,7 @@ pub fn proximity_pairs(
             break;
         }
         tree.set_components(&current);
-        let found: Vec<(Option<Bridge>, Vec<(u32, f64)>)> = groups
+        let found: Vec<Round> = groups
             .par_iter()
             .map(|faces| {
                 let mut best: Option<Bridge> = None;
@@ -397,7 +375,7 @@ mod tests {
             assert!(pairs.contains(p), "{p:?}");
         }
         // and the extended graph is connected
-        let mut sets = Sets((0..7).collect());
+        let mut sets = UnionFind::new(7);
         for &(a, b) in &pairs {
             sets.union(comp[a as usize], comp[b as usize]);
         }
