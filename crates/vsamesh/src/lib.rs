@@ -13,6 +13,7 @@
 //! * [`lloyd`] — the stateful [`Approximator`]: seeding, iterations, insert/merge/split/teleport.
 //! * [`smoothing`] — normal-field smoothing.
 //! * [`meshing`] — anchors, chords, discrete constrained Delaunay triangulation, polygons.
+//! * [`points`] — point clouds: files, neighbours, normals, density weights, planar extents.
 //! * [`eval`] — Hausdorff and surface distances, distortion of labelled meshes.
 //! * [`cancel`] — the [`Cancel`] token that stops long computations between their steps.
 //!
@@ -37,6 +38,7 @@ pub mod lloyd;
 pub mod mesh;
 pub mod meshing;
 pub mod metric;
+pub mod points;
 pub mod proximity;
 pub mod proxy;
 pub mod shapes;
