@@ -172,6 +172,7 @@ pub fn partition_cloud(a: &PartitionArgs, quiet: bool, verbose: bool) -> Result<
         metric: metric(o.metric),
         weights,
         smoothing: None,
+        components: super::components(o.components),
     };
     po.k = o.k;
     po.max_error = o.max_error;
