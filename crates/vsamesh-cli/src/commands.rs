@@ -84,7 +84,14 @@ pub fn load(path: &Path, repair_args: &RepairArgs) -> Result<Input, CliError> {
 fn load_keeping(path: &Path, repair_args: &RepairArgs) -> Result<(LoadedMesh, Input), CliError> {
     let t = Instant::now();
     let loaded = read_mesh(path).map_err(|e| {
-        if points::is_point_cloud(path) {
+        // a file that reads as points but holds no face (or is .xyz/.pts text): say why a
+        // mesh command cannot use it; other errors (truncated, malformed) are reported as is
+        let no_faces = matches!(
+            &e,
+            vsamesh::mesh::io::IoError::Empty { vertices: 1.., .. }
+                | vsamesh::mesh::io::IoError::UnknownFormat { .. }
+        );
+        if no_faces && points::is_point_cloud(path) {
             CliError::Input(format!(
                 "{}: a point cloud (no faces): only `vsamesh partition` reads point clouds",
                 path.display()

@@ -154,8 +154,13 @@ fn point_cloud_errors_are_clear_with_meaningful_exit_codes() {
     );
     fails(
         &["partition", x, "-k", "6", "--neighbors", "96"],
+        3,
+        "too few points: --neighbors = 96 is invalid",
+    );
+    fails(
+        &["partition", x, "-k", "6", "--neighbors", "1"],
         2,
-        "--neighbors = 96 is invalid",
+        "--neighbors = 1 is invalid",
     );
     fails(
         &["partition", x, "-k", "6", "--smooth-normals"],
@@ -166,6 +171,19 @@ fn point_cloud_errors_are_clear_with_meaningful_exit_codes() {
         &["partition", x, "-k", "6", "-o", "out.obj"],
         2,
         "written as .ply or .json",
+    );
+    let w = tmp("w.txt");
+    std::fs::write(&w, "1\n2\n").unwrap();
+    fails(
+        &["partition", x, "-k", "6", "--weights", w.to_str().unwrap()],
+        3,
+        "2 weights for 96 points",
+    );
+    std::fs::write(&w, "1\n-2\n").unwrap();
+    fails(
+        &["partition", x, "-k", "6", "--weights", w.to_str().unwrap()],
+        3,
+        "line 2: weight -2",
     );
     let nan = tmp("nan.xyz");
     std::fs::write(&nan, "0 0 0\n1 0 0\n0 nan 1\n").unwrap();

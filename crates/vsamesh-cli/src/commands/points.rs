@@ -28,33 +28,32 @@ pub fn is_point_cloud(path: &Path) -> bool {
     is_point_file(path, &head)
 }
 
-fn point_error(e: PointError) -> CliError {
+/// Exit 2 for options out of range, 3 for clouds that cannot be partitioned (named by `file`):
+/// a neighbour count above what the cloud holds is the cloud's problem (too few points), one
+/// below [`vsamesh::points::MIN_NEIGHBORS`] the option's.
+fn point_error(e: PointError, file: &Path) -> CliError {
     match e {
         PointError::Approx(e) => approx_error(e),
-        PointError::InvalidNeighbors { .. } => CliError::Usage(format!("--{e}")),
+        PointError::InvalidNeighbors { neighbors, min, .. } if neighbors < min => {
+            CliError::Usage(format!("--{e}"))
+        }
         PointError::KExceedsPoints { .. } | PointError::KBelowComponents { .. } => {
             CliError::Usage(e.to_string())
         }
-        _ => CliError::Input(e.to_string()),
+        PointError::InvalidNeighbors { .. } => {
+            CliError::Input(format!("{}: too few points: --{e}", file.display()))
+        }
+        _ => CliError::Input(format!("{}: {e}", file.display())),
     }
 }
 
-/// Reads per-point weights: one finite number >= 0 per line (blank lines and `#` comments
-/// ignored), one per point of the file.
+/// Reads per-point weights: the per-face file grammar ([`vsamesh::mesh::per_face`]), one
+/// value per point of the file.
 fn read_point_weights(path: &Path, points: usize) -> Result<Vec<f64>, CliError> {
     let text = std::fs::read_to_string(path)
         .map_err(|e| CliError::Input(format!("{}: {e}", path.display())))?;
-    let mut w = Vec::new();
-    for (n, line) in text.lines().enumerate() {
-        let s = line.split('#').next().unwrap_or("").trim();
-        if s.is_empty() {
-            continue;
-        }
-        let v: f64 = s.parse().map_err(|_| {
-            CliError::Input(format!("{}:{}: not a number: {s:?}", path.display(), n + 1))
-        })?;
-        w.push(v);
-    }
+    let w = vsamesh::mesh::per_face::parse_weights(&text)
+        .map_err(|e| CliError::Input(format!("{}: {e}", path.display())))?;
     if w.len() != points {
         return Err(CliError::Input(format!(
             "{}: {} weights for {points} points (one per point, in file order)",
@@ -215,7 +214,7 @@ pub fn partition_cloud(a: &PartitionArgs, quiet: bool, verbose: bool) -> Result<
                 }
             },
         )
-        .map_err(point_error)?;
+        .map_err(|e| point_error(e, &o.mesh))?;
     if let Some(from) = p.k_raised_from {
         reporter.note(&format!(
             "note: k raised from {from} to {} (one proxy per separate part of the point cloud)",

@@ -635,7 +635,11 @@ fn read_ascii(header: &Header, body: &[u8], name: &str, sink: &mut Sink) -> Resu
                                     file: file(),
                                     at: at(),
                                     token: text::show(tok),
-                                    expected: "a number",
+                                    expected: if matches!(role, Role::Coord(_)) {
+                                        "a coordinate"
+                                    } else {
+                                        "a number"
+                                    },
                                 })
                             }
                         };
