@@ -1,8 +1,8 @@
 //! The subcommands: each parses files, calls the library, and reports.
 
 use crate::args::{
-    AssignArg, Cli, Command, InfoArgs, MetricArg, PartitionArgs, PartitionOpts, RepairArgs,
-    SeedingArg,
+    AssignArg, Cli, Command, ComponentsArg, InfoArgs, MetricArg, PartitionArgs, PartitionOpts,
+    RepairArgs, SeedingArg,
 };
 use crate::report::{write_text_atomic, Reporter};
 use crate::CliError;
@@ -16,8 +16,8 @@ use vsamesh::mesh::stats::MeshInfo;
 use vsamesh::mesh::PolyMesh;
 use vsamesh::smoothing::SmoothingOptions;
 use vsamesh::{
-    ApproxError, Assignment, MetricKind, ModelOptions, Partition, PartitionOptions, Progress,
-    Seeding,
+    ApproxError, Assignment, Components, MetricKind, ModelOptions, Partition, PartitionOptions,
+    Progress, Seeding,
 };
 
 /// Runs the parsed command line.
@@ -245,6 +245,14 @@ fn seeding(s: SeedingArg) -> Seeding {
     }
 }
 
+fn components(a: ComponentsArg) -> Components {
+    match a {
+        ComponentsArg::Auto => Components::Auto,
+        ComponentsArg::Proximity => Components::Proximity,
+        ComponentsArg::Separate => Components::Separate,
+    }
+}
+
 fn assignment(a: AssignArg) -> Assignment {
     match a {
         AssignArg::Flood => Assignment::Flood,
@@ -308,6 +316,7 @@ fn library_options(
                 angle_degrees: o.smooth_angle,
                 max_faces: o.smooth_faces,
             }),
+            components: components(o.components),
         },
         k: o.k,
         max_error: o.max_error,
@@ -425,6 +434,8 @@ pub fn partition_json(o: &PartitionOpts, p: &Partition, input: &Input) -> Value 
         "history": p.history,
         "iterations": p.history.len(),
         "k_raised_from": p.k_raised_from,
+        "components": components(o.components).name(),
+        "proximity_links": p.proximity_links,
         "max_error": o.max_error,
         "max_relative_error": o.max_relative_error,
         "target_error": p.target_error,

@@ -171,6 +171,7 @@ pub fn partition_cloud(a: &PartitionArgs, quiet: bool, verbose: bool) -> Result<
         metric: metric(o.metric),
         weights,
         smoothing: None,
+        ..ModelOptions::default()
     };
     po.k = o.k;
     po.max_error = o.max_error;
