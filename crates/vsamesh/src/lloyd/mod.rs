@@ -20,6 +20,7 @@ mod pipeline;
 pub use approximator::Approximator;
 pub use ellipses::ProxyEllipse;
 pub use error::ApproxError;
+pub(crate) use pipeline::run_pipeline;
 pub use pipeline::{
     partition, partition_with_cancel, partition_with_progress, Partition, Progress,
 };

@@ -134,6 +134,19 @@ pub fn partition_with_cancel(
     let mut ap = Approximator::new(mesh, &options.model)?;
     let setup_s = t_setup.elapsed().as_secs_f64();
     ap.set_cancel(cancel.clone());
+    let mut p = run_pipeline(&mut ap, options, progress)?;
+    p.setup_s = setup_s;
+    Ok((p, ap))
+}
+
+/// The pipeline of [`partition_with_cancel`] on an engine already built (a mesh's, or a point
+/// cloud's from [`Approximator::from_elements`]), polling the engine's cancel token: seeding,
+/// then the Lloyd iterations ending in the best state met, or the distortion-target search.
+pub(crate) fn run_pipeline(
+    ap: &mut Approximator,
+    options: &PartitionOptions,
+    progress: &mut dyn FnMut(Progress),
+) -> Result<Partition, ApproxError> {
     ap.set_teleport_every(options.teleport_every);
     ap.set_teleport_max(options.teleport_max);
     ap.set_assignment(options.assignment);
@@ -207,10 +220,9 @@ pub fn partition_with_cancel(
     let iterations_s = t1.elapsed().as_secs_f64();
     let mut p = ap.partition();
     p.k_raised_from = raised;
-    p.setup_s = setup_s;
     p.seeding_s = seeding_s;
     p.iterations_s = iterations_s;
     p.target_error = target_error;
     p.target_met = target_met;
-    Ok((p, ap))
+    Ok(p)
 }

@@ -7,11 +7,7 @@ use super::{
 };
 use crate::graph::Elements;
 use crate::metric::Plane;
-use crate::{
-    ApproxError, Approximator, Cancel, ModelOptions, Partition, PartitionOptions, Progress,
-    DEFAULT_K,
-};
-use std::time::Instant;
+use crate::{ApproxError, Approximator, Cancel, ModelOptions, Progress, DEFAULT_K};
 
 /// Partitions a point cloud into planar proxies (module doc of [`super`]): labels per input
 /// point, per-proxy planes with their RMS and extent.
@@ -76,7 +72,7 @@ pub fn partition_points_with_cancel(
     let mut ap = Approximator::from_elements(&elements, &model)?;
     drop(elements);
     ap.set_cancel(cancel.clone());
-    let p = run(&mut ap, o, cancel, progress)?;
+    let p = crate::lloyd::run_pipeline(&mut ap, o, progress)?;
 
     // back to input order
     let labels: Vec<u32> = prep.map.iter().map(|&d| p.labels[d as usize]).collect();
@@ -128,86 +124,4 @@ pub fn partition_points_with_cancel(
         seeding_s: p.seeding_s,
         iterations_s: p.iterations_s,
     })
-}
-
-/// The Lloyd pipeline of [`crate::partition_with_cancel`] on an engine already built: seeding,
-/// then the iterations (ending in the best state met) or the distortion-target search.
-fn run(
-    ap: &mut Approximator,
-    o: &PartitionOptions,
-    cancel: &Cancel,
-    progress: &mut dyn FnMut(Progress),
-) -> Result<Partition, ApproxError> {
-    ap.set_teleport_every(o.teleport_every);
-    ap.set_teleport_max(o.teleport_max);
-    ap.set_assignment(o.assignment);
-    let components = ap.num_components();
-    let requested = if o.has_target() {
-        o.k
-    } else {
-        Some(o.k.unwrap_or(DEFAULT_K))
-    };
-    let mut raised = None;
-    let bound = match requested {
-        Some(k) if k < components && o.raise_k => {
-            raised = Some(k);
-            components
-        }
-        Some(k) => k,
-        None => ap.num_faces(),
-    };
-    let k = if o.has_target() {
-        components.min(bound).max(1)
-    } else {
-        bound
-    };
-    let t0 = Instant::now();
-    ap.seed(k, o.seeding, o.seed)?;
-    let seeding_s = t0.elapsed().as_secs_f64();
-    progress(Progress::Seeded {
-        k: ap.num_proxies(),
-        error: ap.error(),
-    });
-    let t1 = Instant::now();
-    let (mut target_error, mut target_met) = (None, None);
-    if o.has_target() {
-        let one_proxy = ap.error();
-        let target = [o.max_error, o.max_relative_error.map(|r| r * one_proxy)]
-            .into_iter()
-            .flatten()
-            .fold(f64::INFINITY, f64::min);
-        let max_k = bound.min(ap.num_faces());
-        ap.run(o.refine_iterations)?;
-        while ap.error() > target && ap.num_proxies() < max_k {
-            if cancel.is_cancelled() {
-                return Err(ApproxError::Cancelled);
-            }
-            if ap.add_proxies(1)? == 0 {
-                break;
-            }
-            ap.run(o.refine_iterations)?;
-            progress(Progress::Inserted {
-                k: ap.num_proxies(),
-                error: ap.error(),
-            });
-        }
-        target_error = Some(target);
-        target_met = Some(ap.error() <= target);
-    } else {
-        let of = o.iterations;
-        ap.run_keep_best(of, o.tolerance, &mut |iteration, error| {
-            progress(Progress::Iteration {
-                iteration,
-                of,
-                error,
-            })
-        })?;
-    }
-    let mut p = ap.partition();
-    p.k_raised_from = raised;
-    p.seeding_s = seeding_s;
-    p.iterations_s = t1.elapsed().as_secs_f64();
-    p.target_error = target_error;
-    p.target_met = target_met;
-    Ok(p)
 }
