@@ -22,8 +22,8 @@ import vsamesh.batch
 from conftest import REPO, cube
 
 DATA = REPO / "data"
-# small meshes of the shared collection (all statuses but the limits): at k = 20 beetle has
-# too many components (meshing_failed), airplane is non-manifold
+# small meshes of the shared collection: at k = 20 beetle has more components than proxies (its
+# regions cross components by proximity, issue 16), airplane is non-manifold
 SHARED = ["pinion.off", "rotor.off", "couplingdown.off", "airplane.ply", "beetle.obj"]
 K = 20
 
@@ -73,7 +73,7 @@ def inputs(folder: Path) -> Path:
 
 EXPECTED = {
     "airplane.ply": "ok",
-    "beetle.obj": "meshing_failed",
+    "beetle.obj": "ok",
     "bunny-small.off": "ok",
     "couplingdown.off": "ok",
     "fandisk.obj": "ok",
@@ -93,12 +93,12 @@ def check_table(result: vsamesh.batch.BatchResult, out: Path, cli: Path, tmp: Pa
     rows = result.rows
     assert [Path(r["path"]).name for r in rows] == sorted(EXPECTED)
     assert {Path(r["path"]).name: r["status"] for r in rows} == EXPECTED
-    assert result.counts == {"ok": 7, "input_error": 2, "meshing_failed": 1, "timeout": 0,
+    assert result.counts == {"ok": 8, "input_error": 2, "meshing_failed": 0, "timeout": 0,
                              "crashed": 0}  # fmt: skip
     by_name = {Path(r["path"]).name: r for r in rows}
     assert "nan" in by_name["nan.obj"]["message"].lower()
     assert "truncated" in by_name["truncated.off"]["message"]
-    assert "components" in by_name["beetle.obj"]["message"]
+    assert by_name["beetle.obj"]["k"] == K
     assert by_name["nonmanifold.obj"]["repair_nonmanifold_edges_cut"] >= 1
     # the files agree with the rows: CSV and Parquet
     assert vsamesh.batch.read_table(out).to_pylist() == rows
@@ -311,17 +311,19 @@ def test_cli_batch_writes_the_same_table(tmp_path: Path, cli: Path) -> None:
     anchor = (DATA / "anchor.off").read_bytes()
     (folder / "truncated.off").write_bytes(anchor[: len(anchor) // 3])
     nonmanifold(folder / "nonmanifold.obj")
-    # more components than k: meshing_failed
+    # more components than k, with regions kept inside components: meshing_failed
     v, f = cube(1)
     vsamesh.save(
         folder / "components.off",
         np.concatenate([v + [2.0 * i, 0.0, 0.0] for i in range(K + 1)]),
         np.concatenate([f + len(v) * i for i in range(K + 1)]),
     )
-    options = dict(k=K, labels=True, hausdorff=True, hausdorff_samples=2000)
+    options = dict(k=K, components="separate", labels=True, hausdorff=True,
+                   hausdorff_samples=2000)
     py = vsamesh.batch.run(folder, tmp_path / "py", progress=False, **options)
     run = subprocess.run(
-        [str(cli), "-q", "batch", str(folder), "-o", str(tmp_path / "cli"), "-k", str(K)]
+        [str(cli), "-q", "batch", str(folder), "-o", str(tmp_path / "cli"), "-k", str(K),
+         "--components", "separate"]
         + ["--write-labels", "--hausdorff", "--hausdorff-samples", "2000"],
         capture_output=True,
     )

@@ -131,6 +131,7 @@ def _options(kw: Dict[str, Any]) -> Tuple[Dict[str, Any], Dict[str, Any]]:
         "smooth_angle": _number("smooth_angle", kw["smooth_angle"], 0.0, 180.0, open_low=True),
         "smooth_faces": _arrays.as_int("smooth_faces", kw["smooth_faces"], 1),
         "raise_k": bool(kw["raise_k"]),
+        "components": _choice("components", kw["components"], ("auto", "proximity", "separate")),
         "assign": _choice("assign", kw["assign"], ("flood", "boundary")),
         "chord_criterion": _choice("chord_criterion", kw["chord_criterion"], ("paper", "distance")),
         "chord_threshold": _number("chord_threshold", kw["chord_threshold"], 0.0),
@@ -324,6 +325,7 @@ def run(
     smooth_angle: float = 10.0,
     smooth_faces: int = 20,
     raise_k: bool = False,
+    components: str = "auto",
     assign: str = "flood",
     chord_criterion: str = "paper",
     chord_threshold: Optional[float] = None,
@@ -364,7 +366,8 @@ def run(
             ``results.csv`` and (with pyarrow) ``results.parquet``.
         k, max_error, metric, seeding, seed, iterations, convergence, refine_iterations,
             teleport_every, teleport_max, smooth_normals, smooth_angle, smooth_faces,
-            raise_k, assign, chord_criterion, chord_threshold, polygon_angle, flip_edges:
+            raise_k, components, assign, chord_criterion, chord_threshold, polygon_angle,
+            flip_edges:
             as for :func:`vsamesh.approximate` (same defaults).
         triangles: write the output triangles instead of polygons (the CLI's
             ``--triangles``). Default ``False``.
