@@ -152,15 +152,20 @@ def test_run_five_iterations_streams_and_never_ends_above_the_best_kept(page):
     page.wait_for_timeout(200)
     log = page.evaluate(f"vsa.log.slice({start})")
     streamed = [e for e in log if e["run"]]
-    # each iteration arrived as its own update (a slow page may merge some, never all)
-    assert len({e["run"]["iteration"] for e in streamed}) >= 2
-    assert streamed[-1]["run"]["iteration"] == 5
+    # each iteration arrived as its own update (a slow page may merge some, never all: the
+    # server publishes the latest state, so the last iteration's update can be superseded by
+    # the run's end state, which lastResult reports as 5 iterations above)
+    iterations = [e["run"]["iteration"] for e in streamed]
+    assert len(set(iterations)) >= 2
+    assert all(a <= b for a, b in zip(iterations, iterations[1:])), iterations
+    assert iterations[-1] <= 5, iterations
     errors = [before] + [e["error"] for e in streamed]
     final = page.evaluate("vsa.state.error")
     assert final <= min(errors) * (1 + 1e-9), (final, errors)
     # the plotted "best kept" line never rises during the run
     tl = page.evaluate("vsa.state.timeline")
     run_points = [p for p in tl if p[1] == "iteration"][-5:]
+    assert len(run_points) == 5, tl
     bests = [p[2] for p in run_points]
     assert all(b2 <= b1 for b1, b2 in zip(bests, bests[1:])), bests
     assert tl[-1][0] <= bests[-1] * (1 + 1e-9)
