@@ -92,27 +92,7 @@ impl Topology {
 /// Labels the connected components of a face graph given as neighbour triples, by an explicit
 /// stack (no recursion). Components are numbered in order of their lowest face.
 pub fn components(neighbors: &[[u32; 3]]) -> (Vec<u32>, usize) {
-    let nf = neighbors.len();
-    let mut component = vec![u32::MAX; nf];
-    let mut stack = Vec::new();
-    let mut count = 0u32;
-    for f in 0..nf {
-        if component[f] != u32::MAX {
-            continue;
-        }
-        component[f] = count;
-        stack.push(f as u32);
-        while let Some(g) = stack.pop() {
-            for &h in &neighbors[g as usize] {
-                if h != NO_FACE && component[h as usize] == u32::MAX {
-                    component[h as usize] = count;
-                    stack.push(h);
-                }
-            }
-        }
-        count += 1;
-    }
-    (component, count as usize)
+    crate::graph::components(neighbors, &crate::graph::Neighbours::none())
 }
 
 #[cfg(test)]
