@@ -1,8 +1,14 @@
 //! Command-line syntax. Every option's help states its default and range.
 
+use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser};
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use std::net::IpAddr;
 use std::path::PathBuf;
+use vsamesh::meshing::{
+    ChordCriterion, DEFAULT_CHORD_THRESHOLD, DEFAULT_DEVIATION_THRESHOLD,
+    DEFAULT_DISTANCE_THRESHOLD,
+};
+use vsamesh::Components;
 
 /// Variational Shape Approximation: partition a triangle mesh into k planar proxies
 /// (Cohen-Steiner, Alliez, Desbrun 2004) and build a concise polygonal mesh from them.
@@ -121,15 +127,17 @@ pub enum AssignArg {
     Boundary,
 }
 
-/// `--components` choice.
-#[derive(Debug, Clone, Copy, ValueEnum, PartialEq, Eq)]
-pub enum ComponentsArg {
-    /// Proximity adjacency when k is below the number of components.
-    Auto,
-    /// Nearby faces of different components are neighbours; far ones are bridged.
-    Proximity,
-    /// Regions never cross components (k >= #components).
-    Separate,
+/// `--components`: the core's [`Components`] names and parser, with the help of each value.
+fn components_parser() -> impl TypedValueParser<Value = Components> {
+    PossibleValuesParser::new([
+        PossibleValue::new(Components::Auto.name())
+            .help("Proximity adjacency when k is below the number of components"),
+        PossibleValue::new(Components::Proximity.name())
+            .help("Nearby faces of different components are neighbours; far ones are bridged"),
+        PossibleValue::new(Components::Separate.name())
+            .help("Regions never cross components (k >= #components)"),
+    ])
+    .try_map(|s| s.parse::<Components>())
 }
 
 /// Options shared by `partition` and `approximate`.
@@ -225,8 +233,13 @@ pub struct PartitionOpts {
     /// Whether regions may span connected components: auto (proximity when k is below the
     /// number of components and --raise-k is not given), proximity (always link nearby
     /// components), separate (one proxy per component at least). Default auto.
-    #[arg(long, value_enum, ignore_case = true, default_value_t = ComponentsArg::Auto)]
-    pub components: ComponentsArg,
+    #[arg(
+        long,
+        ignore_case = true,
+        value_parser = components_parser(),
+        default_value = Components::default().name()
+    )]
+    pub components: Components,
     /// Write the partition labels, one integer per line in input face order (-1 for faces
     /// dropped by repair).
     #[arg(long, value_name = "FILE")]
@@ -281,17 +294,33 @@ pub struct PointArgs {
     pub no_density_weights: bool,
 }
 
-/// Chord subdivision criterion.
-#[derive(Debug, Clone, Copy, ValueEnum, PartialEq, Eq)]
-pub enum ChordArg {
-    /// Refine arcs and region interiors until the output and the input are within T·diagonal
-    /// of each other, both ways (measured locally); T defaults to 0.01.
-    Deviation,
-    /// The paper's d·sin(Ni,Nj)/|ab| (T defaults to 0.2); no interior refinement.
-    Paper,
-    /// Plain distance d of the arc to its chord relative to the bounding-box diagonal (T
-    /// defaults to 0.005); no interior refinement.
-    Distance,
+/// `--chord-criterion`: the core's [`ChordCriterion`] names and parser (each with its default
+/// threshold), with the help of each value.
+fn chord_parser() -> impl TypedValueParser<Value = ChordCriterion> {
+    let named = |c: ChordCriterion, help: &'static str| PossibleValue::new(c.name()).help(help);
+    PossibleValuesParser::new([
+        named(
+            ChordCriterion::Deviation {
+                threshold: DEFAULT_DEVIATION_THRESHOLD,
+            },
+            "Refine arcs and region interiors until the output and the input are within \
+             T·diagonal of each other, both ways (measured locally); T defaults to 0.01",
+        ),
+        named(
+            ChordCriterion::Paper {
+                threshold: DEFAULT_CHORD_THRESHOLD,
+            },
+            "The paper's d·sin(Ni,Nj)/|ab| (T defaults to 0.2); no interior refinement",
+        ),
+        named(
+            ChordCriterion::Distance {
+                threshold: DEFAULT_DISTANCE_THRESHOLD,
+            },
+            "Plain distance d of the arc to its chord relative to the bounding-box diagonal (T \
+             defaults to 0.005); no interior refinement",
+        ),
+    ])
+    .try_map(|s| s.parse::<ChordCriterion>())
 }
 
 /// Sampling choice of `eval`.
@@ -336,12 +365,12 @@ pub struct ApproximateArgs {
     /// Chord subdivision criterion. Default paper.
     #[arg(
         long,
-        value_enum,
         ignore_case = true,
-        default_value_t = ChordArg::Paper,
+        value_parser = chord_parser(),
+        default_value = ChordCriterion::default().name(),
         help_heading = "Meshing"
     )]
-    pub chord_criterion: ChordArg,
+    pub chord_criterion: ChordCriterion,
     /// Output polygons (the default).
     #[arg(long, conflicts_with = "triangles", help_heading = "Meshing")]
     pub polygons: bool,

@@ -1,23 +1,26 @@
 //! The subcommands: each parses files, calls the library, and reports.
 
 use crate::args::{
-    AssignArg, Cli, Command, ComponentsArg, InfoArgs, MetricArg, PartitionArgs, PartitionOpts,
-    RepairArgs, SeedingArg,
+    AssignArg, Cli, Command, InfoArgs, MetricArg, PartitionArgs, PartitionOpts, RepairArgs,
+    SeedingArg,
 };
 use crate::report::{write_text_atomic, Reporter};
 use crate::CliError;
+use serde::Serialize;
 use serde_json::{json, Value};
 use std::path::Path;
 use std::time::Instant;
-use vsamesh::mesh::io::{read_mesh, writable_format, LoadedMesh};
+use vsamesh::mesh::io::{writable_format, LoadedMesh};
 use vsamesh::mesh::per_face::{self, PerFaceError};
-use vsamesh::mesh::repair::{repair, RepairOptions, RepairReport, Repaired};
+use vsamesh::mesh::repair::RepairOptions;
 use vsamesh::mesh::stats::MeshInfo;
 use vsamesh::mesh::PolyMesh;
+use vsamesh::pipeline::{LoadError, Step};
+use vsamesh::report::{RepairSummary, Report};
 use vsamesh::smoothing::SmoothingOptions;
 use vsamesh::{
-    ApproxError, Assignment, Components, MetricKind, ModelOptions, Partition, PartitionOptions,
-    Progress, Seeding,
+    ApproxError, Assignment, MetricKind, ModelOptions, Partition, PartitionOptions, Progress,
+    Seeding,
 };
 
 /// Runs the parsed command line.
@@ -39,19 +42,14 @@ mod batch;
 mod eval;
 mod points;
 
-/// A loaded and repaired input. The mesh as read is not kept: only the repaired one is
-/// needed downstream, and holding both would add a full mesh to the pipeline's peak memory.
-pub struct Input {
-    /// Number of triangles as read (before repair).
-    pub input_faces: usize,
-    /// Number of vertices in the file (STL: three per triangle).
-    pub input_vertices: usize,
-    /// The repaired mesh and its correspondence to the loaded one.
-    pub repaired: Repaired,
-    /// Seconds spent reading.
-    pub load_s: f64,
-    /// Seconds spent repairing.
-    pub repair_s: f64,
+/// A loaded and repaired input (the core's pipeline input).
+pub use vsamesh::pipeline::Input;
+
+/// A report as JSON: the core's serialisable reports are what `--json` prints (keys sorted, as
+/// `serde_json` maps are).
+pub fn to_json<T: Serialize>(report: &T) -> Value {
+    // cannot fail: the reports hold no map with non-string keys
+    serde_json::to_value(report).unwrap_or(Value::Null)
 }
 
 fn repair_options(a: &RepairArgs) -> RepairOptions {
@@ -82,37 +80,26 @@ pub fn load(path: &Path, repair_args: &RepairArgs) -> Result<Input, CliError> {
 
 /// [`load`], also returning the mesh as read.
 fn load_keeping(path: &Path, repair_args: &RepairArgs) -> Result<(LoadedMesh, Input), CliError> {
-    let t = Instant::now();
-    let loaded = read_mesh(path).map_err(|e| {
-        // a file that reads as points but holds no face (or is .xyz/.pts text): say why a
-        // mesh command cannot use it; other errors (truncated, malformed) are reported as is
-        let no_faces = matches!(
-            &e,
-            vsamesh::mesh::io::IoError::Empty { vertices: 1.., .. }
-                | vsamesh::mesh::io::IoError::UnknownFormat { .. }
-        );
-        if no_faces && points::is_point_cloud(path) {
-            CliError::Input(format!(
-                "{}: a point cloud (no faces): only `vsamesh partition` reads point clouds",
-                path.display()
-            ))
-        } else {
-            CliError::Input(e.to_string())
+    vsamesh::pipeline::load(path, &repair_options(repair_args)).map_err(|e| match e {
+        LoadError::Read(e) => {
+            // a file that reads as points but holds no face (or is .xyz/.pts text): say why a
+            // mesh command cannot use it; other errors (truncated, malformed) are reported as is
+            let no_faces = matches!(
+                &e,
+                vsamesh::mesh::io::IoError::Empty { vertices: 1.., .. }
+                    | vsamesh::mesh::io::IoError::UnknownFormat { .. }
+            );
+            if no_faces && points::is_point_cloud(path) {
+                CliError::Input(format!(
+                    "{}: a point cloud (no faces): only `vsamesh partition` reads point clouds",
+                    path.display()
+                ))
+            } else {
+                CliError::Input(e.to_string())
+            }
         }
-    })?;
-    let load_s = t.elapsed().as_secs_f64();
-    let t = Instant::now();
-    let repaired = repair(&loaded.mesh, &repair_options(repair_args))
-        .map_err(|e| CliError::Input(format!("{}: {e}", path.display())))?;
-    let repair_s = t.elapsed().as_secs_f64();
-    let input = Input {
-        input_faces: loaded.mesh.num_faces(),
-        input_vertices: loaded.file_vertices,
-        repaired,
-        load_s,
-        repair_s,
-    };
-    Ok((loaded, input))
+        e => CliError::Input(e.to_string()),
+    })
 }
 
 fn info_json(i: &MeshInfo) -> Value {
@@ -145,21 +132,6 @@ fn info_json(i: &MeshInfo) -> Value {
     })
 }
 
-fn repair_json(r: &RepairReport) -> Value {
-    json!({
-        "welded_vertices": r.welded_vertices,
-        "degenerate_faces": r.degenerate_faces,
-        "duplicate_faces": r.duplicate_faces,
-        "flipped_faces": r.flipped_faces,
-        "non_orientable_components": r.non_orientable_components,
-        "nonmanifold_edges_cut": r.nonmanifold_edges_cut,
-        "nonmanifold_vertices_split": r.nonmanifold_vertices_split,
-        "vertices_added": r.vertices_added,
-        "unreferenced_vertices": r.unreferenced_vertices,
-        "faces_dropped": r.faces_dropped(),
-    })
-}
-
 fn info(a: &InfoArgs) -> Result<(), CliError> {
     let (loaded, input) = load_keeping(&a.mesh, &RepairArgs::default())?;
     let info = MeshInfo::compute(&loaded.mesh);
@@ -171,7 +143,7 @@ fn info(a: &InfoArgs) -> Result<(), CliError> {
         v["file_faces"] = json!(loaded.file_faces);
         v["file_vertices"] = json!(loaded.file_vertices);
         v["stl_welded_vertices"] = json!(loaded.welded_vertices);
-        v["repair"] = repair_json(&input.repaired.report);
+        v["repair"] = to_json(&RepairSummary::from(input.repaired.report));
         v["after_repair"] = info_json(&after);
         v["timings"] = json!({"load_s": input.load_s, "repair_s": input.repair_s});
         println!("{v}");
@@ -245,14 +217,6 @@ fn seeding(s: SeedingArg) -> Seeding {
     }
 }
 
-fn components(a: ComponentsArg) -> Components {
-    match a {
-        ComponentsArg::Auto => Components::Auto,
-        ComponentsArg::Proximity => Components::Proximity,
-        ComponentsArg::Separate => Components::Separate,
-    }
-}
-
 fn assignment(a: AssignArg) -> Assignment {
     match a {
         AssignArg::Flood => Assignment::Flood,
@@ -316,7 +280,7 @@ fn library_options(
                 angle_degrees: o.smooth_angle,
                 max_faces: o.smooth_faces,
             }),
-            components: components(o.components),
+            components: o.components,
         },
         k: o.k,
         max_error: o.max_error,
@@ -354,50 +318,99 @@ fn approx_error(e: ApproxError) -> CliError {
     }
 }
 
-/// Runs the partition, reporting through `reporter`: the bar follows the iterations (or, with a
-/// distortion target, the proxies inserted towards the bound `k`), `-v` logs every step, and a
-/// target the bound kept out of reach is a warning.
+/// The progress of partitions on stderr: the bar follows the iterations (or, with a
+/// distortion target, the proxies inserted towards the bound `k`), `-v` logs every step, and
+/// the partition's notes (k raised, a target the bound kept out of reach) are printed.
+pub struct PartitionProgress<'a> {
+    reporter: &'a Reporter,
+    has_target: bool,
+    bound: Option<usize>,
+    iterations: usize,
+    /// What a raised k means, for the note: "one proxy per {components}".
+    components: &'static str,
+}
+
+impl<'a> PartitionProgress<'a> {
+    /// The progress of partitions through `reporter`; `components` names the parts one proxy
+    /// each was needed for when k is raised.
+    pub fn new(reporter: &'a Reporter, components: &'static str) -> Self {
+        Self {
+            reporter,
+            has_target: false,
+            bound: None,
+            iterations: 0,
+            components,
+        }
+    }
+
+    /// Sets the bar's plan for a partition with options `o` (without entering a stage).
+    pub fn expect(&mut self, o: &PartitionOptions) {
+        (self.has_target, self.bound, self.iterations) = (o.has_target(), o.k, o.iterations);
+    }
+
+    /// Reports one step of the pipeline.
+    pub fn step(&mut self, step: Step<'_>) {
+        let reporter = self.reporter;
+        match step {
+            Step::Partitioning(o) => {
+                reporter.stage("seeding");
+                self.expect(o);
+            }
+            Step::Lloyd(Progress::Seeded { k, error }) => {
+                match (self.has_target, self.bound) {
+                    (true, Some(bound)) => reporter.steps("k", bound as u64),
+                    (true, None) => reporter.stage(&format!("k = {k}")),
+                    (false, _) => reporter.steps("iterating", self.iterations as u64),
+                }
+                reporter.advance(if self.has_target { k as u64 } else { 0 }, None);
+                reporter.log(&format!("seeded {k} proxies, error {error:.6e}"));
+            }
+            Step::Lloyd(Progress::Iteration {
+                iteration, error, ..
+            }) => {
+                reporter.advance(iteration as u64, None);
+                reporter.log(&format!("iteration {iteration}: error {error:.6e}"));
+            }
+            Step::Lloyd(Progress::Inserted { k, error }) => {
+                reporter.advance(k as u64, Some(format!("k = {k}, error {error:.3e}")));
+                reporter.log(&format!("inserted proxy {k}: error {error:.6e}"));
+            }
+            Step::Partitioned(p) => {
+                if let Some(from) = p.k_raised_from {
+                    reporter.note(&format!(
+                        "note: k raised from {from} to {} (one proxy per {})",
+                        p.k(),
+                        self.components
+                    ));
+                }
+                if let Some(w) = p.target_warning() {
+                    reporter.note(&format!("warning: {w}"));
+                }
+            }
+            Step::Meshing => reporter.stage("meshing"),
+        }
+    }
+}
+
+/// What a raised k of a mesh means: one proxy per connected component.
+pub const MESH_COMPONENTS: &str = "connected component";
+
+/// Runs the partition, reporting through `reporter` ([`PartitionProgress`]); returns the
+/// options it ran with too.
 pub fn run_partition_with(
     o: &PartitionOpts,
     input: &Input,
     reporter: &Reporter,
-) -> Result<(Partition, vsamesh::Approximator), CliError> {
+) -> Result<(Partition, PartitionOptions), CliError> {
     let options = partition_options(o, input)?;
-    reporter.stage("seeding");
-    let has_target = options.has_target();
-    let result =
-        vsamesh::partition_with_progress(&input.repaired.mesh, &options, &mut |p| match p {
-            Progress::Seeded { k, error } => {
-                match (has_target, options.k) {
-                    (true, Some(bound)) => reporter.steps("k", bound as u64),
-                    (true, None) => reporter.stage(&format!("k = {k}")),
-                    (false, _) => reporter.steps("iterating", options.iterations as u64),
-                }
-                reporter.advance(if has_target { k as u64 } else { 0 }, None);
-                reporter.log(&format!("seeded {k} proxies, error {error:.6e}"));
-            }
-            Progress::Iteration {
-                iteration, error, ..
-            } => {
-                reporter.advance(iteration as u64, None);
-                reporter.log(&format!("iteration {iteration}: error {error:.6e}"));
-            }
-            Progress::Inserted { k, error } => {
-                reporter.advance(k as u64, Some(format!("k = {k}, error {error:.3e}")));
-                reporter.log(&format!("inserted proxy {k}: error {error:.6e}"));
-            }
-        });
-    let (p, ap) = result.map_err(approx_error)?;
-    if let Some(from) = p.k_raised_from {
-        reporter.note(&format!(
-            "note: k raised from {from} to {} (one proxy per connected component)",
-            p.k()
-        ));
-    }
-    if let Some(w) = p.target_warning() {
-        reporter.note(&format!("warning: {w}"));
-    }
-    Ok((p, ap))
+    let mut progress = PartitionProgress::new(reporter, MESH_COMPONENTS);
+    progress.step(Step::Partitioning(&options));
+    let (p, _) = vsamesh::partition_with_progress(&input.repaired.mesh, &options, &mut |e| {
+        progress.step(Step::Lloyd(e))
+    })
+    .map_err(approx_error)?;
+    progress.step(Step::Partitioned(&p));
+    Ok((p, options))
 }
 
 /// Labels in input (loaded triangle) order, `-1` for faces dropped by repair.
@@ -406,47 +419,35 @@ pub fn input_labels(p: &Partition, input: &Input) -> Vec<i64> {
     input.repaired.to_input_faces(&labels, -1)
 }
 
-/// Writes the labels file if asked.
-pub fn write_labels(path: Option<&Path>, p: &Partition, input: &Input) -> Result<(), CliError> {
-    let Some(path) = path else { return Ok(()) };
-    let mut text = String::with_capacity(p.labels.len() * 4);
-    for l in input_labels(p, input) {
+/// Writes `labels` (one per line) to `path`, atomically.
+pub fn write_label_lines(path: &Path, labels: &[i64]) -> Result<(), CliError> {
+    let mut text = String::with_capacity(labels.len() * 4);
+    for l in labels {
         text.push_str(&l.to_string());
         text.push('\n');
     }
     write_text_atomic(path, &text).map_err(|e| CliError::Output(format!("{}: {e}", path.display())))
 }
 
-/// The partition part of the JSON report.
-pub fn partition_json(o: &PartitionOpts, p: &Partition, input: &Input) -> Value {
-    json!({
-        "file": o.mesh.display().to_string(),
-        "faces": input.repaired.mesh.num_faces(),
-        "input_faces": input.input_faces,
-        "input_vertices": input.input_vertices,
-        "proxies": p.k(),
-        "metric": p.metric.name(),
-        "seeding": seeding(o.seeding).name(),
-        "assign": assignment(o.assign).name(),
-        "seed": o.seed,
-        "error": p.error,
-        "seeding_error": p.seeding_error,
-        "history": p.history,
-        "iterations": p.history.len(),
-        "k_raised_from": p.k_raised_from,
-        "components": components(o.components).name(),
-        "proximity_links": p.proximity_links,
-        "max_error": o.max_error,
-        "max_relative_error": o.max_relative_error,
-        "target_error": p.target_error,
-        "target_met": p.target_met,
-        "repair": repair_json(&input.repaired.report),
-        "regions": p.proxies.iter().map(|q| json!({
-            "center": q.center, "normal": q.normal, "area": q.area, "error": q.error,
-            // `face_count` is the name shared with Python; `faces` is kept one release
-            "faces": q.faces, "face_count": q.faces,
-        })).collect::<Vec<_>>(),
-    })
+/// Writes the labels file if asked: `labels` (per repaired face) in input face order.
+pub fn write_labels(path: Option<&Path>, labels: &[u32], input: &Input) -> Result<(), CliError> {
+    let Some(path) = path else { return Ok(()) };
+    let labels: Vec<i64> = labels.iter().map(|&l| i64::from(l)).collect();
+    write_label_lines(path, &input.repaired.to_input_faces(&labels, -1))
+}
+
+/// The partition report of the command line: the core's [`Report`] with the input file and
+/// the load times.
+pub fn partition_report(
+    o: &PartitionOpts,
+    options: &PartitionOptions,
+    p: &Partition,
+    input: &Input,
+) -> Report {
+    let mut r = Report::new(&input.counts(), options, p);
+    r.file = Some(o.mesh.display().to_string());
+    r.set_load_times(input.load_s, input.repair_s);
+    r
 }
 
 /// Loads and repairs the input of a partitioning command, reporting both stages.
@@ -471,7 +472,7 @@ fn partition_cmd(a: &PartitionArgs, quiet: bool, verbose: bool) -> Result<(), Cl
     }
     let reporter = Reporter::new(quiet, verbose, "loading");
     let input = load_reported(o, &reporter)?;
-    let (p, _) = run_partition_with(o, &input, &reporter)?;
+    let (p, options) = run_partition_with(o, &input, &reporter)?;
     reporter.stage("writing");
     if let Some(out) = &a.output {
         let m = &input.repaired.mesh;
@@ -484,20 +485,13 @@ fn partition_cmd(a: &PartitionArgs, quiet: bool, verbose: bool) -> Result<(), Cl
             .map(|_| ())
             .map_err(|e| CliError::Output(e.to_string()))?;
     }
-    write_labels(o.labels.as_deref(), &p, &input)?;
+    write_labels(o.labels.as_deref(), &p.labels, &input)?;
     reporter.finish();
     let total_s = t0.elapsed().as_secs_f64();
     if o.json {
-        let mut v = partition_json(o, &p, &input);
-        v["timings"] = json!({
-            "load_s": input.load_s,
-            "repair_s": input.repair_s,
-            "setup_s": p.setup_s,
-            "seeding_s": p.seeding_s,
-            "iterations_s": p.iterations_s,
-            "total_s": total_s,
-        });
-        println!("{v}");
+        let mut r = partition_report(o, &options, &p, &input);
+        r.timings.total_s = total_s;
+        println!("{}", to_json(&r));
     } else if !quiet {
         eprintln!(
             "{} faces, k = {}, {} error {:.6e} (seeding {:.6e}), {} iterations, {:.3} s",

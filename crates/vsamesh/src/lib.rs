@@ -16,6 +16,9 @@
 //! * [`points`] — point clouds: files, neighbours, normals, density weights, planar extents.
 //! * [`eval`] — Hausdorff and surface distances, distortion of labelled meshes.
 //! * [`cancel`] — the [`Cancel`] token that stops long computations between their steps.
+//! * [`pipeline`] — the whole run in one call: load → repair → partition → mesh → validate.
+//! * [`report`] — the run's report (serialisable with the `serde` feature): what the CLI
+//!   prints as JSON and Python returns.
 //!
 //! ```
 //! use vsamesh::{mesh::TriMesh, PartitionOptions};
@@ -38,9 +41,11 @@ pub mod lloyd;
 pub mod mesh;
 pub mod meshing;
 pub mod metric;
+pub mod pipeline;
 pub mod points;
 pub mod proximity;
 pub mod proxy;
+pub mod report;
 pub mod shapes;
 pub mod smoothing;
 mod sort;

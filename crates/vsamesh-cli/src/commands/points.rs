@@ -1,18 +1,22 @@
 //! `vsamesh partition` on a point cloud: a PLY without faces, or .xyz / .pts text.
 
-use super::{approx_error, assignment, check_partition_options, metric, seeding};
+use super::{
+    approx_error, check_partition_options, library_options, to_json, write_label_lines,
+    PartitionProgress,
+};
 use crate::args::PartitionArgs;
 use crate::report::{write_text_atomic, Reporter};
 use crate::CliError;
-use serde_json::{json, Value};
 use std::io::Read;
 use std::path::Path;
 use std::time::Instant;
+use vsamesh::pipeline::Step;
 use vsamesh::points::io::{is_point_file, read_points, write_points_ply, LoadedPoints};
 use vsamesh::points::{
     partition_points_with_cancel, NormalSource, PointError, PointOptions, PointPartition,
 };
-use vsamesh::{Cancel, ModelOptions, Progress};
+use vsamesh::report::PointReport;
+use vsamesh::Cancel;
 
 /// Bytes read from the start of a file to tell a point cloud from a mesh (a PLY header).
 const SNIFF_BYTES: u64 = 1 << 20;
@@ -64,41 +68,19 @@ fn read_point_weights(path: &Path, points: usize) -> Result<Vec<f64>, CliError> 
     Ok(w)
 }
 
-/// The point-cloud JSON report (`--json`, `-o out.json`).
-fn report_json(a: &PartitionArgs, loaded: &LoadedPoints, p: &PointPartition) -> Value {
-    let o = &a.partition;
-    json!({
-        "file": o.mesh.display().to_string(),
-        "input": "points",
-        "format": loaded.format.name(),
-        "points": loaded.cloud.len(),
-        "distinct_points": loaded.cloud.len() - p.duplicates,
-        "duplicates": p.duplicates,
-        "neighbors": p.neighbors,
-        "components": p.components,
-        "normals": if p.estimated_normals { "estimated" } else { "file" },
-        "degenerate_neighborhoods": p.degenerate_neighborhoods,
-        "density_weights": !a.points.no_density_weights,
-        "proxies": p.k(),
-        "metric": p.metric.name(),
-        "seeding": seeding(o.seeding).name(),
-        "assign": assignment(o.assign).name(),
-        "seed": o.seed,
-        "error": p.error,
-        "seeding_error": p.seeding_error,
-        "history": p.history,
-        "iterations": p.history.len(),
-        "k_raised_from": p.k_raised_from,
-        "max_error": o.max_error,
-        "max_relative_error": o.max_relative_error,
-        "target_error": p.target_error,
-        "target_met": p.target_met,
-        "regions": p.proxies.iter().map(|q| json!({
-            "center": q.center, "normal": q.normal, "area": q.area, "error": q.error,
-            "points": q.points, "rms": q.rms, "max_distance": q.max_distance,
-            "extent": q.extent, "extent_area": q.extent_area,
-        })).collect::<Vec<_>>(),
-    })
+/// The point-cloud report (`--json`, `-o out.json`), its total time to be set.
+fn report(
+    a: &PartitionArgs,
+    loaded: &LoadedPoints,
+    options: &PointOptions,
+    p: &PointPartition,
+    load_s: f64,
+) -> PointReport {
+    let mut r = PointReport::new(loaded.cloud.len(), options, p);
+    r.file = Some(a.partition.mesh.display().to_string());
+    r.format = Some(loaded.format.name());
+    r.timings.load_s = load_s;
+    r
 }
 
 /// `vsamesh partition` on a point cloud.
@@ -166,56 +148,15 @@ pub fn partition_cloud(a: &PartitionArgs, quiet: bool, verbose: bool) -> Result<
         NormalSource::Auto
     };
     options.density_weights = !a.points.no_density_weights;
-    let po = &mut options.partition;
-    po.model = ModelOptions {
-        metric: metric(o.metric),
-        weights,
-        smoothing: None,
-        components: super::components(o.components),
-    };
-    po.k = o.k;
-    po.max_error = o.max_error;
-    po.max_relative_error = o.max_relative_error;
-    po.seeding = seeding(o.seeding);
-    po.seed = o.seed;
-    po.iterations = o.iterations;
-    po.assignment = assignment(o.assign);
-    po.tolerance = o.tolerance;
-    po.teleport_every = o.teleport_every;
-    po.teleport_max = o.teleport_max;
-    po.raise_k = o.raise_k;
-    po.validate().map_err(approx_error)?;
+    // the mesh's options (no smoothing: refused above), checked
+    options.partition = library_options(o, weights)?;
     reporter.stage("neighbours and normals");
-    let has_target = po.has_target();
-    let (bound, iterations) = (po.k, po.iterations);
-    let p =
-        partition_points_with_cancel(
-            &loaded.cloud,
-            &options,
-            &Cancel::default(),
-            &mut |p| match p {
-                Progress::Seeded { k, error } => {
-                    match (has_target, bound) {
-                        (true, Some(bound)) => reporter.steps("k", bound as u64),
-                        (true, None) => reporter.stage(&format!("k = {k}")),
-                        (false, _) => reporter.steps("iterating", iterations as u64),
-                    }
-                    reporter.advance(if has_target { k as u64 } else { 0 }, None);
-                    reporter.log(&format!("seeded {k} proxies, error {error:.6e}"));
-                }
-                Progress::Iteration {
-                    iteration, error, ..
-                } => {
-                    reporter.advance(iteration as u64, None);
-                    reporter.log(&format!("iteration {iteration}: error {error:.6e}"));
-                }
-                Progress::Inserted { k, error } => {
-                    reporter.advance(k as u64, Some(format!("k = {k}, error {error:.3e}")));
-                    reporter.log(&format!("inserted proxy {k}: error {error:.6e}"));
-                }
-            },
-        )
-        .map_err(|e| point_error(e, &o.mesh))?;
+    let mut progress = PartitionProgress::new(&reporter, "separate part of the point cloud");
+    progress.expect(&options.partition);
+    let p = partition_points_with_cancel(&loaded.cloud, &options, &Cancel::default(), &mut |e| {
+        progress.step(Step::Lloyd(e))
+    })
+    .map_err(|e| point_error(e, &o.mesh))?;
     if let Some(from) = p.k_raised_from {
         reporter.note(&format!(
             "note: k raised from {from} to {} (one proxy per separate part of the point cloud)",
@@ -232,19 +173,14 @@ pub fn partition_cloud(a: &PartitionArgs, quiet: bool, verbose: bool) -> Result<
     }
     reporter.stage("writing");
     let total = || t0.elapsed().as_secs_f64();
-    let with_timings = |mut v: Value| {
-        v["timings"] = json!({
-            "load_s": load_s,
-            "prepare_s": p.prepare_s,
-            "seeding_s": p.seeding_s,
-            "iterations_s": p.iterations_s,
-            "total_s": total(),
-        });
-        v
+    let json = || {
+        let mut r = report(a, &loaded, &options, &p, load_s);
+        r.timings.total_s = total();
+        to_json(&r)
     };
     if let (Some(out), Some(is_json)) = (&a.output, out_kind) {
         if is_json {
-            let text = format!("{}\n", with_timings(report_json(a, &loaded, &p)));
+            let text = format!("{}\n", json());
             write_text_atomic(out, &text)
                 .map_err(|e| CliError::Output(format!("{}: {e}", out.display())))?;
         } else {
@@ -254,17 +190,12 @@ pub fn partition_cloud(a: &PartitionArgs, quiet: bool, verbose: bool) -> Result<
         }
     }
     if let Some(path) = &o.labels {
-        let mut text = String::with_capacity(p.labels.len() * 4);
-        for l in &p.labels {
-            text.push_str(&l.to_string());
-            text.push('\n');
-        }
-        write_text_atomic(path, &text)
-            .map_err(|e| CliError::Output(format!("{}: {e}", path.display())))?;
+        let labels: Vec<i64> = p.labels.iter().map(|&l| i64::from(l)).collect();
+        write_label_lines(path, &labels)?;
     }
     reporter.finish();
     if o.json {
-        println!("{}", with_timings(report_json(a, &loaded, &p)));
+        println!("{}", json());
     } else if !quiet {
         let worst = p.proxies.iter().map(|q| q.rms).fold(0.0, f64::max);
         eprintln!(

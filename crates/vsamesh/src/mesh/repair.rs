@@ -84,6 +84,7 @@ impl RepairOptions {
 
 /// What [`repair`] changed. All counts refer to the input mesh.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub struct RepairReport {
     /// Vertices merged onto an earlier vertex at the same position.
     pub welded_vertices: usize,

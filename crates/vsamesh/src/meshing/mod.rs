@@ -433,6 +433,7 @@ mod tests {
 
 /// Wall-clock seconds of each stage.
 #[derive(Debug, Clone, Default, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub struct MeshingTimings {
     /// Cut surface, loops, anchors, chords, placement.
     pub anchors_s: f64,

@@ -523,6 +523,7 @@ fn collinear(positions: &[Vec3]) -> bool {
 
 /// One region of a partitioned point cloud and its plane.
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub struct PointProxy {
     /// A point of the plane: the region's area-weighted barycenter.
     pub center: Vec3,
