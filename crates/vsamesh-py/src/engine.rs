@@ -7,9 +7,12 @@ use crate::meshing;
 use crate::run;
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
+use pyo3::conversion::FromPyObjectOwned;
+use pyo3::exceptions::PyKeyError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use std::sync::Arc;
+use vsamesh::report::{InputCounts, Report};
 use vsamesh::smoothing::SmoothingOptions;
 use vsamesh::{
     ApproxError, Approximator, Assignment, Components, MetricKind, ModelOptions, PartitionOptions,
@@ -36,6 +39,49 @@ fn model_options(
     Ok(options)
 }
 
+/// `options[key]`, converted.
+fn item<'py, T: FromPyObjectOwned<'py>>(options: &Bound<'py, PyDict>, key: &str) -> PyResult<T> {
+    match options.get_item(key)? {
+        Some(v) => v.extract::<T>().map_err(Into::into),
+        None => Err(PyKeyError::new_err(format!(
+            "partition options: no {key:?} (see _vsamesh.pyi, _PartitionOptions)"
+        ))),
+    }
+}
+
+/// The partition options of `vsamesh.partition`, `vsamesh.approximate` and
+/// `vsamesh.partition_points`: one dict of the Python names (`_vsamesh.pyi`'s
+/// `_PartitionOptions`), one mapping, checked by the library.
+pub(crate) fn partition_options(options: &Bound<'_, PyDict>) -> PyResult<PartitionOptions> {
+    let o = options;
+    let metric: String = item(o, "metric")?;
+    let components: String = item(o, "components")?;
+    let seeding: String = item(o, "seeding")?;
+    let assign: String = item(o, "assign")?;
+    let options = PartitionOptions {
+        model: model_options(
+            &metric,
+            item(o, "weights")?,
+            item(o, "smoothing")?,
+            &components,
+        )?,
+        k: item(o, "k")?,
+        max_error: item(o, "max_error")?,
+        max_relative_error: item(o, "max_relative_error")?,
+        refine_iterations: item(o, "refine_iterations")?,
+        seeding: seeding.parse::<Seeding>().map_err(Error::from)?,
+        seed: item(o, "seed")?,
+        iterations: item(o, "iterations")?,
+        assignment: assign.parse::<Assignment>().map_err(Error::from)?,
+        tolerance: item(o, "tolerance")?,
+        teleport_every: item(o, "teleport_every")?,
+        teleport_max: item(o, "teleport_max")?,
+        raise_k: item(o, "raise_k")?,
+    };
+    options.validate().map_err(Error::from)?;
+    Ok(options)
+}
+
 /// `vsamesh.Approximator`'s engine: a core [`Approximator`] and the mesh it partitions (for
 /// meshing). See `vsamesh/_api.py` for the documented Python surface.
 #[pyclass(module = "vsamesh._vsamesh", name = "Engine")]
@@ -45,6 +91,9 @@ pub(crate) struct Engine {
     mesh: Arc<TriMesh>,
     /// Worker threads of the long calls (`None`: rayon's global pool).
     threads: Option<usize>,
+    /// The report of the one-call partition that made this engine, until a meshing with
+    /// `report=True` completes it (`vsamesh.approximate`).
+    report: Option<Report>,
 }
 
 impl Engine {
@@ -89,6 +138,7 @@ impl Engine {
                     inner,
                     mesh: Arc::new(mesh),
                     threads,
+                    report: None,
                 })
                 .map_err(Error::from)
         })
@@ -100,6 +150,7 @@ impl Engine {
             inner: self.inner.clone(),
             mesh: Arc::clone(&self.mesh),
             threads: self.threads,
+            report: self.report.clone(),
         }
     }
 
@@ -241,32 +292,52 @@ impl Engine {
         errors::detach(py, move || inner.set_weights(weights.as_deref()))
     }
 
-    #[pyo3(signature = (chord_criterion, chord_threshold, polygon_angle, flip_edges, max_deviation=None))]
+    /// With `report`, the dict's `"report"` is the one-call partition's report completed with
+    /// this output (`None` for an engine made otherwise); the partition report is used up.
+    #[pyo3(signature = (chord_criterion, chord_threshold, polygon_angle, flip_edges, max_deviation=None, report=false))]
+    #[allow(clippy::too_many_arguments)]
     fn extract_mesh<'py>(
-        &self,
+        &mut self,
         py: Python<'py>,
         chord_criterion: &str,
         chord_threshold: Option<f64>,
         polygon_angle: f64,
         flip_edges: bool,
         max_deviation: Option<f64>,
+        report: bool,
     ) -> PyResult<Bound<'py, PyDict>> {
         let options =
             meshing::options(chord_criterion, chord_threshold, polygon_angle, flip_edges)?;
-        match max_deviation {
+        let mut partition_report = if report { self.report.take() } else { None };
+        let (out, report) = match max_deviation {
             None => {
                 let m = meshing::run(py, &self.mesh, &self.inner, &options, self.threads)?;
-                meshing::to_dict(py, m)
+                if let Some(r) = &mut partition_report {
+                    r.set_meshing(&m, true, None, m.timings.total_s);
+                }
+                (meshing::to_dict(py, m)?, partition_report)
             }
             Some(d) => {
                 let t =
                     meshing::run_within(py, &self.mesh, &self.inner, &options, d, self.threads)?;
+                if let Some(r) = &mut partition_report {
+                    r.set_meshing(&t.meshing, true, Some((&t, d)), t.meshing.timings.total_s);
+                }
+                let (hausdorff_relative, target_met) = (t.hausdorff_relative, t.target_met);
                 let out = meshing::to_dict(py, t.meshing)?;
-                out.set_item("hausdorff_relative", t.hausdorff_relative)?;
-                out.set_item("target_met", t.target_met)?;
-                Ok(out)
+                out.set_item("hausdorff_relative", hausdorff_relative)?;
+                out.set_item("target_met", target_met)?;
+                (out, partition_report)
             }
+        };
+        if report {
+            let r = match &report {
+                Some(r) => Some(pythonize::pythonize(py, r)?),
+                None => None,
+            };
+            out.set_item("report", r)?;
         }
+        Ok(out)
     }
 
     fn set_teleport_every(&mut self, n: usize) {
@@ -356,62 +427,31 @@ impl Engine {
     }
 }
 
-/// `vsamesh.approximate`'s core: [`vsamesh::partition_with_cancel`] with the options of the
-/// CLI. Returns the engine and a dict with `labels`, `proxies`, `error`, `seeding_error`,
-/// `history`, `k_raised_from`, `seeding_s`, `iterations_s`, `target_error`, `target_met`.
+/// `vsamesh.partition` and `vsamesh.approximate`'s core: [`vsamesh::partition_with_cancel`]
+/// with the options of the CLI (`options`: the `_PartitionOptions` dict). Returns the engine
+/// and a dict with `labels`, `proxies`, `error`, `seeding_error`, `history`, `k_raised_from`,
+/// `seeding_s`, `iterations_s`, `target_error`, `target_met` and `report` (the core's
+/// [`Report`], the keys of `vsamesh partition --json`).
 #[pyfunction]
-#[pyo3(signature = (
-    vertices, faces, *, k, metric, seeding, seed, iterations, tolerance, max_error,
-    max_relative_error, refine_iterations, teleport_every, teleport_max, smoothing, weights,
-    raise_k, assign, components="auto", threads=None, progress=None
-))]
-#[allow(clippy::too_many_arguments)]
+#[pyo3(signature = (vertices, faces, options, *, threads=None, progress=None))]
 pub(crate) fn partition<'py>(
     py: Python<'py>,
     vertices: PyReadonlyArray2<'py, f64>,
     faces: PyReadonlyArray2<'py, u32>,
-    k: Option<usize>,
-    metric: &str,
-    seeding: &str,
-    seed: u64,
-    iterations: usize,
-    tolerance: Option<f64>,
-    max_error: Option<f64>,
-    max_relative_error: Option<f64>,
-    refine_iterations: usize,
-    teleport_every: usize,
-    teleport_max: usize,
-    smoothing: Option<(f64, usize)>,
-    weights: Option<PyReadonlyArray1<'py, f64>>,
-    raise_k: bool,
-    assign: &str,
-    components: &str,
+    options: &Bound<'py, PyDict>,
     threads: Option<usize>,
     progress: Option<Py<PyAny>>,
 ) -> PyResult<(Engine, Bound<'py, PyDict>)> {
     let mesh = convert::mesh(&vertices, &faces)?;
-    let options = PartitionOptions {
-        model: model_options(metric, weights, smoothing, components)?,
-        k,
-        max_error,
-        max_relative_error,
-        refine_iterations,
-        seeding: seeding.parse::<Seeding>().map_err(Error::from)?,
-        seed,
-        iterations,
-        assignment: assign.parse::<Assignment>().map_err(Error::from)?,
-        tolerance,
-        teleport_every,
-        teleport_max,
-        raise_k,
-    };
-    options.validate().map_err(Error::from)?;
-    let (result, mut inner, mesh) =
+    let options = partition_options(options)?;
+    let counts = InputCounts::unrepaired(&mesh);
+    let (result, mut inner, mesh, options) =
         run::interruptible(py, threads, progress, move |cancel, progress| {
             vsamesh::partition_with_cancel(&mesh, &options, cancel, progress)
-                .map(|(p, ap)| (p, ap, mesh))
+                .map(|(p, ap)| (p, ap, mesh, options))
                 .map_err(Error::from)
         })?;
+    let report = Report::new(&counts, &options, &result);
     inner.set_cancel(vsamesh::Cancel::default());
     let out = PyDict::new(py);
     out.set_item("target_warning", result.target_warning())?;
@@ -426,11 +466,13 @@ pub(crate) fn partition<'py>(
     out.set_item("iterations_s", result.iterations_s)?;
     out.set_item("target_error", result.target_error)?;
     out.set_item("target_met", result.target_met)?;
+    out.set_item("report", pythonize::pythonize(py, &report)?)?;
     Ok((
         Engine {
             inner,
             mesh: Arc::new(mesh),
             threads,
+            report: Some(report),
         },
         out,
     ))

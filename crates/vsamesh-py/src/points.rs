@@ -1,15 +1,16 @@
 //! `vsamesh.partition_points`: point clouds as numpy arrays.
 
 use crate::convert;
+use crate::engine::partition_options;
 use crate::errors::{Error, Kind};
 use crate::run;
-use numpy::{IntoPyArray, PyReadonlyArray1, PyReadonlyArray2};
+use numpy::{IntoPyArray, PyReadonlyArray2};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use vsamesh::points::{
     partition_points_with_cancel, NormalSource, PointCloud, PointError, PointOptions,
 };
-use vsamesh::{Assignment, MetricKind, Seeding};
+use vsamesh::report::PointReport;
 
 impl From<PointError> for Error {
     fn from(e: PointError) -> Self {
@@ -26,31 +27,18 @@ impl From<PointError> for Error {
     }
 }
 
-/// Partitions `(P, 3)` float64 points (optionally with `(P, 3)` normals) into planar proxies.
+/// Partitions `(P, 3)` float64 points (optionally with `(P, 3)` normals) into planar proxies
+/// (`options`: the `_PartitionOptions` dict of `vsamesh.partition`, without smoothing).
 #[pyfunction]
-#[pyo3(signature = (points, normals, *, k, neighbors, metric, seeding, seed, iterations,
-    tolerance, max_error, max_relative_error, refine_iterations, teleport_every, teleport_max,
-    weights, raise_k, assign, estimate_normals, density_weights, threads=None, progress=None))]
+#[pyo3(signature = (points, normals, options, *, neighbors, estimate_normals, density_weights,
+    threads=None, progress=None))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn partition_points<'py>(
     py: Python<'py>,
     points: PyReadonlyArray2<'py, f64>,
     normals: Option<PyReadonlyArray2<'py, f64>>,
-    k: Option<usize>,
+    options: &Bound<'py, PyDict>,
     neighbors: usize,
-    metric: &str,
-    seeding: &str,
-    seed: u64,
-    iterations: usize,
-    tolerance: Option<f64>,
-    max_error: Option<f64>,
-    max_relative_error: Option<f64>,
-    refine_iterations: usize,
-    teleport_every: usize,
-    teleport_max: usize,
-    weights: Option<PyReadonlyArray1<'py, f64>>,
-    raise_k: bool,
-    assign: &str,
     estimate_normals: bool,
     density_weights: bool,
     threads: Option<usize>,
@@ -62,33 +50,23 @@ pub(crate) fn partition_points<'py>(
         None => None,
     };
     let cloud = PointCloud::new(positions, normals).map_err(Error::from)?;
-    let mut options = PointOptions::default();
-    options.neighbors = neighbors;
-    options.normals = if estimate_normals {
+    let mut po = PointOptions::default();
+    po.neighbors = neighbors;
+    po.normals = if estimate_normals {
         NormalSource::Estimate
     } else {
         NormalSource::Auto
     };
-    options.density_weights = density_weights;
-    let o = &mut options.partition;
-    o.model.metric = metric.parse::<MetricKind>().map_err(Error::from)?;
-    o.model.weights = convert::weights(weights);
-    o.k = k;
-    o.max_error = max_error;
-    o.max_relative_error = max_relative_error;
-    o.refine_iterations = refine_iterations;
-    o.seeding = seeding.parse::<Seeding>().map_err(Error::from)?;
-    o.seed = seed;
-    o.iterations = iterations;
-    o.assignment = assign.parse::<Assignment>().map_err(Error::from)?;
-    o.tolerance = tolerance;
-    o.teleport_every = teleport_every;
-    o.teleport_max = teleport_max;
-    o.raise_k = raise_k;
-    o.validate().map_err(Error::from)?;
+    po.density_weights = density_weights;
+    po.partition = partition_options(options)?;
+    let options = po;
     let p = run::interruptible(py, threads, progress, move |cancel, progress| {
-        partition_points_with_cancel(&cloud, &options, cancel, progress).map_err(Error::from)
+        partition_points_with_cancel(&cloud, &options, cancel, progress)
+            .map(|p| (p, cloud.len(), options))
+            .map_err(Error::from)
     })?;
+    let (p, points, options) = p;
+    let report = PointReport::new(points, &options, &p);
     let out = PyDict::new(py);
     out.set_item("labels", convert::labels(py, p.labels))?;
     out.set_item("normals", convert::vec3s(py, &p.normals)?)?;
@@ -131,5 +109,6 @@ pub(crate) fn partition_points<'py>(
     out.set_item("prepare_s", p.prepare_s)?;
     out.set_item("seeding_s", p.seeding_s)?;
     out.set_item("iterations_s", p.iterations_s)?;
+    out.set_item("report", pythonize::pythonize(py, &report)?)?;
     Ok(out)
 }

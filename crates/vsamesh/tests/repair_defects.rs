@@ -590,13 +590,10 @@ fn every_step_can_be_switched_off() {
     let mut o = RepairOptions::none();
     o.weld_vertices = true;
     let r = repair(&m, &o).unwrap().report;
-    assert_eq!(
-        r,
-        RepairReport {
-            welded_vertices: 28,
-            ..Default::default()
-        }
-    );
+    // (`RepairReport` is `#[non_exhaustive]`: no struct literal outside the crate)
+    let mut welded = RepairReport::default();
+    welded.welded_vertices = 28;
+    assert_eq!(r, welded);
 
     o.drop_degenerate_faces = true;
     o.drop_duplicate_faces = true;

@@ -125,22 +125,25 @@ def _extract(
     flip_edges: Any,
     allow_invalid: bool,
     max_deviation: Any = None,
-) -> OutputMesh:
-    mesh = OutputMesh._from_dict(
-        engine.extract_mesh(
-            _arrays.as_str("chord_criterion", chord_criterion),
-            _arrays.as_optional_float("chord_threshold", chord_threshold),
-            _arrays.as_float("polygon_angle", polygon_angle),
-            bool(flip_edges),
-            _arrays.as_optional_float("max_deviation", max_deviation),
-        )
+    report: bool = False,
+) -> tuple[OutputMesh, Optional[dict[str, Any]]]:
+    """The output mesh and, with ``report``, the one-call partition's report completed with
+    it (see ``Engine.extract_mesh``)."""
+    out = engine.extract_mesh(
+        _arrays.as_str("chord_criterion", chord_criterion),
+        _arrays.as_optional_float("chord_threshold", chord_threshold),
+        _arrays.as_float("polygon_angle", polygon_angle),
+        bool(flip_edges),
+        _arrays.as_optional_float("max_deviation", max_deviation),
+        report,
     )
+    mesh = OutputMesh._from_dict(out)
     if not mesh.validation.ok and not allow_invalid:
         raise MeshingError(
             f"the output failed validation ({'; '.join(mesh.validation.problems)}); "
             "pass allow_invalid=True to get it anyway"
         )
-    return mesh
+    return mesh, out.get("report")
 
 
 @dataclass(frozen=True, eq=False)
@@ -553,7 +556,7 @@ class Approximator:
             flip_edges,
             allow_invalid,
             max_deviation,
-        )
+        )[0]
 
     # state
 
@@ -632,6 +635,11 @@ class Partition:
         approximator: the engine in its final state, for further edits (this result is a
             snapshot: it does not follow them). ``None`` in a result that was pickled
             (the engine is native state and is not pickled); ``copy.deepcopy`` copies it.
+        report: the run's report as a dict of plain Python values, the keys of
+            ``vsamesh partition --json`` (``vsamesh approximate --json`` for an
+            :class:`Approximation`, with ``output``): the library's one report, so both front
+            ends carry the same fields. ``file`` is ``None`` (arrays, not a file), the
+            ``repair`` counts are 0 (no load-time repair) and the timings of loading are 0.
 
     Results pickle (for multiprocessing, joblib, dask) and deep-copy; everything but the
     ``approximator`` survives a pickle round trip.
@@ -649,6 +657,7 @@ class Partition:
     target_error: Optional[float]
     target_met: Optional[bool]
     approximator: Optional[Approximator]
+    report: dict[str, Any]
 
     def __getstate__(self) -> dict[str, Any]:
         state = dict(self.__dict__)
@@ -767,6 +776,46 @@ def _with_partition_args(f: _F) -> _F:
     return f
 
 
+def _partition_options(
+    k: Any,
+    metric: Any,
+    seeding: Any,
+    seed: Any,
+    iterations: Any,
+    tolerance: Any,
+    max_error: Any,
+    max_relative_error: Any,
+    refine_iterations: Any,
+    teleport_every: Any,
+    teleport_max: Any,
+    smoothing: Optional[tuple[float, int]],
+    weights: Any,
+    raise_k: Any,
+    assign: Any,
+    components: Any,
+) -> _vsamesh._PartitionOptions:
+    """The partition options checked and converted, as the compiled module takes them (one
+    dict for meshes and point clouds: ``_vsamesh.pyi``'s ``_PartitionOptions``)."""
+    return {
+        "k": None if k is None else _arrays.as_int("k", k, 1),
+        "metric": _arrays.as_str("metric", metric),
+        "seeding": _arrays.as_str("seeding", seeding),
+        "seed": _arrays.as_int("seed", seed),
+        "iterations": _arrays.as_int("iterations", iterations),
+        "tolerance": _arrays.as_optional_float("tolerance", tolerance),
+        "max_error": _arrays.as_optional_float("max_error", max_error),
+        "max_relative_error": _arrays.as_optional_float("max_relative_error", max_relative_error),
+        "refine_iterations": _arrays.as_int("refine_iterations", refine_iterations),
+        "teleport_every": _arrays.as_int("teleport_every", teleport_every),
+        "teleport_max": _arrays.as_int("teleport_max", teleport_max, 1),
+        "smoothing": smoothing,
+        "weights": _arrays.as_weights(weights),
+        "raise_k": bool(raise_k),
+        "assign": _arrays.as_str("assign", assign),
+        "components": _arrays.as_str("components", components),
+    }
+
+
 def _partition(
     mesh_or_vertices: Any,
     faces: Any,
@@ -805,22 +854,24 @@ def _partition(
     engine, out = _vsamesh.partition(
         v,
         f,
-        k=None if k is None else _arrays.as_int("k", k, 1),
-        metric=_arrays.as_str("metric", metric),
-        seeding=_arrays.as_str("seeding", seeding),
-        seed=_arrays.as_int("seed", seed),
-        iterations=_arrays.as_int("iterations", iterations),
-        tolerance=_arrays.as_optional_float("tolerance", tolerance),
-        max_error=_arrays.as_optional_float("max_error", max_error),
-        max_relative_error=_arrays.as_optional_float("max_relative_error", max_relative_error),
-        refine_iterations=_arrays.as_int("refine_iterations", refine_iterations),
-        teleport_every=_arrays.as_int("teleport_every", teleport_every),
-        teleport_max=_arrays.as_int("teleport_max", teleport_max, 1),
-        smoothing=_smoothing(smooth_normals, smooth_angle, smooth_faces),
-        weights=_arrays.as_weights(weights),
-        raise_k=bool(raise_k),
-        assign=_arrays.as_str("assign", assign),
-        components=_arrays.as_str("components", components),
+        _partition_options(
+            k,
+            metric,
+            seeding,
+            seed,
+            iterations,
+            tolerance,
+            max_error,
+            max_relative_error,
+            refine_iterations,
+            teleport_every,
+            teleport_max,
+            _smoothing(smooth_normals, smooth_angle, smooth_faces),
+            weights,
+            raise_k,
+            assign,
+            components,
+        ),
         threads=_threads(threads),
         progress=_progress(progress),
     )
@@ -853,6 +904,7 @@ def _fields(engine: _vsamesh.Engine, out: dict[str, Any]) -> dict[str, Any]:
         target_error=out["target_error"],
         target_met=out["target_met"],
         approximator=Approximator._from_engine(engine),
+        report=out["report"],
     )
 
 
@@ -1013,7 +1065,7 @@ def approximate(
     )
     if progress is not None:
         progress(Progress("meshing", None, len(out["proxies"][2]), out["error"]))
-    mesh = _extract(
+    mesh, report = _extract(
         engine,
         chord_criterion,
         chord_threshold,
@@ -1021,6 +1073,7 @@ def approximate(
         flip_edges,
         allow_invalid,
         max_deviation,
+        report=True,
     )
     _log.info(
         "meshing: %d polygons, %d vertices, %.3f s",
@@ -1028,4 +1081,6 @@ def approximate(
         len(mesh.vertices),
         mesh.meshing_s,
     )
-    return Approximation(**_fields(engine, out), mesh=mesh)
+    fields = _fields(engine, out)
+    fields["report"] = report
+    return Approximation(**fields, mesh=mesh)

@@ -9,7 +9,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _arrays, _vsamesh
-from ._api import ProgressCallback, _progress
+from ._api import ProgressCallback, _partition_options, _progress
 from ._errors import MeshError
 
 DEFAULT_NEIGHBORS: int = _vsamesh.DEFAULT_NEIGHBORS
@@ -42,6 +42,9 @@ class PointPartition:
         neighbors: neighbours per point; components: separate parts of the kNN graph.
         estimated_normals: whether normals were estimated.
         prepare_s, seeding_s, iterations_s: seconds per stage.
+        report: the run's report as a dict of plain Python values, the keys of
+            ``vsamesh partition cloud.ply --json`` (``file`` and ``format`` are ``None``:
+            arrays, not a file).
     """
 
     labels: NDArray[np.int32]
@@ -70,6 +73,7 @@ class PointPartition:
     prepare_s: float
     seeding_s: float
     iterations_s: float
+    report: dict[str, Any]
 
     @property
     def k(self) -> int:
@@ -157,21 +161,25 @@ def partition_points(
     out = _vsamesh.partition_points(
         p,
         n,
-        k=None if k is None else _arrays.as_int("k", k),
+        _partition_options(
+            k,
+            metric,
+            seeding,
+            seed,
+            iterations,
+            tolerance,
+            max_error,
+            max_relative_error,
+            refine_iterations,
+            teleport_every,
+            teleport_max,
+            None,
+            weights,
+            raise_k,
+            assign,
+            "auto",
+        ),
         neighbors=_arrays.as_int("neighbors", neighbors),
-        metric=_arrays.as_str("metric", metric),
-        seeding=_arrays.as_str("seeding", seeding),
-        seed=_arrays.as_int("seed", seed),
-        iterations=_arrays.as_int("iterations", iterations),
-        tolerance=_arrays.as_optional_float("tolerance", tolerance),
-        max_error=_arrays.as_optional_float("max_error", max_error),
-        max_relative_error=_arrays.as_optional_float("max_relative_error", max_relative_error),
-        refine_iterations=_arrays.as_int("refine_iterations", refine_iterations),
-        teleport_every=_arrays.as_int("teleport_every", teleport_every),
-        teleport_max=_arrays.as_int("teleport_max", teleport_max),
-        weights=_arrays.as_weights(weights),
-        raise_k=bool(raise_k),
-        assign=_arrays.as_str("assign", assign),
         estimate_normals=bool(estimate_normals),
         density_weights=bool(density_weights),
         threads=None if threads is None else _arrays.as_int("threads", threads),
@@ -204,4 +212,5 @@ def partition_points(
         prepare_s=out["prepare_s"],
         seeding_s=out["seeding_s"],
         iterations_s=out["iterations_s"],
+        report=out["report"],
     )

@@ -1,5 +1,5 @@
 # Types of the compiled module (src/*.rs). Private: use the documented wrappers in vsamesh.
-from typing import Any, Callable, Optional, Tuple, final
+from typing import Any, Callable, Optional, Tuple, TypedDict, final
 
 import numpy as np
 from numpy.typing import NDArray
@@ -41,6 +41,27 @@ DEFAULT_TELEPORT_EVERY: int
 DEFAULT_TELEPORT_MAX: int
 
 _Progress = Optional[Callable[[str, Optional[int], Optional[int], float], Any]]
+
+class _PartitionOptions(TypedDict):
+    """The partition options of `partition` and `partition_points` (src/engine.rs,
+    `partition_options`), as `vsamesh._api._partition_options` builds them."""
+
+    k: Optional[int]
+    metric: str
+    seeding: str
+    seed: int
+    iterations: int
+    tolerance: Optional[float]
+    max_error: Optional[float]
+    max_relative_error: Optional[float]
+    refine_iterations: int
+    teleport_every: int
+    teleport_max: int
+    smoothing: Optional[Tuple[float, int]]
+    weights: Optional[NDArray[np.float64]]
+    raise_k: bool
+    assign: str
+    components: str
 
 _ProxyArrays = Tuple[
     NDArray[np.float64],
@@ -97,6 +118,7 @@ class Engine:
         polygon_angle: float,
         flip_edges: bool,
         max_deviation: Optional[float] = None,
+        report: bool = False,
     ) -> dict[str, Any]: ...
     def adjacent_regions(self) -> NDArray[np.int64]: ...
     @property
@@ -123,23 +145,8 @@ class Engine:
 def partition(
     vertices: NDArray[np.float64],
     faces: NDArray[np.uint32],
+    options: _PartitionOptions,
     *,
-    k: Optional[int],
-    metric: str,
-    seeding: str,
-    seed: int,
-    iterations: int,
-    tolerance: Optional[float],
-    max_error: Optional[float],
-    max_relative_error: Optional[float],
-    refine_iterations: int,
-    teleport_every: int,
-    teleport_max: int,
-    smoothing: Optional[Tuple[float, int]],
-    weights: Optional[NDArray[np.float64]],
-    raise_k: bool,
-    assign: str,
-    components: str = "auto",
     threads: Optional[int] = None,
     progress: _Progress = None,
 ) -> Tuple[Engine, dict[str, Any]]: ...
@@ -202,22 +209,9 @@ def proxy_colors(ids: NDArray[np.uint32]) -> NDArray[np.uint8]: ...
 def partition_points(
     points: NDArray[np.float64],
     normals: Optional[NDArray[np.float64]],
+    options: _PartitionOptions,
     *,
-    k: Optional[int],
     neighbors: int,
-    metric: str,
-    seeding: str,
-    seed: int,
-    iterations: int,
-    tolerance: Optional[float],
-    max_error: Optional[float],
-    max_relative_error: Optional[float],
-    refine_iterations: int,
-    teleport_every: int,
-    teleport_max: int,
-    weights: Optional[NDArray[np.float64]],
-    raise_k: bool,
-    assign: str,
     estimate_normals: bool,
     density_weights: bool,
     threads: Optional[int] = None,

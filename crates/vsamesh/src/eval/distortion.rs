@@ -14,6 +14,7 @@ use crate::metric::{self, FaceData, MetricKind, Moments, Plane};
 
 /// One region of a labelled mesh.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub struct RegionDistortion {
     /// The label shared by the region's faces.
     pub label: u32,
@@ -29,6 +30,7 @@ pub struct RegionDistortion {
 
 /// Result of [`distortion`].
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct DistortionReport {
     /// The metric used.
     pub metric: MetricKind,

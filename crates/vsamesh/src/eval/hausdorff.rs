@@ -176,6 +176,7 @@ impl DistanceOptions {
 
 /// Distances from the samples of one surface to the other surface.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub struct OneSided {
     /// Largest sample distance (over the face, edge and vertex samples).
     pub max: f64,
@@ -211,6 +212,7 @@ pub struct OneSided {
 /// the union of both sides' area samples (with equal sample counts, the average of the two
 /// means, and the root of the average of the two mean squares).
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub struct DistanceReport {
     /// Symmetric Hausdorff distance.
     pub hausdorff: f64,

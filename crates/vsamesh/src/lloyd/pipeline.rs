@@ -10,6 +10,7 @@ use std::time::Instant;
 
 /// A finished partition, in input face order.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct Partition {
     /// `#F` region labels in `0..k`.
     pub labels: Vec<u32>,

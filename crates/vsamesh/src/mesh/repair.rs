@@ -85,6 +85,7 @@ impl RepairOptions {
 /// What [`repair`] changed. All counts refer to the input mesh.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize))]
+#[non_exhaustive]
 pub struct RepairReport {
     /// Vertices merged onto an earlier vertex at the same position.
     pub welded_vertices: usize,
@@ -217,6 +218,7 @@ pub enum RepairError {
 
 /// A repaired mesh with its correspondence to the input.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct Repaired {
     /// The repaired mesh.
     pub mesh: TriMesh,

@@ -263,6 +263,7 @@ impl MeshingOptions {
 
 /// How often each fallback was needed.
 #[derive(Debug, Clone, Default, PartialEq, Eq)]
+#[non_exhaustive]
 pub struct RefineCounts {
     /// Anchors added so that every loop has at least three.
     pub loop_anchors: usize,
@@ -434,6 +435,7 @@ mod tests {
 /// Wall-clock seconds of each stage.
 #[derive(Debug, Clone, Default, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize))]
+#[non_exhaustive]
 pub struct MeshingTimings {
     /// Cut surface, loops, anchors, chords, placement.
     pub anchors_s: f64,
@@ -449,6 +451,7 @@ pub struct MeshingTimings {
 
 /// The result of [`extract_mesh`].
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct Meshing {
     /// The output: polygons or triangles (per [`MeshingOptions::output`]), with `face_proxy`.
     pub mesh: PolyMesh,

@@ -33,6 +33,7 @@ pub const TARGET_SAMPLES: usize = 200_000;
 
 /// The result of [`extract_mesh_within`].
 #[derive(Debug, Clone)]
+#[non_exhaustive]
 pub struct TargetMeshing {
     /// The output of the last attempt.
     pub meshing: Meshing,

@@ -45,6 +45,7 @@ pub struct ValidationReference {
 /// What [`validate`] found.
 #[derive(Debug, Clone, Default, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize))]
+#[non_exhaustive]
 pub struct ValidationReport {
     /// Number of vertices.
     pub vertices: usize,

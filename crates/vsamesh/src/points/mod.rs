@@ -524,6 +524,7 @@ fn collinear(positions: &[Vec3]) -> bool {
 /// One region of a partitioned point cloud and its plane.
 #[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize))]
+#[non_exhaustive]
 pub struct PointProxy {
     /// A point of the plane: the region's area-weighted barycenter.
     pub center: Vec3,
@@ -560,6 +561,7 @@ impl PointProxy {
 
 /// A partitioned point cloud.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct PointPartition {
     /// `#P` labels in `0..k`, in input order (duplicates get their first copy's label).
     pub labels: Vec<u32>,
