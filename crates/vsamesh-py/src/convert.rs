@@ -93,3 +93,14 @@ pub(crate) fn proxies<'py>(py: Python<'py>, proxies: &[Proxy]) -> PyResult<Proxy
             .into_pyarray(py),
     ))
 }
+
+/// A core report as a Python dict: its JSON text (what the CLI prints with `--json`) parsed by
+/// Python's `json`, so both front ends carry exactly the same keys and values.
+pub(crate) fn report<'py, T: serde::Serialize>(
+    py: Python<'py>,
+    report: &T,
+) -> PyResult<Bound<'py, PyAny>> {
+    let text = serde_json::to_string(report)
+        .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?;
+    py.import("json")?.call_method1("loads", (text,))
+}

@@ -309,7 +309,7 @@ impl Engine {
         let options =
             meshing::options(chord_criterion, chord_threshold, polygon_angle, flip_edges)?;
         let mut partition_report = if report { self.report.take() } else { None };
-        let (out, report) = match max_deviation {
+        let (out, completed) = match max_deviation {
             None => {
                 let m = meshing::run(py, &self.mesh, &self.inner, &options, self.threads)?;
                 if let Some(r) = &mut partition_report {
@@ -331,8 +331,8 @@ impl Engine {
             }
         };
         if report {
-            let r = match &report {
-                Some(r) => Some(pythonize::pythonize(py, r)?),
+            let r = match &completed {
+                Some(r) => Some(convert::report(py, r)?),
                 None => None,
             };
             out.set_item("report", r)?;
@@ -466,7 +466,7 @@ pub(crate) fn partition<'py>(
     out.set_item("iterations_s", result.iterations_s)?;
     out.set_item("target_error", result.target_error)?;
     out.set_item("target_met", result.target_met)?;
-    out.set_item("report", pythonize::pythonize(py, &report)?)?;
+    out.set_item("report", convert::report(py, &report)?)?;
     Ok((
         Engine {
             inner,

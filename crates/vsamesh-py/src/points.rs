@@ -109,6 +109,6 @@ pub(crate) fn partition_points<'py>(
     out.set_item("prepare_s", p.prepare_s)?;
     out.set_item("seeding_s", p.seeding_s)?;
     out.set_item("iterations_s", p.iterations_s)?;
-    out.set_item("report", pythonize::pythonize(py, &report)?)?;
+    out.set_item("report", convert::report(py, &report)?)?;
     Ok(out)
 }
