@@ -15,7 +15,7 @@
 //!   `k ≥ 1` can be asked, and parts far apart are joined through their closest faces.
 //!
 //! The spatial index is a kd-tree over face centroids (built here: median splits, leaves of
-//! [`LEAF`] faces, each node knowing the single component of its faces if it has one, so a
+//! `LEAF` faces, each node knowing the single component of its faces if it has one, so a
 //! search for faces of *another* component skips whole subtrees of its own). Searches are
 //! exact, ties are broken by face ids, and the work is split by component in parallel: the
 //! links do not depend on the number of threads.
