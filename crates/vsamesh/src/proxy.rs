@@ -1,6 +1,6 @@
 //! Proxies as the library reports them.
 
-use crate::geometry::Vec3;
+use crate::geometry::{Plane, Vec3};
 
 /// A region's planar proxy and its quality.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -16,4 +16,14 @@ pub struct Proxy {
     pub error: f64,
     /// Number of faces in the region.
     pub faces: usize,
+}
+
+impl Proxy {
+    /// The proxy's plane: through [`Proxy::center`] with normal [`Proxy::normal`].
+    pub fn plane(&self) -> Plane {
+        Plane {
+            point: self.center,
+            normal: self.normal,
+        }
+    }
 }

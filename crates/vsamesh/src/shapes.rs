@@ -57,15 +57,21 @@ pub fn box_mesh(sx: f64, sy: f64, sz: f64, n: usize) -> TriMesh {
                 ]);
             }
         }
-        let id = |i: usize, j: usize| base + (i * (n + 1) + j) as u32;
-        for i in 0..n {
-            for j in 0..n {
-                tris.push([id(i, j), id(i + 1, j), id(i + 1, j + 1)]);
-                tris.push([id(i, j), id(i + 1, j + 1), id(i, j + 1)]);
-            }
-        }
+        grid_triangles(base, n, &mut tris);
     }
     welded(points, tris)
+}
+
+/// Appends the `2 n²` triangles of an `(n + 1) × (n + 1)` vertex grid stored row by row from
+/// vertex `base`.
+fn grid_triangles(base: u32, n: usize, tris: &mut Vec<[u32; 3]>) {
+    let id = |i: usize, j: usize| base + (i * (n + 1) + j) as u32;
+    for i in 0..n {
+        for j in 0..n {
+            tris.push([id(i, j), id(i + 1, j), id(i + 1, j + 1)]);
+            tris.push([id(i, j), id(i + 1, j + 1), id(i, j + 1)]);
+        }
+    }
 }
 
 /// Unit cube `[0,1]³` with `12 n²` faces.
@@ -82,14 +88,8 @@ pub fn grid(n: usize) -> TriMesh {
             points.push([i as f64 / n as f64, j as f64 / n as f64, 0.0]);
         }
     }
-    let id = |i: usize, j: usize| (i * (n + 1) + j) as u32;
     let mut tris = Vec::new();
-    for i in 0..n {
-        for j in 0..n {
-            tris.push([id(i, j), id(i + 1, j), id(i + 1, j + 1)]);
-            tris.push([id(i, j), id(i + 1, j + 1), id(i, j + 1)]);
-        }
-    }
+    grid_triangles(0, n, &mut tris);
     welded(points, tris)
 }
 

@@ -122,31 +122,13 @@ pub(crate) fn merge(
     max_gap: f64,
 ) -> Polygons {
     let cos_max = max_angle.cos();
-    let mut faces: Vec<Vec<u32>> = tris.iter().map(|t| t.to_vec()).collect();
-    let mut members: Vec<Vec<u32>> = (0..tris.len() as u32).map(|t| vec![t]).collect();
+    let mut st = Merging::new(tris);
     let reference = |members: &[Vec<u32>], f: u32, g: u32| {
         members[f as usize]
             .iter()
             .chain(&members[g as usize])
             .fold([0.0; 3], |s, &t| geometry::add(s, refs[t as usize]))
     };
-    let mut alive = vec![true; tris.len()];
-    let mut version = vec![0u32; tris.len()];
-    let mut edge_face: FastMap<u64, u32> = FastMap::default();
-    edge_face.reserve(3 * tris.len());
-    for (t, tri) in tris.iter().enumerate() {
-        for i in 0..3 {
-            edge_face.insert(directed(tri[i], tri[(i + 1) % 3]), t as u32);
-        }
-    }
-    // vertex sets of the current faces: a merge must not recreate one (two regions spanning
-    // the same anchors would otherwise end as duplicate polygons)
-    let key = |f: &[u32]| {
-        let mut k = f.to_vec();
-        k.sort_unstable();
-        k
-    };
-    let mut keys: FastSet<Vec<u32>> = faces.iter().map(|f| key(f)).collect();
     let mut buf = Vec::new();
     let tri_normal: Vec<Vec3> = tris
         .iter()
@@ -157,7 +139,7 @@ pub(crate) fn merge(
         for i in 0..3 {
             let (a, b) = (tri[i], tri[(i + 1) % 3]);
             if a < b && !chords.contains(&edge_key(a, b)) {
-                if let Some(&g) = edge_face.get(&directed(b, a)) {
+                if let Some(&g) = st.edge_face.get(&directed(b, a)) {
                     if patch[g as usize] == patch[t] {
                         interior.push((a, b));
                     }
@@ -169,14 +151,14 @@ pub(crate) fn merge(
     // pass 1: quads by scaled Jacobian
     let mut quads: Vec<(f64, u32, u32)> = Vec::new();
     for &(a, b) in &interior {
-        let (f, g) = (edge_face[&directed(a, b)], edge_face[&directed(b, a)]);
+        let (f, g) = (st.edge_face[&directed(a, b)], st.edge_face[&directed(b, a)]);
         if geometry::dot(tri_normal[f as usize], tri_normal[g as usize]) < cos_max {
             continue;
         }
-        let Some(q) = merged(&faces[f as usize], &faces[g as usize], a, b) else {
+        let Some(q) = merged(&st.faces[f as usize], &st.faces[g as usize], a, b) else {
             continue;
         };
-        let n = reference(&members, f, g);
+        let n = reference(&st.members, f, g);
         buf.clear();
         buf.extend(q.iter().map(|&v| pos[v as usize]));
         if face_state(&buf, Some(n)) != FaceState::Ok {
@@ -195,25 +177,12 @@ pub(crate) fn merge(
     }
     quads.sort_by(|x, y| y.0.total_cmp(&x.0).then((x.1, x.2).cmp(&(y.1, y.2))));
     for &(_, a, b) in &quads {
-        let (f, g) = (edge_face[&directed(a, b)], edge_face[&directed(b, a)]);
-        if faces[f as usize].len() != 3 || faces[g as usize].len() != 3 {
+        let (f, g) = (st.edge_face[&directed(a, b)], st.edge_face[&directed(b, a)]);
+        if st.faces[f as usize].len() != 3 || st.faces[g as usize].len() != 3 {
             continue;
         }
-        if let Some(q) = merged(&faces[f as usize], &faces[g as usize], a, b) {
-            if keys.insert(key(&q)) {
-                keys.remove(&key(&faces[f as usize]));
-                keys.remove(&key(&faces[g as usize]));
-                absorb(
-                    &mut faces,
-                    &mut members,
-                    &mut alive,
-                    &mut version,
-                    &mut edge_face,
-                    f,
-                    g,
-                    q,
-                );
-            }
+        if let Some(q) = merged(&st.faces[f as usize], &st.faces[g as usize], a, b) {
+            st.absorb(f, g, q);
         }
     }
 
@@ -254,59 +223,46 @@ pub(crate) fn merge(
     let mut heap: BinaryHeap<(OrdF64, u64, u32, u32)> = BinaryHeap::new();
     for &(a, b) in &interior {
         let (Some(&f), Some(&g)) = (
-            edge_face.get(&directed(a, b)),
-            edge_face.get(&directed(b, a)),
+            st.edge_face.get(&directed(a, b)),
+            st.edge_face.get(&directed(b, a)),
         ) else {
             continue;
         };
         if f == g {
             continue;
         }
-        if let Some((area, _)) = eval(&faces, &members, f, g, a, b) {
-            heap.push((OrdF64(area), stamp(&version, f, g), a, b));
+        if let Some((area, _)) = eval(&st.faces, &st.members, f, g, a, b) {
+            heap.push((OrdF64(area), st.stamp(f, g), a, b));
         }
     }
-    while let Some((_, st, a, b)) = heap.pop() {
+    while let Some((_, seen, a, b)) = heap.pop() {
         let (Some(&f), Some(&g)) = (
-            edge_face.get(&directed(a, b)),
-            edge_face.get(&directed(b, a)),
+            st.edge_face.get(&directed(a, b)),
+            st.edge_face.get(&directed(b, a)),
         ) else {
             continue;
         };
-        if f == g || !alive[f as usize] || !alive[g as usize] {
+        if f == g || !st.alive[f as usize] || !st.alive[g as usize] {
             continue;
         }
-        let Some((area, m)) = eval(&faces, &members, f, g, a, b) else {
+        let Some((area, m)) = eval(&st.faces, &st.members, f, g, a, b) else {
             continue;
         };
-        if st != stamp(&version, f, g) {
+        if seen != st.stamp(f, g) {
             // a side changed since this entry was scored: score again
-            heap.push((OrdF64(area), stamp(&version, f, g), a, b));
+            heap.push((OrdF64(area), st.stamp(f, g), a, b));
             continue;
         }
-        if keys.insert(key(&m)) {
-            keys.remove(&key(&faces[f as usize]));
-            keys.remove(&key(&faces[g as usize]));
-            absorb(
-                &mut faces,
-                &mut members,
-                &mut alive,
-                &mut version,
-                &mut edge_face,
-                f,
-                g,
-                m,
-            );
-        }
+        st.absorb(f, g, m);
     }
 
     let mut out = Polygons::default();
-    for (f, face) in faces.into_iter().enumerate() {
-        if alive[f] {
+    for (f, face) in st.faces.into_iter().enumerate() {
+        if st.alive[f] {
             out.faces.push(face);
             out.patch.push(patch[f]);
             out.reference.push(
-                members[f]
+                st.members[f]
                     .iter()
                     .fold([0.0; 3], |s, &t| geometry::add(s, refs[t as usize])),
             );
@@ -315,44 +271,86 @@ pub(crate) fn merge(
     out
 }
 
-/// Version stamp of a pair of faces.
-fn stamp(version: &[u32], f: u32, g: u32) -> u64 {
-    (u64::from(version[f as usize]) << 32) | u64::from(version[g as usize])
+/// The faces while they merge, with what the merge loop looks up.
+struct Merging {
+    /// Face → its polygon (anchor ids); empty once retired.
+    faces: Vec<Vec<u32>>,
+    /// Face → the input triangles it holds.
+    members: Vec<Vec<u32>>,
+    /// Face → whether it has not been absorbed into another.
+    alive: Vec<bool>,
+    /// Face → how many times it changed (stale queue entries are scored again).
+    version: Vec<u32>,
+    /// Directed edge → the face holding it.
+    edge_face: FastMap<u64, u32>,
+    /// Vertex sets of the current faces: a merge must not recreate one (two regions spanning
+    /// the same anchors would otherwise end as duplicate polygons).
+    keys: FastSet<Vec<u32>>,
 }
 
-/// Replaces face `f` by the merged cycle `m` and retires `g`.
-#[allow(clippy::too_many_arguments)]
-fn absorb(
-    faces: &mut [Vec<u32>],
-    members: &mut [Vec<u32>],
-    alive: &mut [bool],
-    version: &mut [u32],
-    edge_face: &mut FastMap<u64, u32>,
-    f: u32,
-    g: u32,
-    m: Vec<u32>,
-) {
-    let (fi, gi) = (f as usize, g as usize);
-    // the removed edge
-    let fa = &faces[fi];
-    for i in 0..fa.len() {
-        let (a, b) = (fa[i], fa[(i + 1) % fa.len()]);
-        if edge_face.get(&directed(b, a)) == Some(&g) {
-            edge_face.remove(&directed(a, b));
-            edge_face.remove(&directed(b, a));
-            break;
+impl Merging {
+    fn new(tris: &[[u32; 3]]) -> Self {
+        let mut edge_face: FastMap<u64, u32> = FastMap::default();
+        edge_face.reserve(3 * tris.len());
+        for (t, tri) in tris.iter().enumerate() {
+            for i in 0..3 {
+                edge_face.insert(directed(tri[i], tri[(i + 1) % 3]), t as u32);
+            }
+        }
+        let faces: Vec<Vec<u32>> = tris.iter().map(|t| t.to_vec()).collect();
+        Self {
+            keys: faces.iter().map(|f| vertex_key(f)).collect(),
+            faces,
+            members: (0..tris.len() as u32).map(|t| vec![t]).collect(),
+            alive: vec![true; tris.len()],
+            version: vec![0; tris.len()],
+            edge_face,
         }
     }
-    for i in 0..m.len() {
-        edge_face.insert(directed(m[i], m[(i + 1) % m.len()]), f);
+
+    /// Version stamp of a pair of faces.
+    fn stamp(&self, f: u32, g: u32) -> u64 {
+        (u64::from(self.version[f as usize]) << 32) | u64::from(self.version[g as usize])
     }
-    faces[fi] = m;
-    faces[gi].clear();
-    let moved = std::mem::take(&mut members[gi]);
-    members[fi].extend(moved);
-    alive[gi] = false;
-    version[fi] += 1;
-    version[gi] += 1;
+
+    /// Replaces face `f` by the merged cycle `m` and retires `g`, unless a face with the
+    /// vertices of `m` exists already.
+    fn absorb(&mut self, f: u32, g: u32, m: Vec<u32>) {
+        if !self.keys.insert(vertex_key(&m)) {
+            return;
+        }
+        let (fi, gi) = (f as usize, g as usize);
+        self.keys.remove(&vertex_key(&self.faces[fi]));
+        self.keys.remove(&vertex_key(&self.faces[gi]));
+        // the removed edge
+        let fa = &self.faces[fi];
+        for i in 0..fa.len() {
+            let (a, b) = (fa[i], fa[(i + 1) % fa.len()]);
+            if self.edge_face.get(&directed(b, a)) == Some(&g) {
+                self.edge_face.remove(&directed(a, b));
+                self.edge_face.remove(&directed(b, a));
+                break;
+            }
+        }
+        for i in 0..m.len() {
+            self.edge_face
+                .insert(directed(m[i], m[(i + 1) % m.len()]), f);
+        }
+        self.faces[fi] = m;
+        self.faces[gi].clear();
+        let moved = std::mem::take(&mut self.members[gi]);
+        self.members[fi].extend(moved);
+        self.alive[gi] = false;
+        self.version[fi] += 1;
+        self.version[gi] += 1;
+    }
+}
+
+/// The sorted vertex set of a face.
+fn vertex_key(f: &[u32]) -> Vec<u32> {
+    let mut k = f.to_vec();
+    k.sort_unstable();
+    k
 }
 
 /// `f64` ordered by `total_cmp`, for the priority queue.

@@ -37,26 +37,31 @@ pub fn pca_normals(positions: &[Vec3], nb: &Neighborhoods) -> (Vec<Vec3>, Vec<bo
     (0..positions.len())
         .into_par_iter()
         .map(|i| {
-            let p = positions[i];
-            let row = nb.of(i);
-            let mut mean = p;
-            for &j in row {
-                mean = geometry::add(mean, positions[j as usize]);
-            }
-            let mean = geometry::scale(mean, 1.0 / (row.len() + 1) as f64);
-            let mut c = Matrix3::<f64>::zeros();
-            for q in std::iter::once(p).chain(row.iter().map(|&j| positions[j as usize])) {
-                let d = geometry::sub(q, mean);
-                for a in 0..3 {
-                    for b in 0..3 {
-                        c[(a, b)] += d[a] * d[b];
-                    }
-                }
-            }
-            let (normal, largest, line) = least_eigenvector(c);
+            let (normal, largest, line) = least_eigenvector(covariance(positions, nb, i));
             (normal, largest.is_none() || line)
         })
         .unzip()
+}
+
+/// The covariance (unnormalised scatter) of point `i` and its neighbours about their mean.
+fn covariance(positions: &[Vec3], nb: &Neighborhoods, i: usize) -> Matrix3<f64> {
+    let p = positions[i];
+    let row = nb.of(i);
+    let mut mean = p;
+    for &j in row {
+        mean = geometry::add(mean, positions[j as usize]);
+    }
+    let mean = geometry::scale(mean, 1.0 / (row.len() + 1) as f64);
+    let mut c = Matrix3::<f64>::zeros();
+    for q in std::iter::once(p).chain(row.iter().map(|&j| positions[j as usize])) {
+        let d = geometry::sub(q, mean);
+        for a in 0..3 {
+            for b in 0..3 {
+                c[(a, b)] += d[a] * d[b];
+            }
+        }
+    }
+    c
 }
 
 /// Eigen-decomposition of a symmetric 3×3 matrix: the unit eigenvector of least eigenvalue,
@@ -79,23 +84,7 @@ fn least_eigenvector(c: Matrix3<f64>) -> (Vec3, Option<Vec3>, bool) {
 
 /// The direction of the line a degenerate neighbourhood lies on (its largest eigenvector).
 fn line_direction(positions: &[Vec3], nb: &Neighborhoods, i: usize) -> Option<Vec3> {
-    let row = nb.of(i);
-    let p = positions[i];
-    let mut mean = p;
-    for &j in row {
-        mean = geometry::add(mean, positions[j as usize]);
-    }
-    let mean = geometry::scale(mean, 1.0 / (row.len() + 1) as f64);
-    let mut c = Matrix3::<f64>::zeros();
-    for q in std::iter::once(p).chain(row.iter().map(|&j| positions[j as usize])) {
-        let d = geometry::sub(q, mean);
-        for a in 0..3 {
-            for b in 0..3 {
-                c[(a, b)] += d[a] * d[b];
-            }
-        }
-    }
-    least_eigenvector(c).1
+    least_eigenvector(covariance(positions, nb, i)).1
 }
 
 /// Orients `normals` consistently in place (step 2 of the module doc); degenerate points take

@@ -76,14 +76,7 @@ pub fn partition_points_with_cancel(
 
     // back to input order
     let labels: Vec<u32> = prep.map.iter().map(|&d| p.labels[d as usize]).collect();
-    let planes: Vec<Plane> = p
-        .proxies
-        .iter()
-        .map(|q| Plane {
-            point: q.center,
-            normal: q.normal,
-        })
-        .collect();
+    let planes: Vec<Plane> = p.proxies.iter().map(crate::Proxy::plane).collect();
     let stats = proxy_statistics(cloud.positions(), &labels, &planes);
     let proxies = p
         .proxies

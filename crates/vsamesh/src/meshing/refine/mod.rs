@@ -632,14 +632,7 @@ mod tests {
         };
         let (p, _) = crate::partition(mesh, &options).unwrap();
         let surf = Surface::new(mesh, &p.labels);
-        let planes = p
-            .proxies
-            .iter()
-            .map(|q| Plane {
-                point: q.center,
-                normal: q.normal,
-            })
-            .collect();
+        let planes = p.proxies.iter().map(crate::Proxy::plane).collect();
         (surf, planes)
     }
 
