@@ -44,7 +44,7 @@ impl FaceData {
     /// Per-face data of `mesh` for the metrics: unweighted areas, unit normals, centroids and
     /// corners relative to the bounding-box center, in input face order (the quantities the
     /// approximator uses, unsmoothed and unweighted).
-    pub fn from_mesh(mesh: &crate::TriMesh) -> FaceData {
+    pub fn from_mesh(mesh: &crate::mesh::TriMesh) -> FaceData {
         let (lo, hi) = mesh.bounding_box();
         let origin = geometry::scale(geometry::add(lo, hi), 0.5);
         let nf = mesh.num_faces();

@@ -44,7 +44,7 @@ use crate::graph::{self, Neighbours};
 use crate::mesh::io::IoError;
 use crate::mesh::topology::NO_FACE;
 use crate::metric::{MetricKind, Plane};
-use crate::{ApproxError, PartitionOptions};
+use crate::lloyd::{ApproxError, PartitionOptions};
 use nalgebra::{Matrix3, SymmetricEigen};
 use std::time::Instant;
 use thiserror::Error;

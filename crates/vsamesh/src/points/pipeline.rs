@@ -7,7 +7,8 @@ use super::{
 };
 use crate::graph::Elements;
 use crate::metric::Plane;
-use crate::{ApproxError, Approximator, Cancel, ModelOptions, Progress, DEFAULT_K};
+use crate::cancel::Cancel;
+use crate::lloyd::{ApproxError, Approximator, ModelOptions, Progress, DEFAULT_K};
 
 /// Partitions a point cloud into planar proxies (module doc of [`super`]): labels per input
 /// point, per-proxy planes with their RMS and extent.
@@ -76,7 +77,7 @@ pub fn partition_points_with_cancel(
 
     // back to input order
     let labels: Vec<u32> = prep.map.iter().map(|&d| p.labels[d as usize]).collect();
-    let planes: Vec<Plane> = p.proxies.iter().map(crate::Proxy::plane).collect();
+    let planes: Vec<Plane> = p.proxies.iter().map(crate::proxy::Proxy::plane).collect();
     let stats = proxy_statistics(cloud.positions(), &labels, &planes);
     let proxies = p
         .proxies

@@ -632,7 +632,7 @@ mod tests {
         };
         let (p, _) = crate::partition(mesh, &options).unwrap();
         let surf = Surface::new(mesh, &p.labels);
-        let planes = p.proxies.iter().map(crate::Proxy::plane).collect();
+        let planes = p.proxies.iter().map(crate::proxy::Proxy::plane).collect();
         (surf, planes)
     }
 
