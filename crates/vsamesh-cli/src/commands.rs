@@ -1,27 +1,18 @@
 //! The subcommands: each parses files, calls the library, and reports.
 
-use crate::args::{
-    AssignArg, Cli, Command, InfoArgs, MetricArg, PartitionArgs, PartitionOpts, RepairArgs,
-    SeedingArg,
-};
-use crate::report::{write_text_atomic, Reporter};
+use crate::args::{Cli, Command, InfoArgs, PartitionArgs, PartitionOpts, RepairArgs};
+use crate::input::{check_output_format, load, load_keeping, write_labels, Input};
+use crate::options::{approx_error, partition_options};
+use crate::report::Reporter;
 use crate::CliError;
 use serde::Serialize;
 use serde_json::{json, Value};
-use std::path::Path;
 use std::time::Instant;
-use vsamesh::mesh::io::{writable_format, LoadedMesh};
-use vsamesh::mesh::per_face::{self, PerFaceError};
-use vsamesh::mesh::repair::RepairOptions;
 use vsamesh::mesh::stats::MeshInfo;
 use vsamesh::mesh::PolyMesh;
-use vsamesh::pipeline::{LoadError, Step};
+use vsamesh::pipeline::Step;
 use vsamesh::report::{RepairSummary, Report};
-use vsamesh::smoothing::SmoothingOptions;
-use vsamesh::{
-    ApproxError, Assignment, MetricKind, ModelOptions, Partition, PartitionOptions, Progress,
-    Seeding,
-};
+use vsamesh::{Partition, PartitionOptions, Progress};
 
 /// Runs the parsed command line.
 pub fn run(cli: Cli) -> Result<(), CliError> {
@@ -29,7 +20,7 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
     match cli.command {
         Command::Info(a) => info(&a),
         Command::Partition(a) => partition_cmd(&a, quiet, verbose),
-        Command::Approximate(a) => crate::commands::approximate::run(&a, quiet, verbose),
+        Command::Approximate(a) => approximate::run(&a, quiet, verbose),
         Command::Eval(a) => eval::run(&a, quiet),
         Command::View(a) => crate::view::run(&a, quiet, verbose),
         Command::Render(a) => crate::render::run(&a, quiet),
@@ -42,64 +33,11 @@ mod batch;
 mod eval;
 mod points;
 
-/// A loaded and repaired input (the core's pipeline input).
-pub use vsamesh::pipeline::Input;
-
 /// A report as JSON: the core's serialisable reports are what `--json` prints (keys sorted, as
 /// `serde_json` maps are).
 pub fn to_json<T: Serialize>(report: &T) -> Value {
     // cannot fail: the reports hold no map with non-string keys
     serde_json::to_value(report).unwrap_or(Value::Null)
-}
-
-fn repair_options(a: &RepairArgs) -> RepairOptions {
-    if a.no_repair {
-        return RepairOptions::none();
-    }
-    RepairOptions {
-        weld_vertices: !a.no_weld,
-        drop_duplicate_faces: !a.keep_duplicates,
-        orient: !a.no_orient,
-        cut_nonmanifold: !a.keep_nonmanifold,
-        ..RepairOptions::default()
-    }
-}
-
-/// Checks that `path` names a format the writers support (and is not a directory), before
-/// any work is done.
-pub fn check_output_format(path: &Path) -> Result<(), CliError> {
-    writable_format(path)
-        .map(|_| ())
-        .map_err(|e| CliError::Usage(e.to_string()))
-}
-
-/// Reads and repairs `path`; the mesh as read is dropped once repaired.
-pub fn load(path: &Path, repair_args: &RepairArgs) -> Result<Input, CliError> {
-    Ok(load_keeping(path, repair_args)?.1)
-}
-
-/// [`load`], also returning the mesh as read.
-fn load_keeping(path: &Path, repair_args: &RepairArgs) -> Result<(LoadedMesh, Input), CliError> {
-    vsamesh::pipeline::load(path, &repair_options(repair_args)).map_err(|e| match e {
-        LoadError::Read(e) => {
-            // a file that reads as points but holds no face (or is .xyz/.pts text): say why a
-            // mesh command cannot use it; other errors (truncated, malformed) are reported as is
-            let no_faces = matches!(
-                &e,
-                vsamesh::mesh::io::IoError::Empty { vertices: 1.., .. }
-                    | vsamesh::mesh::io::IoError::UnknownFormat { .. }
-            );
-            if no_faces && points::is_point_cloud(path) {
-                CliError::Input(format!(
-                    "{}: a point cloud (no faces): only `vsamesh partition` reads point clouds",
-                    path.display()
-                ))
-            } else {
-                CliError::Input(e.to_string())
-            }
-        }
-        e => CliError::Input(e.to_string()),
-    })
 }
 
 fn info_json(i: &MeshInfo) -> Value {
@@ -202,122 +140,6 @@ fn info(a: &InfoArgs) -> Result<(), CliError> {
     Ok(())
 }
 
-fn metric(m: MetricArg) -> MetricKind {
-    match m {
-        MetricArg::L21 => MetricKind::L21,
-        MetricArg::L2 => MetricKind::L2,
-    }
-}
-
-fn seeding(s: SeedingArg) -> Seeding {
-    match s {
-        SeedingArg::Hierarchical => Seeding::Hierarchical,
-        SeedingArg::Random => Seeding::Random,
-        SeedingArg::Incremental => Seeding::Incremental,
-    }
-}
-
-fn assignment(a: AssignArg) -> Assignment {
-    match a {
-        AssignArg::Flood => Assignment::Flood,
-        AssignArg::Boundary => Assignment::Boundary,
-    }
-}
-
-/// Reads a weights file ([`vsamesh::mesh::per_face`]: one finite number ≥ 0 per input
-/// triangle, in input order); returned per repaired face.
-fn read_weights(path: &Path, input: &Input) -> Result<Vec<f64>, CliError> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| CliError::Input(format!("{}: {e}", path.display())))?;
-    let bad = |e: PerFaceError| {
-        let file = path.display();
-        CliError::Input(match e {
-            PerFaceError::Count { expected, got } => {
-                format!(
-                    "{file}: {got} weights for {expected} faces (one per triangle, in input order)"
-                )
-            }
-            // the line number joins the path, as compilers print it
-            e => {
-                let what = e.to_string();
-                match what.strip_prefix("line ").and_then(|w| w.split_once(": ")) {
-                    Some((line, what)) => format!("{file}:{line}: {what}"),
-                    None => format!("{file}: {what}"),
-                }
-            }
-        })
-    };
-    let w = per_face::parse_weights(&text).map_err(bad)?;
-    per_face::to_repaired_faces(&w, input.input_faces, &input.repaired.face_map).map_err(bad)
-}
-
-/// Checks the partition options that do not depend on the mesh.
-pub fn check_partition_options(o: &PartitionOpts) -> Result<(), CliError> {
-    library_options(o, None).map(|_| ())
-}
-
-/// Builds the library options from the command line.
-pub fn partition_options(o: &PartitionOpts, input: &Input) -> Result<PartitionOptions, CliError> {
-    check_partition_options(o)?;
-    let weights = match &o.weights {
-        Some(p) => Some(read_weights(p, input)?),
-        None => None,
-    };
-    library_options(o, weights)
-}
-
-/// The library options of the command line with `weights`, checked by the library's own
-/// [`PartitionOptions::validate`] (its errors name the flags).
-fn library_options(
-    o: &PartitionOpts,
-    weights: Option<Vec<f64>>,
-) -> Result<PartitionOptions, CliError> {
-    let options = PartitionOptions {
-        model: ModelOptions {
-            metric: metric(o.metric),
-            weights,
-            smoothing: o.smooth_normals.then_some(SmoothingOptions {
-                angle_degrees: o.smooth_angle,
-                max_faces: o.smooth_faces,
-            }),
-            components: o.components,
-        },
-        k: o.k,
-        max_error: o.max_error,
-        max_relative_error: o.max_relative_error,
-        seeding: seeding(o.seeding),
-        seed: o.seed,
-        iterations: o.iterations,
-        assignment: assignment(o.assign),
-        tolerance: o.tolerance,
-        teleport_every: o.teleport_every,
-        teleport_max: o.teleport_max,
-        raise_k: o.raise_k,
-        ..PartitionOptions::default()
-    };
-    options.validate().map_err(approx_error)?;
-    Ok(options)
-}
-
-fn approx_error(e: ApproxError) -> CliError {
-    match e {
-        ApproxError::Mesh(_) => CliError::Input(format!("{e} (enable load-time repair)")),
-        ApproxError::WeightsLength { .. }
-        | ApproxError::InvalidWeight { .. }
-        | ApproxError::UnrepresentableScale { .. } => CliError::Input(e.to_string()),
-        // the library names its options; the command line names them as flags
-        ApproxError::InvalidOption {
-            name,
-            value,
-            expected,
-        } => CliError::Usage(format!(
-            "--{} {value} is invalid: expected {expected}",
-            name.replace('_', "-")
-        )),
-        _ => CliError::Usage(e.to_string()),
-    }
-}
-
 /// The progress of partitions on stderr: the bar follows the iterations (or, with a
 /// distortion target, the proxies inserted towards the bound `k`), `-v` logs every step, and
 /// the partition's notes (k raised, a target the bound kept out of reach) are printed.
@@ -413,29 +235,6 @@ pub fn run_partition_with(
     Ok((p, options))
 }
 
-/// Labels in input (loaded triangle) order, `-1` for faces dropped by repair.
-pub fn input_labels(p: &Partition, input: &Input) -> Vec<i64> {
-    let labels: Vec<i64> = p.labels.iter().map(|&l| i64::from(l)).collect();
-    input.repaired.to_input_faces(&labels, -1)
-}
-
-/// Writes `labels` (one per line) to `path`, atomically.
-pub fn write_label_lines(path: &Path, labels: &[i64]) -> Result<(), CliError> {
-    let mut text = String::with_capacity(labels.len() * 4);
-    for l in labels {
-        text.push_str(&l.to_string());
-        text.push('\n');
-    }
-    write_text_atomic(path, &text).map_err(|e| CliError::Output(format!("{}: {e}", path.display())))
-}
-
-/// Writes the labels file if asked: `labels` (per repaired face) in input face order.
-pub fn write_labels(path: Option<&Path>, labels: &[u32], input: &Input) -> Result<(), CliError> {
-    let Some(path) = path else { return Ok(()) };
-    let labels: Vec<i64> = labels.iter().map(|&l| i64::from(l)).collect();
-    write_label_lines(path, &input.repaired.to_input_faces(&labels, -1))
-}
-
 /// The partition report of the command line: the core's [`Report`] with the input file and
 /// the load times.
 pub fn partition_report(
@@ -462,7 +261,7 @@ pub fn load_reported(o: &PartitionOpts, reporter: &Reporter) -> Result<Input, Cl
 }
 
 fn partition_cmd(a: &PartitionArgs, quiet: bool, verbose: bool) -> Result<(), CliError> {
-    if points::is_point_cloud(&a.partition.mesh) {
+    if crate::input::is_point_cloud(&a.partition.mesh) {
         return points::partition_cloud(a, quiet, verbose);
     }
     let t0 = Instant::now();

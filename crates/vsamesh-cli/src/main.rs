@@ -9,6 +9,8 @@
 
 mod args;
 mod commands;
+mod input;
+mod options;
 mod render;
 mod report;
 mod view;

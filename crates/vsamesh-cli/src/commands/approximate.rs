@@ -1,11 +1,10 @@
 //! `vsamesh approximate`: the core's pipeline (partition + meshing) with the command line's
 //! options, progress and outputs.
 
-use super::{
-    approx_error, check_output_format, load_reported, partition_options, to_json, write_labels,
-    Input, PartitionProgress, MESH_COMPONENTS,
-};
+use super::{load_reported, to_json, PartitionProgress, MESH_COMPONENTS};
 use crate::args::ApproximateArgs;
+use crate::input::{check_output_format, write_labels, Input};
+use crate::options::{approx_error, partition_options};
 use crate::report::Reporter;
 use crate::CliError;
 use std::time::Instant;

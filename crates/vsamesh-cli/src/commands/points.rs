@@ -1,36 +1,20 @@
 //! `vsamesh partition` on a point cloud: a PLY without faces, or .xyz / .pts text.
 
-use super::{
-    approx_error, check_partition_options, library_options, to_json, write_label_lines,
-    PartitionProgress,
-};
+use super::{to_json, PartitionProgress};
 use crate::args::PartitionArgs;
+use crate::input::write_label_lines;
+use crate::options::{approx_error, check_partition_options, library_options};
 use crate::report::{write_text_atomic, Reporter};
 use crate::CliError;
-use std::io::Read;
 use std::path::Path;
 use std::time::Instant;
 use vsamesh::pipeline::Step;
-use vsamesh::points::io::{is_point_file, read_points, write_points_ply, LoadedPoints};
+use vsamesh::points::io::{read_points, write_points_ply, LoadedPoints};
 use vsamesh::points::{
     partition_points_with_cancel, NormalSource, PointError, PointOptions, PointPartition,
 };
 use vsamesh::report::PointReport;
 use vsamesh::Cancel;
-
-/// Bytes read from the start of a file to tell a point cloud from a mesh (a PLY header).
-const SNIFF_BYTES: u64 = 1 << 20;
-
-/// Whether `path` is a point cloud: a .xyz / .pts file, or a PLY whose header declares no
-/// face. Unreadable files are not (the mesh reader then reports why).
-pub fn is_point_cloud(path: &Path) -> bool {
-    let mut head = Vec::new();
-    if let Ok(f) = std::fs::File::open(path) {
-        // a read error leaves a prefix the sniffer rejects
-        let _ = f.take(SNIFF_BYTES).read_to_end(&mut head);
-    }
-    is_point_file(path, &head)
-}
 
 /// Exit 2 for options out of range, 3 for clouds that cannot be partitioned (named by `file`):
 /// a neighbour count above what the cloud holds is the cloud's problem (too few points), one

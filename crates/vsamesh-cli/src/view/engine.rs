@@ -6,7 +6,7 @@
 //! and stops early when the page asks for a pause.
 
 use super::frame::{self, Array};
-use crate::commands::{check_output_format, input_labels, Input};
+use crate::input::{check_output_format, input_labels, Input};
 use crate::CliError;
 use serde::Deserialize;
 use serde_json::{json, Value};

@@ -19,7 +19,8 @@ mod security;
 mod server;
 
 use crate::args::ViewArgs;
-use crate::commands::{load, partition_options};
+use crate::input::load;
+use crate::options::partition_options;
 use crate::CliError;
 use engine::{Engine, Settings};
 use frame::Array;
@@ -145,7 +146,7 @@ pub fn run(a: &ViewArgs, quiet: bool, verbose: bool) -> Result<(), CliError> {
 
 /// The mesh as the page receives it once: positions relative to the bounding-box center
 /// (f32 keeps full precision there), triangles and the face adjacency (for the boundaries).
-fn mesh_frame(input: &crate::commands::Input, file: &str) -> Vec<u8> {
+fn mesh_frame(input: &crate::input::Input, file: &str) -> Vec<u8> {
     let mesh = &input.repaired.mesh;
     let center = engine::mesh_center(mesh);
     let positions: Vec<f32> = mesh

@@ -354,7 +354,7 @@ fn process(a: &BatchArgs, task: &Task) -> Result<Row, (&'static str, String)> {
 /// What the row of a mesh that loaded but failed later can still say: its counts and repair
 /// report (the mesh is loaded again: failures are rare, and `approximate` keeps its input).
 fn input_counts(a: &BatchArgs, task: &Task, row: &mut Row) {
-    let Ok(input) = crate::commands::load(&task.input, &a.approximate.partition.repair) else {
+    let Ok(input) = crate::input::load(&task.input, &a.approximate.partition.repair) else {
         return;
     };
     let r = &input.repaired.report;

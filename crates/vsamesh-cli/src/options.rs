@@ -1,0 +1,98 @@
+//! The command line's partition flags as the library's [`PartitionOptions`], checked by the
+//! library, whose errors are turned into the command line's (flags for option names, exit
+//! codes by kind).
+
+use crate::args::{AssignArg, MetricArg, PartitionOpts, SeedingArg};
+use crate::input::{read_weights, Input};
+use crate::CliError;
+use vsamesh::smoothing::SmoothingOptions;
+use vsamesh::{ApproxError, Assignment, MetricKind, ModelOptions, PartitionOptions, Seeding};
+
+pub fn metric(m: MetricArg) -> MetricKind {
+    match m {
+        MetricArg::L21 => MetricKind::L21,
+        MetricArg::L2 => MetricKind::L2,
+    }
+}
+
+pub fn seeding(s: SeedingArg) -> Seeding {
+    match s {
+        SeedingArg::Hierarchical => Seeding::Hierarchical,
+        SeedingArg::Random => Seeding::Random,
+        SeedingArg::Incremental => Seeding::Incremental,
+    }
+}
+
+pub fn assignment(a: AssignArg) -> Assignment {
+    match a {
+        AssignArg::Flood => Assignment::Flood,
+        AssignArg::Boundary => Assignment::Boundary,
+    }
+}
+
+/// Checks the partition options that do not depend on the mesh.
+pub fn check_partition_options(o: &PartitionOpts) -> Result<(), CliError> {
+    library_options(o, None).map(|_| ())
+}
+
+/// Builds the library options from the command line.
+pub fn partition_options(o: &PartitionOpts, input: &Input) -> Result<PartitionOptions, CliError> {
+    check_partition_options(o)?;
+    let weights = match &o.weights {
+        Some(p) => Some(read_weights(p, input)?),
+        None => None,
+    };
+    library_options(o, weights)
+}
+
+/// The library options of the command line with `weights`, checked by the library's own
+/// [`PartitionOptions::validate`] (its errors name the flags).
+pub fn library_options(
+    o: &PartitionOpts,
+    weights: Option<Vec<f64>>,
+) -> Result<PartitionOptions, CliError> {
+    let options = PartitionOptions {
+        model: ModelOptions {
+            metric: metric(o.metric),
+            weights,
+            smoothing: o.smooth_normals.then_some(SmoothingOptions {
+                angle_degrees: o.smooth_angle,
+                max_faces: o.smooth_faces,
+            }),
+            components: o.components,
+        },
+        k: o.k,
+        max_error: o.max_error,
+        max_relative_error: o.max_relative_error,
+        seeding: seeding(o.seeding),
+        seed: o.seed,
+        iterations: o.iterations,
+        assignment: assignment(o.assign),
+        tolerance: o.tolerance,
+        teleport_every: o.teleport_every,
+        teleport_max: o.teleport_max,
+        raise_k: o.raise_k,
+        ..PartitionOptions::default()
+    };
+    options.validate().map_err(approx_error)?;
+    Ok(options)
+}
+
+pub fn approx_error(e: ApproxError) -> CliError {
+    match e {
+        ApproxError::Mesh(_) => CliError::Input(format!("{e} (enable load-time repair)")),
+        ApproxError::WeightsLength { .. }
+        | ApproxError::InvalidWeight { .. }
+        | ApproxError::UnrepresentableScale { .. } => CliError::Input(e.to_string()),
+        // the library names its options; the command line names them as flags
+        ApproxError::InvalidOption {
+            name,
+            value,
+            expected,
+        } => CliError::Usage(format!(
+            "--{} {value} is invalid: expected {expected}",
+            name.replace('_', "-")
+        )),
+        _ => CliError::Usage(e.to_string()),
+    }
+}
