@@ -1,7 +1,7 @@
 """The paper's Fig. 15 as curves per mesh: symmetric Hausdorff distance (`vsamesh eval` at its
 defaults, Metro sampling, % of the bounding-box diagonal) against output vertex count V, for
 * vsamesh at its defaults (the paper's chords) and with `--chord-criterion deviation`, at
-  k in --ks, both metrics;
+  k in --ks, both metrics (--criteria: also with `--placement quadric`, "paper-quadric");
 * vsamesh `--max-deviation D` (k chosen by the command) for D in --max-dev;
 * CGAL's Surface_mesh_approximation (bench/cgal/vsa_driver, hierarchical seeding, 20
   iterations as in bench/run.py) at k in --cgal-ks;
@@ -66,9 +66,12 @@ def run(a):
         vs_V = []
         for metric in a.metrics.split(","):
             for k in map(int, a.ks.split(",")):
-                for crit in ("paper", "deviation"):
+                for crit in a.criteria.split(","):
+                    # "paper", "deviation", or either with a placement: "paper-quadric"
+                    c, _, place = crit.partition("-")
+                    extra = ["--placement", place] if place else []
                     r = vsamesh(path, work / "vs.obj", ["-k", str(k), "--metric", metric,
-                                                        "--chord-criterion", crit])
+                                                        "--chord-criterion", c] + extra)
                     emit({"mesh": name, "metric": metric, "tool": f"vsamesh-{crit}", "k": k, **r})
                     vs_V += [r["V"]] if "V" in r else []
             for d in map(float, filter(None, a.max_dev.split(","))):
@@ -159,7 +162,7 @@ def report(paths, plot, max_dev=None):
     ratios = {}  # (criterion, 'cgal'|'qem', subset) -> list
     detail = []
     for r in ok:
-        if r["tool"] not in ("vsamesh-paper", "vsamesh-deviation", "vsamesh-max-deviation"):
+        if not r["tool"].startswith("vsamesh-"):
             continue
         m = r["mesh"]
         cg = [(x["V"], x["H"]) for x in ok if x["tool"] == "cgal" and x["mesh"] == m
@@ -181,7 +184,8 @@ def report(paths, plot, max_dev=None):
                        r["V"], r["H"], hc, best, r.get("valid")))
     print("| vsamesh | versus | meshes | geomean | min | max | wins |")
     print("|---|---|---|---|---|---|---|")
-    for crit in ("paper", "deviation", "max-deviation"):
+    crits = list(dict.fromkeys(c for c, _, _ in ratios))
+    for crit in crits:
         for key, label in (("qem", "best QEM at equal V"), ("cgal", "CGAL at equal V")):
             for sub in ("all", "cad"):
                 xs = ratios.get((crit, key, sub))
@@ -202,7 +206,9 @@ def report(paths, plot, max_dev=None):
         cols = 4
         fig, axs = plt.subplots((n + cols - 1) // cols, cols, figsize=(4 * cols, 3.3 * ((n + cols - 1) // cols)))
         axs = axs.ravel()
-        style = {"vsamesh-paper": "o-", "vsamesh-deviation": "s-", "vsamesh-max-deviation": "D-",
+        style = {"vsamesh-paper": "o-", "vsamesh-paper-quadric": "o:",
+                 "vsamesh-deviation": "s-", "vsamesh-deviation-quadric": "s:",
+                 "vsamesh-max-deviation": "D-",
                  "cgal": "^-", "meshoptimizer": "x--", "pymeshlab": "v--",
                  "fast-simplification": "+--"}
         for ax, m in zip(axs, meshes):
@@ -236,6 +242,9 @@ def main():
     r.add_argument("--meshes", default=DEFAULT_MESHES)
     r.add_argument("--metrics", default="l21,l2")
     r.add_argument("--ks", default="50,200,1000")
+    r.add_argument("--criteria", default="paper,deviation",
+                   help="vsamesh variants: a chord criterion, optionally -PLACEMENT "
+                        "(paper-quadric: --placement quadric)")
     r.add_argument("--cgal-ks", default="25,50,100,200,500,1000,2000")
     r.add_argument("--max-dev", default="0.0025,0.005,0.01,0.02")
     r.add_argument("--qem-points", type=int, default=8)

@@ -294,6 +294,15 @@ pub enum ChordArg {
     Distance,
 }
 
+/// Output vertex placement of `approximate`.
+#[derive(Debug, Clone, Copy, ValueEnum, PartialEq, Eq)]
+pub enum PlacementArg {
+    /// At the anchors.
+    Anchors,
+    /// At the quadric minimum of the input faces around each vertex, bounded and checked.
+    Quadric,
+}
+
 /// Sampling choice of `eval`.
 #[derive(Debug, Clone, Copy, ValueEnum, PartialEq, Eq)]
 pub enum SamplingArg {
@@ -342,6 +351,17 @@ pub struct ApproximateArgs {
         help_heading = "Meshing"
     )]
     pub chord_criterion: ChordArg,
+    /// Output vertex placement: at the anchors (the paper's projections), or moved to the
+    /// least-squares point of the input faces' planes each vertex stands for (a bounded,
+    /// checked move). Default anchors.
+    #[arg(
+        long,
+        value_enum,
+        ignore_case = true,
+        default_value_t = PlacementArg::Anchors,
+        help_heading = "Meshing"
+    )]
+    pub placement: PlacementArg,
     /// Output polygons (the default).
     #[arg(long, conflicts_with = "triangles", help_heading = "Meshing")]
     pub polygons: bool,

@@ -44,6 +44,7 @@ pub(crate) fn options(
         output: OutputKind::Polygons,
         polygon_angle_degrees: polygon_angle,
         flip_edges,
+        ..MeshingOptions::default()
     })
 }
 

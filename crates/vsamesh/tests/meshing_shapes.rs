@@ -555,3 +555,129 @@ fn meshing_returns_the_partition_it_was_built_from() {
     let out = mesh_it(&mesh, &p, OutputKind::Polygons);
     assert_eq!((out.labels, out.relabelled_faces), (p.labels, 0));
 }
+
+fn mesh_placed(
+    mesh: &TriMesh,
+    p: &vsamesh::Partition,
+    chord: ChordCriterion,
+    output: OutputKind,
+    placement: meshing::Placement,
+) -> meshing::Meshing {
+    let options = MeshingOptions {
+        chord,
+        output,
+        placement,
+        ..Default::default()
+    };
+    meshing::extract_mesh(mesh, &p.labels, &p.proxies, &options).unwrap()
+}
+
+#[test]
+fn quadric_placement_keeps_the_cube_exact() {
+    // every anchor of a cube at k = 6 is a corner, on the three planes of its cells' faces:
+    // the quadric's minimum is the corner itself
+    for n in [1, 3] {
+        let mesh = shapes::cube(n);
+        let p = partition(&mesh, 6, MetricKind::L21, 0);
+        let paper = ChordCriterion::Paper {
+            threshold: meshing::DEFAULT_CHORD_THRESHOLD,
+        };
+        let a = mesh_placed(
+            &mesh,
+            &p,
+            paper,
+            OutputKind::Polygons,
+            meshing::Placement::Anchors,
+        );
+        let q = mesh_placed(
+            &mesh,
+            &p,
+            paper,
+            OutputKind::Polygons,
+            meshing::Placement::Quadric,
+        );
+        assert!(q.validation.ok, "{:?}", q.validation.problems);
+        assert_eq!(q.mesh.positions.len(), 8);
+        assert_eq!(q.refinement.placed_vertices, 0, "n = {n}");
+        assert_eq!(q.mesh.positions, a.mesh.positions);
+        assert!(q.max_anchor_displacement < 1e-12);
+    }
+}
+
+#[test]
+fn quadric_placement_keeps_every_output_valid() {
+    let shapes_list: Vec<(&str, TriMesh)> = vec![
+        ("box", shapes::box_mesh(2.0, 1.0, 0.5, 4)),
+        ("sphere", shapes::icosphere(3)),
+        ("torus", shapes::torus(2.0, 0.6, 32, 16)),
+        ("cylinder", shapes::open_cylinder(1.0, 2.0, 24, 6)),
+        ("grid", shapes::grid(8)),
+    ];
+    for (name, mesh) in &shapes_list {
+        for k in [3usize, 12, 30] {
+            for metric in [MetricKind::L21, MetricKind::L2] {
+                let p = partition(mesh, k, metric, 0);
+                for chord in [
+                    ChordCriterion::Paper {
+                        threshold: meshing::DEFAULT_CHORD_THRESHOLD,
+                    },
+                    ChordCriterion::Deviation { threshold: 0.01 },
+                ] {
+                    for output in [OutputKind::Polygons, OutputKind::Triangles] {
+                        let m = mesh_placed(mesh, &p, chord, output, meshing::Placement::Quadric);
+                        assert!(
+                            m.validation.ok,
+                            "{name} k={k} {metric} {chord:?} {output:?}: {:?}",
+                            m.validation.problems
+                        );
+                    }
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn quadric_placement_brings_curved_outputs_closer() {
+    // a sphere and a torus from their boundary anchors only (the paper's chords): the output
+    // triangles cut inside the surface, and moving their corners to the faces' quadric
+    // minimum (outwards) narrows the gap where the local measure allows it; measured: never
+    // farther, closer on the sphere (L²) and the torus (L²,¹), equal where the worst point
+    // lies where no move lowers the local deviation
+    let mut closer = 0;
+    for (name, mesh) in [
+        ("sphere", shapes::icosphere(4)),
+        ("torus", shapes::torus(2.0, 0.6, 48, 24)),
+    ] {
+        for metric in [MetricKind::L21, MetricKind::L2] {
+            let p = partition(&mesh, 12, metric, 0);
+            let paper = ChordCriterion::Paper {
+                threshold: meshing::DEFAULT_CHORD_THRESHOLD,
+            };
+            let a = mesh_placed(
+                &mesh,
+                &p,
+                paper,
+                OutputKind::Triangles,
+                meshing::Placement::Anchors,
+            );
+            let q = mesh_placed(
+                &mesh,
+                &p,
+                paper,
+                OutputKind::Triangles,
+                meshing::Placement::Quadric,
+            );
+            assert!(
+                q.validation.ok,
+                "{name} {metric}: {:?}",
+                q.validation.problems
+            );
+            assert!(q.refinement.placed_vertices > 0, "{name} {metric}");
+            let (ha, hq) = (deviation(&mesh, &a), deviation(&mesh, &q));
+            assert!(hq <= ha, "{name} {metric}: quadric {hq} vs anchors {ha}");
+            closer += usize::from(hq < ha);
+        }
+    }
+    assert!(closer >= 2, "closer in {closer} of 4");
+}

@@ -52,6 +52,10 @@ pub fn meshing_options(a: &ApproximateArgs) -> Result<MeshingOptions, CliError> 
             OutputKind::Polygons
         },
         polygon_angle_degrees: a.polygon_angle,
+        placement: match a.placement {
+            crate::args::PlacementArg::Anchors => vsamesh::meshing::Placement::Anchors,
+            crate::args::PlacementArg::Quadric => vsamesh::meshing::Placement::Quadric,
+        },
         ..MeshingOptions::default()
     };
     // the library checks the ranges; the command line names its options as flags

@@ -62,6 +62,7 @@ mod surface;
 mod target;
 mod validate;
 
+pub use refine::placement::{Placement, UnknownPlacement};
 pub use target::{extract_mesh_within, TargetMeshing};
 pub use validate::{validate, ValidationReference, ValidationReport};
 
@@ -221,6 +222,8 @@ pub struct MeshingOptions {
     pub polygon_angle_degrees: f64,
     /// Run the compactness edge-flip pass. Default true.
     pub flip_edges: bool,
+    /// Where the output vertices go (`refine::placement`). Default [`Placement::Anchors`].
+    pub placement: Placement,
 }
 
 impl Default for MeshingOptions {
@@ -230,6 +233,7 @@ impl Default for MeshingOptions {
             output: OutputKind::Polygons,
             polygon_angle_degrees: 20.0,
             flip_edges: true,
+            placement: Placement::Anchors,
         }
     }
 }
@@ -330,6 +334,9 @@ pub struct RefineCounts {
     pub deviation_anchors: usize,
     /// Rounds of the deviation refinement.
     pub deviation_rounds: usize,
+    /// Output vertices moved from their anchor by [`MeshingOptions::placement`] (not in
+    /// [`Self::named`] yet: the Python report takes exactly those keys).
+    pub placed_vertices: usize,
 }
 
 impl RefineCounts {
@@ -665,6 +672,7 @@ pub fn extract_mesh(
         triangulation_s += t_tri.elapsed().as_secs_f64();
         t_pass = Instant::now();
         if failed.is_empty() || pass >= MAX_MERGE_PASSES {
+            mesher.counts.placed_vertices = mesher.place_vertices(options.placement);
             let refine::Mesher {
                 anchors,
                 regions,

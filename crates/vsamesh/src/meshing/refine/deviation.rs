@@ -179,7 +179,7 @@ impl Mesher<'_> {
     }
 
     /// The BVH of the input surface, built on first use.
-    fn input_bvh(&self) -> &Bvh {
+    pub(super) fn input_bvh(&self) -> &Bvh {
         self.input.get_or_init(|| Bvh::new(self.mesh))
     }
 
@@ -310,32 +310,12 @@ impl Mesher<'_> {
         for (t, tri) in self.tris[p].iter().enumerate() {
             let corners = tri.map(|x| pos[x as usize]);
             let hint = self.dual[p].get(t).copied().filter(|&f| f != NONE);
-            let mut worst: Option<(f64, Vec3, u32)> = None;
-            for s in samples(corners, tol, false) {
-                let near = input.closest(s, hint);
-                if near.distance2 > tol2
-                    && near.distance2.is_finite()
-                    && worst.is_none_or(|w| near.distance2 > w.0)
-                {
-                    worst = Some((near.distance2, near.point, near.face));
-                }
-            }
-            let Some((d2, foot, face)) = worst else {
+            let Some((d2, foot, face)) = worst_sample(corners, tol, hint, input) else {
                 continue;
             };
             // the input vertex nearest to the foot of the worst sample, not an anchor: a corner
             // of the face it falls on, else any vertex of the triangle's cells
-            let corner = (0..3)
-                .map(|i| surf.cv[3 * face as usize + i])
-                .filter(|&w| w != NONE && !self.is_anchor[w as usize])
-                .map(|w| {
-                    (
-                        geometry::norm2(geometry::sub(surf.pos[w as usize], foot)),
-                        w,
-                    )
-                })
-                .min_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
-            let best = corner.or_else(|| {
+            let best = self.free_corner_nearest(face, foot).or_else(|| {
                 let mut best: Option<(f64, u32)> = None;
                 for &cell in tri {
                     for &f in frame.faces_in.of(cell) {
@@ -378,6 +358,22 @@ impl Mesher<'_> {
             }
         }
         out
+    }
+
+    /// The corner of input face `face` nearest `foot` that is no anchor: `(d², vertex)`, ties
+    /// by vertex id.
+    fn free_corner_nearest(&self, face: u32, foot: Vec3) -> Option<(f64, u32)> {
+        let surf = self.surf;
+        (0..3)
+            .map(|i| surf.cv[3 * face as usize + i])
+            .filter(|&w| w != NONE && !self.is_anchor[w as usize])
+            .map(|w| {
+                (
+                    geometry::norm2(geometry::sub(surf.pos[w as usize], foot)),
+                    w,
+                )
+            })
+            .min_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)))
     }
 
     /// Whether a deviation round can act on cut vertex `v`: make it an anchor, or pin it back
@@ -464,31 +460,12 @@ impl Mesher<'_> {
         }
         for (t, tri) in self.tris[p].iter().enumerate() {
             let corners = tri.map(|x| pos[x as usize]);
-            let mut worst: Option<(f64, Vec3, u32)> = None;
-            for s in samples(corners, tol, false) {
-                let c = input.closest(s, None);
-                if c.distance2 > tol2
-                    && c.distance2.is_finite()
-                    && worst.is_none_or(|w| c.distance2 > w.0)
-                {
-                    worst = Some((c.distance2, c.point, c.face));
-                }
-            }
-            let Some((d2, foot, face)) = worst else {
+            let Some((d2, foot, face)) = worst_sample(corners, tol, None, input) else {
                 continue;
             };
-            let corner = (0..3)
-                .map(|i| surf.cv[3 * face as usize + i])
-                .filter(|&w| w != NONE && !self.is_anchor[w as usize])
-                .map(|w| {
-                    (
-                        geometry::norm2(geometry::sub(surf.pos[w as usize], foot)),
-                        w,
-                    )
-                })
-                .min_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
             // a foot on another region's face: this region's own vertex nearest the foot
-            let own = corner
+            let own = self
+                .free_corner_nearest(face, foot)
                 .filter(|&(_, w)| self.patches_at(w).contains(&p))
                 .or_else(|| {
                     surf.faces_of(p)
@@ -522,6 +499,29 @@ impl Mesher<'_> {
     }
 }
 
+/// The sample of output triangle `corners` ([`samples`] at `tol`) farthest from the input,
+/// if farther than `tol`: `(d², its foot on the input, the input face of the foot)`; the first
+/// of equally far samples. `hint`: an input face near the triangle, to start the search.
+fn worst_sample(
+    corners: [Vec3; 3],
+    tol: f64,
+    hint: Option<u32>,
+    input: &Bvh,
+) -> Option<(f64, Vec3, u32)> {
+    let tol2 = tol * tol;
+    let mut worst: Option<(f64, Vec3, u32)> = None;
+    for s in samples(corners, tol, false) {
+        let near = input.closest(s, hint);
+        if near.distance2 > tol2
+            && near.distance2.is_finite()
+            && worst.is_none_or(|w| near.distance2 > w.0)
+        {
+            worst = Some((near.distance2, near.point, near.face));
+        }
+    }
+    worst
+}
+
 /// Most samples per edge of [`samples`]: a triangle gets at most `(n + 1)(n + 2) / 2`.
 const MAX_SAMPLES_PER_EDGE: usize = 12;
 
@@ -530,7 +530,7 @@ const MAX_SAMPLES_PER_EDGE: usize = 12;
 /// [`MAX_SAMPLES_PER_EDGE`] per edge), corners excluded. A triangle shorter than `tol` gets its
 /// centroid only when `small_centroid_only` (input faces: their vertices are checked on their
 /// own), else the centroid, the edge midpoints and three inner points (output triangles).
-fn samples(q: [Vec3; 3], tol: f64, small_centroid_only: bool) -> Vec<Vec3> {
+pub(super) fn samples(q: [Vec3; 3], tol: f64, small_centroid_only: bool) -> Vec<Vec3> {
     let at = |wa: f64, wb: f64, wc: f64| {
         geometry::add(
             geometry::add(geometry::scale(q[0], wa), geometry::scale(q[1], wb)),

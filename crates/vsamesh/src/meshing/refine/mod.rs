@@ -56,6 +56,7 @@ mod conflicts;
 mod deviation;
 mod fallback;
 mod fix;
+pub(crate) mod placement;
 mod planar;
 
 use super::anchors::{self, Loops, SHIFT_LIMIT};
