@@ -349,6 +349,8 @@ mod tests {
         let t = 1f64.to_radians();
         q.add_plane([0.0, 0.0, 0.0], [t.sin(), 0.0, t.cos()], 1.0);
         let x = q.minimiser([0.5, 0.0, 0.0]);
-        assert!((x[0] - 0.5).abs() < 1e-9 && x[2].abs() < 1e-2, "{x:?}");
+        // (the strong direction is the mean normal, tilted by half a degree: a step of
+        // 0.004 along it moves x by 4e-5; the 0.5 along the weak direction stays)
+        assert!((x[0] - 0.5).abs() < 1e-4 && x[2].abs() < 1e-2, "{x:?}");
     }
 }
