@@ -5,7 +5,7 @@ use clap::{Args, Parser, Subcommand, ValueEnum};
 use std::net::IpAddr;
 use std::path::PathBuf;
 use vsamesh::meshing::{
-    ChordCriterion, DEFAULT_CHORD_THRESHOLD, DEFAULT_DEVIATION_THRESHOLD,
+    ChordCriterion, Placement, DEFAULT_CHORD_THRESHOLD, DEFAULT_DEVIATION_THRESHOLD,
     DEFAULT_DISTANCE_THRESHOLD,
 };
 use vsamesh::Components;
@@ -323,6 +323,19 @@ fn chord_parser() -> impl TypedValueParser<Value = ChordCriterion> {
     .try_map(|s| s.parse::<ChordCriterion>())
 }
 
+/// The `--placement` values: the core's [`Placement`] names and [`std::str::FromStr`].
+fn placement_parser() -> impl TypedValueParser<Value = Placement> {
+    let named = |p: Placement, help: &'static str| PossibleValue::new(p.name()).help(help);
+    PossibleValuesParser::new([
+        named(Placement::Anchors, "At the anchors"),
+        named(
+            Placement::Quadric,
+            "At the quadric minimum of the input faces around each vertex, bounded and checked",
+        ),
+    ])
+    .try_map(|s| s.parse::<Placement>())
+}
+
 /// Sampling choice of `eval`.
 #[derive(Debug, Clone, Copy, ValueEnum, PartialEq, Eq)]
 pub enum SamplingArg {
@@ -371,6 +384,17 @@ pub struct ApproximateArgs {
         help_heading = "Meshing"
     )]
     pub chord_criterion: ChordCriterion,
+    /// Output vertex placement: at the anchors (the paper's projections), or moved to the
+    /// least-squares point of the input faces' planes each vertex stands for (a bounded,
+    /// checked move). Default anchors.
+    #[arg(
+        long,
+        ignore_case = true,
+        value_parser = placement_parser(),
+        default_value = Placement::default().name(),
+        help_heading = "Meshing"
+    )]
+    pub placement: Placement,
     /// Output polygons (the default).
     #[arg(long, conflicts_with = "triangles", help_heading = "Meshing")]
     pub polygons: bool,

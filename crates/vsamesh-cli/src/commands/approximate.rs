@@ -45,6 +45,7 @@ pub fn meshing_options(a: &ApproximateArgs) -> Result<MeshingOptions, CliError> 
             OutputKind::Polygons
         },
         polygon_angle_degrees: a.polygon_angle,
+        placement: a.placement,
         ..MeshingOptions::default()
     };
     // the library checks the ranges; the command line names its options as flags
