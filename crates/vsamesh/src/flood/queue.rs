@@ -152,34 +152,47 @@ impl FloodQueue {
     /// Removes and returns the heap's least key; the heap must not be empty.
     #[inline]
     fn heap_pop(&mut self) -> u64 {
-        let top = self.heap[0];
-        let last = self.heap.pop().unwrap_or(top);
-        let n = self.heap.len();
-        if n > 0 {
-            let h = &mut self.heap;
-            let mut i = 0;
-            loop {
-                let c = 4 * i + 1;
-                if c >= n {
-                    break;
+        let h = &mut self.heap;
+        let top = h[0];
+        let last = h.pop().unwrap_or(top);
+        let n = h.len();
+        if n == 0 {
+            return top;
+        }
+        let mut i = 0;
+        loop {
+            let c = 4 * i + 1;
+            // the least of up to four children (keys are distinct but for equal entries of
+            // the unfiltered flood, which are interchangeable, so the pop order is the same
+            // whichever of two equal children moves up)
+            let (m, mk) = if let Some(ch) = h.get(c..c + 4) {
+                let (a, b) = if ch[1] < ch[0] { (1, ch[1]) } else { (0, ch[0]) };
+                let (d, e) = if ch[3] < ch[2] { (3, ch[3]) } else { (2, ch[2]) };
+                if e < b {
+                    (c + d, e)
+                } else {
+                    (c + a, b)
                 }
-                // smallest of up to four children
+            } else if c < n {
                 let mut m = c;
                 let mut mk = h[c];
-                for (j, &key) in h.iter().enumerate().take((c + 4).min(n)).skip(c + 1) {
+                for (j, &key) in h[c + 1..n].iter().enumerate() {
                     if key < mk {
                         mk = key;
-                        m = j;
+                        m = c + 1 + j;
                     }
                 }
-                if mk >= last {
-                    break;
-                }
-                h[i] = mk;
-                i = m;
+                (m, mk)
+            } else {
+                break;
+            };
+            if mk >= last {
+                break;
             }
-            h[i] = last;
+            h[i] = mk;
+            i = m;
         }
+        h[i] = last;
         top
     }
 
