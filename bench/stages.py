@@ -8,6 +8,11 @@ A stage's median and the total's are taken separately, so the shares need not ad
 
     python3 bench/stages.py --bin target/release/vsamesh --meshes ../shared/meshes \
         --mesh fandisk mech-holes-shark armadillo stanford-bunny stanford-dragon --threads 1 2
+
+With `--base OTHER_BINARY` the two binaries run in alternation (base, then this one, `--runs`
+pairs per mesh and thread count, so that a loaded machine slows both alike) and the table
+gives this binary's medians with the base's in brackets and, last, the median of the per-pair
+ratios of the totals (this / base).
 """
 
 import argparse
@@ -50,23 +55,39 @@ def main() -> None:
     ap.add_argument("--mesh", nargs="+", default=["fandisk", "mech-holes-shark", "armadillo"])
     ap.add_argument("--threads", nargs="+", type=int, default=[1, 2])
     ap.add_argument("--runs", type=int, default=3)
+    ap.add_argument("--base", help="a second binary run in alternation (paired timings)")
     ap.add_argument("--json", help="also write the medians to this file")
     ap.add_argument("extra", nargs="*", help="more `approximate` options, after --")
     a = ap.parse_args()
     root = Path(a.meshes)
     cols = STAGES + ["other_s", "total_s"]
-    print("| mesh | threads | " + " | ".join(c[:-2] for c in cols) + " |")
-    print("|---|---:|" + "---:|" * len(cols))
+    head = "| mesh | threads | " + " | ".join(c[:-2] for c in cols)
+    print(head + (" | ratio |" if a.base else " |"))
+    print("|---|---:|" + "---:|" * (len(cols) + (1 if a.base else 0)))
     results = []
     for name in a.mesh:
         mesh = find_mesh(root, name)
         for threads in a.threads:
-            runs = [run_once(a.bin, mesh, threads, a.extra) for _ in range(a.runs)]
+            runs, base_runs = [], []
+            for _ in range(a.runs):
+                if a.base:
+                    base_runs.append(run_once(a.base, mesh, threads, a.extra))
+                runs.append(run_once(a.bin, mesh, threads, a.extra))
             med = {c: statistics.median(r[c] for r in runs) for c in cols}
             total = med["total_s"]
-            cells = [f"{med[c]:.3f} ({100 * med[c] / total:.0f} %)" for c in STAGES + ["other_s"]]
-            print(f"| {name} | {threads} | " + " | ".join(cells) + f" | {total:.3f} |")
-            results.append({"mesh": name, "threads": threads, **med})
+            if a.base:
+                bmed = {c: statistics.median(r[c] for r in base_runs) for c in cols}
+                ratio = statistics.median(
+                    r["total_s"] / b["total_s"] for r, b in zip(runs, base_runs))
+                cells = [f"{med[c]:.3f} ({bmed[c]:.3f})" for c in cols]
+                print(f"| {name} | {threads} | " + " | ".join(cells) + f" | {ratio:.3f} |")
+                results.append({"mesh": name, "threads": threads, **med,
+                                "base": bmed, "total_ratio": ratio})
+            else:
+                cells = [f"{med[c]:.3f} ({100 * med[c] / total:.0f} %)"
+                         for c in STAGES + ["other_s"]]
+                print(f"| {name} | {threads} | " + " | ".join(cells) + f" | {total:.3f} |")
+                results.append({"mesh": name, "threads": threads, **med})
     if a.json:
         Path(a.json).write_text(json.dumps(results, indent=1) + "\n")
 

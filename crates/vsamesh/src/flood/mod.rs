@@ -22,7 +22,7 @@ mod relax;
 
 use crate::graph::Neighbours;
 use crate::mesh::topology::NO_FACE;
-use crate::metric::{FaceData, Metric, Moments, Plane};
+use crate::metric::{FaceData, Metric, MetricKind, Moments, Plane};
 use rayon::prelude::*;
 
 pub use queue::FloodQueue;
@@ -342,6 +342,26 @@ pub fn region_moments<M: Metric>(
     k: usize,
     only: Option<&[bool]>,
 ) -> Vec<Moments> {
+    if M::KIND == MetricKind::L21 {
+        // L²,¹ leaves the second moments zero: the sums skip them (adding +0 to sums that
+        // start at +0 leaves them +0, so the result is bit for bit that of the full sum)
+        return reduce_by_label(
+            labels,
+            k,
+            Moments::default(),
+            only,
+            |acc, f, _| {
+                let m = M::face_moments(data, f);
+                debug_assert!(m.second == [0.0; 6]);
+                acc.area += m.area;
+                for d in 0..3 {
+                    acc.normal_sum[d] += m.normal_sum[d];
+                    acc.first[d] += m.first[d];
+                }
+            },
+            |t, p| t.add(p),
+        );
+    }
     reduce_by_label(
         labels,
         k,

@@ -166,8 +166,16 @@ impl FloodQueue {
             // the unfiltered flood, which are interchangeable, so the pop order is the same
             // whichever of two equal children moves up)
             let (m, mk) = if let Some(ch) = h.get(c..c + 4) {
-                let (a, b) = if ch[1] < ch[0] { (1, ch[1]) } else { (0, ch[0]) };
-                let (d, e) = if ch[3] < ch[2] { (3, ch[3]) } else { (2, ch[2]) };
+                let (a, b) = if ch[1] < ch[0] {
+                    (1, ch[1])
+                } else {
+                    (0, ch[0])
+                };
+                let (d, e) = if ch[3] < ch[2] {
+                    (3, ch[3])
+                } else {
+                    (2, ch[2])
+                };
                 if e < b {
                     (c + d, e)
                 } else {

@@ -3,9 +3,15 @@
 
 use super::{ApproxError, Approximator};
 use crate::flood::UNASSIGNED;
+use crate::graph::Neighbours;
 use crate::mesh::topology::NO_FACE;
 use crate::metric;
 use rayon::prelude::*;
+
+/// Up to this many faces, [`Approximator::adjacent_regions`] runs as a plain loop on the
+/// calling thread (measured on fandisk, 13K faces, one thread: 115 → 36 instructions per face
+/// against the parallel iterator chain).
+const SERIAL_FACES: usize = 1 << 16;
 
 /// Cheapest first; ties by labels (a total order, for determinism).
 fn by_cost(a: &MergeCandidate, b: &MergeCandidate) -> std::cmp::Ordering {
@@ -24,6 +30,47 @@ pub struct MergeCandidate {
     pub j: usize,
     /// Distortion added by the merge: `E(R_i ∪ R_j) − E(R_i) − E(R_j)`, from moments.
     pub cost: f64,
+}
+
+/// The label pairs `l << 32 | m`, `l < m`, of the faces across every edge and extra neighbour
+/// pair of faces labelled `l` and `m`, sorted and deduplicated: on the calling thread with
+/// `serial` (a plain loop), otherwise in parallel (the same set, sorted: the same result).
+fn adjacent_pairs(
+    labels: &[u32],
+    neighbors: &[[u32; 3]],
+    extra: &Neighbours,
+    serial: bool,
+) -> Vec<u64> {
+    let pair = |l: u32, g: u32| {
+        // NO_FACE is out of range
+        let m = *labels.get(g as usize)?;
+        (l < m).then_some((u64::from(l) << 32) | u64::from(m))
+    };
+    let mut pairs: Vec<u64> = if serial {
+        let mut pairs = Vec::new();
+        for (&l, nb) in labels.iter().zip(neighbors) {
+            pairs.extend(nb.iter().filter_map(|&g| pair(l, g)));
+        }
+        if !extra.is_empty() {
+            for (f, &l) in labels.iter().enumerate() {
+                pairs.extend(extra.of(f).iter().filter_map(|&g| pair(l, g)));
+            }
+        }
+        pairs.sort_unstable();
+        pairs
+    } else {
+        let mut pairs: Vec<u64> = (labels.par_iter().zip(neighbors).enumerate())
+            .flat_map_iter(|(f, (&l, nb))| {
+                nb.iter()
+                    .chain(extra.of(f))
+                    .filter_map(move |&g| pair(l, g))
+            })
+            .collect();
+        pairs.par_sort_unstable();
+        pairs
+    };
+    pairs.dedup();
+    pairs
 }
 
 impl Approximator {
@@ -77,27 +124,8 @@ impl Approximator {
     /// Pairs `(i, j)`, `i < j`, of regions sharing at least one edge (or an extra
     /// neighbour pair, see [`crate::graph`]), sorted.
     pub fn adjacent_regions(&self) -> Vec<(usize, usize)> {
-        let mut pairs: Vec<u64> = self
-            .labels
-            .par_iter()
-            .enumerate()
-            .flat_map_iter(|(f, &l)| {
-                let extra = self.extra.of(f).iter().copied();
-                self.neighbors[f]
-                    .into_iter()
-                    .chain(extra)
-                    .filter_map(move |g| {
-                        if g == NO_FACE {
-                            return None;
-                        }
-                        let m = self.labels[g as usize];
-                        (l < m).then_some((u64::from(l) << 32) | u64::from(m))
-                    })
-            })
-            .collect();
-        pairs.par_sort_unstable();
-        pairs.dedup();
-        pairs
+        let serial = self.labels.len() <= SERIAL_FACES;
+        adjacent_pairs(&self.labels, &self.neighbors, &self.extra, serial)
             .into_iter()
             .map(|p| ((p >> 32) as usize, (p & 0xffff_ffff) as usize))
             .collect()
@@ -386,5 +414,45 @@ impl Approximator {
         self.reflood(&seeds);
         self.refit();
         Ok(moves.len())
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+    use crate::mesh::topology::Topology;
+
+    /// The plain loop and the parallel pass give the same pairs, with and without extra
+    /// neighbours, and both are the brute-force set.
+    #[test]
+    fn adjacent_pairs_serial_equals_parallel() {
+        let mesh = crate::shapes::icosphere(3);
+        let topo = Topology::new(&mesh);
+        let n = mesh.num_faces();
+        let labels: Vec<u32> = (0..n as u32).map(|f| (f * 7 + f / 11) % 13).collect();
+        let extra = Neighbours::from_pairs(
+            n,
+            (0..n as u32)
+                .filter(|f| f % 9 == 0)
+                .map(|f| (f, (f * 5 + 17) % n as u32)),
+        )
+        .unwrap()
+        .without_edges_of(&topo.neighbors);
+        for extra in [Neighbours::none(), extra] {
+            let serial = adjacent_pairs(&labels, &topo.neighbors, &extra, true);
+            let parallel = adjacent_pairs(&labels, &topo.neighbors, &extra, false);
+            assert_eq!(serial, parallel);
+            let mut brute = std::collections::BTreeSet::new();
+            for f in 0..n {
+                for &g in topo.neighbors[f].iter().chain(extra.of(f)) {
+                    if g != NO_FACE && labels[f] < labels[g as usize] {
+                        brute.insert(u64::from(labels[f]) << 32 | u64::from(labels[g as usize]));
+                    }
+                }
+            }
+            assert_eq!(serial, brute.into_iter().collect::<Vec<_>>());
+            assert!(!serial.is_empty());
+        }
     }
 }
