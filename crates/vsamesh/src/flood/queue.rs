@@ -166,21 +166,14 @@ impl FloodQueue {
             // the unfiltered flood, which are interchangeable, so the pop order is the same
             // whichever of two equal children moves up)
             let (m, mk) = if let Some(ch) = h.get(c..c + 4) {
-                let (a, b) = if ch[1] < ch[0] {
-                    (1, ch[1])
-                } else {
-                    (0, ch[0])
-                };
-                let (d, e) = if ch[3] < ch[2] {
-                    (3, ch[3])
-                } else {
-                    (2, ch[2])
-                };
-                if e < b {
-                    (c + d, e)
-                } else {
-                    (c + a, b)
-                }
+                // branch-free (the comparisons are coin flips a predictor cannot learn):
+                // the least of each pair, then of the two winners, and its index by
+                // arithmetic on the comparison bits
+                let low = usize::from(ch[1] < ch[0]);
+                let high = 2 + usize::from(ch[3] < ch[2]);
+                let (k_low, k_high) = (ch[0].min(ch[1]), ch[2].min(ch[3]));
+                let pick = usize::from(k_high < k_low);
+                (c + low + pick * (high - low), k_low.min(k_high))
             } else if c < n {
                 let mut m = c;
                 let mut mk = h[c];

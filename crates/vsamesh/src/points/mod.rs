@@ -41,10 +41,10 @@ pub use pipeline::{partition_points, partition_points_with_cancel};
 
 use crate::geometry::{self, Vec3};
 use crate::graph::{self, Neighbours};
+use crate::lloyd::{ApproxError, PartitionOptions};
 use crate::mesh::io::IoError;
 use crate::mesh::topology::NO_FACE;
 use crate::metric::{MetricKind, Plane};
-use crate::lloyd::{ApproxError, PartitionOptions};
 use nalgebra::{Matrix3, SymmetricEigen};
 use std::time::Instant;
 use thiserror::Error;

@@ -5,10 +5,10 @@ use super::{
     proxy_statistics, PointCloud, PointError, PointOptions, PointPartition, PointProxy,
     PreparedCloud,
 };
-use crate::graph::Elements;
-use crate::metric::Plane;
 use crate::cancel::Cancel;
+use crate::graph::Elements;
 use crate::lloyd::{ApproxError, Approximator, ModelOptions, Progress, DEFAULT_K};
+use crate::metric::Plane;
 
 /// Partitions a point cloud into planar proxies (module doc of [`super`]): labels per input
 /// point, per-proxy planes with their RMS and extent.
