@@ -19,7 +19,7 @@
 
 use super::EvalError;
 use crate::geometry::{self, Vec3};
-use crate::mesh::stats::analysis::{half_edge, HalfEdges};
+use crate::mesh::halfedge::{half_edge, HalfEdges};
 use crate::mesh::TriMesh;
 use rayon::prelude::*;
 

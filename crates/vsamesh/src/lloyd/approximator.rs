@@ -6,7 +6,8 @@ use crate::cancel::Cancel;
 use crate::flood::{self, order, FloodQueue, Node, RegionStats, RelaxScratch, UNASSIGNED};
 use crate::geometry::{self, Vec3};
 use crate::graph::{self, Elements, Neighbours};
-use crate::mesh::topology::{Topology, NO_FACE};
+use crate::mesh::halfedge::{FaceId, HalfEdge};
+use crate::mesh::topology::NO_FACE;
 use crate::mesh::{MeshError, TriMesh};
 use crate::metric::{FaceData, MetricKind, Moments, Plane};
 use crate::metric::{L2Face, L2, L21};
@@ -31,6 +32,20 @@ fn scale_exponent(diagonal: f64) -> i32 {
         -(diagonal.log2().floor() as i32)
     }
 }
+/// Elements in internal (Morton) order, as both constructors prepare them.
+struct Ordered {
+    /// Internal position → input element.
+    perm: Vec<u32>,
+    /// Input element → internal position.
+    inv: Vec<u32>,
+    /// Centroids in the frame.
+    centroid: Vec<Vec3>,
+    /// Positions in the frame, renumbered by first use.
+    positions: Vec<Vec3>,
+    /// Corners of each element, renumbered.
+    triangles: Vec<[u32; 3]>,
+}
+
 /// The element graph of an engine, internal order.
 struct Graph {
     neighbors: Vec<[u32; 3]>,
@@ -82,6 +97,23 @@ impl Frame {
     /// An input position in the frame.
     fn local(&self, p: Vec3) -> Vec3 {
         geometry::scale(geometry::sub(p, self.origin), self.length_scale)
+    }
+
+    /// The elements with `corners` over `input` positions in internal order: Morton order of
+    /// their centroids ([`Frame::order`]), then vertices renumbered ([`Frame::renumber`]).
+    fn ordered(&self, input: &[Vec3], corners: &[[u32; 3]]) -> Ordered {
+        let (perm, inv, centroid) = self.order(corners.len(), |f| {
+            let [a, b, c] = corners[f].map(|v| input[v as usize]);
+            geometry::scale(geometry::add(geometry::add(a, b), c), 1.0 / 3.0)
+        });
+        let (positions, triangles) = self.renumber(input, corners, &perm);
+        Ordered {
+            perm,
+            inv,
+            centroid,
+            positions,
+            triangles,
+        }
     }
 
     /// The Morton order of `n` elements by their (input) centroids: the permutation
@@ -220,27 +252,30 @@ impl Approximator {
             validate_weights(w, nf)?;
         }
         let frame = Frame::new(mesh.bounding_box(), options.metric)?;
-        let (perm, inv, centroid) = frame.order(nf, |f| {
-            let [a, b, c] = mesh.corners(f);
-            geometry::scale(geometry::add(geometry::add(a, b), c), 1.0 / 3.0)
-        });
-        let (positions, triangles) = frame.renumber(mesh.positions(), mesh.triangles(), &perm);
+        let ordered = frame.ordered(mesh.positions(), mesh.triangles());
+        let (perm, inv) = (&ordered.perm, &ordered.inv);
 
-        // the adjacency of the renumbered faces is that of the input, renumbered (it depends
-        // on which faces share which edges only); built in internal order it is built with
-        // the locality of that order, and its components come numbered by their first face
-        // in internal order
-        let Topology {
-            neighbors,
-            component,
-            num_components,
-            ..
-        } = Topology::from_triangles(&triangles, positions.len());
+        // the adjacency of the renumbered faces is that of the input (the mesh's cached
+        // connectivity, shared with the meshing) with faces renumbered; its components come
+        // numbered by their first face in internal order
+        let connectivity = mesh.connectivity();
+        let neighbors: Vec<[u32; 3]> = perm
+            .par_iter()
+            .map(|&f| {
+                [0, 1, 2].map(|i| {
+                    connectivity
+                        .opposite(HalfEdge::new(FaceId(f), i))
+                        .map_or(NO_FACE, |o| inv[o.face().index()])
+                })
+            })
+            .collect();
+        let (component, num_components) = graph::components(&neighbors, &Neighbours::none());
 
-        let (area, raw_normal): (Vec<f64>, Vec<Vec3>) = triangles
+        let (area, raw_normal): (Vec<f64>, Vec<Vec3>) = ordered
+            .triangles
             .par_iter()
             .map(|t| {
-                let c = t.map(|v| positions[v as usize]);
+                let c = t.map(|v| ordered.positions[v as usize]);
                 let av = geometry::triangle_area_vector(c[0], c[1], c[2]);
                 let a = geometry::norm(av);
                 let n = if a > 0.0 {
@@ -259,14 +294,6 @@ impl Approximator {
             }
             _ => raw_normal,
         };
-        let data = FaceData {
-            origin: frame.origin,
-            area,
-            normal,
-            centroid,
-            positions,
-            triangles,
-        };
         let graph = Graph {
             neighbors,
             extra: Neighbours::none(),
@@ -274,7 +301,7 @@ impl Approximator {
             num_components,
         };
         Ok(Self::assemble(
-            options, data, graph, perm, inv, &frame, true,
+            options, &frame, ordered, area, normal, graph, true,
         ))
     }
 
@@ -319,11 +346,8 @@ impl Approximator {
             }
         }
         let frame = Frame::new((lo, hi), options.metric)?;
-        let (perm, inv, centroid) = frame.order(n, |f| {
-            let [a, b, c] = corner(f);
-            geometry::scale(geometry::add(geometry::add(a, b), c), 1.0 / 3.0)
-        });
-        let (positions, triangles) = frame.renumber(positions_in, &elements.corners, &perm);
+        let ordered = frame.ordered(positions_in, &elements.corners);
+        let perm = &ordered.perm;
         let area2 = frame.length_scale * frame.length_scale;
         let area = perm
             .iter()
@@ -334,16 +358,8 @@ impl Approximator {
             .map(|&f| geometry::normalize(elements.normal[f as usize]).unwrap_or([0.0; 3]))
             .collect();
         let neighbors = vec![[NO_FACE; 3]; n];
-        let extra = elements.neighbours.renumbered(&inv);
+        let extra = elements.neighbours.renumbered(&ordered.inv);
         let (component, num_components) = graph::components(&neighbors, &extra);
-        let data = FaceData {
-            origin: frame.origin,
-            area,
-            normal,
-            centroid,
-            positions,
-            triangles,
-        };
         let graph = Graph {
             neighbors,
             extra,
@@ -351,20 +367,36 @@ impl Approximator {
             num_components,
         };
         Ok(Self::assemble(
-            options, data, graph, perm, inv, &frame, false,
+            options, &frame, ordered, area, normal, graph, false,
         ))
     }
 
-    /// The engine over prepared elements (internal order).
+    /// The engine over prepared elements (internal order): `area` and `normal` per element,
+    /// `triangles` whether they are a mesh's faces.
     fn assemble(
         options: &ModelOptions,
-        data: FaceData,
-        graph: Graph,
-        perm: Vec<u32>,
-        inv: Vec<u32>,
         frame: &Frame,
+        ordered: Ordered,
+        area: Vec<f64>,
+        normal: Vec<Vec3>,
+        graph: Graph,
         triangles: bool,
     ) -> Self {
+        let Ordered {
+            perm,
+            inv,
+            centroid,
+            positions,
+            triangles: corners,
+        } = ordered;
+        let data = FaceData {
+            origin: frame.origin,
+            area,
+            normal,
+            centroid,
+            positions,
+            triangles: corners,
+        };
         let Graph {
             neighbors,
             extra,

@@ -3,12 +3,14 @@
 //! * [`TriMesh`] — positions (`f64`) and triangles (`u32` indices), built by [`TriMesh::new`],
 //!   which rejects empty meshes, out-of-range indices and non-finite coordinates.
 //! * [`io`] — OBJ, OFF, PLY and STL readers and OBJ/OFF/PLY writers.
-//! * [`topology`] — face adjacency across manifold edges, components, boundary loops,
-//!   non-manifold edges and vertices.
+//! * [`halfedge`] — the one connectivity layer: typed ids, half-edges `3 f + i`, opposite
+//!   half-edges, vertex fans; built once per mesh ([`TriMesh::connectivity`]).
+//! * [`topology`] — face adjacency across manifold edges, components, edge counts.
 //! * [`repair`] — the reported clean-up applied on load (welding, duplicate/degenerate faces,
 //!   orientation, non-manifold cuts).
 //! * [`stats`] — the numbers `vsamesh info` prints.
 
+pub mod halfedge;
 pub mod io;
 pub mod per_face;
 pub mod poly;
@@ -19,6 +21,8 @@ pub mod topology;
 pub use poly::PolyMesh;
 
 use crate::geometry::{self, Vec3};
+use halfedge::Connectivity;
+use std::sync::{Arc, OnceLock};
 use thiserror::Error;
 
 /// Why a set of arrays is not a valid triangle mesh.
@@ -83,6 +87,25 @@ pub const MAX_ELEMENTS: usize = (1 << 30) - 1;
 pub struct TriMesh {
     positions: Vec<Vec3>,
     triangles: Vec<[u32; 3]>,
+    /// The connectivity, built on first use and shared by clones.
+    connectivity: Cache,
+}
+
+/// The lazily built [`Connectivity`] of a [`TriMesh`]: a function of the triangles, so it takes
+/// no part in equality and prints as nothing.
+#[derive(Clone, Default)]
+struct Cache(OnceLock<Arc<Connectivity>>);
+
+impl PartialEq for Cache {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
+}
+
+impl std::fmt::Debug for Cache {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("..")
+    }
 }
 
 impl TriMesh {
@@ -123,7 +146,17 @@ impl TriMesh {
         Ok(Self {
             positions,
             triangles,
+            connectivity: Cache::default(),
         })
+    }
+
+    /// The connectivity of the non-degenerate faces ([`Connectivity::new`]): built on the
+    /// first call (O(F + V)), then shared by every stage that reads the mesh — the Lloyd
+    /// engine's adjacency, the meshing's cut surface, [`topology`] and [`stats`].
+    pub fn connectivity(&self) -> &Connectivity {
+        self.connectivity
+            .0
+            .get_or_init(|| Arc::new(Connectivity::new(&self.triangles, self.positions.len())))
     }
 
     /// Vertex positions, `#V` entries.

@@ -28,9 +28,8 @@
 //! and union-find passes over the `3F` corners — O(F log F + V) at worst, O(F + V) memory, no
 //! recursion.
 
-use super::stats::analysis::{
-    is_degenerate, position_key, Adjacency, Fans, HalfEdges, Orientation,
-};
+use super::halfedge::{cut_fans, is_degenerate, Connectivity, FanEdges};
+use super::stats::analysis::{position_key, Orientation};
 use super::{MeshError, TriMesh};
 use crate::geometry::{self, Vec3};
 use std::fmt;
@@ -261,14 +260,14 @@ pub fn repair(mesh: &TriMesh, options: &RepairOptions) -> Result<Repaired, Repai
         input_face,
     } = select_faces(&welded, options, &mut report)?;
     drop(welded);
-    let (vertex_source, half) =
+    let (vertex_source, connectivity) =
         renumber_vertices(&mut tris, mesh.num_vertices(), options, &mut report);
     let positions: Vec<Vec3> = vertex_source
         .iter()
         .map(|&v| mesh.positions()[v as usize])
         .collect();
     if options.orient {
-        orient(&mut tris, &positions, half, &mut report);
+        orient(&mut tris, &positions, connectivity, &mut report);
     }
     Ok(Repaired {
         mesh: TriMesh::new(positions, tris)?,
@@ -396,27 +395,52 @@ fn select_faces(
 /// Gives every output vertex a number — one per fan of each vertex when cutting, one per used
 /// vertex otherwise — and rewrites `tris` with them. Output vertices are sorted by the vertex
 /// they copy, then by the lowest corner of their fan. Returns the source vertex of each, and
-/// the half-edges of `tris` when they are still those of the renumbered faces: when no vertex
-/// was split, the renumbering keeps the order of vertex ids, hence the grouping and order of
-/// the half-edges.
+/// the connectivity of `tris` when it is still that of the renumbered faces: when no vertex
+/// was split, the renumbering keeps the order of vertex ids, hence which half-edges pair up.
 fn renumber_vertices(
     tris: &mut [[u32; 3]],
     num_vertices: usize,
     options: &RepairOptions,
     report: &mut RepairReport,
-) -> (Vec<u32>, Option<HalfEdges>) {
-    let half = HalfEdges::new(tris, num_vertices);
-    let mut fans = Fans::new(tris, &half, num_vertices);
+) -> (Vec<u32>, Option<Connectivity>) {
+    let connectivity = Connectivity::new(tris, num_vertices);
+    let fans = cut_fans(tris, num_vertices, &connectivity, FanEdges::Manifold);
     if options.cut_nonmanifold {
-        report.nonmanifold_edges_cut = half.edges().filter(|e| e.len() > 2).count();
-        for &n in &fans.per_vertex {
-            if n > 1 {
+        report.nonmanifold_edges_cut = connectivity.nonmanifold_edges();
+        for run in fans.source.chunk_by(|a, b| a == b) {
+            if run.len() > 1 {
                 report.nonmanifold_vertices_split += 1;
-                report.vertices_added += n as usize - 1;
+                report.vertices_added += run.len() - 1;
             }
         }
     }
-    let corners = &mut fans.corners;
+    if options.cut_nonmanifold && !tris.iter().any(|&t| is_degenerate(t)) {
+        // the fans are the output vertices, numbered as below
+        for (c, v) in tris.as_flattened_mut().iter_mut().enumerate() {
+            *v = fans.fan[c].0;
+        }
+        let vertex_source: Vec<u32> = fans.source.iter().map(|v| v.0).collect();
+        let distinct = vertex_source.chunk_by(|a, b| a == b).count();
+        report.unreferenced_vertices = num_vertices - report.welded_vertices - distinct;
+        let kept = (distinct == vertex_source.len()).then_some(connectivity);
+        return (vertex_source, kept);
+    }
+    // otherwise the corners of one fan in one class (corners of degenerate faces singletons),
+    // joined below as the options ask
+    let mut corners = crate::union_find::UnionFind::new(3 * tris.len());
+    let mut first = vec![u32::MAX; fans.len()];
+    for (c, fan) in fans.fan.iter().enumerate() {
+        if fan.is_some() {
+            let f = &mut first[fan.index()];
+            if *f == u32::MAX {
+                *f = c as u32;
+            } else {
+                corners.union(*f, c as u32);
+            }
+        }
+    }
+    drop(fans);
+    let corners = &mut corners;
 
     // join corners that must share a vertex beyond the fans: all corners of a vertex when not
     // cutting; a degenerate face's corner with its vertex's anchor, the lowest non-degenerate
@@ -468,24 +492,23 @@ fn renumber_vertices(
     let vertex_source: Vec<u32> = classes.iter().map(|&(v, _)| v).collect();
     let distinct = vertex_source.chunk_by(|a, b| a == b).count();
     report.unreferenced_vertices = num_vertices - report.welded_vertices - distinct;
-    let kept = (distinct == vertex_source.len()).then_some(half);
+    let kept = (distinct == vertex_source.len()).then_some(connectivity);
     (vertex_source, kept)
 }
 
 /// Orients every orientable component consistently, flipping its minority parity class:
 /// fewer faces, then smaller area; on a full tie the class of the component's lowest face is
 /// kept. Non-orientable components are counted and left as they are.
-/// `half`: the half-edges of `tris` if known.
+/// `connectivity`: that of `tris` if known.
 fn orient(
     tris: &mut [[u32; 3]],
     positions: &[Vec3],
-    half: Option<HalfEdges>,
+    connectivity: Option<Connectivity>,
     report: &mut RepairReport,
 ) {
-    let half = half.unwrap_or_else(|| HalfEdges::new(tris, positions.len()));
-    let adjacency = Adjacency::new(tris, &half);
-    drop(half);
-    let orientation = Orientation::new(tris, &adjacency);
+    let connectivity = connectivity.unwrap_or_else(|| Connectivity::new(tris, positions.len()));
+    let orientation = Orientation::new(tris, &connectivity);
+    drop(connectivity);
     // per component and parity class (class `false` holds the lowest face): (faces, area)
     let mut tally = vec![[(0usize, 0.0f64); 2]; orientation.num_components()];
     for (f, t) in tris.iter().enumerate() {

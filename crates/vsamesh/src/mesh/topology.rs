@@ -5,11 +5,11 @@
 //! same vertex) are barriers: no region grows across them. Components are the connected parts
 //! of that graph, so every component needs at least one proxy.
 //!
-//! Construction sorts the `3F` half-edges by their undirected key (bucketed by lower vertex,
-//! then sorted within each vertex's few edges): O(F + V) time for bounded vertex degrees,
-//! O(F + V) memory, no recursion.
+//! The adjacency is read off the mesh's [`Connectivity`] (built once, see
+//! [`halfedge`](super::halfedge)): O(F + V) time and memory for bounded vertex degrees, no
+//! recursion.
 
-use super::stats::analysis::{half_edge, HalfEdges};
+use super::halfedge::{is_degenerate, Connectivity};
 use super::TriMesh;
 
 /// Marker for "no neighbour" in [`Topology::neighbors`].
@@ -36,50 +36,30 @@ pub struct Topology {
 }
 
 impl Topology {
-    /// Builds the adjacency of `mesh`. O(F log F).
+    /// Builds the adjacency of `mesh`: from its cached [`TriMesh::connectivity`], or, when it
+    /// has degenerate faces (whose edges between distinct vertices are barriers here too), from
+    /// [`Connectivity::with_degenerate`]. O(F + V).
     pub fn new(mesh: &TriMesh) -> Self {
-        Self::from_triangles(mesh.triangles(), mesh.num_vertices())
+        if mesh.triangles().iter().any(|&t| is_degenerate(t)) {
+            let all = Connectivity::with_degenerate(mesh.triangles(), mesh.num_vertices());
+            Self::from_connectivity(&all)
+        } else {
+            Self::from_connectivity(mesh.connectivity())
+        }
     }
 
-    /// [`Topology::new`] of the faces `tris` over vertices `0..num_vertices`.
-    pub(crate) fn from_triangles(tris: &[[u32; 3]], num_vertices: usize) -> Self {
-        let nf = tris.len();
-        // half-edges grouped by undirected edge, skipping degenerate ones
-        let half = HalfEdges::with_faces(tris, num_vertices, |_| true);
-        let mut neighbors = vec![[NO_FACE; 3]; nf];
-        let (mut boundary_edges, mut nonmanifold_edges, mut inconsistent_edges) = (0, 0, 0);
-        let mut num_edges = 0;
-        for edge in half.edges() {
-            num_edges += 1;
-            match *edge {
-                [_] => boundary_edges += 1,
-                [h0, h1] => {
-                    let (h0, h1) = (half_edge(h0) as usize, half_edge(h1) as usize);
-                    let (f0, s0, f1, s1) = (h0 / 3, h0 % 3, h1 / 3, h1 % 3);
-                    if f0 == f1 {
-                        // a face folded onto itself: treat as a barrier
-                        nonmanifold_edges += 1;
-                    } else {
-                        neighbors[f0][s0] = f1 as u32;
-                        neighbors[f1][s1] = f0 as u32;
-                        if tris[f0][s0] == tris[f1][s1] {
-                            inconsistent_edges += 1;
-                        }
-                    }
-                }
-                _ => nonmanifold_edges += 1,
-            }
-        }
-
+    /// The adjacency across the manifold edges of `connectivity`.
+    fn from_connectivity(connectivity: &Connectivity) -> Self {
+        let neighbors = connectivity.face_neighbors(NO_FACE);
         let (component, num_components) = components(&neighbors);
         Self {
             neighbors,
             component,
             num_components,
-            boundary_edges,
-            nonmanifold_edges,
-            inconsistent_edges,
-            num_edges,
+            boundary_edges: connectivity.boundary_edges(),
+            nonmanifold_edges: connectivity.nonmanifold_edges(),
+            inconsistent_edges: connectivity.inconsistent_edges(),
+            num_edges: connectivity.num_edges(),
         }
     }
 

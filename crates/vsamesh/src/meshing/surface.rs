@@ -14,37 +14,35 @@
 //! A patch is a connected set of faces with the same label (a region of the partition; a label
 //! whose faces are not connected gives several patches sharing one proxy).
 //!
-//! Half-edge `h = 3 f + i` runs from corner `i` to corner `i + 1 mod 3` of face `f`.
+//! Half-edge `h = 3 f + i` runs from corner `i` to corner `i + 1 mod 3` of face `f`
+//! ([`halfedge`](crate::mesh::halfedge)): the opposite half-edges are read off the mesh's cached
+//! [`Connectivity`](crate::mesh::halfedge::Connectivity), the same arrays the Lloyd engine's
+//! adjacency comes from, and the cut vertices are its
+//! [`FanEdges::Oriented`] fans ([`cut_fans`]), the same cut the load-time repair makes with
+//! [`FanEdges::Manifold`].
 //!
-//! Cost: O(F · d) for the opposite half-edges (d = vertex degree; parallel) and the cut vertices
-//! (a small union–find over each vertex's corners), O(F) for the patches. No recursion.
+//! Cost: O(F) for the opposite half-edges (parallel), O(F · log d) for the cut vertices (d =
+//! vertex degree; a small union–find over each vertex's corners, parallel), O(F) for the
+//! patches. No recursion.
 
 use crate::geometry::Vec3;
+use crate::mesh::halfedge::{cut_fans, is_degenerate, FanEdges, HalfEdge};
 use crate::mesh::TriMesh;
-use crate::union_find::UnionFind;
 use rayon::prelude::*;
 
 /// "No such element" marker in the flat arrays of this module.
 pub(crate) const NONE: u32 = u32::MAX;
 
-/// Next half-edge in the same face.
+/// Next half-edge in the same face ([`HalfEdge::next`] of a raw id).
 #[inline]
 pub(crate) fn next(h: u32) -> u32 {
-    if h % 3 == 2 {
-        h - 2
-    } else {
-        h + 1
-    }
+    HalfEdge(h).next().0
 }
 
-/// Previous half-edge in the same face.
+/// Previous half-edge in the same face ([`HalfEdge::prev`] of a raw id).
 #[inline]
 pub(crate) fn prev(h: u32) -> u32 {
-    if h % 3 == 0 {
-        h + 2
-    } else {
-        h - 1
-    }
+    HalfEdge(h).prev().0
 }
 
 /// The cut surface and its patches (see the module documentation).
@@ -84,127 +82,30 @@ impl Surface {
         s
     }
 
-    /// Cuts `mesh` (no patches yet: see [`Surface::set_patches`]).
+    /// Cuts `mesh` (no patches yet: see [`Surface::set_patches`]), reading its cached
+    /// [`TriMesh::connectivity`].
     pub fn cut(mesh: &TriMesh) -> Self {
         let tris = mesh.triangles();
-        let nf = tris.len();
-        let face_ok: Vec<bool> = tris
-            .iter()
-            .map(|t| t[0] != t[1] && t[1] != t[2] && t[0] != t[2])
-            .collect();
-
-        // original vertex → (corner, next vertex, previous vertex) of usable faces (counting
-        // sort), so that matching the half-edges around a vertex reads one contiguous run
-        let nvo = mesh.num_vertices();
-        let mut off = vec![0u32; nvo + 1];
-        for (f, t) in tris.iter().enumerate() {
-            if face_ok[f] {
-                for &v in t {
-                    off[v as usize + 1] += 1;
-                }
-            }
-        }
-        for i in 0..nvo {
-            off[i + 1] += off[i];
-        }
-        let mut fill = off.clone();
-        let mut ring = vec![(0u32, 0u32, 0u32); off[nvo] as usize];
-        for (f, t) in tris.iter().enumerate() {
-            if face_ok[f] {
-                for (i, &v) in t.iter().enumerate() {
-                    ring[fill[v as usize] as usize] =
-                        ((3 * f + i) as u32, t[(i + 1) % 3], t[(i + 2) % 3]);
-                    fill[v as usize] += 1;
-                }
-            }
-        }
-        drop(fill);
+        let face_ok: Vec<bool> = tris.iter().map(|&t| !is_degenerate(t)).collect();
+        let connectivity = mesh.connectivity();
 
         // opposite half-edges: an edge is clean when exactly one half-edge runs each way
-        let mut opp = vec![NONE; 3 * nf];
-        opp.par_chunks_mut(3).enumerate().for_each(|(f, o)| {
-            if !face_ok[f] {
-                return;
-            }
-            let t = tris[f];
-            for i in 0..3 {
-                let (a, b) = (t[i], t[(i + 1) % 3]);
-                let (mut same, mut back, mut candidate) = (0u32, 0u32, NONE);
-                for &(c, nx, pv) in &ring[off[a as usize] as usize..off[a as usize + 1] as usize] {
-                    if nx == b {
-                        same += 1;
-                    }
-                    if pv == b {
-                        back += 1;
-                        candidate = prev(c);
-                    }
-                }
-                if same == 1 && back == 1 {
-                    o[i] = candidate;
-                }
-            }
-        });
-
-        // cut vertices: the corners around one vertex joined across clean edges (corner c, whose
-        // half-edge leaves the vertex, continues as next(opp(c)) in the face across), grouped
-        // vertex by vertex with a small union–find over the vertex's own run; in parallel over
-        // blocks of vertices, each corner gets the rank of its group at its vertex (groups in
-        // order of first corner), then the groups are numbered in vertex order
-        const BLOCK: usize = 4096;
-        let blocks: Vec<(Vec<u32>, Vec<u32>)> = (0..nvo.div_ceil(BLOCK))
+        let opp: Vec<u32> = (0..3 * tris.len() as u32)
             .into_par_iter()
-            .map(|b| {
-                let (v0, v1) = (b * BLOCK, ((b + 1) * BLOCK).min(nvo));
-                let mut rank = Vec::with_capacity((off[v1] - off[v0]) as usize);
-                let mut groups = Vec::with_capacity(v1 - v0);
-                let mut sets = UnionFind::default();
-                let mut id_of: Vec<u32> = Vec::new();
-                for a in v0..v1 {
-                    let run = &ring[off[a] as usize..off[a + 1] as usize];
-                    sets.reset(run.len());
-                    for (j, &(c, _, _)) in run.iter().enumerate() {
-                        let o = opp[c as usize];
-                        if o == NONE {
-                            continue;
-                        }
-                        let other = next(o);
-                        if let Some(k) = run.iter().position(|r| r.0 == other) {
-                            sets.union(j as u32, k as u32);
-                        }
-                    }
-                    id_of.clear();
-                    id_of.resize(run.len(), NONE);
-                    let mut count = 0;
-                    for j in 0..run.len() {
-                        let r = sets.find(j as u32) as usize;
-                        if id_of[r] == NONE {
-                            id_of[r] = count;
-                            count += 1;
-                        }
-                        rank.push(id_of[r]);
-                    }
-                    groups.push(count);
+            .map(|h| {
+                let h = HalfEdge(h);
+                match connectivity.opposite(h) {
+                    Some(o) if o.origin(tris) != h.origin(tris) => o.0,
+                    _ => NONE,
                 }
-                (rank, groups)
             })
             .collect();
-        let mut cv = vec![NONE; 3 * nf];
-        let mut orig = Vec::new();
-        let mut a = 0;
-        for (rank, groups) in &blocks {
-            let mut j = 0;
-            for &count in groups {
-                let base = orig.len() as u32;
-                orig.extend(std::iter::repeat_n(a as u32, count as usize));
-                for &(c, _, _) in &ring[off[a] as usize..off[a + 1] as usize] {
-                    cv[c as usize] = base + rank[j];
-                    j += 1;
-                }
-                a += 1;
-            }
-        }
-        drop(blocks);
-        drop(ring);
+
+        // cut vertices: the fans of the corners around each vertex joined across clean edges
+        let fans = cut_fans(tris, mesh.num_vertices(), connectivity, FanEdges::Oriented);
+        let cv: Vec<u32> = fans.fan.iter().map(|v| v.0).collect();
+        let orig: Vec<u32> = fans.source.iter().map(|v| v.0).collect();
+        drop(fans);
         let pos: Vec<Vec3> = orig.iter().map(|&v| mesh.positions()[v as usize]).collect();
         let nv = orig.len();
 

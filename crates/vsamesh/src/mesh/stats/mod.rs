@@ -16,15 +16,17 @@
 //! * A *boundary loop* is a chain of boundary edges, linked at each vertex to the other
 //!   boundary edge of the same fan; a chain cut short by a non-manifold edge counts as one.
 //!
-//! Cost: a few sorts of the `3F` half-edges and of the vertices, union-find over the corners —
-//! O(F log F + V log V) time, O(F + V) memory, no recursion.
+//! Cost: the mesh's connectivity ([`TriMesh::connectivity`]), sorts of the vertices and faces, a
+//! union-find per vertex over its corners — O(F log F + V log V) time, O(F + V) memory, no
+//! recursion.
 
 pub(crate) mod analysis;
 
+use super::halfedge::{cut_fans, is_degenerate, FanEdges};
 use super::topology::Topology;
 use super::TriMesh;
 use crate::geometry::{self, Vec3};
-use analysis::{is_degenerate, position_key, Adjacency, Fans, HalfEdges, Orientation};
+use analysis::{position_key, Orientation};
 
 /// A face with distinct indices counts as zero-area when its area is at most
 /// `ZERO_AREA_EPS · d²`, `d` the bounding-box diagonal: a face whose extent is about `1e-6 d`
@@ -139,21 +141,15 @@ impl MeshInfo {
             .count();
 
         // edges, fans, orientation
-        let half = HalfEdges::new(tris, nv);
-        let (mut edges, mut boundary_edges, mut nonmanifold_edges) = (0, 0, 0);
-        for edge in half.edges() {
-            edges += 1;
-            match edge.len() {
-                1 => boundary_edges += 1,
-                2 => {}
-                _ => nonmanifold_edges += 1,
-            }
-        }
-        let mut fans = Fans::new(tris, &half, nv);
-        let nonmanifold_vertices = fans.per_vertex.iter().filter(|&&n| n > 1).count();
-        let boundary_loops = fans.boundary_loops(&half);
-        let adjacency = Adjacency::new(tris, &half);
-        let orientation = Orientation::new(tris, &adjacency);
+        let connectivity = mesh.connectivity();
+        let edges = connectivity.num_edges();
+        let boundary_edges = connectivity.boundary_edges();
+        let nonmanifold_edges = connectivity.nonmanifold_edges();
+        let inconsistent_edges = connectivity.inconsistent_edges();
+        let fans = cut_fans(tris, nv, connectivity, FanEdges::Manifold);
+        let nonmanifold_vertices = fans.split_vertices();
+        let boundary_loops = analysis::boundary_loops(connectivity, &fans);
+        let orientation = Orientation::new(tris, connectivity);
         let non_orientable_components = orientation.orientable.iter().filter(|&&o| !o).count();
 
         let vertices_used = used_nondegenerate.iter().filter(|&&u| u).count();
@@ -186,8 +182,8 @@ impl MeshInfo {
             duplicate_faces,
             degenerate_faces,
             zero_area_faces,
-            inconsistent_edges: adjacency.inconsistent_edges,
-            consistently_oriented: adjacency.inconsistent_edges == 0,
+            inconsistent_edges,
+            consistently_oriented: inconsistent_edges == 0,
             non_orientable_components,
             closed,
             euler,
