@@ -6,7 +6,6 @@ use crate::cancel::Cancel;
 use crate::flood::{self, order, FloodQueue, Node, RegionStats, RelaxScratch, UNASSIGNED};
 use crate::geometry::{self, Vec3};
 use crate::graph::{self, Elements, Neighbours};
-use crate::mesh::halfedge::{FaceId, HalfEdge};
 use crate::mesh::topology::NO_FACE;
 use crate::mesh::{MeshError, TriMesh};
 use crate::metric::{FaceData, MetricKind, Moments, Plane};
@@ -258,17 +257,23 @@ impl Approximator {
         // the adjacency of the renumbered faces is that of the input (the mesh's cached
         // connectivity, shared with the meshing) with faces renumbered; its components come
         // numbered by their first face in internal order
-        let connectivity = mesh.connectivity();
-        let neighbors: Vec<[u32; 3]> = perm
+        // (renumbered in input order, which reads `inv` near each face for coherent meshes,
+        // then gathered: one random read per face)
+        let by_input = mesh.connectivity().face_neighbors(NO_FACE);
+        let by_input: Vec<[u32; 3]> = by_input
             .par_iter()
-            .map(|&f| {
-                [0, 1, 2].map(|i| {
-                    connectivity
-                        .opposite(HalfEdge::new(FaceId(f), i))
-                        .map_or(NO_FACE, |o| inv[o.face().index()])
+            .map(|n| {
+                n.map(|g| {
+                    if g == NO_FACE {
+                        NO_FACE
+                    } else {
+                        inv[g as usize]
+                    }
                 })
             })
             .collect();
+        let neighbors: Vec<[u32; 3]> = perm.par_iter().map(|&f| by_input[f as usize]).collect();
+        drop(by_input);
         let (component, num_components) = graph::components(&neighbors, &Neighbours::none());
 
         let (area, raw_normal): (Vec<f64>, Vec<Vec3>) = ordered

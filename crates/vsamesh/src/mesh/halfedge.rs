@@ -138,35 +138,44 @@ pub(crate) struct HalfEdges {
 
 impl HalfEdges {
     /// The half-edges of the faces `keep` accepts, skipping degenerate edges (both ends the
-    /// same vertex); every vertex id below `num_vertices`. A counting sort by lower vertex,
-    /// then a sort of each vertex's few entries: O(F + V) for bounded degrees.
+    /// same vertex); every vertex id below `num_vertices`.
     pub(crate) fn with_faces(
         tris: &[[u32; 3]],
         num_vertices: usize,
         keep: impl Fn([u32; 3]) -> bool,
     ) -> Self {
-        let each = |f: &mut dyn FnMut(u32, u32, u32)| {
+        Self::from_half_edges(num_vertices, |emit| {
             for (face, &t) in tris.iter().enumerate() {
                 if keep(t) {
                     for s in 0..3 {
                         let (a, b) = (t[s], t[(s + 1) % 3]);
                         if a != b {
-                            f(a.min(b), a.max(b), (3 * face + s) as u32);
+                            emit(a, b, (3 * face + s) as u32);
                         }
                     }
                 }
             }
-        };
+        })
+    }
+
+    /// The half-edges `each` lists, as `emit(from, to, id)` calls (vertex ids below
+    /// `num_vertices`, `from != to`; `each` must list the same half-edges each time it runs:
+    /// it runs twice). A counting sort by lower vertex, then a sort of each vertex's few
+    /// entries: O(H + V) for bounded degrees. Polygon meshes use it too (the output validator).
+    pub(crate) fn from_half_edges(
+        num_vertices: usize,
+        each: impl Fn(&mut dyn FnMut(u32, u32, u32)),
+    ) -> Self {
         let mut start = vec![0u32; num_vertices + 1];
-        each(&mut |lo, _, _| start[lo as usize + 1] += 1);
+        each(&mut |a, b, _| start[a.min(b) as usize + 1] += 1);
         for v in 0..num_vertices {
             start[v + 1] += start[v];
         }
         let mut half = vec![0u64; start[num_vertices] as usize];
         let mut next = start.clone();
-        each(&mut |lo, hi, h| {
-            let slot = &mut next[lo as usize];
-            half[*slot as usize] = (u64::from(hi) << 32) | u64::from(h);
+        each(&mut |a, b, h| {
+            let slot = &mut next[a.min(b) as usize];
+            half[*slot as usize] = (u64::from(a.max(b)) << 32) | u64::from(h);
             *slot += 1;
         });
         for w in start.windows(2) {
@@ -212,11 +221,14 @@ const NONMANIFOLD: u32 = u32::MAX - 1;
 const EXCLUDED: u32 = u32::MAX - 2;
 
 /// Opposite half-edges and edge counts of a set of triangles (see the module documentation).
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Connectivity {
     /// `3 #F`: the other half-edge of the edge, or one of the sentinels `BOUNDARY`,
     /// `NONMANIFOLD`, `EXCLUDED`.
     mate: Vec<u32>,
+    /// `#F` bit masks: bit `i` of face `f` set when the opposite of half-edge `3 f + i` runs
+    /// the same way (the two faces disagree on orientation).
+    same_way: Vec<u8>,
     /// Number of distinct undirected edges.
     num_edges: usize,
     /// Number of edges used by one half-edge.
@@ -244,6 +256,7 @@ impl Connectivity {
     fn build(tris: &[[u32; 3]], num_vertices: usize, keep: impl Fn([u32; 3]) -> bool) -> Self {
         let half = HalfEdges::with_faces(tris, num_vertices, keep);
         let mut mate = vec![EXCLUDED; 3 * tris.len()];
+        let mut same_way = vec![0u8; tris.len()];
         let (mut num_edges, mut boundary_edges, mut nonmanifold_edges) = (0, 0, 0);
         let mut inconsistent_edges = 0;
         for edge in half.edges() {
@@ -259,6 +272,8 @@ impl Connectivity {
                     mate[h1 as usize] = h0;
                     if HalfEdge(h0).origin(tris) == HalfEdge(h1).origin(tris) {
                         inconsistent_edges += 1;
+                        same_way[(h0 / 3) as usize] |= 1 << (h0 % 3);
+                        same_way[(h1 / 3) as usize] |= 1 << (h1 % 3);
                     }
                 }
                 _ => {
@@ -271,10 +286,59 @@ impl Connectivity {
         }
         Self {
             mate,
+            same_way,
             num_edges,
             boundary_edges,
             nonmanifold_edges,
             inconsistent_edges,
+        }
+    }
+
+    /// The connectivity once the faces with `flipped[f]` set are reversed by swapping their
+    /// corners 1 and 2 (which reverses each edge and maps slot `i` to slot `2 - i`); `tris` are
+    /// the faces after the flips. The pairing of half-edges is unchanged, so nothing is sorted
+    /// again: O(F), parallel.
+    pub(crate) fn flip_faces(&self, flipped: &[bool], tris: &[[u32; 3]]) -> Self {
+        // an involution: slot i of a flipped face is slot 2 - i after the flip
+        let map = |h: u32| {
+            if flipped[(h / 3) as usize] {
+                h - h % 3 + (2 - h % 3)
+            } else {
+                h
+            }
+        };
+        let mate: Vec<u32> = (0..self.mate.len() as u32)
+            .into_par_iter()
+            .map(|g| {
+                let m = self.mate[map(g) as usize];
+                if m < EXCLUDED {
+                    map(m)
+                } else {
+                    m
+                }
+            })
+            .collect();
+        let same_way: Vec<u8> = (0..tris.len())
+            .into_par_iter()
+            .map(|f| {
+                (0..3).fold(0u8, |bits, i| {
+                    let h = HalfEdge((3 * f + i) as u32);
+                    let m = mate[h.index()];
+                    let same = m < EXCLUDED && HalfEdge(m).origin(tris) == h.origin(tris);
+                    bits | (u8::from(same) << i)
+                })
+            })
+            .collect();
+        let inconsistent_edges = same_way
+            .par_iter()
+            .map(|b| b.count_ones() as usize)
+            .sum::<usize>()
+            / 2;
+        Self {
+            mate,
+            same_way,
+            inconsistent_edges,
+            ..*self
         }
     }
 
@@ -288,6 +352,13 @@ impl Connectivity {
     pub fn opposite(&self, h: HalfEdge) -> Option<HalfEdge> {
         let m = self.mate[h.index()];
         (m < EXCLUDED).then_some(HalfEdge(m))
+    }
+
+    /// Whether `h` and its opposite run the same way (their faces disagree on orientation);
+    /// `false` without an opposite.
+    #[inline]
+    pub fn same_way(&self, h: HalfEdge) -> bool {
+        self.same_way[h.face().index()] >> h.corner() & 1 == 1
     }
 
     /// What lies across `h`.
@@ -409,15 +480,17 @@ pub fn cut_fans(
     }
     drop(fill);
 
-    // the corner at vertex `a` of the face across half-edge `h` (which has `a` as an end), if
-    // `edges` accepts the edge
-    let across = |h: HalfEdge, a: VertexId| -> Option<u32> {
+    // the corner, at the vertex `h` leaves (`leaves`) or arrives at, of the face across
+    // half-edge `h`, if `edges` accepts the edge
+    let across = |h: HalfEdge, leaves: bool| -> Option<u32> {
         let m = connectivity.opposite(h)?;
-        let same_way = m.origin(tris) == h.origin(tris);
+        let same_way = connectivity.same_way(h);
         if edges == FanEdges::Oriented && same_way {
             return None;
         }
-        Some(if m.origin(tris) == a { m.0 } else { m.next().0 })
+        // m leaves the vertex when it runs the way h does and h leaves it, or the other way
+        // and h arrives
+        Some(if same_way == leaves { m.0 } else { m.next().0 })
     };
 
     // per block of vertices: each corner's rank among its vertex's fans (fans in order of their
@@ -437,8 +510,8 @@ pub fn cut_fans(
                 for (j, &c) in run.iter().enumerate() {
                     let c = HalfEdge(c);
                     // the edge leaving the vertex in c's face, and the one arriving
-                    for h in [c, c.prev()] {
-                        if let Some(other) = across(h, VertexId(a as u32)) {
+                    for (h, leaves) in [(c, true), (c.prev(), false)] {
+                        if let Some(other) = across(h, leaves) {
                             if let Ok(k) = run.binary_search(&other) {
                                 sets.union(j as u32, k as u32);
                             }

@@ -150,6 +150,15 @@ impl TriMesh {
         })
     }
 
+    /// The mesh with its connectivity already known (`connectivity` must be
+    /// [`Connectivity::new`] of its triangles): the load-time repair hands over the one it
+    /// built, so the stages after it build none.
+    pub(crate) fn with_connectivity(self, connectivity: Connectivity) -> Self {
+        debug_assert!(connectivity == Connectivity::new(&self.triangles, self.positions.len()));
+        let _ = self.connectivity.0.set(Arc::new(connectivity));
+        self
+    }
+
     /// The connectivity of the non-degenerate faces ([`Connectivity::new`]): built on the
     /// first call (O(F + V)), then shared by every stage that reads the mesh — the Lloyd
     /// engine's adjacency, the meshing's cut surface, [`topology`] and [`stats`].

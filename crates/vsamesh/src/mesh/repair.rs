@@ -266,11 +266,18 @@ pub fn repair(mesh: &TriMesh, options: &RepairOptions) -> Result<Repaired, Repai
         .iter()
         .map(|&v| mesh.positions()[v as usize])
         .collect();
-    if options.orient {
-        orient(&mut tris, &positions, connectivity, &mut report);
+    let connectivity = if options.orient {
+        Some(orient(&mut tris, &positions, connectivity, &mut report))
+    } else {
+        connectivity
+    };
+    let mut mesh = TriMesh::new(positions, tris)?;
+    if let Some(connectivity) = connectivity {
+        // the stages after the repair read it, built once
+        mesh = mesh.with_connectivity(connectivity);
     }
     Ok(Repaired {
-        mesh: TriMesh::new(positions, tris)?,
+        mesh,
         face_map,
         input_face,
         vertex_source,
@@ -499,16 +506,15 @@ fn renumber_vertices(
 /// Orients every orientable component consistently, flipping its minority parity class:
 /// fewer faces, then smaller area; on a full tie the class of the component's lowest face is
 /// kept. Non-orientable components are counted and left as they are.
-/// `connectivity`: that of `tris` if known.
+/// `connectivity`: that of `tris` if known. Returns the connectivity of the oriented faces.
 fn orient(
     tris: &mut [[u32; 3]],
     positions: &[Vec3],
     connectivity: Option<Connectivity>,
     report: &mut RepairReport,
-) {
+) -> Connectivity {
     let connectivity = connectivity.unwrap_or_else(|| Connectivity::new(tris, positions.len()));
     let orientation = Orientation::new(tris, &connectivity);
-    drop(connectivity);
     // per component and parity class (class `false` holds the lowest face): (faces, area)
     let mut tally = vec![[(0usize, 0.0f64); 2]; orientation.num_components()];
     for (f, t) in tris.iter().enumerate() {
@@ -530,11 +536,72 @@ fn orient(
         })
         .collect();
     report.non_orientable_components = orientation.orientable.iter().filter(|&&o| !o).count();
+    let mut flipped = vec![false; tris.len()];
     for (f, t) in tris.iter_mut().enumerate() {
         let comp = orientation.component[f];
         if comp != u32::MAX && flip[comp as usize] == Some(orientation.parity[f]) {
             t.swap(1, 2);
+            flipped[f] = true;
             report.flipped_faces += 1;
         }
+    }
+    if report.flipped_faces == 0 {
+        connectivity
+    } else {
+        connectivity.flip_faces(&flipped, tris)
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+    use crate::shapes;
+
+    /// The connectivity the repair hands over equals one built afresh from the output faces,
+    /// whichever steps ran (flips remap it, splits rebuild it, orient off keeps it).
+    #[test]
+    fn repaired_mesh_carries_the_connectivity_of_its_faces() {
+        let cube = shapes::cube(2);
+        let (p, mut t) = cube.clone().into_parts();
+        for f in [0, 3, 7] {
+            t[f].swap(1, 2);
+        }
+        let flipped = TriMesh::new(p.clone(), t.clone()).unwrap();
+        // a fin on the cube: edge 0-1 gets a third face; a degenerate face; a bow-tie
+        let mut q = p.clone();
+        q.push([9.0, 9.0, 9.0]);
+        q.push([8.0, 9.0, 9.0]);
+        q.push([9.0, 8.0, 9.0]);
+        let (a, b) = (t[0][0], t[0][1]);
+        let n = q.len() as u32;
+        let mut t2 = t.clone();
+        t2.push([a, b, n - 3]);
+        t2.push([a, a, b]);
+        t2.push([a, n - 2, n - 1]);
+        let defects = TriMesh::new(q, t2).unwrap();
+        let keep_degenerate = RepairOptions {
+            drop_degenerate_faces: false,
+            ..RepairOptions::default()
+        };
+        let no_orient = RepairOptions {
+            orient: false,
+            ..RepairOptions::default()
+        };
+        for mesh in [&cube, &flipped, &defects] {
+            for options in [
+                RepairOptions::default(),
+                RepairOptions::none(),
+                keep_degenerate,
+                no_orient,
+            ] {
+                let out = repair(mesh, &options).unwrap().mesh;
+                let fresh = Connectivity::new(out.triangles(), out.num_vertices());
+                assert!(*out.connectivity() == fresh, "{options:?}");
+            }
+        }
+        let r = repair(&flipped, &RepairOptions::default()).unwrap();
+        assert_eq!(r.report.flipped_faces, 3);
+        assert_eq!(r.mesh.connectivity().inconsistent_edges(), 0);
     }
 }

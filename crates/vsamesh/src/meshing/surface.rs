@@ -95,7 +95,7 @@ impl Surface {
             .map(|h| {
                 let h = HalfEdge(h);
                 match connectivity.opposite(h) {
-                    Some(o) if o.origin(tris) != h.origin(tris) => o.0,
+                    Some(o) if !connectivity.same_way(h) => o.0,
                     _ => NONE,
                 }
             })

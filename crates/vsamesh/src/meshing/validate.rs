@@ -15,9 +15,11 @@
 //! `ok` is true when none of the defects occurs and every reference fact matches; `problems`
 //! lists the failures in words.
 //!
-//! Cost: O(N log N) for N face corners (one sort of the edges), near-linear union–finds.
+//! Cost: O(N + V) for N face corners and bounded vertex degrees (the counting sort of the edges
+//! of [`halfedge`](crate::mesh::halfedge)), near-linear union–finds.
 
 use crate::geometry::{self, Vec3};
+use crate::mesh::halfedge::{half_edge, HalfEdges};
 use crate::mesh::PolyMesh;
 use crate::union_find::UnionFind;
 
@@ -241,81 +243,78 @@ pub fn validate(mesh: &PolyMesh, reference: &ValidationReference) -> ValidationR
     keys.sort_unstable();
     r.duplicate_faces = keys.windows(2).filter(|w| w[0].0 == w[1].0).count();
 
-    // edges: (undirected key, forward?, corner id of the edge's origin)
-    let mut half: Vec<(u64, bool, u32)> = Vec::with_capacity(mesh.indices.len());
-    for (f, face) in mesh.faces().enumerate() {
-        if !face_valid[f] {
-            continue;
-        }
-        let base = mesh.offsets[f];
-        let n = face.len();
-        for i in 0..n {
-            let (a, b) = (face[i], face[(i + 1) % n]);
-            half.push((super::edge_key(a, b), a < b, base + i as u32));
-        }
+    // edges: the corners (half-edges to the next corner) of the valid faces grouped by
+    // undirected edge, by the counting sort of the connectivity layer
+    let mut face_of_corner = vec![0u32; mesh.indices.len()];
+    for f in 0..nf {
+        face_of_corner[mesh.offsets[f] as usize..mesh.offsets[f + 1] as usize].fill(f as u32);
     }
-    half.sort_unstable();
+    let face_of = |c: u32| face_of_corner[c as usize] as usize;
     let next_corner = |c: u32| {
         // corner after c in its face
-        let f = match mesh.offsets.binary_search(&c) {
-            Ok(i) => i,
-            Err(i) => i - 1,
-        };
-        let (s, e) = (mesh.offsets[f], mesh.offsets[f + 1]);
-        if c + 1 == e {
-            s
+        let f = face_of(c);
+        if c + 1 == mesh.offsets[f + 1] {
+            mesh.offsets[f]
         } else {
             c + 1
         }
     };
-    let face_of = |c: u32| match mesh.offsets.binary_search(&c) {
-        Ok(i) => i,
-        Err(i) => i - 1,
+    let half = HalfEdges::from_half_edges(nv, |emit| {
+        for (f, face) in mesh.faces().enumerate() {
+            if face_valid[f] {
+                let base = mesh.offsets[f];
+                for i in 0..face.len() {
+                    emit(face[i], face[(i + 1) % face.len()], base + i as u32);
+                }
+            }
+        }
+    });
+    // (from, to) of the edge leaving corner c
+    let ends = |c: u32| {
+        (
+            mesh.indices[c as usize],
+            mesh.indices[next_corner(c) as usize],
+        )
     };
     let mut corner_dsu = UnionFind::new(mesh.indices.len());
     let mut face_dsu = UnionFind::new(nf);
     let mut boundary_dsu = UnionFind::new(nv);
     let mut on_boundary = vec![false; nv];
-    let mut start = 0;
-    while start < half.len() {
-        let mut end = start + 1;
-        while end < half.len() && half[end].0 == half[start].0 {
-            end += 1;
-        }
-        match end - start {
-            1 => {
+    for edge in half.edges() {
+        match *edge {
+            [h] => {
                 r.boundary_edges += 1;
-                let k = half[start].0;
-                let (a, b) = ((k >> 32) as u32, k as u32);
+                let (a, b) = ends(half_edge(h));
                 boundary_dsu.union(a, b);
                 on_boundary[a as usize] = true;
                 on_boundary[b as usize] = true;
             }
-            2 => {
-                let (h0, h1) = (half[start], half[start + 1]);
-                if h0.1 == h1.1 {
+            [h0, h1] => {
+                let (h0, h1) = (half_edge(h0), half_edge(h1));
+                let same_way = ends(h0).0 == ends(h1).0;
+                if same_way {
                     r.inconsistent_edges += 1;
                 }
-                face_dsu.union(face_of(h0.2) as u32, face_of(h1.2) as u32);
+                face_dsu.union(face_of(h0) as u32, face_of(h1) as u32);
                 // join the corners of each endpoint across the edge
-                let (a0, b0) = (h0.2, next_corner(h0.2));
-                let (a1, b1) = (h1.2, next_corner(h1.2));
-                if h0.1 != h1.1 {
-                    corner_dsu.union(a0, b1);
-                    corner_dsu.union(b0, a1);
-                } else {
+                let (a0, b0) = (h0, next_corner(h0));
+                let (a1, b1) = (h1, next_corner(h1));
+                if same_way {
                     corner_dsu.union(a0, a1);
                     corner_dsu.union(b0, b1);
+                } else {
+                    corner_dsu.union(a0, b1);
+                    corner_dsu.union(b0, a1);
                 }
             }
             _ => {
                 r.nonmanifold_edges += 1;
-                for h in &half[start..end] {
-                    face_dsu.union(face_of(half[start].2) as u32, face_of(h.2) as u32);
+                let first = face_of(half_edge(edge[0])) as u32;
+                for &h in edge {
+                    face_dsu.union(first, face_of(half_edge(h)) as u32);
                 }
             }
         }
-        start = end;
     }
     // vertex fans: distinct corner classes per vertex
     let mut root_of_vertex = vec![u32::MAX; nv];

@@ -85,7 +85,7 @@ impl Orientation {
                     };
                     let g = m.face().index();
                     // the neighbour runs the edge the same way: one of the two is flipped
-                    let inconsistent = m.origin(tris) == h.origin(tris);
+                    let inconsistent = connectivity.same_way(h);
                     let want = parity[f] ^ inconsistent;
                     if component[g] == u32::MAX {
                         component[g] = id;
