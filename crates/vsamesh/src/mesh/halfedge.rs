@@ -10,8 +10,9 @@
 //! * [`Connectivity`] — the opposite of every half-edge across an edge that exactly two
 //!   half-edges use, and the kind of every other edge (boundary, non-manifold). Built by a
 //!   counting sort of the `3F` half-edges by their lower vertex, then a sort of each vertex's few
-//!   entries ([`HalfEdges`]): O(F + V) for bounded degrees, no recursion. [`TriMesh`] caches it
-//!   ([`TriMesh::connectivity`]), so the face adjacency of the Lloyd engine
+//!   entries: O(F + V) for bounded degrees, no recursion.
+//!   [`TriMesh`](super::TriMesh) caches it ([`TriMesh::connectivity`](super::TriMesh::connectivity);
+//!   the load-time repair hands over the one it built), so the face adjacency of the Lloyd engine
 //!   ([`Topology`](super::topology::Topology) and `Approximator::new`) and the cut surface of
 //!   the meshing read the same arrays; the flood's packed records are derived from it.
 //! * [`cut_fans`] — every vertex cut into its *fans*, the groups of its corners joined across
