@@ -83,6 +83,8 @@ impl RepairOptions {
 
 /// What [`repair`] changed. All counts refer to the input mesh.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
+#[non_exhaustive]
 pub struct RepairReport {
     /// Vertices merged onto an earlier vertex at the same position.
     pub welded_vertices: usize,
@@ -215,6 +217,7 @@ pub enum RepairError {
 
 /// A repaired mesh with its correspondence to the input.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct Repaired {
     /// The repaired mesh.
     pub mesh: TriMesh,

@@ -41,10 +41,10 @@ pub use pipeline::{partition_points, partition_points_with_cancel};
 
 use crate::geometry::{self, Vec3};
 use crate::graph::{self, Neighbours};
+use crate::lloyd::{ApproxError, PartitionOptions};
 use crate::mesh::io::IoError;
 use crate::mesh::topology::NO_FACE;
 use crate::metric::{MetricKind, Plane};
-use crate::{ApproxError, PartitionOptions};
 use nalgebra::{Matrix3, SymmetricEigen};
 use std::time::Instant;
 use thiserror::Error;
@@ -523,6 +523,8 @@ fn collinear(positions: &[Vec3]) -> bool {
 
 /// One region of a partitioned point cloud and its plane.
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
+#[non_exhaustive]
 pub struct PointProxy {
     /// A point of the plane: the region's area-weighted barycenter.
     pub center: Vec3,
@@ -559,6 +561,7 @@ impl PointProxy {
 
 /// A partitioned point cloud.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct PointPartition {
     /// `#P` labels in `0..k`, in input order (duplicates get their first copy's label).
     pub labels: Vec<u32>,
