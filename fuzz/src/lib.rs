@@ -15,7 +15,7 @@ use vsamesh::meshing::{
     extract_mesh, validate, ChordCriterion, MeshingError, MeshingOptions, OutputKind,
     ValidationReference,
 };
-use vsamesh::{MetricKind, ModelOptions, PartitionOptions, Seeding};
+use vsamesh::{MetricKind, PartitionOptions, Seeding};
 
 /// With this environment variable set (to anything), [`check_pipeline`] does not require a
 /// valid meshing of closed manifold oriented inputs — for hunting panics, NaN and internal
@@ -154,18 +154,13 @@ pub fn check_pipeline(data: &[u8]) {
     );
     let strict = must_mesh_validly(&info) && !lenient();
     for metric in [MetricKind::L21, MetricKind::L2] {
-        let options = PartitionOptions {
-            model: ModelOptions {
-                metric,
-                ..ModelOptions::default()
-            },
-            k: Some(control.k),
-            raise_k: control.raise_k,
-            seeding: control.seeding,
-            iterations: control.iterations,
-            teleport_every: 2,
-            ..PartitionOptions::default()
-        };
+        let mut options = PartitionOptions::default();
+        options.model.metric = metric;
+        options.k = Some(control.k);
+        options.raise_k = control.raise_k;
+        options.seeding = control.seeding;
+        options.iterations = control.iterations;
+        options.teleport_every = 2;
         let Ok((partition, _)) = vsamesh::partition(mesh, &options) else {
             continue;
         };
@@ -184,11 +179,9 @@ pub fn check_pipeline(data: &[u8]) {
             );
             assert!(!p.error.is_nan(), "{metric}: proxy {i} has a NaN error");
         }
-        let meshing_options = MeshingOptions {
-            chord: control.chord,
-            output: control.output,
-            ..MeshingOptions::default()
-        };
+        let mut meshing_options = MeshingOptions::default();
+        meshing_options.chord = control.chord;
+        meshing_options.output = control.output;
         match extract_mesh(
             mesh,
             &partition.labels,

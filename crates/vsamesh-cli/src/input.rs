@@ -35,13 +35,12 @@ pub fn repair_options(a: &RepairArgs) -> RepairOptions {
     if a.no_repair {
         return RepairOptions::none();
     }
-    RepairOptions {
-        weld_vertices: !a.no_weld,
-        drop_duplicate_faces: !a.keep_duplicates,
-        orient: !a.no_orient,
-        cut_nonmanifold: !a.keep_nonmanifold,
-        ..RepairOptions::default()
-    }
+    let mut repair = RepairOptions::default();
+    repair.weld_vertices = !a.no_weld;
+    repair.drop_duplicate_faces = !a.keep_duplicates;
+    repair.orient = !a.no_orient;
+    repair.cut_nonmanifold = !a.keep_nonmanifold;
+    repair
 }
 
 /// Checks that `path` names a format the writers support (and is not a directory), before

@@ -6,7 +6,7 @@ use crate::args::{AssignArg, MetricArg, PartitionOpts, SeedingArg};
 use crate::input::{read_weights, Input};
 use crate::CliError;
 use vsamesh::smoothing::SmoothingOptions;
-use vsamesh::{ApproxError, Assignment, MetricKind, ModelOptions, PartitionOptions, Seeding};
+use vsamesh::{ApproxError, Assignment, MetricKind, PartitionOptions, Seeding};
 
 pub fn metric(m: MetricArg) -> MetricKind {
     match m {
@@ -51,29 +51,27 @@ pub fn library_options(
     o: &PartitionOpts,
     weights: Option<Vec<f64>>,
 ) -> Result<PartitionOptions, CliError> {
-    let options = PartitionOptions {
-        model: ModelOptions {
-            metric: metric(o.metric),
-            weights,
-            smoothing: o.smooth_normals.then_some(SmoothingOptions {
-                angle_degrees: o.smooth_angle,
-                max_faces: o.smooth_faces,
-            }),
-            components: o.components,
-        },
-        k: o.k,
-        max_error: o.max_error,
-        max_relative_error: o.max_relative_error,
-        seeding: seeding(o.seeding),
-        seed: o.seed,
-        iterations: o.iterations,
-        assignment: assignment(o.assign),
-        tolerance: o.tolerance,
-        teleport_every: o.teleport_every,
-        teleport_max: o.teleport_max,
-        raise_k: o.raise_k,
-        ..PartitionOptions::default()
-    };
+    let mut options = PartitionOptions::default();
+    options.model.metric = metric(o.metric);
+    options.model.weights = weights;
+    options.model.smoothing = o.smooth_normals.then_some({
+        let mut smoothing = SmoothingOptions::default();
+        smoothing.angle_degrees = o.smooth_angle;
+        smoothing.max_faces = o.smooth_faces;
+        smoothing
+    });
+    options.model.components = o.components;
+    options.k = o.k;
+    options.max_error = o.max_error;
+    options.max_relative_error = o.max_relative_error;
+    options.seeding = seeding(o.seeding);
+    options.seed = o.seed;
+    options.iterations = o.iterations;
+    options.assignment = assignment(o.assign);
+    options.tolerance = o.tolerance;
+    options.teleport_every = o.teleport_every;
+    options.teleport_max = o.teleport_max;
+    options.raise_k = o.raise_k;
     options.validate().map_err(approx_error)?;
     Ok(options)
 }

@@ -26,15 +26,16 @@ fn model_options(
     smoothing: Option<(f64, usize)>,
     components: &str,
 ) -> Result<ModelOptions, Error> {
-    let options = ModelOptions {
-        components: components.parse::<Components>()?,
-        metric: metric.parse::<MetricKind>()?,
-        weights: convert::weights(weights),
-        smoothing: smoothing.map(|(angle_degrees, max_faces)| SmoothingOptions {
-            angle_degrees,
-            max_faces,
-        }),
-    };
+    let mut options = ModelOptions::default();
+    options.components = components.parse::<Components>()?;
+    options.metric = metric.parse::<MetricKind>()?;
+    options.weights = convert::weights(weights);
+    options.smoothing = smoothing.map(|(angle_degrees, max_faces)| {
+        let mut smoothing = SmoothingOptions::default();
+        smoothing.angle_degrees = angle_degrees;
+        smoothing.max_faces = max_faces;
+        smoothing
+    });
     options.validate()?;
     Ok(options)
 }
@@ -58,26 +59,25 @@ pub(crate) fn partition_options(options: &Bound<'_, PyDict>) -> PyResult<Partiti
     let components: String = item(o, "components")?;
     let seeding: String = item(o, "seeding")?;
     let assign: String = item(o, "assign")?;
-    let options = PartitionOptions {
-        model: model_options(
-            &metric,
-            item(o, "weights")?,
-            item(o, "smoothing")?,
-            &components,
-        )?,
-        k: item(o, "k")?,
-        max_error: item(o, "max_error")?,
-        max_relative_error: item(o, "max_relative_error")?,
-        refine_iterations: item(o, "refine_iterations")?,
-        seeding: seeding.parse::<Seeding>().map_err(Error::from)?,
-        seed: item(o, "seed")?,
-        iterations: item(o, "iterations")?,
-        assignment: assign.parse::<Assignment>().map_err(Error::from)?,
-        tolerance: item(o, "tolerance")?,
-        teleport_every: item(o, "teleport_every")?,
-        teleport_max: item(o, "teleport_max")?,
-        raise_k: item(o, "raise_k")?,
-    };
+    let mut options = PartitionOptions::default();
+    options.model = model_options(
+        &metric,
+        item(o, "weights")?,
+        item(o, "smoothing")?,
+        &components,
+    )?;
+    options.k = item(o, "k")?;
+    options.max_error = item(o, "max_error")?;
+    options.max_relative_error = item(o, "max_relative_error")?;
+    options.refine_iterations = item(o, "refine_iterations")?;
+    options.seeding = seeding.parse::<Seeding>().map_err(Error::from)?;
+    options.seed = item(o, "seed")?;
+    options.iterations = item(o, "iterations")?;
+    options.assignment = assign.parse::<Assignment>().map_err(Error::from)?;
+    options.tolerance = item(o, "tolerance")?;
+    options.teleport_every = item(o, "teleport_every")?;
+    options.teleport_max = item(o, "teleport_max")?;
+    options.raise_k = item(o, "raise_k")?;
     options.validate().map_err(Error::from)?;
     Ok(options)
 }

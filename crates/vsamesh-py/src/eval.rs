@@ -49,13 +49,12 @@ pub(crate) fn hausdorff<'py>(
     let sampling = sampling.parse::<Sampling>().map_err(Error::from)?;
     let a = convert::mesh(&vertices_a, &faces_a)?;
     let b = convert::mesh(&vertices_b, &faces_b)?;
-    let options = DistanceOptions {
-        samples,
-        seed,
-        include_vertices,
-        sampling,
-        upper_bound,
-    };
+    let mut options = DistanceOptions::default();
+    options.samples = samples;
+    options.seed = seed;
+    options.include_vertices = include_vertices;
+    options.sampling = sampling;
+    options.upper_bound = upper_bound;
     let r = run::abandonable(py, threads, move || {
         eval::hausdorff(&a, &b, &options).map_err(Error::from)
     })?;

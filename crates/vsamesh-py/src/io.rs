@@ -64,13 +64,11 @@ pub(crate) fn load(
     orient: bool,
     cut_nonmanifold: bool,
 ) -> PyResult<Bound<'_, PyDict>> {
-    let options = RepairOptions {
-        weld_vertices,
-        drop_duplicate_faces,
-        orient,
-        cut_nonmanifold,
-        ..RepairOptions::default()
-    };
+    let mut options = RepairOptions::default();
+    options.weld_vertices = weld_vertices;
+    options.drop_duplicate_faces = drop_duplicate_faces;
+    options.orient = orient;
+    options.cut_nonmanifold = cut_nonmanifold;
     let (loaded, repaired) = errors::detach(py, move || -> Result<_, Error> {
         let loaded = io::read_mesh(&path)?;
         let repaired = if repair {
@@ -145,13 +143,12 @@ pub(crate) fn repair_mesh<'py>(
     cut_nonmanifold: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
     let mesh = convert::mesh(&vertices, &faces)?;
-    let options = RepairOptions {
-        weld_vertices,
-        drop_degenerate_faces,
-        drop_duplicate_faces,
-        orient,
-        cut_nonmanifold,
-    };
+    let mut options = RepairOptions::default();
+    options.weld_vertices = weld_vertices;
+    options.drop_degenerate_faces = drop_degenerate_faces;
+    options.drop_duplicate_faces = drop_duplicate_faces;
+    options.orient = orient;
+    options.cut_nonmanifold = cut_nonmanifold;
     let r: Repaired = errors::detach(py, move || vsamesh::mesh::repair::repair(&mesh, &options))?;
     let out = PyDict::new(py);
     out.set_item("vertices", convert::vec3s(py, r.mesh.positions())?)?;
@@ -206,17 +203,15 @@ pub(crate) fn save(
         offsets: offsets.as_array().to_vec(),
         face_proxy: face_proxy.map(|p| p.as_array().to_vec()),
     };
-    let options = WriteOptions {
-        faces: match triangles {
-            None => FaceOutput::Auto,
-            Some(true) => FaceOutput::Triangles,
-            Some(false) => FaceOutput::Polygons,
-        },
-        ply_encoding,
-        obj_groups,
-        colors,
-        ..WriteOptions::default()
+    let mut options = WriteOptions::default();
+    options.faces = match triangles {
+        None => FaceOutput::Auto,
+        Some(true) => FaceOutput::Triangles,
+        Some(false) => FaceOutput::Polygons,
     };
+    options.ply_encoding = ply_encoding;
+    options.obj_groups = obj_groups;
+    options.colors = colors;
     let format = errors::detach(py, move || io::write_mesh(&path, &mesh, &options))?;
     Ok(format.name())
 }

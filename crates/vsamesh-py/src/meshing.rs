@@ -38,14 +38,13 @@ pub(crate) fn options(
         Some(t) => chord.with_threshold(t),
         None => chord,
     };
-    Ok(MeshingOptions {
-        chord,
-        // both are returned: the triangles are kept next to the polygons
-        output: OutputKind::Polygons,
-        polygon_angle_degrees: polygon_angle,
-        flip_edges,
-        ..MeshingOptions::default()
-    })
+    let mut meshing = MeshingOptions::default();
+    meshing.chord = chord;
+    // both are returned: the triangles are kept next to the polygons
+    meshing.output = OutputKind::Polygons;
+    meshing.polygon_angle_degrees = polygon_angle;
+    meshing.flip_edges = flip_edges;
+    Ok(meshing)
 }
 
 /// Runs the meshing of `ap`'s current partition of `mesh` with the GIL released, on a worker

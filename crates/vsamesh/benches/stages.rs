@@ -55,10 +55,8 @@ fn stages(c: &mut Criterion) {
         });
         g.bench_function("topology", |b| b.iter(|| Topology::new(&mesh)));
         for metric in [MetricKind::L21, MetricKind::L2] {
-            let options = ModelOptions {
-                metric,
-                ..Default::default()
-            };
+            let mut options = ModelOptions::default();
+            options.metric = metric;
             g.bench_function(format!("fitting_setup/{metric}"), |b| {
                 b.iter(|| Approximator::new(&mesh, &options).unwrap())
             });
@@ -110,10 +108,8 @@ fn stages(c: &mut Criterion) {
         .unwrap();
         let (tris, _) = out.mesh.fan_triangles();
         let approx = TriMesh::new(out.mesh.positions.clone(), tris).unwrap();
-        let options = DistanceOptions {
-            samples: 100_000,
-            ..Default::default()
-        };
+        let mut options = DistanceOptions::default();
+        options.samples = 100_000;
         g.bench_function("eval_hausdorff_100k", |b| {
             b.iter(|| hausdorff(&mesh, &approx, &options).unwrap())
         });

@@ -9,8 +9,11 @@
 //! triangle-only engine.
 
 use crate::geometry::Vec3;
-use crate::mesh::topology::NO_FACE;
 use thiserror::Error;
+
+/// Marker for "no neighbour" in face-neighbour triples (such as
+/// [`Topology::neighbors`](crate::mesh::topology::Topology::neighbors)).
+pub const NO_FACE: u32 = u32::MAX;
 
 /// Why a neighbour list cannot be built.
 #[derive(Debug, Clone, PartialEq, Eq, Error)]

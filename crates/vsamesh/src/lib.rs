@@ -26,7 +26,8 @@
 //! let p = vec![[0.,0.,0.],[1.,0.,0.],[1.,1.,0.],[0.,1.,0.],[0.,0.,1.],[1.,0.,1.],[1.,1.,1.],[0.,1.,1.]];
 //! let t = vec![[0,2,1],[0,3,2],[4,5,6],[4,6,7],[0,1,5],[0,5,4],[1,2,6],[1,6,5],[2,3,7],[2,7,6],[3,0,4],[3,4,7]];
 //! let mesh = TriMesh::new(p, t).unwrap();
-//! let options = PartitionOptions { k: Some(6), ..Default::default() };
+//! let mut options = PartitionOptions::default();
+//! options.k = Some(6);
 //! let (result, _engine) = vsamesh::partition(&mesh, &options).unwrap();
 //! assert_eq!(result.k(), 6);
 //! assert!(result.error < 1e-12);

@@ -99,6 +99,7 @@ pub fn load(path: &Path, options: &RepairOptions) -> Result<(LoadedMesh, Input),
 
 /// Everything [`approximate`] needs.
 #[derive(Debug, Clone, PartialEq, Default)]
+#[non_exhaustive]
 pub struct ApproximateOptions {
     /// The partition.
     pub partition: PartitionOptions,

@@ -23,6 +23,7 @@ pub const DEFAULT_MAX_FACES: usize = 20;
 
 /// Options of [`smooth_normals`].
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub struct SmoothingOptions {
     /// Largest angle between a collected face's normal and the seed's, in degrees.
     /// Default 10 (the paper's), range (0, 180].

@@ -44,10 +44,8 @@ fn floor_and_wall(n: usize) -> Elements {
 fn points_on_two_planes_give_two_exact_proxies() {
     let el = floor_and_wall(12);
     for metric in [MetricKind::L21, MetricKind::L2] {
-        let options = ModelOptions {
-            metric,
-            ..Default::default()
-        };
+        let mut options = ModelOptions::default();
+        options.metric = metric;
         let mut ap = Approximator::from_elements(&el, &options).unwrap();
         assert_eq!(ap.num_components(), 1);
         assert_eq!(ap.num_faces(), 288);
@@ -75,10 +73,8 @@ fn points_on_two_planes_give_two_exact_proxies() {
 fn elements_without_links_are_components_and_bad_inputs_are_named() {
     let mut el = floor_and_wall(3);
     el.neighbours = Neighbours::none();
-    let separate = ModelOptions {
-        components: Components::Separate,
-        ..Default::default()
-    };
+    let mut separate = ModelOptions::default();
+    separate.components = Components::Separate;
     let mut ap = Approximator::from_elements(&el, &separate).unwrap();
     assert_eq!(ap.num_components(), 18);
     assert!(matches!(

@@ -7,10 +7,9 @@ use vsamesh::geometry::{self, Vec3};
 use vsamesh::{shapes, TriMesh};
 
 fn opts(samples: usize) -> DistanceOptions {
-    DistanceOptions {
-        samples,
-        ..Default::default()
-    }
+    let mut distance = DistanceOptions::default();
+    distance.samples = samples;
+    distance
 }
 
 fn scaled_about(mesh: &TriMesh, center: Vec3, s: f64) -> TriMesh {
@@ -36,19 +35,15 @@ fn parallel_unit_squares_at_distance_h() {
         assert_eq!(r.a_to_b.vertex_samples, 81);
         assert_eq!(r.a_to_b.edge_samples, 20_000);
         assert_eq!(r.hausdorff_upper, None);
-        let bounded = DistanceOptions {
-            upper_bound: true,
-            ..opts(20_000)
-        };
+        let mut bounded = opts(20_000);
+        bounded.upper_bound = true;
         let u = eval::hausdorff(&a, &b, &bounded)
             .unwrap()
             .hausdorff_upper
             .unwrap();
         assert!((u - h).abs() < 1e-12 * (1.0 + h), "h = {h}: upper {u}");
-        let faces = DistanceOptions {
-            sampling: Sampling::Faces,
-            ..opts(20_000)
-        };
+        let mut faces = opts(20_000);
+        faces.sampling = Sampling::Faces;
         let f = eval::hausdorff(&a, &b, &faces).unwrap();
         assert!((f.hausdorff - h).abs() < 1e-12 * (1.0 + h));
         assert_eq!(f.a_to_b.edge_samples, 0);
@@ -79,28 +74,22 @@ fn a_pyramid_apex_is_missed_by_face_samples_and_found_exactly_at_its_vertex() {
     let a = TriMesh::new(p, t).unwrap();
     let b = shapes::grid(4);
     for sampling in [Sampling::Metro, Sampling::Faces] {
-        let o = DistanceOptions {
-            sampling,
-            ..opts(10_000)
-        };
+        let mut o = opts(10_000);
+        o.sampling = sampling;
         let r = eval::hausdorff(&a, &b, &o).unwrap();
         assert_eq!(r.a_to_b.max, 1.0, "{sampling}");
         assert_eq!(r.a_to_b.max_at, apex);
         assert_eq!(r.a_to_b.max_on, SampleKind::Vertex);
         assert_eq!(r.hausdorff, 1.0);
     }
-    let bare = DistanceOptions {
-        include_vertices: false,
-        sampling: Sampling::Faces,
-        ..opts(10_000)
-    };
+    let mut bare = opts(10_000);
+    bare.include_vertices = false;
+    bare.sampling = Sampling::Faces;
     let r = eval::hausdorff(&a, &b, &bare).unwrap();
     assert!(r.a_to_b.max < 1.0 && r.a_to_b.max > 0.9, "{}", r.a_to_b.max);
     assert_eq!(r.a_to_b.max_on, SampleKind::Face);
-    let edges = DistanceOptions {
-        include_vertices: false,
-        ..opts(10_000)
-    };
+    let mut edges = opts(10_000);
+    edges.include_vertices = false;
     let r = eval::hausdorff(&a, &b, &edges).unwrap();
     assert!((r.a_to_b.max - 1.0).abs() < 1e-15, "{}", r.a_to_b.max);
     assert_eq!(r.a_to_b.max_on, SampleKind::Edge);
@@ -122,10 +111,8 @@ fn a_zero_area_needle_is_seen_by_edge_samples_only() {
     t.push([base, tip, tip]);
     let b = TriMesh::new(p, t).unwrap();
     let samples = 20_000;
-    let faces = DistanceOptions {
-        sampling: Sampling::Faces,
-        ..opts(samples)
-    };
+    let mut faces = opts(samples);
+    faces.sampling = Sampling::Faces;
     assert!(eval::hausdorff(&a, &b, &faces).unwrap().b_to_a.max < 1e-12);
     let r = eval::hausdorff(&a, &b, &opts(samples)).unwrap();
     // edges of the n × n grid: 2 n (n + 1) sides of length 1 / n and n² diagonals
@@ -215,10 +202,8 @@ fn sphere_against_its_inscribed_icosahedron() {
     );
     assert!(r.mean < expected && r.mean > 0.0);
     // the certified bound holds the exact distance (less the sag), within 1 % of the estimate
-    let bounded = DistanceOptions {
-        upper_bound: true,
-        ..opts(20_000)
-    };
+    let mut bounded = opts(20_000);
+    bounded.upper_bound = true;
     let r = eval::hausdorff(&ico, &sphere, &bounded).unwrap();
     let u = r.hausdorff_upper.unwrap();
     assert!(
@@ -244,10 +229,8 @@ fn the_upper_bound_holds_a_mesh_and_its_rotated_copy() {
         .map(|q| [c * q[0] - s * q[1], s * q[0] + c * q[1], q[2]])
         .collect();
     let b = TriMesh::new(p, a.triangles().to_vec()).unwrap();
-    let bounded = DistanceOptions {
-        upper_bound: true,
-        ..Default::default()
-    };
+    let mut bounded = DistanceOptions::default();
+    bounded.upper_bound = true;
     let r = eval::hausdorff(&a, &b, &bounded).unwrap();
     let dense = eval::hausdorff(&a, &b, &opts(500_000)).unwrap();
     let u = r.hausdorff_upper.unwrap();
@@ -266,17 +249,14 @@ fn results_do_not_depend_on_threads_and_follow_the_seed() {
                 .build()
                 .unwrap();
             pool.install(|| {
-                eval::hausdorff(
-                    &a,
-                    &b,
-                    &DistanceOptions {
-                        samples: 30_000,
-                        seed,
-                        sampling,
-                        upper_bound: true,
-                        ..Default::default()
-                    },
-                )
+                eval::hausdorff(&a, &b, &{
+                    let mut distance = DistanceOptions::default();
+                    distance.samples = 30_000;
+                    distance.seed = seed;
+                    distance.sampling = sampling;
+                    distance.upper_bound = true;
+                    distance
+                })
                 .unwrap()
             })
         };
@@ -427,10 +407,11 @@ proptest! {
         let target = shapes::icosphere(1);
         let bvh = Bvh::new(&target);
         let s = eval::sample_surface(&mesh, 300, seed).unwrap();
-        let o = DistanceOptions {
-            samples: 300, seed, include_vertices: false, sampling: Sampling::Faces,
-            ..Default::default()
-        };
+        let mut o =DistanceOptions::default();
+        o.samples = 300;
+        o.seed = seed;
+        o.include_vertices = false;
+        o.sampling = Sampling::Faces;
         let r = eval::one_sided(&mesh, &bvh, &o, mesh.diagonal()).unwrap();
         let d: Vec<f64> = s.points.iter().map(|&p| {
             (0..target.num_faces()).map(|f| {
@@ -455,13 +436,18 @@ proptest! {
         prop_assume!(mesh.area() > 1e-9);
         let above = |u: f64, x: f64| u >= x * (1.0 - 1e-12);
         let target = shapes::icosphere(1);
-        let o = DistanceOptions { samples: 500, seed, upper_bound: true, ..Default::default() };
+        let mut o =DistanceOptions::default();
+        o.samples = 500;
+        o.seed = seed;
+        o.upper_bound = true;
         let r = eval::hausdorff(&mesh, &target, &o).unwrap();
         let (ab, ba) = (r.a_to_b.max_upper.unwrap(), r.b_to_a.max_upper.unwrap());
         prop_assert!(above(r.hausdorff_upper.unwrap(), r.hausdorff));
         prop_assert!(above(ab, r.a_to_b.max) && above(ba, r.b_to_a.max), "{r:?}");
         // denser samples of the soup, another seed: still below the bound
-        let dense = DistanceOptions { samples: 5000, seed: seed + 1, ..Default::default() };
+        let mut dense =DistanceOptions::default();
+        dense.samples = 5000;
+        dense.seed = seed + 1;
         let d = eval::hausdorff(&mesh, &target, &dense).unwrap();
         prop_assert!(above(ab, d.a_to_b.max) && above(ba, d.b_to_a.max), "{r:?} {d:?}");
     }

@@ -78,13 +78,11 @@ fn agrees_with_the_approximator_on_its_own_partition() {
         (shapes::translated(&shapes::cube(4), [1e6, -2e6, 5e5]), 11),
     ] {
         for m in METRICS {
-            let mut ap = Approximator::new(
-                &mesh,
-                &ModelOptions {
-                    metric: m,
-                    ..Default::default()
-                },
-            )
+            let mut ap = Approximator::new(&mesh, &{
+                let mut model = ModelOptions::default();
+                model.metric = m;
+                model
+            })
             .unwrap();
             ap.seed(k, Seeding::Hierarchical, 1).unwrap();
             ap.run(5).unwrap();

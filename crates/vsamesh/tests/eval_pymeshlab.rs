@@ -170,10 +170,8 @@ fn hausdorff_agrees_with_pymeshlab_by_face_and_by_metro_sampling() {
         let t0 = std::time::Instant::now();
         let ours = eval::hausdorff(&a, &b, &DistanceOptions::default()).unwrap();
         let dt = t0.elapsed().as_secs_f64();
-        let former = DistanceOptions {
-            sampling: Sampling::Faces,
-            ..DistanceOptions::default()
-        };
+        let mut former = DistanceOptions::default();
+        former.sampling = Sampling::Faces;
         let former = eval::hausdorff(&a, &b, &former).unwrap().hausdorff;
         let rel = |x: f64| (x - theirs) / theirs;
         eprintln!(
@@ -198,13 +196,12 @@ fn hausdorff_agrees_with_pymeshlab_by_face_and_by_metro_sampling() {
         let t0 = std::time::Instant::now();
         let runs: Vec<_> = (1..=RUNS as u64)
             .map(|seed| {
-                let o = DistanceOptions {
-                    samples: SAMPLES,
-                    seed,
-                    include_vertices: false,
-                    sampling: Sampling::Faces,
-                    upper_bound: false,
-                };
+                let mut o = DistanceOptions::default();
+                o.samples = SAMPLES;
+                o.seed = seed;
+                o.include_vertices = false;
+                o.sampling = Sampling::Faces;
+                o.upper_bound = false;
                 eval::hausdorff(&a, &b, &o).unwrap()
             })
             .collect();

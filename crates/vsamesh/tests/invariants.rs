@@ -79,28 +79,22 @@ fn check_partition(mesh: &TriMesh, labels: &[u32], k: usize) {
 
 /// An engine for `mesh` with `metric` and default model options.
 fn engine(mesh: &TriMesh, metric: MetricKind) -> Approximator {
-    Approximator::new(
-        mesh,
-        &ModelOptions {
-            metric,
-            ..Default::default()
-        },
-    )
+    Approximator::new(mesh, &{
+        let mut model = ModelOptions::default();
+        model.metric = metric;
+        model
+    })
     .unwrap()
 }
 
 fn opts(k: usize, metric: MetricKind, seeding: Seeding, seed: u64) -> PartitionOptions {
-    PartitionOptions {
-        k: Some(k),
-        seeding,
-        seed,
-        iterations: 8,
-        model: ModelOptions {
-            metric,
-            ..Default::default()
-        },
-        ..Default::default()
-    }
+    let mut options = PartitionOptions::default();
+    options.k = Some(k);
+    options.seeding = seeding;
+    options.seed = seed;
+    options.iterations = 8;
+    options.model.metric = metric;
+    options
 }
 
 #[test]
@@ -343,31 +337,36 @@ fn bad_options_are_clear_errors() {
     ]);
     let e = |o: PartitionOptions| vsamesh::partition(&mesh, &o).unwrap_err().to_string();
     let base = opts(4, MetricKind::L21, Seeding::Random, 0);
-    assert!(e(PartitionOptions {
-        k: Some(0),
-        ..base.clone()
+    assert!(e({
+        let mut options = base.clone();
+        options.k = Some(0);
+        options
     })
     .contains("at least 1"));
     let mut separate = base.clone();
     separate.model.components = vsamesh::Components::Separate;
-    assert!(e(PartitionOptions {
-        k: Some(1),
-        ..separate
+    assert!(e({
+        let mut options = separate;
+        options.k = Some(1);
+        options
     })
     .contains("connected components (2)"));
-    assert!(e(PartitionOptions {
-        k: Some(1000),
-        ..base.clone()
+    assert!(e({
+        let mut options = base.clone();
+        options.k = Some(1000);
+        options
     })
     .contains("exceeds the number of faces (96)"));
-    assert!(e(PartitionOptions {
-        tolerance: Some(f64::NAN),
-        ..base.clone()
+    assert!(e({
+        let mut options = base.clone();
+        options.tolerance = Some(f64::NAN);
+        options
     })
     .contains("tolerance"));
-    assert!(e(PartitionOptions {
-        max_error: Some(-1.0),
-        ..base.clone()
+    assert!(e({
+        let mut options = base.clone();
+        options.max_error = Some(-1.0);
+        options
     })
     .contains("max_error"));
     let mut w = base.clone();
@@ -376,14 +375,12 @@ fn bad_options_are_clear_errors() {
     w.model.weights = Some(vec![-1.0; 96]);
     assert!(e(w).contains("weight of face 0"));
     // raise_k turns the component error into a reported raise
-    let (p, _) = vsamesh::partition(
-        &mesh,
-        &PartitionOptions {
-            k: Some(1),
-            raise_k: true,
-            ..base
-        },
-    )
+    let (p, _) = vsamesh::partition(&mesh, &{
+        let mut options = base;
+        options.k = Some(1);
+        options.raise_k = true;
+        options
+    })
     .unwrap();
     assert_eq!(p.k(), 2);
     assert_eq!(p.k_raised_from, Some(1));
@@ -435,11 +432,9 @@ fn max_error_finds_a_k_that_meets_the_tolerance() {
     let (ref_p, _) =
         vsamesh::partition(&mesh, &opts(20, MetricKind::L21, Seeding::Hierarchical, 0)).unwrap();
     let target = ref_p.error;
-    let o = PartitionOptions {
-        k: None,
-        max_error: Some(target),
-        ..opts(1, MetricKind::L21, Seeding::Hierarchical, 0)
-    };
+    let mut o = opts(1, MetricKind::L21, Seeding::Hierarchical, 0);
+    o.k = None;
+    o.max_error = Some(target);
     let (p, _) = vsamesh::partition(&mesh, &o).unwrap();
     assert!(p.error <= target);
     assert!(p.k() <= 30, "k = {}", p.k());

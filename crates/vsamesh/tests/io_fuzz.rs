@@ -32,11 +32,9 @@ fn seeds() -> Vec<(Format, Vec<u8>)> {
         (Format::Ply, Encoding::BinaryBigEndian),
     ] {
         let mut bytes = Vec::new();
-        let options = WriteOptions {
-            ply_encoding: enc,
-            faces: FaceOutput::Polygons,
-            ..Default::default()
-        };
+        let mut options = WriteOptions::default();
+        options.ply_encoding = enc;
+        options.faces = FaceOutput::Polygons;
         write_mesh_to(&mut bytes, &poly, format, &options).unwrap();
         out.push((format, bytes));
     }

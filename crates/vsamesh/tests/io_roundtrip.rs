@@ -65,14 +65,12 @@ fn every_writer_round_trips_positions_polygons_and_proxies() {
     ];
     for (name, enc) in cases {
         let path = dir.join(name);
-        let options = WriteOptions {
-            ply_encoding: enc,
-            // the polygons as they are (by default, a PLY of mixed sizes gets triangles)
-            faces: FaceOutput::Polygons,
-            // both ways of finishing the atomic write
-            sync: name.ends_with(".obj"),
-            ..Default::default()
-        };
+        let mut options = WriteOptions::default();
+        options.ply_encoding = enc;
+        // the polygons as they are (by default, a PLY of mixed sizes gets triangles)
+        options.faces = FaceOutput::Polygons;
+        // both ways of finishing the atomic write
+        options.sync = name.ends_with(".obj");
         let format = write_mesh(&path, &mesh, &options).unwrap();
         let back = read_mesh(&path).unwrap_or_else(|e| panic!("{name}: {e}"));
         assert_eq!(back.format, format, "{name}");
@@ -136,11 +134,9 @@ fn outputs_carry_proxy_groups_and_colours() {
         .unwrap()
         .ends_with(&format!(" {r} {g} {b}")));
 
-    let options = WriteOptions {
-        ply_encoding: Encoding::Ascii,
-        faces: FaceOutput::Polygons,
-        ..Default::default()
-    };
+    let mut options = WriteOptions::default();
+    options.ply_encoding = Encoding::Ascii;
+    options.faces = FaceOutput::Polygons;
     let mut ply = Vec::new();
     write_mesh_to(&mut ply, &mesh, Format::Ply, &options).unwrap();
     let ply = String::from_utf8(ply).unwrap();
@@ -154,13 +150,12 @@ fn outputs_carry_proxy_groups_and_colours() {
     let [r, g, b] = proxy_color(3);
     assert!(ply.contains(&format!("4 5 6 7 8 3 {r} {g} {b}\n")));
 
-    let plain = WriteOptions {
-        faces: FaceOutput::Polygons,
-        colors: false,
-        obj_groups: false,
-        ply_encoding: Encoding::Ascii,
-        sync: false,
-    };
+    let mut plain = WriteOptions::default();
+    plain.faces = FaceOutput::Polygons;
+    plain.colors = false;
+    plain.obj_groups = false;
+    plain.ply_encoding = Encoding::Ascii;
+    plain.sync = false;
     let mut ply = Vec::new();
     write_mesh_to(&mut ply, &mesh, Format::Ply, &plain).unwrap();
     let back = read_mesh_bytes(&ply, Some(Format::Ply), "plain.ply").unwrap();

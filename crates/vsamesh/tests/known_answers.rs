@@ -5,15 +5,11 @@ use vsamesh::{
 };
 
 fn options(k: usize, metric: MetricKind, seeding: Seeding) -> PartitionOptions {
-    PartitionOptions {
-        k: Some(k),
-        seeding,
-        model: ModelOptions {
-            metric,
-            ..Default::default()
-        },
-        ..Default::default()
-    }
+    let mut options = PartitionOptions::default();
+    options.k = Some(k);
+    options.seeding = seeding;
+    options.model.metric = metric;
+    options
 }
 
 #[test]

@@ -2,26 +2,19 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use vsamesh::meshing::{self, ChordCriterion, MeshingOptions, OutputKind};
-use vsamesh::{shapes, MetricKind, ModelOptions, PartitionOptions, TriMesh};
+use vsamesh::{shapes, MetricKind, PartitionOptions, TriMesh};
 
 fn partition(mesh: &TriMesh, k: usize, metric: MetricKind, seed: u64) -> vsamesh::Partition {
-    let options = PartitionOptions {
-        k: Some(k),
-        seed,
-        model: ModelOptions {
-            metric,
-            ..Default::default()
-        },
-        ..Default::default()
-    };
+    let mut options = PartitionOptions::default();
+    options.k = Some(k);
+    options.seed = seed;
+    options.model.metric = metric;
     vsamesh::partition(mesh, &options).unwrap().0
 }
 
 fn mesh_it(mesh: &TriMesh, p: &vsamesh::Partition, output: OutputKind) -> meshing::Meshing {
-    let options = MeshingOptions {
-        output,
-        ..Default::default()
-    };
+    let mut options = MeshingOptions::default();
+    options.output = output;
     meshing::extract_mesh(mesh, &p.labels, &p.proxies, &options).unwrap()
 }
 
@@ -106,12 +99,10 @@ fn run(
 ) -> meshing::Meshing {
     // the paper's construction (its chord criterion, no deviation refinement): the exact
     // vertex counts below are its answers
-    let options = MeshingOptions {
-        output,
-        chord: ChordCriterion::Paper {
-            threshold: meshing::DEFAULT_CHORD_THRESHOLD,
-        },
-        ..Default::default()
+    let mut options = MeshingOptions::default();
+    options.output = output;
+    options.chord = ChordCriterion::Paper {
+        threshold: meshing::DEFAULT_CHORD_THRESHOLD,
     };
     let m = meshing::extract_mesh(mesh, labels, proxies, &options).unwrap();
     assert!(m.validation.ok, "{:?}", m.validation.problems);
@@ -261,23 +252,16 @@ fn every_shape_every_k_both_metrics_is_valid() {
     for (name, mesh) in &shapes_list {
         for k in [1usize, 2, 3, 6, 12, 30, 100] {
             for metric in [MetricKind::L21, MetricKind::L2] {
-                let options = PartitionOptions {
-                    k: Some(k),
-                    raise_k: true,
-                    model: ModelOptions {
-                        metric,
-                        ..Default::default()
-                    },
-                    ..Default::default()
-                };
+                let mut options = PartitionOptions::default();
+                options.k = Some(k);
+                options.raise_k = true;
+                options.model.metric = metric;
                 let Ok((p, _)) = vsamesh::partition(mesh, &options) else {
                     continue;
                 };
                 for output in [OutputKind::Polygons, OutputKind::Triangles] {
-                    let options = MeshingOptions {
-                        output,
-                        ..Default::default()
-                    };
+                    let mut options = MeshingOptions::default();
+                    options.output = output;
                     let m = meshing::extract_mesh(mesh, &p.labels, &p.proxies, &options).unwrap();
                     assert!(
                         m.validation.ok,
@@ -365,10 +349,8 @@ fn output_triangles_face_like_the_analytic_surface() {
 /// diagonal.
 fn deviation(mesh: &TriMesh, m: &meshing::Meshing) -> f64 {
     let out = TriMesh::new(m.mesh.positions.clone(), m.triangles.clone()).unwrap();
-    let options = vsamesh::eval::DistanceOptions {
-        samples: 100_000,
-        ..Default::default()
-    };
+    let mut options = vsamesh::eval::DistanceOptions::default();
+    options.samples = 100_000;
     vsamesh::eval::hausdorff(mesh, &out, &options)
         .unwrap()
         .hausdorff_relative
@@ -386,28 +368,20 @@ fn deviation_criterion_brings_curved_regions_within_the_threshold() {
     ] {
         for metric in [MetricKind::L21, MetricKind::L2] {
             let p = partition(&mesh, 12, metric, 0);
-            let paper = meshing::extract_mesh(
-                &mesh,
-                &p.labels,
-                &p.proxies,
-                &MeshingOptions {
-                    chord: ChordCriterion::Paper {
-                        threshold: meshing::DEFAULT_CHORD_THRESHOLD,
-                    },
-                    ..Default::default()
-                },
-            )
+            let paper = meshing::extract_mesh(&mesh, &p.labels, &p.proxies, &{
+                let mut meshing = MeshingOptions::default();
+                meshing.chord = ChordCriterion::Paper {
+                    threshold: meshing::DEFAULT_CHORD_THRESHOLD,
+                };
+                meshing
+            })
             .unwrap();
             let threshold = 0.01;
-            let dev = meshing::extract_mesh(
-                &mesh,
-                &p.labels,
-                &p.proxies,
-                &MeshingOptions {
-                    chord: ChordCriterion::Deviation { threshold },
-                    ..Default::default()
-                },
-            )
+            let dev = meshing::extract_mesh(&mesh, &p.labels, &p.proxies, &{
+                let mut meshing = MeshingOptions::default();
+                meshing.chord = ChordCriterion::Deviation { threshold };
+                meshing
+            })
             .unwrap();
             assert!(
                 dev.validation.ok,
@@ -427,10 +401,8 @@ fn flat_shapes_need_no_deviation_anchors() {
     // a cube at k = 6: every output face lies on its input faces
     let mesh = shapes::cube(4);
     let p = partition(&mesh, 6, MetricKind::L21, 0);
-    let options = MeshingOptions {
-        chord: ChordCriterion::Deviation { threshold: 0.001 },
-        ..Default::default()
-    };
+    let mut options = MeshingOptions::default();
+    options.chord = ChordCriterion::Deviation { threshold: 0.001 };
     let m = meshing::extract_mesh(&mesh, &p.labels, &p.proxies, &options).unwrap();
     assert_eq!(m.refinement.deviation_anchors, 0);
     assert_eq!(m.mesh.positions.len(), 8);
@@ -443,17 +415,13 @@ fn a_deviation_target_keeps_the_most_concise_output_within_it() {
     let mesh = shapes::torus(2.0, 0.6, 48, 24);
     let p = partition(&mesh, 20, MetricKind::L2, 0);
     let d = 0.01;
-    let first = meshing::extract_mesh(
-        &mesh,
-        &p.labels,
-        &p.proxies,
-        &MeshingOptions {
-            chord: ChordCriterion::Deviation {
-                threshold: 0.75 * d,
-            },
-            ..Default::default()
-        },
-    )
+    let first = meshing::extract_mesh(&mesh, &p.labels, &p.proxies, &{
+        let mut meshing = MeshingOptions::default();
+        meshing.chord = ChordCriterion::Deviation {
+            threshold: 0.75 * d,
+        };
+        meshing
+    })
     .unwrap();
     assert!(deviation(&mesh, &first) <= d);
     let t =
@@ -563,12 +531,10 @@ fn mesh_placed(
     output: OutputKind,
     placement: meshing::Placement,
 ) -> meshing::Meshing {
-    let options = MeshingOptions {
-        chord,
-        output,
-        placement,
-        ..Default::default()
-    };
+    let mut options = MeshingOptions::default();
+    options.chord = chord;
+    options.output = output;
+    options.placement = placement;
     meshing::extract_mesh(mesh, &p.labels, &p.proxies, &options).unwrap()
 }
 

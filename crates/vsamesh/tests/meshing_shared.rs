@@ -16,7 +16,7 @@ mod support;
 
 use std::time::Instant;
 use vsamesh::meshing::{self, Meshing, MeshingOptions};
-use vsamesh::{MetricKind, ModelOptions, PartitionOptions, TriMesh};
+use vsamesh::{MetricKind, PartitionOptions, TriMesh};
 
 /// One meshing run.
 struct Run {
@@ -64,16 +64,11 @@ fn sweep(name: &str, mesh: &TriMesh, ks: &[usize], out: &mut Vec<Run>) {
             continue;
         }
         for metric in [MetricKind::L21, MetricKind::L2] {
-            let options = PartitionOptions {
-                k: Some(k),
-                iterations: 5,
-                raise_k: true,
-                model: ModelOptions {
-                    metric,
-                    ..Default::default()
-                },
-                ..Default::default()
-            };
+            let mut options = PartitionOptions::default();
+            options.k = Some(k);
+            options.iterations = 5;
+            options.raise_k = true;
+            options.model.metric = metric;
             let t = Instant::now();
             let (p, _) = match vsamesh::partition(mesh, &options) {
                 Ok(r) => r,
@@ -348,36 +343,24 @@ fn deviation_criterion_is_valid_and_within_its_threshold_on_shared_meshes() {
         }
         let mesh = support::load(&path);
         for metric in [MetricKind::L21, MetricKind::L2] {
-            let options = PartitionOptions {
-                k: Some(50),
-                iterations: 5,
-                raise_k: true,
-                model: ModelOptions {
-                    metric,
-                    ..Default::default()
-                },
-                ..Default::default()
-            };
+            let mut options = PartitionOptions::default();
+            options.k = Some(50);
+            options.iterations = 5;
+            options.raise_k = true;
+            options.model.metric = metric;
             let (p, _) = vsamesh::partition(&mesh, &options).unwrap();
-            let m = meshing::extract_mesh(
-                &mesh,
-                &p.labels,
-                &p.proxies,
-                &MeshingOptions {
-                    chord: meshing::ChordCriterion::Deviation { threshold },
-                    ..Default::default()
-                },
-            )
+            let m = meshing::extract_mesh(&mesh, &p.labels, &p.proxies, &{
+                let mut meshing = MeshingOptions::default();
+                meshing.chord = meshing::ChordCriterion::Deviation { threshold };
+                meshing
+            })
             .unwrap();
             let out = TriMesh::new(m.mesh.positions.clone(), m.triangles.clone()).unwrap();
-            let h = vsamesh::eval::hausdorff(
-                &mesh,
-                &out,
-                &vsamesh::eval::DistanceOptions {
-                    samples: 100_000,
-                    ..Default::default()
-                },
-            )
+            let h = vsamesh::eval::hausdorff(&mesh, &out, &{
+                let mut distance = vsamesh::eval::DistanceOptions::default();
+                distance.samples = 100_000;
+                distance
+            })
             .unwrap()
             .hausdorff_relative;
             eprintln!(

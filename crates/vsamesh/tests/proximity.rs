@@ -10,15 +10,11 @@ use vsamesh::{
 };
 
 fn options(k: usize, metric: MetricKind, components: Components) -> PartitionOptions {
-    PartitionOptions {
-        k: Some(k),
-        model: ModelOptions {
-            metric,
-            components,
-            ..Default::default()
-        },
-        ..Default::default()
-    }
+    let mut options = PartitionOptions::default();
+    options.k = Some(k);
+    options.model.metric = metric;
+    options.model.components = components;
+    options
 }
 
 /// Two unit squares (grids) in the plane z = 0, 0.5 apart.
@@ -165,13 +161,11 @@ fn many_parts_any_k_deterministic_connected_and_meshable() {
         assert!(m.triangle_proxy.iter().all(|&l| (l as usize) < k));
     }
     // the interactive operations walk the links too
-    let mut ap = Approximator::new(
-        &mesh,
-        &ModelOptions {
-            components: Components::Proximity,
-            ..Default::default()
-        },
-    )
+    let mut ap = Approximator::new(&mesh, &{
+        let mut model = ModelOptions::default();
+        model.components = Components::Proximity;
+        model
+    })
     .unwrap();
     assert_eq!(ap.num_components(), 1);
     ap.seed(4, Seeding::Hierarchical, 0).unwrap();

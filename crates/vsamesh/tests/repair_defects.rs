@@ -560,10 +560,8 @@ fn only_degenerate_faces_is_an_error() {
     assert_eq!(err, RepairError::AllFacesDegenerate { faces: 2 });
     assert!(err.to_string().contains("all 2 faces are degenerate"));
     // without welding, face 1 survives
-    let o = RepairOptions {
-        weld_vertices: false,
-        ..Default::default()
-    };
+    let mut o = RepairOptions::default();
+    o.weld_vertices = false;
     assert_eq!(repair(&m, &o).unwrap().mesh.num_faces(), 1);
 }
 
@@ -621,10 +619,8 @@ fn kept_degenerate_faces_join_the_first_fan_when_cutting() {
         [-1.0, -1.0, 0.0],
     ];
     let m = mesh(p, vec![[0, 0, 3], [0, 1, 2], [0, 3, 4]]);
-    let o = RepairOptions {
-        drop_degenerate_faces: false,
-        ..Default::default()
-    };
+    let mut o = RepairOptions::default();
+    o.drop_degenerate_faces = false;
     let out = repair(&m, &o).unwrap();
     assert_eq!(out.report.vertices_added, 1);
     let info = MeshInfo::compute(&out.mesh);

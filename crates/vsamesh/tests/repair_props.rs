@@ -176,13 +176,12 @@ proptest! {
         m in soup(),
         flags in prop::array::uniform5(any::<bool>()),
     ) {
-        let o = RepairOptions {
-            weld_vertices: flags[0],
-            drop_degenerate_faces: flags[1],
-            drop_duplicate_faces: flags[2],
-            orient: flags[3],
-            cut_nonmanifold: flags[4],
-        };
+        let mut o =RepairOptions::default();
+        o.weld_vertices = flags[0];
+        o.drop_degenerate_faces = flags[1];
+        o.drop_duplicate_faces = flags[2];
+        o.orient = flags[3];
+        o.cut_nonmanifold = flags[4];
         if let Ok(out) = repair(&m, &o) {
             let info = MeshInfo::compute(&out.mesh);
             if o.cut_nonmanifold {

@@ -55,11 +55,9 @@ fn dragon_pipeline_runs_on_1_mib_stacks() {
                 let mesh = repair(&loaded.mesh, &RepairOptions::default())
                     .unwrap()
                     .mesh;
-                let options = PartitionOptions {
-                    k: Some(200),
-                    iterations: 5,
-                    ..PartitionOptions::default()
-                };
+                let mut options = PartitionOptions::default();
+                options.k = Some(200);
+                options.iterations = 5;
                 let (p, _) = vsamesh::partition(&mesh, &options).unwrap();
                 let m =
                     extract_mesh(&mesh, &p.labels, &p.proxies, &MeshingOptions::default()).unwrap();

@@ -22,7 +22,7 @@ use vsamesh::mesh::repair::{repair, RepairError, RepairOptions};
 use vsamesh::mesh::stats::MeshInfo;
 use vsamesh::mesh::{PolyMesh, TriMesh};
 use vsamesh::meshing::{extract_mesh, MeshingError, MeshingOptions};
-use vsamesh::{shapes, ApproxError, MetricKind, ModelOptions, PartitionOptions};
+use vsamesh::{shapes, ApproxError, MetricKind, PartitionOptions};
 
 /// `PROPTEST_CASES` cases (default 256) from a fixed seed, so that the suite is reproducible
 /// (`PROPTEST_RNG_SEED=N` explores other cases).
@@ -143,11 +143,12 @@ fn stl_binary(tris: &[[f64; 9]]) -> Vec<u8> {
 /// `mesh` as a valid file of `kind`, and its number of faces as the file counts them.
 fn write(mesh: &PolyMesh, kind: FileKind) -> (Vec<u8>, usize) {
     let mut bytes = Vec::new();
-    let ply = |e| WriteOptions {
-        ply_encoding: e,
+    let ply = |e| {
+        let mut write = WriteOptions::default();
+        write.ply_encoding = e;
         // the polygons as generated (by default mixed sizes become triangles)
-        faces: FaceOutput::Polygons,
-        ..WriteOptions::default()
+        write.faces = FaceOutput::Polygons;
+        write
     };
     let (tris, _) = mesh.fan_triangles();
     let soup: Vec<[f64; 9]> = tris
@@ -427,16 +428,11 @@ fn pipeline(mesh: &TriMesh, k: usize, metric: MetricKind, raise_k: bool, with_ze
     let info = MeshInfo::compute(m);
     assert!(info.is_manifold(), "repair output is manifold");
     assert!(info.consistently_oriented, "repair output is oriented");
-    let options = PartitionOptions {
-        model: ModelOptions {
-            metric,
-            ..ModelOptions::default()
-        },
-        k: Some(k),
-        raise_k,
-        iterations: 4,
-        ..PartitionOptions::default()
-    };
+    let mut options = PartitionOptions::default();
+    options.model.metric = metric;
+    options.k = Some(k);
+    options.raise_k = raise_k;
+    options.iterations = 4;
     let (partition, _) = match vsamesh::partition(m, &options) {
         Ok(r) => r,
         Err(ApproxError::KExceedsFaces { .. }) => {

@@ -15,7 +15,7 @@ use std::time::Instant;
 use vsamesh::mesh::io::read_mesh;
 use vsamesh::mesh::repair::{repair, RepairOptions};
 use vsamesh::meshing::{extract_mesh, MeshingError, MeshingOptions};
-use vsamesh::{MetricKind, ModelOptions, PartitionOptions};
+use vsamesh::{MetricKind, PartitionOptions};
 
 /// Lloyd iterations per run: enough to move off the seeding, few enough for the time budget.
 const ITERATIONS: usize = 5;
@@ -32,15 +32,10 @@ fn ks(faces: usize, components: usize) -> Vec<usize> {
 
 /// One run's outcome: `Ok(summary)` or `Err(what is wrong)`.
 fn run(mesh: &vsamesh::TriMesh, k: usize, metric: MetricKind) -> Result<String, String> {
-    let options = PartitionOptions {
-        model: ModelOptions {
-            metric,
-            ..ModelOptions::default()
-        },
-        k: Some(k),
-        iterations: ITERATIONS,
-        ..PartitionOptions::default()
-    };
+    let mut options = PartitionOptions::default();
+    options.model.metric = metric;
+    options.k = Some(k);
+    options.iterations = ITERATIONS;
     let (p, _) = vsamesh::partition(mesh, &options).map_err(|e| format!("partition: {e}"))?;
     if p.error.is_nan() || p.history.iter().any(|e| e.is_nan()) {
         return Err(format!("NaN distortion (history {:?})", p.history));

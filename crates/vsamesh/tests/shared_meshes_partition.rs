@@ -10,7 +10,7 @@ use vsamesh::mesh::io::read_mesh;
 use vsamesh::mesh::repair::{repair, RepairOptions};
 use vsamesh::mesh::stats::MeshInfo;
 use vsamesh::mesh::topology::Topology;
-use vsamesh::{MetricKind, ModelOptions, PartitionOptions, Seeding};
+use vsamesh::{MetricKind, PartitionOptions, Seeding};
 
 #[test]
 fn every_shared_mesh_partitions_at_k10_and_k200_with_both_metrics() {
@@ -38,17 +38,12 @@ fn every_shared_mesh_partitions_at_k10_and_k200_with_both_metrics() {
         for metric in [MetricKind::L21, MetricKind::L2] {
             for k in [10, 200] {
                 let t = Instant::now();
-                let options = PartitionOptions {
-                    k: Some(k),
-                    iterations: 5,
-                    raise_k: true,
-                    seeding: Seeding::Hierarchical,
-                    model: ModelOptions {
-                        metric,
-                        ..Default::default()
-                    },
-                    ..Default::default()
-                };
+                let mut options = PartitionOptions::default();
+                options.k = Some(k);
+                options.iterations = 5;
+                options.raise_k = true;
+                options.seeding = Seeding::Hierarchical;
+                options.model.metric = metric;
                 let (p, _) = vsamesh::partition(&mesh, &options)
                     .unwrap_or_else(|e| panic!("{name} k={k} {metric}: {e}"));
                 let k_used = p.k();
@@ -94,10 +89,8 @@ fn piecewise_planar_blade_is_exact_at_k200_with_defaults() {
     let mesh = repair(&loaded.mesh, &RepairOptions::default())
         .unwrap()
         .mesh;
-    let options = PartitionOptions {
-        k: Some(200),
-        ..Default::default()
-    };
+    let mut options = PartitionOptions::default();
+    options.k = Some(200);
     let (p, _) = vsamesh::partition(&mesh, &options).unwrap();
     assert!(
         p.error < 1e-12 * mesh.area(),

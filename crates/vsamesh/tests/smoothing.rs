@@ -51,28 +51,22 @@ fn noise_below_the_threshold_is_averaged_out() {
     let mesh = TriMesh::new(p, flat.triangles().to_vec()).unwrap();
     let (n, a) = normals_and_areas(&mesh);
     let topo = Topology::new(&mesh);
-    let sm = smooth_normals(
-        &n,
-        &a,
-        &topo.neighbors,
-        &SmoothingOptions {
-            angle_degrees: 10.0,
-            max_faces: 20,
-        },
-    );
+    let sm = smooth_normals(&n, &a, &topo.neighbors, &{
+        let mut smoothing = SmoothingOptions::default();
+        smoothing.angle_degrees = 10.0;
+        smoothing.max_faces = 20;
+        smoothing
+    });
     let dev = |v: &[[f64; 3]]| v.iter().map(|x| 1.0 - x[2].abs()).sum::<f64>() / v.len() as f64;
     assert!(dev(&sm) < 0.5 * dev(&n), "{} vs {}", dev(&sm), dev(&n));
     assert!(sm.iter().all(|x| (geometry::norm(*x) - 1.0).abs() < 1e-12));
     // max_faces = 1 collects the seed only: nothing changes
-    let none = smooth_normals(
-        &n,
-        &a,
-        &topo.neighbors,
-        &SmoothingOptions {
-            angle_degrees: 10.0,
-            max_faces: 1,
-        },
-    );
+    let none = smooth_normals(&n, &a, &topo.neighbors, &{
+        let mut smoothing = SmoothingOptions::default();
+        smoothing.angle_degrees = 10.0;
+        smoothing.max_faces = 1;
+        smoothing
+    });
     for (x, y) in none.iter().zip(&n) {
         assert!(geometry::distance(*x, *y) < 1e-15);
     }

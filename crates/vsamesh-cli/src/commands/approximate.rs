@@ -33,21 +33,19 @@ pub struct Approximated {
 
 /// The meshing options of the command line, checked.
 pub fn meshing_options(a: &ApproximateArgs) -> Result<MeshingOptions, CliError> {
-    let options = MeshingOptions {
-        // the criterion comes with the library's default threshold
-        chord: match a.chord_threshold {
-            Some(t) => a.chord_criterion.with_threshold(t),
-            None => a.chord_criterion,
-        },
-        output: if a.triangles {
-            OutputKind::Triangles
-        } else {
-            OutputKind::Polygons
-        },
-        polygon_angle_degrees: a.polygon_angle,
-        placement: a.placement,
-        ..MeshingOptions::default()
+    let mut options = MeshingOptions::default();
+    // the criterion comes with the library's default threshold
+    options.chord = match a.chord_threshold {
+        Some(t) => a.chord_criterion.with_threshold(t),
+        None => a.chord_criterion,
     };
+    options.output = if a.triangles {
+        OutputKind::Triangles
+    } else {
+        OutputKind::Polygons
+    };
+    options.polygon_angle_degrees = a.polygon_angle;
+    options.placement = a.placement;
     // the library checks the ranges; the command line names its options as flags
     options.validate().map_err(|e| match e {
         MeshingError::InvalidOption {
@@ -76,11 +74,10 @@ pub fn approximate(
     check_output_format(&a.output)?;
     let reporter = Reporter::new(quiet, verbose, "loading");
     let input = load_reported(o, &reporter)?;
-    let options = ApproximateOptions {
-        partition: partition_options(o, &input)?,
-        meshing,
-        max_deviation: a.max_deviation,
-    };
+    let mut options = ApproximateOptions::default();
+    options.partition = partition_options(o, &input)?;
+    options.meshing = meshing;
+    options.max_deviation = a.max_deviation;
     let mut progress = PartitionProgress::new(&reporter, MESH_COMPONENTS);
     let done = vsamesh::pipeline::approximate(&input, &options, &mut |s| progress.step(s))
         .map_err(|e| match e {

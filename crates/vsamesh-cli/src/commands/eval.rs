@@ -24,16 +24,15 @@ pub fn run(a: &EvalArgs, quiet: bool) -> Result<(), CliError> {
     match &a.b {
         Some(b) => {
             let mb = read(b)?;
-            let options = DistanceOptions {
-                samples: a.samples,
-                seed: a.seed,
-                include_vertices: !a.no_vertices,
-                sampling: match a.sampling {
-                    SamplingArg::Metro => Sampling::Metro,
-                    SamplingArg::Faces => Sampling::Faces,
-                },
-                upper_bound: a.upper_bound,
+            let mut options = DistanceOptions::default();
+            options.samples = a.samples;
+            options.seed = a.seed;
+            options.include_vertices = !a.no_vertices;
+            options.sampling = match a.sampling {
+                SamplingArg::Metro => Sampling::Metro,
+                SamplingArg::Faces => Sampling::Faces,
             };
+            options.upper_bound = a.upper_bound;
             let r = hausdorff(&ma.mesh, &mb.mesh, &options)
                 .map_err(|e| CliError::Usage(e.to_string()))?;
             if a.json {

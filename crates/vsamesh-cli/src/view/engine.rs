@@ -348,12 +348,10 @@ impl Engine {
     fn start(&mut self, rebuild: bool) -> Result<Value, OpError> {
         let s = self.settings.clone();
         if rebuild || self.ap.is_none() {
-            let model = ModelOptions {
-                metric: s.metric,
-                weights: self.painted().then(|| self.weights.clone()),
-                smoothing: s.smoothing,
-                ..ModelOptions::default()
-            };
+            let mut model = ModelOptions::default();
+            model.metric = s.metric;
+            model.weights = self.painted().then(|| self.weights.clone());
+            model.smoothing = s.smoothing;
             let mut ap = Approximator::new(&self.input.repaired.mesh, &model)?;
             ap.set_teleport_every(s.teleport_every);
             ap.set_teleport_max(s.teleport_max);
@@ -600,14 +598,12 @@ impl Engine {
                 if !(threshold.is_finite() && threshold >= 0.0) {
                     return Err(bad(format!("chord_threshold = {threshold}: expected >= 0")));
                 }
-                let options = MeshingOptions {
-                    chord: ChordCriterion::Paper { threshold },
-                    output: if triangles {
-                        OutputKind::Triangles
-                    } else {
-                        OutputKind::Polygons
-                    },
-                    ..MeshingOptions::default()
+                let mut options = MeshingOptions::default();
+                options.chord = ChordCriterion::Paper { threshold };
+                options.output = if triangles {
+                    OutputKind::Triangles
+                } else {
+                    OutputKind::Polygons
                 };
                 let p = self.ap()?.partition();
                 let t = Instant::now();

@@ -131,6 +131,7 @@ impl SampleKind {
 
 /// Options of [`hausdorff`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
 pub struct DistanceOptions {
     /// Area-uniform samples on each surface, and as many edge samples with
     /// [`Sampling::Metro`]. Default [`DEFAULT_SAMPLES`]. Range ≥ 1.

@@ -166,6 +166,7 @@ impl FromStr for Components {
 
 /// Options fixed when an [`crate::Approximator`] is built: they change the per-face data.
 #[derive(Debug, Clone, Default, PartialEq)]
+#[non_exhaustive]
 pub struct ModelOptions {
     /// Distortion metric. Default L²,¹.
     pub metric: MetricKind,
@@ -196,6 +197,7 @@ pub const DEFAULT_SEED: u64 = 0;
 
 /// Everything [`crate::partition()`] needs: model options, target, seeding, iterations.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct PartitionOptions {
     /// Model options (metric, weights, smoothing).
     pub model: ModelOptions,

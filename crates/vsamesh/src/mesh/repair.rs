@@ -37,6 +37,7 @@ use thiserror::Error;
 
 /// Which repair steps to run. Every step is on by default.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
 pub struct RepairOptions {
     /// Merge vertices with exactly equal coordinates (default `true`). Needed for STL and other
     /// "triangle soup" files, where every face has its own three vertices.

@@ -12,8 +12,7 @@
 use super::halfedge::{is_degenerate, Connectivity};
 use super::TriMesh;
 
-/// Marker for "no neighbour" in [`Topology::neighbors`].
-pub const NO_FACE: u32 = u32::MAX;
+pub use crate::graph::NO_FACE;
 
 /// Face adjacency, components and edge counts of a [`TriMesh`].
 #[derive(Debug, Clone)]

@@ -210,6 +210,7 @@ pub enum OutputKind {
 
 /// Options of [`extract_mesh`].
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct MeshingOptions {
     /// Chord subdivision. Default: [`ChordCriterion::Paper`] with threshold
     /// [`DEFAULT_CHORD_THRESHOLD`] (0.2).

@@ -337,11 +337,9 @@ fn process(a: &BatchArgs, task: &Task) -> Result<Row, (&'static str, String)> {
     if a.hausdorff {
         let t0 = Instant::now();
         let out = read_mesh(&task.output).map_err(|e| ("crashed", format!("hausdorff: {e}")))?;
-        let options = DistanceOptions {
-            samples: a.hausdorff_samples,
-            seed: 0,
-            ..DistanceOptions::default()
-        };
+        let mut options = DistanceOptions::default();
+        options.samples = a.hausdorff_samples;
+        options.seed = 0;
         let d = hausdorff(mesh, &out.mesh, &options)
             .map_err(|e| ("crashed", format!("hausdorff: {e}")))?;
         row.insert("hausdorff".into(), json!(d.hausdorff));

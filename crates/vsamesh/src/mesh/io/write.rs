@@ -40,6 +40,7 @@ pub enum FaceOutput {
 
 /// Writer options.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
 pub struct WriteOptions {
     /// Polygons or triangles (see [`FaceOutput`]). Default [`FaceOutput::Auto`].
     pub faces: FaceOutput,
