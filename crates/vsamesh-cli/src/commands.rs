@@ -6,12 +6,11 @@ use crate::options::{approx_error, partition_options};
 use crate::report::Reporter;
 use crate::CliError;
 use serde::Serialize;
-use serde_json::{json, Value};
+use serde_json::Value;
 use std::time::Instant;
-use vsamesh::mesh::stats::MeshInfo;
 use vsamesh::mesh::PolyMesh;
 use vsamesh::pipeline::Step;
-use vsamesh::report::{RepairSummary, Report};
+use vsamesh::report::{InfoReport, Report};
 use vsamesh::{Partition, PartitionOptions, Progress};
 
 /// Runs the parsed command line.
@@ -40,54 +39,20 @@ pub fn to_json<T: Serialize>(report: &T) -> Value {
     serde_json::to_value(report).unwrap_or(Value::Null)
 }
 
-fn info_json(i: &MeshInfo) -> Value {
-    json!({
-        "vertices": i.vertices,
-        "faces": i.faces,
-        "referenced_vertices": i.referenced_vertices,
-        "unreferenced_vertices": i.unreferenced_vertices,
-        "bbox_min": i.bbox_min,
-        "bbox_max": i.bbox_max,
-        "diagonal": i.diagonal,
-        "area": i.area,
-        "edges": i.edges,
-        "components": i.components,
-        "boundary_edges": i.boundary_edges,
-        "boundary_loops": i.boundary_loops,
-        "nonmanifold_edges": i.nonmanifold_edges,
-        "nonmanifold_vertices": i.nonmanifold_vertices,
-        "duplicate_vertices": i.duplicate_vertices,
-        "duplicate_faces": i.duplicate_faces,
-        "degenerate_faces": i.degenerate_faces,
-        "zero_area_faces": i.zero_area_faces,
-        "inconsistent_edges": i.inconsistent_edges,
-        "consistently_oriented": i.consistently_oriented,
-        "non_orientable_components": i.non_orientable_components,
-        "closed": i.closed,
-        "manifold": i.is_manifold(),
-        "euler": i.euler,
-        "genus": i.genus,
-    })
-}
-
 fn info(a: &InfoArgs) -> Result<(), CliError> {
     let (loaded, input) = load_keeping(&a.mesh, &RepairArgs::default())?;
-    let info = MeshInfo::compute(&loaded.mesh);
-    let after = MeshInfo::compute(&input.repaired.mesh);
+    let report = InfoReport::new(
+        a.mesh.display().to_string(),
+        &loaded,
+        &input.repaired,
+        input.load_s,
+        input.repair_s,
+    );
     if a.json {
-        let mut v = info_json(&info);
-        v["file"] = json!(a.mesh.display().to_string());
-        v["format"] = json!(format!("{:?}", loaded.format).to_lowercase());
-        v["file_faces"] = json!(loaded.file_faces);
-        v["file_vertices"] = json!(loaded.file_vertices);
-        v["stl_welded_vertices"] = json!(loaded.welded_vertices);
-        v["repair"] = to_json(&RepairSummary::from(input.repaired.report));
-        v["after_repair"] = info_json(&after);
-        v["timings"] = json!({"load_s": input.load_s, "repair_s": input.repair_s});
-        println!("{v}");
+        println!("{}", to_json(&report));
         return Ok(());
     }
-    let i = &info;
+    let i = &report.input.info;
     println!("file            {}", a.mesh.display());
     println!(
         "format          {:?} ({} faces in file)",

@@ -1,14 +1,14 @@
 //! The `--json` key sets are a public contract: every key there today stays, with its
 //! meaning (renamed vocabulary keeps the old key as an alias). These tests pin the whole set of
-//! key paths of `partition` (meshes, point clouds) and `approximate` (with and without a
-//! deviation target), so a key can neither disappear nor appear unnoticed: a key added on
+//! key paths of `partition` (meshes, point clouds), `approximate` (with and without a
+//! deviation target), `info` and `eval` (two meshes, a labelled mesh), so a key can neither disappear nor appear unnoticed: a key added on
 //! purpose (to the core's `vsamesh::report`) is added here too.
 
 mod support;
 
 use serde_json::Value;
 use std::collections::BTreeSet;
-use support::{data, json_of, scratch, vsamesh};
+use support::{data, json_of, scratch, vsamesh, vsamesh_ok};
 
 /// The keys of `vsamesh partition --json` on a mesh (`regions[]`: each region's).
 const PARTITION_KEYS: &[&str] = &[
@@ -84,6 +84,7 @@ const OUTPUT_KEYS: &[&str] = &[
     "output.refinement.degenerate",
     "output.refinement.deviation_anchors",
     "output.refinement.deviation_rounds",
+    "output.refinement.placed_vertices",
     "output.refinement.duplicate",
     "output.refinement.edge",
     "output.refinement.empty",
@@ -194,6 +195,140 @@ const DEVIATION_KEYS: &[&str] = &[
     "output.hausdorff_relative",
     "output.max_deviation",
     "output.target_met",
+];
+
+/// The keys of `vsamesh info --json`.
+const INFO_KEYS: &[&str] = &[
+    "after_repair",
+    "after_repair.area",
+    "after_repair.bbox_max",
+    "after_repair.bbox_min",
+    "after_repair.boundary_edges",
+    "after_repair.boundary_loops",
+    "after_repair.closed",
+    "after_repair.components",
+    "after_repair.consistently_oriented",
+    "after_repair.degenerate_faces",
+    "after_repair.diagonal",
+    "after_repair.duplicate_faces",
+    "after_repair.duplicate_vertices",
+    "after_repair.edges",
+    "after_repair.euler",
+    "after_repair.faces",
+    "after_repair.genus",
+    "after_repair.inconsistent_edges",
+    "after_repair.manifold",
+    "after_repair.non_orientable_components",
+    "after_repair.nonmanifold_edges",
+    "after_repair.nonmanifold_vertices",
+    "after_repair.referenced_vertices",
+    "after_repair.unreferenced_vertices",
+    "after_repair.vertices",
+    "after_repair.zero_area_faces",
+    "area",
+    "bbox_max",
+    "bbox_min",
+    "boundary_edges",
+    "boundary_loops",
+    "closed",
+    "components",
+    "consistently_oriented",
+    "degenerate_faces",
+    "diagonal",
+    "duplicate_faces",
+    "duplicate_vertices",
+    "edges",
+    "euler",
+    "faces",
+    "file",
+    "file_faces",
+    "file_vertices",
+    "format",
+    "genus",
+    "inconsistent_edges",
+    "manifold",
+    "non_orientable_components",
+    "nonmanifold_edges",
+    "nonmanifold_vertices",
+    "referenced_vertices",
+    "repair",
+    "repair.degenerate_faces",
+    "repair.duplicate_faces",
+    "repair.faces_dropped",
+    "repair.flipped_faces",
+    "repair.non_orientable_components",
+    "repair.nonmanifold_edges_cut",
+    "repair.nonmanifold_vertices_split",
+    "repair.unreferenced_vertices",
+    "repair.vertices_added",
+    "repair.welded_vertices",
+    "stl_welded_vertices",
+    "timings",
+    "timings.load_s",
+    "timings.repair_s",
+    "unreferenced_vertices",
+    "vertices",
+    "zero_area_faces",
+];
+
+/// The keys of `vsamesh eval A B --json`.
+const EVAL_KEYS: &[&str] = &[
+    "a",
+    "a_to_b",
+    "a_to_b.edge_samples",
+    "a_to_b.face_samples",
+    "a_to_b.max",
+    "a_to_b.max_at",
+    "a_to_b.max_on",
+    "a_to_b.max_relative",
+    "a_to_b.max_upper",
+    "a_to_b.mean",
+    "a_to_b.mean_relative",
+    "a_to_b.rms",
+    "a_to_b.rms_relative",
+    "a_to_b.samples",
+    "a_to_b.vertex_samples",
+    "b",
+    "b_to_a",
+    "b_to_a.edge_samples",
+    "b_to_a.face_samples",
+    "b_to_a.max",
+    "b_to_a.max_at",
+    "b_to_a.max_on",
+    "b_to_a.max_relative",
+    "b_to_a.max_upper",
+    "b_to_a.mean",
+    "b_to_a.mean_relative",
+    "b_to_a.rms",
+    "b_to_a.rms_relative",
+    "b_to_a.samples",
+    "b_to_a.vertex_samples",
+    "diagonal",
+    "hausdorff",
+    "hausdorff_relative",
+    "hausdorff_upper",
+    "hausdorff_upper_relative",
+    "include_vertices",
+    "mean",
+    "mean_relative",
+    "rms",
+    "rms_relative",
+    "samples_a",
+    "samples_b",
+    "sampling",
+    "upper_converged",
+];
+
+/// The keys of `vsamesh eval A --json` (a labelled mesh: one entry per metric).
+const DISTORTION_KEYS: &[&str] = &[
+    "l2",
+    "l2.area",
+    "l2.error",
+    "l2.regions",
+    "l21",
+    "l21.area",
+    "l21.error",
+    "l21.regions",
 ];
 
 /// Every key path of `v`: `a.b` for nested objects, `a[].b` for the objects of an array.
@@ -317,4 +452,41 @@ fn point_partition_json_keeps_every_key() {
         "-q",
     ]));
     assert_keys(&v, &[POINT_KEYS]);
+}
+
+#[test]
+fn info_json_keeps_every_key() {
+    let v = json_of(&vsamesh(&["info", &data("fandisk.obj"), "--json"]));
+    assert_keys(&v, &[INFO_KEYS]);
+    assert_eq!(v["after_repair"]["manifold"], v["manifold"]);
+}
+
+#[test]
+fn eval_json_keeps_every_key() {
+    let v = json_of(&vsamesh(&[
+        "eval",
+        &data("fandisk.obj"),
+        &data("bunny-small.off"),
+        "--samples",
+        "500",
+        "--json",
+    ]));
+    assert_keys(&v, &[EVAL_KEYS]);
+    // the alias keeps its meaning
+    assert_eq!(v["a_to_b"]["samples"], v["a_to_b"]["face_samples"]);
+    assert_eq!(v["samples_b"], v["b_to_a"]["samples"]);
+    let dir = scratch("eval_json_keeps_every_key");
+    let out = dir.join("labelled.ply");
+    let out = out.to_str().unwrap();
+    vsamesh_ok(&[
+        "approximate",
+        &data("bunny-small.off"),
+        "-k",
+        "6",
+        "-o",
+        out,
+        "-q",
+    ]);
+    let v = json_of(&vsamesh(&["eval", out, "--json"]));
+    assert_keys(&v, &[DISTORTION_KEYS]);
 }

@@ -6,25 +6,9 @@ use crate::run;
 use numpy::{IntoPyArray, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use vsamesh::eval::{self, DistanceOptions, OneSided, Sampling};
+use vsamesh::eval::{self, DistanceOptions, Sampling};
+use vsamesh::report::DistanceSummary;
 use vsamesh::MetricKind;
-
-fn one_sided<'py>(py: Python<'py>, s: &OneSided) -> PyResult<Bound<'py, PyDict>> {
-    let d = PyDict::new(py);
-    d.set_item("max", s.max)?;
-    d.set_item("mean", s.mean)?;
-    d.set_item("rms", s.rms)?;
-    d.set_item("max_relative", s.max_relative)?;
-    d.set_item("mean_relative", s.mean_relative)?;
-    d.set_item("rms_relative", s.rms_relative)?;
-    d.set_item("samples", s.samples)?;
-    d.set_item("vertex_samples", s.vertex_samples)?;
-    d.set_item("edge_samples", s.edge_samples)?;
-    d.set_item("max_at", s.max_at.to_vec().into_pyarray(py))?;
-    d.set_item("max_on", s.max_on.name())?;
-    d.set_item("max_upper", s.max_upper)?;
-    Ok(d)
-}
 
 /// Symmetric and one-sided surface distances between meshes A and B.
 #[pyfunction]
@@ -58,24 +42,9 @@ pub(crate) fn hausdorff<'py>(
     let r = run::abandonable(py, threads, move || {
         eval::hausdorff(&a, &b, &options).map_err(Error::from)
     })?;
-    let d = PyDict::new(py);
-    d.set_item("hausdorff", r.hausdorff)?;
-    d.set_item("mean", r.mean)?;
-    d.set_item("rms", r.rms)?;
-    d.set_item("hausdorff_relative", r.hausdorff_relative)?;
-    d.set_item("mean_relative", r.mean_relative)?;
-    d.set_item("rms_relative", r.rms_relative)?;
-    d.set_item("diagonal", r.diagonal)?;
-    d.set_item("a_to_b", one_sided(py, &r.a_to_b)?)?;
-    d.set_item("b_to_a", one_sided(py, &r.b_to_a)?)?;
-    d.set_item("sampling", options.sampling.name())?;
-    d.set_item("hausdorff_upper", r.hausdorff_upper)?;
-    d.set_item("upper_converged", r.upper_converged)?;
-    d.set_item(
-        "hausdorff_upper_relative",
-        r.hausdorff_upper.map(|u| u / r.diagonal),
-    )?;
-    Ok(d)
+    // the CLI's `eval --json` report, without the file names
+    let report = convert::report(py, &DistanceSummary::new(&r, &options))?;
+    Ok(report.cast_into::<PyDict>()?)
 }
 
 /// Distortion of the partition given by per-face labels.

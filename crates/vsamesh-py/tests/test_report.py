@@ -101,3 +101,22 @@ def test_reports_are_plain_data() -> None:
     assert r.approximator is not None
     assert r.approximator.extract_mesh().validation.ok
     assert r.report["output"]["valid"]
+
+
+def test_hausdorff_report_has_the_fields_of_the_cli_json(cli: Path) -> None:
+    # `vsamesh eval A B --json` and `vsamesh.eval.hausdorff` are the core's one distance
+    # report: the same fields (the CLI adds the two file names) and, for the same meshes and
+    # options, the same values
+    fandisk = REPO / "data" / "fandisk.obj"
+    report = cli_json(cli, "eval", str(fandisk), str(BUNNY), "--samples", "2000")
+    a, b = vsamesh.load(fandisk, repair=False), vsamesh.load(BUNNY, repair=False)
+    d = vsamesh.eval.hausdorff(a, b, samples=2000)
+    fields = {f for f in d.__dataclass_fields__}
+    assert fields == set(report) - {"a", "b"}
+    for side in ("a_to_b", "b_to_a"):
+        s = getattr(d, side)
+        assert set(s.__dataclass_fields__) == set(report[side])
+        assert s.max == report[side]["max"] and s.max_on == report[side]["max_on"]
+        assert s.max_at.tolist() == report[side]["max_at"]
+    for key in ("hausdorff", "mean", "rms", "samples_a", "samples_b", "sampling"):
+        assert getattr(d, key) == report[key], key

@@ -2,7 +2,9 @@
 //!
 //! One home for the report's fields and their names: [`Report`] (a mesh partitioned, and with
 //! [`Report::output`] meshed) and [`PointReport`] (a point cloud partitioned) are built from the
-//! core's results by [`Report::new`], [`Report::set_meshing`] and [`PointReport::new`]; with the
+//! core's results by [`Report::new`], [`Report::set_meshing`] and [`PointReport::new`];
+//! [`InfoReport`] (`vsamesh info`), [`DistanceSummary`] and [`DistortionSummary`]
+//! (`vsamesh eval`) from the mesh statistics and the evaluation results; with the
 //! `serde` feature they and everything they hold implement `serde::Serialize` (the option enums
 //! as their [`name`](MetricKind::name)s), and the front ends only serialise them — a field added
 //! here appears in the CLI's JSON and in Python at once.
@@ -11,8 +13,14 @@
 //! vocabulary keeps the old key next to the new one for one release (`faces` / `face_count` of a
 //! region, `repaired_regions` / `refinement.rejected_regions`).
 
+use crate::eval::{
+    DistanceOptions, DistanceReport, DistortionReport, OneSided, SampleKind, Sampling,
+};
+use crate::geometry::Vec3;
 use crate::lloyd::{Assignment, Components, Partition, PartitionOptions, Seeding};
-use crate::mesh::repair::RepairReport;
+use crate::mesh::io::LoadedMesh;
+use crate::mesh::repair::{RepairReport, Repaired};
+use crate::mesh::stats::MeshInfo;
 use crate::mesh::TriMesh;
 use crate::meshing::{Meshing, MeshingTimings, RefineCounts, TargetMeshing, ValidationReport};
 use crate::metric::MetricKind;
@@ -505,6 +513,240 @@ impl PointReport {
     }
 }
 
+/// A mesh's statistics as reported: every figure of [`MeshInfo`] and whether it is manifold.
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(Serialize))]
+#[non_exhaustive]
+pub struct InfoSummary {
+    /// The figures.
+    #[cfg_attr(feature = "serde", serde(flatten))]
+    pub info: MeshInfo,
+    /// [`MeshInfo::is_manifold`].
+    pub manifold: bool,
+}
+
+impl From<MeshInfo> for InfoSummary {
+    fn from(info: MeshInfo) -> Self {
+        Self {
+            manifold: info.is_manifold(),
+            info,
+        }
+    }
+}
+
+/// Seconds spent reading and repairing a file.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[cfg_attr(feature = "serde", derive(Serialize))]
+#[non_exhaustive]
+pub struct LoadTimings {
+    /// Reading the file.
+    pub load_s: f64,
+    /// The load-time repair.
+    pub repair_s: f64,
+}
+
+/// A mesh file described: `vsamesh info --json`. The statistics of the mesh as read are at
+/// the top level, those after the load-time repair under `after_repair`; built by
+/// [`InfoReport::new`].
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(Serialize))]
+#[non_exhaustive]
+pub struct InfoReport {
+    /// The mesh as read.
+    #[cfg_attr(feature = "serde", serde(flatten))]
+    pub input: InfoSummary,
+    /// The file.
+    pub file: String,
+    /// Its format (`"obj"`, `"ply"`, `"off"`, `"stl"`).
+    pub format: String,
+    /// Faces in the file (polygons count once).
+    pub file_faces: usize,
+    /// Vertices in the file (STL: three per triangle).
+    pub file_vertices: usize,
+    /// STL: vertices merged while reading (STL has no shared vertices).
+    pub stl_welded_vertices: usize,
+    /// What the load-time repair changed.
+    pub repair: RepairSummary,
+    /// The mesh after the load-time repair.
+    pub after_repair: InfoSummary,
+    /// Wall-clock seconds.
+    pub timings: LoadTimings,
+}
+
+impl InfoReport {
+    /// The report of `file`, read as `loaded` in `load_s` seconds and repaired into
+    /// `repaired` in `repair_s` seconds (both meshes' statistics are computed here).
+    pub fn new(
+        file: String,
+        loaded: &LoadedMesh,
+        repaired: &Repaired,
+        load_s: f64,
+        repair_s: f64,
+    ) -> Self {
+        Self {
+            input: MeshInfo::compute(&loaded.mesh).into(),
+            file,
+            format: format!("{:?}", loaded.format).to_lowercase(),
+            file_faces: loaded.file_faces,
+            file_vertices: loaded.file_vertices,
+            stl_welded_vertices: loaded.welded_vertices,
+            repair: RepairSummary::from(repaired.report),
+            after_repair: MeshInfo::compute(&repaired.mesh).into(),
+            timings: LoadTimings { load_s, repair_s },
+        }
+    }
+}
+
+/// One side of a surface distance as reported: every figure of [`OneSided`], with
+/// `face_samples` beside `samples` (its old name).
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(Serialize))]
+#[non_exhaustive]
+pub struct OneSidedReport {
+    /// [`OneSided::max`].
+    pub max: f64,
+    /// [`OneSided::mean`].
+    pub mean: f64,
+    /// [`OneSided::rms`].
+    pub rms: f64,
+    /// [`OneSided::max_relative`].
+    pub max_relative: f64,
+    /// [`OneSided::mean_relative`].
+    pub mean_relative: f64,
+    /// [`OneSided::rms_relative`].
+    pub rms_relative: f64,
+    /// Area (face) samples, [`OneSided::samples`].
+    pub samples: usize,
+    /// The same as `samples`.
+    pub face_samples: usize,
+    /// [`OneSided::vertex_samples`].
+    pub vertex_samples: usize,
+    /// [`OneSided::edge_samples`].
+    pub edge_samples: usize,
+    /// [`OneSided::max_at`].
+    pub max_at: Vec3,
+    /// [`OneSided::max_on`], by name.
+    pub max_on: SampleKind,
+    /// [`OneSided::max_upper`].
+    pub max_upper: Option<f64>,
+}
+
+impl From<&OneSided> for OneSidedReport {
+    fn from(s: &OneSided) -> Self {
+        Self {
+            max: s.max,
+            mean: s.mean,
+            rms: s.rms,
+            max_relative: s.max_relative,
+            mean_relative: s.mean_relative,
+            rms_relative: s.rms_relative,
+            samples: s.samples,
+            face_samples: s.samples,
+            vertex_samples: s.vertex_samples,
+            edge_samples: s.edge_samples,
+            max_at: s.max_at,
+            max_on: s.max_on,
+            max_upper: s.max_upper,
+        }
+    }
+}
+
+/// The distances between two surfaces ([`crate::eval::hausdorff`]) with the options they were
+/// measured with: `vsamesh eval A B --json` and Python's `hausdorff`.
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(Serialize))]
+#[non_exhaustive]
+pub struct DistanceSummary {
+    /// Surface A's file, when read from one.
+    #[cfg_attr(feature = "serde", serde(skip_serializing_if = "Option::is_none"))]
+    pub a: Option<String>,
+    /// Surface B's file, when read from one.
+    #[cfg_attr(feature = "serde", serde(skip_serializing_if = "Option::is_none"))]
+    pub b: Option<String>,
+    /// [`DistanceReport::hausdorff`].
+    pub hausdorff: f64,
+    /// [`DistanceReport::mean`].
+    pub mean: f64,
+    /// [`DistanceReport::rms`].
+    pub rms: f64,
+    /// [`DistanceReport::hausdorff_relative`].
+    pub hausdorff_relative: f64,
+    /// [`DistanceReport::mean_relative`].
+    pub mean_relative: f64,
+    /// [`DistanceReport::rms_relative`].
+    pub rms_relative: f64,
+    /// [`DistanceReport::diagonal`].
+    pub diagonal: f64,
+    /// From the samples of A to B.
+    pub a_to_b: OneSidedReport,
+    /// From the samples of B to A.
+    pub b_to_a: OneSidedReport,
+    /// Area samples of A.
+    pub samples_a: usize,
+    /// Area samples of B.
+    pub samples_b: usize,
+    /// The sampling (option), by name.
+    pub sampling: Sampling,
+    /// Whether the vertices were samples (option).
+    pub include_vertices: bool,
+    /// [`DistanceReport::hausdorff_upper`].
+    pub hausdorff_upper: Option<f64>,
+    /// `hausdorff_upper` over the diagonal.
+    pub hausdorff_upper_relative: Option<f64>,
+    /// [`DistanceReport::upper_converged`].
+    pub upper_converged: Option<bool>,
+}
+
+impl DistanceSummary {
+    /// The report of `r`, measured with `options` (no file names).
+    pub fn new(r: &DistanceReport, options: &DistanceOptions) -> Self {
+        Self {
+            a: None,
+            b: None,
+            hausdorff: r.hausdorff,
+            mean: r.mean,
+            rms: r.rms,
+            hausdorff_relative: r.hausdorff_relative,
+            mean_relative: r.mean_relative,
+            rms_relative: r.rms_relative,
+            diagonal: r.diagonal,
+            a_to_b: OneSidedReport::from(&r.a_to_b),
+            b_to_a: OneSidedReport::from(&r.b_to_a),
+            samples_a: r.a_to_b.samples,
+            samples_b: r.b_to_a.samples,
+            sampling: options.sampling,
+            include_vertices: options.include_vertices,
+            hausdorff_upper: r.hausdorff_upper,
+            hausdorff_upper_relative: r.hausdorff_upper.map(|u| u / r.diagonal),
+            upper_converged: r.upper_converged,
+        }
+    }
+}
+
+/// A partition's distortion in one metric, in brief: `vsamesh eval A --labels L --json`
+/// prints one per metric (the full per-region figures are [`DistortionReport`]'s).
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(Serialize))]
+#[non_exhaustive]
+pub struct DistortionSummary {
+    /// Total distortion.
+    pub error: f64,
+    /// Number of regions.
+    pub regions: usize,
+    /// Total surface area.
+    pub area: f64,
+}
+
+impl From<&DistortionReport> for DistortionSummary {
+    fn from(r: &DistortionReport) -> Self {
+        Self {
+            error: r.error,
+            regions: r.regions.len(),
+            area: r.area,
+        }
+    }
+}
+
 #[cfg(feature = "serde")]
 fn named_counts<S: Serializer>(counts: &RefineCounts, s: S) -> Result<S::Ok, S::Error> {
     s.collect_map(counts.named())
@@ -523,7 +765,7 @@ macro_rules! serialize_by_name {
 }
 
 #[cfg(feature = "serde")]
-serialize_by_name!(MetricKind, Seeding, Assignment, Components);
+serialize_by_name!(MetricKind, Seeding, Assignment, Components, Sampling, SampleKind);
 
 #[cfg(test)]
 mod tests {

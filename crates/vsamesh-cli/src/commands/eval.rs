@@ -1,21 +1,13 @@
 //! `vsamesh eval`: distances between two meshes, or the distortion of a labelled mesh.
 
+use super::to_json;
 use crate::args::{EvalArgs, MetricArg, SamplingArg};
 use crate::CliError;
-use serde_json::{json, Value};
-use vsamesh::eval::{distortion, hausdorff, parse_labels, DistanceOptions, OneSided, Sampling};
+use serde_json::Value;
+use vsamesh::eval::{distortion, hausdorff, parse_labels, DistanceOptions, Sampling};
 use vsamesh::mesh::io::read_mesh;
+use vsamesh::report::{DistanceSummary, DistortionSummary};
 use vsamesh::MetricKind;
-
-fn one_sided(s: &OneSided) -> Value {
-    json!({
-        "max": s.max, "mean": s.mean, "rms": s.rms,
-        "max_relative": s.max_relative, "mean_relative": s.mean_relative, "rms_relative": s.rms_relative,
-        "samples": s.samples, "face_samples": s.samples, "vertex_samples": s.vertex_samples,
-        "edge_samples": s.edge_samples, "max_at": s.max_at, "max_on": s.max_on.name(),
-        "max_upper": s.max_upper,
-    })
-}
 
 /// Runs `eval`.
 pub fn run(a: &EvalArgs, quiet: bool) -> Result<(), CliError> {
@@ -36,22 +28,10 @@ pub fn run(a: &EvalArgs, quiet: bool) -> Result<(), CliError> {
             let r = hausdorff(&ma.mesh, &mb.mesh, &options)
                 .map_err(|e| CliError::Usage(e.to_string()))?;
             if a.json {
-                println!(
-                    "{}",
-                    json!({
-                        "a": a.a.display().to_string(), "b": b.display().to_string(),
-                        "hausdorff": r.hausdorff, "mean": r.mean, "rms": r.rms,
-                        "hausdorff_relative": r.hausdorff_relative, "mean_relative": r.mean_relative,
-                        "rms_relative": r.rms_relative, "diagonal": r.diagonal,
-                        "a_to_b": one_sided(&r.a_to_b), "b_to_a": one_sided(&r.b_to_a),
-                        "samples_a": r.a_to_b.samples, "samples_b": r.b_to_a.samples,
-                        "sampling": options.sampling.name(),
-                        "hausdorff_upper": r.hausdorff_upper,
-                        "upper_converged": r.upper_converged,
-                        "hausdorff_upper_relative": r.hausdorff_upper.map(|u| u / r.diagonal),
-                        "include_vertices": options.include_vertices,
-                    })
-                );
+                let mut report = DistanceSummary::new(&r, &options);
+                report.a = Some(a.a.display().to_string());
+                report.b = Some(b.display().to_string());
+                println!("{}", to_json(&report));
             } else if !quiet {
                 println!(
                     "hausdorff  {:.6e} ({:.4} % of A's diagonal {:.6})",
@@ -120,10 +100,7 @@ pub fn run(a: &EvalArgs, quiet: bool) -> Result<(), CliError> {
                         r.area
                     );
                 }
-                out.insert(
-                    m.name().to_string(),
-                    json!({"error": r.error, "regions": r.regions.len(), "area": r.area}),
-                );
+                out.insert(m.name().to_string(), to_json(&DistortionSummary::from(&r)));
             }
             if a.json {
                 println!("{}", Value::Object(out));

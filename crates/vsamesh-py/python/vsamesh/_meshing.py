@@ -90,6 +90,9 @@ class MeshingRefinement:
         flips: compactness edge flips made.
         deviation_anchors, deviation_rounds: anchors added, and rounds made, by the deviation
             refinement (``chord_criterion="deviation"`` or ``max_deviation``).
+        placed_vertices: output vertices moved from their anchor by the quadric placement
+            (``vsamesh approximate --placement quadric``; 0 here, where the output vertices
+            stay at the anchors).
     """
 
     loop_anchors: int
@@ -123,6 +126,7 @@ class MeshingRefinement:
     flips: int
     deviation_anchors: int
     deviation_rounds: int
+    placed_vertices: int
 
 
 MeshingRepairs = MeshingRefinement

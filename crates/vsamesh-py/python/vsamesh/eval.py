@@ -31,7 +31,8 @@ class OneSided:
         rms: root mean square distance over the area samples.
         max_relative, mean_relative, rms_relative: the same over the diagonal of A's
             bounding box.
-        samples: number of area (face) samples.  vertex_samples: number of vertex samples.
+        samples: number of area (face) samples (``face_samples``: the same, as the CLI's
+            JSON names it too).  vertex_samples: number of vertex samples.
         edge_samples: number of edge samples (0 with ``sampling="faces"``).
         max_at: ``(3,)`` float64 sample at which ``max`` is attained.
         max_on: what kind of sample ``max_at`` is: ``"face"``, ``"edge"`` or ``"vertex"``.
@@ -46,6 +47,7 @@ class OneSided:
     mean_relative: float
     rms_relative: float
     samples: int
+    face_samples: int
     vertex_samples: int
     edge_samples: int
     max_at: NDArray[np.float64]
@@ -63,7 +65,9 @@ class DistanceReport:
         hausdorff_relative, mean_relative, rms_relative: the same over ``diagonal``.
         diagonal: diagonal of A's bounding box (the unit of every ``*_relative`` value).
         a_to_b: from samples of A to the surface B.  b_to_a: from samples of B to A.
+        samples_a, samples_b: area samples of A and of B.
         sampling: the sampling used, ``"metro"`` or ``"faces"``.
+        include_vertices: whether the vertices were samples (the option).
         hausdorff_upper: with ``upper_bound=True``, a certified upper bound on the symmetric
             Hausdorff distance (the true distance lies in ``[hausdorff, hausdorff_upper]``),
             else ``None``.  hausdorff_upper_relative: the same over ``diagonal``.
@@ -81,7 +85,10 @@ class DistanceReport:
     diagonal: float
     a_to_b: OneSided
     b_to_a: OneSided
+    samples_a: int
+    samples_b: int
     sampling: str
+    include_vertices: bool
     hausdorff_upper: Optional[float]
     hausdorff_upper_relative: Optional[float]
     upper_converged: Optional[bool]
@@ -147,10 +154,14 @@ def hausdorff(
         upper_bound=bool(upper_bound),
         threads=None if threads is None else _arrays.as_int("threads", threads, 1),
     )
+    # the keys of `vsamesh eval A B --json` (the core's report), file names aside
+    def one_sided(s: dict) -> OneSided:
+        return OneSided(**{**s, "max_at": np.asarray(s["max_at"], dtype=np.float64)})
+
     return DistanceReport(
         **{k: v for k, v in d.items() if k not in ("a_to_b", "b_to_a")},
-        a_to_b=OneSided(**d["a_to_b"]),
-        b_to_a=OneSided(**d["b_to_a"]),
+        a_to_b=one_sided(d["a_to_b"]),
+        b_to_a=one_sided(d["b_to_a"]),
     )
 
 

@@ -336,8 +336,7 @@ pub struct RefineCounts {
     pub deviation_anchors: usize,
     /// Rounds of the deviation refinement.
     pub deviation_rounds: usize,
-    /// Output vertices moved from their anchor by [`MeshingOptions::placement`] (not in
-    /// [`Self::named`] yet: the Python report takes exactly those keys).
+    /// Output vertices moved from their anchor by [`MeshingOptions::placement`].
     pub placed_vertices: usize,
 }
 
@@ -392,6 +391,7 @@ impl RefineCounts {
             ("flips", self.flips),
             ("deviation_anchors", self.deviation_anchors),
             ("deviation_rounds", self.deviation_rounds),
+            ("placed_vertices", self.placed_vertices),
         ]
     }
 

@@ -37,6 +37,7 @@ pub const ZERO_AREA_EPS: f64 = 1e-12;
 
 /// What `vsamesh info` reports about a mesh. Plain data: the CLI serialises it.
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 #[non_exhaustive]
 pub struct MeshInfo {
     /// Number of vertices `#V`, referenced or not.
