@@ -16,7 +16,6 @@
 use crate::eval::{
     DistanceOptions, DistanceReport, DistortionReport, OneSided, SampleKind, Sampling,
 };
-use crate::geometry::Vec3;
 use crate::lloyd::{Assignment, Components, Partition, PartitionOptions, Seeding};
 use crate::mesh::io::LoadedMesh;
 use crate::mesh::repair::{RepairReport, Repaired};
@@ -597,56 +596,24 @@ impl InfoReport {
     }
 }
 
-/// One side of a surface distance as reported: every figure of [`OneSided`], with
-/// `face_samples` beside `samples` (its old name).
+/// One side of a surface distance as reported: every figure of [`OneSided`] (`max_on` by
+/// name), with `face_samples` beside `samples` (its old name).
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(Serialize))]
 #[non_exhaustive]
 pub struct OneSidedReport {
-    /// [`OneSided::max`].
-    pub max: f64,
-    /// [`OneSided::mean`].
-    pub mean: f64,
-    /// [`OneSided::rms`].
-    pub rms: f64,
-    /// [`OneSided::max_relative`].
-    pub max_relative: f64,
-    /// [`OneSided::mean_relative`].
-    pub mean_relative: f64,
-    /// [`OneSided::rms_relative`].
-    pub rms_relative: f64,
-    /// Area (face) samples, [`OneSided::samples`].
-    pub samples: usize,
-    /// The same as `samples`.
+    /// The figures.
+    #[cfg_attr(feature = "serde", serde(flatten))]
+    pub side: OneSided,
+    /// The same as [`OneSided::samples`].
     pub face_samples: usize,
-    /// [`OneSided::vertex_samples`].
-    pub vertex_samples: usize,
-    /// [`OneSided::edge_samples`].
-    pub edge_samples: usize,
-    /// [`OneSided::max_at`].
-    pub max_at: Vec3,
-    /// [`OneSided::max_on`], by name.
-    pub max_on: SampleKind,
-    /// [`OneSided::max_upper`].
-    pub max_upper: Option<f64>,
 }
 
 impl From<&OneSided> for OneSidedReport {
     fn from(s: &OneSided) -> Self {
         Self {
-            max: s.max,
-            mean: s.mean,
-            rms: s.rms,
-            max_relative: s.max_relative,
-            mean_relative: s.mean_relative,
-            rms_relative: s.rms_relative,
-            samples: s.samples,
+            side: *s,
             face_samples: s.samples,
-            vertex_samples: s.vertex_samples,
-            edge_samples: s.edge_samples,
-            max_at: s.max_at,
-            max_on: s.max_on,
-            max_upper: s.max_upper,
         }
     }
 }

@@ -177,6 +177,7 @@ impl DistanceOptions {
 
 /// Distances from the samples of one surface to the other surface.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 #[non_exhaustive]
 pub struct OneSided {
     /// Largest sample distance (over the face, edge and vertex samples).
