@@ -1,10 +1,11 @@
-//! The command line's partition flags as the library's [`PartitionOptions`], checked by the
-//! library, whose errors are turned into the command line's (flags for option names, exit
-//! codes by kind).
+//! The command line's partition and meshing flags as the library's [`PartitionOptions`] and
+//! [`MeshingOptions`], checked by the library, whose errors are turned into the command line's
+//! (flags for option names, exit codes by kind).
 
-use crate::args::{AssignArg, MetricArg, PartitionOpts, SeedingArg};
+use crate::args::{ApproximateArgs, AssignArg, MetricArg, PartitionOpts, SeedingArg};
 use crate::input::{read_weights, Input};
 use crate::CliError;
+use vsamesh::meshing::{MeshingError, MeshingOptions, OutputKind};
 use vsamesh::smoothing::SmoothingOptions;
 use vsamesh::{ApproxError, Assignment, MetricKind, PartitionOptions, Seeding};
 
@@ -87,10 +88,43 @@ pub fn approx_error(e: ApproxError) -> CliError {
             name,
             value,
             expected,
-        } => CliError::Usage(format!(
-            "--{} {value} is invalid: expected {expected}",
-            name.replace('_', "-")
-        )),
+        } => invalid_flag(name, value, &format!("expected {expected}")),
         _ => CliError::Usage(e.to_string()),
     }
+}
+
+/// The meshing options of the command line, checked.
+pub fn meshing_options(a: &ApproximateArgs) -> Result<MeshingOptions, CliError> {
+    let mut options = MeshingOptions::default();
+    // the criterion comes with the library's default threshold
+    options.chord = match a.chord_threshold {
+        Some(t) => a.chord_criterion.with_threshold(t),
+        None => a.chord_criterion,
+    };
+    options.output = if a.triangles {
+        OutputKind::Triangles
+    } else {
+        OutputKind::Polygons
+    };
+    options.polygon_angle_degrees = a.polygon_angle;
+    options.placement = a.placement;
+    // the library checks the ranges; the command line names its options as flags
+    options.validate().map_err(|e| match e {
+        MeshingError::InvalidOption {
+            name,
+            value,
+            expected,
+        } => invalid_flag(name, value, expected),
+        e => CliError::Usage(e.to_string()),
+    })?;
+    Ok(options)
+}
+
+/// A library option out of its range, named as its flag (`chord threshold`, `teleport_max` →
+/// `--chord-threshold`, `--teleport-max`).
+fn invalid_flag(name: &str, value: f64, expected: &str) -> CliError {
+    CliError::Usage(format!(
+        "--{} {value} is invalid: {expected}",
+        name.replace(['_', ' '], "-")
+    ))
 }

@@ -4,12 +4,12 @@
 use super::{load_reported, to_json, PartitionProgress, MESH_COMPONENTS};
 use crate::args::ApproximateArgs;
 use crate::input::{check_output_format, write_labels, Input};
-use crate::options::{approx_error, partition_options};
+use crate::options::{approx_error, meshing_options, partition_options};
 use crate::report::Reporter;
 use crate::CliError;
 use std::time::Instant;
 use vsamesh::mesh::io::{write_mesh, WriteOptions};
-use vsamesh::meshing::{MeshingError, MeshingOptions, OutputKind};
+use vsamesh::meshing::MeshingError;
 use vsamesh::pipeline::{ApproximateOptions, PipelineError};
 use vsamesh::Partition;
 
@@ -29,36 +29,6 @@ pub struct Approximated {
     pub partition: Partition,
     /// The loaded and repaired input.
     pub input: Input,
-}
-
-/// The meshing options of the command line, checked.
-pub fn meshing_options(a: &ApproximateArgs) -> Result<MeshingOptions, CliError> {
-    let mut options = MeshingOptions::default();
-    // the criterion comes with the library's default threshold
-    options.chord = match a.chord_threshold {
-        Some(t) => a.chord_criterion.with_threshold(t),
-        None => a.chord_criterion,
-    };
-    options.output = if a.triangles {
-        OutputKind::Triangles
-    } else {
-        OutputKind::Polygons
-    };
-    options.polygon_angle_degrees = a.polygon_angle;
-    options.placement = a.placement;
-    // the library checks the ranges; the command line names its options as flags
-    options.validate().map_err(|e| match e {
-        MeshingError::InvalidOption {
-            name,
-            value,
-            expected,
-        } => CliError::Usage(format!(
-            "--{} {value} is invalid: {expected}",
-            name.replace(' ', "-")
-        )),
-        e => CliError::Usage(e.to_string()),
-    })?;
-    Ok(options)
 }
 
 /// Runs `approximate`, returning the report instead of printing it (`vsamesh batch` runs

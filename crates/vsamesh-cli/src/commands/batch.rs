@@ -18,8 +18,7 @@ mod table;
 mod worker;
 
 use crate::args::{BatchArgs, FormatArg};
-use crate::commands::approximate::meshing_options;
-use crate::options::check_partition_options;
+use crate::options::{check_partition_options, meshing_options};
 use crate::CliError;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressState, ProgressStyle};
 use inputs::{absolute, expand, Item};
