@@ -17,6 +17,7 @@ pub mod poly;
 pub mod repair;
 pub mod stats;
 pub mod topology;
+mod weld;
 
 pub use poly::PolyMesh;
 

@@ -29,7 +29,8 @@
 //! recursion.
 
 use super::halfedge::{cut_fans, is_degenerate, Connectivity, FanEdges};
-use super::stats::analysis::{position_key, Orientation};
+use super::stats::analysis::Orientation;
+use super::weld::PositionTable;
 use super::{MeshError, TriMesh};
 use crate::geometry::{self, Vec3};
 use std::fmt;
@@ -294,33 +295,13 @@ pub fn repair(mesh: &TriMesh, options: &RepairOptions) -> Result<Repaired, Repai
 fn weld_map(positions: &[Vec3], weld: bool, report: &mut RepairReport) -> Vec<u32> {
     let mut map: Vec<u32> = (0..positions.len() as u32).collect();
     if weld {
-        // open addressing over the position keys, vertices visited in order: the first vertex
-        // at a position is the lowest one, and the one the later ones are welded onto
-        const EMPTY: u32 = u32::MAX;
-        let size = (2 * positions.len()).next_power_of_two().max(2);
-        let (mask, shift) = (size - 1, 64 - size.trailing_zeros());
-        let mut table = vec![EMPTY; size];
-        // multiplicative hashing, top bits (which depend on every bit of the key)
-        const C: u64 = 0x9E37_79B9_7F4A_7C15;
-        let hash = |k: [u64; 3]| {
-            let h = ((k[0].wrapping_mul(C) ^ k[1]).wrapping_mul(C) ^ k[2]).wrapping_mul(C);
-            (h >> shift) as usize
-        };
+        // vertices visited in order: the first vertex at a position is the lowest one, and the
+        // one the later ones are welded onto
+        let mut table = PositionTable::with_capacity(positions.len());
         for (v, &p) in positions.iter().enumerate() {
-            let key = position_key(p);
-            let mut slot = hash(key) & mask;
-            loop {
-                let w = table[slot];
-                if w == EMPTY {
-                    table[slot] = v as u32;
-                    break;
-                }
-                if position_key(positions[w as usize]) == key {
-                    map[v] = w;
-                    report.welded_vertices += 1;
-                    break;
-                }
-                slot = (slot + 1) & mask;
+            if let Some(w) = table.get_or_insert(positions, p, v as u32) {
+                map[v] = w;
+                report.welded_vertices += 1;
             }
         }
     }

@@ -14,7 +14,7 @@
 use super::text::{self, Lines, NumError, Tokens};
 use super::{Encoding, IoError, Location, RawMesh, MAX_ELEMENTS};
 use crate::geometry::Vec3;
-use std::collections::HashMap;
+use crate::mesh::weld::PositionTable;
 
 const HEADER: usize = 84;
 const RECORD: usize = 50;
@@ -59,7 +59,7 @@ pub(crate) fn read(bytes: &[u8], name: &str) -> Result<RawMesh, IoError> {
 /// Exact-position welding of triangle corners.
 struct Welder {
     raw: RawMesh,
-    map: HashMap<[u64; 3], u32>,
+    map: PositionTable,
 }
 
 impl Welder {
@@ -68,19 +68,21 @@ impl Welder {
         raw.file_vertices = 0;
         Self {
             raw,
-            map: HashMap::with_capacity(triangles / 2),
+            map: PositionTable::with_capacity(triangles / 2),
         }
     }
 
     #[inline]
     fn corner(&mut self, p: Vec3) {
-        // adding 0.0 turns -0.0 into 0.0, so the bit patterns compare like the values
-        let key = p.map(|c| (c + 0.0).to_bits());
+        // -0.0 and 0.0 are one position
         let next = self.raw.positions.len() as u32;
-        let id = *self.map.entry(key).or_insert(next);
-        if id == next {
-            self.raw.positions.push(p);
-        }
+        let id = match self.map.get_or_insert(&self.raw.positions, p, next) {
+            Some(id) => id,
+            None => {
+                self.raw.positions.push(p);
+                next
+            }
+        };
         self.raw.indices.push(id);
         self.raw.file_vertices += 1;
     }
