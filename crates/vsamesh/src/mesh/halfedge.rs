@@ -507,6 +507,12 @@ pub fn cut_fans(
             let mut id_of: Vec<u32> = Vec::new();
             for a in v0..v1 {
                 let run = &star[off[a] as usize..off[a + 1] as usize];
+                if !run.is_empty() && one_fan(run, connectivity, edges) {
+                    // what the union–find below finds then: one set, rank 0 everywhere
+                    rank.resize(rank.len() + run.len(), 0);
+                    counts.push(1);
+                    continue;
+                }
                 sets.reset(run.len());
                 for (j, &c) in run.iter().enumerate() {
                     let c = HalfEdge(c);
@@ -537,7 +543,7 @@ pub fn cut_fans(
         .collect();
 
     let mut fan = vec![CutVertex::NONE; 3 * tris.len()];
-    let mut source = Vec::new();
+    let mut source = Vec::with_capacity(num_vertices);
     let mut a = 0;
     for (rank, counts) in &blocks {
         let mut j = 0;
@@ -552,6 +558,53 @@ pub fn cut_fans(
         }
     }
     Fans { fan, source }
+}
+
+/// Whether the corners `run` (ascending, not empty) of one vertex make a single fan, walked
+/// from the lowest corner around the vertex one way and, if no cycle closes, the other way,
+/// across the edges `edges` accepts (as in [`cut_fans`]). The fast path of the common vertex:
+/// no union–find and no search for each step's corner. Every face has two edges at the vertex,
+/// so each corner has at most two neighbours and the walk, leaving each face by the edge it
+/// did not enter through, meets each corner of the fan once. Corners across that are not in
+/// `run` are not joined, as in the union–find; a walk longer than `run` (impossible for a
+/// well-formed connectivity) answers `false`, which leaves the vertex to the union–find.
+#[inline]
+fn one_fan(run: &[u32], connectivity: &Connectivity, edges: FanEdges) -> bool {
+    let start = HalfEdge(run[0]);
+    let mut seen = 1;
+    for first in [true, false] {
+        // `leaves`: leave the current face by its edge leaving the vertex (else arriving)
+        let (mut c, mut leaves) = (start, first);
+        loop {
+            let h = if leaves { c } else { c.prev() };
+            let Some(m) = connectivity.opposite(h) else {
+                break;
+            };
+            let same_way = connectivity.same_way(h);
+            if edges == FanEdges::Oriented && same_way {
+                break;
+            }
+            // m leaves the vertex when it runs the way h does and h leaves it, or the other
+            // way and h arrives
+            let next = if same_way == leaves { m } else { m.next() };
+            if !run.contains(&next.0) {
+                break;
+            }
+            if next == start {
+                // a closed fan: the walk came round
+                return seen == run.len();
+            }
+            seen += 1;
+            if seen > run.len() {
+                return false;
+            }
+            // entered by m: by the edge leaving the vertex when m is the corner itself; leave
+            // by the other edge
+            leaves = next != m;
+            c = next;
+        }
+    }
+    seen == run.len()
 }
 
 #[cfg(test)]
@@ -716,6 +769,30 @@ mod tests {
             (vec![[0, 1, 2], [1, 1, 0], [2, 2, 2], [0, 2, 3]], 4),
             // a bow-tie vertex
             (vec![[0, 1, 2], [0, 3, 4]], 5),
+            // the walk of `one_fan`: two closed fans at vertex 0 (two tetrahedra touching)
+            (
+                vec![
+                    [0, 2, 1],
+                    [0, 1, 3],
+                    [1, 2, 3],
+                    [0, 3, 2],
+                    [0, 5, 4],
+                    [0, 4, 6],
+                    [4, 5, 6],
+                    [0, 6, 5],
+                ],
+                7,
+            ),
+            // an open fan with its middle face flipped (edges run the same way)
+            (vec![[0, 1, 2], [0, 3, 2], [0, 3, 4]], 5),
+            // a closed fan (a cone), as given and with one face flipped
+            (vec![[0, 1, 2], [0, 2, 3], [0, 3, 4], [0, 4, 1]], 5),
+            (vec![[0, 1, 2], [0, 3, 2], [0, 3, 4], [0, 4, 1]], 5),
+            // two faces on the same three vertices, both edges at each vertex shared
+            (vec![[0, 1, 2], [0, 2, 1]], 3),
+            // a fan whose lowest corner is in its middle, and a bow-tie of two open fans
+            (vec![[3, 0, 1], [0, 2, 1], [4, 0, 3]], 5),
+            (vec![[0, 1, 2], [0, 2, 3], [0, 4, 5], [0, 5, 6]], 7),
         ];
         for (tris, nv) in &cases {
             check_against_brute_force(tris, *nv);
@@ -724,6 +801,12 @@ mod tests {
         let m = shapes::torus(2.0, 0.5, 7, 5);
         check_against_brute_force(m.triangles(), m.num_vertices());
         check_fans(m.triangles(), m.num_vertices());
+        // every third face flipped: walks that turn at each inconsistent edge
+        let mut flipped = m.triangles().to_vec();
+        for t in flipped.iter_mut().step_by(3) {
+            t.swap(1, 2);
+        }
+        check_fans(&flipped, m.num_vertices());
     }
 
     #[test]
