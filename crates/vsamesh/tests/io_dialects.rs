@@ -165,6 +165,42 @@ endloop\nendfacet\nendsolid t\n";
     assert_eq!(m.mesh.triangles(), &[[0, 1, 2], [0, 3, 1]]);
 }
 
+/// ASCII STL read in one pass per `vertex` line or token by token across lines (coordinates
+/// split over lines, a NaN normal, CRLF ends, long decimals) gives the same mesh; a bad normal
+/// or coordinate is still the error it was.
+#[test]
+fn stl_ascii_line_layouts_read_alike() {
+    let one = "solid t\nfacet normal 0 0 1\nouter loop\nvertex -0.050337500870227814 0 0\n\
+vertex 1 0 0\nvertex 0 1.00000000000000011102230246251565 0\nendloop\nendfacet\nendsolid t\n";
+    let split = "solid t\nfacet normal nan 0\n1 outer loop vertex\n-0.050337500870227814\n0 0\n\
+vertex 1\n0 0 vertex 0 1.00000000000000011102230246251565\n0\nendloop endfacet\nendsolid t\n";
+    let crlf = one.replace('\n', "\r\n");
+    let read = |s: &str| read_mesh_bytes(s.as_bytes(), Some(Format::Stl), "mem.stl").unwrap();
+    let want = read(one);
+    assert_eq!(want.mesh.positions()[0][0], -0.050337500870227814);
+    let long: f64 = "1.00000000000000011102230246251565".parse().unwrap();
+    assert_eq!(want.mesh.positions()[2][1].to_bits(), long.to_bits());
+    for other in [split, crlf.as_str()] {
+        let got = read(other);
+        assert_eq!(got.mesh.positions(), want.mesh.positions(), "{other:?}");
+        assert_eq!(got.mesh.triangles(), want.mesh.triangles(), "{other:?}");
+    }
+    for (bad, what) in [
+        (
+            one.replace("normal 0 0 1", "normal 0 x 1"),
+            "a normal component",
+        ),
+        (one.replace("vertex 1 0 0", "vertex 1 0 0x"), "a coordinate"),
+    ] {
+        let err = read_mesh_bytes(bad.as_bytes(), Some(Format::Stl), "mem.stl").unwrap_err();
+        assert!(err.to_string().contains(what), "{err}");
+        assert_eq!(
+            err.location().and_then(|l| l.line),
+            Some(if what == "a coordinate" { 5 } else { 2 })
+        );
+    }
+}
+
 #[test]
 fn format_from_extension_is_case_insensitive_and_content_is_sniffed() {
     assert_eq!(Format::from_path(Path::new("a/B.PlY")), Some(Format::Ply));

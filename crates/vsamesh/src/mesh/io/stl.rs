@@ -193,6 +193,17 @@ impl<'a> Stream<'a> {
         }
     }
 
+    /// Three finite numbers on the current line read in one pass ([`text::fast_point`]), or
+    /// `None` with nothing consumed (the caller then reads the tokens one by one, across
+    /// lines, and reports what is wrong).
+    #[inline]
+    fn fast_point(&mut self) -> Option<[f64; 3]> {
+        let mut toks = self.toks.clone();
+        let p = text::fast_point(&mut toks)?;
+        self.toks = toks;
+        Some(p)
+    }
+
     /// Drops the rest of the current line (a solid's name).
     fn skip_line(&mut self) {
         self.toks = text::tokens(b"");
@@ -261,7 +272,7 @@ fn read_ascii(bytes: &[u8], name: &str) -> Result<RawMesh, IoError> {
             });
         }
         let mut tok = s.next();
-        if tok == Some(b"normal") {
+        if tok == Some(b"normal") && s.fast_point().is_none() {
             for _ in 0..3 {
                 let t = s.next().unwrap_or_default();
                 if text::parse_f64(t) == Err(NumError::Bad) {
@@ -273,6 +284,8 @@ fn read_ascii(bytes: &[u8], name: &str) -> Result<RawMesh, IoError> {
                     });
                 }
             }
+        }
+        if tok == Some(b"normal") {
             tok = s.next();
         }
         if tok != Some(b"outer") || s.next() != Some(b"loop") {
@@ -287,6 +300,14 @@ fn read_ascii(bytes: &[u8], name: &str) -> Result<RawMesh, IoError> {
         loop {
             match s.next() {
                 Some(b"vertex") => {
+                    // the common case in one pass; anything else is read (and reported) below
+                    if let Some(p) = s.fast_point() {
+                        corners += 1;
+                        if corners <= 3 {
+                            weld.corner(p);
+                        }
+                        continue;
+                    }
                     let mut p = [0.0; 3];
                     for c in &mut p {
                         let t = s.next().unwrap_or_default();

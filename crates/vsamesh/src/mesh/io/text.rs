@@ -170,9 +170,13 @@ impl Tokens<'_> {
         };
         let first = i;
         let mut m: u64 = 0;
-        // wraps only past 19 digits, which are refused below
+        // significant digits, from the first non-zero one: leading zeros do not count
+        let (mut sig, mut started) = (0usize, false);
+        // wraps only past 19 significant digits, which are refused below
         while let Some(d) = r.get(i).map(|b| b.wrapping_sub(b'0')).filter(|&d| d <= 9) {
             m = m.wrapping_mul(10).wrapping_add(u64::from(d));
+            started |= d != 0;
+            sig += usize::from(started);
             i += 1;
         }
         let mut digits = i - first;
@@ -182,6 +186,8 @@ impl Tokens<'_> {
             let start = i;
             while let Some(d) = r.get(i).map(|b| b.wrapping_sub(b'0')).filter(|&d| d <= 9) {
                 m = m.wrapping_mul(10).wrapping_add(u64::from(d));
+                started |= d != 0;
+                sig += usize::from(started);
                 i += 1;
             }
             frac = i - start;
@@ -189,7 +195,7 @@ impl Tokens<'_> {
         }
         // Clinger's exact case (see parse_f64_exact), ended by whitespace or the line's end
         if digits > 0
-            && digits <= 19
+            && sig <= 19
             && m <= 1 << 53
             && frac <= 22
             && r.get(i).is_none_or(|&b| is_space(b))
@@ -269,7 +275,9 @@ const EXACT_POW10: [f64; 23] = [
 /// PLDI 1990), the one the standard library and fast_float try first: a token
 /// `[+-]digits[.digits]` whose digits make an integer `m ≤ 2⁵³` with at most 22 of them after
 /// the point is `m / 10^frac`, both operands exact, so the one IEEE division gives the
-/// correctly rounded value. `None` for anything else (exponents, more digits, malformed).
+/// correctly rounded value. Leading zeros do not count against `m` (`-0.050337500870227814`
+/// is `50337500870227814 / 10^18`); at most 19 significant digits are read, so `m` cannot
+/// overflow. `None` for anything else (exponents, more digits, malformed).
 #[inline]
 fn parse_f64_exact(tok: &[u8]) -> Option<f64> {
     let (neg, digits) = match tok.first()? {
@@ -277,36 +285,26 @@ fn parse_f64_exact(tok: &[u8]) -> Option<f64> {
         b'+' => (false, &tok[1..]),
         _ => (false, tok),
     };
-    // at most 19 digits: no u64 overflow
-    if digits.is_empty() || digits.len() > 19 {
-        return None;
-    }
     let mut m: u64 = 0;
-    let mut i = 0;
-    while i < digits.len() {
-        let d = digits[i].wrapping_sub(b'0');
-        if d > 9 {
-            break;
-        }
-        m = m * 10 + u64::from(d);
-        i += 1;
-    }
-    let mut frac = 0;
-    if i < digits.len() {
-        if digits[i] != b'.' || digits.len() == 1 {
+    let (mut count, mut sig, mut started) = (0usize, 0usize, false);
+    let (mut point, mut frac) = (false, 0usize);
+    for &b in digits {
+        let d = b.wrapping_sub(b'0');
+        if d <= 9 {
+            // wraps only past 19 significant digits, which are refused below
+            m = m.wrapping_mul(10).wrapping_add(u64::from(d));
+            started |= d != 0;
+            sig += usize::from(started);
+            count += 1;
+            frac += usize::from(point);
+        } else if b == b'.' && !point {
+            point = true;
+        } else {
             return None;
         }
-        for &b in &digits[i + 1..] {
-            let d = b.wrapping_sub(b'0');
-            if d > 9 {
-                return None;
-            }
-            m = m * 10 + u64::from(d);
-        }
-        frac = digits.len() - 1 - i;
     }
     // m ≤ 2⁵³ is exact, and so is 10^frac for frac ≤ 22
-    if m > 1 << 53 || frac > 22 {
+    if count == 0 || sig > 19 || m > 1 << 53 || frac > 22 {
         return None;
     }
     let v = m as f64 / EXACT_POW10[frac];
@@ -439,6 +437,18 @@ mod tests {
             "1e-400",
             "1e400",
             "1.00000000000000011102230246251565404236316680908203125",
+            // leading zeros beyond 19 digits in all: still the exact path
+            "-0.050337500870227814",
+            "0.032026998698711395",
+            "0000000000000000000000000001.5",
+            "0.0000000000000000000001",
+            "0.00000000000000000000001",
+            "-000.0000000000000000000009007199254740992",
+            "0.00000000000000000009007199254740993",
+            "00000000000000000000.",
+            "0.0000000000000000000000",
+            "1.2.3",
+            "0.1.",
         ];
         let check = |t: &str| {
             let std = t
@@ -457,11 +467,18 @@ mod tests {
             x ^= x << 17;
             let m = x >> (x % 50);
             let e = (x >> 56) as i32 % 40 - 20;
-            let t = match i % 5 {
+            let t = match i % 6 {
                 0 => format!("{m}e{e}"),
                 1 => format!("-{}", m as f64 * 10f64.powi(e)),
                 2 => format!("{:.*}", (i % 18) as usize, m as f64 / 1e6),
                 3 => format!("{:.17}", f64::from_bits(x) % 1e3),
+                // leading zeros before up to 20 significant digits (the exact path's limits)
+                4 => format!(
+                    "-{}0.{}{}",
+                    "0".repeat((x >> 60) as usize),
+                    "0".repeat((i / 6 % 24) as usize),
+                    m >> (x >> 58 & 15)
+                ),
                 _ => format!("{}.{:07}", m % 1000, x % 10_000_000),
             };
             check(&t);
@@ -483,6 +500,8 @@ mod tests {
             "12345678901234567890 1",
             "+7 -1 2",
             "1e999 4",
+            "-0.050337500870227814 0.0000000000000000000001 0000000000000000000000000001.5",
+            "0.00000000000000000000001 -000.0000000000000000000009007199254740992",
             "0x10 5",
             "  \t 9\r",
         ];
