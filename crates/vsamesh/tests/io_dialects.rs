@@ -220,3 +220,89 @@ fn format_from_extension_is_case_insensitive_and_content_is_sniffed() {
         assert_eq!(m.format, f);
     }
 }
+
+/// An ASCII PLY grid of `n × n` vertices (two triangles per cell), over 1 MB for n ≥ 150: the
+/// size at which its body is read in parallel chunks.
+fn grid_ply(n: usize) -> String {
+    let mut s = format!(
+        "ply\nformat ascii 1.0\nelement vertex {}\nproperty float x\nproperty float y\n\
+         property float z\nelement face {}\nproperty list uchar int vertex_indices\nend_header\n",
+        n * n,
+        2 * (n - 1) * (n - 1)
+    );
+    for i in 0..n * n {
+        let (x, y) = (i % n, i / n);
+        s += &format!(
+            "{} {} {}\n",
+            x as f64 * 0.0137,
+            y as f64 * -0.0291,
+            (x * y) as f64 * 1e-5
+        );
+    }
+    for y in 0..n - 1 {
+        for x in 0..n - 1 {
+            let a = y * n + x;
+            s += &format!(
+                "3 {} {} {}\n3 {} {} {}\n",
+                a,
+                a + 1,
+                a + n,
+                a + 1,
+                a + n + 1,
+                a + n
+            );
+        }
+    }
+    s
+}
+
+/// The ASCII PLY body read in parallel chunks gives what one thread reads, on any number of
+/// threads (chunk cuts at different lines), with CRLF line ends, without a final newline;
+/// files the chunks cannot take whole (a blank line, a bad index, a short line, data after the
+/// last element, a signed index) give the one-thread result or error.
+#[test]
+fn ply_ascii_parallel_chunks_read_like_one_thread() {
+    let read_on = |threads: usize, text: &str| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| read_mesh_bytes(text.as_bytes(), Some(Format::Ply), "grid.ply"))
+    };
+    let base = grid_ply(160);
+    assert!(base.len() > 1 << 20);
+    let faces = 2 * 159 * 159;
+    let mut variants = vec![
+        base.clone(),
+        base.replace('\n', "\r\n"),
+        base.trim_end().to_owned(),
+    ];
+    // a face line changed in the middle and near the end (the last chunk)
+    let mid = base.len() * 3 / 5;
+    let at = mid + base[mid..].find('\n').unwrap() + 1;
+    let line_end = at + base[at..].find('\n').unwrap();
+    for bad in [
+        "3 0 1 99999999",
+        "3 0 1",
+        "",
+        "3 +0 1 2",
+        "3 0 1 2 7",
+        "4 0 1 2 3",
+    ] {
+        variants.push(format!("{}{bad}{}", &base[..at], &base[line_end..]));
+    }
+    variants.push(format!("{base}3 0 1 2\n"));
+    variants.push(format!("{base}\n\n"));
+    for text in &variants {
+        let one = read_on(1, text);
+        for threads in [2, 3, 4, 7] {
+            let many = read_on(threads, text);
+            match (&one, &many) {
+                (Ok(a), Ok(b)) => assert_eq!(a, b, "{threads} threads"),
+                (Err(a), Err(b)) => assert_eq!(a.to_string(), b.to_string()),
+                _ => panic!("{threads} threads: {one:?} against {many:?}"),
+            }
+        }
+    }
+    assert_eq!(read_on(2, &base).unwrap().file_faces, faces);
+}

@@ -170,13 +170,9 @@ impl Tokens<'_> {
         };
         let first = i;
         let mut m: u64 = 0;
-        // significant digits, from the first non-zero one: leading zeros do not count
-        let (mut sig, mut started) = (0usize, false);
         // wraps only past 19 significant digits, which are refused below
         while let Some(d) = r.get(i).map(|b| b.wrapping_sub(b'0')).filter(|&d| d <= 9) {
             m = m.wrapping_mul(10).wrapping_add(u64::from(d));
-            started |= d != 0;
-            sig += usize::from(started);
             i += 1;
         }
         let mut digits = i - first;
@@ -186,16 +182,25 @@ impl Tokens<'_> {
             let start = i;
             while let Some(d) = r.get(i).map(|b| b.wrapping_sub(b'0')).filter(|&d| d <= 9) {
                 m = m.wrapping_mul(10).wrapping_add(u64::from(d));
-                started |= d != 0;
-                sig += usize::from(started);
                 i += 1;
             }
             frac = i - start;
             digits += frac;
         }
+        // significant digits: leading zeros do not count (looked at only for long tokens)
+        let significant = if digits <= 19 {
+            digits
+        } else {
+            let zeros = r[first..i]
+                .iter()
+                .take_while(|&&b| b == b'0' || b == b'.')
+                .filter(|&&b| b == b'0')
+                .count();
+            digits - zeros
+        };
         // Clinger's exact case (see parse_f64_exact), ended by whitespace or the line's end
         if digits > 0
-            && sig <= 19
+            && significant <= 19
             && m <= 1 << 53
             && frac <= 22
             && r.get(i).is_none_or(|&b| is_space(b))
