@@ -256,31 +256,91 @@ fn grid_ply(n: usize) -> String {
     s
 }
 
+/// Reads `text` as `format` on a pool of `threads` threads.
+fn read_on(
+    threads: usize,
+    text: &str,
+    format: Format,
+) -> Result<LoadedMesh, vsamesh::mesh::io::IoError> {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap();
+    pool.install(|| read_mesh_bytes(text.as_bytes(), Some(format), "grid"))
+}
+
+/// `base` with the line starting after byte `at` (moved to the next line start) replaced.
+fn replace_line(base: &str, at: usize, with: &str) -> String {
+    let start = at + base[at..].find('\n').unwrap() + 1;
+    let end = start + base[start..].find('\n').unwrap();
+    format!("{}{with}{}", &base[..start], &base[end..])
+}
+
+/// Every variant reads alike (same mesh, or same error message) on 1, 2, 3, 4 and 7 threads.
+fn assert_threads_agree(variants: &[String], format: Format) {
+    for text in variants {
+        let one = read_on(1, text, format);
+        for threads in [2, 3, 4, 7] {
+            match (&one, &read_on(threads, text, format)) {
+                (Ok(a), Ok(b)) => assert_eq!(a, b, "{threads} threads"),
+                (Err(a), Err(b)) => assert_eq!(a.to_string(), b.to_string()),
+                (a, b) => panic!("{threads} threads: {a:?} against {b:?}"),
+            }
+        }
+    }
+}
+
+/// The OFF body read in parallel chunks gives what one thread reads: plain, CRLF, no final
+/// newline, and the files the chunks cannot take whole (comments, a blank line, a bad index,
+/// a short face, data after the faces) give the one-thread result or error.
+#[test]
+fn off_parallel_chunks_read_like_one_thread() {
+    let ply = grid_ply(160);
+    let body = &ply[ply.find("end_header\n").unwrap() + 11..];
+    let base = format!("OFF\n{} {} 0\n{body}", 160 * 160, 2 * 159 * 159);
+    assert!(base.len() > 1 << 20);
+    let mut variants = vec![
+        base.clone(),
+        base.replace('\n', "\r\n"),
+        base.trim_end().to_owned(),
+        format!("{base}# the end\n"),
+        format!("{base}\n\n"),
+        format!("{base}3 0 1 2\n"),
+    ];
+    for (at, with) in [
+        (base.len() / 7, "0.5 0.25 1 # a comment"),
+        (base.len() / 7, ""),
+        (base.len() / 7, "0.5 0.25"),
+        (base.len() * 3 / 5, "3 0 1 99999999"),
+        (base.len() * 3 / 5, "3 0 1"),
+        (base.len() * 3 / 5, "3 0 1 2 255 0 0"),
+        (base.len() * 3 / 5, "# a face less"),
+    ] {
+        variants.push(replace_line(&base, at, with));
+    }
+    assert_threads_agree(&variants, Format::Off);
+    assert_eq!(
+        read_on(2, &base, Format::Off).unwrap().file_faces,
+        2 * 159 * 159
+    );
+}
+
 /// The ASCII PLY body read in parallel chunks gives what one thread reads, on any number of
 /// threads (chunk cuts at different lines), with CRLF line ends, without a final newline;
 /// files the chunks cannot take whole (a blank line, a bad index, a short line, data after the
 /// last element, a signed index) give the one-thread result or error.
 #[test]
 fn ply_ascii_parallel_chunks_read_like_one_thread() {
-    let read_on = |threads: usize, text: &str| {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap();
-        pool.install(|| read_mesh_bytes(text.as_bytes(), Some(Format::Ply), "grid.ply"))
-    };
     let base = grid_ply(160);
     assert!(base.len() > 1 << 20);
-    let faces = 2 * 159 * 159;
     let mut variants = vec![
         base.clone(),
         base.replace('\n', "\r\n"),
         base.trim_end().to_owned(),
+        format!("{base}3 0 1 2\n"),
+        format!("{base}\n\n"),
     ];
-    // a face line changed in the middle and near the end (the last chunk)
-    let mid = base.len() * 3 / 5;
-    let at = mid + base[mid..].find('\n').unwrap() + 1;
-    let line_end = at + base[at..].find('\n').unwrap();
+    // a face line changed in the middle (a chunk cut falls near it on 2 threads)
     for bad in [
         "3 0 1 99999999",
         "3 0 1",
@@ -289,20 +349,12 @@ fn ply_ascii_parallel_chunks_read_like_one_thread() {
         "3 0 1 2 7",
         "4 0 1 2 3",
     ] {
-        variants.push(format!("{}{bad}{}", &base[..at], &base[line_end..]));
+        variants.push(replace_line(&base, base.len() / 2, bad));
     }
-    variants.push(format!("{base}3 0 1 2\n"));
-    variants.push(format!("{base}\n\n"));
-    for text in &variants {
-        let one = read_on(1, text);
-        for threads in [2, 3, 4, 7] {
-            let many = read_on(threads, text);
-            match (&one, &many) {
-                (Ok(a), Ok(b)) => assert_eq!(a, b, "{threads} threads"),
-                (Err(a), Err(b)) => assert_eq!(a.to_string(), b.to_string()),
-                _ => panic!("{threads} threads: {one:?} against {many:?}"),
-            }
-        }
-    }
-    assert_eq!(read_on(2, &base).unwrap().file_faces, faces);
+    variants.push(replace_line(&base, base.len() / 9, "0.5 nan 1"));
+    assert_threads_agree(&variants, Format::Ply);
+    assert_eq!(
+        read_on(2, &base, Format::Ply).unwrap().file_faces,
+        2 * 159 * 159
+    );
 }

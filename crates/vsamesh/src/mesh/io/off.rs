@@ -118,6 +118,9 @@ pub(crate) fn read(bytes: &[u8], name: &str) -> Result<RawMesh, IoError> {
     }
     let mut raw = RawMesh::with_capacity(cap_v, cap_f);
     raw.encoding = Encoding::Ascii;
+    if read_parallel(&bytes[lines.offset()..], nv, nf, &mut raw) {
+        return Ok(raw);
+    }
 
     for i in 0..nv {
         let Some((no, line)) = lines.next_content(true) else {
@@ -212,6 +215,49 @@ pub(crate) fn read(bytes: &[u8], name: &str) -> Result<RawMesh, IoError> {
         });
     }
     Ok(raw)
+}
+
+/// Reads the `nv` vertex lines and `nf` face lines of `body` in parallel chunks
+/// ([`text::read_lines_parallel`]) by the one-pass readers, joined in chunk order into `raw`.
+/// `false`, with `raw` untouched, when it does not apply or any line is not one they take whole
+/// (a comment, a blank or malformed line, an index out of range, data after the faces): the
+/// serial reader then reads the body and reports the error, so errors are unchanged.
+fn read_parallel(body: &[u8], nv: usize, nf: usize, raw: &mut RawMesh) -> bool {
+    let parts = text::read_lines_parallel(body, nv + nf, |n, line, part: &mut RawMesh| {
+        if part.offsets.is_empty() {
+            part.offsets.push(0);
+        }
+        // comments are cut by the serial reader only
+        if memchr::memchr(b'#', line).is_some() {
+            return false;
+        }
+        let mut toks = text::tokens(line);
+        if n < nv {
+            let Some(p) = text::fast_point(&mut toks) else {
+                return false;
+            };
+            part.positions.push(p);
+            true
+        } else {
+            fast_face(&mut toks, nv as u64, part)
+        }
+    });
+    let Some(parts) = parts else {
+        return false;
+    };
+    // every offset must fit u32, as `end_face` checks
+    let corners: usize = parts.iter().map(|p| p.indices.len()).sum();
+    if u32::try_from(corners).is_err() {
+        return false;
+    }
+    for part in parts {
+        let base = raw.indices.len() as u32;
+        raw.positions.extend_from_slice(&part.positions);
+        raw.indices.extend_from_slice(&part.indices);
+        raw.offsets
+            .extend(part.offsets.iter().skip(1).map(|&o| base + o));
+    }
+    true
 }
 
 fn truncated(name: &str, line: usize, what: &str, found: usize, declared: usize) -> IoError {

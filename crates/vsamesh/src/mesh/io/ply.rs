@@ -484,6 +484,19 @@ struct Sink {
     float_color: bool,
 }
 
+/// An empty sink (a chunk's, in [`read_ascii_parallel`]: no proxies, no attributes).
+impl Default for Sink {
+    fn default() -> Self {
+        Self {
+            raw: RawMesh::with_capacity(0, 0),
+            nv: 0,
+            proxy: None,
+            strip: Strip::default(),
+            float_color: false,
+        }
+    }
+}
+
 /// The last two indices of the current triangle strip and the parity of the next triangle.
 #[derive(Default)]
 struct Strip {
@@ -563,34 +576,15 @@ fn too_many_corners(name: &str, at: Location) -> IoError {
     }
 }
 
-/// Smallest ASCII body read in parallel chunks: below it the chunks cost more than they save.
-const PARALLEL_BODY: usize = 1 << 20;
-
-/// One chunk of an ASCII body read by [`read_ascii_parallel`]: its vertices, and its faces as
-/// indices with their end offsets counted from the chunk's first index.
-#[derive(Default)]
-struct Part {
-    positions: Vec<[f64; 3]>,
-    indices: Vec<u32>,
-    ends: Vec<u32>,
-}
-
-/// Reads an ASCII body in chunks on the rayon threads when every element is of a
-/// [`FastLine`] layout (plain vertices, faces of one `vertex_indices` list): the body is cut
-/// into one chunk per thread at line ends, the newlines of each chunk are counted to give its
-/// first line's element and index, each chunk is read by [`FastLine::read`] into its own
-/// arrays, and the arrays are joined in chunk order — the same arrays, whatever the number of
-/// chunks. Returns `false`, with `sink` untouched, when it does not apply or any line is not
-/// one the fast readers take whole (a blank or malformed line, an index out of range, a line
-/// count that is not the header's): [`read_ascii`] then reads the whole body and reports the
-/// error, so errors are unchanged.
+/// Reads an ASCII body in parallel chunks ([`text::read_lines_parallel`]) when every element
+/// is of a [`FastLine`] layout (plain vertices, faces of one `vertex_indices` list): each line's
+/// number gives its element, each chunk is read by [`FastLine::read`] into its own arrays, and
+/// the arrays are joined in chunk order. Returns `false`, with `sink` untouched, when it does
+/// not apply or any line is not one the fast readers take whole (a blank or malformed line, an
+/// index out of range, a line count that is not the header's): [`read_ascii`] then reads the
+/// whole body and reports the error, so errors are unchanged.
 fn read_ascii_parallel(header: &Header, body: &[u8], sink: &mut Sink) -> bool {
-    use rayon::prelude::*;
-    let threads = rayon::current_num_threads();
-    if threads < 2 || body.len() < PARALLEL_BODY || sink.proxy.is_some() {
-        return false;
-    }
-    if sink.raw.normals.is_some() || sink.raw.colors.is_some() {
+    if sink.proxy.is_some() || sink.raw.normals.is_some() || sink.raw.colors.is_some() {
         return false;
     }
     // the elements that take lines, with the line each starts at
@@ -605,85 +599,33 @@ fn read_ascii_parallel(header: &Header, body: &[u8], sink: &mut Sink) -> bool {
         // bounded by the check against the remaining bytes
         lines += elem.count as usize;
     }
-    // chunks: one per thread, each ending after a newline (the last at the end of the body)
-    let mut cuts = vec![0];
-    for k in 1..threads {
-        let at = (body.len() * k / threads).max(*cuts.last().unwrap_or(&0));
-        match memchr::memchr(b'\n', &body[at..]) {
-            Some(i) => cuts.push(at + i + 1),
-            None => break,
-        }
-    }
-    cuts.push(body.len());
-    cuts.dedup();
-    let chunks: Vec<&[u8]> = cuts.windows(2).map(|w| &body[w[0]..w[1]]).collect();
-    // the first line of each chunk; a last line without a newline counts too
-    let counts: Vec<usize> = chunks
-        .par_iter()
-        .map(|c| memchr::memchr_iter(b'\n', c).count())
-        .collect();
-    let ends_open = body.last().is_some_and(|&b| b != b'\n');
-    let mut first = Vec::with_capacity(chunks.len());
-    let mut total = 0;
-    for &n in &counts {
-        first.push(total);
-        total += n;
-    }
-    if total + usize::from(ends_open) != lines {
-        return false;
-    }
     let nv = sink.nv;
-    let parts: Option<Vec<Part>> = chunks
-        .par_iter()
-        .zip(first)
-        .map(|(chunk, first)| {
-            let mut local = Sink {
-                raw: RawMesh::with_capacity(0, 0),
-                nv,
-                proxy: None,
-                strip: Strip::default(),
-                float_color: false,
-            };
-            // the element of the current line: the last one starting at or before it
-            let mut e = layout.iter().rposition(|l| l.2 <= first)?;
-            for (i, (_, line)) in Lines::new(chunk).enumerate() {
-                let n = first + i;
-                while e + 1 < layout.len() && layout[e + 1].2 <= n {
-                    e += 1;
-                }
-                let (elem, fast, _) = layout[e];
-                if !fast.read(elem, line, &mut local) {
-                    return None;
-                }
-            }
-            let RawMesh {
-                positions,
-                indices,
-                mut offsets,
-                ..
-            } = local.raw;
-            offsets.remove(0);
-            Some(Part {
-                positions,
-                indices,
-                ends: offsets,
-            })
-        })
-        .collect();
+    // per chunk: its arrays, and the element of the line read last
+    let parts = text::read_lines_parallel(body, lines, |n, line, part: &mut (Sink, usize)| {
+        let (local, e) = part;
+        // the element of line n: the last one starting at or before it
+        while *e + 1 < layout.len() && layout[*e + 1].2 <= n {
+            *e += 1;
+        }
+        let (elem, fast, _) = layout[*e];
+        local.nv = nv;
+        fast.read(elem, line, local)
+    });
     let Some(parts) = parts else {
         return false;
     };
     // every offset must fit u32, as `end_face` checks
-    let corners: usize = parts.iter().map(|p| p.indices.len()).sum();
+    let corners: usize = parts.iter().map(|p| p.0.raw.indices.len()).sum();
     if u32::try_from(corners).is_err() {
         return false;
     }
     let raw = &mut sink.raw;
-    for part in parts {
+    for (part, _) in parts {
         let base = raw.indices.len() as u32;
-        raw.positions.extend_from_slice(&part.positions);
-        raw.indices.extend_from_slice(&part.indices);
-        raw.offsets.extend(part.ends.iter().map(|&o| base + o));
+        raw.positions.extend_from_slice(&part.raw.positions);
+        raw.indices.extend_from_slice(&part.raw.indices);
+        raw.offsets
+            .extend(part.raw.offsets[1..].iter().map(|&o| base + o));
     }
     true
 }

@@ -72,6 +72,69 @@ impl<'a> Iterator for Lines<'a> {
     }
 }
 
+/// Smallest text body read in parallel chunks ([`read_lines_parallel`]): below it the chunks
+/// cost more than they save.
+pub const PARALLEL_BODY: usize = 1 << 20;
+
+/// Reads the `lines` lines of `body` in chunks on the rayon threads: the body is cut into one
+/// chunk per thread at line ends, the newlines of each chunk are counted to give the number
+/// (0-based) of its first line, and each chunk's lines go to `read(number, line, part)` (the
+/// line without its `\n` or `\r\n`) into the chunk's own `P`. The parts come back in chunk
+/// order, so a caller that joins them in that order gets the same arrays whatever the number of
+/// chunks. `None` when it does not apply — one thread, a body under [`PARALLEL_BODY`], a line
+/// count that is not `lines` (blank lines, data after the last one, a truncated file) — or
+/// when `read` refuses a line: the caller then reads the body serially, and reports the error.
+pub fn read_lines_parallel<P: Default + Send>(
+    body: &[u8],
+    lines: usize,
+    read: impl Fn(usize, &[u8], &mut P) -> bool + Sync,
+) -> Option<Vec<P>> {
+    use rayon::prelude::*;
+    let threads = rayon::current_num_threads();
+    if threads < 2 || body.len() < PARALLEL_BODY {
+        return None;
+    }
+    let mut cuts = vec![0];
+    for k in 1..threads {
+        let at = (body.len() * k / threads).max(*cuts.last().unwrap_or(&0));
+        match memchr::memchr(b'\n', &body[at..]) {
+            Some(i) => cuts.push(at + i + 1),
+            None => break,
+        }
+    }
+    cuts.push(body.len());
+    cuts.dedup();
+    let chunks: Vec<&[u8]> = cuts.windows(2).map(|w| &body[w[0]..w[1]]).collect();
+    let counts: Vec<usize> = chunks
+        .par_iter()
+        .map(|c| memchr::memchr_iter(b'\n', c).count())
+        .collect();
+    let mut first = Vec::with_capacity(chunks.len());
+    let mut total = 0;
+    for &n in &counts {
+        first.push(total);
+        total += n;
+    }
+    // a last line without a newline counts too
+    let open = body.last().is_some_and(|&b| b != b'\n');
+    if total + usize::from(open) != lines {
+        return None;
+    }
+    chunks
+        .par_iter()
+        .zip(first)
+        .map(|(chunk, first)| {
+            let mut part = P::default();
+            for (i, (_, line)) in Lines::new(chunk).enumerate() {
+                if !read(first + i, line, &mut part) {
+                    return None;
+                }
+            }
+            Some(part)
+        })
+        .collect()
+}
+
 /// ASCII whitespace as the text formats mean it (space, tab, CR, vertical tab, form feed).
 #[inline]
 pub fn is_space(b: u8) -> bool {
