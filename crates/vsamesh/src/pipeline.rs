@@ -12,8 +12,7 @@ use crate::lloyd::{partition_with_progress, ApproxError, Partition, PartitionOpt
 use crate::mesh::io::{read_mesh, IoError, LoadedMesh};
 use crate::mesh::repair::{repair, RepairError, RepairOptions, Repaired};
 use crate::meshing::{
-    extract_mesh, extract_mesh_within, Meshing, MeshingError, MeshingOptions, OutputKind,
-    TargetMeshing,
+    extract_mesh, Meshing, MeshingError, MeshingOptions, OutputKind, TargetInput, TargetMeshing,
 };
 use crate::report::{InputCounts, Report};
 use std::path::{Path, PathBuf};
@@ -225,6 +224,7 @@ pub fn approximate(
     };
     let mut best: Option<(Partition, TargetMeshing, f64)> = None;
     let mut last_err = None;
+    let mut shared = TargetInput::new(mesh);
     for k in ks {
         let mut ok = o.clone();
         ok.k = k;
@@ -239,7 +239,11 @@ pub fn approximate(
         };
         on(Step::Meshing);
         let t_mesh = Instant::now();
-        let t = extract_mesh_within(mesh, &p.labels, &p.proxies, &options.meshing, d)?;
+        let beat = best
+            .as_ref()
+            .filter(|b| b.1.target_met)
+            .map(|b| b.1.meshing.validation.vertices);
+        let t = shared.mesh_within(&p.labels, &p.proxies, &options.meshing, d, beat)?;
         let s = t_mesh.elapsed().as_secs_f64();
         let key = |t: &TargetMeshing| (!t.target_met, t.meshing.validation.vertices);
         if best.as_ref().is_none_or(|b| key(&t) < key(&b.1)) {

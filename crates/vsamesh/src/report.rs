@@ -13,9 +13,9 @@
 //! vocabulary keeps the old key next to the new one for one release (`faces` / `face_count` of a
 //! region, `repaired_regions` / `refinement.rejected_regions`).
 
-use crate::eval::{
-    DistanceOptions, DistanceReport, DistortionReport, OneSided, SampleKind, Sampling,
-};
+#[cfg(feature = "serde")]
+use crate::eval::SampleKind;
+use crate::eval::{DistanceOptions, DistanceReport, DistortionReport, OneSided, Sampling};
 use crate::lloyd::{Assignment, Components, Partition, PartitionOptions, Seeding};
 use crate::mesh::io::LoadedMesh;
 use crate::mesh::repair::{RepairReport, Repaired};

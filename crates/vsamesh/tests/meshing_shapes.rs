@@ -459,6 +459,17 @@ fn a_deviation_target_is_met_as_measured() {
             "{h} vs {}",
             t.hausdorff_relative
         );
+        // exactly what the full measure at the target's sampling reads (the search measures
+        // the maximum alone)
+        let out = TriMesh::new(
+            t.meshing.mesh.positions.clone(),
+            t.meshing.triangles.clone(),
+        )
+        .unwrap();
+        let mut options = vsamesh::eval::DistanceOptions::default();
+        options.samples = meshing::TARGET_SAMPLES;
+        let full = vsamesh::eval::hausdorff(&mesh, &out, &options).unwrap();
+        assert_eq!(t.hausdorff_relative, full.hausdorff_relative, "D = {d}");
         assert!(t.meshing.validation.ok);
         // a tighter target needs more vertices (the working thresholds differ from attempt to
         // attempt: allow a tenth)

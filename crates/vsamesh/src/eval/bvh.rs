@@ -172,6 +172,16 @@ impl Bvh {
     /// The closest point of the surface to `p`. `hint` (an input face index, ignored when out of
     /// range) only speeds the search up. Allocation-free; O(log F) for typical meshes.
     pub fn closest(&self, p: Vec3, hint: Option<u32>) -> Closest {
+        self.closest_or_within(p, hint, -1.0)
+    }
+
+    /// Like [`Bvh::closest`], but the search stops at the first triangle found within squared
+    /// distance `stop2` of `p` (inclusive), which is then returned: the answer is the exact
+    /// closest point when its squared distance exceeds `stop2`, and else some point within
+    /// `stop2`. For a running maximum of distances (Hausdorff), where a point no farther than
+    /// the maximum so far cannot change it, this skips most of the search: with a coherent
+    /// `hint` the first triangle visited usually settles it.
+    pub fn closest_or_within(&self, p: Vec3, hint: Option<u32>, stop2: f64) -> Closest {
         let mut best = Closest {
             distance2: f64::INFINITY,
             point: p,
@@ -179,6 +189,9 @@ impl Bvh {
         };
         if let Some(slot) = hint.and_then(|f| self.slot_of.get(f as usize)) {
             self.visit(p, *slot as usize, &mut best);
+            if best.distance2 <= stop2 {
+                return best;
+            }
         }
         let mut stack = [(0u32, 0.0f64); MAX_DEPTH + 2];
         let mut top = 0usize;
@@ -196,6 +209,9 @@ impl Bvh {
                 let first = node.first as usize;
                 for slot in first..first + node.count as usize {
                     self.visit(p, slot, &mut best);
+                }
+                if best.distance2 <= stop2 {
+                    return best;
                 }
                 continue;
             }
@@ -430,6 +446,27 @@ mod tests {
         let bvh = Bvh::new(&one);
         assert_eq!(bvh.closest([0.2, 0.2, 1.0], None).distance2, 1.0);
         assert_eq!(bvh.closest([0.2, 0.2, 1.0], Some(7)).face, 0);
+    }
+
+    #[test]
+    fn an_early_stop_is_exact_beyond_its_radius_and_within_it_otherwise() {
+        let mesh = shapes::icosphere(3);
+        let bvh = Bvh::new(&mesh);
+        for i in 0..300 {
+            let t = i as f64 * 0.29;
+            let p = [1.5 * t.sin(), 1.1 * (0.7 * t).cos(), 0.05 * t - 0.8];
+            let exact = brute(&mesh, p);
+            for stop2 in [0.0, 0.5 * exact, exact, 2.0 * exact, 0.01] {
+                let q = bvh.closest_or_within(p, Some(i % 40), stop2);
+                let [a, b, c] = mesh.corners(q.face as usize);
+                assert_eq!(q.distance2, distance::point_triangle_distance2(p, a, b, c));
+                if exact > stop2 {
+                    assert_eq!(q.distance2, exact, "beyond the radius: the exact distance");
+                } else {
+                    assert!(q.distance2 <= stop2, "within the radius: a point within it");
+                }
+            }
+        }
     }
 
     #[test]

@@ -30,6 +30,7 @@ use super::bound::upper_bound;
 use super::bvh::Bvh;
 use super::sampling::{lerp, referenced_vertices, sample_edges, sample_surface, EdgeSamples};
 use super::EvalError;
+use crate::flood::order::morton_order;
 use crate::geometry::{self, Vec3};
 use crate::mesh::TriMesh;
 use rayon::prelude::*;
@@ -305,27 +306,21 @@ pub fn one_sided(
     options: &DistanceOptions,
     diagonal: f64,
 ) -> Result<OneSided, EvalError> {
-    options.validate()?;
-    let faces = sample_surface(from, options.samples, options.seed)?.points;
-    let vertices = if options.include_vertices {
-        referenced_vertices(from)
-    } else {
-        Vec::new()
-    };
-    let edges = match options.sampling {
-        Sampling::Metro => sample_edges(from, options.samples, options.seed)?,
-        Sampling::Faces => EdgeSamples::default(),
-    };
-    let on_faces = scan(&faces, to, 0);
+    let SurfaceSamples {
+        faces,
+        vertices,
+        edges,
+    } = SurfaceSamples::new(from, options)?;
+    let on_faces = scan(&faces, to, 0, None);
     let mut max = (on_faces.max, faces[on_faces.arg], SampleKind::Face);
     if !vertices.is_empty() {
-        let s = scan(&vertices, to, 0);
+        let s = scan(&vertices, to, 0, None);
         if s.max > max.0 {
             max = (s.max, vertices[s.arg], SampleKind::Vertex);
         }
     }
     if !edges.points.is_empty() {
-        let s = scan(&edges.points, to, POLISHED);
+        let s = scan(&edges.points, to, POLISHED, None);
         let (d, at) = polish(&edges, &s.top, to);
         if d > max.0 {
             max = (d, at, SampleKind::Edge);
@@ -348,6 +343,96 @@ pub fn one_sided(
         max_on: max.2,
         max_upper: None,
     })
+}
+
+/// The samples [`one_sided`] takes on a surface under some [`DistanceOptions`]: area-uniform
+/// points, the vertices (with `include_vertices`) and the edge points (with
+/// [`Sampling::Metro`]).
+#[derive(Debug, Clone)]
+pub(crate) struct SurfaceSamples {
+    faces: Vec<Vec3>,
+    vertices: Vec<Vec3>,
+    edges: EdgeSamples,
+}
+
+impl SurfaceSamples {
+    /// Samples `from`. Fails as [`one_sided`] does.
+    pub(crate) fn new(from: &TriMesh, options: &DistanceOptions) -> Result<Self, EvalError> {
+        options.validate()?;
+        let faces = sample_surface(from, options.samples, options.seed)?.points;
+        let vertices = if options.include_vertices {
+            referenced_vertices(from)
+        } else {
+            Vec::new()
+        };
+        let edges = match options.sampling {
+            Sampling::Metro => sample_edges(from, options.samples, options.seed)?,
+            Sampling::Faces => EdgeSamples::default(),
+        };
+        Ok(Self {
+            faces,
+            vertices,
+            edges,
+        })
+    }
+
+    /// The same samples with the area and vertex points in Morton order, for
+    /// [`one_sided_max`]: consecutive queries then lie close together, so the previous answer
+    /// is a good hint (area samples come face by face, spread over each face, which on a
+    /// coarse mesh leaves consecutive points far apart). Edge points keep their order (along
+    /// each edge), which the polished search refers to.
+    pub(crate) fn coherent(self) -> Self {
+        let reorder = |points: Vec<Vec3>| -> Vec<Vec3> {
+            morton_order(&points)
+                .into_iter()
+                .map(|i| points[i as usize])
+                .collect()
+        };
+        Self {
+            faces: reorder(self.faces),
+            vertices: reorder(self.vertices),
+            edges: self.edges,
+        }
+    }
+}
+
+/// The largest distance from `samples` to the surface indexed by `to`, or `floor` (a distance
+/// known to be attained elsewhere, ≥ 0) if that is larger, found without the mean and RMS: a
+/// sample no farther than the largest distance so far needs only a triangle within that
+/// distance (usually its hinted first one) instead of its closest point. For a deviation test,
+/// where most samples lie well within the maximum, this is many times faster than
+/// [`one_sided`].
+///
+/// The result is `one_sided(…).max.max(floor)` or, rarely, above it and still a distance
+/// attained on the surface: the polished edge search may look around a sample that
+/// [`one_sided`]'s list of the largest edge samples leaves out (one within a spacing of the
+/// maximum that another chunk's list would have outranked).
+pub(crate) fn one_sided_max(samples: &SurfaceSamples, to: &Bvh, floor: f64) -> f64 {
+    let mut max = floor;
+    for points in [&samples.vertices, &samples.faces] {
+        if !points.is_empty() {
+            max = max.max(scan(points, to, 0, Some((max, 0.0))).max);
+        }
+    }
+    let edges = &samples.edges;
+    if !edges.points.is_empty() {
+        // the polished search looks no farther than one spacing along the edge from a
+        // sample, and distances are 1-Lipschitz along it: only samples within one spacing of
+        // the maximum can raise it, and among those the largest are polished
+        let s = scan(&edges.points, to, POLISHED, Some((max, edges.spacing)));
+        max = max.max(polish(edges, &s.top, to).0);
+    }
+    max
+}
+
+/// A squared distance whose square root is below `d`: a point within it is strictly nearer
+/// than `d`, whatever the rounding of `d²` (`-1`, which nothing is within, for `d ≤ 0`).
+fn below2(d: f64) -> f64 {
+    if d > 0.0 {
+        d * d * (1.0 - 1e-12)
+    } else {
+        -1.0
+    }
 }
 
 /// Distances from a list of points to a surface: the largest (and its first index), their sum
@@ -384,7 +469,13 @@ fn by_distance(x: &(f64, usize), y: &(f64, usize)) -> std::cmp::Ordering {
 /// parallel chunks reduced in chunk order (the same result for any number of threads); within
 /// a chunk each query is hinted with the previous answer's face (samples are generated in
 /// spatially coherent order).
-fn scan(points: &[Vec3], to: &Bvh, top: usize) -> Scan {
+///
+/// With `floor = (f, slack)` (`f` a distance attained elsewhere), only the maximum and the
+/// `top` list are computed, over the points that may be farther than `max(f, chunk maximum so
+/// far) − slack` (and, with a full `top` list, than its smallest distance): any other point
+/// stops at the first triangle within that distance and is left out (the sums are then
+/// partial, and `max` is `-∞` when no point is farther than `f − slack`).
+fn scan(points: &[Vec3], to: &Bvh, top: usize, floor: Option<(f64, f64)>) -> Scan {
     let partial: Vec<Scan> = points
         .par_chunks(CHUNK)
         .enumerate()
@@ -392,8 +483,21 @@ fn scan(points: &[Vec3], to: &Bvh, top: usize) -> Scan {
             let mut acc = Scan::new();
             let mut hint = None;
             for (i, &p) in pts.iter().enumerate() {
-                let q = to.closest(p, hint);
+                let stop2 = match floor {
+                    None => -1.0,
+                    Some((f, slack)) => {
+                        let mut stop2 = below2(f.max(acc.max) - slack);
+                        if top > 0 && acc.top.len() == top {
+                            stop2 = stop2.max(below2(acc.top[top - 1].0));
+                        }
+                        stop2
+                    }
+                };
+                let q = to.closest_or_within(p, hint, stop2);
                 hint = Some(q.face);
+                if q.distance2 <= stop2 {
+                    continue;
+                }
                 let d = q.distance2.sqrt();
                 let j = c * CHUNK + i;
                 if d > acc.max {
@@ -489,13 +593,53 @@ mod tests {
     use crate::shapes;
 
     #[test]
+    fn the_maximum_alone_equals_the_full_measure() {
+        let pairs = [
+            (shapes::icosphere(3), shapes::icosphere(1)),
+            (
+                shapes::torus(1.0, 0.3, 40, 16),
+                shapes::torus(1.0, 0.28, 9, 5),
+            ),
+            (shapes::cube(6), shapes::box_mesh(1.0, 1.1, 0.9, 2)),
+            (
+                shapes::grid(12),
+                shapes::translated(&shapes::grid(3), [0.0, 0.0, 0.05]),
+            ),
+        ];
+        for (a, b) in &pairs {
+            for (options, include_vertices) in [
+                (Sampling::Metro, true),
+                (Sampling::Metro, false),
+                (Sampling::Faces, true),
+            ] {
+                let options = DistanceOptions {
+                    samples: 5000,
+                    sampling: options,
+                    include_vertices,
+                    ..Default::default()
+                };
+                let full = hausdorff(a, b, &options).unwrap();
+                let (ta, tb) = (Bvh::new(a), Bvh::new(b));
+                let (sa, sb) = (
+                    SurfaceSamples::new(a, &options).unwrap().coherent(),
+                    SurfaceSamples::new(b, &options).unwrap(),
+                );
+                assert_eq!(one_sided_max(&sa, &tb, 0.0), full.a_to_b.max);
+                assert_eq!(one_sided_max(&sb, &ta, 0.0), full.b_to_a.max);
+                let h = one_sided_max(&sb, &ta, one_sided_max(&sa, &tb, 0.0));
+                assert_eq!(h, full.hausdorff);
+            }
+        }
+    }
+
+    #[test]
     fn scan_keeps_the_largest_distances_in_order() {
         let to = Bvh::new(&shapes::grid(3));
         // more points than one chunk, with repeated distances (ties keep the lower index)
         let points: Vec<Vec3> = (0..3000)
             .map(|i| [(i % 7) as f64 * 0.1, 0.5, ((i * 37) % 101) as f64 * 0.01])
             .collect();
-        let s = scan(&points, &to, 10);
+        let s = scan(&points, &to, 10, None);
         let mut all: Vec<(f64, usize)> = points
             .iter()
             .enumerate()
@@ -506,6 +650,17 @@ mod tests {
         assert_eq!((s.max, s.arg), all[0]);
         let sum: f64 = all.iter().map(|x| x.0).sum();
         assert!((s.sum - sum).abs() < 1e-9 * sum);
-        assert!(scan(&points, &to, 0).top.is_empty());
+        assert!(scan(&points, &to, 0, None).top.is_empty());
+        // the maximum-only scan finds the same maximum and list, from any floor below them
+        for floor in [0.0, 0.5 * all[0].0] {
+            let m = scan(&points, &to, 0, Some((floor, 0.0)));
+            assert_eq!(m.max, all[0].0);
+            assert_eq!(
+                scan(&points, &to, 10, Some((floor, 0.0))).top,
+                all[..10].to_vec()
+            );
+        }
+        let far = Some((2.0 * all[0].0, 0.0));
+        assert_eq!(scan(&points, &to, 0, far).max, f64::NEG_INFINITY);
     }
 }

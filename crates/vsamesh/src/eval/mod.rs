@@ -16,7 +16,7 @@ mod bound;
 pub mod bvh;
 pub mod distance;
 mod distortion;
-mod hausdorff;
+pub(crate) mod hausdorff;
 pub mod sampling;
 
 pub use bvh::{Bvh, Closest};

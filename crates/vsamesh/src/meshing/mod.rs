@@ -63,7 +63,8 @@ mod target;
 mod validate;
 
 pub use refine::placement::{Placement, UnknownPlacement};
-pub use target::{extract_mesh_within, TargetMeshing};
+pub(crate) use target::TargetInput;
+pub use target::{extract_mesh_within, TargetMeshing, TARGET_SAMPLES};
 pub use validate::{validate, ValidationReference, ValidationReport};
 
 use crate::geometry::{self, Vec3};
@@ -71,6 +72,7 @@ use crate::mesh::{PolyMesh, TriMesh};
 use crate::proxy::Proxy;
 use std::collections::{HashMap, HashSet};
 use std::hash::{BuildHasherDefault, Hasher};
+use std::sync::OnceLock;
 use std::time::Instant;
 use surface::{Surface, NONE};
 use thiserror::Error;
@@ -586,6 +588,18 @@ pub fn extract_mesh(
     proxies: &[Proxy],
     options: &MeshingOptions,
 ) -> Result<Meshing, MeshingError> {
+    extract_mesh_sharing(mesh, &OnceLock::new(), labels, proxies, options)
+}
+
+/// [`extract_mesh`] with the input's BVH shared with the caller (built on first use, by the
+/// deviation refinement or by the caller), for a caller that meshes the same input many times.
+pub(crate) fn extract_mesh_sharing(
+    mesh: &TriMesh,
+    input: &OnceLock<crate::eval::Bvh>,
+    labels: &[u32],
+    proxies: &[Proxy],
+    options: &MeshingOptions,
+) -> Result<Meshing, MeshingError> {
     let t_start = Instant::now();
     check_arguments(mesh, labels, proxies, options)?;
     let diagonal = mesh.diagonal();
@@ -662,10 +676,10 @@ pub fn extract_mesh(
         // the validator's reference (the cut surface's loops, components and volume: not
         // the patches) is computed beside the first pass's anchors
         let mut mesher = if base_reference.is_some() {
-            refine::Mesher::new(mesh, &surf, &loops, &planes, options, diagonal)
+            refine::Mesher::new(mesh, input, &surf, &loops, &planes, options, diagonal)
         } else {
             let (m, r) = rayon::join(
-                || refine::Mesher::new(mesh, &surf, &loops, &planes, options, diagonal),
+                || refine::Mesher::new(mesh, input, &surf, &loops, &planes, options, diagonal),
                 || surface_reference(&surf),
             );
             base_reference = Some(r);

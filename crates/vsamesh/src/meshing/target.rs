@@ -1,22 +1,33 @@
 //! A deviation target: the meshing refined until the output's symmetric Hausdorff distance to
 //! the input, measured, is at most a given fraction of the bounding-box diagonal.
 //!
-//! [`extract_mesh_within`] runs [`extract_mesh`] under [`ChordCriterion::Deviation`] at a
-//! working threshold below the target (the refinement's local measure and the quarter-tolerance
-//! allowance of flips and polygons leave a margin), measures the output against the input with
-//! [`crate::eval::hausdorff`] (vertex, edge and area samples both ways), and, while the measure
-//! exceeds the target (or the output is invalid), meshes again at a threshold scaled down by the
-//! overshoot; while it is well within (below [`SLACK`] of the target), at a larger threshold
-//! (fewer vertices), bisecting between the thresholds known to be within and over — at most
-//! [`MAX_ATTEMPTS`] times. The result is the valid output within the target with the fewest
-//! vertices (else the last attempt), with whether the target was met and what was measured.
-//! The measure is of the triangulation; the polygons are flat to within a quarter of the
-//! working threshold, so any triangulation of them is within the same bound.
+//! [`extract_mesh_within`] runs [`extract_mesh`](super::extract_mesh) under
+//! [`ChordCriterion::Deviation`] at a working threshold below the target (the refinement's
+//! local measure and the quarter-tolerance allowance of flips and polygons leave a margin),
+//! measures the output against the input as [`crate::eval::hausdorff`] does (vertex, edge and
+//! area samples both ways), and, while the measure exceeds the target (or the output is
+//! invalid), meshes again at a threshold scaled down by the overshoot; while it is well within
+//! (below [`SLACK`] of the target), at a larger threshold (fewer vertices), bisecting between
+//! the thresholds known to be within and over — at most [`MAX_ATTEMPTS`] times, and no further
+//! once a larger threshold cannot help (the output has no anchor the threshold chose, or
+//! [`MAX_IDLE`] increases in a row gave no fewer vertices). The result is the valid output
+//! within the target with the fewest vertices (else the last attempt), with whether the target
+//! was met and what was measured. The measure is of the triangulation; the polygons are flat
+//! to within a quarter of the working threshold, so any triangulation of them is within the
+//! same bound.
+//!
+//! The measure is the maximum alone ([`one_sided_max`]: a sample no farther than the maximum
+//! so far stops at the first triangle within it), on samples in Morton order, exact above
+//! [`SEARCH_FLOOR`] of the target (below, the search's decision is the same whatever the
+//! value); the input's BVH and samples are built once and shared by every attempt (with the
+//! deviation refinement, and by the pipeline across candidate `k`s).
 
-use super::{extract_mesh, ChordCriterion, Meshing, MeshingError, MeshingOptions};
-use crate::eval::{hausdorff, DistanceOptions};
+use super::{extract_mesh_sharing, ChordCriterion, Meshing, MeshingError, MeshingOptions};
+use crate::eval::hausdorff::{one_sided_max, SurfaceSamples};
+use crate::eval::{Bvh, DistanceOptions};
 use crate::mesh::TriMesh;
 use crate::proxy::Proxy;
+use std::sync::OnceLock;
 
 /// Most meshing attempts of [`extract_mesh_within`].
 pub const MAX_ATTEMPTS: usize = 6;
@@ -27,6 +38,13 @@ const FIRST_THRESHOLD: f64 = 0.75;
 /// A result within the target and above this fraction of it is kept; below it, a larger
 /// threshold is tried (fewer vertices).
 const SLACK: f64 = 0.85;
+
+/// Below this fraction of the target the search's measures stop being exact (see
+/// [`TargetInput::mesh_within`]): 0.97 / 1.5 would do, a little less keeps a margin.
+const SEARCH_FLOOR: f64 = 0.6;
+
+/// Threshold increases in a row that gave no fewer vertices, after which the search stops.
+const MAX_IDLE: usize = 2;
 
 /// Surface samples per mesh of the measure (vertices are always sampled too).
 pub const TARGET_SAMPLES: usize = 200_000;
@@ -50,7 +68,8 @@ pub struct TargetMeshing {
 /// Meshes the partition (`labels`, `proxies`) of `mesh` so that the output is within
 /// `max_deviation` (fraction of the bounding-box diagonal, > 0) of the input, measured both
 /// ways; `options` gives every other meshing option (its chord criterion is replaced).
-/// Deterministic. Cost: one [`extract_mesh`] and one Hausdorff measure per attempt.
+/// Deterministic. Cost: one [`extract_mesh`](super::extract_mesh) and one Hausdorff measure
+/// per attempt.
 pub fn extract_mesh_within(
     mesh: &TriMesh,
     labels: &[u32],
@@ -58,96 +77,168 @@ pub fn extract_mesh_within(
     options: &MeshingOptions,
     max_deviation: f64,
 ) -> Result<TargetMeshing, MeshingError> {
-    if !(max_deviation.is_finite() && max_deviation > 0.0) {
-        return Err(MeshingError::InvalidOption {
-            name: "max deviation",
-            value: max_deviation,
-            expected: "a finite fraction of the diagonal > 0",
-        });
-    }
-    let mut threshold = FIRST_THRESHOLD * max_deviation;
-    let mut attempts = 0;
-    // the output within the target with the fewest vertices so far, and the last one over it
-    let mut best: Option<TargetMeshing> = None;
-    let mut last: Option<TargetMeshing> = None;
-    // the largest threshold known to overshoot
-    let mut over = f64::INFINITY;
-    loop {
-        attempts += 1;
-        let opts = MeshingOptions {
-            chord: ChordCriterion::Deviation { threshold },
-            ..options.clone()
-        };
-        let meshing = extract_mesh(mesh, labels, proxies, &opts)?;
-        let h = measure(mesh, &meshing)?;
-        let target_met = h <= max_deviation && meshing.validation.ok;
-        let t = TargetMeshing {
-            meshing,
-            hausdorff_relative: h,
-            target_met,
-            threshold,
-            attempts,
-        };
-        let next = if target_met {
-            // within: while well within the target, try a larger threshold (fewer vertices),
-            // below any that overshot
-            let tight = h >= SLACK * max_deviation;
-            let v = t.meshing.validation.vertices;
-            if best
-                .as_ref()
-                .is_none_or(|b| v < b.meshing.validation.vertices)
-            {
-                best = Some(t);
-            }
-            let mut up = threshold * (0.97 * max_deviation / h.max(f64::MIN_POSITIVE)).min(1.5);
-            if up >= over {
-                up = 0.5 * (threshold + over);
-            }
-            (!tight && up > 1.05 * threshold).then_some(up)
-        } else {
-            // over (or invalid): scale down by the overshoot and by at least a fifth, or halve
-            // the way to a threshold that was within
-            over = over.min(threshold);
-            last = Some(t);
-            match &best {
-                Some(b) => {
-                    let mid = 0.5 * (b.threshold + threshold);
-                    (mid > 1.05 * b.threshold).then_some(mid)
-                }
-                None => Some(threshold * (0.95 * max_deviation / h).min(0.8)),
-            }
-        };
-        match next {
-            Some(n) if attempts < MAX_ATTEMPTS && n.is_finite() && n > 0.0 => threshold = n,
-            _ => break,
-        }
-    }
-    // the loop makes at least one attempt, so one of the two is set
-    let mut out = best.or(last).ok_or_else(|| MeshingError::Internal {
-        stage: "deviation target",
-        detail: "no meshing attempt".to_string(),
-    })?;
-    out.attempts = attempts;
-    Ok(out)
+    TargetInput::new(mesh).mesh_within(labels, proxies, options, max_deviation, None)
 }
 
-/// The symmetric Hausdorff distance between `mesh` and the triangulation of `meshing`, over
-/// the diagonal.
-fn measure(mesh: &TriMesh, meshing: &Meshing) -> Result<f64, MeshingError> {
-    let out =
-        TriMesh::new(meshing.mesh.positions.clone(), meshing.triangles.clone()).map_err(|e| {
-            MeshingError::Internal {
-                stage: "deviation target",
-                detail: e.to_string(),
+/// What the attempts of deviation targets on one input share: its BVH (also the deviation
+/// refinement's) and its samples, each built on first use.
+pub(crate) struct TargetInput<'a> {
+    mesh: &'a TriMesh,
+    bvh: OnceLock<Bvh>,
+    samples: Option<SurfaceSamples>,
+}
+
+impl<'a> TargetInput<'a> {
+    /// The shared state of `mesh`, nothing built yet.
+    pub(crate) fn new(mesh: &'a TriMesh) -> Self {
+        Self {
+            mesh,
+            bvh: OnceLock::new(),
+            samples: None,
+        }
+    }
+
+    /// [`extract_mesh_within`] on this input. With `beat` (the vertex count of an output
+    /// within the target found otherwise, e.g. at another `k`), attempts within the target with
+    /// as many vertices or more count as making no progress.
+    pub(crate) fn mesh_within(
+        &mut self,
+        labels: &[u32],
+        proxies: &[Proxy],
+        options: &MeshingOptions,
+        max_deviation: f64,
+        beat: Option<usize>,
+    ) -> Result<TargetMeshing, MeshingError> {
+        if !(max_deviation.is_finite() && max_deviation > 0.0) {
+            return Err(MeshingError::InvalidOption {
+                name: "max deviation",
+                value: max_deviation,
+                expected: "a finite fraction of the diagonal > 0",
+            });
+        }
+        // below this the measure need not be exact: it decides nothing (a result within it
+        // raises the threshold by the most allowed, 1.5×), so the kept output alone is
+        // measured again, exactly, if it fell below
+        let floor = SEARCH_FLOOR * max_deviation;
+        let mut threshold = FIRST_THRESHOLD * max_deviation;
+        let mut attempts = 0;
+        // the output within the target with the fewest vertices so far, and the last one over
+        // it
+        let mut best: Option<TargetMeshing> = None;
+        let mut last: Option<TargetMeshing> = None;
+        // the largest threshold known to overshoot
+        let mut over = f64::INFINITY;
+        // raising the threshold in a row without fewer vertices
+        let mut idle = 0;
+        loop {
+            attempts += 1;
+            let opts = MeshingOptions {
+                chord: ChordCriterion::Deviation { threshold },
+                ..options.clone()
+            };
+            let meshing = extract_mesh_sharing(self.mesh, &self.bvh, labels, proxies, &opts)?;
+            let h = self.measure(&meshing, floor)?;
+            let target_met = h <= max_deviation && meshing.validation.ok;
+            // the anchors the threshold decides: without any, a larger one changes nothing
+            let chosen = meshing.refinement.chord_anchors + meshing.refinement.deviation_anchors;
+            let t = TargetMeshing {
+                meshing,
+                hausdorff_relative: h,
+                target_met,
+                threshold,
+                attempts,
+            };
+            let next = if target_met {
+                // within: while well within the target, try a larger threshold (fewer
+                // vertices), below any that overshot
+                let tight = h >= SLACK * max_deviation;
+                let v = t.meshing.validation.vertices;
+                let fewer = best
+                    .as_ref()
+                    .is_none_or(|b| v < b.meshing.validation.vertices);
+                if fewer && beat.is_none_or(|b| v < b) {
+                    idle = 0;
+                } else {
+                    idle += 1;
+                }
+                if fewer {
+                    best = Some(t);
+                }
+                let mut up = threshold * (0.97 * max_deviation / h.max(f64::MIN_POSITIVE)).min(1.5);
+                if up >= over {
+                    up = 0.5 * (threshold + over);
+                }
+                let stuck = chosen == 0 || idle >= MAX_IDLE;
+                (!tight && !stuck && up > 1.05 * threshold).then_some(up)
+            } else {
+                // over (or invalid): scale down by the overshoot and by at least a fifth, or
+                // halve the way to a threshold that was within
+                over = over.min(threshold);
+                last = Some(t);
+                match &best {
+                    Some(b) => {
+                        let mid = 0.5 * (b.threshold + threshold);
+                        (mid > 1.05 * b.threshold).then_some(mid)
+                    }
+                    None => Some(threshold * (0.95 * max_deviation / h).min(0.8)),
+                }
+            };
+            match next {
+                Some(n) if attempts < MAX_ATTEMPTS && n.is_finite() && n > 0.0 => threshold = n,
+                _ => break,
             }
+        }
+        // the loop makes at least one attempt, so one of the two is set
+        let mut out = best.or(last).ok_or_else(|| MeshingError::Internal {
+            stage: "deviation target",
+            detail: "no meshing attempt".to_string(),
         })?;
-    let options = DistanceOptions {
+        if out.hausdorff_relative <= floor {
+            out.hausdorff_relative = self.measure(&out.meshing, 0.0)?;
+        }
+        out.attempts = attempts;
+        Ok(out)
+    }
+
+    /// The symmetric Hausdorff distance between the input and the triangulation of
+    /// `meshing`, over the diagonal, or `floor` if that is larger: what
+    /// [`crate::eval::hausdorff`] gives at [`measure_options`], from the maxima alone.
+    fn measure(&mut self, meshing: &Meshing, floor: f64) -> Result<f64, MeshingError> {
+        let mesh = self.mesh;
+        let out = TriMesh::new(meshing.mesh.positions.clone(), meshing.triangles.clone())
+            .map_err(internal)?;
+        let (out_bvh, out_samples) = rayon::join(
+            || Bvh::new(&out),
+            || SurfaceSamples::new(&out, &measure_options()),
+        );
+        let out_samples = out_samples.map_err(internal)?.coherent();
+        let samples = match &mut self.samples {
+            Some(s) => s,
+            empty => empty.insert(
+                SurfaceSamples::new(mesh, &measure_options())
+                    .map_err(internal)?
+                    .coherent(),
+            ),
+        };
+        let diagonal = mesh.diagonal();
+        let into_output = one_sided_max(samples, &out_bvh, floor * diagonal);
+        let bvh = self.bvh.get_or_init(|| Bvh::new(mesh));
+        Ok(one_sided_max(&out_samples, bvh, into_output) / diagonal)
+    }
+}
+
+/// The sampling of the measure: vertices, edges and [`TARGET_SAMPLES`] area points per mesh.
+fn measure_options() -> DistanceOptions {
+    DistanceOptions {
         samples: TARGET_SAMPLES,
         ..Default::default()
-    };
-    let r = hausdorff(mesh, &out, &options).map_err(|e| MeshingError::Internal {
+    }
+}
+
+/// An internal error of the deviation target (a failure the checks before rule out).
+fn internal(e: impl std::fmt::Display) -> MeshingError {
+    MeshingError::Internal {
         stage: "deviation target",
         detail: e.to_string(),
-    })?;
-    Ok(r.hausdorff_relative)
+    }
 }

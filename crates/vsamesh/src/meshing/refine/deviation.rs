@@ -511,7 +511,11 @@ fn worst_sample(
     let tol2 = tol * tol;
     let mut worst: Option<(f64, Vec3, u32)> = None;
     for s in samples(corners, tol, false) {
-        let near = input.closest(s, hint);
+        // a sample within `tol` or no farther than the worst so far changes nothing: its
+        // search may stop at the first input face within that (a farther one is searched in
+        // full, as by `closest`)
+        let stop2 = worst.map_or(tol2, |w| w.0);
+        let near = input.closest_or_within(s, hint, stop2);
         if near.distance2 > tol2
             && near.distance2.is_finite()
             && worst.is_none_or(|w| near.distance2 > w.0)

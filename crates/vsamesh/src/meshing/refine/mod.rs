@@ -146,8 +146,9 @@ enum Mode {
 pub(crate) struct Mesher<'a> {
     /// The input mesh (for the deviation refinement's distances).
     mesh: &'a TriMesh,
-    /// Its BVH, built when the deviation refinement first needs it.
-    input: OnceLock<Bvh>,
+    /// Its BVH, built when the deviation refinement first needs it (shared by the attempts of
+    /// a deviation target).
+    input: &'a OnceLock<Bvh>,
     surf: &'a Surface,
     loops: &'a Loops,
     planes: &'a [Plane],
@@ -197,6 +198,7 @@ impl<'a> Mesher<'a> {
     /// triangulated.
     pub fn new(
         mesh: &'a TriMesh,
+        input: &'a OnceLock<Bvh>,
         surf: &'a Surface,
         loops: &'a Loops,
         planes: &'a [Plane],
@@ -217,7 +219,7 @@ impl<'a> Mesher<'a> {
         let np = surf.num_patches();
         let mut m = Mesher {
             mesh,
-            input: OnceLock::new(),
+            input,
             surf,
             loops,
             planes,
@@ -647,8 +649,10 @@ mod tests {
         ] {
             let (surf, planes) = mesher_for(&mesh, k);
             let loops = boundary_loops(&surf).unwrap();
+            let input = OnceLock::new();
             let mut m = Mesher::new(
                 &mesh,
+                &input,
                 &surf,
                 &loops,
                 &planes,
@@ -705,8 +709,10 @@ mod tests {
             point: [0.5, 0.5, 0.0],
             normal: [0.0, 0.0, 1.0],
         }];
+        let input = OnceLock::new();
         let mut m = Mesher::new(
             &mesh,
+            &input,
             &surf,
             &loops,
             &planes,

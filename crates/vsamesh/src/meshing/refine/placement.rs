@@ -262,7 +262,8 @@ impl Mesher<'_> {
                         .copied()
                         .filter(|&f| f != NONE);
                     for s in samples(q, f64::INFINITY, false) {
-                        worst = worst.max(input.closest(s, hint).distance2);
+                        // no nearer than the worst so far: the first face within it will do
+                        worst = worst.max(input.closest_or_within(s, hint, worst).distance2);
                     }
                     fan_q.push(TriangleQuery::new(q[0], q[1], q[2]));
                 }
