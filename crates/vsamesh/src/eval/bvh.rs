@@ -70,11 +70,17 @@ impl Bvh {
     /// Builds the hierarchy over all faces of `mesh`. O(F log F) time, O(F) memory
     /// (≈ 120 bytes per face).
     pub fn new(mesh: &TriMesh) -> Self {
-        let nf = mesh.num_faces();
+        Self::from_triangles((0..mesh.num_faces()).map(|f| mesh.corners(f)).collect())
+    }
+
+    /// Builds the hierarchy over triangles given by their corners (face `i` of the queries'
+    /// answers is `triangles[i]`). Same costs as [`Bvh::new`].
+    pub fn from_triangles(triangles: Vec<[Vec3; 3]>) -> Self {
+        let nf = triangles.len();
         // items are partitioned in place, so every pass over a node's range is contiguous
         let mut items: Vec<Item> = (0..nf)
             .map(|f| {
-                let [a, b, c] = mesh.corners(f);
+                let [a, b, c] = triangles[f];
                 let mut lo = a;
                 let mut hi = a;
                 for p in [b, c] {
@@ -143,10 +149,7 @@ impl Bvh {
                 cbounds: cbounds[0],
             });
         }
-        let tris = items
-            .iter()
-            .map(|it| mesh.corners(it.face as usize))
-            .collect();
+        let tris = items.iter().map(|it| triangles[it.face as usize]).collect();
         let mut slot_of = vec![0u32; nf];
         for (slot, it) in items.iter().enumerate() {
             slot_of[it.face as usize] = slot as u32;
@@ -182,13 +185,29 @@ impl Bvh {
     /// the maximum so far cannot change it, this skips most of the search: with a coherent
     /// `hint` the first triangle visited usually settles it.
     pub fn closest_or_within(&self, p: Vec3, hint: Option<u32>, stop2: f64) -> Closest {
+        self.search::<false>(p, hint, stop2)
+    }
+
+    /// The closest point of the surface to `p` on the lowest-numbered face among those at the
+    /// least distance (what a scan of the faces in order keeping the first strict minimum
+    /// finds; [`Bvh::closest`] returns any of them).
+    pub fn closest_lowest(&self, p: Vec3) -> Closest {
+        self.search::<true>(p, None, -1.0)
+    }
+
+    /// The traversal of [`Bvh::closest_or_within`] and, with `LOWEST`, of
+    /// [`Bvh::closest_lowest`] (ties go to the lower face, and boxes at the best distance so
+    /// far are still searched for one).
+    fn search<const LOWEST: bool>(&self, p: Vec3, hint: Option<u32>, stop2: f64) -> Closest {
+        // whether a box at squared distance `d2` may hold a better answer than `best`
+        let open = |d2: f64, best: f64| if LOWEST { d2 <= best } else { d2 < best };
         let mut best = Closest {
             distance2: f64::INFINITY,
             point: p,
             face: 0,
         };
         if let Some(slot) = hint.and_then(|f| self.slot_of.get(f as usize)) {
-            self.visit(p, *slot as usize, &mut best);
+            self.visit::<LOWEST>(p, *slot as usize, &mut best);
             if best.distance2 <= stop2 {
                 return best;
             }
@@ -201,14 +220,14 @@ impl Bvh {
         while top > 0 {
             top -= 1;
             let (id, d2) = stack[top];
-            if d2 >= best.distance2 {
+            if !open(d2, best.distance2) {
                 continue;
             }
             let node = &self.nodes[id as usize];
             if node.count > 0 {
                 let first = node.first as usize;
                 for slot in first..first + node.count as usize {
-                    self.visit(p, slot, &mut best);
+                    self.visit::<LOWEST>(p, slot, &mut best);
                 }
                 if best.distance2 <= stop2 {
                     return best;
@@ -225,11 +244,11 @@ impl Bvh {
             } else {
                 (l + 1, dr, l, dl)
             };
-            if df < best.distance2 {
+            if open(df, best.distance2) {
                 stack[top] = (far as u32, df);
                 top += 1;
             }
-            if dn < best.distance2 {
+            if open(dn, best.distance2) {
                 stack[top] = (near as u32, dn);
                 top += 1;
             }
@@ -249,15 +268,16 @@ impl Bvh {
     }
 
     #[inline]
-    fn visit(&self, p: Vec3, slot: usize, best: &mut Closest) {
+    fn visit<const LOWEST: bool>(&self, p: Vec3, slot: usize, best: &mut Closest) {
         let [a, b, c] = self.tris[slot];
         let q = distance::closest_point_on_triangle(p, a, b, c);
         let d2 = geometry::norm2(geometry::sub(p, q));
-        if d2 < best.distance2 {
+        let face = self.face_of[slot];
+        if d2 < best.distance2 || (LOWEST && d2 == best.distance2 && face < best.face) {
             *best = Closest {
                 distance2: d2,
                 point: q,
-                face: self.face_of[slot],
+                face,
             };
         }
     }
@@ -466,6 +486,37 @@ mod tests {
                     assert!(q.distance2 <= stop2, "within the radius: a point within it");
                 }
             }
+        }
+    }
+
+    #[test]
+    fn the_lowest_face_wins_ties_as_in_a_scan() {
+        // points nearest a shared vertex or edge: several faces at the same distance
+        let mesh = shapes::cube(3);
+        let bvh = Bvh::new(&mesh);
+        for i in 0..400 {
+            let t = i as f64 * 0.61;
+            let p = [1.6 * t.sin(), 1.4 * (0.9 * t).cos(), 1.2 * (0.3 * t).sin()];
+            let mut first = (f64::INFINITY, 0u32);
+            for f in 0..mesh.num_faces() {
+                let [a, b, c] = mesh.corners(f);
+                let d2 = distance::point_triangle_distance2(p, a, b, c);
+                if d2 < first.0 {
+                    first = (d2, f as u32);
+                }
+            }
+            let q = bvh.closest_lowest(p);
+            assert_eq!((q.distance2, q.face), first);
+        }
+        for corner in [[2.0, 2.0, 2.0], [-1.0, -1.0, -1.0], [0.5, -1.0, 2.0]] {
+            let q = bvh.closest_lowest(corner);
+            let lowest = (0..mesh.num_faces() as u32)
+                .find(|&f| {
+                    let [a, b, c] = mesh.corners(f as usize);
+                    distance::point_triangle_distance2(corner, a, b, c) == q.distance2
+                })
+                .unwrap();
+            assert_eq!(q.face, lowest);
         }
     }
 

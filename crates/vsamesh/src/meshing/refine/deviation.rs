@@ -230,13 +230,27 @@ impl Mesher<'_> {
         let (surf, color) = (self.surf, &self.coloring.color);
         let tol2 = tol * tol;
         let mut found: Vec<(f64, u32, u32)> = Vec::new(); // (d², vertex, cell)
-        let near_output = |q: Vec3, cell: u32| -> f64 {
-            frame
-                .tris_at
-                .of(cell)
-                .iter()
-                .map(|&t| frame.tris[t as usize].distance2(q))
-                .fold(f64::INFINITY, f64::min)
+                                                          // squared distance from `q` to the output triangles around anchor `cell`, or, when
+                                                          // some is within `stop2`, the first such found (a triangle of the same cell that was
+                                                          // within for the previous query is tried first: consecutive queries are neighbours)
+        let mut last = (NONE, 0u32);
+        let mut near_output = |q: Vec3, cell: u32, stop2: f64| -> f64 {
+            if last.0 == cell {
+                let d2 = frame.tris[last.1 as usize].distance2(q);
+                if d2 <= stop2 {
+                    return d2;
+                }
+            }
+            let mut best = f64::INFINITY;
+            for &t in frame.tris_at.of(cell) {
+                let d2 = frame.tris[t as usize].distance2(q);
+                best = best.min(d2);
+                if d2 <= stop2 {
+                    last = (cell, t);
+                    break;
+                }
+            }
+            best
         };
         // input → output, at the patch's vertices (each once: from its first corner) and face
         // centroids
@@ -262,14 +276,14 @@ impl Mesher<'_> {
                     continue;
                 }
                 let q = surf.pos[v as usize];
-                let mut d2 = near_output(q, c);
+                let mut d2 = near_output(q, c, tol2);
                 if d2 > tol2 {
                     'around: for &k in surf.corners_of(v) {
                         let g = (k / 3) as usize;
                         for j in 0..3 {
                             let cw = color[surf.cv[3 * g + j] as usize];
                             if cw != NONE && cw != c {
-                                d2 = d2.min(near_output(q, cw));
+                                d2 = d2.min(near_output(q, cw, tol2));
                                 if d2 <= tol2 {
                                     break 'around;
                                 }
@@ -289,7 +303,10 @@ impl Mesher<'_> {
                 let mut e2 = f64::INFINITY;
                 for (i, &c) in cells.iter().enumerate() {
                     if !cells[..i].contains(&c) {
-                        e2 = e2.min(near_output(s, c));
+                        e2 = e2.min(near_output(s, c, tol2));
+                        if e2 <= tol2 {
+                            break;
+                        }
                     }
                 }
                 d2 = d2.max(e2);
@@ -298,7 +315,7 @@ impl Mesher<'_> {
                 // its corner farthest from the output takes the anchor
                 let far = (0..3)
                     .filter(|&i| self.anchors.id[cv[i] as usize] == NONE)
-                    .map(|i| (near_output(q[i], cells[i]), cv[i], cells[i]))
+                    .map(|i| (near_output(q[i], cells[i], -1.0), cv[i], cells[i]))
                     .max_by(|x, y| x.0.total_cmp(&y.0).then(y.1.cmp(&x.1)));
                 if let Some((_, v, c)) = far {
                     found.push((d2, v, c));
@@ -419,6 +436,26 @@ impl Mesher<'_> {
             }
             best
         };
+        // `near`'s answer for a point farther than `tol` from every triangle, else `None` (no
+        // violation), through a BVH of the region's triangles: hinted with the previous query's
+        // answer (consecutive queries are neighbours), and for a violation the lowest of the
+        // nearest triangles, as `near`'s scan finds it
+        let bvh = Bvh::from_triangles(
+            self.tris[p]
+                .iter()
+                .map(|t| t.map(|x| pos[x as usize]))
+                .collect(),
+        );
+        let mut last = None;
+        let mut within = |q: Vec3| -> Option<(f64, usize)> {
+            let c = bvh.closest_or_within(q, last, tol2);
+            last = Some(c.face);
+            if c.distance2 <= tol2 {
+                return None;
+            }
+            let c = bvh.closest_lowest(q);
+            Some((c.distance2, c.face as usize))
+        };
         let mut found: Vec<(f64, u32, usize)> = Vec::new(); // (d², vertex, triangle)
         for &f in surf.faces_of(p) {
             let f = f as usize;
@@ -436,16 +473,18 @@ impl Mesher<'_> {
                     }
                     continue;
                 }
-                let (d2, t) = near(q[i]);
-                if d2 > tol2 && d2.is_finite() {
-                    found.push((d2, v, t));
+                if let Some((d2, t)) = within(q[i]) {
+                    if d2.is_finite() {
+                        found.push((d2, v, t));
+                    }
                 }
             }
             let mut worst: Option<(f64, usize)> = None;
             for s in samples(q, tol, true) {
-                let (d2, t) = near(s);
-                if d2 > tol2 && d2.is_finite() && worst.is_none_or(|w| d2 > w.0) {
-                    worst = Some((d2, t));
+                if let Some((d2, t)) = within(s) {
+                    if d2.is_finite() && worst.is_none_or(|w| d2 > w.0) {
+                        worst = Some((d2, t));
+                    }
                 }
             }
             if let Some((d2, t)) = worst {
@@ -510,12 +549,20 @@ fn worst_sample(
 ) -> Option<(f64, Vec3, u32)> {
     let tol2 = tol * tol;
     let mut worst: Option<(f64, Vec3, u32)> = None;
+    let mut last: Option<u32> = None;
     for s in samples(corners, tol, false) {
         // a sample within `tol` or no farther than the worst so far changes nothing: its
         // search may stop at the first input face within that (a farther one is searched in
         // full, as by `closest`)
         let stop2 = worst.map_or(tol2, |w| w.0);
+        // the previous sample's nearest face usually settles it at once
+        if let Some(f) = last {
+            if input.face_distance2(s, f) <= stop2 {
+                continue;
+            }
+        }
         let near = input.closest_or_within(s, hint, stop2);
+        last = Some(near.face);
         if near.distance2 > tol2
             && near.distance2.is_finite()
             && worst.is_none_or(|w| near.distance2 > w.0)
