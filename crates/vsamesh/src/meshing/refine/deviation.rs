@@ -144,20 +144,22 @@ impl Mesher<'_> {
                 !self.dev_clean[p] && matches!(self.mode[p], Mode::Flood | Mode::Collapsed)
             })
             .collect();
-        let found: Vec<(usize, Vec<(f64, u32)>)> = todo
+        let found: Vec<(usize, Vec<(f64, u32)>, Vec<TriangleKey>)> = todo
             .par_iter()
             .map(|&p| {
+                let mut clean = Vec::new();
                 let v = if this.mode[p] == Mode::Flood {
-                    this.violations(p, tol, &frame, input)
+                    this.violations(p, tol, &frame, input, &mut clean)
                 } else {
-                    this.collapsed_violations(p, tol, input)
+                    this.collapsed_violations(p, tol, input, &mut clean)
                 };
-                (p, v)
+                (p, v, clean)
             })
             .collect();
         let mut new_anchors = Vec::new();
         let mut pins = Vec::new();
-        for (p, v) in found {
+        for (p, v, clean) in found {
+            self.clean_tris.extend(clean);
             if v.is_empty() {
                 self.dev_clean[p] = true;
                 continue;
@@ -226,7 +228,16 @@ impl Mesher<'_> {
 
     /// The worst violations of `tol` in patch `p`: `(distance, cut vertex to anchor)`, worst
     /// first, at most one per cell and none in a cell next to a cell that has one.
-    fn violations(&self, p: usize, tol: f64, frame: &Frame, input: &Bvh) -> Vec<(f64, u32)> {
+    /// Output triangles found within `tol` of the input are added to `clean` (and those in
+    /// `self.clean_tris` are not sampled again).
+    fn violations(
+        &self,
+        p: usize,
+        tol: f64,
+        frame: &Frame,
+        input: &Bvh,
+        clean: &mut Vec<TriangleKey>,
+    ) -> Vec<(f64, u32)> {
         let (surf, color) = (self.surf, &self.coloring.color);
         let tol2 = tol * tol;
         let mut found: Vec<(f64, u32, u32)> = Vec::new(); // (d², vertex, cell)
@@ -327,7 +338,8 @@ impl Mesher<'_> {
         for (t, tri) in self.tris[p].iter().enumerate() {
             let corners = tri.map(|x| pos[x as usize]);
             let hint = self.dual[p].get(t).copied().filter(|&f| f != NONE);
-            let Some((d2, foot, face)) = worst_sample(corners, tol, hint, input) else {
+            let Some((d2, foot, face)) = self.worst_unless_clean(corners, tol, hint, input, clean)
+            else {
                 continue;
             };
             // the input vertex nearest to the foot of the worst sample, not an anchor: a corner
@@ -409,7 +421,13 @@ impl Mesher<'_> {
     /// its triangles' samples against the whole input; the worst violation nearest each of its
     /// triangles, worst first. A sample too far from the input gives the input vertex nearest
     /// its foot that is no anchor; a face too far from the output its corner farthest from it.
-    fn collapsed_violations(&self, p: usize, tol: f64, input: &Bvh) -> Vec<(f64, u32)> {
+    fn collapsed_violations(
+        &self,
+        p: usize,
+        tol: f64,
+        input: &Bvh,
+        clean: &mut Vec<TriangleKey>,
+    ) -> Vec<(f64, u32)> {
         let (surf, pos) = (self.surf, &self.anchors.pos);
         let tol2 = tol * tol;
         let tris: Vec<TriangleQuery> = self.tris[p]
@@ -499,7 +517,8 @@ impl Mesher<'_> {
         }
         for (t, tri) in self.tris[p].iter().enumerate() {
             let corners = tri.map(|x| pos[x as usize]);
-            let Some((d2, foot, face)) = worst_sample(corners, tol, None, input) else {
+            let Some((d2, foot, face)) = self.worst_unless_clean(corners, tol, None, input, clean)
+            else {
                 continue;
             };
             // a foot on another region's face: this region's own vertex nearest the foot
@@ -535,6 +554,41 @@ impl Mesher<'_> {
             }
         }
         out
+    }
+}
+
+/// An output triangle by the bits of its corner positions, in order.
+pub(super) type TriangleKey = [u64; 9];
+
+fn triangle_key(corners: [Vec3; 3]) -> TriangleKey {
+    let mut key = [0u64; 9];
+    for (i, c) in corners.iter().flatten().enumerate() {
+        key[i] = c.to_bits();
+    }
+    key
+}
+
+impl Mesher<'_> {
+    /// [`worst_sample`] of an output triangle, skipped (`None`) for one already found within
+    /// `tol` with the same corners; a triangle found within is added to `clean`. The answer is
+    /// the same either way: whether a triangle is within does not depend on `hint`.
+    fn worst_unless_clean(
+        &self,
+        corners: [Vec3; 3],
+        tol: f64,
+        hint: Option<u32>,
+        input: &Bvh,
+        clean: &mut Vec<TriangleKey>,
+    ) -> Option<(f64, Vec3, u32)> {
+        let key = triangle_key(corners);
+        if self.clean_tris.contains(&key) {
+            return None;
+        }
+        let worst = worst_sample(corners, tol, hint, input);
+        if worst.is_none() {
+            clean.push(key);
+        }
+        worst
     }
 }
 

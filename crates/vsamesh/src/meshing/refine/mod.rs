@@ -71,7 +71,7 @@ use crate::geometry::{self, Vec3};
 use crate::mesh::TriMesh;
 use check::{check_region, Defect, Failure};
 use conflicts::Usage;
-use deviation::MAX_DEVIATION_ROUNDS;
+use deviation::{TriangleKey, MAX_DEVIATION_ROUNDS};
 use rayon::prelude::*;
 use std::sync::OnceLock;
 
@@ -189,6 +189,10 @@ pub(crate) struct Mesher<'a> {
     deviation: Option<f64>,
     /// Whether each patch was found within the deviation tolerance since it last changed.
     dev_clean: Vec<bool>,
+    /// Output triangles (their corner positions' bits) whose samples were all found within the
+    /// deviation tolerance of the input: a triangle that comes back unchanged is not sampled
+    /// again.
+    clean_tris: FastSet<TriangleKey>,
     /// Fallbacks used.
     pub counts: RefineCounts,
 }
@@ -251,6 +255,7 @@ impl<'a> Mesher<'a> {
                 _ => None,
             },
             dev_clean: vec![false; np],
+            clean_tris: FastSet::default(),
             counts,
         };
         for v in 0..nv {
