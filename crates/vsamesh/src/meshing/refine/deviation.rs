@@ -144,7 +144,9 @@ impl Mesher<'_> {
                 !self.dev_clean[p] && matches!(self.mode[p], Mode::Flood | Mode::Collapsed)
             })
             .collect();
-        let found: Vec<(usize, Vec<(f64, u32)>, Vec<TriangleKey>)> = todo
+        // per region: its violations (distance, vertex) and the triangles found within
+        type Found = (usize, Vec<(f64, u32)>, Vec<TriangleKey>);
+        let found: Vec<Found> = todo
             .par_iter()
             .map(|&p| {
                 let mut clean = Vec::new();
