@@ -294,7 +294,7 @@ impl Engine {
 
     /// With `report`, the dict's `"report"` is the one-call partition's report completed with
     /// this output (`None` for an engine made otherwise); the partition report is used up.
-    #[pyo3(signature = (chord_criterion, chord_threshold, polygon_angle, flip_edges, max_deviation=None, report=false))]
+    #[pyo3(signature = (chord_criterion, chord_threshold, polygon_angle, flip_edges, max_deviation=None, report=false, placement="anchors"))]
     #[allow(clippy::too_many_arguments)]
     fn extract_mesh<'py>(
         &mut self,
@@ -305,9 +305,15 @@ impl Engine {
         flip_edges: bool,
         max_deviation: Option<f64>,
         report: bool,
+        placement: &str,
     ) -> PyResult<Bound<'py, PyDict>> {
-        let options =
-            meshing::options(chord_criterion, chord_threshold, polygon_angle, flip_edges)?;
+        let options = meshing::options(
+            chord_criterion,
+            chord_threshold,
+            polygon_angle,
+            flip_edges,
+            placement,
+        )?;
         let mut partition_report = if report { self.report.take() } else { None };
         let (out, completed) = match max_deviation {
             None => {

@@ -10,18 +10,19 @@ use pyo3::types::PyDict;
 use std::sync::Arc;
 use vsamesh::meshing::{
     extract_mesh, extract_mesh_within, ChordCriterion, Meshing, MeshingOptions, OutputKind,
-    TargetMeshing,
+    TargetMeshing, UnknownPlacement,
 };
 use vsamesh::{Approximator, TriMesh};
 
 /// Meshing options from the Python names: `chord_criterion` `"deviation"`, `"paper"` or
 /// `"distance"`, `chord_threshold` (None: the library's default of the criterion),
-/// `polygon_angle` in degrees.
+/// `polygon_angle` in degrees, `placement` `"anchors"` or `"quadric"`.
 pub(crate) fn options(
     chord_criterion: &str,
     chord_threshold: Option<f64>,
     polygon_angle: f64,
     flip_edges: bool,
+    placement: &str,
 ) -> Result<MeshingOptions, Error> {
     let chord: ChordCriterion = chord_criterion.parse().map_err(
         |e: vsamesh::meshing::UnknownChordCriterion| {
@@ -44,6 +45,9 @@ pub(crate) fn options(
     meshing.output = OutputKind::Polygons;
     meshing.polygon_angle_degrees = polygon_angle;
     meshing.flip_edges = flip_edges;
+    meshing.placement = placement
+        .parse()
+        .map_err(|e: UnknownPlacement| Error::new(Kind::Option, e.to_string()))?;
     Ok(meshing)
 }
 

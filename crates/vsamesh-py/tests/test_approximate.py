@@ -93,7 +93,10 @@ def test_meshing_options(fandisk: vsamesh.Mesh) -> None:
     assert strict.num_polygons > base.num_polygons
     no_flips = ap.extract_mesh(flip_edges=False)
     assert no_flips.refinement.flips == 0 and base.refinement.flips > 0
-    for m in (base, finer, dist, strict, no_flips):
+    quadric = ap.extract_mesh(placement="quadric")
+    assert quadric.refinement.placed_vertices > 0 and base.refinement.placed_vertices == 0
+    assert not np.array_equal(quadric.vertices, base.vertices)
+    for m in (base, finer, dist, strict, no_flips, quadric):
         check_output(m, 40)
 
 
@@ -140,6 +143,8 @@ def test_meshing_errors() -> None:
         vsamesh.approximate(v, f, k=10, polygon_angle=95.0)
     with pytest.raises(vsamesh.OptionError, match="polygon_angle must be a number"):
         vsamesh.approximate(v, f, k=10, polygon_angle="wide")
+    with pytest.raises(vsamesh.OptionError, match='unknown placement "middle"'):
+        vsamesh.approximate(v, f, k=10, placement="middle")
 
 
 def test_invalid_output_is_refused_unless_allowed(monkeypatch: pytest.MonkeyPatch) -> None:

@@ -126,6 +126,7 @@ def _extract(
     allow_invalid: bool,
     max_deviation: Any = None,
     report: bool = False,
+    placement: Any = "anchors",
 ) -> tuple[OutputMesh, Optional[dict[str, Any]]]:
     """The output mesh and, with ``report``, the one-call partition's report completed with
     it (see ``Engine.extract_mesh``)."""
@@ -136,6 +137,7 @@ def _extract(
         bool(flip_edges),
         _arrays.as_optional_float("max_deviation", max_deviation),
         report,
+        _arrays.as_str("placement", placement),
     )
     mesh = OutputMesh._from_dict(out)
     if not mesh.validation.ok and not allow_invalid:
@@ -520,6 +522,7 @@ class Approximator:
         flip_edges: bool = True,
         allow_invalid: bool = False,
         max_deviation: Optional[float] = None,
+        placement: str = "anchors",
     ) -> OutputMesh:
         """Builds the concise mesh of the current partition: anchors, chords, a discrete
         constrained Delaunay triangulation, edge flips, polygons.
@@ -541,6 +544,11 @@ class Approximator:
                 polygons. Default 20, range [0, 90).
             flip_edges: run the compactness edge-flip pass. Default ``True``.
             allow_invalid: return an output that fails validation instead of raising.
+            placement: where the output vertices go: ``"anchors"`` (default: the paper's
+                projected anchors) or ``"quadric"`` (each moved toward the minimum of the
+                quadric of the input faces around it, kept only where the output stays valid
+                and the local deviation falls; ``OutputMesh.refinement.placed_vertices``
+                counts them) — ``vsamesh approximate --placement``.
 
         Raises:
             ApproxError: before :meth:`seed`.
@@ -556,6 +564,7 @@ class Approximator:
             flip_edges,
             allow_invalid,
             max_deviation,
+            placement=placement,
         )[0]
 
     # state
@@ -1013,13 +1022,14 @@ def approximate(
     flip_edges: bool = True,
     allow_invalid: bool = False,
     max_deviation: Optional[float] = None,
+    placement: str = "anchors",
 ) -> Approximation:
     """Partitions a triangle mesh into ``k`` planar proxies, then builds the concise
     polygon mesh of the partition (paper §3 and §4) — ``vsamesh approximate``.
 
     {args}
         chord_criterion, chord_threshold, polygon_angle, flip_edges, allow_invalid,
-            max_deviation: meshing options, see :meth:`Approximator.extract_mesh` (with
+            max_deviation, placement: meshing options, see :meth:`Approximator.extract_mesh` (with
             ``max_deviation``, ``k`` is used as given: the CLI chooses it when ``-k`` is absent).
 
     Returns:
@@ -1074,6 +1084,7 @@ def approximate(
         allow_invalid,
         max_deviation,
         report=True,
+        placement=placement,
     )
     _log.info(
         "meshing: %d polygons, %d vertices, %.3f s",

@@ -91,8 +91,8 @@ class MeshingRefinement:
         deviation_anchors, deviation_rounds: anchors added, and rounds made, by the deviation
             refinement (``chord_criterion="deviation"`` or ``max_deviation``).
         placed_vertices: output vertices moved from their anchor by the quadric placement
-            (``vsamesh approximate --placement quadric``; 0 here, where the output vertices
-            stay at the anchors).
+            (``placement="quadric"``, ``vsamesh approximate --placement quadric``; 0 with the
+            default ``placement="anchors"``).
     """
 
     loop_anchors: int

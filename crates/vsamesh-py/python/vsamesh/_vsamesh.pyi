@@ -119,6 +119,7 @@ class Engine:
         flip_edges: bool,
         max_deviation: Optional[float] = None,
         report: bool = False,
+        placement: str = "anchors",
     ) -> dict[str, Any]: ...
     def adjacent_regions(self) -> NDArray[np.int64]: ...
     @property
