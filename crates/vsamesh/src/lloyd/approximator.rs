@@ -223,6 +223,13 @@ pub struct Approximator {
     pub(super) flooded: bool,
     /// While `stale`: each region's distortion as its moments give it.
     pub(super) fit_errors: Vec<f64>,
+    /// The labels before the last flood step (a second buffer, swapped with `labels`), to
+    /// tell whether that step changed them.
+    pub(super) prev_labels: Vec<u32>,
+    /// Set when the last flood step was a fixed point: it gave back the labels (then in
+    /// `prev_labels`), planes and seeds it started from (see `Approximator::flood_step`).
+    /// Cleared when the flood's records or neighbours change.
+    pub(super) fixed_point: Option<super::iterate::FixedPoint>,
     /// Polled between steps of the long operations (see [`crate::cancel`]).
     pub(super) cancel: Cancel,
     /// Internal length = input length × `length_scale` (a power of two, see
@@ -436,6 +443,8 @@ impl Approximator {
             stale: false,
             flooded: false,
             fit_errors: Vec::new(),
+            prev_labels: Vec::new(),
+            fixed_point: None,
             cancel: Cancel::default(),
             length_scale: frame.length_scale,
             error_unit: frame.error_unit,
@@ -483,6 +492,7 @@ impl Approximator {
         (self.component, self.num_components) = graph::components(&self.neighbors, &self.extra);
         self.components_linked = true;
         self.relax.forget();
+        self.fixed_point = None;
     }
 
     /// With [`Components::Auto`], links the components when `k` is below their number (and
@@ -535,6 +545,7 @@ impl Approximator {
     }
 
     pub(super) fn rebuild_nodes(&mut self) {
+        self.fixed_point = None;
         self.nodes = match self.metric {
             MetricKind::L21 => Nodes::L21(flood::build_nodes::<L21>(&self.data, &self.neighbors)),
             MetricKind::L2 => Nodes::L2(flood::build_nodes::<L2>(&self.data, &self.neighbors)),

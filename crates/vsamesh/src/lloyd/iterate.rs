@@ -90,6 +90,12 @@ impl Approximator {
     }
 
     /// The paper's iteration: re-seed each region at its face of least error, flood, refit.
+    ///
+    /// A step that gives back the labels, planes and seeds it started from is a fixed point:
+    /// the next step would flood from the same seeds with the same planes into the same
+    /// labels and refit the same planes, bit for bit. While the labels, planes and seeds are
+    /// still those, the next steps skip the flood and the refit (CAD parts reach such fixed
+    /// points within a few iterations: fandisk at k = 50 after 11 of 20).
     pub(super) fn flood_step(&mut self) -> f64 {
         let seeds: Vec<(u32, u32)> = self
             .stats
@@ -97,9 +103,37 @@ impl Approximator {
             .enumerate()
             .map(|(l, s)| (s.best_face, l as u32))
             .collect();
+        if self.at_fixed_point(&seeds) {
+            // what the refit of the skipped step would have done besides recomputing
+            self.forget_iteration();
+            return self.internal_error();
+        }
+        let planes = self.planes.clone();
+        std::mem::swap(&mut self.labels, &mut self.prev_labels);
         self.reflood(&seeds);
         self.refit();
+        // (with boundary steps the statistics may lag the labels: no fixed points there)
+        let fixed = self.assignment == Assignment::Flood
+            && self.labels == self.prev_labels
+            && same_planes(&self.planes, &planes)
+            && self
+                .stats
+                .iter()
+                .zip(&seeds)
+                .all(|(s, &(f, _))| s.best_face == f);
+        self.fixed_point = fixed.then_some(FixedPoint { planes, seeds });
         self.internal_error()
+    }
+
+    /// Whether the labels, planes and `seeds` are those of the last flood step's fixed point
+    /// (see [`Approximator::flood_step`]).
+    fn at_fixed_point(&self, seeds: &[(u32, u32)]) -> bool {
+        self.fixed_point.as_ref().is_some_and(|p| {
+            self.assignment == Assignment::Flood
+                && p.seeds == seeds
+                && same_planes(&p.planes, &self.planes)
+                && self.prev_labels == self.labels
+        })
     }
 
     /// Makes moments, proxies and statistics exact again after boundary steps (a full refit);
@@ -381,6 +415,19 @@ fn fits_serially(metric: MetricKind, n: usize) -> bool {
     }
 }
 
+/// The inputs of a flood step that gave them back (its labels are `prev_labels`).
+#[derive(Debug, Clone)]
+pub(super) struct FixedPoint {
+    planes: Vec<Plane>,
+    seeds: Vec<(u32, u32)>,
+}
+
+/// Whether two plane lists are equal bit for bit.
+fn same_planes(a: &[Plane], b: &[Plane]) -> bool {
+    let bits = |p: &Plane| (p.point.map(f64::to_bits), p.normal.map(f64::to_bits));
+    a.len() == b.len() && a.iter().zip(b).all(|(p, q)| bits(p) == bits(q))
+}
+
 fn check_nonneg(name: &'static str, value: f64) -> Result<(), ApproxError> {
     if value.is_finite() && value >= 0.0 {
         Ok(())
@@ -390,5 +437,66 @@ fn check_nonneg(name: &'static str, value: f64) -> Result<(), ApproxError> {
             value,
             expected: "a finite number >= 0",
         })
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+    use crate::lloyd::{ModelOptions, Seeding};
+
+    fn bits(ap: &Approximator) -> (Vec<u32>, Vec<[u64; 6]>, Vec<u64>) {
+        let planes = ap.planes.iter().map(|p| {
+            let [a, b, c] = p.point.map(f64::to_bits);
+            let [d, e, f] = p.normal.map(f64::to_bits);
+            [a, b, c, d, e, f]
+        });
+        let history = ap.history.iter().map(|e| e.to_bits()).collect();
+        (ap.labels.clone(), planes.collect(), history)
+    }
+
+    /// Skipping the floods at a fixed point gives, step by step, what flooding every step
+    /// gives (labels, planes, statistics and history bit for bit), on shapes that reach fixed
+    /// points (boxes: flat faces) and one that keeps moving (a sphere), with both metrics;
+    /// the skip does happen; and changing the weights at a fixed point ends the skipping.
+    #[test]
+    fn fixed_point_skip_equals_flooding_every_step() {
+        let mut skipped = 0;
+        for metric in [MetricKind::L21, MetricKind::L2] {
+            for (mesh, k) in [
+                (crate::shapes::cube(4), 6),
+                (crate::shapes::box_mesh(1.0, 2.0, 0.5, 5), 9),
+                (crate::shapes::icosphere(2), 10),
+            ] {
+                let options = ModelOptions {
+                    metric,
+                    ..ModelOptions::default()
+                };
+                let mut skip = Approximator::new(&mesh, &options).unwrap();
+                skip.seed(k, Seeding::Hierarchical, 1).unwrap();
+                let mut every = skip.clone();
+                for i in 0..12 {
+                    if i == 8 {
+                        let w: Vec<f64> = (0..mesh.num_faces())
+                            .map(|f| 1.0 + (f % 3) as f64)
+                            .collect();
+                        skip.set_weights(Some(&w)).unwrap();
+                        every.set_weights(Some(&w)).unwrap();
+                        assert!(skip.fixed_point.is_none());
+                    }
+                    let seeds: Vec<(u32, u32)> = (skip.stats.iter().enumerate())
+                        .map(|(l, s)| (s.best_face, l as u32))
+                        .collect();
+                    skipped += usize::from(skip.at_fixed_point(&seeds));
+                    skip.step();
+                    every.fixed_point = None;
+                    every.step();
+                    assert_eq!(bits(&skip), bits(&every), "{metric:?} k = {k}, step {i}");
+                    assert_eq!(skip.stats, every.stats);
+                }
+            }
+        }
+        assert!(skipped > 10, "{skipped} steps skipped");
     }
 }
