@@ -127,6 +127,17 @@ pub enum AssignArg {
     Boundary,
 }
 
+/// `--teleport-flood`: how a teleportation re-partitions the mesh.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum TeleportFloodArg {
+    /// Re-seed every region and flood the whole mesh again (one full flood per step).
+    Full,
+    /// Merge by relabelling and split the receiving regions by a flood of their faces only.
+    Local,
+    /// Local after the levels of hierarchical seeding but the last, full elsewhere.
+    Seeding,
+}
+
 /// `--components`: the core's [`Components`] names and parser, with the help of each value.
 fn components_parser() -> impl TypedValueParser<Value = Components> {
     PossibleValuesParser::new([
@@ -203,6 +214,13 @@ pub struct PartitionOpts {
         value_name = "N"
     )]
     pub teleport_max: usize,
+    /// How a teleportation re-partitions the mesh, in seeding and in the Lloyd iterations:
+    /// `full` (every region re-seeded, the whole mesh flooded again) or `local` (merged pairs
+    /// relabelled, receiving regions split by a flood of their own faces; fewer floods, the
+    /// partition differs) or `seeding` (local between the levels of hierarchical seeding, full
+    /// after its last level and in the iterations). Default full.
+    #[arg(long, value_enum, ignore_case = true, default_value_t = TeleportFloodArg::Full)]
+    pub teleport_flood: TeleportFloodArg,
     /// Per-face weights ("painting"): one number >= 0 per line, in input face order
     /// (triangles after polygon triangulation). Default: all 1.
     #[arg(long, value_name = "FILE")]

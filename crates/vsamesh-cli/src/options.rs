@@ -2,9 +2,12 @@
 //! [`MeshingOptions`], checked by the library, whose errors are turned into the command line's
 //! (flags for option names, exit codes by kind).
 
-use crate::args::{ApproximateArgs, AssignArg, MetricArg, PartitionOpts, SeedingArg};
+use crate::args::{
+    ApproximateArgs, AssignArg, MetricArg, PartitionOpts, SeedingArg, TeleportFloodArg,
+};
 use crate::input::{read_weights, Input};
 use crate::CliError;
+use vsamesh::lloyd::TeleportFlood;
 use vsamesh::meshing::{MeshingError, MeshingOptions, OutputKind};
 use vsamesh::smoothing::SmoothingOptions;
 use vsamesh::{ApproxError, Assignment, MetricKind, PartitionOptions, Seeding};
@@ -72,6 +75,11 @@ pub fn library_options(
     options.tolerance = o.tolerance;
     options.teleport_every = o.teleport_every;
     options.teleport_max = o.teleport_max;
+    options.teleport_flood = match o.teleport_flood {
+        TeleportFloodArg::Full => TeleportFlood::Full,
+        TeleportFloodArg::Local => TeleportFlood::Local,
+        TeleportFloodArg::Seeding => TeleportFlood::Seeding,
+    };
     options.raise_k = o.raise_k;
     options.validate().map_err(approx_error)?;
     Ok(options)

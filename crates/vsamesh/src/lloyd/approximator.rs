@@ -1,7 +1,7 @@
 //! The [`Approximator`]: the per-face data of one mesh in internal (Morton) order, its
 //! current partition and proxies, construction, weights and accessors.
 
-use super::{ApproxError, Assignment, Components, ModelOptions, Partition};
+use super::{ApproxError, Assignment, Components, ModelOptions, Partition, TeleportFlood};
 use crate::cancel::Cancel;
 use crate::flood::{self, order, FloodQueue, Node, RegionStats, RelaxScratch, UNASSIGNED};
 use crate::geometry::{self, Vec3};
@@ -213,6 +213,7 @@ pub struct Approximator {
     pub(super) queue: FloodQueue,
     pub(super) teleport_every: usize,
     pub(super) teleport_max: usize,
+    pub(super) teleport_flood: TeleportFlood,
     pub(super) assignment: Assignment,
     pub(super) relax: RelaxScratch,
     /// Whether boundary steps have left the statistics (and the moments' rounding) behind
@@ -438,6 +439,7 @@ impl Approximator {
             queue: FloodQueue::new(),
             teleport_every: 0,
             teleport_max: 1,
+            teleport_flood: TeleportFlood::Full,
             assignment: Assignment::Flood,
             relax: RelaxScratch::default(),
             stale: false,
@@ -615,6 +617,12 @@ impl Approximator {
     /// least 1.
     pub fn set_teleport_max(&mut self, n: usize) {
         self.teleport_max = n.max(1);
+    }
+
+    /// Sets how a teleportation re-partitions the mesh (see [`TeleportFlood`]); default
+    /// [`TeleportFlood::Full`].
+    pub fn set_teleport_flood(&mut self, flood: TeleportFlood) {
+        self.teleport_flood = flood;
     }
 
     /// Sets the cancellation token polled between the steps of the long operations (the

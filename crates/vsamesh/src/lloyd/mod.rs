@@ -30,7 +30,8 @@ pub mod options;
 mod seeding;
 
 pub use options::{
-    Assignment, Components, ModelOptions, PartitionOptions, Seeding, UnknownAssignment,
-    UnknownComponents, UnknownSeeding, DEFAULT_ITERATIONS, DEFAULT_K, DEFAULT_REFINE_ITERATIONS,
-    DEFAULT_SEED, DEFAULT_TELEPORT_EVERY, DEFAULT_TELEPORT_MAX,
+    Assignment, Components, ModelOptions, PartitionOptions, Seeding, TeleportFlood,
+    UnknownAssignment, UnknownComponents, UnknownSeeding, UnknownTeleportFlood, DEFAULT_ITERATIONS,
+    DEFAULT_K, DEFAULT_REFINE_ITERATIONS, DEFAULT_SEED, DEFAULT_TELEPORT_EVERY,
+    DEFAULT_TELEPORT_MAX,
 };

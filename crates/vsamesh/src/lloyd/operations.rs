@@ -1,7 +1,7 @@
 //! The interactive operations of paper §3.5: proxy insertion at the worst faces, deletion
 //! (merge), splitting and teleportation.
 
-use super::{ApproxError, Approximator};
+use super::{ApproxError, Approximator, TeleportFlood};
 use crate::flood::UNASSIGNED;
 use crate::graph::Neighbours;
 use crate::mesh::topology::NO_FACE;
@@ -71,6 +71,15 @@ fn adjacent_pairs(
     };
     pairs.dedup();
     pairs
+}
+
+/// Removes the entries of `v` that `gone` flags, keeping the others in order.
+fn drop_flagged<T>(v: &mut Vec<T>, gone: &[bool]) {
+    let mut i = 0;
+    v.retain(|_| {
+        i += 1;
+        !gone[i - 1]
+    });
 }
 
 impl Approximator {
@@ -332,11 +341,31 @@ impl Approximator {
     /// One flood instead of one per teleport makes it cheap to move many proxies at once,
     /// which is what CAD parts with many flat regions need (see the README's measurements).
     pub fn teleport_batch(&mut self, max: usize) -> Result<usize, ApproxError> {
+        self.teleport_with(max, self.teleport_flood == TeleportFlood::Local)
+    }
+
+    /// [`Approximator::teleport_batch`], re-partitioning locally with `local` (see
+    /// [`TeleportFlood::Local`]), otherwise by a full flood.
+    pub(super) fn teleport_with(&mut self, max: usize, local: bool) -> Result<usize, ApproxError> {
         if !self.is_seeded() {
             return Err(ApproxError::NotSeeded);
         }
+        let moves = self.teleport_moves(max);
+        if moves.is_empty() {
+            return Ok(0);
+        }
+        if local {
+            self.teleport_locally(&moves);
+        } else {
+            self.teleport_flooding(&moves);
+        }
+        Ok(moves.len())
+    }
+
+    /// The moves of a teleportation step (see [`Approximator::teleport_batch`]): up to `max`
+    /// pairs of a merge and the region that receives the freed proxy.
+    fn teleport_moves(&self, max: usize) -> Vec<(MergeCandidate, usize)> {
         let k = self.num_proxies();
-        let metric = self.metric;
         let mut candidates = self.merge_candidates();
         candidates.sort_by(by_cost);
         // regions that can receive a proxy, worst first
@@ -375,13 +404,19 @@ impl Approximator {
             used[w] = true;
             moves.push((c, w));
         }
-        if moves.is_empty() {
-            return Ok(0);
-        }
-        // survivors keep their order; each merged pair lives on in its lower label
+        moves
+    }
+
+    /// Carries out teleportation `moves` (merge, receiving region) with one full flood:
+    /// survivors keep their order, each merged pair lives on in its lower label (with the
+    /// plane fitted to both), the freed proxies follow, seeded at the worst faces of their
+    /// receiving regions; every region is re-seeded at its face of least error.
+    fn teleport_flooding(&mut self, moves: &[(MergeCandidate, usize)]) {
+        let k = self.num_proxies();
+        let metric = self.metric;
         let mut gone = vec![false; k];
         let mut merged_with = vec![usize::MAX; k];
-        for (c, _) in &moves {
+        for (c, _) in moves {
             gone[c.j] = true;
             merged_with[c.i] = c.j;
         }
@@ -405,7 +440,7 @@ impl Approximator {
             seeds.push((self.stats[l].best_face, planes.len() as u32));
             planes.push(plane);
         }
-        for &(_, w) in &moves {
+        for &(_, w) in moves {
             let f = self.stats[w].worst_face;
             seeds.push((f, planes.len() as u32));
             planes.push(self.face_plane(f as usize));
@@ -413,7 +448,45 @@ impl Approximator {
         self.planes = planes;
         self.reflood(&seeds);
         self.refit();
-        Ok(moves.len())
+    }
+
+    /// Carries out teleportation `moves` without a full flood ([`TeleportFlood::Local`]):
+    /// labels as [`Self::teleport_flooding`] numbers them, each merged pair relabelled into
+    /// one region (refitted), then the receiving regions split by one flood restricted to their
+    /// faces ([`Approximator::split_regions`]); the other regions keep faces, planes and
+    /// statistics.
+    fn teleport_locally(&mut self, moves: &[(MergeCandidate, usize)]) {
+        let k = self.num_proxies();
+        let mut gone = vec![false; k];
+        let mut into = (0..k).collect::<Vec<usize>>();
+        for (c, _) in moves {
+            gone[c.j] = true;
+            into[c.j] = c.i;
+        }
+        // new label of every old one: survivors in order, a merged label that of its pair
+        let mut new = vec![0u32; k];
+        for (next, l) in (0..k).filter(|&l| !gone[l]).enumerate() {
+            new[l] = next as u32;
+        }
+        for l in (0..k).filter(|&l| gone[l]) {
+            new[l] = new[into[l]];
+        }
+        for l in self.labels.iter_mut() {
+            *l = new[*l as usize];
+        }
+        drop_flagged(&mut self.planes, &gone);
+        drop_flagged(&mut self.moments, &gone);
+        drop_flagged(&mut self.stats, &gone);
+        let mut merged = vec![false; self.planes.len()];
+        for (c, _) in moves {
+            merged[new[c.i] as usize] = true;
+        }
+        self.forget_iteration();
+        self.refit_regions(Some(&merged));
+        let receivers: Vec<usize> = moves.iter().map(|&(_, w)| new[w] as usize).collect();
+        let split = self.split_regions(&receivers);
+        // receivers have two faces or more, not all of equal error
+        debug_assert_eq!(split, moves.len());
     }
 }
 
@@ -454,5 +527,101 @@ mod tests {
             assert_eq!(serial, brute.into_iter().collect::<Vec<_>>());
             assert!(!serial.is_empty());
         }
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod teleport_tests {
+    use super::*;
+    use crate::lloyd::{ModelOptions, Seeding};
+    use crate::metric::MetricKind;
+
+    /// Whether every one of the `k` regions of `labels` is non-empty and connected through
+    /// `neighbors` (a depth-first search per piece).
+    fn regions_connected(neighbors: &[[u32; 3]], labels: &[u32], k: usize) -> bool {
+        let mut seen = vec![false; labels.len()];
+        let mut found = vec![false; k];
+        for f in 0..labels.len() {
+            if seen[f] {
+                continue;
+            }
+            let l = labels[f] as usize;
+            if found[l] {
+                return false; // a second piece of region l
+            }
+            found[l] = true;
+            let mut stack = vec![f];
+            seen[f] = true;
+            while let Some(g) = stack.pop() {
+                for &h in &neighbors[g] {
+                    if h != NO_FACE && !seen[h as usize] && labels[h as usize] as usize == l {
+                        seen[h as usize] = true;
+                        stack.push(h as usize);
+                    }
+                }
+            }
+        }
+        found.iter().all(|&x| x)
+    }
+
+    /// A local teleportation makes the moves the full one makes; every face outside the
+    /// merged and receiving regions keeps its region (renumbered as the full teleportation
+    /// numbers them), merged faces share their pair's label, the receivers' faces take a
+    /// receiver's label or a new one; the regions are connected and non-empty; and the moments, planes
+    /// and statistics it refits for the touched regions only are those of a full refit.
+    #[test]
+    fn local_teleport_is_local_and_refits_like_a_full_refit() {
+        let mut moved = 0;
+        for metric in [MetricKind::L21, MetricKind::L2] {
+            for (mesh, k) in [
+                (crate::shapes::box_mesh(1.0, 2.0, 0.5, 6), 14),
+                (crate::shapes::icosphere(3), 30),
+                (crate::shapes::torus(2.0, 0.5, 24, 12), 20),
+            ] {
+                let options = ModelOptions {
+                    metric,
+                    ..ModelOptions::default()
+                };
+                let mut ap = Approximator::new(&mesh, &options).unwrap();
+                ap.seed(k, Seeding::Random, 3).unwrap();
+                ap.run(2).unwrap();
+                let before = ap.labels.clone();
+                let moves = ap.teleport_moves(1000);
+                assert_eq!(ap.clone().teleport_with(1000, false).unwrap(), moves.len());
+                assert_eq!(ap.teleport_with(1000, true).unwrap(), moves.len());
+                moved += moves.len();
+                assert_eq!(ap.num_proxies(), k);
+                assert!(regions_connected(&ap.neighbors, &ap.labels, k));
+                // brute force: the label each old region's faces may take
+                let gone: Vec<bool> = (0..k)
+                    .map(|l| moves.iter().any(|(c, _)| c.j == l))
+                    .collect();
+                let rank = |l: usize| (0..l).filter(|&m| !gone[m]).count() as u32;
+                let survivors = (k - moves.len()) as u32;
+                for (f, &l) in before.iter().enumerate() {
+                    let l = l as usize;
+                    let got = ap.labels[f];
+                    if let Some((c, _)) = moves.iter().find(|(c, _)| c.i == l || c.j == l) {
+                        assert_eq!(got, rank(c.i), "face {f} of merged region {l}");
+                    } else if moves.iter().any(|&(_, w)| w == l) {
+                        // the receivers are flooded together (as split_regions does): a face
+                        // may go to any receiver's region, kept or new
+                        let receiver = moves.iter().any(|&(_, w)| rank(w) == got);
+                        assert!(receiver || got >= survivors, "face {f} of receiver {l}");
+                    } else {
+                        assert_eq!(got, rank(l), "face {f} of untouched region {l}");
+                    }
+                }
+                let mut refitted = ap.clone();
+                refitted.refit();
+                assert_eq!(ap.stats, refitted.stats);
+                assert_eq!(ap.moments, refitted.moments);
+                for (a, b) in ap.planes.iter().zip(&refitted.planes) {
+                    assert_eq!((a.point, a.normal), (b.point, b.normal));
+                }
+            }
+        }
+        assert!(moved > 0, "no teleportation was tested");
     }
 }

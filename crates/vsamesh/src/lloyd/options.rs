@@ -111,6 +111,58 @@ impl FromStr for Assignment {
     }
 }
 
+/// How a teleportation (§3.5) re-partitions the mesh once its moves are chosen (each move
+/// merges two adjacent regions and re-inserts the freed proxy in the worst region).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum TeleportFlood {
+    /// Every region re-seeded at its face of least error and the whole mesh flooded again
+    /// (one full flood per teleportation step, whatever the number of moves). The default.
+    #[default]
+    Full,
+    /// Local: each merged pair takes one label (no flood), each receiving region is split in
+    /// two by a flood restricted to its faces, as [`crate::Approximator::split`] does; only
+    /// the touched regions are refitted. The partition differs from the full flood's.
+    Local,
+    /// [`TeleportFlood::Local`] after the levels of hierarchical seeding but the last,
+    /// [`TeleportFlood::Full`] after the last level and in the Lloyd iterations.
+    Seeding,
+}
+
+impl TeleportFlood {
+    /// Canonical lower-case name (`"full"`, `"local"`, `"seeding"`).
+    pub fn name(self) -> &'static str {
+        match self {
+            TeleportFlood::Full => "full",
+            TeleportFlood::Local => "local",
+            TeleportFlood::Seeding => "seeding",
+        }
+    }
+}
+
+impl fmt::Display for TeleportFlood {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// The error of parsing an unknown teleportation flood name.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("unknown teleportation flood {0:?}: expected \"full\", \"local\" or \"seeding\"")]
+pub struct UnknownTeleportFlood(pub String);
+
+impl FromStr for TeleportFlood {
+    type Err = UnknownTeleportFlood;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s.to_ascii_lowercase().as_str() {
+            "full" => Ok(TeleportFlood::Full),
+            "local" => Ok(TeleportFlood::Local),
+            "seeding" => Ok(TeleportFlood::Seeding),
+            _ => Err(UnknownTeleportFlood(s.to_string())),
+        }
+    }
+}
+
 /// Whether regions may span several connected components (through proximity adjacency,
 /// [`crate::proximity`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
@@ -238,6 +290,9 @@ pub struct PartitionOptions {
     /// [`crate::Approximator::teleport_batch`]). Default [`DEFAULT_TELEPORT_MAX`] (in
     /// practice: every move that passes the paper's test). Range ≥ 1.
     pub teleport_max: usize,
+    /// How a teleportation re-partitions the mesh (in seeding and in the Lloyd loop).
+    /// Default [`TeleportFlood::Full`].
+    pub teleport_flood: TeleportFlood,
     /// When `k` is below the number of connected components, raise it to that number (and
     /// report it) instead of failing. Default false.
     pub raise_k: bool,
@@ -339,6 +394,7 @@ impl Default for PartitionOptions {
             tolerance: None,
             teleport_every: DEFAULT_TELEPORT_EVERY,
             teleport_max: DEFAULT_TELEPORT_MAX,
+            teleport_flood: TeleportFlood::Full,
             raise_k: false,
         }
     }

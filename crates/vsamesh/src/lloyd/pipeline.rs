@@ -150,6 +150,7 @@ pub(crate) fn run_pipeline(
 ) -> Result<Partition, ApproxError> {
     ap.set_teleport_every(options.teleport_every);
     ap.set_teleport_max(options.teleport_max);
+    ap.set_teleport_flood(options.teleport_flood);
     ap.set_assignment(options.assignment);
     let components = ap.num_components();
     let requested = if options.has_target() {

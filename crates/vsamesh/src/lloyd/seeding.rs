@@ -1,6 +1,6 @@
 //! Initial seeding (paper §3.3 "Initial Seeding", §3.5 "Farthest-point Initialization").
 
-use super::{ApproxError, Approximator, Seeding};
+use super::{ApproxError, Approximator, Seeding, TeleportFlood};
 use crate::flood::UNASSIGNED;
 use crate::metric::Metric;
 use crate::with_metric;
@@ -54,7 +54,12 @@ impl Approximator {
                     // re-place proxies stuck on flat areas before the next doubling (with
                     // teleportation enabled): makes piecewise-planar parts come out exact
                     if self.teleport_every > 0 {
-                        self.teleport_batch(self.teleport_max)?;
+                        let local = match self.teleport_flood {
+                            TeleportFlood::Full => false,
+                            TeleportFlood::Local => true,
+                            TeleportFlood::Seeding => self.num_proxies() < k,
+                        };
+                        self.teleport_with(self.teleport_max, local)?;
                     }
                 }
             }
