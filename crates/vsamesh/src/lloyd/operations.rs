@@ -13,6 +13,11 @@ use rayon::prelude::*;
 /// against the parallel iterator chain).
 const SERIAL_FACES: usize = 1 << 16;
 
+/// Faces per chunk of the parallel [`adjacent_pairs`] (armadillo, 86K faces, one thread: the
+/// merge candidates took 75 → 57 instructions per face against a parallel iterator chain over
+/// single faces collected without a size hint).
+const PAIR_CHUNK: usize = 1 << 14;
+
 /// Cheapest first; ties by labels (a total order, for determinism).
 fn by_cost(a: &MergeCandidate, b: &MergeCandidate) -> std::cmp::Ordering {
     a.cost
@@ -34,41 +39,42 @@ pub struct MergeCandidate {
 
 /// The label pairs `l << 32 | m`, `l < m`, of the faces across every edge and extra neighbour
 /// pair of faces labelled `l` and `m`, sorted and deduplicated: on the calling thread with
-/// `serial` (a plain loop), otherwise in parallel (the same set, sorted: the same result).
+/// `serial` (a plain loop), otherwise by chunks of [`PAIR_CHUNK`] faces in parallel, each chunk
+/// sorted and deduplicated before they are merged (the same set, sorted: the same result).
 fn adjacent_pairs(
     labels: &[u32],
     neighbors: &[[u32; 3]],
     extra: &Neighbours,
     serial: bool,
 ) -> Vec<u64> {
-    let pair = |l: u32, g: u32| {
-        // NO_FACE is out of range
-        let m = *labels.get(g as usize)?;
-        (l < m).then_some((u64::from(l) << 32) | u64::from(m))
-    };
-    let mut pairs: Vec<u64> = if serial {
+    // the pairs of faces `base..base + chunk.len()`, sorted and deduplicated
+    let pairs_of = |base: usize, chunk: &[u32]| {
+        let pair = |l: u32, g: u32| {
+            // NO_FACE is out of range
+            let m = *labels.get(g as usize)?;
+            (l < m).then_some((u64::from(l) << 32) | u64::from(m))
+        };
         let mut pairs = Vec::new();
-        for (&l, nb) in labels.iter().zip(neighbors) {
+        for (&l, nb) in chunk.iter().zip(&neighbors[base..]) {
             pairs.extend(nb.iter().filter_map(|&g| pair(l, g)));
         }
         if !extra.is_empty() {
-            for (f, &l) in labels.iter().enumerate() {
-                pairs.extend(extra.of(f).iter().filter_map(|&g| pair(l, g)));
+            for (i, &l) in chunk.iter().enumerate() {
+                pairs.extend(extra.of(base + i).iter().filter_map(|&g| pair(l, g)));
             }
         }
         pairs.sort_unstable();
-        pairs
-    } else {
-        let mut pairs: Vec<u64> = (labels.par_iter().zip(neighbors).enumerate())
-            .flat_map_iter(|(f, (&l, nb))| {
-                nb.iter()
-                    .chain(extra.of(f))
-                    .filter_map(move |&g| pair(l, g))
-            })
-            .collect();
-        pairs.par_sort_unstable();
+        pairs.dedup();
         pairs
     };
+    if serial {
+        return pairs_of(0, labels);
+    }
+    let parts: Vec<Vec<u64>> = (labels.par_chunks(PAIR_CHUNK).enumerate())
+        .map(|(c, chunk)| pairs_of(c * PAIR_CHUNK, chunk))
+        .collect();
+    let mut pairs = parts.concat();
+    pairs.sort_unstable();
     pairs.dedup();
     pairs
 }
@@ -497,11 +503,18 @@ mod tests {
     use crate::mesh::topology::Topology;
 
     /// The plain loop and the parallel pass give the same pairs, with and without extra
-    /// neighbours, and both are the brute-force set.
+    /// neighbours, and both are the brute-force set (one chunk, and several).
     #[test]
     fn adjacent_pairs_serial_equals_parallel() {
-        let mesh = crate::shapes::icosphere(3);
-        let topo = Topology::new(&mesh);
+        let grid = crate::shapes::grid(120);
+        assert!(grid.num_faces() > PAIR_CHUNK);
+        for mesh in [crate::shapes::icosphere(3), grid] {
+            check_adjacent_pairs(&mesh);
+        }
+    }
+
+    fn check_adjacent_pairs(mesh: &crate::mesh::TriMesh) {
+        let topo = Topology::new(mesh);
         let n = mesh.num_faces();
         let labels: Vec<u32> = (0..n as u32).map(|f| (f * 7 + f / 11) % 13).collect();
         let extra = Neighbours::from_pairs(
