@@ -95,7 +95,8 @@ impl Approximator {
     /// the next step would flood from the same seeds with the same planes into the same
     /// labels and refit the same planes, bit for bit. While the labels, planes and seeds are
     /// still those, the next steps skip the flood and the refit (CAD parts reach such fixed
-    /// points within a few iterations: fandisk at k = 50 after 11 of 20).
+    /// points within a few iterations: at k = 50 fandisk's 12th iteration gives back its input,
+    /// and the last 8 of 20 skip).
     pub(super) fn flood_step(&mut self) -> f64 {
         let seeds: Vec<(u32, u32)> = self
             .stats
