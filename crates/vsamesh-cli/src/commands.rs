@@ -175,6 +175,19 @@ impl<'a> PartitionProgress<'a> {
                 }
             }
             Step::Meshing => reporter.stage("meshing"),
+            Step::Attempt(a) => reporter.log(&format!(
+                "deviation attempt {}: threshold {:.4} %, {} vertices, H {}{:.4} % ({})",
+                a.attempt,
+                100.0 * a.threshold,
+                a.vertices,
+                if a.below { "<= " } else { "" },
+                100.0 * a.hausdorff_relative,
+                if a.within {
+                    "within"
+                } else {
+                    "over or invalid"
+                },
+            )),
         }
     }
 }

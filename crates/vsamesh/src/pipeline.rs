@@ -12,15 +12,17 @@ use crate::lloyd::{partition_with_progress, ApproxError, Partition, PartitionOpt
 use crate::mesh::io::{read_mesh, IoError, LoadedMesh};
 use crate::mesh::repair::{repair, RepairError, RepairOptions, Repaired};
 use crate::meshing::{
-    extract_mesh, Meshing, MeshingError, MeshingOptions, OutputKind, TargetInput, TargetMeshing,
+    extract_mesh, Attempt, Meshing, MeshingError, MeshingOptions, OutputKind, TargetInput,
+    TargetMeshing,
 };
 use crate::report::{InputCounts, Report};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 use thiserror::Error;
 
-/// The values of `k` tried by a deviation target without `k` (nor `max_error`): the one whose
-/// output within the target has the fewest vertices is kept.
+/// The values of `k` tried by a deviation target without `k` (nor `max_error`), in order: the
+/// one whose output within the target has the fewest vertices is kept (a `k` of twice that
+/// many or more is not tried).
 pub const TARGET_KS: [usize; 5] = [25, 50, 100, 200, 400];
 
 /// A loaded and repaired input. The mesh as read is not kept here (see [`load`]): only the
@@ -122,6 +124,8 @@ pub enum Step<'a> {
     Partitioned(&'a Partition),
     /// Meshing starts.
     Meshing,
+    /// A meshing attempt of a deviation target was measured.
+    Attempt(Attempt),
 }
 
 /// Why [`approximate`] failed.
@@ -226,6 +230,19 @@ pub fn approximate(
     let mut last_err = None;
     let mut shared = TargetInput::new(mesh);
     for k in ks {
+        // the fewest vertices within the target so far
+        let beat = best
+            .as_ref()
+            .filter(|b| b.1.target_met)
+            .map(|b| b.1.meshing.validation.vertices);
+        // k regions take about k / 2 + 2 vertices at the very least (each a polygon of three
+        // or more, a vertex joining three or more): twice as many regions as the best output
+        // has vertices cannot beat it
+        if let (Some(k), Some(b)) = (k, beat) {
+            if k >= 2 * b {
+                continue;
+            }
+        }
         let mut ok = o.clone();
         ok.k = k;
         let p = match partition(&ok, on) {
@@ -239,11 +256,9 @@ pub fn approximate(
         };
         on(Step::Meshing);
         let t_mesh = Instant::now();
-        let beat = best
-            .as_ref()
-            .filter(|b| b.1.target_met)
-            .map(|b| b.1.meshing.validation.vertices);
-        let t = shared.mesh_within(&p.labels, &p.proxies, &options.meshing, d, beat)?;
+        let t = shared.mesh_within(&p.labels, &p.proxies, &options.meshing, d, beat, &mut |a| {
+            on(Step::Attempt(a))
+        })?;
         let s = t_mesh.elapsed().as_secs_f64();
         let key = |t: &TargetMeshing| (!t.target_met, t.meshing.validation.vertices);
         if best.as_ref().is_none_or(|b| key(&t) < key(&b.1)) {

@@ -64,7 +64,7 @@ mod validate;
 
 pub use refine::placement::{Placement, UnknownPlacement};
 pub(crate) use target::TargetInput;
-pub use target::{extract_mesh_within, TargetMeshing, TARGET_SAMPLES};
+pub use target::{extract_mesh_within, Attempt, TargetMeshing, TARGET_SAMPLES};
 pub use validate::{validate, ValidationReference, ValidationReport};
 
 use crate::geometry::{self, Vec3};

@@ -65,6 +65,25 @@ pub struct TargetMeshing {
     pub attempts: usize,
 }
 
+/// One meshing attempt of a deviation target, as it is reported.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
+pub struct Attempt {
+    /// The number of the attempt (from 1).
+    pub attempt: usize,
+    /// Its working threshold (fraction of the diagonal).
+    pub threshold: f64,
+    /// Its output vertices.
+    pub vertices: usize,
+    /// Its measured symmetric Hausdorff distance over the diagonal, or, with `below`, a bound
+    /// above it (the search does not measure below [`SEARCH_FLOOR`] of the target exactly).
+    pub hausdorff_relative: f64,
+    /// Whether `hausdorff_relative` is a bound.
+    pub below: bool,
+    /// Whether the output is valid and within the target.
+    pub within: bool,
+}
+
 /// Meshes the partition (`labels`, `proxies`) of `mesh` so that the output is within
 /// `max_deviation` (fraction of the bounding-box diagonal, > 0) of the input, measured both
 /// ways; `options` gives every other meshing option (its chord criterion is replaced).
@@ -77,7 +96,7 @@ pub fn extract_mesh_within(
     options: &MeshingOptions,
     max_deviation: f64,
 ) -> Result<TargetMeshing, MeshingError> {
-    TargetInput::new(mesh).mesh_within(labels, proxies, options, max_deviation, None)
+    TargetInput::new(mesh).mesh_within(labels, proxies, options, max_deviation, None, &mut |_| {})
 }
 
 /// What the attempts of deviation targets on one input share: its BVH (also the deviation
@@ -98,9 +117,9 @@ impl<'a> TargetInput<'a> {
         }
     }
 
-    /// [`extract_mesh_within`] on this input. With `beat` (the vertex count of an output
-    /// within the target found otherwise, e.g. at another `k`), attempts within the target with
-    /// as many vertices or more count as making no progress.
+    /// [`extract_mesh_within`] on this input, each attempt reported to `on`. With `beat` (the
+    /// vertex count of an output within the target found otherwise, e.g. at another `k`),
+    /// attempts within the target with as many vertices or more count as making no progress.
     pub(crate) fn mesh_within(
         &mut self,
         labels: &[u32],
@@ -108,6 +127,7 @@ impl<'a> TargetInput<'a> {
         options: &MeshingOptions,
         max_deviation: f64,
         beat: Option<usize>,
+        on: &mut dyn FnMut(Attempt),
     ) -> Result<TargetMeshing, MeshingError> {
         if !(max_deviation.is_finite() && max_deviation > 0.0) {
             return Err(MeshingError::InvalidOption {
@@ -139,6 +159,14 @@ impl<'a> TargetInput<'a> {
             let meshing = extract_mesh_sharing(self.mesh, &self.bvh, labels, proxies, &opts)?;
             let h = self.measure(&meshing, floor)?;
             let target_met = h <= max_deviation && meshing.validation.ok;
+            on(Attempt {
+                attempt: attempts,
+                threshold,
+                vertices: meshing.validation.vertices,
+                hausdorff_relative: h,
+                below: h <= floor,
+                within: target_met,
+            });
             // the anchors the threshold decides: without any, a larger one changes nothing
             let chosen = meshing.refinement.chord_anchors + meshing.refinement.deviation_anchors;
             let t = TargetMeshing {
