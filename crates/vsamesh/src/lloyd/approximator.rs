@@ -1,7 +1,7 @@
 //! The [`Approximator`]: the per-face data of one mesh in internal (Morton) order, its
 //! current partition and proxies, construction, weights and accessors.
 
-use super::{ApproxError, Assignment, Components, ModelOptions, Partition};
+use super::{ApproxError, Assignment, Components, ModelOptions, Partition, TeleportFlood};
 use crate::cancel::Cancel;
 use crate::flood::{self, order, FloodQueue, Node, RegionStats, RelaxScratch, UNASSIGNED};
 use crate::geometry::{self, Vec3};
@@ -213,6 +213,7 @@ pub struct Approximator {
     pub(super) queue: FloodQueue,
     pub(super) teleport_every: usize,
     pub(super) teleport_max: usize,
+    pub(super) teleport_flood: TeleportFlood,
     pub(super) assignment: Assignment,
     pub(super) relax: RelaxScratch,
     /// Whether boundary steps have left the statistics (and the moments' rounding) behind
@@ -223,6 +224,13 @@ pub struct Approximator {
     pub(super) flooded: bool,
     /// While `stale`: each region's distortion as its moments give it.
     pub(super) fit_errors: Vec<f64>,
+    /// The labels before the last flood step (a second buffer, swapped with `labels`), to
+    /// tell whether that step changed them.
+    pub(super) prev_labels: Vec<u32>,
+    /// Set when the last flood step was a fixed point: it gave back the labels (then in
+    /// `prev_labels`), planes and seeds it started from (see `Approximator::flood_step`).
+    /// Cleared when the flood's records or neighbours change.
+    pub(super) fixed_point: Option<super::iterate::FixedPoint>,
     /// Polled between steps of the long operations (see [`crate::cancel`]).
     pub(super) cancel: Cancel,
     /// Internal length = input length × `length_scale` (a power of two, see
@@ -431,11 +439,14 @@ impl Approximator {
             queue: FloodQueue::new(),
             teleport_every: 0,
             teleport_max: 1,
+            teleport_flood: TeleportFlood::Full,
             assignment: Assignment::Flood,
             relax: RelaxScratch::default(),
             stale: false,
             flooded: false,
             fit_errors: Vec::new(),
+            prev_labels: Vec::new(),
+            fixed_point: None,
             cancel: Cancel::default(),
             length_scale: frame.length_scale,
             error_unit: frame.error_unit,
@@ -483,6 +494,7 @@ impl Approximator {
         (self.component, self.num_components) = graph::components(&self.neighbors, &self.extra);
         self.components_linked = true;
         self.relax.forget();
+        self.fixed_point = None;
     }
 
     /// With [`Components::Auto`], links the components when `k` is below their number (and
@@ -535,6 +547,7 @@ impl Approximator {
     }
 
     pub(super) fn rebuild_nodes(&mut self) {
+        self.fixed_point = None;
         self.nodes = match self.metric {
             MetricKind::L21 => Nodes::L21(flood::build_nodes::<L21>(&self.data, &self.neighbors)),
             MetricKind::L2 => Nodes::L2(flood::build_nodes::<L2>(&self.data, &self.neighbors)),
@@ -604,6 +617,12 @@ impl Approximator {
     /// least 1.
     pub fn set_teleport_max(&mut self, n: usize) {
         self.teleport_max = n.max(1);
+    }
+
+    /// Sets how a teleportation re-partitions the mesh (see [`TeleportFlood`]); default
+    /// [`TeleportFlood::Full`].
+    pub fn set_teleport_flood(&mut self, flood: TeleportFlood) {
+        self.teleport_flood = flood;
     }
 
     /// Sets the cancellation token polled between the steps of the long operations (the
