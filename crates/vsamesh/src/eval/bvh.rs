@@ -70,17 +70,21 @@ impl Bvh {
     /// Builds the hierarchy over all faces of `mesh`. O(F log F) time, O(F) memory
     /// (≈ 120 bytes per face).
     pub fn new(mesh: &TriMesh) -> Self {
-        Self::from_triangles((0..mesh.num_faces()).map(|f| mesh.corners(f)).collect())
+        Self::build(mesh.num_faces(), |f| mesh.corners(f))
     }
 
     /// Builds the hierarchy over triangles given by their corners (face `i` of the queries'
     /// answers is `triangles[i]`). Same costs as [`Bvh::new`].
-    pub fn from_triangles(triangles: Vec<[Vec3; 3]>) -> Self {
-        let nf = triangles.len();
+    pub fn from_triangles(triangles: &[[Vec3; 3]]) -> Self {
+        Self::build(triangles.len(), |f| triangles[f])
+    }
+
+    /// The hierarchy over the `nf` triangles whose corners `corners` gives.
+    fn build(nf: usize, corners: impl Fn(usize) -> [Vec3; 3]) -> Self {
         // items are partitioned in place, so every pass over a node's range is contiguous
         let mut items: Vec<Item> = (0..nf)
             .map(|f| {
-                let [a, b, c] = triangles[f];
+                let [a, b, c] = corners(f);
                 let mut lo = a;
                 let mut hi = a;
                 for p in [b, c] {
@@ -149,7 +153,7 @@ impl Bvh {
                 cbounds: cbounds[0],
             });
         }
-        let tris = items.iter().map(|it| triangles[it.face as usize]).collect();
+        let tris = items.iter().map(|it| corners(it.face as usize)).collect();
         let mut slot_of = vec![0u32; nf];
         for (slot, it) in items.iter().enumerate() {
             slot_of[it.face as usize] = slot as u32;
@@ -436,13 +440,22 @@ mod tests {
     use super::*;
     use crate::shapes;
 
+    /// The least squared distance from `p` to a face of `mesh`, and the first face (in order)
+    /// at it.
+    fn first_nearest(mesh: &TriMesh, p: Vec3) -> (f64, u32) {
+        let mut first = (f64::INFINITY, 0u32);
+        for f in 0..mesh.num_faces() {
+            let [a, b, c] = mesh.corners(f);
+            let d2 = distance::point_triangle_distance2(p, a, b, c);
+            if d2 < first.0 {
+                first = (d2, f as u32);
+            }
+        }
+        first
+    }
+
     fn brute(mesh: &TriMesh, p: Vec3) -> f64 {
-        (0..mesh.num_faces())
-            .map(|f| {
-                let [a, b, c] = mesh.corners(f);
-                distance::point_triangle_distance2(p, a, b, c)
-            })
-            .fold(f64::INFINITY, f64::min)
+        first_nearest(mesh, p).0
     }
 
     #[test]
@@ -497,26 +510,12 @@ mod tests {
         for i in 0..400 {
             let t = i as f64 * 0.61;
             let p = [1.6 * t.sin(), 1.4 * (0.9 * t).cos(), 1.2 * (0.3 * t).sin()];
-            let mut first = (f64::INFINITY, 0u32);
-            for f in 0..mesh.num_faces() {
-                let [a, b, c] = mesh.corners(f);
-                let d2 = distance::point_triangle_distance2(p, a, b, c);
-                if d2 < first.0 {
-                    first = (d2, f as u32);
-                }
-            }
             let q = bvh.closest_lowest(p);
-            assert_eq!((q.distance2, q.face), first);
+            assert_eq!((q.distance2, q.face), first_nearest(&mesh, p));
         }
         for corner in [[2.0, 2.0, 2.0], [-1.0, -1.0, -1.0], [0.5, -1.0, 2.0]] {
             let q = bvh.closest_lowest(corner);
-            let lowest = (0..mesh.num_faces() as u32)
-                .find(|&f| {
-                    let [a, b, c] = mesh.corners(f as usize);
-                    distance::point_triangle_distance2(corner, a, b, c) == q.distance2
-                })
-                .unwrap();
-            assert_eq!(q.face, lowest);
+            assert_eq!((q.distance2, q.face), first_nearest(&mesh, corner));
         }
     }
 

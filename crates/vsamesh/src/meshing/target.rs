@@ -230,23 +230,16 @@ impl<'a> TargetInput<'a> {
 
     /// The symmetric Hausdorff distance between the input and the triangulation of
     /// `meshing`, over the diagonal, or `floor` if that is larger: what
-    /// [`crate::eval::hausdorff`] gives at [`measure_options`], from the maxima alone.
+    /// [`crate::eval::hausdorff`] gives at [`TARGET_SAMPLES`], from the maxima alone.
     fn measure(&mut self, meshing: &Meshing, floor: f64) -> Result<f64, MeshingError> {
         let mesh = self.mesh;
         let out = TriMesh::new(meshing.mesh.positions.clone(), meshing.triangles.clone())
             .map_err(internal)?;
-        let (out_bvh, out_samples) = rayon::join(
-            || Bvh::new(&out),
-            || SurfaceSamples::new(&out, &measure_options()),
-        );
-        let out_samples = out_samples.map_err(internal)?.coherent();
+        let (out_bvh, out_samples) = rayon::join(|| Bvh::new(&out), || samples_of(&out));
+        let out_samples = out_samples?;
         let samples = match &mut self.samples {
             Some(s) => s,
-            empty => empty.insert(
-                SurfaceSamples::new(mesh, &measure_options())
-                    .map_err(internal)?
-                    .coherent(),
-            ),
+            empty => empty.insert(samples_of(mesh)?),
         };
         let diagonal = mesh.diagonal();
         let into_output = one_sided_max(samples, &out_bvh, floor * diagonal);
@@ -255,12 +248,16 @@ impl<'a> TargetInput<'a> {
     }
 }
 
-/// The sampling of the measure: vertices, edges and [`TARGET_SAMPLES`] area points per mesh.
-fn measure_options() -> DistanceOptions {
-    DistanceOptions {
+/// The samples of the measure on `mesh`: vertices, edges and [`TARGET_SAMPLES`] area points,
+/// in Morton order.
+fn samples_of(mesh: &TriMesh) -> Result<SurfaceSamples, MeshingError> {
+    let options = DistanceOptions {
         samples: TARGET_SAMPLES,
         ..Default::default()
-    }
+    };
+    Ok(SurfaceSamples::new(mesh, &options)
+        .map_err(internal)?
+        .coherent())
 }
 
 /// An internal error of the deviation target (a failure the checks before rule out).

@@ -432,12 +432,13 @@ impl Mesher<'_> {
     ) -> Vec<(f64, u32)> {
         let (surf, pos) = (self.surf, &self.anchors.pos);
         let tol2 = tol * tol;
-        let tris: Vec<TriangleQuery> = self.tris[p]
+        let corners: Vec<[Vec3; 3]> = self.tris[p]
             .iter()
-            .map(|t| {
-                let [a, b, c] = t.map(|x| pos[x as usize]);
-                TriangleQuery::new(a, b, c)
-            })
+            .map(|t| t.map(|x| pos[x as usize]))
+            .collect();
+        let tris: Vec<TriangleQuery> = corners
+            .iter()
+            .map(|&[a, b, c]| TriangleQuery::new(a, b, c))
             .collect();
         if tris.is_empty() {
             return Vec::new();
@@ -460,12 +461,7 @@ impl Mesher<'_> {
         // violation), through a BVH of the region's triangles: hinted with the previous query's
         // answer (consecutive queries are neighbours), and for a violation the lowest of the
         // nearest triangles, as `near`'s scan finds it
-        let bvh = Bvh::from_triangles(
-            self.tris[p]
-                .iter()
-                .map(|t| t.map(|x| pos[x as usize]))
-                .collect(),
-        );
+        let bvh = Bvh::from_triangles(&corners);
         let mut last = None;
         let mut within = |q: Vec3| -> Option<(f64, usize)> {
             let c = bvh.closest_or_within(q, last, tol2);
@@ -517,8 +513,7 @@ impl Mesher<'_> {
                 }
             }
         }
-        for (t, tri) in self.tris[p].iter().enumerate() {
-            let corners = tri.map(|x| pos[x as usize]);
+        for (t, &corners) in corners.iter().enumerate() {
             let Some((d2, foot, face)) = self.worst_unless_clean(corners, tol, None, input, clean)
             else {
                 continue;
