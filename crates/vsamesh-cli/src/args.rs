@@ -318,6 +318,14 @@ fn chord_parser() -> impl TypedValueParser<Value = ChordCriterion> {
     let named = |c: ChordCriterion, help: &'static str| PossibleValue::new(c.name()).help(help);
     PossibleValuesParser::new([
         named(
+            ChordCriterion::Balanced {
+                threshold: DEFAULT_CHORD_THRESHOLD,
+            },
+            "The paper's test (T defaults to 0.2), and a split wherever d·sin(Ni,Nj) exceeds \
+             the partition's own deviation (the farthest input vertex from its region's plane); \
+             no interior refinement",
+        ),
+        named(
             ChordCriterion::Deviation {
                 threshold: DEFAULT_DEVIATION_THRESHOLD,
             },
@@ -393,7 +401,7 @@ pub struct ApproximateArgs {
         help_heading = "Meshing"
     )]
     pub max_deviation: Option<f64>,
-    /// Chord subdivision criterion. Default paper.
+    /// Chord subdivision criterion. Default balanced.
     #[arg(
         long,
         ignore_case = true,

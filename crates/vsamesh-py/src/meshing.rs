@@ -14,8 +14,8 @@ use vsamesh::meshing::{
 };
 use vsamesh::{Approximator, TriMesh};
 
-/// Meshing options from the Python names: `chord_criterion` `"deviation"`, `"paper"` or
-/// `"distance"`, `chord_threshold` (None: the library's default of the criterion),
+/// Meshing options from the Python names: `chord_criterion` `"balanced"`, `"deviation"`,
+/// `"paper"` or `"distance"`, `chord_threshold` (None: the library's default of the criterion),
 /// `polygon_angle` in degrees, `placement` `"anchors"` or `"quadric"`.
 pub(crate) fn options(
     chord_criterion: &str,
@@ -29,7 +29,7 @@ pub(crate) fn options(
             Error::new(
                 Kind::Option,
                 format!(
-                    "unknown chord_criterion {:?}: expected \"deviation\", \"paper\" or \"distance\"",
+                    "unknown chord_criterion {:?}: expected \"balanced\", \"deviation\", \"paper\" or \"distance\"",
                     e.0
                 ),
             )

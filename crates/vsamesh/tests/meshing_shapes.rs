@@ -658,3 +658,97 @@ fn quadric_placement_brings_curved_outputs_closer() {
     }
     assert!(closer >= 2, "closer in {closer} of 4");
 }
+
+/// A flat unit square of 20 × 20 cells with a notch one cell wide and deep in its bottom
+/// border: one plane fits it exactly, but the notch strays from any chord across it by 1/20
+/// of the side only.
+fn notched_square() -> TriMesh {
+    let grid = shapes::grid(20);
+    let p = grid.positions();
+    let kept: Vec<[u32; 3]> = grid
+        .triangles()
+        .iter()
+        .copied()
+        .filter(|t| {
+            let c = t.map(|v| p[v as usize]);
+            let (x, y) = (
+                (c[0][0] + c[1][0] + c[2][0]) / 3.0,
+                (c[0][1] + c[1][1] + c[2][1]) / 3.0,
+            );
+            !((0.45..0.5).contains(&x) && y < 0.05)
+        })
+        .collect();
+    TriMesh::new(p.to_vec(), kept).unwrap()
+}
+
+#[test]
+fn balanced_chords_keep_a_flat_parts_border_exact() {
+    // k = 1 on the notched square: the partition is exact (flatness 0), so every arc vertex
+    // off its chord is the worst part of the output and gets an anchor; the paper's test
+    // (d / |ab| ≤ 0.2 on a border) cuts the notch off
+    let mesh = notched_square();
+    let p = partition(&mesh, 1, MetricKind::L21, 0);
+    let run = |chord| {
+        let mut options = MeshingOptions::default();
+        options.chord = chord;
+        options.output = OutputKind::Triangles;
+        meshing::extract_mesh(&mesh, &p.labels, &p.proxies, &options).unwrap()
+    };
+    let t = meshing::DEFAULT_CHORD_THRESHOLD;
+    let (paper, balanced) = (
+        run(ChordCriterion::Paper { threshold: t }),
+        run(ChordCriterion::Balanced { threshold: t }),
+    );
+    assert_eq!(
+        MeshingOptions::default().chord,
+        ChordCriterion::Balanced { threshold: t }
+    );
+    assert!(balanced.validation.ok, "{:?}", balanced.validation.problems);
+    let (hp, hb) = (deviation(&mesh, &paper), deviation(&mesh, &balanced));
+    assert!(hp > 0.01, "paper {hp}");
+    assert!(hb < 1e-9, "balanced {hb}");
+    // the border's 8 corners, and no vertex between collinear border vertices (the flatness
+    // floor keeps rounding noise from splitting anything)
+    assert!(
+        balanced.mesh.positions.len() <= 8 + 3,
+        "{}",
+        balanced.mesh.positions.len()
+    );
+}
+
+#[test]
+fn balanced_chords_add_to_the_papers_and_stay_valid() {
+    // the balanced criterion only ever adds splits to the paper's test (never fewer chord
+    // anchors) and its outputs are valid
+    for (name, mesh) in [
+        ("sphere", shapes::icosphere(3)),
+        ("torus", shapes::torus(2.0, 0.6, 48, 24)),
+        ("cylinder", shapes::open_cylinder(1.0, 2.0, 32, 8)),
+        ("box", shapes::box_mesh(1.0, 2.0, 3.0, 4)),
+    ] {
+        for metric in [MetricKind::L21, MetricKind::L2] {
+            for k in [6, 12, 40] {
+                let p = partition(&mesh, k, metric, 0);
+                let t = meshing::DEFAULT_CHORD_THRESHOLD;
+                let run = |chord| {
+                    let mut options = MeshingOptions::default();
+                    options.chord = chord;
+                    meshing::extract_mesh(&mesh, &p.labels, &p.proxies, &options).unwrap()
+                };
+                let paper = run(ChordCriterion::Paper { threshold: t });
+                let balanced = run(ChordCriterion::Balanced { threshold: t });
+                assert!(
+                    balanced.validation.ok,
+                    "{name} {metric} k={k}: {:?}",
+                    balanced.validation.problems
+                );
+                assert!(
+                    balanced.refinement.chord_anchors >= paper.refinement.chord_anchors,
+                    "{name} {metric} k={k}: {} < {}",
+                    balanced.refinement.chord_anchors,
+                    paper.refinement.chord_anchors
+                );
+            }
+        }
+    }
+}

@@ -382,3 +382,50 @@ fn deviation_criterion_is_valid_and_within_its_threshold_on_shared_meshes() {
     // and long input slivers were checked at their centroids only; 1.02 % since)
     assert!(bad.is_empty(), "runs over 1.5x the threshold: {bad:?}");
 }
+
+/// The default chords (balanced) on a piecewise-planar CAD part: blade at k = 200 is exact
+/// (every crease and border kink gets its vertex) where the paper's test cuts a border corner
+/// (H = 0.20 % of the diagonal), for about the same vertices.
+#[test]
+#[cfg_attr(
+    debug_assertions,
+    ignore = "release-mode test: cargo test --release --test meshing_shared"
+)]
+fn balanced_chords_make_the_blade_exact() {
+    let Some(dir) = support::shared_meshes() else {
+        eprintln!("no shared meshes; skipped");
+        return;
+    };
+    let Some(entry) = support::manifest(&dir)
+        .into_iter()
+        .find(|e| e.name == "blade")
+    else {
+        eprintln!("no blade in the shared meshes; skipped");
+        return;
+    };
+    let mesh = support::load(&entry.path);
+    for metric in [MetricKind::L21, MetricKind::L2] {
+        let mut options = PartitionOptions::default();
+        options.k = Some(200);
+        options.model.metric = metric;
+        let (p, _) = vsamesh::partition(&mesh, &options).unwrap();
+        let run = |chord: meshing::ChordCriterion| {
+            let mut meshing = MeshingOptions::default();
+            meshing.chord = chord;
+            let m = meshing::extract_mesh(&mesh, &p.labels, &p.proxies, &meshing).unwrap();
+            assert!(m.validation.ok, "{chord:?}: {:?}", m.validation.problems);
+            let out = TriMesh::new(m.mesh.positions.clone(), m.triangles.clone()).unwrap();
+            let h = vsamesh::eval::hausdorff(&mesh, &out, &Default::default())
+                .unwrap()
+                .hausdorff_relative;
+            (m.validation.vertices, h)
+        };
+        let t = meshing::DEFAULT_CHORD_THRESHOLD;
+        let (vb, hb) = run(MeshingOptions::default().chord);
+        let (vp, hp) = run(meshing::ChordCriterion::Paper { threshold: t });
+        eprintln!("blade k=200 {metric}: balanced {vb} V, H {hb:.2e}; paper {vp} V, H {hp:.2e}");
+        assert!(hb < 1e-5, "{metric}: balanced H {hb}");
+        assert!(hp > 1e-3, "{metric}: paper H {hp}");
+        assert!(vb as f64 <= 1.05 * vp as f64, "{metric}: {vb} vs {vp} vertices");
+    }
+}

@@ -599,7 +599,7 @@ impl Engine {
                     return Err(bad(format!("chord_threshold = {threshold}: expected >= 0")));
                 }
                 let mut options = MeshingOptions::default();
-                options.chord = ChordCriterion::Paper { threshold };
+                options.chord = ChordCriterion::Balanced { threshold };
                 options.output = if triangles {
                     OutputKind::Triangles
                 } else {

@@ -516,7 +516,7 @@ class Approximator:
     def extract_mesh(
         self,
         *,
-        chord_criterion: str = "paper",
+        chord_criterion: str = "balanced",
         chord_threshold: Optional[float] = None,
         polygon_angle: float = 20.0,
         flip_edges: bool = True,
@@ -528,13 +528,15 @@ class Approximator:
         constrained Delaunay triangulation, edge flips, polygons.
 
         Args:
-            chord_criterion: ``"paper"`` (default: split boundary arcs while
-                ``d·sin(N_i, N_j)/|ab|`` exceeds the threshold), ``"distance"`` (while
+            chord_criterion: ``"balanced"`` (default: the paper's test, and a split
+                wherever ``d·sin(N_i, N_j)`` exceeds the partition's own deviation, the
+                farthest input vertex from its region's plane), ``"paper"`` (split boundary
+                arcs while ``d·sin(N_i, N_j)/|ab|`` exceeds the threshold), ``"distance"`` (while
                 ``d / diagonal`` does) or ``"deviation"`` (split boundary arcs, and add anchors
                 inside regions, until the output and the input are within
                 ``threshold · diagonal`` of each other both ways, measured locally).
-            chord_threshold: >= 0; ``None`` (default) for 0.01 (deviation), 0.2 (paper) or
-                0.005 (distance). Smaller is finer.
+            chord_threshold: >= 0; ``None`` (default) for 0.01 (deviation), 0.2 (balanced,
+                paper) or 0.005 (distance). Smaller is finer.
             max_deviation: a target, fraction of the bounding-box diagonal (> 0): the meshing
                 is refined until the output's measured symmetric Hausdorff distance to the
                 input is at most this (``OutputMesh.hausdorff_relative``,
@@ -1016,7 +1018,7 @@ def approximate(
     progress: Optional[ProgressCallback] = None,
     convergence: Optional[float] = None,
     components: str = "auto",
-    chord_criterion: str = "paper",
+    chord_criterion: str = "balanced",
     chord_threshold: Optional[float] = None,
     polygon_angle: float = 20.0,
     flip_edges: bool = True,

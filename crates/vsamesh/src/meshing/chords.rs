@@ -12,6 +12,11 @@
 //!   `N_j` the normals of the proxies on both sides. An arc on the mesh boundary has no second
 //!   proxy; it uses `sin = 1`, i.e. the boundary curve is treated like a sharp crease, because
 //!   it is a silhouette of the output whose shape matters as much as any feature line;
+//! * [`ChordCriterion::Balanced`]: the paper's test, or `d · sin(N_i, N_j)` exceeds the
+//!   partition's flatness `ε` (the largest distance of an input vertex to its region's proxy
+//!   plane, over all regions; at least [`FLATNESS_FLOOR`] · diagonal, so that rounding noise on
+//!   an exactly planar part splits nothing). Only arcs that stray farther than the regions
+//!   themselves do get more anchors: a border's corner or a crease's kink between flat regions;
 //! * [`ChordCriterion::Distance`]: `d / diagonal` exceeds the threshold (diagonal of the input's
 //!   bounding box).
 //!
@@ -28,6 +33,10 @@ use super::{ChordCriterion, FastMap};
 use crate::geometry::Plane;
 use crate::geometry::{self, Vec3};
 use rayon::prelude::*;
+
+/// Smallest flatness bound of [`ChordCriterion::Balanced`], relative to the diagonal (well
+/// above the rounding of single-precision coordinates, far below any visible deviation).
+pub(crate) const FLATNESS_FLOOR: f64 = 1e-6;
 
 /// The arcs of all loops between consecutive anchor occurrences.
 #[derive(Debug, Clone, Default)]
@@ -121,6 +130,10 @@ pub(crate) fn subdivide(
     diagonal: f64,
 ) -> (Arcs, usize, usize) {
     let arcs = Arcs::new(surf, loops, is_anchor);
+    let bound = match criterion {
+        ChordCriterion::Balanced { .. } => flatness(surf, planes).max(FLATNESS_FLOOR * diagonal),
+        _ => f64::INFINITY,
+    };
     let new: Vec<Vec<u32>> = (0..arcs.count())
         .into_par_iter()
         .map(|a| {
@@ -140,7 +153,7 @@ pub(crate) fn subdivide(
                 let nj = planes[surf.patch_label[other as usize] as usize].normal;
                 geometry::norm(geometry::cross(ni, nj)).min(1.0)
             };
-            split_arc(surf, loops, &arcs, a, criterion, sin, diagonal)
+            split_arc(surf, loops, &arcs, a, criterion, sin, diagonal, bound)
         })
         .collect();
     let mut by_criterion = 0;
@@ -198,7 +211,26 @@ pub(crate) fn subdivide(
     (Arcs::new(surf, loops, is_anchor), by_criterion, by_fixup)
 }
 
+/// The partition's flatness: the largest distance of a vertex of a patch's faces to the plane
+/// of the patch's proxy (input positions). O(F), parallel over patches.
+pub(crate) fn flatness(surf: &Surface, planes: &[Plane]) -> f64 {
+    (0..surf.num_patches())
+        .into_par_iter()
+        .map(|p| {
+            let plane = &planes[surf.patch_label[p] as usize];
+            surf.patch_faces[surf.patch_off[p] as usize..surf.patch_off[p + 1] as usize]
+                .iter()
+                .flat_map(|&f| &surf.cv[3 * f as usize..3 * f as usize + 3])
+                .map(|&v| plane.signed_distance(surf.pos[v as usize]).abs())
+                .fold(0.0, f64::max)
+        })
+        .reduce(|| 0.0, f64::max)
+}
+
 /// Recursive chord subdivision of one arc by an explicit stack; returns the vertices to anchor.
+/// `bound`: the absolute bound on `d · sin` of [`ChordCriterion::Balanced`] (infinite for the
+/// other criteria).
+#[allow(clippy::too_many_arguments)]
 fn split_arc(
     surf: &Surface,
     loops: &Loops,
@@ -207,6 +239,7 @@ fn split_arc(
     criterion: ChordCriterion,
     sin: f64,
     diagonal: f64,
+    bound: f64,
 ) -> Vec<u32> {
     let len = arcs.len[a] as usize;
     if len < 2 {
@@ -229,7 +262,8 @@ fn split_arc(
             }
         }
         let value = match criterion {
-            ChordCriterion::Paper { .. } => {
+            ChordCriterion::Balanced { .. } if d * sin > bound => f64::INFINITY,
+            ChordCriterion::Paper { .. } | ChordCriterion::Balanced { .. } => {
                 let ab = geometry::distance(pa, pb);
                 if ab > 0.0 {
                     d * sin / ab

@@ -8,8 +8,9 @@
 //!   small L²,¹ clustering of its normals ([`RefineCounts::split_regions`]);
 //! * `anchors` — region boundary loops, junction anchors, at least three anchors per loop,
 //!   anchor positions (projection onto the incident proxies, with a safeguard);
-//! * `chords` — recursive chord subdivision of the boundary arcs (paper criterion or plain
-//!   distance), and a fix-up so that no two chords join the same anchors;
+//! * `chords` — recursive chord subdivision of the boundary arcs (the paper's criterion, alone
+//!   or with the partition's flatness as an absolute bound — the default — or plain distance),
+//!   and a fix-up so that no two chords join the same anchors;
 //! * [`cdt`](self) — discrete constrained Delaunay triangulation by multi-source flooding, and
 //!   each triangle's *reference*: the area vector of the input surface it replaces;
 //! * `refine` — per-region checks, then local refinement of the regions that fail: anchors
@@ -17,7 +18,7 @@
 //!   bad triangle, between two cells that must not touch), only those regions and their
 //!   neighbours re-flooded; the few regions that still fail are triangulated in their plane or
 //!   by simplifying their own input faces (`collapse`); then, under
-//!   [`ChordCriterion::Deviation`] (the default), the deviation refinement: anchors where the
+//!   [`ChordCriterion::Deviation`], the deviation refinement: anchors where the
 //!   output and the input are farther apart than the threshold, on arcs and inside regions;
 //! * `flips` — compactness-improving edge flips inside regions;
 //! * `polygons` — quads, then larger convex polygons within an angle bound;
@@ -89,6 +90,18 @@ pub enum ChordCriterion {
         /// Threshold, ≥ 0.
         threshold: f64,
     },
+    /// The paper's test, and besides it a split wherever `d · sin(N_i, N_j)` exceeds the
+    /// partition's own deviation: the largest distance of an input vertex to its region's proxy
+    /// plane (`sin = 1` on the mesh boundary, as in the paper's test). The regions' flatness
+    /// sets how close to the input the output can come at this k; a chord that strays farther
+    /// than that would be the worst part of the output, one that strays less costs no more
+    /// than the regions already do. So piecewise-planar parts come out exact (each kink of a
+    /// border or crease gets its vertex), and curved ones get about the paper's vertices.
+    /// `threshold` is the paper test's. The default.
+    Balanced {
+        /// Threshold of the paper's test, ≥ 0.
+        threshold: f64,
+    },
     /// Split while `d / diagonal` exceeds `threshold` (`diagonal`: the input's bounding-box
     /// diagonal), whatever the angle between the proxies. Range ≥ 0; e.g. 0.005.
     Distance {
@@ -112,6 +125,7 @@ impl ChordCriterion {
     pub fn threshold(self) -> f64 {
         match self {
             ChordCriterion::Paper { threshold }
+            | ChordCriterion::Balanced { threshold }
             | ChordCriterion::Distance { threshold }
             | ChordCriterion::Deviation { threshold } => threshold,
         }
@@ -119,10 +133,11 @@ impl ChordCriterion {
 }
 
 impl ChordCriterion {
-    /// The criterion's name: `"paper"`, `"distance"` or `"deviation"`.
+    /// The criterion's name: `"balanced"`, `"paper"`, `"distance"` or `"deviation"`.
     pub fn name(self) -> &'static str {
         match self {
             ChordCriterion::Paper { .. } => "paper",
+            ChordCriterion::Balanced { .. } => "balanced",
             ChordCriterion::Distance { .. } => "distance",
             ChordCriterion::Deviation { .. } => "deviation",
         }
@@ -132,6 +147,7 @@ impl ChordCriterion {
     pub fn with_threshold(self, threshold: f64) -> Self {
         match self {
             ChordCriterion::Paper { .. } => ChordCriterion::Paper { threshold },
+            ChordCriterion::Balanced { .. } => ChordCriterion::Balanced { threshold },
             ChordCriterion::Distance { .. } => ChordCriterion::Distance { threshold },
             ChordCriterion::Deviation { .. } => ChordCriterion::Deviation { threshold },
         }
@@ -140,7 +156,9 @@ impl ChordCriterion {
 
 /// The error of parsing an unknown chord criterion name.
 #[derive(Debug, Clone, PartialEq, Eq, Error)]
-#[error("unknown chord criterion {0:?}: expected \"deviation\", \"paper\" or \"distance\"")]
+#[error(
+    "unknown chord criterion {0:?}: expected \"balanced\", \"deviation\", \"paper\" or \"distance\""
+)]
 pub struct UnknownChordCriterion(pub String);
 
 impl std::str::FromStr for ChordCriterion {
@@ -150,6 +168,9 @@ impl std::str::FromStr for ChordCriterion {
     fn from_str(s: &str) -> Result<Self, Self::Err> {
         match s.to_ascii_lowercase().as_str() {
             "paper" => Ok(ChordCriterion::Paper {
+                threshold: DEFAULT_CHORD_THRESHOLD,
+            }),
+            "balanced" => Ok(ChordCriterion::Balanced {
                 threshold: DEFAULT_CHORD_THRESHOLD,
             }),
             "distance" => Ok(ChordCriterion::Distance {
@@ -182,16 +203,18 @@ impl std::str::FromStr for OutputKind {
 }
 
 impl Default for ChordCriterion {
-    /// The paper's criterion. (The deviation criterion is not the default yet: see the README's
-    /// "Faithful meshing" for what it does not meet.)
+    /// [`ChordCriterion::Balanced`]: the paper's test plus the partition's flatness. (The
+    /// deviation criterion is not the default: see the README's "Faithful meshing" for its
+    /// cost.)
     fn default() -> Self {
-        ChordCriterion::Paper {
+        ChordCriterion::Balanced {
             threshold: DEFAULT_CHORD_THRESHOLD,
         }
     }
 }
 
-/// Default threshold of [`ChordCriterion::Paper`].
+/// Default threshold of [`ChordCriterion::Paper`] and of the paper's test in
+/// [`ChordCriterion::Balanced`].
 pub const DEFAULT_CHORD_THRESHOLD: f64 = 0.2;
 
 /// Default threshold of [`ChordCriterion::Distance`] (fraction of the bounding-box diagonal).
@@ -214,7 +237,7 @@ pub enum OutputKind {
 #[derive(Debug, Clone, PartialEq)]
 #[non_exhaustive]
 pub struct MeshingOptions {
-    /// Chord subdivision. Default: [`ChordCriterion::Paper`] with threshold
+    /// Chord subdivision. Default: [`ChordCriterion::Balanced`] with threshold
     /// [`DEFAULT_CHORD_THRESHOLD`] (0.2).
     pub chord: ChordCriterion,
     /// Polygons or triangles. Default polygons.
@@ -419,6 +442,7 @@ mod tests {
     fn option_enums_parse_their_names() {
         for c in [
             ChordCriterion::Paper { threshold: 0.2 },
+            ChordCriterion::Balanced { threshold: 0.2 },
             ChordCriterion::Distance { threshold: 0.005 },
             ChordCriterion::Deviation { threshold: 0.01 },
         ] {
