@@ -125,6 +125,8 @@ pub enum AssignArg {
     Flood,
     /// Boundary faces move to a better-fitting adjacent region (fast; never raises the error).
     Boundary,
+    /// Floods while each lowers the error by 5 % or more, then boundary relaxation (default).
+    Auto,
 }
 
 /// `--teleport-flood`: how a teleportation re-partitions the mesh.
@@ -176,10 +178,12 @@ pub struct PartitionOpts {
     /// (run all iterations). Range >= 0.
     #[arg(allow_negative_numbers = true, long, value_name = "T")]
     pub tolerance: Option<f64>,
-    /// How each Lloyd iteration reassigns faces: `flood` (the paper's, exact) or `boundary`
-    /// (relax the region boundaries only: much faster, the error never rises, the partition
-    /// differs). Default flood.
-    #[arg(long, value_enum, ignore_case = true, default_value_t = AssignArg::Flood)]
+    /// How each Lloyd iteration reassigns faces: `auto` (the paper's floods while each lowers
+    /// the error by 5 % or more, then boundary relaxation; teleportations are not followed by
+    /// a flood), `flood` (the paper's, exact, every iteration) or `boundary` (one flood after
+    /// every change, then relax the region boundaries only: the error never rises, the
+    /// partition differs). Default auto.
+    #[arg(long, value_enum, ignore_case = true, default_value_t = AssignArg::Auto)]
     pub assign: AssignArg,
     /// Absolute distortion target: insert proxies until the distortion is at most E (the
     /// smallest k found by insertion; -k bounds the search, with a warning when the bound

@@ -31,6 +31,7 @@ pub fn assignment(a: AssignArg) -> Assignment {
     match a {
         AssignArg::Flood => Assignment::Flood,
         AssignArg::Boundary => Assignment::Boundary,
+        AssignArg::Auto => Assignment::Auto,
     }
 }
 

@@ -322,7 +322,7 @@ def region_pieces(mesh: trimesh.Trimesh, labels: np.ndarray) -> int:
 @pytest.mark.parametrize("metric", METRICS)
 def test_assign_boundary(metric: str) -> None:
     v, f = bumpy_sphere(10)
-    flood = vsamesh.partition(v, f, k=30, metric=metric, teleport_every=0)
+    flood = vsamesh.partition(v, f, k=30, metric=metric, teleport_every=0, assign="flood")
     r = vsamesh.partition(v, f, k=30, metric=metric, teleport_every=0, assign="boundary")
     check_result(r, len(f))
     assert len(r.history) == 20
@@ -340,7 +340,7 @@ def test_assign_boundary(metric: str) -> None:
 def test_approximator_set_assignment() -> None:
     v, f = bumpy_sphere(8)
     ap = vsamesh.Approximator(v, f)
-    assert ap.assignment == "flood"
+    assert ap.assignment == "auto"
     ap.set_assignment("boundary")
     assert ap.assignment == "boundary"
     ap.seed(12)

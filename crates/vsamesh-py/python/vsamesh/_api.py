@@ -225,7 +225,8 @@ class Approximator:
             many iterations (0 = never); default 5, as :func:`partition`.
         teleport_max: most proxies one teleportation step moves; default 1000, as
             :func:`partition` (1: the paper's single teleportation).
-        assign: ``"flood"`` (default) or ``"boundary"``, see :meth:`set_assignment`.
+        assign: ``"auto"`` (default), ``"flood"`` or ``"boundary"``, see
+            :meth:`set_assignment`.
         keep_best: the ``run`` methods end in the state of least distortion met (as
             :func:`partition`); default ``True``. ``False``: the state of the last iteration.
         threads: worker threads of the long calls (``None``, default: all cores, or
@@ -274,7 +275,7 @@ class Approximator:
         smooth_faces: int = DEFAULT_SMOOTH_FACES,
         teleport_every: int = DEFAULT_TELEPORT_EVERY,
         teleport_max: int = DEFAULT_TELEPORT_MAX,
-        assign: str = "flood",
+        assign: str = "auto",
         keep_best: bool = True,
         threads: Optional[int] = None,
         components: str = "auto",
@@ -376,7 +377,8 @@ class Approximator:
 
     def iterate(self) -> float:
         """One Lloyd iteration (re-seed each region at its best face, flood, refit; or, with
-        :meth:`set_assignment` ``"boundary"``, relax the region boundaries, refit); returns
+        :meth:`set_assignment` ``"boundary"``, relax the region boundaries, refit; with
+        ``"auto"`` the first while floods pay, then the second); returns
         the new total distortion. Raises :class:`ApproxError` before :meth:`seed`."""
         return self._engine.iterate()
 
@@ -436,15 +438,17 @@ class Approximator:
         self._engine.set_teleport_max(_arrays.as_int("n", n, 1))
 
     def set_assignment(self, assignment: str) -> None:
-        """Sets how Lloyd iterations reassign faces: ``"flood"`` (default, the paper's:
-        re-seed and flood the whole mesh) or ``"boundary"`` (after one flood, move faces on
-        region boundaries to better-fitting adjacent regions: much faster, never raises the
-        distortion, reaches a different partition)."""
+        """Sets how Lloyd iterations reassign faces: ``"auto"`` (default: the paper's floods
+        while each lowers the distortion by 5 % or more, then boundary relaxation; README,
+        "Assignment: auto"), ``"flood"`` (the paper's: re-seed and flood the whole mesh every
+        iteration) or ``"boundary"`` (after one flood, move faces on region boundaries to
+        better-fitting adjacent regions: much faster, never raises the distortion, reaches a
+        different partition)."""
         self._engine.set_assignment(_arrays.as_str("assignment", assignment))
 
     @property
     def assignment(self) -> str:
-        """``"flood"`` or ``"boundary"`` (see :meth:`set_assignment`)."""
+        """``"auto"``, ``"flood"`` or ``"boundary"`` (see :meth:`set_assignment`)."""
         return self._engine.assignment
 
     # proxy operations (paper §3.5)
@@ -764,9 +768,11 @@ Args:
             the number of components and ``raise_k`` is off), ``"proximity"`` (always link
             nearby components, bridging far ones) or ``"separate"`` (one proxy per component
             at least). README, "Many parts: proximity adjacency".
-        assign: how each Lloyd iteration reassigns faces: ``"flood"`` (default, the paper's)
-            or ``"boundary"`` (one flood, then boundary relaxation: much faster, never raises
-            the distortion, a different partition; README, "Assignment").
+        assign: how each Lloyd iteration reassigns faces: ``"auto"`` (default: floods while
+            each lowers the distortion by 5 % or more, then boundary relaxation; README,
+            "Assignment: auto"), ``"flood"`` (the paper's, every iteration) or ``"boundary"``
+            (one flood, then boundary relaxation: much faster, never raises the distortion, a
+            different partition; README, "Assignment").
         threads: worker threads for this call (``None``, default: all cores, or
             ``RAYON_NUM_THREADS``); the result does not depend on it.
         progress: called on the calling thread with a :class:`Progress` after seeding, each
@@ -940,7 +946,7 @@ def partition(
     smooth_faces: int = DEFAULT_SMOOTH_FACES,
     weights: Optional[ArrayLike] = None,
     raise_k: bool = False,
-    assign: str = "flood",
+    assign: str = "auto",
     threads: Optional[int] = None,
     progress: Optional[ProgressCallback] = None,
     convergence: Optional[float] = None,
@@ -1013,7 +1019,7 @@ def approximate(
     smooth_faces: int = DEFAULT_SMOOTH_FACES,
     weights: Optional[ArrayLike] = None,
     raise_k: bool = False,
-    assign: str = "flood",
+    assign: str = "auto",
     threads: Optional[int] = None,
     progress: Optional[ProgressCallback] = None,
     convergence: Optional[float] = None,

@@ -111,7 +111,7 @@ def partition_points(
     teleport_max: int = _vsamesh.DEFAULT_TELEPORT_MAX,
     weights: Optional[ArrayLike] = None,
     raise_k: bool = False,
-    assign: str = "flood",
+    assign: str = "auto",
     estimate_normals: bool = False,
     density_weights: bool = True,
     threads: Optional[int] = None,

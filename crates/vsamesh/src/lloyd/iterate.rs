@@ -2,6 +2,7 @@
 //! every proxy (§3.4), the run loops and the bookkeeping of per-region statistics.
 
 use super::approximator::Approximator;
+use super::options::AUTO_FLOOD_GAIN;
 use super::{ApproxError, Assignment};
 use crate::flood::{self, UNASSIGNED};
 use crate::metric::{self, MetricKind, Moments, Plane};
@@ -12,8 +13,9 @@ use std::ops::ControlFlow;
 impl Approximator {
     /// One Lloyd iteration: with [`Assignment::Flood`], re-seed each region at its face of
     /// least error, flood with the current proxies, refit; with [`Assignment::Boundary`],
-    /// relax the region boundaries against the current proxies, refit. Returns the new total
-    /// distortion.
+    /// relax the region boundaries against the current proxies, refit; with
+    /// [`Assignment::Auto`], the first while floods still pay, then the second. Returns the
+    /// new total distortion.
     pub fn iterate(&mut self) -> Result<f64, ApproxError> {
         if !self.is_seeded() {
             return Err(ApproxError::NotSeeded);
@@ -29,9 +31,17 @@ impl Approximator {
     /// moments give), until [`Approximator::settle`].
     pub(super) fn step(&mut self) -> f64 {
         let e = if self.next_step_floods() {
+            let before = self.internal_error();
             let e = self.flood_step();
             // a boundary iteration after this one relaxes the flooded partition
-            self.flooded = self.assignment == Assignment::Boundary;
+            self.flooded = match self.assignment {
+                Assignment::Flood => false,
+                Assignment::Boundary => true,
+                // relaxation from the first flood that lowers the distortion by less than
+                // the fraction AUTO_FLOOD_GAIN (or raises it); `<=`: a zero-error partition
+                // relaxes (a no-op) instead of flooding again
+                Assignment::Auto => before - e <= AUTO_FLOOD_GAIN * before,
+            };
             e
         } else {
             self.relax_step()
@@ -83,8 +93,10 @@ impl Approximator {
         fit_errors.iter().sum()
     }
 
-    /// Whether the next [`Approximator::step`] floods: always with [`Assignment::Flood`], and
-    /// with [`Assignment::Boundary`] when the partition does not come from an iteration.
+    /// Whether the next [`Approximator::step`] floods: always with [`Assignment::Flood`]; with
+    /// [`Assignment::Boundary`] when the partition does not come from an iteration; with
+    /// [`Assignment::Auto`] also after floods that still lowered the distortion by
+    /// [`AUTO_FLOOD_GAIN`] or more (not after a teleportation: its flood counts).
     pub(super) fn next_step_floods(&self) -> bool {
         self.assignment == Assignment::Flood || !self.flooded
     }
@@ -270,7 +282,12 @@ impl Approximator {
             {
                 remember(self, current);
                 self.settle();
-                self.teleport_batch(self.teleport_max)?;
+                let moved = self.teleport_batch(self.teleport_max)?;
+                if moved > 0 && self.assignment == Assignment::Auto {
+                    // the teleportation's flood stands for the flood the next boundary
+                    // iteration would start with
+                    self.flooded = true;
+                }
                 current = self.internal_error();
             }
             if let Some(t) = tolerance {

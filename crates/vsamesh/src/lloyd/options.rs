@@ -63,8 +63,7 @@ impl FromStr for Seeding {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
 pub enum Assignment {
     /// The paper's (§3.3): re-seed every region at its face of least error and flood the whole
-    /// mesh again from those seeds. The default; O(F log F) per iteration.
-    #[default]
+    /// mesh again from those seeds. O(F log F) per iteration.
     Flood,
     /// One flood, then boundary relaxation (module `flood::relax`): the first iteration
     /// after seeding or any other change of the partition (insertion, merge, split,
@@ -76,7 +75,24 @@ pub enum Assignment {
     /// the distortion. The partition reached differs from the flood's (README, "Assignment",
     /// for the measured errors).
     Boundary,
+    /// Exact floods while they pay, then boundary relaxation: each iteration floods as
+    /// [`Assignment::Flood`] does until a flood lowers the distortion by less than the fraction
+    /// [`AUTO_FLOOD_GAIN`] of its value before (or raises it); the following iterations relax
+    /// the boundaries as [`Assignment::Boundary`] does (never raising the distortion). A
+    /// teleportation (a full flood of its own with [`TeleportFlood::Full`]) is followed by
+    /// relaxation, not by another flood; any other change of the partition (seeding,
+    /// insertion, merge, split) starts with floods again. After hierarchical seeding the first
+    /// flood usually gains less than that, so a default run is one flood, the teleportations'
+    /// floods and relaxation: on the 48 benchmark configurations its final distortion is
+    /// 0.92× [`Assignment::Flood`]'s (geometric mean) in about half the iteration time
+    /// (README, "Assignment: auto"). The default.
+    #[default]
+    Auto,
 }
+
+/// [`Assignment::Auto`] floods again after a flood that lowered the distortion by at least
+/// this fraction of its previous value.
+pub const AUTO_FLOOD_GAIN: f64 = 0.05;
 
 impl Assignment {
     /// Canonical lower-case name.
@@ -84,6 +100,7 @@ impl Assignment {
         match self {
             Assignment::Flood => "flood",
             Assignment::Boundary => "boundary",
+            Assignment::Auto => "auto",
         }
     }
 }
@@ -96,7 +113,7 @@ impl fmt::Display for Assignment {
 
 /// The error of parsing an unknown assignment name.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-#[error("unknown assignment {0:?}: expected \"flood\" or \"boundary\"")]
+#[error("unknown assignment {0:?}: expected \"auto\", \"flood\" or \"boundary\"")]
 pub struct UnknownAssignment(pub String);
 
 impl FromStr for Assignment {
@@ -106,6 +123,7 @@ impl FromStr for Assignment {
         match s.to_ascii_lowercase().as_str() {
             "flood" => Ok(Assignment::Flood),
             "boundary" => Ok(Assignment::Boundary),
+            "auto" => Ok(Assignment::Auto),
             _ => Err(UnknownAssignment(s.to_string())),
         }
     }
@@ -278,7 +296,8 @@ pub struct PartitionOptions {
     /// Lloyd iterations after seeding (the maximum when `tolerance` is set). Default
     /// [`DEFAULT_ITERATIONS`].
     pub iterations: usize,
-    /// How each Lloyd iteration reassigns faces. Default [`Assignment::Flood`] (the paper's).
+    /// How each Lloyd iteration reassigns faces. Default [`Assignment::Auto`] (the paper's
+    /// floods while they pay, then boundary relaxation).
     pub assignment: Assignment,
     /// Stop early once an iteration lowers the distortion by less than this fraction.
     /// Default: none (run all `iterations`). Range ≥ 0.
@@ -390,7 +409,7 @@ impl Default for PartitionOptions {
             seeding: Seeding::default(),
             seed: DEFAULT_SEED,
             iterations: DEFAULT_ITERATIONS,
-            assignment: Assignment::Flood,
+            assignment: Assignment::Auto,
             tolerance: None,
             teleport_every: DEFAULT_TELEPORT_EVERY,
             teleport_max: DEFAULT_TELEPORT_MAX,
