@@ -125,7 +125,7 @@ pub enum AssignArg {
     Flood,
     /// Boundary faces move to a better-fitting adjacent region (fast; never raises the error).
     Boundary,
-    /// Floods while each lowers the error by 5 % or more, then boundary relaxation (default).
+    /// Floods while each lowers the error by 5 % or more, then boundary relaxation.
     Auto,
 }
 
@@ -178,12 +178,13 @@ pub struct PartitionOpts {
     /// (run all iterations). Range >= 0.
     #[arg(allow_negative_numbers = true, long, value_name = "T")]
     pub tolerance: Option<f64>,
-    /// How each Lloyd iteration reassigns faces: `auto` (the paper's floods while each lowers
-    /// the error by 5 % or more, then boundary relaxation; teleportations are not followed by
-    /// a flood), `flood` (the paper's, exact, every iteration) or `boundary` (one flood after
-    /// every change, then relax the region boundaries only: the error never rises, the
-    /// partition differs). Default auto.
-    #[arg(long, value_enum, ignore_case = true, default_value_t = AssignArg::Auto)]
+    /// How each Lloyd iteration reassigns faces: `flood` (the paper's, exact, every
+    /// iteration), `auto` (the paper's floods while each lowers the error by 5 % or more, then
+    /// boundary relaxation; teleportations are not followed by a flood: lower distortion in
+    /// less time, but more ragged regions, whose meshes have more vertices) or `boundary` (one
+    /// flood after every change, then relax the region boundaries only: the error never rises,
+    /// the partition differs). Default flood.
+    #[arg(long, value_enum, ignore_case = true, default_value_t = AssignArg::Flood)]
     pub assign: AssignArg,
     /// Absolute distortion target: insert proxies until the distortion is at most E (the
     /// smallest k found by insertion; -k bounds the search, with a warning when the bound

@@ -340,7 +340,7 @@ def test_assign_boundary(metric: str) -> None:
 def test_approximator_set_assignment() -> None:
     v, f = bumpy_sphere(8)
     ap = vsamesh.Approximator(v, f)
-    assert ap.assignment == "auto"
+    assert ap.assignment == "flood"
     ap.set_assignment("boundary")
     assert ap.assignment == "boundary"
     ap.seed(12)

@@ -1,4 +1,5 @@
-//! `Assignment::Auto` (the default): floods while they pay, then boundary relaxation.
+//! `Assignment::Auto` (opt-in; the default is `Flood`): floods while they pay, then boundary
+//! relaxation.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use vsamesh::lloyd::options::AUTO_FLOOD_GAIN;
@@ -6,6 +7,7 @@ use vsamesh::{shapes, Assignment, MetricKind, PartitionOptions, Seeding, TriMesh
 
 fn opts(k: usize, metric: MetricKind, seeding: Seeding, seed: u64) -> PartitionOptions {
     let mut o = PartitionOptions::default();
+    o.assignment = Assignment::Auto;
     o.k = Some(k);
     o.model.metric = metric;
     o.seeding = seeding;
@@ -32,9 +34,11 @@ fn bits(h: &[f64]) -> Vec<u64> {
 }
 
 #[test]
-fn auto_is_the_default_and_parses() {
-    assert_eq!(PartitionOptions::default().assignment, Assignment::Auto);
-    assert_eq!(Assignment::default(), Assignment::Auto);
+fn auto_parses_and_flood_stays_the_default() {
+    // the default stays the paper's flood: auto's relaxed boundaries cost the output mesh
+    // vertices and faithfulness on scans (README, "Assignment")
+    assert_eq!(PartitionOptions::default().assignment, Assignment::Flood);
+    assert_eq!(Assignment::default(), Assignment::Flood);
     assert_eq!("auto".parse::<Assignment>().unwrap(), Assignment::Auto);
     assert_eq!("AUTO".parse::<Assignment>().unwrap(), Assignment::Auto);
     assert_eq!(Assignment::Auto.name(), "auto");

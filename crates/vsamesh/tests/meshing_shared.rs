@@ -426,6 +426,9 @@ fn balanced_chords_make_the_blade_exact() {
         eprintln!("blade k=200 {metric}: balanced {vb} V, H {hb:.2e}; paper {vp} V, H {hp:.2e}");
         assert!(hb < 1e-5, "{metric}: balanced H {hb}");
         assert!(hp > 1e-3, "{metric}: paper H {hp}");
-        assert!(vb as f64 <= 1.05 * vp as f64, "{metric}: {vb} vs {vp} vertices");
+        assert!(
+            vb as f64 <= 1.05 * vp as f64,
+            "{metric}: {vb} vs {vp} vertices"
+        );
     }
 }

@@ -225,7 +225,7 @@ class Approximator:
             many iterations (0 = never); default 5, as :func:`partition`.
         teleport_max: most proxies one teleportation step moves; default 1000, as
             :func:`partition` (1: the paper's single teleportation).
-        assign: ``"auto"`` (default), ``"flood"`` or ``"boundary"``, see
+        assign: ``"flood"`` (default), ``"auto"`` or ``"boundary"``, see
             :meth:`set_assignment`.
         keep_best: the ``run`` methods end in the state of least distortion met (as
             :func:`partition`); default ``True``. ``False``: the state of the last iteration.
@@ -275,7 +275,7 @@ class Approximator:
         smooth_faces: int = DEFAULT_SMOOTH_FACES,
         teleport_every: int = DEFAULT_TELEPORT_EVERY,
         teleport_max: int = DEFAULT_TELEPORT_MAX,
-        assign: str = "auto",
+        assign: str = "flood",
         keep_best: bool = True,
         threads: Optional[int] = None,
         components: str = "auto",
@@ -438,17 +438,17 @@ class Approximator:
         self._engine.set_teleport_max(_arrays.as_int("n", n, 1))
 
     def set_assignment(self, assignment: str) -> None:
-        """Sets how Lloyd iterations reassign faces: ``"auto"`` (default: the paper's floods
-        while each lowers the distortion by 5 % or more, then boundary relaxation; README,
-        "Assignment: auto"), ``"flood"`` (the paper's: re-seed and flood the whole mesh every
-        iteration) or ``"boundary"`` (after one flood, move faces on region boundaries to
+        """Sets how Lloyd iterations reassign faces: ``"flood"`` (default, the paper's: re-seed
+        and flood the whole mesh every iteration), ``"auto"`` (the paper's floods while each
+        lowers the distortion by 5 % or more, then boundary relaxation: lower distortion in less
+        time, more ragged regions; README, "Assignment") or ``"boundary"`` (after one flood, move faces on region boundaries to
         better-fitting adjacent regions: much faster, never raises the distortion, reaches a
         different partition)."""
         self._engine.set_assignment(_arrays.as_str("assignment", assignment))
 
     @property
     def assignment(self) -> str:
-        """``"auto"``, ``"flood"`` or ``"boundary"`` (see :meth:`set_assignment`)."""
+        """``"flood"``, ``"auto"`` or ``"boundary"`` (see :meth:`set_assignment`)."""
         return self._engine.assignment
 
     # proxy operations (paper §3.5)
@@ -768,9 +768,9 @@ Args:
             the number of components and ``raise_k`` is off), ``"proximity"`` (always link
             nearby components, bridging far ones) or ``"separate"`` (one proxy per component
             at least). README, "Many parts: proximity adjacency".
-        assign: how each Lloyd iteration reassigns faces: ``"auto"`` (default: floods while
-            each lowers the distortion by 5 % or more, then boundary relaxation; README,
-            "Assignment: auto"), ``"flood"`` (the paper's, every iteration) or ``"boundary"``
+        assign: how each Lloyd iteration reassigns faces: ``"flood"`` (default, the paper's,
+            every iteration), ``"auto"`` (floods while each lowers the distortion by 5 % or
+            more, then boundary relaxation; README, "Assignment") or ``"boundary"``
             (one flood, then boundary relaxation: much faster, never raises the distortion, a
             different partition; README, "Assignment").
         threads: worker threads for this call (``None``, default: all cores, or
@@ -946,7 +946,7 @@ def partition(
     smooth_faces: int = DEFAULT_SMOOTH_FACES,
     weights: Optional[ArrayLike] = None,
     raise_k: bool = False,
-    assign: str = "auto",
+    assign: str = "flood",
     threads: Optional[int] = None,
     progress: Optional[ProgressCallback] = None,
     convergence: Optional[float] = None,
@@ -1019,7 +1019,7 @@ def approximate(
     smooth_faces: int = DEFAULT_SMOOTH_FACES,
     weights: Optional[ArrayLike] = None,
     raise_k: bool = False,
-    assign: str = "auto",
+    assign: str = "flood",
     threads: Optional[int] = None,
     progress: Optional[ProgressCallback] = None,
     convergence: Optional[float] = None,

@@ -111,7 +111,7 @@ def partition_points(
     teleport_max: int = _vsamesh.DEFAULT_TELEPORT_MAX,
     weights: Optional[ArrayLike] = None,
     raise_k: bool = False,
-    assign: str = "auto",
+    assign: str = "flood",
     estimate_normals: bool = False,
     density_weights: bool = True,
     threads: Optional[int] = None,

@@ -63,7 +63,8 @@ impl FromStr for Seeding {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
 pub enum Assignment {
     /// The paper's (§3.3): re-seed every region at its face of least error and flood the whole
-    /// mesh again from those seeds. O(F log F) per iteration.
+    /// mesh again from those seeds. O(F log F) per iteration. The default.
+    #[default]
     Flood,
     /// One flood, then boundary relaxation (module `flood::relax`): the first iteration
     /// after seeding or any other change of the partition (insertion, merge, split,
@@ -85,8 +86,10 @@ pub enum Assignment {
     /// flood usually gains less than that, so a default run is one flood, the teleportations'
     /// floods and relaxation: on the 48 benchmark configurations its final distortion is
     /// 0.92× [`Assignment::Flood`]'s (geometric mean) in about half the iteration time
-    /// (README, "Assignment: auto"). The default.
-    #[default]
+    /// (README, "Assignment"). Not the default: the relaxed boundaries are more ragged, and the
+    /// output mesh of [`crate::meshing`] gets more vertices and a larger Hausdorff distance on
+    /// scans (armadillo k = 50 L²: 487 vertices at 8.9 % of the diagonal against the flood's
+    /// 296 at 5.1 %); for a segmentation alone it is the better choice.
     Auto,
 }
 
@@ -296,8 +299,7 @@ pub struct PartitionOptions {
     /// Lloyd iterations after seeding (the maximum when `tolerance` is set). Default
     /// [`DEFAULT_ITERATIONS`].
     pub iterations: usize,
-    /// How each Lloyd iteration reassigns faces. Default [`Assignment::Auto`] (the paper's
-    /// floods while they pay, then boundary relaxation).
+    /// How each Lloyd iteration reassigns faces. Default [`Assignment::Flood`] (the paper's).
     pub assignment: Assignment,
     /// Stop early once an iteration lowers the distortion by less than this fraction.
     /// Default: none (run all `iterations`). Range ≥ 0.
@@ -409,7 +411,7 @@ impl Default for PartitionOptions {
             seeding: Seeding::default(),
             seed: DEFAULT_SEED,
             iterations: DEFAULT_ITERATIONS,
-            assignment: Assignment::Auto,
+            assignment: Assignment::Flood,
             tolerance: None,
             teleport_every: DEFAULT_TELEPORT_EVERY,
             teleport_max: DEFAULT_TELEPORT_MAX,

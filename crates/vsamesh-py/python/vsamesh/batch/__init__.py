@@ -132,7 +132,7 @@ def _options(kw: Dict[str, Any]) -> Tuple[Dict[str, Any], Dict[str, Any]]:
         "smooth_faces": _arrays.as_int("smooth_faces", kw["smooth_faces"], 1),
         "raise_k": bool(kw["raise_k"]),
         "components": _choice("components", kw["components"], ("auto", "proximity", "separate")),
-        "assign": _choice("assign", kw["assign"], ("flood", "boundary")),
+        "assign": _choice("assign", kw["assign"], ("auto", "flood", "boundary")),
         "chord_criterion": _choice("chord_criterion", kw["chord_criterion"], ("balanced", "paper", "distance")),
         "chord_threshold": _number("chord_threshold", kw["chord_threshold"], 0.0),
         "polygon_angle": _number("polygon_angle", kw["polygon_angle"], 0.0, 90.0),
