@@ -1,7 +1,8 @@
 """The paper's Fig. 15 as curves per mesh: symmetric Hausdorff distance (`vsamesh eval` at its
 defaults, Metro sampling, % of the bounding-box diagonal) against output vertex count V, for
-* vsamesh at its defaults (the paper's chords) and with `--chord-criterion deviation`, at
-  k in --ks, both metrics (--criteria: also with `--placement quadric`, "paper-quadric");
+* vsamesh with each chord criterion of --criteria (`balanced`, the default; `paper`, the paper's
+  test alone; `deviation`), at k in --ks, both metrics (also with `--placement quadric`:
+  "paper-quadric");
 * vsamesh `--max-deviation D` (k chosen by the command) for D in --max-dev;
 * CGAL's Surface_mesh_approximation (bench/cgal/vsa_driver, hierarchical seeding, 20
   iterations as in bench/run.py) at k in --cgal-ks;
@@ -31,6 +32,7 @@ BIN = os.environ.get("VSAMESH_BIN", str(REPO / "target/release/vsamesh"))
 MESHES = REPO.parent / "shared/meshes"
 DEFAULT_MESHES = "fandisk,mech-holes-shark,blade,max-planck-decimated,homer,armadillo,stanford-bunny"
 QEM = ("meshoptimizer", "pymeshlab", "fast-simplification")
+PLOT_FLOOR = 1e-3  # % of the diagonal
 CAD = {"fandisk", "mech-holes-shark", "blade", "anchor", "rotor", "couplingdown"}
 
 
@@ -206,7 +208,7 @@ def report(paths, plot, max_dev=None):
         cols = 4
         fig, axs = plt.subplots((n + cols - 1) // cols, cols, figsize=(4 * cols, 3.3 * ((n + cols - 1) // cols)))
         axs = axs.ravel()
-        style = {"vsamesh-paper": "o-", "vsamesh-paper-quadric": "o:",
+        style = {"vsamesh-balanced": "*-", "vsamesh-paper": "o-", "vsamesh-paper-quadric": "o:",
                  "vsamesh-deviation": "s-", "vsamesh-deviation-quadric": "s:",
                  "vsamesh-max-deviation": "D-",
                  "cgal": "^-", "meshoptimizer": "x--", "pymeshlab": "v--",
@@ -214,7 +216,8 @@ def report(paths, plot, max_dev=None):
         for ax, m in zip(axs, meshes):
             for tool, st in style.items():
                 for metric in ("l21", "l2") if tool.startswith(("vsamesh", "cgal")) else (None,):
-                    pts = sorted((x["V"], x["H"]) for x in ok if x["mesh"] == m and x["tool"] == tool
+                    # (an exact output, H ~ 0, is drawn at the plot's floor)
+                    pts = sorted((x["V"], max(x["H"], PLOT_FLOOR)) for x in ok if x["mesh"] == m and x["tool"] == tool
                                  and (metric is None or x.get("metric") == metric))
                     if pts:
                         lab = tool + (f" {metric}" if metric else "")
@@ -242,7 +245,7 @@ def main():
     r.add_argument("--meshes", default=DEFAULT_MESHES)
     r.add_argument("--metrics", default="l21,l2")
     r.add_argument("--ks", default="50,200,1000")
-    r.add_argument("--criteria", default="paper,deviation",
+    r.add_argument("--criteria", default="balanced,paper,deviation",
                    help="vsamesh variants: a chord criterion, optionally -PLACEMENT "
                         "(paper-quadric: --placement quadric)")
     r.add_argument("--cgal-ks", default="25,50,100,200,500,1000,2000")

@@ -176,9 +176,14 @@ impl<'a> PartitionProgress<'a> {
             }
             Step::Meshing => reporter.stage("meshing"),
             Step::Attempt(a) => reporter.log(&format!(
-                "deviation attempt {}: threshold {:.4} %, {} vertices, H {}{:.4} % ({})",
+                "deviation attempt {}: {}, {} vertices, H {}{:.4} % ({})",
                 a.attempt,
-                100.0 * a.threshold,
+                match a.chord {
+                    vsamesh::meshing::ChordCriterion::Deviation { threshold } => {
+                        format!("threshold {:.4} %", 100.0 * threshold)
+                    }
+                    c => format!("{} chords", c.name()),
+                },
                 a.vertices,
                 if a.below { "<= " } else { "" },
                 100.0 * a.hausdorff_relative,

@@ -191,6 +191,7 @@ const POINT_KEYS: &[&str] = &[
 /// What a deviation target adds to `output`.
 const DEVIATION_KEYS: &[&str] = &[
     "output.deviation_attempts",
+    "output.deviation_criterion",
     "output.deviation_threshold",
     "output.hausdorff_relative",
     "output.max_deviation",

@@ -163,8 +163,11 @@ pub struct DeviationReport {
     pub hausdorff_relative: f64,
     /// Whether the target was met.
     pub target_met: bool,
-    /// The working threshold of the output kept.
+    /// The working threshold of the output kept (0 when it is the default chords' output).
     pub deviation_threshold: f64,
+    /// The chord criterion of the output kept: `"balanced"` (the default chords were within
+    /// the target with the fewest vertices) or `"deviation"`.
+    pub deviation_criterion: &'static str,
     /// Meshing attempts made.
     pub deviation_attempts: usize,
 }
@@ -248,6 +251,7 @@ impl OutputReport {
                 hausdorff_relative: t.hausdorff_relative,
                 target_met: t.target_met,
                 deviation_threshold: t.threshold,
+                deviation_criterion: t.chord.name(),
                 deviation_attempts: t.attempts,
             }),
         }

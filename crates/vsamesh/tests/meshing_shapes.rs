@@ -681,6 +681,32 @@ fn notched_square() -> TriMesh {
     TriMesh::new(p.to_vec(), kept).unwrap()
 }
 
+/// A deviation target on a flat part: the default chords' output is exact with the fewest
+/// vertices, so the target keeps it (the deviation criterion would stop at its threshold with
+/// more vertices) and says so.
+#[test]
+fn a_deviation_target_keeps_the_default_chords_when_they_are_within() {
+    let mesh = notched_square();
+    let p = partition(&mesh, 1, MetricKind::L21, 0);
+    let t = meshing::extract_mesh_within(
+        &mesh,
+        &p.labels,
+        &p.proxies,
+        &MeshingOptions::default(),
+        0.01,
+    )
+    .unwrap();
+    assert!(t.target_met && t.meshing.validation.ok);
+    assert!(t.hausdorff_relative < 1e-9, "{}", t.hausdorff_relative);
+    assert_eq!(t.chord.name(), "balanced");
+    assert_eq!(t.threshold, 0.0);
+    let direct =
+        meshing::extract_mesh(&mesh, &p.labels, &p.proxies, &MeshingOptions::default()).unwrap();
+    assert_eq!(t.meshing.mesh.positions, direct.mesh.positions);
+    // the default chords' attempt, then at least one of the deviation criterion
+    assert!(t.attempts >= 2);
+}
+
 #[test]
 fn balanced_chords_keep_a_flat_parts_border_exact() {
     // k = 1 on the notched square: the partition is exact (flatness 0), so every arc vertex

@@ -432,3 +432,62 @@ fn balanced_chords_make_the_blade_exact() {
         );
     }
 }
+
+/// The polygons a user opens, triangulated as a viewer does (a fan from each polygon's first
+/// vertex).
+fn fan(m: &Meshing) -> TriMesh {
+    let p = &m.mesh;
+    let tris = (0..p.offsets.len() - 1)
+        .flat_map(|f| {
+            let face = &p.indices[p.offsets[f] as usize..p.offsets[f + 1] as usize];
+            (1..face.len() - 1).map(move |i| [face[0], face[i], face[i + 1]])
+        })
+        .collect();
+    TriMesh::new(p.positions.clone(), tris).unwrap()
+}
+
+/// A deviation target holds for the polygon output as a viewer triangulates it, also when
+/// the default chords' output is the one kept (pinion at 1 %: its polygons once read 1.02 %
+/// fanned while its triangles read 0.53 %).
+#[test]
+#[cfg_attr(
+    debug_assertions,
+    ignore = "release-mode test: cargo test --release --test meshing_shared"
+)]
+fn a_deviation_target_holds_for_fanned_polygons() {
+    let Some(dir) = support::shared_meshes() else {
+        eprintln!("no shared meshes; skipped");
+        return;
+    };
+    for support::Entry { name, path, .. } in support::manifest(&dir) {
+        if !["pinion", "fandisk", "blade"].contains(&name.as_str()) {
+            continue;
+        }
+        let mesh = support::load(&path);
+        let mut options = PartitionOptions::default();
+        options.k = Some(50);
+        let (p, _) = vsamesh::partition(&mesh, &options).unwrap();
+        for d in [0.005, 0.01] {
+            let t = meshing::extract_mesh_within(
+                &mesh,
+                &p.labels,
+                &p.proxies,
+                &MeshingOptions::default(),
+                d,
+            )
+            .unwrap();
+            assert!(t.target_met && t.meshing.validation.ok, "{name} {d}");
+            let h = vsamesh::eval::hausdorff(&mesh, &fan(&t.meshing), &Default::default())
+                .unwrap()
+                .hausdorff_relative;
+            eprintln!(
+                "{name} D={d}: {} chords, {} vertices, H {:.4} % (fanned {:.4} %)",
+                t.chord.name(),
+                t.meshing.validation.vertices,
+                100.0 * t.hausdorff_relative,
+                100.0 * h
+            );
+            assert!(h <= d, "{name} D = {d}: fanned polygons at {h}");
+        }
+    }
+}

@@ -97,6 +97,8 @@ pub enum ChordCriterion {
     /// than that would be the worst part of the output, one that strays less costs no more
     /// than the regions already do. So piecewise-planar parts come out exact (each kink of a
     /// border or crease gets its vertex), and curved ones get about the paper's vertices.
+    /// Polygons may be at most a quarter of that flatness thick (so that any triangulation of
+    /// them is as close to the input as the output's).
     /// `threshold` is the paper test's. The default.
     Balanced {
         /// Threshold of the paper's test, ≥ 0.
@@ -250,6 +252,9 @@ pub struct MeshingOptions {
     pub flip_edges: bool,
     /// Where the output vertices go (`refine::placement`). Default [`Placement::Anchors`].
     pub placement: Placement,
+    /// A bound of the deviation target on the thickness of the output polygons, fraction of
+    /// the diagonal, besides the chord criterion's own (none: only that).
+    pub(crate) post_gap: Option<f64>,
 }
 
 impl Default for MeshingOptions {
@@ -260,6 +265,7 @@ impl Default for MeshingOptions {
             polygon_angle_degrees: 20.0,
             flip_edges: true,
             placement: Placement::Anchors,
+            post_gap: None,
         }
     }
 }
@@ -584,8 +590,9 @@ pub enum MeshingError {
 }
 
 /// Largest surface displacement of an edge flip or of a polygon's non-planarity, as a fraction
-/// of the [`ChordCriterion::Deviation`] tolerance.
-const POST_GAP: f64 = 0.25;
+/// of the [`ChordCriterion::Deviation`] tolerance (of the partition's flatness under
+/// [`ChordCriterion::Balanced`]).
+pub(crate) const POST_GAP: f64 = 0.25;
 
 /// Most rounds of splitting regions that cover a whole closed component.
 const MAX_CLOSED_SPLITS: usize = 4;
@@ -744,12 +751,22 @@ pub(crate) fn extract_mesh_sharing(
     counts.merged_regions = merged_regions;
 
     // flips and polygons; under the deviation criterion neither may move the surface by more
-    // than a fraction of the tolerance the refinement reached
+    // than a fraction of the tolerance the refinement reached; polygons, under the balanced
+    // one, by more than that fraction of the partition's flatness (nor, with a deviation
+    // target, of the target): a viewer's triangulation of a polygon is then as close as ours
+    // (the flips are part of ours: bounding them too only made some outputs worse)
     let t_poly = Instant::now();
     let max_gap = match options.chord {
         ChordCriterion::Deviation { threshold } => POST_GAP * threshold * diagonal,
         _ => f64::INFINITY,
     };
+    let polygon_gap = match options.chord {
+        ChordCriterion::Balanced { .. } => {
+            POST_GAP * chords::flatness(&surf, &planes).max(chords::FLATNESS_FLOOR * diagonal)
+        }
+        _ => max_gap,
+    }
+    .min(options.post_gap.map_or(f64::INFINITY, |g| g * diagonal));
     let mut all: Vec<[u32; 3]> = Vec::new();
     let mut all_refs: Vec<Vec3> = Vec::new();
     let mut tri_patch: Vec<u32> = Vec::new();
@@ -787,7 +804,7 @@ pub(crate) fn extract_mesh_sharing(
             &anchor_set.pos,
             &chord_keys,
             options.polygon_angle_degrees.to_radians(),
-            max_gap,
+            polygon_gap,
         ),
         OutputKind::Triangles => polygons::Polygons {
             faces: all.iter().map(|t| t.to_vec()).collect(),

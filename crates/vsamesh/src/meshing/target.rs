@@ -1,14 +1,18 @@
 //! A deviation target: the meshing refined until the output's symmetric Hausdorff distance to
 //! the input, measured, is at most a given fraction of the bounding-box diagonal.
 //!
-//! [`extract_mesh_within`] runs [`extract_mesh`](super::extract_mesh) under
+//! [`extract_mesh_within`] first meshes with the default chords ([`ChordCriterion::Balanced`]:
+//! no deviation refinement; on piecewise-planar parts often exact, with the fewest vertices)
+//! and keeps that output as a candidate if the measure finds it within the target. Then it
+//! runs [`extract_mesh`](super::extract_mesh) under
 //! [`ChordCriterion::Deviation`] at a working threshold below the target (the refinement's
 //! local measure and the quarter-tolerance allowance of flips and polygons leave a margin),
 //! measures the output against the input as [`crate::eval::hausdorff`] does (vertex, edge and
 //! area samples both ways), and, while the measure exceeds the target (or the output is
 //! invalid), meshes again at a threshold scaled down by the overshoot; while it is well within
 //! (below [`SLACK`] of the target), at a larger threshold (fewer vertices), bisecting between
-//! the thresholds known to be within and over — at most [`MAX_ATTEMPTS`] times, and no further
+//! the thresholds known to be within and over — at most [`MAX_ATTEMPTS`] times (besides the
+//! default chords' attempt), and no further
 //! once a larger threshold cannot help (the output has no anchor the threshold chose, or
 //! [`MAX_IDLE`] increases in a row gave no fewer vertices). The result is the valid output
 //! within the target with the fewest vertices (else the last attempt), with whether the target
@@ -22,14 +26,17 @@
 //! value); the input's BVH and samples are built once and shared by every attempt (with the
 //! deviation refinement, and by the pipeline across candidate `k`s).
 
-use super::{extract_mesh_sharing, ChordCriterion, Meshing, MeshingError, MeshingOptions};
+use super::{
+    extract_mesh_sharing, ChordCriterion, Meshing, MeshingError, MeshingOptions, POST_GAP,
+};
 use crate::eval::hausdorff::{one_sided_max, SurfaceSamples};
 use crate::eval::{Bvh, DistanceOptions};
 use crate::mesh::TriMesh;
 use crate::proxy::Proxy;
 use std::sync::OnceLock;
 
-/// Most meshing attempts of [`extract_mesh_within`].
+/// Most deviation-criterion meshing attempts of [`extract_mesh_within`] (after its one attempt
+/// with the default chords).
 pub const MAX_ATTEMPTS: usize = 6;
 
 /// The first working threshold, as a fraction of the target.
@@ -59,8 +66,13 @@ pub struct TargetMeshing {
     pub hausdorff_relative: f64,
     /// Whether `hausdorff_relative` is within the target.
     pub target_met: bool,
-    /// The working threshold of the output kept (fraction of the diagonal).
+    /// The working threshold of the output kept (fraction of the diagonal); 0 when the output
+    /// kept is the default chords' ([`TargetMeshing::chord`]), which no threshold refined.
     pub threshold: f64,
+    /// The chord criterion of the output kept: [`ChordCriterion::Balanced`] (the default
+    /// chords were within the target with the fewest vertices) or
+    /// [`ChordCriterion::Deviation`].
+    pub chord: ChordCriterion,
     /// Meshing attempts made.
     pub attempts: usize,
 }
@@ -71,8 +83,11 @@ pub struct TargetMeshing {
 pub struct Attempt {
     /// The number of the attempt (from 1).
     pub attempt: usize,
-    /// Its working threshold (fraction of the diagonal).
+    /// Its working threshold (fraction of the diagonal); 0 for the default chords' attempt.
     pub threshold: f64,
+    /// Its chord criterion: the default ([`ChordCriterion::Balanced`], the first attempt) or
+    /// [`ChordCriterion::Deviation`] at `threshold`.
+    pub chord: ChordCriterion,
     /// Its output vertices.
     pub vertices: usize,
     /// Its measured symmetric Hausdorff distance over the diagonal, or, with `below`, a bound
@@ -86,9 +101,9 @@ pub struct Attempt {
 
 /// Meshes the partition (`labels`, `proxies`) of `mesh` so that the output is within
 /// `max_deviation` (fraction of the bounding-box diagonal, > 0) of the input, measured both
-/// ways; `options` gives every other meshing option (its chord criterion is replaced).
-/// Deterministic. Cost: one [`extract_mesh`](super::extract_mesh) and one Hausdorff measure
-/// per attempt.
+/// ways; `options` gives every other meshing option (its chord criterion is replaced: the
+/// default chords first, then the deviation criterion). Deterministic. Cost: one
+/// [`extract_mesh`](super::extract_mesh) and one Hausdorff measure per attempt.
 pub fn extract_mesh_within(
     mesh: &TriMesh,
     labels: &[u32],
@@ -150,10 +165,47 @@ impl<'a> TargetInput<'a> {
         let mut over = f64::INFINITY;
         // raising the threshold in a row without fewer vertices
         let mut idle = 0;
+        // the default chords: a candidate when within (exact on many CAD parts, where the
+        // deviation criterion would stop at its threshold with more vertices)
+        {
+            attempts += 1;
+            let chord = ChordCriterion::default();
+            // its polygons are at most POST_GAP of the target thick, and its triangulation must
+            // leave that margin: any triangulation of its polygons is then within the target
+            // too
+            let opts = MeshingOptions {
+                chord,
+                post_gap: Some(POST_GAP * max_deviation),
+                ..options.clone()
+            };
+            let meshing = extract_mesh_sharing(self.mesh, &self.bvh, labels, proxies, &opts)?;
+            let h = self.measure(&meshing, floor)?;
+            let target_met = h <= (1.0 - POST_GAP) * max_deviation && meshing.validation.ok;
+            on(Attempt {
+                attempt: attempts,
+                threshold: 0.0,
+                chord,
+                vertices: meshing.validation.vertices,
+                hausdorff_relative: h,
+                below: h <= floor,
+                within: target_met,
+            });
+            if target_met {
+                best = Some(TargetMeshing {
+                    meshing,
+                    hausdorff_relative: h,
+                    target_met,
+                    threshold: 0.0,
+                    chord,
+                    attempts,
+                });
+            }
+        }
         loop {
             attempts += 1;
+            let chord = ChordCriterion::Deviation { threshold };
             let opts = MeshingOptions {
-                chord: ChordCriterion::Deviation { threshold },
+                chord,
                 ..options.clone()
             };
             let meshing = extract_mesh_sharing(self.mesh, &self.bvh, labels, proxies, &opts)?;
@@ -162,6 +214,7 @@ impl<'a> TargetInput<'a> {
             on(Attempt {
                 attempt: attempts,
                 threshold,
+                chord,
                 vertices: meshing.validation.vertices,
                 hausdorff_relative: h,
                 below: h <= floor,
@@ -174,6 +227,7 @@ impl<'a> TargetInput<'a> {
                 hausdorff_relative: h,
                 target_met,
                 threshold,
+                chord,
                 attempts,
             };
             let next = if target_met {
@@ -203,7 +257,7 @@ impl<'a> TargetInput<'a> {
                 // halve the way to a threshold that was within
                 over = over.min(threshold);
                 last = Some(t);
-                match &best {
+                match best.as_ref().filter(|b| b.threshold > 0.0) {
                     Some(b) => {
                         let mid = 0.5 * (b.threshold + threshold);
                         (mid > 1.05 * b.threshold).then_some(mid)
@@ -212,7 +266,8 @@ impl<'a> TargetInput<'a> {
                 }
             };
             match next {
-                Some(n) if attempts < MAX_ATTEMPTS && n.is_finite() && n > 0.0 => threshold = n,
+                // (the first attempt was the default chords')
+                Some(n) if attempts <= MAX_ATTEMPTS && n.is_finite() && n > 0.0 => threshold = n,
                 _ => break,
             }
         }
