@@ -271,7 +271,8 @@ fn zero_area_faces_never_produce_nan() {
 }
 
 /// The closed-form least distortion (used to decide boundary moves) against the fitted
-/// proxy's error, on random, nearly flat, curved and degenerate regions.
+/// proxy's error, on random, nearly flat, curved and degenerate regions; and the fit's error
+/// alone (merge costs) is the fit's, bit for bit.
 #[test]
 fn closed_form_energy_equals_the_fit_error() {
     let mut r = rng(7);
@@ -280,6 +281,16 @@ fn closed_form_energy_equals_the_fit_error() {
         normal: [0.0, 0.0, 1.0],
     };
     let check = |m: &Moments, what: &str| {
+        for (alone, fit) in [
+            (L21::fit_error(m, &fallback), L21::fit(m, &fallback).error),
+            (L2::fit_error(m, &fallback), L2::fit(m, &fallback).error),
+        ] {
+            assert_eq!(
+                alone.to_bits(),
+                fit.to_bits(),
+                "{what}: {alone:e} vs {fit:e}"
+            );
+        }
         for (e, fit, noise) in [
             (
                 L21::energy(m),

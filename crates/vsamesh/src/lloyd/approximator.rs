@@ -231,6 +231,9 @@ pub struct Approximator {
     /// `prev_labels`), planes and seeds it started from (see `Approximator::flood_step`).
     /// Cleared when the flood's records or neighbours change.
     pub(super) fixed_point: Option<super::iterate::FixedPoint>,
+    /// What the last refit left, for the next one to keep the regions that did not change;
+    /// `None` before the first refit and after the face data change (weights).
+    pub(super) fitted: Option<Box<super::iterate::Fitted>>,
     /// Polled between steps of the long operations (see [`crate::cancel`]).
     pub(super) cancel: Cancel,
     /// Internal length = input length × `length_scale` (a power of two, see
@@ -447,6 +450,7 @@ impl Approximator {
             fit_errors: Vec::new(),
             prev_labels: Vec::new(),
             fixed_point: None,
+            fitted: None,
             cancel: Cancel::default(),
             length_scale: frame.length_scale,
             error_unit: frame.error_unit,
@@ -565,6 +569,8 @@ impl Approximator {
     }
 
     pub(super) fn apply_weights(&mut self, weights: Option<&[f64]>) {
+        // the areas change: no refit is to be reused
+        self.fitted = None;
         match weights {
             Some(w) => {
                 let raw = self

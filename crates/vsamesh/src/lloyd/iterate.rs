@@ -353,7 +353,16 @@ impl Approximator {
     /// kept their faces and their fitted plane since the last refit, so that their moments,
     /// plane and statistics are already those a full refit would give them (a fit from the
     /// same moments returns the plane it starts from).
+    ///
+    /// A full refit (`None`) refits only the regions whose faces or plane changed since the
+    /// last refit (see [`Approximator::reuse_fitted`]).
     pub(super) fn refit_regions(&mut self, dirty: Option<&[bool]>) {
+        let reused = if dirty.is_none() {
+            self.reuse_fitted()
+        } else {
+            None
+        };
+        let dirty = dirty.or(reused.as_deref());
         let k = self.planes.len();
         let (data, labels, metric) = (&self.data, &self.labels, self.metric);
         let moments = with_metric!(metric, M => flood::region_moments::<M>(data, labels, k, dirty));
@@ -382,6 +391,7 @@ impl Approximator {
                 .for_each(fit);
         }
         self.update_stats(dirty);
+        self.record_fitted();
     }
 
     /// Recomputes the statistics of the regions `dirty` flags (all with `None`) against the
@@ -396,6 +406,45 @@ impl Approximator {
                 .map(|(l, s)| if dirty[l] { s } else { self.stats[l] })
                 .collect(),
         };
+    }
+
+    /// Before a full refit: the regions that kept their faces and their fitted plane since the
+    /// last refit get back the moments and statistics it computed, which are bit for bit those
+    /// a full refit computes for them (the same faces summed in the same order, and a fit from
+    /// the same moments returns the plane it starts from). Returns the flags of the other
+    /// regions, to be refitted; `None` when every region changed or no refit is on record.
+    /// After a flood most regions change at first, few once the partition settles (homer
+    /// k = 200: 197 of 200 after the first flood step, 47 after the 20th).
+    fn reuse_fitted(&mut self) -> Option<Vec<bool>> {
+        let fitted = self.fitted.as_ref()?;
+        let k = self.planes.len();
+        if fitted.planes.len() != k || fitted.labels.len() != self.labels.len() {
+            return None;
+        }
+        let mut dirty: Vec<bool> = (fitted.planes.iter().zip(&self.planes))
+            .map(|(a, b)| !same_planes(std::slice::from_ref(a), std::slice::from_ref(b)))
+            .collect();
+        for (&l, &m) in self.labels.iter().zip(&fitted.labels) {
+            if l != m {
+                dirty[l as usize] = true;
+                dirty[m as usize] = true;
+            }
+        }
+        if dirty.iter().all(|&d| d) {
+            return None;
+        }
+        self.moments.clone_from(&fitted.moments);
+        self.stats.clone_from(&fitted.stats);
+        Some(dirty)
+    }
+
+    /// Records the state a refit left, for [`Approximator::reuse_fitted`].
+    fn record_fitted(&mut self) {
+        let f = self.fitted.get_or_insert_with(Box::default);
+        f.labels.clone_from(&self.labels);
+        f.planes.clone_from(&self.planes);
+        f.moments.clone_from(&self.moments);
+        f.stats.clone_from(&self.stats);
     }
 
     /// The plane of internal face `f` (seed proxy).
@@ -438,6 +487,16 @@ fn fits_serially(metric: MetricKind, n: usize) -> bool {
 pub(super) struct FixedPoint {
     planes: Vec<Plane>,
     seeds: Vec<(u32, u32)>,
+}
+
+/// The labels, fitted planes, moments and statistics a refit left (see
+/// [`Approximator::reuse_fitted`]).
+#[derive(Debug, Clone, Default)]
+pub(super) struct Fitted {
+    labels: Vec<u32>,
+    planes: Vec<Plane>,
+    moments: Vec<Moments>,
+    stats: Vec<flood::RegionStats>,
 }
 
 /// Whether two plane lists are equal bit for bit.
@@ -516,5 +575,50 @@ mod tests {
             }
         }
         assert!(skipped > 10, "{skipped} steps skipped");
+    }
+
+    /// A refit that keeps the regions unchanged since the last refit gives what a refit from
+    /// scratch gives (moments, planes and statistics bit for bit), after flood steps, boundary
+    /// steps and teleportations, with both metrics; and it does keep regions.
+    #[test]
+    fn refit_keeping_unchanged_regions_equals_a_refit_from_scratch() {
+        let mut kept = 0;
+        for metric in [MetricKind::L21, MetricKind::L2] {
+            for (mesh, k) in [
+                (crate::shapes::box_mesh(1.0, 2.0, 0.5, 5), 9),
+                (crate::shapes::icosphere(3), 24),
+                (crate::shapes::torus(2.0, 0.5, 24, 12), 16),
+            ] {
+                for assignment in [Assignment::Flood, Assignment::Boundary] {
+                    let options = ModelOptions {
+                        metric,
+                        ..ModelOptions::default()
+                    };
+                    let mut ap = Approximator::new(&mesh, &options).unwrap();
+                    ap.set_assignment(assignment);
+                    ap.seed(k, Seeding::Hierarchical, 2).unwrap();
+                    for i in 0..10 {
+                        let before = ap.fitted.clone();
+                        ap.iterate().unwrap();
+                        if i % 4 == 3 {
+                            ap.teleport_batch(4).unwrap();
+                        }
+                        let mut probe = ap.clone();
+                        probe.fitted = before;
+                        kept += probe
+                            .reuse_fitted()
+                            .map_or(0, |d| d.iter().filter(|&&d| !d).count());
+                        let mut scratch = ap.clone();
+                        scratch.fitted = None;
+                        scratch.refit();
+                        let what = format!("{metric:?} k = {k} {assignment:?}, step {i}");
+                        assert_eq!(bits(&ap).1, bits(&scratch).1, "{what}");
+                        assert_eq!(ap.moments, scratch.moments, "{what}");
+                        assert_eq!(ap.stats, scratch.stats, "{what}");
+                    }
+                }
+            }
+        }
+        assert!(kept > 50, "{kept} regions kept");
     }
 }

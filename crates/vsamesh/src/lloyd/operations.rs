@@ -154,13 +154,13 @@ impl Approximator {
             .moments
             .iter()
             .zip(&self.planes)
-            .map(|(m, p)| metric::fit(metric, m, p).error)
+            .map(|(m, p)| metric::fit_error(metric, m, p))
             .collect();
         self.adjacent_regions()
             .into_par_iter()
             .map(|(i, j)| {
                 let merged = self.moments[i].merged(&self.moments[j]);
-                let e = metric::fit(metric, &merged, &self.planes[i]).error;
+                let e = metric::fit_error(metric, &merged, &self.planes[i]);
                 MergeCandidate {
                     i,
                     j,
@@ -627,6 +627,8 @@ mod teleport_tests {
                     }
                 }
                 let mut refitted = ap.clone();
+                // a refit from scratch, not one that keeps unchanged regions
+                refitted.fitted = None;
                 refitted.refit();
                 assert_eq!(ap.stats, refitted.stats);
                 assert_eq!(ap.moments, refitted.moments);

@@ -7,7 +7,7 @@
 
 use super::{FaceData, Fit, Metric, MetricKind, Moments, Plane};
 use crate::geometry;
-use nalgebra::{Matrix3, SymmetricEigen};
+use nalgebra::{Matrix3, SymmetricEigen, Vector3};
 
 /// Packed L² face: with corner offsets `e_i = v_i − g` from the barycenter `g` (so `Σ e_i = 0`)
 /// and `d_i = a + δ_i` (`a` the barycenter's signed distance, `δ_i = N·e_i`), the exact
@@ -130,6 +130,17 @@ impl Metric for L2 {
         1e-12 * (m.second[0] + m.second[3] + m.second[5]).abs()
     }
 
+    /// [`L2::fit`]'s error from the eigenvalues alone: the same decomposition without the
+    /// eigenvectors' accumulation gives the same eigenvalues bit for bit, at about half the
+    /// cost.
+    fn fit_error(m: &Moments, _fallback: &Plane) -> f64 {
+        let Some(x) = m.barycenter() else {
+            return 0.0;
+        };
+        let eigenvalues = covariance(m, x).symmetric_eigenvalues();
+        eigenvalues[least(&eigenvalues)].max(0.0)
+    }
+
     /// §3.4: the barycenter `X` and the eigenvector of the covariance (appendix B) with the
     /// least eigenvalue as `N`; the error is that eigenvalue.
     fn fit(m: &Moments, fallback: &Plane) -> Fit {
@@ -139,31 +150,13 @@ impl Metric for L2 {
                 error: 0.0,
             };
         };
-        let s = m.second;
-        let a = m.area;
-        let c = Matrix3::new(
-            s[0] - a * x[0] * x[0],
-            s[1] - a * x[0] * x[1],
-            s[2] - a * x[0] * x[2],
-            s[1] - a * x[0] * x[1],
-            s[3] - a * x[1] * x[1],
-            s[4] - a * x[1] * x[2],
-            s[2] - a * x[0] * x[2],
-            s[4] - a * x[1] * x[2],
-            s[5] - a * x[2] * x[2],
-        );
-        let eig = SymmetricEigen::new(c);
-        let mut best = 0;
-        for i in 1..3 {
-            if eig.eigenvalues[i] < eig.eigenvalues[best] {
-                best = i;
-            }
-        }
+        let eig = SymmetricEigen::new(covariance(m, x));
+        let best = least(&eig.eigenvalues);
         let v = eig.eigenvectors.column(best);
         let mut normal = [v[0], v[1], v[2]];
         // the eigenvector's sign is arbitrary: orient it like the region's mean face normal,
         // falling back to the previous proxy's normal (keeps proxies and output orientable)
-        let reference = if geometry::norm(m.normal_sum) > 1e-12 * a {
+        let reference = if geometry::norm(m.normal_sum) > 1e-12 * m.area {
             m.normal_sum
         } else {
             fallback.normal
@@ -177,6 +170,34 @@ impl Metric for L2 {
             error: eig.eigenvalues[best].max(0.0),
         }
     }
+}
+
+/// The covariance `∫ x xᵀ dA − A X Xᵀ` of moments `m` with barycenter `x`.
+fn covariance(m: &Moments, x: [f64; 3]) -> Matrix3<f64> {
+    let s = m.second;
+    let a = m.area;
+    Matrix3::new(
+        s[0] - a * x[0] * x[0],
+        s[1] - a * x[0] * x[1],
+        s[2] - a * x[0] * x[2],
+        s[1] - a * x[0] * x[1],
+        s[3] - a * x[1] * x[1],
+        s[4] - a * x[1] * x[2],
+        s[2] - a * x[0] * x[2],
+        s[4] - a * x[1] * x[2],
+        s[5] - a * x[2] * x[2],
+    )
+}
+
+/// The index of the least of three eigenvalues (the first of equals).
+fn least(eigenvalues: &Vector3<f64>) -> usize {
+    let mut best = 0;
+    for i in 1..3 {
+        if eigenvalues[i] < eigenvalues[best] {
+            best = i;
+        }
+    }
+    best
 }
 
 /// The least eigenvalue of the symmetric 3×3 matrix `[xx, xy, xz, yy, yz, zz]`, by the

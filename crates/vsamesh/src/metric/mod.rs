@@ -205,6 +205,14 @@ pub trait Metric: Send + Sync + 'static {
     /// typically the region's previous proxy or its seed face's plane.
     fn fit(m: &Moments, fallback: &Plane) -> Fit;
 
+    /// The error of [`Metric::fit`]'s proxy alone, bit for bit `fit(m, fallback).error`, for
+    /// callers that need no plane (merge costs); a metric overrides it where the plane costs
+    /// more than the error (L²: the eigenvalues without the eigenvectors).
+    #[inline]
+    fn fit_error(m: &Moments, fallback: &Plane) -> f64 {
+        Self::fit(m, fallback).error
+    }
+
     /// The least distortion of a region with moments `m` (the error of [`Metric::fit`]'s
     /// proxy), computed in closed form without the proxy; rounding makes it differ from
     /// `fit(m).error` by a few units of `1e-16 · m.area` (L²,¹) or of the second moment's
@@ -310,4 +318,9 @@ pub fn face_error(kind: MetricKind, data: &FaceData, f: usize, plane: &Plane) ->
 /// Best proxy from moments for a runtime metric.
 pub fn fit(kind: MetricKind, m: &Moments, fallback: &Plane) -> Fit {
     with_metric!(kind, M => M::fit(m, fallback))
+}
+
+/// [`Metric::fit_error`] for a runtime metric.
+pub fn fit_error(kind: MetricKind, m: &Moments, fallback: &Plane) -> f64 {
+    with_metric!(kind, M => M::fit_error(m, fallback))
 }
