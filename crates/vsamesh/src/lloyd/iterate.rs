@@ -414,7 +414,7 @@ impl Approximator {
     /// the same moments returns the plane it starts from). Returns the flags of the other
     /// regions, to be refitted; `None` when every region changed or no refit is on record.
     /// After a flood most regions change at first, few once the partition settles (homer
-    /// k = 200: 197 of 200 after the first flood step, 47 after the 20th).
+    /// k = 200 L²: 197 of 200 after the first flood step, 47 after the 20th).
     fn reuse_fitted(&mut self) -> Option<Vec<bool>> {
         let fitted = self.fitted.as_ref()?;
         let k = self.planes.len();
@@ -424,13 +424,29 @@ impl Approximator {
         let mut dirty: Vec<bool> = (fitted.planes.iter().zip(&self.planes))
             .map(|(a, b)| !same_planes(std::slice::from_ref(a), std::slice::from_ref(b)))
             .collect();
-        for (&l, &m) in self.labels.iter().zip(&fitted.labels) {
-            if l != m {
-                dirty[l as usize] = true;
-                dirty[m as usize] = true;
+        let mut clean = dirty.iter().filter(|&&d| !d).count();
+        // by blocks of labels (most are equal: a flood moves few faces), until no region is
+        // left clean
+        const BLOCK: usize = 32;
+        let blocks = self.labels.chunks(BLOCK).zip(fitted.labels.chunks(BLOCK));
+        for (now, then) in blocks {
+            if clean == 0 {
+                return None;
+            }
+            if now == then {
+                continue;
+            }
+            for (&l, &m) in now.iter().zip(then) {
+                if l != m {
+                    for r in [l, m] {
+                        let d = &mut dirty[r as usize];
+                        clean -= usize::from(!*d);
+                        *d = true;
+                    }
+                }
             }
         }
-        if dirty.iter().all(|&d| d) {
+        if clean == 0 {
             return None;
         }
         self.moments.clone_from(&fitted.moments);
