@@ -36,7 +36,7 @@ use rayon::prelude::*;
 
 /// Smallest flatness bound of [`ChordCriterion::Balanced`], relative to the diagonal (well
 /// above the rounding of single-precision coordinates, far below any visible deviation).
-pub(crate) const FLATNESS_FLOOR: f64 = 1e-6;
+const FLATNESS_FLOOR: f64 = 1e-6;
 
 /// The arcs of all loops between consecutive anchor occurrences.
 #[derive(Debug, Clone, Default)]
@@ -131,7 +131,7 @@ pub(crate) fn subdivide(
 ) -> (Arcs, usize, usize) {
     let arcs = Arcs::new(surf, loops, is_anchor);
     let bound = match criterion {
-        ChordCriterion::Balanced { .. } => flatness(surf, planes).max(FLATNESS_FLOOR * diagonal),
+        ChordCriterion::Balanced { .. } => flatness_bound(surf, planes, diagonal),
         _ => f64::INFINITY,
     };
     let new: Vec<Vec<u32>> = (0..arcs.count())
@@ -211,9 +211,15 @@ pub(crate) fn subdivide(
     (Arcs::new(surf, loops, is_anchor), by_criterion, by_fixup)
 }
 
+/// The bound of [`ChordCriterion::Balanced`]: the partition's [`flatness`], at least
+/// [`FLATNESS_FLOOR`] · `diagonal`.
+pub(crate) fn flatness_bound(surf: &Surface, planes: &[Plane], diagonal: f64) -> f64 {
+    flatness(surf, planes).max(FLATNESS_FLOOR * diagonal)
+}
+
 /// The partition's flatness: the largest distance of a vertex of a patch's faces to the plane
 /// of the patch's proxy (input positions). O(F), parallel over patches.
-pub(crate) fn flatness(surf: &Surface, planes: &[Plane]) -> f64 {
+fn flatness(surf: &Surface, planes: &[Plane]) -> f64 {
     (0..surf.num_patches())
         .into_par_iter()
         .map(|p| {

@@ -762,7 +762,7 @@ pub(crate) fn extract_mesh_sharing(
     };
     let polygon_gap = match options.chord {
         ChordCriterion::Balanced { .. } => {
-            POST_GAP * chords::flatness(&surf, &planes).max(chords::FLATNESS_FLOOR * diagonal)
+            POST_GAP * chords::flatness_bound(&surf, &planes, diagonal)
         }
         _ => max_gap,
     }

@@ -166,70 +166,48 @@ impl<'a> TargetInput<'a> {
         // raising the threshold in a row without fewer vertices
         let mut idle = 0;
         // the default chords: a candidate when within (exact on many CAD parts, where the
-        // deviation criterion would stop at its threshold with more vertices)
-        {
-            attempts += 1;
-            let chord = ChordCriterion::default();
-            // its polygons are at most POST_GAP of the target thick, and its triangulation must
-            // leave that margin: any triangulation of its polygons is then within the target
-            // too
-            let opts = MeshingOptions {
-                chord,
-                post_gap: Some(POST_GAP * max_deviation),
-                ..options.clone()
-            };
-            let meshing = extract_mesh_sharing(self.mesh, &self.bvh, labels, proxies, &opts)?;
-            let h = self.measure(&meshing, floor)?;
-            let target_met = h <= (1.0 - POST_GAP) * max_deviation && meshing.validation.ok;
-            on(Attempt {
-                attempt: attempts,
-                threshold: 0.0,
-                chord,
-                vertices: meshing.validation.vertices,
-                hausdorff_relative: h,
-                below: h <= floor,
-                within: target_met,
-            });
-            if target_met {
-                best = Some(TargetMeshing {
-                    meshing,
-                    hausdorff_relative: h,
-                    target_met,
-                    threshold: 0.0,
-                    chord,
-                    attempts,
-                });
-            }
+        // deviation criterion would stop at its threshold with more vertices); its polygons
+        // are at most POST_GAP of the target thick, and its triangulation must leave that
+        // margin: any triangulation of its polygons is then within the target too
+        attempts += 1;
+        let opts = MeshingOptions {
+            chord: ChordCriterion::default(),
+            post_gap: Some(POST_GAP * max_deviation),
+            ..options.clone()
+        };
+        let t = self.attempt(
+            labels,
+            proxies,
+            &opts,
+            0.0,
+            (1.0 - POST_GAP) * max_deviation,
+            floor,
+            attempts,
+            on,
+        )?;
+        if t.target_met {
+            best = Some(t);
         }
         loop {
             attempts += 1;
-            let chord = ChordCriterion::Deviation { threshold };
             let opts = MeshingOptions {
-                chord,
+                chord: ChordCriterion::Deviation { threshold },
                 ..options.clone()
             };
-            let meshing = extract_mesh_sharing(self.mesh, &self.bvh, labels, proxies, &opts)?;
-            let h = self.measure(&meshing, floor)?;
-            let target_met = h <= max_deviation && meshing.validation.ok;
-            on(Attempt {
-                attempt: attempts,
+            let t = self.attempt(
+                labels,
+                proxies,
+                &opts,
                 threshold,
-                chord,
-                vertices: meshing.validation.vertices,
-                hausdorff_relative: h,
-                below: h <= floor,
-                within: target_met,
-            });
-            // the anchors the threshold decides: without any, a larger one changes nothing
-            let chosen = meshing.refinement.chord_anchors + meshing.refinement.deviation_anchors;
-            let t = TargetMeshing {
-                meshing,
-                hausdorff_relative: h,
-                target_met,
-                threshold,
-                chord,
+                max_deviation,
+                floor,
                 attempts,
-            };
+                on,
+            )?;
+            let (target_met, h) = (t.target_met, t.hausdorff_relative);
+            // the anchors the threshold decides: without any, a larger one changes nothing
+            let r = &t.meshing.refinement;
+            let chosen = r.chord_anchors + r.deviation_anchors;
             let next = if target_met {
                 // within: while well within the target, try a larger threshold (fewer
                 // vertices), below any that overshot
@@ -281,6 +259,44 @@ impl<'a> TargetInput<'a> {
         }
         out.attempts = attempts;
         Ok(out)
+    }
+
+    /// One attempt: meshes the partition with `opts`, measures the output (exactly above
+    /// `floor`), reports it to `on` as attempt number `attempt` at `threshold` (0 for the
+    /// default chords) and returns it, within the target when valid and measured at most
+    /// `within`.
+    #[allow(clippy::too_many_arguments)]
+    fn attempt(
+        &mut self,
+        labels: &[u32],
+        proxies: &[Proxy],
+        opts: &MeshingOptions,
+        threshold: f64,
+        within: f64,
+        floor: f64,
+        attempt: usize,
+        on: &mut dyn FnMut(Attempt),
+    ) -> Result<TargetMeshing, MeshingError> {
+        let meshing = extract_mesh_sharing(self.mesh, &self.bvh, labels, proxies, opts)?;
+        let h = self.measure(&meshing, floor)?;
+        let target_met = h <= within && meshing.validation.ok;
+        on(Attempt {
+            attempt,
+            threshold,
+            chord: opts.chord,
+            vertices: meshing.validation.vertices,
+            hausdorff_relative: h,
+            below: h <= floor,
+            within: target_met,
+        });
+        Ok(TargetMeshing {
+            meshing,
+            hausdorff_relative: h,
+            target_met,
+            threshold,
+            chord: opts.chord,
+            attempts: attempt,
+        })
     }
 
     /// The symmetric Hausdorff distance between the input and the triangulation of
