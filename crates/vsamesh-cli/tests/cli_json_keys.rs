@@ -71,6 +71,7 @@ const OUTPUT_KEYS: &[&str] = &[
     "output.manifold",
     "output.max_anchor_displacement",
     "output.max_anchor_displacement_relative",
+    "output.flatness_relative",
     "output.oriented",
     "output.polygons",
     "output.problems",

@@ -125,6 +125,7 @@ pub(crate) fn to_dict<'py>(py: Python<'py>, m: Meshing) -> PyResult<Bound<'py, P
         "max_anchor_displacement_relative",
         m.max_anchor_displacement_relative,
     )?;
+    out.set_item("flatness_relative", m.flatness_relative)?;
 
     let v = &m.validation;
     let d = PyDict::new(py);

@@ -207,6 +207,8 @@ pub struct OutputReport {
     pub max_anchor_displacement: f64,
     /// `max_anchor_displacement` over the input's bounding-box diagonal.
     pub max_anchor_displacement_relative: f64,
+    /// The partition's flatness bound of the balanced chords ([`Meshing::flatness_relative`]).
+    pub flatness_relative: Option<f64>,
     /// Faces the meshing moved to another region ([`Meshing::relabelled_faces`]).
     pub relabelled_faces: usize,
     /// The old name of `refinement.rejected_regions`, kept one release.
@@ -242,6 +244,7 @@ impl OutputReport {
             anchors: meshing.anchors,
             max_anchor_displacement: meshing.max_anchor_displacement,
             max_anchor_displacement_relative: meshing.max_anchor_displacement_relative,
+            flatness_relative: meshing.flatness_relative,
             relabelled_faces: meshing.relabelled_faces,
             repaired_regions: meshing.refinement.rejected_regions(),
             refinement: meshing.refinement.clone(),

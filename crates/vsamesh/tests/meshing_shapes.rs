@@ -742,10 +742,26 @@ fn balanced_chords_keep_a_flat_parts_border_exact() {
     );
 }
 
+/// Largest distance of an input vertex (and one face sample) to the output, over the diagonal.
+fn vertex_deviation(mesh: &TriMesh, m: &meshing::Meshing) -> f64 {
+    let out = TriMesh::new(m.mesh.positions.clone(), m.triangles.clone()).unwrap();
+    let mut options = vsamesh::eval::DistanceOptions::default();
+    options.samples = 1;
+    options.sampling = vsamesh::eval::Sampling::Faces;
+    vsamesh::eval::hausdorff(mesh, &out, &options)
+        .unwrap()
+        .a_to_b
+        .max_relative
+}
+
 #[test]
-fn balanced_chords_add_to_the_papers_and_stay_valid() {
-    // the balanced criterion only ever adds splits to the paper's test (never fewer chord
-    // anchors) and its outputs are valid
+fn balanced_outputs_are_valid_and_within_the_flatness_at_the_input_vertices() {
+    // the balanced criterion adds interior vertices where a region's input strays farther
+    // than the partition's flatness from the region's triangles, so every input vertex ends
+    // within it (before the compactness flips, which are free to move the surface); the
+    // chords within a quarter of it are not split by the paper's test, so on exact flat
+    // parts nothing is added either
+    let mut interior = 0;
     for (name, mesh) in [
         ("sphere", shapes::icosphere(3)),
         ("torus", shapes::torus(2.0, 0.6, 48, 24)),
@@ -755,26 +771,32 @@ fn balanced_chords_add_to_the_papers_and_stay_valid() {
         for metric in [MetricKind::L21, MetricKind::L2] {
             for k in [6, 12, 40] {
                 let p = partition(&mesh, k, metric, 0);
-                let t = meshing::DEFAULT_CHORD_THRESHOLD;
-                let run = |chord| {
+                let run = |flip_edges| {
                     let mut options = MeshingOptions::default();
-                    options.chord = chord;
+                    options.flip_edges = flip_edges;
                     meshing::extract_mesh(&mesh, &p.labels, &p.proxies, &options).unwrap()
                 };
-                let paper = run(ChordCriterion::Paper { threshold: t });
-                let balanced = run(ChordCriterion::Balanced { threshold: t });
+                let (m, unflipped) = (run(true), run(false));
+                let at = format!("{name} {metric} k={k}");
+                assert!(m.validation.ok, "{at}: {:?}", m.validation.problems);
                 assert!(
-                    balanced.validation.ok,
-                    "{name} {metric} k={k}: {:?}",
-                    balanced.validation.problems
+                    unflipped.validation.ok,
+                    "{at}: {:?}",
+                    unflipped.validation.problems
                 );
+                let flatness = m.flatness_relative.expect("balanced reports its flatness");
+                let d = vertex_deviation(&mesh, &unflipped);
                 assert!(
-                    balanced.refinement.chord_anchors >= paper.refinement.chord_anchors,
-                    "{name} {metric} k={k}: {} < {}",
-                    balanced.refinement.chord_anchors,
-                    paper.refinement.chord_anchors
+                    d <= flatness * (1.0 + 1e-6) + 1e-12,
+                    "{at}: {d} > {flatness}"
                 );
+                interior += m.refinement.deviation_anchors;
+                if name == "box" && k == 6 {
+                    assert!(flatness < 1e-5 && d < 1e-9, "{at}: {flatness} {d}");
+                    assert_eq!(m.mesh.positions.len(), 8, "{at}");
+                }
             }
         }
     }
+    assert!(interior > 0, "no curved region got an interior vertex");
 }

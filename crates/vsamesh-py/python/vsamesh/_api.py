@@ -532,9 +532,11 @@ class Approximator:
         constrained Delaunay triangulation, edge flips, polygons.
 
         Args:
-            chord_criterion: ``"balanced"`` (default: the paper's test, and a split
-                wherever ``d·sin(N_i, N_j)`` exceeds the partition's own deviation, the
-                farthest input vertex from its region's plane), ``"paper"`` (split boundary
+            chord_criterion: ``"balanced"`` (default: the output fitted to the partition's
+                own deviation ε, the farthest input vertex from its region's plane — a split
+                wherever ``d·sin(N_i, N_j)`` exceeds ε, by the paper's test only above ε/4,
+                and interior vertices where a region's input strays farther than ε from its
+                triangles), ``"paper"`` (split boundary
                 arcs while ``d·sin(N_i, N_j)/|ab|`` exceeds the threshold), ``"distance"`` (while
                 ``d / diagonal`` does) or ``"deviation"`` (split boundary arcs, and add anchors
                 inside regions, until the output and the input are within

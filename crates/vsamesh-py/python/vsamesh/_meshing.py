@@ -89,7 +89,8 @@ class MeshingRefinement:
         faces_against_proxy: output faces whose normal points against their proxy's.
         flips: compactness edge flips made.
         deviation_anchors, deviation_rounds: anchors added, and rounds made, by the deviation
-            refinement (``chord_criterion="deviation"`` or ``max_deviation``).
+            refinement (``chord_criterion="deviation"`` or ``max_deviation``; under the
+            default ``"balanced"``, the interior vertices of curved regions).
         placed_vertices: output vertices moved from their anchor by the quadric placement
             (``placement="quadric"``, ``vsamesh approximate --placement quadric``; 0 with the
             default ``placement="anchors"``).
@@ -151,6 +152,9 @@ class OutputMesh:
         max_anchor_displacement: largest distance between an anchor and its input vertex
             (input units); ``max_anchor_displacement_relative``: the same over the input's
             bounding-box diagonal.
+        flatness_relative: with the default ``chord_criterion="balanced"``, the partition's
+            flatness the chords and interior vertices were fitted to (largest distance of an
+            input vertex to its region's proxy plane, over the diagonal); ``None`` otherwise.
         validation: the validator's :class:`Validation`.
         refinement: the :class:`MeshingRefinement` counts (``repairs``: its deprecated old
             name, kept for one release).
@@ -185,6 +189,7 @@ class OutputMesh:
     target_met: Optional[bool] = None
     input_labels: Optional[NDArray[np.int32]] = None
     relabelled_faces: int = 0
+    flatness_relative: Optional[float] = None
 
     @classmethod
     def _from_dict(cls, d: dict[str, Any]) -> OutputMesh:
@@ -208,6 +213,7 @@ class OutputMesh:
             target_met=d.get("target_met"),
             input_labels=d["input_labels"],
             relabelled_faces=d["relabelled_faces"],
+            flatness_relative=d.get("flatness_relative"),
         )
 
     @property

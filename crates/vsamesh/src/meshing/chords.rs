@@ -12,11 +12,14 @@
 //!   `N_j` the normals of the proxies on both sides. An arc on the mesh boundary has no second
 //!   proxy; it uses `sin = 1`, i.e. the boundary curve is treated like a sharp crease, because
 //!   it is a silhouette of the output whose shape matters as much as any feature line;
-//! * [`ChordCriterion::Balanced`]: the paper's test, or `d · sin(N_i, N_j)` exceeds the
-//!   partition's flatness `ε` (the largest distance of an input vertex to its region's proxy
-//!   plane, over all regions; at least [`FLATNESS_FLOOR`] · diagonal, so that rounding noise on
-//!   an exactly planar part splits nothing). Only arcs that stray farther than the regions
-//!   themselves do get more anchors: a border's corner or a crease's kink between flat regions;
+//! * [`ChordCriterion::Balanced`]: `d · sin(N_i, N_j)` exceeds the partition's flatness `ε`
+//!   (the largest distance of an input vertex to its region's proxy plane, over all regions;
+//!   at least [`FLATNESS_FLOOR`] · diagonal, so that rounding noise on an exactly planar part
+//!   splits nothing), or it exceeds [`POST_GAP`] · `ε` and the paper's test holds. An arc that
+//!   strays farther than the regions themselves gets more anchors (a border's corner, a
+//!   crease's kink between flat regions); one within a quarter of `ε` — as close to its chord
+//!   as an output polygon may be to flat — gets none, whatever its shape, for an anchor there
+//!   would cost a vertex and bring the output no closer than the regions already are;
 //! * [`ChordCriterion::Distance`]: `d / diagonal` exceeds the threshold (diagonal of the input's
 //!   bounding box).
 //!
@@ -29,7 +32,7 @@
 
 use super::anchors::{self, Loops};
 use super::surface::{Surface, NONE};
-use super::{ChordCriterion, FastMap};
+use super::{ChordCriterion, FastMap, POST_GAP};
 use crate::geometry::Plane;
 use crate::geometry::{self, Vec3};
 use rayon::prelude::*;
@@ -120,6 +123,7 @@ impl Arcs {
 }
 
 /// Splits arcs by the chord criterion (marking new anchors), then applies the validity fix-up.
+/// `bound`: the [`flatness_bound`] under [`ChordCriterion::Balanced`] (unused otherwise).
 /// Returns the final arcs and the numbers of anchors added by subdivision and by the fix-up.
 pub(crate) fn subdivide(
     surf: &Surface,
@@ -128,10 +132,11 @@ pub(crate) fn subdivide(
     planes: &[Plane],
     criterion: ChordCriterion,
     diagonal: f64,
+    bound: f64,
 ) -> (Arcs, usize, usize) {
     let arcs = Arcs::new(surf, loops, is_anchor);
     let bound = match criterion {
-        ChordCriterion::Balanced { .. } => flatness_bound(surf, planes, diagonal),
+        ChordCriterion::Balanced { .. } => bound,
         _ => f64::INFINITY,
     };
     let new: Vec<Vec<u32>> = (0..arcs.count())
@@ -269,6 +274,7 @@ fn split_arc(
         }
         let value = match criterion {
             ChordCriterion::Balanced { .. } if d * sin > bound => f64::INFINITY,
+            ChordCriterion::Balanced { .. } if d * sin <= POST_GAP * bound => 0.0,
             ChordCriterion::Paper { .. } | ChordCriterion::Balanced { .. } => {
                 let ab = geometry::distance(pa, pb);
                 if ab > 0.0 {

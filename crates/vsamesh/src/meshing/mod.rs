@@ -90,15 +90,23 @@ pub enum ChordCriterion {
         /// Threshold, ≥ 0.
         threshold: f64,
     },
-    /// The paper's test, and besides it a split wherever `d · sin(N_i, N_j)` exceeds the
-    /// partition's own deviation: the largest distance of an input vertex to its region's proxy
-    /// plane (`sin = 1` on the mesh boundary, as in the paper's test). The regions' flatness
-    /// sets how close to the input the output can come at this k; a chord that strays farther
-    /// than that would be the worst part of the output, one that strays less costs no more
-    /// than the regions already do. So piecewise-planar parts come out exact (each kink of a
-    /// border or crease gets its vertex), and curved ones get about the paper's vertices.
-    /// Polygons may be at most a quarter of that flatness thick (so that any triangulation of
-    /// them is as close to the input as the output's).
+    /// The output fitted to the partition's own deviation `ε`, its *flatness*: the largest
+    /// distance of an input vertex to its region's proxy plane. The regions' flatness sets how
+    /// close to the input the output can come at this k; a part of the output that strays
+    /// farther would be its worst part, one that strays much less costs vertices and brings
+    /// it no closer. So:
+    /// * an arc is split wherever `d · sin(N_i, N_j)` exceeds `ε` (`sin = 1` on the mesh
+    ///   boundary, as in the paper's test), and by the paper's test only where `d · sin` also
+    ///   exceeds `ε / 4`;
+    /// * once the triangulation is valid, an input vertex farther than `ε` from its region's
+    ///   triangles becomes an anchor (farthest first, rounds like the deviation criterion's):
+    ///   curved regions get interior vertices, and every input vertex ends within `ε` of the
+    ///   output (before the compactness flips);
+    /// * polygons are at most `ε / 4` thick (so that any triangulation of them is as close to
+    ///   the input as the output's).
+    ///
+    /// Piecewise-planar parts come out exact (each kink of a border or crease gets its vertex,
+    /// nothing else), curved ones get vertices where they bend away from their boundary.
     /// `threshold` is the paper test's. The default.
     Balanced {
         /// Threshold of the paper's test, ≥ 0.
@@ -363,7 +371,9 @@ pub struct RefineCounts {
     pub faces_against_proxy: usize,
     /// Edge flips made.
     pub flips: usize,
-    /// Anchors added by the deviation refinement ([`ChordCriterion::Deviation`]).
+    /// Anchors added by the deviation refinement ([`ChordCriterion::Deviation`]; under
+    /// [`ChordCriterion::Balanced`], where a region's input strays farther than the
+    /// partition's flatness from its triangles).
     pub deviation_anchors: usize,
     /// Rounds of the deviation refinement.
     pub deviation_rounds: usize,
@@ -518,6 +528,11 @@ pub struct Meshing {
     pub max_anchor_displacement: f64,
     /// `max_anchor_displacement` divided by the input's bounding-box diagonal.
     pub max_anchor_displacement_relative: f64,
+    /// Under [`ChordCriterion::Balanced`], the partition's flatness bound the chords and the
+    /// interior vertices were fitted to (the largest distance of an input vertex to its
+    /// region's proxy plane, at least 10⁻⁶), relative to the bounding-box diagonal; `None`
+    /// under the other criteria.
+    pub flatness_relative: Option<f64>,
     /// The validator's verdict on `mesh`.
     pub validation: ValidationReport,
     /// Fallbacks used.
@@ -659,7 +674,7 @@ pub(crate) fn extract_mesh_sharing(
     let (mut anchors_s, mut triangulation_s) = (0.0, 0.0);
     let mut base_reference: Option<ValidationReference> = None;
     let mut t_pass = t_start;
-    let (failed, anchor_set, regions, tris, refs, mut counts) = loop {
+    let (failed, anchor_set, regions, tris, refs, flatness, mut counts) = loop {
         let mut round = 0;
         let loops = loop {
             surf.set_patches(&work_labels);
@@ -728,10 +743,11 @@ pub(crate) fn extract_mesh_sharing(
                 regions,
                 tris,
                 refs,
+                flatness,
                 counts,
                 ..
             } = mesher;
-            break (failed, anchors, regions, tris, refs, counts);
+            break (failed, anchors, regions, tris, refs, flatness, counts);
         }
         // regions that cannot be meshed at all (a chord polygon with three collinear anchors
         // and nothing else) join a neighbouring region, and the meshing starts over
@@ -753,20 +769,18 @@ pub(crate) fn extract_mesh_sharing(
     // flips and polygons; under the deviation criterion neither may move the surface by more
     // than a fraction of the tolerance the refinement reached; polygons, under the balanced
     // one, by more than that fraction of the partition's flatness (nor, with a deviation
-    // target, of the target): a viewer's triangulation of a polygon is then as close as ours
-    // (the flips are part of ours: bounding them too only made some outputs worse)
+    // target, of the target): a viewer's triangulation of a polygon is then as close as ours.
+    // The flips are part of ours and stay unbounded under the balanced criterion: bounded by
+    // that fraction they lowered the Hausdorff distance by 2-3 % but left triangles of a
+    // sphere and a torus facing against the surface that the free flips remove
     let t_poly = Instant::now();
     let max_gap = match options.chord {
         ChordCriterion::Deviation { threshold } => POST_GAP * threshold * diagonal,
         _ => f64::INFINITY,
     };
-    let polygon_gap = match options.chord {
-        ChordCriterion::Balanced { .. } => {
-            POST_GAP * chords::flatness_bound(&surf, &planes, diagonal)
-        }
-        _ => max_gap,
-    }
-    .min(options.post_gap.map_or(f64::INFINITY, |g| g * diagonal));
+    let polygon_gap = flatness
+        .map_or(max_gap, |e| POST_GAP * e)
+        .min(options.post_gap.map_or(f64::INFINITY, |g| g * diagonal));
     let mut all: Vec<[u32; 3]> = Vec::new();
     let mut all_refs: Vec<Vec3> = Vec::new();
     let mut tri_patch: Vec<u32> = Vec::new();
@@ -879,6 +893,7 @@ pub(crate) fn extract_mesh_sharing(
         } else {
             0.0
         },
+        flatness_relative: flatness.map(|e| if diagonal > 0.0 { e / diagonal } else { 0.0 }),
         validation,
         refinement: counts,
         timings: MeshingTimings {

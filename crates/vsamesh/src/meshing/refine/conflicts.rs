@@ -17,6 +17,8 @@ pub(super) struct Usage {
     pub(super) triples: FastMap<[u32; 3], u32>,
     /// Pinched anchor → the highest-numbered patch with a triangle there (the one refined).
     pinched: FastMap<u32, u32>,
+    /// The triangles counted, per patch (what [`Usage::refresh`] compares against).
+    counted: Vec<Vec<[u32; 3]>>,
 }
 
 pub(super) fn sorted(t: &[u32; 3]) -> [u32; 3] {
@@ -29,13 +31,65 @@ impl Usage {
     pub(super) fn new(tris: &[Vec<[u32; 3]>]) -> Self {
         let mut u = Usage::default();
         for t in tris.iter().flatten() {
-            for i in 0..3 {
-                *u.edges.entry(edge_key(t[i], t[(i + 1) % 3])).or_insert(0) += 1;
-            }
-            *u.triples.entry(sorted(t)).or_insert(0) += 1;
+            u.count(t, 1);
         }
         u.pinched = pinched(tris);
+        u.counted = tris.to_vec();
         u
+    }
+
+    /// Brings the counts up to date with `tris` (the same patches): only the patches whose
+    /// triangles changed since the last count are counted again, and only the anchors of their
+    /// old and new triangles are searched for pinches. The result equals [`Usage::new`]'s.
+    pub(super) fn refresh(&mut self, tris: &[Vec<[u32; 3]>]) {
+        let mut touched: FastMap<u32, ()> = FastMap::default();
+        for (p, now) in tris.iter().enumerate() {
+            if self.counted[p] == *now {
+                continue;
+            }
+            let old = std::mem::replace(&mut self.counted[p], now.clone());
+            for t in &old {
+                self.count(t, -1);
+                touched.extend(t.map(|a| (a, ())));
+            }
+            for t in now {
+                self.count(t, 1);
+                touched.extend(t.map(|a| (a, ())));
+            }
+        }
+        if touched.is_empty() {
+            return;
+        }
+        self.pinched.retain(|a, _| !touched.contains_key(a));
+        let mut corners: Vec<(u32, u32, u32, u32)> = Vec::new();
+        for (p, ts) in tris.iter().enumerate() {
+            for t in ts {
+                for i in 0..3 {
+                    if touched.contains_key(&t[i]) {
+                        corners.push((t[i], t[(i + 1) % 3], t[(i + 2) % 3], p as u32));
+                    }
+                }
+            }
+        }
+        pinched_fans(corners, &mut self.pinched);
+    }
+
+    /// Adds `by` (±1) to the counts of the edges and the anchor triple of `t` (a count that
+    /// drops to 0 is removed).
+    fn count(&mut self, t: &[u32; 3], by: i32) {
+        let bump = |n: &mut u32| *n = n.wrapping_add_signed(by);
+        for i in 0..3 {
+            let k = edge_key(t[i], t[(i + 1) % 3]);
+            bump(self.edges.entry(k).or_insert(0));
+            if self.edges[&k] == 0 {
+                self.edges.remove(&k);
+            }
+        }
+        let k = sorted(t);
+        bump(self.triples.entry(k).or_insert(0));
+        if self.triples[&k] == 0 {
+            self.triples.remove(&k);
+        }
     }
 
     /// The triangles of `tris` (patch `p`) at an anchor where the triangles of all regions
@@ -74,7 +128,7 @@ impl Usage {
 /// highest-numbered patch that has a triangle there.
 pub(super) fn pinched(tris: &[Vec<[u32; 3]>]) -> FastMap<u32, u32> {
     // (anchor, link edge, patch)
-    let mut corners: Vec<(u32, u32, u32, u32)> = tris
+    let corners: Vec<(u32, u32, u32, u32)> = tris
         .iter()
         .enumerate()
         .flat_map(|(p, ts)| {
@@ -83,8 +137,15 @@ pub(super) fn pinched(tris: &[Vec<[u32; 3]>]) -> FastMap<u32, u32> {
             })
         })
         .collect();
-    corners.sort_unstable();
     let mut out = FastMap::default();
+    pinched_fans(corners, &mut out);
+    out
+}
+
+/// Inserts into `out` the pinched anchors among those of `corners` (every corner `(anchor,
+/// link edge, patch)` of those anchors), as [`pinched`] defines them.
+fn pinched_fans(mut corners: Vec<(u32, u32, u32, u32)>, out: &mut FastMap<u32, u32>) {
+    corners.sort_unstable();
     let (mut local, mut sets): (Vec<u32>, UnionFind) = (Vec::new(), UnionFind::default());
     for fan in corners.chunk_by(|a, b| a.0 == b.0) {
         local.clear();
@@ -106,7 +167,6 @@ pub(super) fn pinched(tris: &[Vec<[u32; 3]>]) -> FastMap<u32, u32> {
             out.insert(fan[0].0, top);
         }
     }
-    out
 }
 
 impl Mesher<'_> {
@@ -273,6 +333,49 @@ impl Mesher<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn same(a: &Usage, b: &Usage) -> bool {
+        let sorted_pairs = |m: &FastMap<u32, u32>| {
+            let mut v: Vec<_> = m.iter().map(|(&k, &x)| (k, x)).collect();
+            v.sort_unstable();
+            v
+        };
+        a.edges == b.edges
+            && a.triples == b.triples
+            && sorted_pairs(&a.pinched) == sorted_pairs(&b.pinched)
+    }
+
+    #[test]
+    fn refreshed_counts_equal_counts_made_afresh() {
+        // patches change one at a time and together, a pinch appears and goes away again,
+        // a patch empties: after each change the refreshed counts equal a full count
+        let mut tris = vec![
+            vec![[0, 1, 2], [0, 2, 3]],
+            vec![[0, 3, 4], [0, 4, 1]],
+            vec![[5, 6, 7]],
+        ];
+        let mut usage = Usage::new(&tris);
+        type Step = Box<dyn Fn(&mut Vec<Vec<[u32; 3]>>)>;
+        let steps: Vec<Step> = vec![
+            Box::new(|t| t[2] = vec![[0, 6, 7]]),
+            Box::new(|t| t[1] = vec![[0, 3, 4]]),
+            Box::new(|t| {
+                t[0].push([2, 1, 8]);
+                t[2].clear();
+            }),
+            Box::new(|t| t[1] = vec![[0, 3, 4], [0, 4, 1], [0, 3, 4]]),
+            Box::new(|_| {}),
+            Box::new(|t| t[0].clear()),
+        ];
+        for (i, step) in steps.iter().enumerate() {
+            step(&mut tris);
+            usage.refresh(&tris);
+            assert!(same(&usage, &Usage::new(&tris)), "step {i}");
+        }
+        assert!(!Usage::new(&[vec![[0, 1, 2]], vec![[0, 3, 4]]])
+            .pinched
+            .is_empty());
+    }
 
     #[test]
     fn pinched_anchors_are_found_across_patches() {

@@ -27,6 +27,16 @@
 //! checked like any refinement round, so validity comes first and is restored by the usual
 //! fixes before the next deviation round.
 //!
+//! Under [`ChordCriterion::Balanced`](crate::ChordCriterion::Balanced) the rounds run with
+//! [`Measure::Interior`] and `τ` the partition's flatness `ε`: every input vertex of a region
+//! (not an anchor) is measured against all of the region's output triangles — an exact upper
+//! bound of its distance to the output, with no lateral miss on a flat region — and one
+//! farther than `ε` becomes an anchor like above. The chords already keep `d · sin` within `ε`,
+//! but a region bending away from the facets spanned by its boundary (a cap, a fin wrapped by
+//! one region) is only reached this way; the output's vertices are then all within `ε` of it,
+//! on the flat parts too (where nothing is added). Nothing is pinned but the new anchors, and
+//! no BVH of the input is needed.
+//!
 //! A region simplified by collapses (the fallback of scan regions and handles) is measured on
 //! its own: its input vertices and face samples against its own triangles, its triangles'
 //! samples against the input; its new anchors are fixed vertices of the next collapse. Regions
@@ -45,6 +55,16 @@ use rayon::prelude::*;
 
 /// Most deviation rounds.
 pub const MAX_DEVIATION_ROUNDS: usize = 80;
+
+/// What a deviation round measures.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum Measure {
+    /// Both one-sided distances, locally (the deviation criterion's).
+    BothWays,
+    /// The input vertices of each flooded region against the region's own triangles (the
+    /// balanced criterion's).
+    Interior,
+}
 
 /// CSR lists keyed by anchor id.
 struct ByAnchor {
@@ -89,8 +109,12 @@ impl Mesher<'_> {
     /// One round of deviation refinement at absolute tolerance `tol`: anchors added and pinned
     /// where the output strays from the input. Returns the patches to re-flood and the anchors
     /// that moved (both empty: nothing left to refine, or nothing that can be).
-    pub(super) fn refine_deviation(&mut self, tol: f64) -> (Vec<usize>, Vec<u32>) {
-        let (mut new_anchors, pins) = self.deviation_round(tol);
+    pub(super) fn refine_deviation(
+        &mut self,
+        tol: f64,
+        measure: Measure,
+    ) -> (Vec<usize>, Vec<u32>) {
+        let (mut new_anchors, pins) = self.deviation_round(tol, measure);
         let mut moved = Vec::new();
         let mut reflood = Vec::new();
         for v in pins {
@@ -101,19 +125,23 @@ impl Mesher<'_> {
                 moved.push(a);
             }
         }
-        // the new anchors stay at their input vertex, on the surface, and so do the anchors of
-        // the regions they refine: a region that needs them is curved, where the projection
-        // onto its plane only moves its corners off the surface (and next to a pinned anchor
-        // can fold a triangle)
+        // the new anchors stay at their input vertex, on the surface, and under the deviation
+        // criterion so do the anchors of the regions they refine: a region that needs them is
+        // curved, where the projection onto its plane only moves its corners off the surface
+        // (and next to a pinned anchor can fold a triangle). Inside the flatness bound the
+        // projections are within it already, and pinning them was measured to cost more than
+        // it gains (fandisk k = 50: 0.66 → 0.92 % of the diagonal)
         let mut refined: Vec<usize> = Vec::new();
         for &v in &new_anchors {
             self.pinned[v as usize] = true;
             refined.extend(self.patches_at(v));
         }
-        refined.sort_unstable();
-        refined.dedup();
-        for p in refined {
-            self.pin_region(p, &mut moved);
+        if measure == Measure::BothWays {
+            refined.sort_unstable();
+            refined.dedup();
+            for p in refined {
+                self.pin_region(p, &mut moved);
+            }
         }
         let before = self.anchors.cv.len();
         let on_arcs = self.insert_new(
@@ -135,13 +163,17 @@ impl Mesher<'_> {
     /// it: the anchors to add (cut vertices) and the anchors to pin back, or nothing when every
     /// evaluated region is within `tol`. Regions found within `tol` are remembered as clean
     /// until they change.
-    pub(super) fn deviation_round(&mut self, tol: f64) -> (Vec<u32>, Vec<u32>) {
-        let frame = self.frame();
-        let input = self.input_bvh();
+    pub(super) fn deviation_round(&mut self, tol: f64, measure: Measure) -> (Vec<u32>, Vec<u32>) {
+        let frame = self.frame(measure);
+        let input = (measure == Measure::BothWays).then(|| self.input_bvh());
         let this = &*self;
         let todo: Vec<usize> = (0..self.surf.num_patches())
             .filter(|&p| {
-                !self.dev_clean[p] && matches!(self.mode[p], Mode::Flood | Mode::Collapsed)
+                !self.dev_clean[p]
+                    && matches!(
+                        (measure, self.mode[p]),
+                        (_, Mode::Flood) | (Measure::BothWays, Mode::Collapsed)
+                    )
             })
             .collect();
         // per region: its violations (distance, vertex) and the triangles found within
@@ -150,10 +182,12 @@ impl Mesher<'_> {
             .par_iter()
             .map(|&p| {
                 let mut clean = Vec::new();
-                let v = if this.mode[p] == Mode::Flood {
-                    this.violations(p, tol, &frame, input, &mut clean)
-                } else {
-                    this.collapsed_violations(p, tol, input, &mut clean)
+                let v = match (input, this.mode[p]) {
+                    (None, _) => this.interior_violations(p, tol, &frame),
+                    (Some(input), Mode::Flood) => {
+                        this.violations(p, tol, &frame, input, &mut clean)
+                    }
+                    (Some(input), _) => this.collapsed_violations(p, tol, input, &mut clean),
                 };
                 (p, v, clean)
             })
@@ -187,12 +221,15 @@ impl Mesher<'_> {
         self.input.get_or_init(|| Bvh::new(self.mesh))
     }
 
-    /// The shared lookup structures of a round.
-    fn frame(&self) -> Frame {
+    /// The shared lookup structures of a round (under [`Measure::Interior`] only the triangles
+    /// around each anchor: the distance queries and the cells' faces are not needed).
+    fn frame(&self, measure: Measure) -> Frame {
         let (surf, pos) = (self.surf, &self.anchors.pos);
         let all: Vec<[u32; 3]> = self.tris.iter().flatten().copied().collect();
+        let full = measure == Measure::BothWays;
         let tris: Vec<TriangleQuery> = all
             .par_iter()
+            .filter(|_| full)
             .map(|t| {
                 let [a, b, c] = t.map(|x| pos[x as usize]);
                 TriangleQuery::new(a, b, c)
@@ -205,7 +242,7 @@ impl Mesher<'_> {
             }
         }
         let tris_at = ByAnchor::new(pos.len(), &pairs);
-        let nf = surf.patch.len();
+        let nf = if full { surf.patch.len() } else { 0 };
         pairs.clear();
         let color = &self.coloring.color;
         for f in 0..nf {
@@ -368,10 +405,70 @@ impl Mesher<'_> {
                 found.push((d2, w, color[w as usize]));
             }
         }
-        // worst first (ties by vertex id: deterministic), at most one per neighbourhood: a cell
-        // that takes an anchor blocks the cells it shares a triangle with for this round (the
-        // violations of a neighbourhood usually have one cause, which one anchor fixes — a
-        // chord too far from the surface is reported by every cell along it)
+        self.worst_per_neighbourhood(found, frame)
+    }
+
+    /// The input vertices of flooded patch `p` (anchors excepted) farther than `tol` from every
+    /// output triangle of `p`, as [`Mesher::violations`] reports them ([`Measure::Interior`]).
+    /// Cost: O(vertices · triangles of `p`) at worst; a vertex is usually found within at the
+    /// triangle its predecessor was.
+    fn interior_violations(&self, p: usize, tol: f64, frame: &Frame) -> Vec<(f64, u32)> {
+        let (surf, color, pos) = (self.surf, &self.coloring.color, &self.anchors.pos);
+        let tris: Vec<TriangleQuery> = self.tris[p]
+            .iter()
+            .map(|t| {
+                let [a, b, c] = t.map(|x| pos[x as usize]);
+                TriangleQuery::new(a, b, c)
+            })
+            .collect();
+        if tris.is_empty() {
+            return Vec::new();
+        }
+        let tol2 = tol * tol;
+        let mut last = 0;
+        let mut found: Vec<(f64, u32, u32)> = Vec::new();
+        for &f in surf.faces_of(p) {
+            for &v in &surf.cv[3 * f as usize..3 * f as usize + 3] {
+                // each vertex once (from its first corner), anchors excepted
+                let c = color[v as usize];
+                if surf.corners_of(v)[0] / 3 != f
+                    || self.anchors.id[v as usize] != NONE
+                    || c == NONE
+                {
+                    continue;
+                }
+                let q = surf.pos[v as usize];
+                let mut d2 = tris[last].distance2(q);
+                if d2 > tol2 {
+                    for (t, tri) in tris.iter().enumerate() {
+                        let e2 = tri.distance2(q);
+                        if e2 < d2 {
+                            d2 = e2;
+                            if e2 <= tol2 {
+                                last = t;
+                                break;
+                            }
+                        }
+                    }
+                }
+                if d2 > tol2 {
+                    found.push((d2, v, c));
+                }
+            }
+        }
+        self.worst_per_neighbourhood(found, frame)
+    }
+
+    /// The violations `(d², vertex, cell)` to act on, `(distance, vertex)`: worst first (ties by
+    /// vertex id: deterministic), at most one per neighbourhood — a cell that takes an anchor
+    /// blocks the cells it shares a triangle with for this round (the violations of a
+    /// neighbourhood usually have one cause, which one anchor fixes — a chord too far from the
+    /// surface is reported by every cell along it).
+    fn worst_per_neighbourhood(
+        &self,
+        mut found: Vec<(f64, u32, u32)>,
+        frame: &Frame,
+    ) -> Vec<(f64, u32)> {
         found.sort_unstable_by(|x, y| y.0.total_cmp(&x.0).then(x.1.cmp(&y.1)));
         let mut blocked: FastSet<u32> = FastSet::default();
         let mut out = Vec::new();

@@ -48,7 +48,9 @@
 //! the decisions of one round; `fallback` the planar, collapse and face-by-face
 //! triangulations, with the triangulators `planar` (ear clipping) and `collapse` (edge
 //! collapses); `deviation` the rounds that follow validity under the deviation criterion
-//! (anchors where the output strays from the input, up to `MAX_DEVIATION_ROUNDS`).
+//! (anchors where the output strays from the input, up to `MAX_DEVIATION_ROUNDS`) and under
+//! the balanced one (anchors where a region's input lies farther than the partition's
+//! flatness from the region's triangles: curved regions get interior vertices).
 
 pub(super) mod check;
 mod collapse;
@@ -71,7 +73,7 @@ use crate::geometry::{self, Vec3};
 use crate::mesh::TriMesh;
 use check::{check_region, Defect, Failure};
 use conflicts::Usage;
-use deviation::{TriangleKey, MAX_DEVIATION_ROUNDS};
+use deviation::{Measure, TriangleKey, MAX_DEVIATION_ROUNDS};
 use rayon::prelude::*;
 use std::sync::OnceLock;
 
@@ -185,8 +187,12 @@ pub(crate) struct Mesher<'a> {
     status: Vec<Option<Failure>>,
     /// Handles of each patch closed by its triangulation.
     handles: Vec<u32>,
-    /// Absolute deviation tolerance of the deviation refinement, if it runs.
-    deviation: Option<f64>,
+    /// Absolute tolerance and measure of the deviation refinement, if it runs: the deviation
+    /// criterion's threshold both ways, or the flatness bound inside the regions.
+    deviation: Option<(f64, Measure)>,
+    /// The partition's flatness bound under [`ChordCriterion::Balanced`]
+    /// ([`chords::flatness_bound`]; `None` under the other criteria).
+    pub flatness: Option<f64>,
     /// Whether each patch was found within the deviation tolerance since it last changed.
     dev_clean: Vec<bool>,
     /// Output triangles (their corner positions' bits) whose samples were all found within the
@@ -212,9 +218,22 @@ impl<'a> Mesher<'a> {
         let mut counts = RefineCounts::default();
         let mut is_anchor = anchors::junctions(surf, loops);
         counts.loop_anchors = anchors::ensure_loop_anchors(surf, loops, &mut is_anchor);
+        let flatness = matches!(options.chord, ChordCriterion::Balanced { .. })
+            .then(|| chords::flatness_bound(surf, planes, diagonal));
         // the chords and the interior vertices of the patches are independent
         let ((arcs, by_chord, by_fixup), inner) = rayon::join(
-            || chords::subdivide(surf, loops, &mut is_anchor, planes, options.chord, diagonal),
+            || {
+                let bound = flatness.unwrap_or(f64::INFINITY);
+                chords::subdivide(
+                    surf,
+                    loops,
+                    &mut is_anchor,
+                    planes,
+                    options.chord,
+                    diagonal,
+                    bound,
+                )
+            },
             || cdt::interiors(surf, loops),
         );
         counts.chord_anchors = by_chord;
@@ -251,9 +270,12 @@ impl<'a> Mesher<'a> {
             status: vec![None; np],
             handles: vec![0; np],
             deviation: match options.chord {
-                ChordCriterion::Deviation { threshold } => Some(threshold * diagonal),
-                _ => None,
+                ChordCriterion::Deviation { threshold } => {
+                    Some((threshold * diagonal, Measure::BothWays))
+                }
+                _ => flatness.map(|e| (e, Measure::Interior)),
             },
+            flatness,
             dev_clean: vec![false; np],
             clean_tris: FastSet::default(),
             counts,
@@ -394,8 +416,8 @@ impl<'a> Mesher<'a> {
             let failing = self.failing(&usage);
             if failing.is_empty() && deviation_rounds < MAX_DEVIATION_ROUNDS {
                 // valid: refine where the output strays from the input
-                if let Some(tol) = self.deviation {
-                    let (reflood, moved) = self.refine_deviation(tol);
+                if let Some((tol, measure)) = self.deviation {
+                    let (reflood, moved) = self.refine_deviation(tol, measure);
                     if !reflood.is_empty() || !moved.is_empty() {
                         deviation_rounds += 1;
                         // every region was valid: the fallbacks count failures afresh
@@ -404,7 +426,7 @@ impl<'a> Mesher<'a> {
                         let check = self.around(&reflood, &[], &moved);
                         self.retriangulate(&reflood, &usage);
                         self.recheck(&check);
-                        usage = Usage::new(&self.tris);
+                        usage.refresh(&self.tris);
                         continue;
                     }
                 }
@@ -422,7 +444,7 @@ impl<'a> Mesher<'a> {
             let check = self.around(&reflood, &fresh, &moved);
             self.retriangulate(&reflood, &usage);
             self.recheck(&check);
-            usage = Usage::new(&self.tris);
+            usage.refresh(&self.tris);
         }
     }
 
