@@ -427,7 +427,7 @@ impl Mesher<'_> {
         }
         if on_arcs {
             self.arcs = Arcs::new(self.surf, self.loops, &self.is_anchor);
-            for a in self.update_limits() {
+            for a in self.update_limits(Some(reflood)) {
                 if self.place(a) {
                     moved.push(a);
                 }

@@ -285,7 +285,7 @@ impl<'a> Mesher<'a> {
                 m.push_anchor(v as u32, f64::INFINITY);
             }
         }
-        m.update_limits();
+        m.update_limits(None);
         for a in 0..m.anchors.cv.len() as u32 {
             m.place(a);
         }
@@ -349,12 +349,22 @@ impl<'a> Mesher<'a> {
         moved
     }
 
-    /// Sets the limit of every boundary anchor to its shortest chord (input positions); returns
-    /// the anchors whose limit shrank.
-    fn update_limits(&mut self) -> Vec<u32> {
+    /// Sets the limit of every boundary anchor to its shortest chord (input positions), over
+    /// the arcs of the loops of `patches` (all arcs: `None`); returns the anchors whose limit
+    /// shrank, ascending. Limits only shrink, so after a change of some loops' anchors only
+    /// those loops' arcs can lower one.
+    fn update_limits(&mut self, patches: Option<&[usize]>) -> Vec<u32> {
         let (surf, loops) = (self.surf, self.loops);
         let mut shortest = vec![f64::INFINITY; self.anchors.cv.len()];
-        for a in 0..self.arcs.count() {
+        let arcs_of = |p: usize| {
+            let (l0, l1) = (loops.patch_off[p] as usize, loops.patch_off[p + 1] as usize);
+            self.arcs.loop_off[l0] as usize..self.arcs.loop_off[l1] as usize
+        };
+        let arcs: Vec<usize> = match patches {
+            None => (0..self.arcs.count()).collect(),
+            Some(ps) => ps.iter().flat_map(|&p| arcs_of(p)).collect(),
+        };
+        for a in arcs {
             let (u, v) = self.arcs.ends(surf, loops, a);
             let l = geometry::distance(surf.pos[u as usize], surf.pos[v as usize]);
             for w in [u, v] {
