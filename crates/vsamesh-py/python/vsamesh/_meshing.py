@@ -213,7 +213,7 @@ class OutputMesh:
             target_met=d.get("target_met"),
             input_labels=d["input_labels"],
             relabelled_faces=d["relabelled_faces"],
-            flatness_relative=d.get("flatness_relative"),
+            flatness_relative=d["flatness_relative"],
         )
 
     @property

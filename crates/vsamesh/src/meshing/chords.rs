@@ -123,7 +123,7 @@ impl Arcs {
 }
 
 /// Splits arcs by the chord criterion (marking new anchors), then applies the validity fix-up.
-/// `bound`: the [`flatness_bound`] under [`ChordCriterion::Balanced`] (unused otherwise).
+/// `bound`: the [`flatness_bound`] under [`ChordCriterion::Balanced`] (`None` otherwise).
 /// Returns the final arcs and the numbers of anchors added by subdivision and by the fix-up.
 pub(crate) fn subdivide(
     surf: &Surface,
@@ -132,13 +132,10 @@ pub(crate) fn subdivide(
     planes: &[Plane],
     criterion: ChordCriterion,
     diagonal: f64,
-    bound: f64,
+    bound: Option<f64>,
 ) -> (Arcs, usize, usize) {
     let arcs = Arcs::new(surf, loops, is_anchor);
-    let bound = match criterion {
-        ChordCriterion::Balanced { .. } => bound,
-        _ => f64::INFINITY,
-    };
+    let bound = bound.unwrap_or(f64::INFINITY);
     let new: Vec<Vec<u32>> = (0..arcs.count())
         .into_par_iter()
         .map(|a| {

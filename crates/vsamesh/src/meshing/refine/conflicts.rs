@@ -6,7 +6,7 @@
 use super::{Mesher, Region};
 use crate::geometry;
 use crate::meshing::surface::NONE;
-use crate::meshing::{edge_key, FastMap};
+use crate::meshing::{edge_key, FastMap, FastSet};
 use crate::union_find::UnionFind;
 
 /// Global use counts of undirected edges and of anchor triples, and the anchors where the
@@ -42,7 +42,7 @@ impl Usage {
     /// triangles changed since the last count are counted again, and only the anchors of their
     /// old and new triangles are searched for pinches. The result equals [`Usage::new`]'s.
     pub(super) fn refresh(&mut self, tris: &[Vec<[u32; 3]>]) {
-        let mut touched: FastMap<u32, ()> = FastMap::default();
+        let mut touched: FastSet<u32> = FastSet::default();
         for (p, now) in tris.iter().enumerate() {
             if self.counted[p] == *now {
                 continue;
@@ -50,22 +50,22 @@ impl Usage {
             let old = std::mem::replace(&mut self.counted[p], now.clone());
             for t in &old {
                 self.count(t, -1);
-                touched.extend(t.map(|a| (a, ())));
+                touched.extend(t);
             }
             for t in now {
                 self.count(t, 1);
-                touched.extend(t.map(|a| (a, ())));
+                touched.extend(t);
             }
         }
         if touched.is_empty() {
             return;
         }
-        self.pinched.retain(|a, _| !touched.contains_key(a));
+        self.pinched.retain(|a, _| !touched.contains(a));
         let mut corners: Vec<(u32, u32, u32, u32)> = Vec::new();
         for (p, ts) in tris.iter().enumerate() {
             for t in ts {
                 for i in 0..3 {
-                    if touched.contains_key(&t[i]) {
+                    if touched.contains(&t[i]) {
                         corners.push((t[i], t[(i + 1) % 3], t[(i + 2) % 3], p as u32));
                     }
                 }

@@ -223,7 +223,6 @@ impl<'a> Mesher<'a> {
         // the chords and the interior vertices of the patches are independent
         let ((arcs, by_chord, by_fixup), inner) = rayon::join(
             || {
-                let bound = flatness.unwrap_or(f64::INFINITY);
                 chords::subdivide(
                     surf,
                     loops,
@@ -231,7 +230,7 @@ impl<'a> Mesher<'a> {
                     planes,
                     options.chord,
                     diagonal,
-                    bound,
+                    flatness,
                 )
             },
             || cdt::interiors(surf, loops),
