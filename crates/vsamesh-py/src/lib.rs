@@ -53,6 +53,7 @@ fn _vsamesh(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(eval::hausdorff, m)?)?;
     m.add_function(wrap_pyfunction!(eval::distortion, m)?)?;
     m.add_function(wrap_pyfunction!(points::partition_points, m)?)?;
+    m.add_function(wrap_pyfunction!(run::start_threads, m)?)?;
     m.add("DEFAULT_NEIGHBORS", vsamesh::points::DEFAULT_NEIGHBORS)?;
     Ok(())
 }

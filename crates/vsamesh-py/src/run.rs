@@ -217,3 +217,21 @@ where
     });
     finish(outcome)
 }
+
+/// Starts rayon's global thread pool now, if it has not started, and returns its size.
+///
+/// rayon starts its global pool on first use, and a pool that cannot start then (its threads'
+/// stacks refused under an address-space limit) stays unusable for the process's lifetime. The
+/// batch worker calls this before it applies a task's memory limit, so that a limit fails only
+/// its own task.
+#[pyfunction]
+pub(crate) fn start_threads(py: Python<'_>) -> PyResult<usize> {
+    py.detach(|| catch_unwind(rayon::current_num_threads))
+        .map_err(|_| {
+            Error::new(
+                Kind::Internal,
+                "cannot start the thread pool (out of memory or threads)",
+            )
+            .into()
+        })
+}

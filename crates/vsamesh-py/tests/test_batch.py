@@ -341,3 +341,47 @@ def test_cli_batch_writes_the_same_table(tmp_path: Path, cli: Path) -> None:
         for column in ("output", "labels"):
             a, b = tmp_path / "py" / r[column], tmp_path / "cli" / r[column]
             assert a.read_bytes() == b.read_bytes()
+
+
+
+_LIMIT_THREADS = """
+import resource, sys
+import vsamesh
+from vsamesh import _vsamesh
+
+def vm_size():
+    for line in open("/proc/self/status"):
+        if line.startswith("VmSize:"):
+            return int(line.split()[1]) * 1024
+
+def start():
+    try:
+        return _vsamesh.start_threads()
+    except vsamesh.VsameshError as e:
+        return str(e)
+
+first = start() if sys.argv[1] == "early" else None
+hard = resource.getrlimit(resource.RLIMIT_AS)[1]
+resource.setrlimit(resource.RLIMIT_AS, (vm_size() + (1 << 20), hard))  # no room for a stack
+limited = start()
+resource.setrlimit(resource.RLIMIT_AS, (hard, hard))
+print(first, "|", limited, "|", start())
+"""
+
+
+def test_a_thread_pool_started_before_a_memory_limit_survives_it() -> None:
+    # rayon starts its pool on first use, and a pool refused then stays unusable for the
+    # process's lifetime: the batch worker starts it before a task's limit applies
+    env = dict(os.environ, RAYON_NUM_THREADS="2", MALLOC_ARENA_MAX="1")
+
+    def run(when: str) -> List[str]:
+        p = subprocess.run([sys.executable, "-c", _LIMIT_THREADS, when], env=env,
+                           capture_output=True, text=True)  # fmt: skip
+        assert p.returncode == 0, p.stderr
+        return [x.strip() for x in p.stdout.split("|")]
+
+    assert run("early") == ["2", "2", "2"]
+    late = run("late")
+    assert "cannot start the thread pool" in late[1] and late[2] == late[1], late
+    worker = (REPO / "crates/vsamesh-py/python/vsamesh/batch/_worker.py").read_text()
+    assert worker.index("start_threads()") < worker.index("_limit_memory(task")

@@ -26,6 +26,7 @@ __all__ = [
     "proxy_colors",
     "repair",
     "save",
+    "start_threads",
     "triangulate",
 ]
 __version__: str
@@ -207,6 +208,7 @@ def triangulate(
     vertices: NDArray[np.float64], indices: NDArray[np.uint32], offsets: NDArray[np.uint32]
 ) -> Tuple[NDArray[np.int64], NDArray[np.int64]]: ...
 def proxy_colors(ids: NDArray[np.uint32]) -> NDArray[np.uint8]: ...
+def start_threads() -> int: ...
 def partition_points(
     points: NDArray[np.float64],
     normals: Optional[NDArray[np.float64]],

@@ -74,6 +74,15 @@ def _write_text(path: str, text: str) -> None:
     replace_atomically(Path(path), lambda f: f.write(text))
 
 
+# what a refused allocation or thread stack reads like, in the core's errors and panics
+_REFUSED = (
+    "out of memory",
+    "cannot allocate memory",
+    "failed to spawn thread",
+    "resource temporarily unavailable",
+)
+
+
 def _message(e: BaseException) -> str:
     text = str(e) or type(e).__name__
     if isinstance(e, MemoryError) and not text.startswith("out of memory"):
@@ -141,8 +150,7 @@ def process(task: Dict[str, Any]) -> Row:
     except BaseException as e:  # a panic of the core is a BaseException
         text = str(e).lower()
         if isinstance(e, MemoryError) or (
-            task.get("max_memory_mb") is not None
-            and ("out of memory" in text or "cannot allocate memory" in text)
+            task.get("max_memory_mb") is not None and any(m in text for m in _REFUSED)
         ):
             # refused memory is the limit's doing, not the mesh's fault
             row["status"] = "crashed"
@@ -166,6 +174,11 @@ def main() -> None:
     _watch_parent()
     import vsamesh
     import vsamesh.eval  # noqa: F401  (imported before any memory limit applies)
+    from vsamesh import _vsamesh
+
+    # rayon's global pool starts on first use, and one refused under a task's memory limit
+    # would stay unusable for the worker's later tasks: start it before any limit applies
+    _vsamesh.start_threads()
 
     out = sys.stdout
     # a stray print of a library must not pass for a row
