@@ -160,17 +160,14 @@ pub(crate) fn collapse_region(
                 }
             }
         }
-        // the star of v changed: its vertices get their new keys (and stuck ones another try);
-        // only v and the former neighbours of u have new edges, the others keep their key
+        // v and the former neighbours of u changed their stars: they get their new keys (and
+        // stuck ones another try). The other neighbours of v keep their triangles, references
+        // and targets, and their links can only have grown: one stuck stays stuck.
         r.neighbours(v);
         let mut ring = std::mem::take(&mut r.ring);
         ring.push(v);
         for &w in &ring {
             if w != v && near[w as usize] != pops {
-                if stuck[w as usize] {
-                    stuck[w as usize] = false;
-                    heap.push(Reverse((queued[w as usize], w)));
-                }
                 continue;
             }
             let Some(l) = r.key(w) else {
