@@ -343,7 +343,6 @@ def test_cli_batch_writes_the_same_table(tmp_path: Path, cli: Path) -> None:
             assert a.read_bytes() == b.read_bytes()
 
 
-
 _LIMIT_THREADS = """
 import resource, sys
 import vsamesh
