@@ -151,7 +151,9 @@ pub(crate) fn merge(
     // pass 1: quads by scaled Jacobian
     let mut quads: Vec<(f64, u32, u32)> = Vec::new();
     for &(a, b) in &interior {
-        let (f, g) = (st.edge_face[&directed(a, b)], st.edge_face[&directed(b, a)]);
+        let Some((f, g)) = st.sides(a, b) else {
+            continue;
+        };
         if geometry::dot(tri_normal[f as usize], tri_normal[g as usize]) < cos_max {
             continue;
         }
@@ -177,7 +179,11 @@ pub(crate) fn merge(
     }
     quads.sort_by(|x, y| y.0.total_cmp(&x.0).then((x.1, x.2).cmp(&(y.1, y.2))));
     for &(_, a, b) in &quads {
-        let (f, g) = (st.edge_face[&directed(a, b)], st.edge_face[&directed(b, a)]);
+        // (an invalid triangulation, e.g. of a region the refinement left failing, can hold a
+        // directed edge twice: the edge can then be gone by now)
+        let Some((f, g)) = st.sides(a, b) else {
+            continue;
+        };
         if st.faces[f as usize].len() != 3 || st.faces[g as usize].len() != 3 {
             continue;
         }
@@ -222,27 +228,18 @@ pub(crate) fn merge(
     };
     let mut heap: BinaryHeap<(OrdF64, u64, u32, u32)> = BinaryHeap::new();
     for &(a, b) in &interior {
-        let (Some(&f), Some(&g)) = (
-            st.edge_face.get(&directed(a, b)),
-            st.edge_face.get(&directed(b, a)),
-        ) else {
+        let Some((f, g)) = st.sides(a, b) else {
             continue;
         };
-        if f == g {
-            continue;
-        }
         if let Some((area, _)) = eval(&st.faces, &st.members, f, g, a, b) {
             heap.push((OrdF64(area), st.stamp(f, g), a, b));
         }
     }
     while let Some((_, seen, a, b)) = heap.pop() {
-        let (Some(&f), Some(&g)) = (
-            st.edge_face.get(&directed(a, b)),
-            st.edge_face.get(&directed(b, a)),
-        ) else {
+        let Some((f, g)) = st.sides(a, b) else {
             continue;
         };
-        if f == g || !st.alive[f as usize] || !st.alive[g as usize] {
+        if !st.alive[f as usize] || !st.alive[g as usize] {
             continue;
         }
         let Some((area, m)) = eval(&st.faces, &st.members, f, g, a, b) else {
@@ -308,6 +305,13 @@ impl Merging {
         }
     }
 
+    /// The faces holding `a → b` and `b → a`, if both exist and differ.
+    fn sides(&self, a: u32, b: u32) -> Option<(u32, u32)> {
+        let f = *self.edge_face.get(&directed(a, b))?;
+        let g = *self.edge_face.get(&directed(b, a))?;
+        (f != g).then_some((f, g))
+    }
+
     /// Version stamp of a pair of faces.
     fn stamp(&self, f: u32, g: u32) -> u64 {
         (u64::from(self.version[f as usize]) << 32) | u64::from(self.version[g as usize])
@@ -368,5 +372,62 @@ impl PartialOrd for OrdF64 {
 impl Ord for OrdF64 {
     fn cmp(&self, other: &Self) -> std::cmp::Ordering {
         self.0.total_cmp(&other.0)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A unit square in z = 0 split along 0–2, its reference area vectors up.
+    fn square() -> (Vec<Vec3>, Vec<[u32; 3]>) {
+        let pos = vec![
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [1.0, 1.0, 0.0],
+            [0.0, 1.0, 0.0],
+        ];
+        (pos, vec![[0, 1, 2], [0, 2, 3]])
+    }
+
+    #[test]
+    fn two_triangles_of_a_square_merge_into_the_square() {
+        let (pos, tris) = square();
+        let refs = vec![[0.0, 0.0, 0.5]; 2];
+        let p = merge(
+            &tris,
+            &[0, 0],
+            &refs,
+            &pos,
+            &FastSet::default(),
+            0.5,
+            f64::INFINITY,
+        );
+        assert_eq!(p.faces.len(), 1);
+        assert_eq!(vertex_key(&p.faces[0]), vec![0, 1, 2, 3]);
+        assert_eq!(p.reference, vec![[0.0, 0.0, 1.0]]);
+    }
+
+    #[test]
+    fn a_triangle_given_twice_is_left_alone_without_a_panic() {
+        // an invalid triangulation (a region the refinement left failing) holds the directed
+        // edge 0 → 2 twice: the first merge across it removes it, the second finds it gone
+        let (pos, mut tris) = square();
+        tris.push(tris[1]);
+        let refs = vec![[0.0, 0.0, 0.5]; 3];
+        let p = merge(
+            &tris,
+            &[0; 3],
+            &refs,
+            &pos,
+            &FastSet::default(),
+            0.5,
+            f64::INFINITY,
+        );
+        // one copy merged with the other half into the square, the other copy kept
+        assert_eq!(p.faces.len(), 2);
+        let mut keys: Vec<Vec<u32>> = p.faces.iter().map(|f| vertex_key(f)).collect();
+        keys.sort();
+        assert_eq!(keys, vec![vec![0, 1, 2, 3], vec![0, 2, 3]]);
     }
 }
