@@ -85,6 +85,7 @@ const OUTPUT_KEYS: &[&str] = &[
     "output.refinement.degenerate",
     "output.refinement.deviation_anchors",
     "output.refinement.deviation_rounds",
+    "output.refinement.undone_deviation_rounds",
     "output.refinement.placed_vertices",
     "output.refinement.duplicate",
     "output.refinement.edge",

@@ -91,6 +91,9 @@ class MeshingRefinement:
         deviation_anchors, deviation_rounds: anchors added, and rounds made, by the deviation
             refinement (``chord_criterion="deviation"`` or ``max_deviation``; under the
             default ``"balanced"``, the interior vertices of curved regions).
+        undone_deviation_rounds: deviation rounds undone because the refinement could not
+            make every region valid again after them: the output is the valid one from before
+            them.
         placed_vertices: output vertices moved from their anchor by the quadric placement
             (``placement="quadric"``, ``vsamesh approximate --placement quadric``; 0 with the
             default ``placement="anchors"``).
@@ -127,6 +130,7 @@ class MeshingRefinement:
     flips: int
     deviation_anchors: int
     deviation_rounds: int
+    undone_deviation_rounds: int
     placed_vertices: int
 
 

@@ -375,8 +375,12 @@ pub struct RefineCounts {
     /// [`ChordCriterion::Balanced`], where a region's input strays farther than the
     /// partition's flatness from its triangles).
     pub deviation_anchors: usize,
-    /// Rounds of the deviation refinement.
+    /// Rounds of the deviation refinement (those kept).
     pub deviation_rounds: usize,
+    /// Deviation rounds undone: after them the refinement could not make every region valid
+    /// again, so the output is the valid one from before them (farther than the tolerance
+    /// from the input where they would have added anchors).
+    pub undone_deviation_rounds: usize,
     /// Output vertices moved from their anchor by [`MeshingOptions::placement`].
     pub placed_vertices: usize,
 }
@@ -432,6 +436,7 @@ impl RefineCounts {
             ("flips", self.flips),
             ("deviation_anchors", self.deviation_anchors),
             ("deviation_rounds", self.deviation_rounds),
+            ("undone_deviation_rounds", self.undone_deviation_rounds),
             ("placed_vertices", self.placed_vertices),
         ]
     }

@@ -25,7 +25,11 @@
 //! region's triangulation. A violating vertex that is an anchor displaced by its projection
 //! onto the proxies is pinned back to its vertex instead. The round is then flooded and
 //! checked like any refinement round, so validity comes first and is restored by the usual
-//! fixes before the next deviation round.
+//! fixes before the next deviation round. A round whose fixes do not make every region valid
+//! again within [`MAX_FIXES_AFTER_DEVIATION`](super::MAX_FIXES_AFTER_DEVIATION) rounds is
+//! undone (the whole state before it is put back), and the regions still failing then, with
+//! their neighbours, take no more deviation anchors: the refinement goes on elsewhere, and its
+//! output is valid whenever the first triangulation was.
 //!
 //! Under [`ChordCriterion::Balanced`](crate::ChordCriterion::Balanced) the rounds run with
 //! [`Measure::Interior`] and `τ` the partition's flatness `ε`: every input vertex of a region
@@ -39,8 +43,10 @@
 //!
 //! A region simplified by collapses (the fallback of scan regions and handles) is measured on
 //! its own: its input vertices and face samples against its own triangles, its triangles'
-//! samples against the input; its new anchors are fixed vertices of the next collapse. Regions
-//! triangulated in their plane or face by face are not refined here.
+//! samples against the input; its new anchors are fixed vertices of the next collapse. A region
+//! triangulated in its plane (ear clipping of its chord polygon) is measured the same way, and
+//! one that needs anchors is simplified by collapses from then on (ear clipping has no room
+//! for interior anchors); regions meshed face by face are exact and not refined here.
 //!
 //! Cost per round: O(V · fan) for the vertices plus O(T · cell faces) for the samples, over the
 //! regions that changed since their last evaluation only, in parallel per region.
@@ -170,9 +176,10 @@ impl Mesher<'_> {
         let todo: Vec<usize> = (0..self.surf.num_patches())
             .filter(|&p| {
                 !self.dev_clean[p]
+                    && !self.frozen[p]
                     && matches!(
                         (measure, self.mode[p]),
-                        (_, Mode::Flood) | (Measure::BothWays, Mode::Collapsed)
+                        (_, Mode::Flood) | (Measure::BothWays, Mode::Collapsed | Mode::Planar)
                     )
             })
             .collect();
@@ -200,7 +207,15 @@ impl Mesher<'_> {
                 self.dev_clean[p] = true;
                 continue;
             }
+            if self.mode[p] == Mode::Planar {
+                // ear clipping cannot take interior anchors: the collapse can
+                self.mode[p] = Mode::Collapsed;
+            }
             for (_, x) in v {
+                // (on the boundary of a frozen region: not there either)
+                if self.patches_at(x).iter().any(|&q| self.frozen[q]) {
+                    continue;
+                }
                 let a = self.anchors.id[x as usize];
                 if a == NONE {
                     new_anchors.push(x);
@@ -520,7 +535,7 @@ impl Mesher<'_> {
     /// its triangles' samples against the whole input; the worst violation nearest each of its
     /// triangles, worst first. A sample too far from the input gives the input vertex nearest
     /// its foot that is no anchor; a face too far from the output its corner farthest from it.
-    fn collapsed_violations(
+    pub(super) fn collapsed_violations(
         &self,
         p: usize,
         tol: f64,

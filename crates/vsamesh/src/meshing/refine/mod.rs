@@ -50,7 +50,11 @@
 //! collapses); `deviation` the rounds that follow validity under the deviation criterion
 //! (anchors where the output strays from the input, up to `MAX_DEVIATION_ROUNDS`) and under
 //! the balanced one (anchors where a region's input lies farther than the partition's
-//! flatness from the region's triangles: curved regions get interior vertices).
+//! flatness from the region's triangles: curved regions get interior vertices). A deviation
+//! round after which the fixes cannot make every region valid again is undone (the state
+//! before it is kept, [`Mesher`] is cloned before each one), and the regions at fault and
+//! their neighbours are refined no further: the refinement never turns a valid output into an
+//! invalid one.
 
 pub(super) mod check;
 mod collapse;
@@ -83,6 +87,15 @@ pub const MAX_ROUNDS: usize = 48;
 /// Failed rounds of a region after which a defect of the whole region (topology) gets an anchor
 /// in every large cell at once instead of one at the farthest vertex.
 pub const SAMPLE_AFTER: u8 = 3;
+
+/// Fix rounds after a deviation round within which every region must be valid again; else the
+/// deviation round is undone (see [`Mesher::run`]).
+pub const MAX_FIXES_AFTER_DEVIATION: usize = 16;
+
+/// Deviation rounds undone after which the deviation refinement stops (the regions at fault
+/// are refined no further after each, but on scans the fixes elsewhere can make them fail
+/// again).
+pub const MAX_UNDONE_ROUNDS: usize = 4;
 
 /// Failed rounds of a region before its chord polygon is triangulated in its plane, or where
 /// it does not project cleanly, its input faces are simplified (`collapse`).
@@ -144,7 +157,9 @@ enum Mode {
     Exploded,
 }
 
-/// The meshing state of every patch, refined in place.
+/// The meshing state of every patch, refined in place (cloned before each deviation round, to
+/// be put back if the round cannot be made valid).
+#[derive(Clone)]
 pub(crate) struct Mesher<'a> {
     /// The input mesh (for the deviation refinement's distances).
     mesh: &'a TriMesh,
@@ -195,6 +210,12 @@ pub(crate) struct Mesher<'a> {
     pub flatness: Option<f64>,
     /// Whether each patch was found within the deviation tolerance since it last changed.
     dev_clean: Vec<bool>,
+    /// Whether each patch takes no more deviation anchors (nor its boundary): a deviation
+    /// round that refined it or a neighbour could not be made valid and was undone.
+    frozen: Vec<bool>,
+    /// Fix rounds allowed after a deviation round ([`MAX_FIXES_AFTER_DEVIATION`]; tests lower
+    /// it).
+    fix_budget: usize,
     /// Output triangles (their corner positions' bits) whose samples were all found within the
     /// deviation tolerance of the input: a triangle that comes back unchanged is not sampled
     /// again.
@@ -276,6 +297,8 @@ impl<'a> Mesher<'a> {
             },
             flatness,
             dev_clean: vec![false; np],
+            frozen: vec![false; np],
+            fix_budget: MAX_FIXES_AFTER_DEVIATION,
             clean_tris: FastSet::default(),
             counts,
         };
@@ -407,7 +430,10 @@ impl<'a> Mesher<'a> {
     }
 
     /// Floods, triangulates and checks every patch, then refines the failing ones until every
-    /// patch passes or [`MAX_ROUNDS`] rounds were made. Returns the patches that still fail.
+    /// patch passes or [`MAX_ROUNDS`] rounds were made; once every patch passes, runs the
+    /// deviation rounds (if any), each followed by at most [`MAX_FIXES_AFTER_DEVIATION`]
+    /// rounds of fixes, else undone (and after [`MAX_UNDONE_ROUNDS`] such, no more). Returns the patches that still fail (none once the
+    /// deviation rounds started).
     pub fn run(&mut self) -> Vec<usize> {
         let np = self.surf.num_patches();
         let all: Vec<usize> = (0..np).collect();
@@ -420,18 +446,54 @@ impl<'a> Mesher<'a> {
         }
         let mut usage = Usage::new(&self.tris);
         let mut round = 0;
+        // deviation rounds made (those undone too), and fix rounds since the last one
         let mut deviation_rounds = 0;
+        let mut since = 0;
+        // the state before the last deviation round, every region valid
+        let mut valid: Option<(Self, Usage)> = None;
         loop {
-            let failing = self.failing(&usage);
-            if failing.is_empty() && deviation_rounds < MAX_DEVIATION_ROUNDS {
+            let mut failing = self.failing(&usage);
+            // the first triangulation may take MAX_ROUNDS rounds of fixes, each deviation round
+            // MAX_FIXES_AFTER_DEVIATION more
+            let exhausted = if deviation_rounds == 0 {
+                round >= MAX_ROUNDS
+            } else {
+                since >= self.fix_budget
+            };
+            if !failing.is_empty() && (exhausted || since > MAX_FIXES_AFTER_DEVIATION) {
+                if let Some((before, u)) = valid.take() {
+                    // the last deviation round cannot be made valid: undo it, and add no more
+                    // deviation anchors to the regions failing now nor to their neighbours
+                    let mut frozen = std::mem::take(&mut self.frozen);
+                    for &p in &failing {
+                        for &a in self.regions[p].loops.iter().flatten() {
+                            for q in self.patches_at(self.anchors.cv[a as usize]) {
+                                frozen[q] = true;
+                            }
+                        }
+                    }
+                    let undone = self.counts.undone_deviation_rounds + 1;
+                    (*self, usage) = (before, u);
+                    self.frozen = frozen;
+                    self.counts.undone_deviation_rounds = undone;
+                    failing.clear();
+                }
+            }
+            if failing.is_empty()
+                && deviation_rounds < MAX_DEVIATION_ROUNDS
+                && self.counts.undone_deviation_rounds < MAX_UNDONE_ROUNDS
+            {
                 // valid: refine where the output strays from the input
                 if let Some((tol, measure)) = self.deviation {
+                    let before = (self.clone(), usage.clone());
                     let (reflood, moved) = self.refine_deviation(tol, measure);
                     if !reflood.is_empty() || !moved.is_empty() {
+                        valid = Some(before);
                         deviation_rounds += 1;
+                        since = 0;
                         // every region was valid: the fallbacks count failures afresh
                         self.fails.fill(0);
-                        self.counts.deviation_rounds = deviation_rounds;
+                        self.counts.deviation_rounds += 1;
                         let check = self.around(&reflood, &[], &moved);
                         self.retriangulate(&reflood, &usage);
                         self.recheck(&check);
@@ -440,8 +502,7 @@ impl<'a> Mesher<'a> {
                     }
                 }
             }
-            // each deviation round may take one more round of fixes
-            if failing.is_empty() || round >= MAX_ROUNDS + deviation_rounds {
+            if failing.is_empty() || exhausted {
                 self.counts.rounds = round;
                 self.counts.refined_regions = self.refined.iter().filter(|&&f| f).count();
                 self.counts.steiner_regions = self.steiner.iter().filter(|&&s| s).count();
@@ -449,6 +510,7 @@ impl<'a> Mesher<'a> {
                 return failing;
             }
             round += 1;
+            since += 1;
             let (reflood, moved, fresh) = self.fix(&failing, &usage);
             let check = self.around(&reflood, &fresh, &moved);
             self.retriangulate(&reflood, &usage);
@@ -712,6 +774,76 @@ mod tests {
                 );
             }
         }
+    }
+
+    /// A deviation round whose fixes do not make every region valid within the budget is
+    /// undone: with no fix round allowed, every round that broke a region is, and the output
+    /// stays valid.
+    #[test]
+    fn deviation_rounds_that_break_a_region_are_undone() {
+        let mesh = shapes::torus(2.0, 0.6, 48, 24);
+        let (surf, planes) = mesher_for(&mesh, 12);
+        let loops = boundary_loops(&surf).unwrap();
+        let input = OnceLock::new();
+        let options = MeshingOptions {
+            chord: ChordCriterion::Deviation { threshold: 0.002 },
+            ..Default::default()
+        };
+        let diagonal = mesh.diagonal();
+        let mesher = || Mesher::new(&mesh, &input, &surf, &loops, &planes, &options, diagonal);
+        let mut m = mesher();
+        m.fix_budget = 0;
+        assert!(m.run().is_empty());
+        assert!(m.counts.undone_deviation_rounds > 0, "{:?}", m.counts);
+        assert!(m.counts.deviation_rounds > 0, "{:?}", m.counts);
+        // valid: every region passes its own checks and the checks across regions
+        let all: Vec<usize> = (0..surf.num_patches()).collect();
+        m.recheck(&all);
+        assert!(m.failing(&Usage::new(&m.tris)).is_empty());
+        // the default budget needs no undo here, and refines at least as far
+        let mut free = mesher();
+        assert!(free.run().is_empty());
+        assert_eq!(free.counts.undone_deviation_rounds, 0);
+        assert!(free.counts.deviation_anchors >= m.counts.deviation_anchors);
+    }
+
+    /// Under the deviation criterion a region triangulated in its plane (ear clipping, which
+    /// has no room for interior anchors) that strays from the input is simplified by collapses
+    /// instead, and refined like one until it is within the tolerance.
+    #[test]
+    fn a_planar_region_that_strays_is_collapsed_and_refined() {
+        let mesh = shapes::torus(2.0, 0.6, 48, 24);
+        let (surf, planes) = mesher_for(&mesh, 12);
+        let loops = boundary_loops(&surf).unwrap();
+        let input = OnceLock::new();
+        let options = MeshingOptions {
+            chord: ChordCriterion::Deviation { threshold: 0.002 },
+            ..Default::default()
+        };
+        let diagonal = mesh.diagonal();
+        let mut m = Mesher::new(&mesh, &input, &surf, &loops, &planes, &options, diagonal);
+        // first a valid triangulation with no deviation round, then one region in its plane
+        let deviation = m.deviation.take();
+        assert!(m.run().is_empty());
+        let usage = Usage::new(&m.tris);
+        let p = (0..surf.num_patches())
+            .find(|&p| m.planar(p, &usage).is_some())
+            .expect("a region whose chord polygon projects cleanly");
+        m.mode[p] = Mode::Planar;
+        let (tol, _) = deviation.unwrap();
+        let before = m.planar(p, &usage).unwrap().0.len();
+        let strays = |m: &Mesher| m.collapsed_violations(p, tol, m.input_bvh(), &mut Vec::new());
+        m.tris[p] = m.planar(p, &usage).unwrap().0;
+        assert!(
+            !strays(&m).is_empty(),
+            "the planar triangulation is within tolerance"
+        );
+        // the deviation rounds
+        m.deviation = deviation;
+        assert!(m.run().is_empty());
+        assert_eq!(m.mode[p], Mode::Collapsed);
+        assert!(m.tris[p].len() > before);
+        assert!(strays(&m).is_empty(), "region {p} still strays");
     }
 
     /// Adding an anchor and updating the flood incrementally gives the flood from scratch.
