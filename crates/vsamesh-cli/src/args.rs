@@ -396,7 +396,8 @@ pub struct ApproximateArgs {
     )]
     pub chord_threshold: Option<f64>,
     /// Deviation target, fraction of the bounding-box diagonal: refine the meshing (and,
-    /// without -k, choose k among 25, 50, 100, 200, 400) until the output's measured symmetric
+    /// without -k, choose k among 25, 50, 100, 200, 400, all doubled on meshes of more than
+    /// 204,800 faces until at most 8,192 faces per region) until the output's measured symmetric
     /// Hausdorff distance to the input is at most D; the figure is reported as
     /// output.hausdorff_relative. Default: off. Range > 0.
     #[arg(

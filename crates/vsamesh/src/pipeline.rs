@@ -3,7 +3,7 @@
 //! [`load`] reads a mesh file and repairs it ([`Input`]); [`approximate`] partitions the
 //! repaired mesh ([`crate::partition_with_progress`]), meshes the partition
 //! ([`crate::meshing::extract_mesh`], validated), or meets a deviation target
-//! ([`crate::meshing::extract_mesh_within`], choosing `k` among [`TARGET_KS`] when none is
+//! ([`crate::meshing::extract_mesh_within`], choosing `k` among [`target_ks`] when none is
 //! given), and [`Approximation::report`] is the serialisable [`Report`] of the run. The CLI's
 //! `approximate` and `batch` run this; each stage is also a public function of its own module
 //! for finer control (Python drives them one by one through the [`crate::Approximator`]).
@@ -20,10 +20,28 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 use thiserror::Error;
 
-/// The values of `k` tried by a deviation target without `k` (nor `max_error`), in order: the
-/// one whose output within the target has the fewest vertices is kept (a `k` of twice that
-/// many or more is not tried).
+/// The values of `k` tried by a deviation target without `k` (nor `max_error`), in order, on
+/// a mesh of at most `25 ·` [`TARGET_REGION_FACES`] faces (see [`target_ks`]): the one whose
+/// output within the target has the fewest vertices is kept (a `k` of twice that many or more
+/// is not tried).
 pub const TARGET_KS: [usize; 5] = [25, 50, 100, 200, 400];
+
+/// Most faces per region, on average, at the smallest `k` a deviation target tries: larger
+/// regions of a scan take the deviation refinement minutes (each round that refines one
+/// simplifies it again from its input faces) and end with more output vertices than more,
+/// smaller regions do.
+pub const TARGET_REGION_FACES: usize = 8_192;
+
+/// The values of `k` a deviation target tries on a mesh of `faces` faces: [`TARGET_KS`],
+/// all doubled as often as needed for the smallest to have at most [`TARGET_REGION_FACES`]
+/// faces per region.
+pub fn target_ks(faces: usize) -> [usize; 5] {
+    let mut ks = TARGET_KS;
+    while ks[0].saturating_mul(TARGET_REGION_FACES) < faces {
+        ks = ks.map(|k| 2 * k);
+    }
+    ks
+}
 
 /// A loaded and repaired input. The mesh as read is not kept here (see [`load`]): only the
 /// repaired one is needed downstream.
@@ -108,7 +126,7 @@ pub struct ApproximateOptions {
     pub meshing: MeshingOptions,
     /// Deviation target of the output (fraction of the bounding-box diagonal, > 0): the
     /// meshing refines until the output is within it ([`extract_mesh_within`]); without
-    /// `partition.k` and `partition.max_error`, `k` is chosen among [`TARGET_KS`]. Default:
+    /// `partition.k` and `partition.max_error`, `k` is chosen among [`target_ks`]. Default:
     /// none.
     pub max_deviation: Option<f64>,
 }
@@ -219,12 +237,12 @@ pub fn approximate(
             meshing_s: t.elapsed().as_secs_f64(),
         });
     };
-    // with k (or max_error) the partition is given; without, k is chosen among TARGET_KS as
+    // with k (or max_error) the partition is given; without, k is chosen among target_ks as
     // the one whose output within the target has the fewest vertices
     let ks: Vec<Option<usize>> = if o.k.is_some() || o.max_error.is_some() {
         vec![o.k]
     } else {
-        TARGET_KS.iter().map(|&k| Some(k)).collect()
+        target_ks(mesh.num_faces()).map(Some).to_vec()
     };
     let mut best: Option<(Partition, TargetMeshing, f64)> = None;
     let mut last_err = None;
@@ -275,4 +293,24 @@ pub fn approximate(
         target: Some(t),
         meshing_s: s,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn large_meshes_try_larger_ks_under_a_deviation_target() {
+        assert_eq!(target_ks(0), TARGET_KS);
+        assert_eq!(target_ks(25 * TARGET_REGION_FACES), TARGET_KS);
+        assert_eq!(
+            target_ks(25 * TARGET_REGION_FACES + 1),
+            TARGET_KS.map(|k| 2 * k)
+        );
+        // the dragon's 871,414 faces: regions of 4,357 faces at most on average
+        let ks = target_ks(871_414);
+        assert_eq!(ks, [200, 400, 800, 1600, 3200]);
+        assert!(871_414 / ks[0] <= TARGET_REGION_FACES);
+        assert_eq!(target_ks(usize::MAX)[0] % 25, 0);
+    }
 }

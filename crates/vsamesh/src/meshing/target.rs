@@ -14,7 +14,8 @@
 //! the thresholds known to be within and over — at most [`MAX_ATTEMPTS`] times (besides the
 //! default chords' attempt), and no further
 //! once a larger threshold cannot help (the output has no anchor the threshold chose, or
-//! [`MAX_IDLE`] increases in a row gave no fewer vertices). The result is the valid output
+//! [`MAX_IDLE`] increases in a row gave no fewer vertices), nor once a smaller one does not
+//! (an attempt over the target measured no lower than the one before it, [`STALLED`]). The result is the valid output
 //! within the target with the fewest vertices (else the last attempt), with whether the target
 //! was met and what was measured. The measure is of the triangulation; the polygons are flat
 //! to within a quarter of the working threshold, so any triangulation of them is within the
@@ -49,6 +50,10 @@ const SLACK: f64 = 0.85;
 /// Below this fraction of the target the search's measures stop being exact (see
 /// [`TargetInput::mesh_within`]): 0.97 / 1.5 would do, a little less keeps a margin.
 const SEARCH_FLOOR: f64 = 0.6;
+
+/// A deviation attempt over the target whose measure is at least this fraction of the last
+/// one over (at a larger threshold) ends the search.
+const STALLED: f64 = 0.98;
 
 /// Threshold increases in a row that gave no fewer vertices, after which the search stops.
 const MAX_IDLE: usize = 2;
@@ -165,6 +170,8 @@ impl<'a> TargetInput<'a> {
         let mut over = f64::INFINITY;
         // raising the threshold in a row without fewer vertices
         let mut idle = 0;
+        // the measure of the last deviation attempt over the target
+        let mut last_over: Option<f64> = None;
         // the default chords: a candidate when within (exact on many CAD parts, where the
         // deviation criterion would stop at its threshold with more vertices); its polygons
         // are at most POST_GAP of the target thick, and its triangulation must leave that
@@ -232,14 +239,20 @@ impl<'a> TargetInput<'a> {
                 (!tight && !stuck && up > 1.05 * threshold).then_some(up)
             } else {
                 // over (or invalid): scale down by the overshoot and by at least a fifth, or
-                // halve the way to a threshold that was within
+                // halve the way to a threshold that was within; not if a smaller threshold
+                // than the last one over brought the measure no lower (what keeps the output
+                // from the target does not depend on the threshold: a region the refinement
+                // could not refine further)
                 over = over.min(threshold);
+                let stalled = last_over.is_some_and(|l| h >= STALLED * l);
+                last_over = Some(h);
                 last = Some(t);
                 match best.as_ref().filter(|b| b.threshold > 0.0) {
                     Some(b) => {
                         let mid = 0.5 * (b.threshold + threshold);
                         (mid > 1.05 * b.threshold).then_some(mid)
                     }
+                    None if stalled => None,
                     None => Some(threshold * (0.95 * max_deviation / h).min(0.8)),
                 }
             };
