@@ -43,10 +43,8 @@
 //!
 //! A region simplified by collapses (the fallback of scan regions and handles) is measured on
 //! its own: its input vertices and face samples against its own triangles, its triangles'
-//! samples against the input; its new anchors are fixed vertices of the next collapse. A region
-//! triangulated in its plane (ear clipping of its chord polygon) is measured the same way, and
-//! one that needs anchors is simplified by collapses from then on (ear clipping has no room
-//! for interior anchors); regions meshed face by face are exact and not refined here.
+//! samples against the input; its new anchors are fixed vertices of the next collapse. Regions
+//! triangulated in their plane or face by face are not refined here.
 //!
 //! Cost per round: O(V · fan) for the vertices plus O(T · cell faces) for the samples, over the
 //! regions that changed since their last evaluation only, in parallel per region.
@@ -179,7 +177,7 @@ impl Mesher<'_> {
                     && !self.frozen[p]
                     && matches!(
                         (measure, self.mode[p]),
-                        (_, Mode::Flood) | (Measure::BothWays, Mode::Collapsed | Mode::Planar)
+                        (_, Mode::Flood) | (Measure::BothWays, Mode::Collapsed)
                     )
             })
             .collect();
@@ -206,10 +204,6 @@ impl Mesher<'_> {
             if v.is_empty() {
                 self.dev_clean[p] = true;
                 continue;
-            }
-            if self.mode[p] == Mode::Planar {
-                // ear clipping cannot take interior anchors: the collapse can
-                self.mode[p] = Mode::Collapsed;
             }
             for (_, x) in v {
                 // (on the boundary of a frozen region: not there either)
@@ -535,7 +529,7 @@ impl Mesher<'_> {
     /// its triangles' samples against the whole input; the worst violation nearest each of its
     /// triangles, worst first. A sample too far from the input gives the input vertex nearest
     /// its foot that is no anchor; a face too far from the output its corner farthest from it.
-    pub(super) fn collapsed_violations(
+    fn collapsed_violations(
         &self,
         p: usize,
         tol: f64,

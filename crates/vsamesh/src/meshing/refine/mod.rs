@@ -807,45 +807,6 @@ mod tests {
         assert!(free.counts.deviation_anchors >= m.counts.deviation_anchors);
     }
 
-    /// Under the deviation criterion a region triangulated in its plane (ear clipping, which
-    /// has no room for interior anchors) that strays from the input is simplified by collapses
-    /// instead, and refined like one until it is within the tolerance.
-    #[test]
-    fn a_planar_region_that_strays_is_collapsed_and_refined() {
-        let mesh = shapes::torus(2.0, 0.6, 48, 24);
-        let (surf, planes) = mesher_for(&mesh, 12);
-        let loops = boundary_loops(&surf).unwrap();
-        let input = OnceLock::new();
-        let options = MeshingOptions {
-            chord: ChordCriterion::Deviation { threshold: 0.002 },
-            ..Default::default()
-        };
-        let diagonal = mesh.diagonal();
-        let mut m = Mesher::new(&mesh, &input, &surf, &loops, &planes, &options, diagonal);
-        // first a valid triangulation with no deviation round, then one region in its plane
-        let deviation = m.deviation.take();
-        assert!(m.run().is_empty());
-        let usage = Usage::new(&m.tris);
-        let p = (0..surf.num_patches())
-            .find(|&p| m.planar(p, &usage).is_some())
-            .expect("a region whose chord polygon projects cleanly");
-        m.mode[p] = Mode::Planar;
-        let (tol, _) = deviation.unwrap();
-        let before = m.planar(p, &usage).unwrap().0.len();
-        let strays = |m: &Mesher| m.collapsed_violations(p, tol, m.input_bvh(), &mut Vec::new());
-        m.tris[p] = m.planar(p, &usage).unwrap().0;
-        assert!(
-            !strays(&m).is_empty(),
-            "the planar triangulation is within tolerance"
-        );
-        // the deviation rounds
-        m.deviation = deviation;
-        assert!(m.run().is_empty());
-        assert_eq!(m.mode[p], Mode::Collapsed);
-        assert!(m.tris[p].len() > before);
-        assert!(strays(&m).is_empty(), "region {p} still strays");
-    }
-
     /// Adding an anchor and updating the flood incrementally gives the flood from scratch.
     #[test]
     fn incremental_flood_equals_a_full_flood() {
