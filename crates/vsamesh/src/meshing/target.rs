@@ -9,7 +9,8 @@
 //! local measure and the quarter-tolerance allowance of flips and polygons leave a margin),
 //! measures the output against the input as [`crate::eval::hausdorff`] does (vertex, edge and
 //! area samples both ways), and, while the measure exceeds the target (or the output is
-//! invalid), meshes again at a threshold scaled down by the overshoot; while it is well within
+//! invalid), meshes again at a threshold scaled down by the overshoot (by a fifth to a half);
+//! while it is well within
 //! (below [`SLACK`] of the target), at a larger threshold (fewer vertices), bisecting between
 //! the thresholds known to be within and over — at most [`MAX_ATTEMPTS`] times (besides the
 //! default chords' attempt), and no further
@@ -253,7 +254,9 @@ impl<'a> TargetInput<'a> {
                         (mid > 1.05 * b.threshold).then_some(mid)
                     }
                     None if stalled => None,
-                    None => Some(threshold * (0.95 * max_deviation / h).min(0.8)),
+                    // (at most halved: an overshoot of more than twice the target is not the
+                    // threshold's doing alone, and a much smaller one costs many vertices)
+                    None => Some(threshold * (0.95 * max_deviation / h).clamp(0.5, 0.8)),
                 }
             };
             match next {
