@@ -432,8 +432,8 @@ impl<'a> Mesher<'a> {
     /// Floods, triangulates and checks every patch, then refines the failing ones until every
     /// patch passes or [`MAX_ROUNDS`] rounds were made; once every patch passes, runs the
     /// deviation rounds (if any), each followed by at most [`MAX_FIXES_AFTER_DEVIATION`]
-    /// rounds of fixes, else undone (and after [`MAX_UNDONE_ROUNDS`] such, no more). Returns the patches that still fail (none once the
-    /// deviation rounds started).
+    /// rounds of fixes, else undone (and after [`MAX_UNDONE_ROUNDS`] such, no more). Returns
+    /// the patches that still fail (none once the deviation rounds started).
     pub fn run(&mut self) -> Vec<usize> {
         let np = self.surf.num_patches();
         let all: Vec<usize> = (0..np).collect();
@@ -460,7 +460,7 @@ impl<'a> Mesher<'a> {
             } else {
                 since >= self.fix_budget
             };
-            if !failing.is_empty() && (exhausted || since > MAX_FIXES_AFTER_DEVIATION) {
+            if !failing.is_empty() && exhausted {
                 if let Some((before, u)) = valid.take() {
                     // the last deviation round cannot be made valid: undo it, and add no more
                     // deviation anchors to the regions failing now nor to their neighbours
