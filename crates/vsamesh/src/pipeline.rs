@@ -238,7 +238,8 @@ pub fn approximate(
         });
     };
     // with k (or max_error) the partition is given; without, k is chosen among target_ks as
-    // the one whose output within the target has the fewest vertices
+    // the one whose output within the target has the fewest vertices (none within: the
+    // closest)
     let ks: Vec<Option<usize>> = if o.k.is_some() || o.max_error.is_some() {
         vec![o.k]
     } else {
@@ -278,8 +279,7 @@ pub fn approximate(
             on(Step::Attempt(a))
         })?;
         let s = t_mesh.elapsed().as_secs_f64();
-        let key = |t: &TargetMeshing| (!t.target_met, t.meshing.validation.vertices);
-        if best.as_ref().is_none_or(|b| key(&t) < key(&b.1)) {
+        if best.as_ref().is_none_or(|b| t.better_than(&b.1)) {
             best = Some((p, t, s));
         }
     }

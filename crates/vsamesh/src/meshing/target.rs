@@ -16,9 +16,10 @@
 //! default chords' attempt), and no further
 //! once a larger threshold cannot help (the output has no anchor the threshold chose, or
 //! [`MAX_IDLE`] increases in a row gave no fewer vertices), nor once a smaller one does not
-//! (an attempt over the target measured no lower than the one before it, [`STALLED`]). The result is the valid output
-//! within the target with the fewest vertices (else the last attempt), with whether the target
-//! was met and what was measured. The measure is of the triangulation; the polygons are flat
+//! (an attempt over the target measured no lower than the one before it, [`STALLED`]). The
+//! result is the valid output within the target with the fewest vertices (else the attempt
+//! closest to the target, valid ones first), with whether the target was met and what was
+//! measured. The measure is of the triangulation; the polygons are flat
 //! to within a quarter of the working threshold, so any triangulation of them is within the
 //! same bound.
 //!
@@ -66,7 +67,8 @@ pub const TARGET_SAMPLES: usize = 200_000;
 #[derive(Debug, Clone)]
 #[non_exhaustive]
 pub struct TargetMeshing {
-    /// The output of the last attempt.
+    /// The output kept: within the target with the fewest vertices, else the closest to it
+    /// ([`TargetMeshing::better_than`]).
     pub meshing: Meshing,
     /// Its measured symmetric Hausdorff distance to the input over the bounding-box diagonal.
     pub hausdorff_relative: f64,
@@ -81,6 +83,23 @@ pub struct TargetMeshing {
     pub chord: ChordCriterion,
     /// Meshing attempts made.
     pub attempts: usize,
+}
+
+impl TargetMeshing {
+    /// Whether this output is the better one to keep: within the target and with fewer
+    /// vertices than `other`, or within where `other` is not, or, both over the target, valid
+    /// where `other` is not or as valid and closer to the input.
+    pub fn better_than(&self, other: &TargetMeshing) -> bool {
+        match (self.target_met, other.target_met) {
+            (true, true) => self.meshing.validation.vertices < other.meshing.validation.vertices,
+            (true, false) => true,
+            (false, true) => false,
+            (false, false) => {
+                (!self.meshing.validation.ok, self.hausdorff_relative)
+                    < (!other.meshing.validation.ok, other.hausdorff_relative)
+            }
+        }
+    }
 }
 
 /// One meshing attempt of a deviation target, as it is reported.
@@ -163,10 +182,10 @@ impl<'a> TargetInput<'a> {
         let floor = SEARCH_FLOOR * max_deviation;
         let mut threshold = FIRST_THRESHOLD * max_deviation;
         let mut attempts = 0;
-        // the output within the target with the fewest vertices so far, and the last one over
-        // it
+        // the output within the target with the fewest vertices so far, and of those over it
+        // the closest
         let mut best: Option<TargetMeshing> = None;
-        let mut last: Option<TargetMeshing> = None;
+        let mut closest: Option<TargetMeshing> = None;
         // the largest threshold known to overshoot
         let mut over = f64::INFINITY;
         // raising the threshold in a row without fewer vertices
@@ -195,6 +214,8 @@ impl<'a> TargetInput<'a> {
         )?;
         if t.target_met {
             best = Some(t);
+        } else {
+            closest = Some(t);
         }
         loop {
             attempts += 1;
@@ -247,7 +268,9 @@ impl<'a> TargetInput<'a> {
                 over = over.min(threshold);
                 let stalled = last_over.is_some_and(|l| h >= STALLED * l);
                 last_over = Some(h);
-                last = Some(t);
+                if closest.as_ref().is_none_or(|c| t.better_than(c)) {
+                    closest = Some(t);
+                }
                 match best.as_ref().filter(|b| b.threshold > 0.0) {
                     Some(b) => {
                         let mid = 0.5 * (b.threshold + threshold);
@@ -266,7 +289,7 @@ impl<'a> TargetInput<'a> {
             }
         }
         // the loop makes at least one attempt, so one of the two is set
-        let mut out = best.or(last).ok_or_else(|| MeshingError::Internal {
+        let mut out = best.or(closest).ok_or_else(|| MeshingError::Internal {
             stage: "deviation target",
             detail: "no meshing attempt".to_string(),
         })?;
@@ -352,5 +375,51 @@ fn internal(e: impl std::fmt::Display) -> MeshingError {
     MeshingError::Internal {
         stage: "deviation target",
         detail: e.to_string(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{shapes, PartitionOptions};
+
+    /// Within the target the fewest vertices win; over it, valid outputs first, then the
+    /// closest (a search that misses its target keeps its best attempt, not its last).
+    #[test]
+    fn outputs_within_win_by_vertices_and_outputs_over_by_distance() {
+        let mesh = shapes::torus(2.0, 0.6, 24, 12);
+        let options = PartitionOptions {
+            k: Some(12),
+            ..Default::default()
+        };
+        let (p, _) = crate::partition(&mesh, &options).unwrap();
+        let meshing =
+            super::super::extract_mesh(&mesh, &p.labels, &p.proxies, &Default::default()).unwrap();
+        assert!(meshing.validation.ok);
+        let out = |h: f64, met: bool, valid: bool, vertices: usize| {
+            let mut m = meshing.clone();
+            m.validation.ok = valid;
+            m.validation.vertices = vertices;
+            TargetMeshing {
+                meshing: m,
+                hausdorff_relative: h,
+                target_met: met,
+                threshold: 0.01,
+                chord: ChordCriterion::default(),
+                attempts: 1,
+            }
+        };
+        // within: fewer vertices, whatever the distance
+        assert!(out(0.009, true, true, 100).better_than(&out(0.001, true, true, 101)));
+        assert!(!out(0.001, true, true, 101).better_than(&out(0.009, true, true, 100)));
+        // within beats over
+        assert!(out(0.009, true, true, 500).better_than(&out(0.011, false, true, 100)));
+        assert!(!out(0.011, false, true, 100).better_than(&out(0.009, true, true, 500)));
+        // over: closer, whatever the vertices; valid before invalid
+        assert!(out(0.02, false, true, 900).better_than(&out(0.03, false, true, 100)));
+        assert!(out(0.05, false, true, 100).better_than(&out(0.02, false, false, 100)));
+        assert!(!out(0.02, false, false, 100).better_than(&out(0.05, false, true, 100)));
+        // a tie is not better
+        assert!(!out(0.02, false, true, 100).better_than(&out(0.02, false, true, 100)));
     }
 }
