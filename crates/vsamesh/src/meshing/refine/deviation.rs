@@ -199,6 +199,7 @@ impl Mesher<'_> {
             .collect();
         let mut new_anchors = Vec::new();
         let mut pins = Vec::new();
+        let any_frozen = self.frozen.contains(&true);
         for (p, v, clean) in found {
             self.clean_tris.extend(clean);
             if v.is_empty() {
@@ -207,7 +208,7 @@ impl Mesher<'_> {
             }
             for (_, x) in v {
                 // (on the boundary of a frozen region: not there either)
-                if self.patches_at(x).iter().any(|&q| self.frozen[q]) {
+                if any_frozen && self.patches_at(x).iter().any(|&q| self.frozen[q]) {
                     continue;
                 }
                 let a = self.anchors.id[x as usize];
