@@ -187,10 +187,10 @@ impl<'a> PartitionProgress<'a> {
                 a.vertices,
                 if a.below { "<= " } else { "" },
                 100.0 * a.hausdorff_relative,
-                if a.within {
-                    "within"
-                } else {
-                    "over or invalid"
+                match (a.within, a.valid) {
+                    (true, _) => "within",
+                    (false, true) => "over",
+                    (false, false) => "invalid",
                 },
             )),
         }

@@ -425,3 +425,38 @@ fn usage_errors_exit_2_with_nothing_on_stdout() {
         assert!(out.stdout.is_empty(), "{args:?}");
     }
 }
+
+/// `-v` under a deviation target logs every attempt with its verdict: within, over or invalid.
+#[test]
+fn deviation_attempts_are_logged_with_their_verdict() {
+    let out = tmp("attempts.obj").display().to_string();
+    let run = vsamesh(&[
+        "approximate",
+        &data("bunny-small.off"),
+        "-k",
+        "12",
+        "--iterations",
+        "2",
+        "--max-deviation",
+        "0.01",
+        "-o",
+        &out,
+        "-v",
+    ]);
+    assert!(run.status.success(), "{}", support::stderr(&run));
+    let log = support::stderr(&run);
+    let attempts: Vec<&str> = log
+        .lines()
+        .filter(|l| l.starts_with("deviation attempt "))
+        .collect();
+    assert!(attempts.len() >= 2, "{log}");
+    for a in &attempts {
+        assert!(
+            [" (within)", " (over)", " (invalid)"]
+                .iter()
+                .any(|v| a.ends_with(v)),
+            "{a}"
+        );
+    }
+    assert!(attempts.iter().any(|a| a.ends_with(" (within)")), "{log}");
+}

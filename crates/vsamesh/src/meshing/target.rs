@@ -122,6 +122,8 @@ pub struct Attempt {
     pub below: bool,
     /// Whether the output is valid and within the target.
     pub within: bool,
+    /// Whether the output is valid (an invalid one is never within).
+    pub valid: bool,
 }
 
 /// Meshes the partition (`labels`, `proxies`) of `mesh` so that the output is within
@@ -327,6 +329,7 @@ impl<'a> TargetInput<'a> {
             hausdorff_relative: h,
             below: h <= floor,
             within: target_met,
+            valid: meshing.validation.ok,
         });
         Ok(TargetMeshing {
             meshing,
