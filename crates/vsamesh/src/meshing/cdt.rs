@@ -42,7 +42,7 @@ use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
 /// Colour (anchor id), distance to it and path toward it of every cut vertex.
-#[derive(Debug, Clone)]
+#[derive(Debug)]
 pub(crate) struct Coloring {
     /// Cut vertex → anchor id ([`NONE`] until coloured).
     pub color: Vec<u32>,
@@ -52,8 +52,10 @@ pub(crate) struct Coloring {
     pub pred: Vec<u32>,
 }
 
+clone_by_field!(Coloring { color, dist, pred });
+
 /// The interior (non-boundary) vertices of every patch, numbered patch by patch.
-#[derive(Debug, Clone)]
+#[derive(Debug)]
 pub(crate) struct Interiors {
     /// Interior vertices grouped by patch.
     pub verts: Vec<u32>,
@@ -62,6 +64,8 @@ pub(crate) struct Interiors {
     /// Cut vertex → its index in `verts`, or [`NONE`] for boundary vertices.
     pub local: Vec<u32>,
 }
+
+clone_by_field!(Interiors { verts, off, local });
 
 impl Interiors {
     /// Interior vertices of patch `p`.

@@ -42,7 +42,7 @@ use rayon::prelude::*;
 const FLATNESS_FLOOR: f64 = 1e-6;
 
 /// The arcs of all loops between consecutive anchor occurrences.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Default)]
 pub(crate) struct Arcs {
     /// Arc → loop.
     pub lp: Vec<u32>,
@@ -53,6 +53,13 @@ pub(crate) struct Arcs {
     /// Loop → arcs, CSR offsets (`#loops + 1`).
     pub loop_off: Vec<u32>,
 }
+
+clone_by_field!(Arcs {
+    lp,
+    start,
+    len,
+    loop_off
+});
 
 impl Arcs {
     /// Builds the arcs of `loops` given the anchor marks. A loop without anchors gets no arc.

@@ -52,6 +52,24 @@
 //! Cost: O(F log F) for the first triangulation (parallel over regions), then O(R log R) per
 //! refined region of R faces and round; about 1 µs per input face in all on the shared meshes.
 
+/// `Clone` for a struct with named fields, whose `clone_from` clones field by field into the
+/// existing value (the derived one clones whole and drops the old value, so no buffer is
+/// reused): for the refinement's snapshot before each deviation round. Every field is listed,
+/// or `clone` does not compile.
+macro_rules! clone_by_field {
+    ($ty:ident $(<$lt:lifetime>)? { $($field:ident),* $(,)? }) => {
+        impl$(<$lt>)? Clone for $ty$(<$lt>)? {
+            fn clone(&self) -> Self {
+                Self { $($field: Clone::clone(&self.$field)),* }
+            }
+
+            fn clone_from(&mut self, source: &Self) {
+                $(Clone::clone_from(&mut self.$field, &source.$field);)*
+            }
+        }
+    };
+}
+
 mod anchors;
 mod cdt;
 mod chords;

@@ -65,29 +65,58 @@ fn min_corner_sin(pos: &[Vec3], face: &[u32], n: Vec3) -> f64 {
     worst
 }
 
+/// Per-vertex marks for the duplicate test of [`merged`], cleared in O(1) by a new generation.
+struct Marks {
+    /// Vertex → generation of its last mark.
+    at: Vec<u32>,
+    /// The current generation.
+    now: u32,
+}
+
+impl Marks {
+    fn new(vertices: usize) -> Self {
+        Self {
+            at: vec![0; vertices],
+            now: 0,
+        }
+    }
+
+    /// Starts a new, empty set.
+    fn clear(&mut self) {
+        self.now += 1;
+    }
+
+    /// Marks `v`; whether it was marked already.
+    fn mark(&mut self, v: u32) -> bool {
+        let m = &mut self.at[v as usize];
+        std::mem::replace(m, self.now) == self.now
+    }
+}
+
 /// Merges faces `f` (containing the directed edge `a → b`) and `g` (containing `b → a`) into
-/// one cycle, or `None` when they share more than that edge.
-fn merged(fa: &[u32], fb: &[u32], a: u32, b: u32) -> Option<Vec<u32>> {
-    let ia = fa.iter().position(|&v| v == a)?;
-    let ib = fb.iter().position(|&v| v == b)?;
+/// one cycle, written to `out`; false (and `out` undefined) when they share more than that
+/// edge.
+fn merged(fa: &[u32], fb: &[u32], a: u32, b: u32, out: &mut Vec<u32>, marks: &mut Marks) -> bool {
+    let (Some(ia), Some(ib)) = (
+        fa.iter().position(|&v| v == a),
+        fb.iter().position(|&v| v == b),
+    ) else {
+        return false;
+    };
     let (n, m) = (fa.len(), fb.len());
     if fa[(ia + 1) % n] != b || fb[(ib + 1) % m] != a {
-        return None;
+        return false;
     }
     // fa from b around to a, then fb from a (exclusive) around to b (exclusive)
-    let mut out = Vec::with_capacity(n + m - 2);
+    out.clear();
+    marks.clear();
     for t in 0..n {
         out.push(fa[(ia + 1 + t) % n]);
     }
     for t in 1..m - 1 {
         out.push(fb[(ib + 1 + t) % m]);
     }
-    let mut s = out.clone();
-    s.sort_unstable();
-    if s.windows(2).any(|w| w[0] == w[1]) {
-        return None;
-    }
-    Some(out)
+    !out.iter().any(|&v| marks.mark(v))
 }
 
 /// Runs both passes over the triangles `tris` (anchor ids) of regions `patch` with reference
@@ -101,13 +130,10 @@ fn flat_within(q: &[Vec3], n: Vec3, max_gap: f64) -> bool {
     }
     let g = q.iter().fold([0.0; 3], |s, &p| geometry::add(s, p));
     let g = geometry::scale(g, 1.0 / q.len() as f64);
-    let d: Vec<f64> = q
+    let (lo, hi) = q
         .iter()
         .map(|&p| geometry::dot(geometry::sub(p, g), n))
-        .collect();
-    let (lo, hi) = d
-        .iter()
-        .fold((0.0f64, 0.0f64), |(l, h), &x| (l.min(x), h.max(x)));
+        .fold((0.0f64, 0.0f64), |(l, h), x| (l.min(x), h.max(x)));
     hi - lo <= max_gap
 }
 
@@ -123,6 +149,8 @@ pub(crate) fn merge(
 ) -> Polygons {
     let cos_max = max_angle.cos();
     let mut st = Merging::new(tris);
+    let mut marks = Marks::new(pos.len());
+    let mut q = Vec::new();
     let reference = |members: &[Vec<u32>], f: u32, g: u32| {
         members[f as usize]
             .iter()
@@ -157,9 +185,16 @@ pub(crate) fn merge(
         if geometry::dot(tri_normal[f as usize], tri_normal[g as usize]) < cos_max {
             continue;
         }
-        let Some(q) = merged(&st.faces[f as usize], &st.faces[g as usize], a, b) else {
+        if !merged(
+            &st.faces[f as usize],
+            &st.faces[g as usize],
+            a,
+            b,
+            &mut q,
+            &mut marks,
+        ) {
             continue;
-        };
+        }
         let n = reference(&st.members, f, g);
         buf.clear();
         buf.extend(q.iter().map(|&v| pos[v as usize]));
@@ -187,26 +222,42 @@ pub(crate) fn merge(
         if st.faces[f as usize].len() != 3 || st.faces[g as usize].len() != 3 {
             continue;
         }
-        if let Some(q) = merged(&st.faces[f as usize], &st.faces[g as usize], a, b) {
-            st.absorb(f, g, q);
+        if merged(
+            &st.faces[f as usize],
+            &st.faces[g as usize],
+            a,
+            b,
+            &mut q,
+            &mut marks,
+        ) {
+            st.absorb(f, g, &q);
         }
     }
 
     // pass 2: largest convex polygons within the angle bound
-    let eval = |faces: &[Vec<u32>], members: &[Vec<u32>], f: u32, g: u32, a: u32, b: u32| {
-        let m = merged(&faces[f as usize], &faces[g as usize], a, b)?;
-        let mut buf = Vec::with_capacity(m.len());
-        buf.extend(m.iter().map(|&v| pos[v as usize]));
-        if face_state(&buf, Some(reference(members, f, g))) != FaceState::Ok {
+    // the merged polygon's area, the polygon left in `m`
+    let eval = |st: &Merging,
+                (f, g, a, b): (u32, u32, u32, u32),
+                m: &mut Vec<u32>,
+                buf: &mut Vec<Vec3>,
+                marks: &mut Marks| {
+        let (faces, members) = (&st.faces, &st.members);
+        if !merged(&faces[f as usize], &faces[g as usize], a, b, m, marks) {
             return None;
         }
-        let av = area_vector(&buf);
+        let m = &*m;
+        buf.clear();
+        buf.extend(m.iter().map(|&v| pos[v as usize]));
+        if face_state(buf, Some(reference(members, f, g))) != FaceState::Ok {
+            return None;
+        }
+        let av = area_vector(buf);
         let mn = geometry::normalize(av)?;
         let within = members[f as usize]
             .iter()
             .chain(&members[g as usize])
             .all(|&t| geometry::dot(tri_normal[t as usize], mn) >= cos_max);
-        if !within || min_corner_sin(pos, &m, mn) < -1e-9 || !flat_within(&buf, mn, max_gap) {
+        if !within || min_corner_sin(pos, m, mn) < -1e-9 || !flat_within(buf, mn, max_gap) {
             return None;
         }
         // at least three strictly convex corners
@@ -224,14 +275,14 @@ pub(crate) fn merge(
         if convex < 3 {
             return None;
         }
-        Some((geometry::norm(av), m))
+        Some(geometry::norm(av))
     };
     let mut heap: BinaryHeap<(OrdF64, u64, u32, u32)> = BinaryHeap::new();
     for &(a, b) in &interior {
         let Some((f, g)) = st.sides(a, b) else {
             continue;
         };
-        if let Some((area, _)) = eval(&st.faces, &st.members, f, g, a, b) {
+        if let Some(area) = eval(&st, (f, g, a, b), &mut q, &mut buf, &mut marks) {
             heap.push((OrdF64(area), st.stamp(f, g), a, b));
         }
     }
@@ -242,7 +293,7 @@ pub(crate) fn merge(
         if !st.alive[f as usize] || !st.alive[g as usize] {
             continue;
         }
-        let Some((area, m)) = eval(&st.faces, &st.members, f, g, a, b) else {
+        let Some(area) = eval(&st, (f, g, a, b), &mut q, &mut buf, &mut marks) else {
             continue;
         };
         if seen != st.stamp(f, g) {
@@ -250,7 +301,7 @@ pub(crate) fn merge(
             heap.push((OrdF64(area), st.stamp(f, g), a, b));
             continue;
         }
-        st.absorb(f, g, m);
+        st.absorb(f, g, &q);
     }
 
     let mut out = Polygons::default();
@@ -283,6 +334,8 @@ struct Merging {
     /// Vertex sets of the current faces: a merge must not recreate one (two regions spanning
     /// the same anchors would otherwise end as duplicate polygons).
     keys: FastSet<Vec<u32>>,
+    /// Scratch for a sorted vertex set.
+    key: Vec<u32>,
 }
 
 impl Merging {
@@ -302,6 +355,7 @@ impl Merging {
             alive: vec![true; tris.len()],
             version: vec![0; tris.len()],
             edge_face,
+            key: Vec::new(),
         }
     }
 
@@ -319,13 +373,15 @@ impl Merging {
 
     /// Replaces face `f` by the merged cycle `m` and retires `g`, unless a face with the
     /// vertices of `m` exists already.
-    fn absorb(&mut self, f: u32, g: u32, m: Vec<u32>) {
-        if !self.keys.insert(vertex_key(&m)) {
+    fn absorb(&mut self, f: u32, g: u32, m: &[u32]) {
+        if !self.keys.insert(vertex_key(m)) {
             return;
         }
         let (fi, gi) = (f as usize, g as usize);
-        self.keys.remove(&vertex_key(&self.faces[fi]));
-        self.keys.remove(&vertex_key(&self.faces[gi]));
+        for h in [fi, gi] {
+            sorted_into(&self.faces[h], &mut self.key);
+            self.keys.remove(self.key.as_slice());
+        }
         // the removed edge
         let fa = &self.faces[fi];
         for i in 0..fa.len() {
@@ -340,7 +396,8 @@ impl Merging {
             self.edge_face
                 .insert(directed(m[i], m[(i + 1) % m.len()]), f);
         }
-        self.faces[fi] = m;
+        self.faces[fi].clear();
+        self.faces[fi].extend_from_slice(m);
         self.faces[gi].clear();
         let moved = std::mem::take(&mut self.members[gi]);
         self.members[fi].extend(moved);
@@ -352,9 +409,16 @@ impl Merging {
 
 /// The sorted vertex set of a face.
 fn vertex_key(f: &[u32]) -> Vec<u32> {
-    let mut k = f.to_vec();
-    k.sort_unstable();
+    let mut k = Vec::with_capacity(f.len());
+    sorted_into(f, &mut k);
     k
+}
+
+/// Writes the sorted vertex set of a face to `k`.
+fn sorted_into(f: &[u32], k: &mut Vec<u32>) {
+    k.clear();
+    k.extend_from_slice(f);
+    k.sort_unstable();
 }
 
 /// `f64` ordered by `total_cmp`, for the priority queue.

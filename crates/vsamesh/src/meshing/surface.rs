@@ -25,6 +25,7 @@
 //! vertex degree; a small union–find over each vertex's corners, parallel), O(F) for the
 //! patches. No recursion.
 
+use super::validate::{face_state, FaceState};
 use crate::geometry::Vec3;
 use crate::mesh::halfedge::{cut_fans, is_degenerate, FanEdges, HalfEdge};
 use crate::mesh::TriMesh;
@@ -50,6 +51,8 @@ pub(crate) fn prev(h: u32) -> u32 {
 pub(crate) struct Surface {
     /// `#F`: whether the face takes part (its three indices are distinct).
     pub face_ok: Vec<bool>,
+    /// `#F`: whether the face takes part and has zero area ([`FaceState::Degenerate`]).
+    pub flat: Vec<bool>,
     /// `3 #F`: cut vertex of each corner ([`NONE`] for ignored faces).
     pub cv: Vec<u32>,
     /// Cut vertex → original vertex index.
@@ -108,6 +111,15 @@ impl Surface {
         drop(fans);
         let pos: Vec<Vec3> = orig.iter().map(|&v| mesh.positions()[v as usize]).collect();
         let nv = orig.len();
+        let flat: Vec<bool> = (0..tris.len())
+            .into_par_iter()
+            .map(|f| {
+                face_ok[f] && {
+                    let q = [0, 1, 2].map(|i| pos[cv[3 * f + i] as usize]);
+                    face_state(&q, None) == FaceState::Degenerate
+                }
+            })
+            .collect();
 
         // cut vertex → corners
         let mut vc_off = vec![0u32; nv + 1];
@@ -130,6 +142,7 @@ impl Surface {
 
         Self {
             face_ok,
+            flat,
             cv,
             orig,
             pos,
@@ -148,16 +161,7 @@ impl Surface {
     /// validator's reference with them). Returns the number of faces dropped.
     pub fn drop_flat_components(&mut self) -> usize {
         let nf = self.face_ok.len();
-        let flat: Vec<bool> = (0..nf)
-            .into_par_iter()
-            .map(|f| {
-                self.face_ok[f] && {
-                    let q = [0, 1, 2].map(|i| self.pos[self.cv[3 * f + i] as usize]);
-                    super::validate::face_state(&q, None) == super::validate::FaceState::Degenerate
-                }
-            })
-            .collect();
-        if !flat.iter().any(|&x| x) {
+        if !self.flat.iter().any(|&x| x) {
             return 0;
         }
         let mut seen = vec![false; nf];
@@ -165,7 +169,7 @@ impl Surface {
         let mut members = Vec::new();
         let mut dropped = 0;
         for f in 0..nf {
-            if !self.face_ok[f] || seen[f] || !flat[f] {
+            if !self.face_ok[f] || seen[f] || !self.flat[f] {
                 continue;
             }
             // the component of f, and whether every face of it is flat
@@ -175,7 +179,7 @@ impl Surface {
             stack.push(f as u32);
             while let Some(g) = stack.pop() {
                 members.push(g);
-                all_flat &= flat[g as usize];
+                all_flat &= self.flat[g as usize];
                 for i in 0..3 {
                     let o = self.opp[3 * g as usize + i];
                     if o != NONE && !seen[(o / 3) as usize] {
@@ -187,6 +191,7 @@ impl Surface {
             if all_flat {
                 for &g in &members {
                     self.face_ok[g as usize] = false;
+                    self.flat[g as usize] = false;
                     for i in 0..3 {
                         self.opp[3 * g as usize + i] = NONE;
                     }

@@ -103,6 +103,7 @@ pub(crate) enum FaceState {
 }
 
 /// Area vector of a polygon (Newell, fanned from its first corner).
+#[inline]
 pub(crate) fn area_vector(p: &[Vec3]) -> Vec3 {
     let mut s = [0.0; 3];
     for i in 1..p.len().saturating_sub(1) {
@@ -119,6 +120,16 @@ pub(crate) fn area_vector(p: &[Vec3]) -> Vec3 {
 /// edge-on to its proxy counts as flipped here, so the meshing's faces have a strictly
 /// positive projected area while the validator only flags strictly negative ones.
 pub(crate) fn face_state(p: &[Vec3], normal: Option<Vec3>) -> FaceState {
+    // a triangle, the common case, with its length known to the compiler (the same arithmetic)
+    match <&[Vec3; 3]>::try_from(p) {
+        Ok(t) => state_of(t, normal),
+        Err(_) => state_of(p, normal),
+    }
+}
+
+/// [`face_state`]'s body.
+#[inline(always)]
+fn state_of(p: &[Vec3], normal: Option<Vec3>) -> FaceState {
     let a = area_vector(p);
     let n = p.len();
     let longest = (0..n)

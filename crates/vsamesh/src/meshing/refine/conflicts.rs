@@ -11,7 +11,7 @@ use crate::union_find::UnionFind;
 
 /// Global use counts of undirected edges and of anchor triples, and the anchors where the
 /// regions' triangles meet in more than one fan.
-#[derive(Default, Clone)]
+#[derive(Default)]
 pub(super) struct Usage {
     pub(super) edges: FastMap<u64, u32>,
     pub(super) triples: FastMap<[u32; 3], u32>,
@@ -20,6 +20,13 @@ pub(super) struct Usage {
     /// The triangles counted, per patch (what [`Usage::refresh`] compares against).
     counted: Vec<Vec<[u32; 3]>>,
 }
+
+clone_by_field!(Usage {
+    edges,
+    triples,
+    pinched,
+    counted
+});
 
 pub(super) fn sorted(t: &[u32; 3]) -> [u32; 3] {
     let mut s = *t;

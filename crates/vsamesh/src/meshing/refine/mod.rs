@@ -69,7 +69,7 @@ use super::anchors::{self, Loops, SHIFT_LIMIT};
 use super::cdt::{self, Coloring, Interiors};
 use super::chords::{self, Arcs};
 use super::surface::{Surface, NONE};
-use super::validate::{face_state, longest_edge, FaceState};
+use super::validate::longest_edge;
 use super::{edge_key, ChordCriterion, FastSet, MeshingOptions, RefineCounts};
 use crate::eval::bvh::Bvh;
 use crate::geometry::Plane;
@@ -115,7 +115,7 @@ enum Flood {
 type Triangulation = (Vec<[u32; 3]>, Vec<Vec3>, Vec<u32>);
 
 /// What the checks and repairs need to know about one patch.
-#[derive(Debug, Clone)]
+#[derive(Debug)]
 pub(crate) struct Region {
     /// Chord loops, as anchor ids in the patch's orientation.
     pub loops: Vec<Vec<u32>>,
@@ -129,8 +129,16 @@ pub(crate) struct Region {
     pub normal: Vec3,
 }
 
+clone_by_field!(Region {
+    loops,
+    chords,
+    chord_keys,
+    euler,
+    normal
+});
+
 /// The anchors: cut vertex and position of each, and the inverse map.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Default)]
 pub(crate) struct AnchorSet {
     /// Anchor → cut vertex.
     pub cv: Vec<u32>,
@@ -143,6 +151,14 @@ pub(crate) struct AnchorSet {
     /// Cut vertex → anchor ([`NONE`] if none).
     pub id: Vec<u32>,
 }
+
+clone_by_field!(AnchorSet {
+    cv,
+    pos,
+    shift,
+    limit,
+    id
+});
 
 /// How a region is triangulated.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -159,7 +175,6 @@ enum Mode {
 
 /// The meshing state of every patch, refined in place (cloned before each deviation round, to
 /// be put back if the round cannot be made valid).
-#[derive(Clone)]
 pub(crate) struct Mesher<'a> {
     /// The input mesh (for the deviation refinement's distances).
     mesh: &'a TriMesh,
@@ -223,6 +238,8 @@ pub(crate) struct Mesher<'a> {
     /// Fallbacks used.
     pub counts: RefineCounts,
 }
+
+clone_by_field!(Mesher<'a> { mesh, input, surf, loops, planes, inner, is_anchor, pinned, arcs, anchors, regions, coloring, tris, refs, dual, mode, fails, refined, collapses, steiner, flooded, seeds, flat_middle, status, handles, deviation, flatness, dev_clean, frozen, fix_budget, clean_tris, counts });
 
 impl<'a> Mesher<'a> {
     /// Anchors, chords, anchor positions and regions of the patches of `surf`, not yet
@@ -449,8 +466,10 @@ impl<'a> Mesher<'a> {
         // deviation rounds made (those undone too), and fix rounds since the last one
         let mut deviation_rounds = 0;
         let mut since = 0;
-        // the state before the last deviation round, every region valid
+        // the state before the last deviation round, every region valid; and a state no longer
+        // needed, whose buffers the next snapshot reuses
         let mut valid: Option<(Self, Usage)> = None;
+        let mut spare: Option<(Self, Usage)> = None;
         loop {
             let mut failing = self.failing(&usage);
             // the first triangulation may take MAX_ROUNDS rounds of fixes, each deviation round
@@ -473,7 +492,11 @@ impl<'a> Mesher<'a> {
                         }
                     }
                     let undone = self.counts.undone_deviation_rounds + 1;
-                    (*self, usage) = (before, u);
+                    let failed = (
+                        std::mem::replace(self, before),
+                        std::mem::replace(&mut usage, u),
+                    );
+                    spare = Some(failed);
                     self.frozen = frozen;
                     self.counts.undone_deviation_rounds = undone;
                     failing.clear();
@@ -485,10 +508,19 @@ impl<'a> Mesher<'a> {
             {
                 // valid: refine where the output strays from the input
                 if let Some((tol, measure)) = self.deviation {
-                    let before = (self.clone(), usage.clone());
+                    let before = match spare.take() {
+                        Some((mut m, mut u)) => {
+                            m.clone_from(self);
+                            u.clone_from(&usage);
+                            (m, u)
+                        }
+                        None => (self.clone(), usage.clone()),
+                    };
                     let (reflood, moved) = self.refine_deviation(tol, measure);
-                    if !reflood.is_empty() || !moved.is_empty() {
-                        valid = Some(before);
+                    if reflood.is_empty() && moved.is_empty() {
+                        spare = Some(before);
+                    } else {
+                        spare = valid.replace(before);
                         deviation_rounds += 1;
                         since = 0;
                         // every region was valid: the fallbacks count failures afresh
@@ -699,12 +731,12 @@ fn flat_middles(surf: &Surface) -> Vec<bool> {
     let middles: Vec<u32> = (0..surf.face_ok.len())
         .into_par_iter()
         .filter_map(|f| {
-            if !surf.face_ok[f] {
+            if !surf.flat[f] {
                 return None;
             }
             let c = [0, 1, 2].map(|i| surf.cv[3 * f + i]);
             let q = c.map(|v| surf.pos[v as usize]);
-            (face_state(&q, None) == FaceState::Degenerate).then(|| c[(longest_edge(&q) + 2) % 3])
+            Some(c[(longest_edge(&q) + 2) % 3])
         })
         .collect();
     for v in middles {
