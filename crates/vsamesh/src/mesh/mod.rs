@@ -229,7 +229,23 @@ impl TriMesh {
 
     /// Length of the bounding-box diagonal (the unit of relative distances in reports).
     pub fn diagonal(&self) -> f64 {
-        let (lo, hi) = self.bounding_box();
+        // the box of the referenced vertices, each visited once (not once per corner as in
+        // `bounding_box`: the box can differ from that only in the sign of a zero, which the
+        // distance does not see)
+        let mut used = vec![false; self.positions.len()];
+        for t in &self.triangles {
+            for &v in t {
+                used[v as usize] = true;
+            }
+        }
+        let mut lo = [f64::INFINITY; 3];
+        let mut hi = [f64::NEG_INFINITY; 3];
+        for (p, _) in self.positions.iter().zip(&used).filter(|(_, &u)| u) {
+            for d in 0..3 {
+                lo[d] = lo[d].min(p[d]);
+                hi[d] = hi[d].max(p[d]);
+            }
+        }
         geometry::distance(lo, hi)
     }
 
