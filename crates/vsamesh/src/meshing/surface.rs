@@ -245,8 +245,8 @@ impl Surface {
         // patches: connected faces of equal label, by an explicit stack
         let mut patch = vec![NONE; nf];
         let mut patch_label = Vec::new();
+        // face counts, then CSR offsets
         let mut patch_off = vec![0u32];
-        let mut patch_faces = Vec::with_capacity(nf);
         let mut stack = Vec::new();
         for f in 0..nf {
             if !face_ok[f] || patch[f] != NONE {
@@ -254,11 +254,11 @@ impl Surface {
             }
             let p = patch_label.len() as u32;
             patch_label.push(labels[f]);
-            let start = patch_faces.len();
+            let mut count = 0;
             patch[f] = p;
             stack.push(f as u32);
             while let Some(g) = stack.pop() {
-                patch_faces.push(g);
+                count += 1;
                 for i in 0..3 {
                     let o = opp[3 * g as usize + i];
                     if o != NONE {
@@ -270,8 +270,19 @@ impl Surface {
                     }
                 }
             }
-            patch_faces[start..].sort_unstable();
-            patch_off.push(patch_faces.len() as u32);
+            patch_off.push(count);
+        }
+        for p in 0..patch_label.len() {
+            patch_off[p + 1] += patch_off[p];
+        }
+        // faces grouped by patch, ascending within each (a counting sort)
+        let mut fill = patch_off.clone();
+        let mut patch_faces = vec![0u32; patch_off[patch_label.len()] as usize];
+        for (f, &p) in patch.iter().enumerate() {
+            if p != NONE {
+                patch_faces[fill[p as usize] as usize] = f as u32;
+                fill[p as usize] += 1;
+            }
         }
         self.patch = patch;
         self.patch_label = patch_label;

@@ -6,7 +6,7 @@
 use super::{Mesher, Region};
 use crate::geometry;
 use crate::meshing::surface::NONE;
-use crate::meshing::{edge_key, FastMap, FastSet};
+use crate::meshing::{edge_key, FastMap};
 use crate::union_find::UnionFind;
 
 /// Global use counts of undirected edges and of anchor triples, and the anchors where the
@@ -49,30 +49,43 @@ impl Usage {
     /// triangles changed since the last count are counted again, and only the anchors of their
     /// old and new triangles are searched for pinches. The result equals [`Usage::new`]'s.
     pub(super) fn refresh(&mut self, tris: &[Vec<[u32; 3]>]) {
-        let mut touched: FastSet<u32> = FastSet::default();
+        // anchor → whether a changed triangle has it
+        let mut touched: Vec<bool> = Vec::new();
+        let mut touch = |t: &[u32; 3]| {
+            for &a in t {
+                let a = a as usize;
+                if a >= touched.len() {
+                    touched.resize(a + 1, false);
+                }
+                touched[a] = true;
+            }
+        };
+        let mut any = false;
         for (p, now) in tris.iter().enumerate() {
             if self.counted[p] == *now {
                 continue;
             }
+            any = true;
             let old = std::mem::replace(&mut self.counted[p], now.clone());
             for t in &old {
                 self.count(t, -1);
-                touched.extend(t);
+                touch(t);
             }
             for t in now {
                 self.count(t, 1);
-                touched.extend(t);
+                touch(t);
             }
         }
-        if touched.is_empty() {
+        if !any {
             return;
         }
-        self.pinched.retain(|a, _| !touched.contains(a));
+        let touched = |a: u32| touched.get(a as usize).copied().unwrap_or(false);
+        self.pinched.retain(|&a, _| !touched(a));
         let mut corners: Vec<(u32, u32, u32, u32)> = Vec::new();
         for (p, ts) in tris.iter().enumerate() {
             for t in ts {
                 for i in 0..3 {
-                    if touched.contains(&t[i]) {
+                    if touched(t[i]) {
                         corners.push((t[i], t[(i + 1) % 3], t[(i + 2) % 3], p as u32));
                     }
                 }
@@ -152,7 +165,8 @@ pub(super) fn pinched(tris: &[Vec<[u32; 3]>]) -> FastMap<u32, u32> {
 /// Inserts into `out` the pinched anchors among those of `corners` (every corner `(anchor,
 /// link edge, patch)` of those anchors), as [`pinched`] defines them.
 fn pinched_fans(mut corners: Vec<(u32, u32, u32, u32)>, out: &mut FastMap<u32, u32>) {
-    corners.sort_unstable();
+    // grouped by anchor (the order within a group changes nothing below)
+    corners.sort_unstable_by_key(|c| c.0);
     let (mut local, mut sets): (Vec<u32>, UnionFind) = (Vec::new(), UnionFind::default());
     for fan in corners.chunk_by(|a, b| a.0 == b.0) {
         local.clear();
