@@ -70,20 +70,59 @@ impl Arcs {
         };
         let mut at = Vec::new();
         for l in 0..loops.len() {
-            let hes = loops.of(l);
-            let n = hes.len();
-            at.clear();
-            at.extend((0..n).filter(|&i| is_anchor[surf.from(hes[i]) as usize]));
-            for (j, &a) in at.iter().enumerate() {
-                let b = at[(j + 1) % at.len()];
-                let len = if b > a { b - a } else { b + n - a };
-                arcs.lp.push(l as u32);
-                arcs.start.push(a as u32);
-                arcs.len.push(len as u32);
-            }
-            arcs.loop_off.push(arcs.lp.len() as u32);
+            arcs.push_loop(surf, loops, is_anchor, l, &mut at);
         }
         arcs
+    }
+
+    /// The arcs after anchors were added on the loops of patches `ps` only (any order,
+    /// repeats allowed): those loops' arcs are built again, the others' copied. Equal to
+    /// [`Arcs::new`] with the new marks.
+    pub fn rebuilt(&self, surf: &Surface, loops: &Loops, is_anchor: &[bool], ps: &[usize]) -> Self {
+        let mut changed = vec![false; loops.len()];
+        for &p in ps {
+            changed[loops.patch_off[p] as usize..loops.patch_off[p + 1] as usize].fill(true);
+        }
+        let mut arcs = Arcs {
+            loop_off: vec![0],
+            ..Default::default()
+        };
+        let mut at = Vec::new();
+        for (l, &c) in changed.iter().enumerate() {
+            if c {
+                arcs.push_loop(surf, loops, is_anchor, l, &mut at);
+            } else {
+                let r = self.loop_off[l] as usize..self.loop_off[l + 1] as usize;
+                arcs.lp.extend_from_slice(&self.lp[r.clone()]);
+                arcs.start.extend_from_slice(&self.start[r.clone()]);
+                arcs.len.extend_from_slice(&self.len[r]);
+                arcs.loop_off.push(arcs.lp.len() as u32);
+            }
+        }
+        arcs
+    }
+
+    /// Appends the arcs of loop `l` (`at`: scratch).
+    fn push_loop(
+        &mut self,
+        surf: &Surface,
+        loops: &Loops,
+        is_anchor: &[bool],
+        l: usize,
+        at: &mut Vec<usize>,
+    ) {
+        let hes = loops.of(l);
+        let n = hes.len();
+        at.clear();
+        at.extend((0..n).filter(|&i| is_anchor[surf.from(hes[i]) as usize]));
+        for (j, &a) in at.iter().enumerate() {
+            let b = at[(j + 1) % at.len()];
+            let len = if b > a { b - a } else { b + n - a };
+            self.lp.push(l as u32);
+            self.start.push(a as u32);
+            self.len.push(len as u32);
+        }
+        self.loop_off.push(self.lp.len() as u32);
     }
 
     /// Number of arcs.

@@ -7,7 +7,7 @@ use super::collapse::Collapsed;
 use super::conflicts::Usage;
 use super::{Mesher, Mode, EXPLODE_AFTER, PLANAR_AFTER, SAMPLE_AFTER};
 use crate::geometry;
-use crate::meshing::chords::{self, Arcs};
+use crate::meshing::chords;
 use crate::meshing::surface::NONE;
 use crate::meshing::validate::{face_state, FaceState};
 use crate::meshing::{edge_key, FastMap, FastSet};
@@ -426,7 +426,10 @@ impl Mesher<'_> {
             }
         }
         if on_arcs {
-            self.arcs = Arcs::new(self.surf, self.loops, &self.is_anchor);
+            // (every new anchor on a loop has its patches in `reflood`)
+            self.arcs = self
+                .arcs
+                .rebuilt(self.surf, self.loops, &self.is_anchor, reflood);
             for a in self.update_limits(Some(reflood)) {
                 if self.place(a) {
                     moved.push(a);

@@ -769,6 +769,45 @@ mod tests {
         (surf, planes)
     }
 
+    /// Arcs rebuilt for the patches around new loop anchors equal arcs built from scratch.
+    #[test]
+    fn arcs_rebuilt_locally_equal_arcs_built_whole() {
+        let mesh = shapes::torus(2.0, 0.6, 32, 16);
+        let (surf, planes) = mesher_for(&mesh, 20);
+        let loops = boundary_loops(&surf).unwrap();
+        let input = OnceLock::new();
+        let m = Mesher::new(
+            &mesh,
+            &input,
+            &surf,
+            &loops,
+            &planes,
+            &MeshingOptions::default(),
+            1.0,
+        );
+        let mut is_anchor = m.is_anchor.clone();
+        let mut around = Vec::new();
+        // every 3rd vertex of the first loop not yet an anchor becomes one
+        for &h in loops.of(0).iter().step_by(3) {
+            let v = surf.from(h);
+            if !is_anchor[v as usize] {
+                is_anchor[v as usize] = true;
+                around.extend(m.patches_at(v));
+            }
+        }
+        around.sort_unstable();
+        around.dedup();
+        // some patches' arcs are copied, not rebuilt
+        assert!(!around.is_empty() && around.len() < surf.num_patches());
+        let local = m.arcs.rebuilt(&surf, &loops, &is_anchor, &around);
+        let whole = Arcs::new(&surf, &loops, &is_anchor);
+        assert!(whole.count() > m.arcs.count());
+        assert_eq!(local.lp, whole.lp);
+        assert_eq!(local.start, whole.start);
+        assert_eq!(local.len, whole.len);
+        assert_eq!(local.loop_off, whole.loop_off);
+    }
+
     /// Stokes: the references of a flooded region's triangles add up to the region's own area
     /// vector (interior paths cancel pairwise, chords are the region boundary).
     #[test]
