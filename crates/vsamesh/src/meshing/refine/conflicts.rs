@@ -48,7 +48,8 @@ impl Usage {
     /// Brings the counts up to date with `tris` (the same patches): only the patches whose
     /// triangles changed since the last count are counted again, and only the anchors of their
     /// old and new triangles are searched for pinches. The result equals [`Usage::new`]'s.
-    pub(super) fn refresh(&mut self, tris: &[Vec<[u32; 3]>]) {
+    /// Returns those anchors, ascending: no count or pinch at another anchor changed.
+    pub(super) fn refresh(&mut self, tris: &[Vec<[u32; 3]>]) -> Vec<u32> {
         // anchor → whether a changed triangle has it
         let mut touched: Vec<bool> = Vec::new();
         let mut touch = |t: &[u32; 3]| {
@@ -77,8 +78,11 @@ impl Usage {
             }
         }
         if !any {
-            return;
+            return Vec::new();
         }
+        let list = (0..touched.len() as u32)
+            .filter(|&a| touched[a as usize])
+            .collect();
         let touched = |a: u32| touched.get(a as usize).copied().unwrap_or(false);
         self.pinched.retain(|&a, _| !touched(a));
         let mut corners: Vec<(u32, u32, u32, u32)> = Vec::new();
@@ -92,6 +96,7 @@ impl Usage {
             }
         }
         pinched_fans(corners, &mut self.pinched);
+        list
     }
 
     /// Adds `by` (±1) to the counts of the edges and the anchor triple of `t` (a count that

@@ -462,6 +462,8 @@ impl<'a> Mesher<'a> {
             }
         }
         let mut usage = Usage::new(&self.tris);
+        // the patches whose clashes may have changed since the last look (all: `None`)
+        let mut changed: Option<Vec<usize>> = None;
         let mut round = 0;
         // deviation rounds made (those undone too), and fix rounds since the last one
         let mut deviation_rounds = 0;
@@ -471,7 +473,7 @@ impl<'a> Mesher<'a> {
         let mut valid: Option<(Self, Usage)> = None;
         let mut spare: Option<(Self, Usage)> = None;
         loop {
-            let mut failing = self.failing(&usage);
+            let mut failing = self.failing(&usage, changed.as_deref());
             // the first triangulation may take MAX_ROUNDS rounds of fixes, each deviation round
             // MAX_FIXES_AFTER_DEVIATION more
             let exhausted = if deviation_rounds == 0 {
@@ -529,7 +531,8 @@ impl<'a> Mesher<'a> {
                         let check = self.around(&reflood, &[], &moved);
                         self.retriangulate(&reflood, &usage);
                         self.recheck(&check);
-                        usage.refresh(&self.tris);
+                        let touched = usage.refresh(&self.tris);
+                        changed = Some(self.changed(&check, &touched));
                         continue;
                     }
                 }
@@ -547,7 +550,8 @@ impl<'a> Mesher<'a> {
             let check = self.around(&reflood, &fresh, &moved);
             self.retriangulate(&reflood, &usage);
             self.recheck(&check);
-            usage.refresh(&self.tris);
+            let touched = usage.refresh(&self.tris);
+            changed = Some(self.changed(&check, &touched));
         }
     }
 
@@ -565,38 +569,58 @@ impl<'a> Mesher<'a> {
     }
 
     /// The failing patches, in order: their own check failed, or they clash with another
-    /// region (recorded in `status`).
-    fn failing(&mut self, usage: &Usage) -> Vec<usize> {
-        let mut out = Vec::new();
-        for p in 0..self.surf.num_patches() {
-            if self.status[p]
-                .as_ref()
-                .is_some_and(|f| f.defect == Defect::Conflict)
-            {
-                self.status[p] = None;
-            }
-            if self.status[p].is_none() {
-                if let Some(t) = usage.conflict(&self.tris[p], &self.regions[p]) {
-                    self.status[p] = Some(Failure {
-                        defect: Defect::Conflict,
-                        tris: vec![t],
-                    });
-                }
-            }
-            if self.status[p].is_none() {
-                let tris = usage.pinch(p, &self.tris[p]);
-                if !tris.is_empty() {
-                    self.status[p] = Some(Failure {
-                        defect: Defect::Vertex,
-                        tris,
-                    });
-                }
-            }
-            if self.status[p].is_some() {
-                out.push(p);
+    /// region (recorded in `status`). The clashes are looked for again in the patches
+    /// `changed` (ascending; all: `None`), those re-checked or with a triangle at an anchor
+    /// whose use counts changed ([`Mesher::changed`]); elsewhere nothing they depend on
+    /// changed, so they are what they were.
+    fn failing(&mut self, usage: &Usage, changed: Option<&[usize]>) -> Vec<usize> {
+        match changed {
+            None => (0..self.surf.num_patches()).for_each(|p| self.clash(usage, p)),
+            Some(ps) => ps.iter().for_each(|&p| self.clash(usage, p)),
+        }
+        (0..self.surf.num_patches())
+            .filter(|&p| self.status[p].is_some())
+            .collect()
+    }
+
+    /// The patches whose clashes [`Mesher::failing`] looks for after a round: those
+    /// re-checked (`check`) and those around the anchors `touched` ([`Usage::refresh`]).
+    fn changed(&self, check: &[usize], touched: &[u32]) -> Vec<usize> {
+        let mut out = check.to_vec();
+        for &a in touched {
+            out.extend(self.patches_at(self.anchors.cv[a as usize]));
+        }
+        out.sort_unstable();
+        out.dedup();
+        out
+    }
+
+    /// Records in `status` whether patch `p`, unless its own check failed, clashes with
+    /// another region.
+    fn clash(&mut self, usage: &Usage, p: usize) {
+        if self.status[p]
+            .as_ref()
+            .is_some_and(|f| f.defect == Defect::Conflict)
+        {
+            self.status[p] = None;
+        }
+        if self.status[p].is_none() {
+            if let Some(t) = usage.conflict(&self.tris[p], &self.regions[p]) {
+                self.status[p] = Some(Failure {
+                    defect: Defect::Conflict,
+                    tris: vec![t],
+                });
             }
         }
-        out
+        if self.status[p].is_none() {
+            let tris = usage.pinch(p, &self.tris[p]);
+            if !tris.is_empty() {
+                self.status[p] = Some(Failure {
+                    defect: Defect::Vertex,
+                    tris,
+                });
+            }
+        }
     }
 
     /// Patches with a face at cut vertex `v`.
@@ -870,7 +894,7 @@ mod tests {
         // valid: every region passes its own checks and the checks across regions
         let all: Vec<usize> = (0..surf.num_patches()).collect();
         m.recheck(&all);
-        assert!(m.failing(&Usage::new(&m.tris)).is_empty());
+        assert!(m.failing(&Usage::new(&m.tris), None).is_empty());
         // the default budget needs no undo here, and refines at least as far
         let mut free = mesher();
         assert!(free.run().is_empty());
