@@ -510,7 +510,9 @@ impl<'a> Mesher<'a> {
             {
                 // valid: refine where the output strays from the input
                 if let Some((tol, measure)) = self.deviation {
-                    let before = match spare.take() {
+                    // (valid now: the last snapshot is not needed any more, its buffers are
+                    // reused)
+                    let before = match valid.take().or_else(|| spare.take()) {
                         Some((mut m, mut u)) => {
                             m.clone_from(self);
                             u.clone_from(&usage);
@@ -522,7 +524,7 @@ impl<'a> Mesher<'a> {
                     if reflood.is_empty() && moved.is_empty() {
                         spare = Some(before);
                     } else {
-                        spare = valid.replace(before);
+                        valid = Some(before);
                         deviation_rounds += 1;
                         since = 0;
                         // every region was valid: the fallbacks count failures afresh
