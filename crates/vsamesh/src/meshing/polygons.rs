@@ -17,6 +17,7 @@
 //!
 //! Cost: O(T log T) for T triangles.
 
+use super::surface::NONE;
 use super::validate::{area_vector, face_state, FaceState};
 use super::{edge_key, FastMap, FastSet};
 use crate::geometry::{self, Vec3};
@@ -151,11 +152,10 @@ pub(crate) fn merge(
     let mut st = Merging::new(tris);
     let mut marks = Marks::new(pos.len());
     let mut q = Vec::new();
-    let reference = |members: &[Vec<u32>], f: u32, g: u32| {
-        members[f as usize]
-            .iter()
-            .chain(&members[g as usize])
-            .fold([0.0; 3], |s, &t| geometry::add(s, refs[t as usize]))
+    let reference = |st: &Merging, f: u32, g: u32| {
+        st.members(f)
+            .chain(st.members(g))
+            .fold([0.0; 3], |s, t| geometry::add(s, refs[t as usize]))
     };
     let mut buf = Vec::new();
     let tri_normal: Vec<Vec3> = tris
@@ -195,7 +195,7 @@ pub(crate) fn merge(
         ) {
             continue;
         }
-        let n = reference(&st.members, f, g);
+        let n = reference(&st, f, g);
         buf.clear();
         buf.extend(q.iter().map(|&v| pos[v as usize]));
         if face_state(&buf, Some(n)) != FaceState::Ok {
@@ -241,22 +241,22 @@ pub(crate) fn merge(
                 m: &mut Vec<u32>,
                 buf: &mut Vec<Vec3>,
                 marks: &mut Marks| {
-        let (faces, members) = (&st.faces, &st.members);
+        let faces = &st.faces;
         if !merged(&faces[f as usize], &faces[g as usize], a, b, m, marks) {
             return None;
         }
         let m = &*m;
         buf.clear();
         buf.extend(m.iter().map(|&v| pos[v as usize]));
-        if face_state(buf, Some(reference(members, f, g))) != FaceState::Ok {
+        if face_state(buf, Some(reference(st, f, g))) != FaceState::Ok {
             return None;
         }
         let av = area_vector(buf);
         let mn = geometry::normalize(av)?;
-        let within = members[f as usize]
-            .iter()
-            .chain(&members[g as usize])
-            .all(|&t| geometry::dot(tri_normal[t as usize], mn) >= cos_max);
+        let within = st
+            .members(f)
+            .chain(st.members(g))
+            .all(|t| geometry::dot(tri_normal[t as usize], mn) >= cos_max);
         if !within || min_corner_sin(pos, m, mn) < -1e-9 || !flat_within(buf, mn, max_gap) {
             return None;
         }
@@ -305,14 +305,13 @@ pub(crate) fn merge(
     }
 
     let mut out = Polygons::default();
-    for (f, face) in st.faces.into_iter().enumerate() {
+    for f in 0..st.faces.len() {
         if st.alive[f] {
-            out.faces.push(face);
+            out.faces.push(std::mem::take(&mut st.faces[f]));
             out.patch.push(patch[f]);
             out.reference.push(
-                st.members[f]
-                    .iter()
-                    .fold([0.0; 3], |s, &t| geometry::add(s, refs[t as usize])),
+                st.members(f as u32)
+                    .fold([0.0; 3], |s, t| geometry::add(s, refs[t as usize])),
             );
         }
     }
@@ -323,16 +322,20 @@ pub(crate) fn merge(
 struct Merging {
     /// Face → its polygon (anchor ids); empty once retired.
     faces: Vec<Vec<u32>>,
-    /// Face → the input triangles it holds.
-    members: Vec<Vec<u32>>,
+    /// Face → the first and the last of the input triangles it holds, in the order they
+    /// joined (a list through `next`).
+    members: Vec<(u32, u32)>,
+    /// Input triangle → the next one of its face ([`NONE`]: the last).
+    next: Vec<u32>,
     /// Face → whether it has not been absorbed into another.
     alive: Vec<bool>,
     /// Face → how many times it changed (stale queue entries are scored again).
     version: Vec<u32>,
     /// Directed edge → the face holding it.
     edge_face: FastMap<u64, u32>,
-    /// Vertex sets of the current faces: a merge must not recreate one (two regions spanning
-    /// the same anchors would otherwise end as duplicate polygons).
+    /// Vertex sets of the current faces of four vertices or more: a merge must not recreate
+    /// one (two regions spanning the same anchors would otherwise end as duplicate polygons).
+    /// A merge has four vertices or more, so it cannot recreate a triangle.
     keys: FastSet<Vec<u32>>,
     /// Scratch for a sorted vertex set.
     key: Vec<u32>,
@@ -347,16 +350,28 @@ impl Merging {
                 edge_face.insert(directed(tri[i], tri[(i + 1) % 3]), t as u32);
             }
         }
-        let faces: Vec<Vec<u32>> = tris.iter().map(|t| t.to_vec()).collect();
         Self {
-            keys: faces.iter().map(|f| vertex_key(f)).collect(),
-            faces,
-            members: (0..tris.len() as u32).map(|t| vec![t]).collect(),
+            keys: FastSet::default(),
+            faces: tris.iter().map(|t| t.to_vec()).collect(),
+            members: (0..tris.len() as u32).map(|t| (t, t)).collect(),
+            next: vec![NONE; tris.len()],
             alive: vec![true; tris.len()],
             version: vec![0; tris.len()],
             edge_face,
             key: Vec::new(),
         }
+    }
+
+    /// The input triangles of face `f`, in the order they joined it.
+    fn members(&self, f: u32) -> impl Iterator<Item = u32> + '_ {
+        let mut t = self.members[f as usize].0;
+        std::iter::from_fn(move || {
+            let this = t;
+            (this != NONE).then(|| {
+                t = self.next[this as usize];
+                this
+            })
+        })
     }
 
     /// The faces holding `a → b` and `b → a`, if both exist and differ.
@@ -379,8 +394,10 @@ impl Merging {
         }
         let (fi, gi) = (f as usize, g as usize);
         for h in [fi, gi] {
-            sorted_into(&self.faces[h], &mut self.key);
-            self.keys.remove(self.key.as_slice());
+            if self.faces[h].len() > 3 {
+                sorted_into(&self.faces[h], &mut self.key);
+                self.keys.remove(self.key.as_slice());
+            }
         }
         // the removed edge
         let fa = &self.faces[fi];
@@ -399,8 +416,10 @@ impl Merging {
         self.faces[fi].clear();
         self.faces[fi].extend_from_slice(m);
         self.faces[gi].clear();
-        let moved = std::mem::take(&mut self.members[gi]);
-        self.members[fi].extend(moved);
+        // g's triangles after f's
+        let (head, tail) = self.members[gi];
+        self.next[self.members[fi].1 as usize] = head;
+        self.members[fi].1 = tail;
         self.alive[gi] = false;
         self.version[fi] += 1;
         self.version[gi] += 1;
