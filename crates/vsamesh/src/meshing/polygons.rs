@@ -305,14 +305,14 @@ pub(crate) fn merge(
     }
 
     let mut out = Polygons::default();
-    for f in 0..st.faces.len() {
+    for (f, &p) in patch.iter().enumerate() {
         if st.alive[f] {
-            out.faces.push(std::mem::take(&mut st.faces[f]));
-            out.patch.push(patch[f]);
             out.reference.push(
                 st.members(f as u32)
                     .fold([0.0; 3], |s, t| geometry::add(s, refs[t as usize])),
             );
+            out.faces.push(std::mem::take(&mut st.faces[f]));
+            out.patch.push(p);
         }
     }
     out
