@@ -21,7 +21,7 @@
 
 use crate::geometry::Vec3;
 use crate::meshing::validate::{face_state, FaceState};
-use crate::meshing::{FastMap, FastSet};
+use crate::meshing::FastMap;
 
 /// Why a region's triangulation was rejected.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -110,37 +110,52 @@ pub(crate) fn check_region(
             }
         }
     }
-    let chord_set: FastSet<u64> = chords.iter().map(|&(a, b)| directed(a, b)).collect();
-    if chord_set.len() != chords.len() {
+    // the directed chords, sorted (a region has few: a search beats a hash set)
+    let mut chord_set: Vec<u64> = chords.iter().map(|&(a, b)| directed(a, b)).collect();
+    chord_set.sort_unstable();
+    if chord_set.windows(2).any(|w| w[0] == w[1]) {
         return Err(Failure::of(Defect::Boundary));
     }
+    let is_chord = |k: u64| chord_set.binary_search(&k).is_ok();
     for &(a, b) in chords {
         if !edges.contains_key(&directed(a, b)) {
             return Err(Failure::of(Defect::Boundary));
         }
     }
     for (&key, &(ti, _)) in &edges {
-        if chord_set.contains(&key) {
+        if is_chord(key) {
             continue;
         }
         let rev = key.rotate_left(32);
-        if !edges.contains_key(&rev) || chord_set.contains(&rev) {
+        if !edges.contains_key(&rev) || is_chord(rev) {
             return Err(Failure {
                 defect: Defect::Boundary,
                 tris: vec![ti],
             });
         }
     }
-    let mut triples: FastMap<[u32; 3], u32> = FastMap::default();
-    for (ti, t) in tris.iter().enumerate() {
-        let mut s = *t;
-        s.sort_unstable();
-        if let Some(tj) = triples.insert(s, ti as u32) {
-            return Err(Failure {
-                defect: Defect::Duplicate,
-                tris: vec![tj, ti as u32],
-            });
-        }
+    // two triangles on one anchor triple: the first triangle whose triple an earlier one has,
+    // with the first of those (sorted by triple, then by triangle)
+    let mut triples: Vec<([u32; 3], u32)> = tris
+        .iter()
+        .enumerate()
+        .map(|(ti, t)| {
+            let mut s = *t;
+            s.sort_unstable();
+            (s, ti as u32)
+        })
+        .collect();
+    triples.sort_unstable();
+    let duplicate = triples
+        .chunk_by(|x, y| x.0 == y.0)
+        .filter(|run| run.len() > 1)
+        .map(|run| (run[1].1, run[0].1))
+        .min();
+    if let Some((ti, tj)) = duplicate {
+        return Err(Failure {
+            defect: Defect::Duplicate,
+            tris: vec![tj, ti],
+        });
     }
     let mut verts: Vec<u32> = tris.iter().flatten().copied().collect();
     verts.sort_unstable();

@@ -588,13 +588,17 @@ impl<'a> Mesher<'a> {
     /// The patches whose clashes [`Mesher::failing`] looks for after a round: those
     /// re-checked (`check`) and those around the anchors `touched` ([`Usage::refresh`]).
     fn changed(&self, check: &[usize], touched: &[u32]) -> Vec<usize> {
-        let mut out = check.to_vec();
-        for &a in touched {
-            out.extend(self.patches_at(self.anchors.cv[a as usize]));
+        let surf = self.surf;
+        let mut mark = vec![false; surf.num_patches()];
+        for &p in check {
+            mark[p] = true;
         }
-        out.sort_unstable();
-        out.dedup();
-        out
+        for &a in touched {
+            for &c in surf.corners_of(self.anchors.cv[a as usize]) {
+                mark[surf.patch[(c / 3) as usize] as usize] = true;
+            }
+        }
+        (0..mark.len()).filter(|&p| mark[p]).collect()
     }
 
     /// Records in `status` whether patch `p`, unless its own check failed, clashes with
