@@ -174,6 +174,9 @@ fn pinched_fans(mut corners: Vec<(u32, u32, u32, u32)>, out: &mut FastMap<u32, u
     corners.sort_unstable_by_key(|c| c.0);
     let (mut local, mut sets): (Vec<u32>, UnionFind) = (Vec::new(), UnionFind::default());
     for fan in corners.chunk_by(|a, b| a.0 == b.0) {
+        if one_walk(fan) {
+            continue;
+        }
         local.clear();
         local.extend(fan.iter().flat_map(|c| [c.1, c.2]));
         local.sort_unstable();
@@ -193,6 +196,38 @@ fn pinched_fans(mut corners: Vec<(u32, u32, u32, u32)>, out: &mut FastMap<u32, u
             out.insert(fan[0].0, top);
         }
     }
+}
+
+/// Whether the link edges `(_, b, c, _)` of one anchor's corners form a single directed path
+/// or cycle, walked from a corner whose `b` no edge ends at (or from the first): then the link
+/// is connected, which is all [`pinched_fans`] asks (the common case, without its search).
+/// False when the walk does not meet every corner; the union–find then decides.
+fn one_walk(fan: &[(u32, u32, u32, u32)]) -> bool {
+    const SMALL: usize = 16;
+    let k = fan.len();
+    if k > SMALL {
+        return false;
+    }
+    let start = (0..k)
+        .find(|&i| !fan.iter().any(|c| c.2 == fan[i].1))
+        .unwrap_or(0);
+    let (mut at, mut walked) = (start, 1);
+    loop {
+        let to = fan[at].2;
+        let mut next = fan.iter().enumerate().filter(|(_, c)| c.1 == to);
+        let Some((n, _)) = next.next() else {
+            break;
+        };
+        if next.next().is_some() || n == start {
+            break;
+        }
+        at = n;
+        walked += 1;
+        if walked > k {
+            return false;
+        }
+    }
+    walked == k
 }
 
 impl Mesher<'_> {
@@ -419,5 +454,12 @@ mod tests {
         // an open fan (a boundary vertex) is one component
         let open = vec![vec![[0, 1, 2], [0, 2, 3], [0, 3, 4]]];
         assert!(pinched(&open).is_empty());
+        // link edges joined against their direction (no directed walk meets both): still one
+        // component, found by the union-find
+        let opposed = vec![vec![[0, 1, 2], [0, 3, 2]]];
+        assert!(pinched(&opposed).is_empty());
+        // two open fans of two triangles each at 0: pinched
+        let two = vec![vec![[0, 1, 2], [0, 2, 3]], vec![[0, 4, 5], [0, 5, 6]]];
+        assert_eq!(pinched(&two).get(&0), Some(&1));
     }
 }
