@@ -483,3 +483,58 @@ fn a_deviation_target_holds_for_fanned_polygons() {
         }
     }
 }
+
+/// The tips of a scan's thin folds reach the output: on the Stanford dragon at k = 1,600 a
+/// deviation target of 0.25 % was missed (0.271 %, the tip of a fold under the belly) because
+/// the anchor put there made a cell inside one other cell, which no output triangle used, and
+/// the refinement took an anchor for on the output. Now such an anchor is measured like any
+/// vertex, and two vertices around its cell take anchors.
+#[test]
+#[cfg_attr(
+    debug_assertions,
+    ignore = "release-mode test: cargo test --release --test meshing_shared"
+)]
+fn a_deviation_target_reaches_the_tips_of_scan_folds() {
+    let Some(dir) = support::shared_meshes() else {
+        eprintln!("no shared meshes; skipped");
+        return;
+    };
+    let Some(dragon) = support::manifest(&dir)
+        .into_iter()
+        .find(|e| e.name == "stanford-dragon")
+    else {
+        eprintln!("no dragon; skipped");
+        return;
+    };
+    let loaded = vsamesh::mesh::io::read_mesh(&dragon.path).unwrap().mesh;
+    let mesh = vsamesh::mesh::repair::repair(&loaded, &Default::default())
+        .unwrap()
+        .mesh;
+    let mut options = PartitionOptions::default();
+    options.k = Some(1600);
+    let (p, _) = vsamesh::partition(&mesh, &options).unwrap();
+    let d = 0.0025;
+    let t =
+        meshing::extract_mesh_within(&mesh, &p.labels, &p.proxies, &MeshingOptions::default(), d)
+            .unwrap();
+    let out = TriMesh::new(
+        t.meshing.mesh.positions.clone(),
+        t.meshing.triangles.clone(),
+    )
+    .unwrap();
+    let h = vsamesh::eval::hausdorff(&loaded, &out, &Default::default())
+        .unwrap()
+        .hausdorff_relative;
+    eprintln!(
+        "dragon k=1600 D={d}: {} vertices, H {:.4} % (measured by the search {:.4} %)",
+        t.meshing.validation.vertices,
+        100.0 * h,
+        100.0 * t.hausdorff_relative
+    );
+    assert!(
+        t.meshing.validation.ok,
+        "{:?}",
+        t.meshing.validation.problems
+    );
+    assert!(t.target_met && h <= d, "H = {h}");
+}

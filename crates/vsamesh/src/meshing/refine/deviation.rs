@@ -23,9 +23,12 @@
 //! passes through the surface there. A vertex on an arc splits the arc in both regions it
 //! separates, exactly like a chord subdivision; an interior vertex is a Steiner point of the
 //! region's triangulation. A violating vertex that is an anchor displaced by its projection
-//! onto the proxies is pinned back to its vertex instead. The round is then flooded and
-//! checked like any refinement round, so validity comes first and is restored by the usual
-//! fixes before the next deviation round. A round whose fixes do not make every region valid
+//! onto the proxies is pinned back to its vertex instead. An anchor that no output triangle
+//! uses (its cell lies inside one other cell, or between two: the tip of a thin fold of a
+//! scan) is not on the output: it is measured like any vertex and, when too far, two vertices
+//! just outside its cell take anchors, so that it meets three cells and gets its triangles.
+//! The round is then flooded and checked like any refinement round, so validity comes first
+//! and is restored by the usual fixes before the next deviation round. A round whose fixes do not make every region valid
 //! again within [`MAX_FIXES_AFTER_DEVIATION`](super::MAX_FIXES_AFTER_DEVIATION) rounds is
 //! undone (the whole state before it is put back), and the regions still failing then, with
 //! their neighbours, take no more deviation anchors: the refinement goes on elsewhere, and its
@@ -327,7 +330,8 @@ impl Mesher<'_> {
                 }
                 let c = cells[i];
                 let a = self.anchors.id[v as usize];
-                if a != NONE {
+                let unused = a != NONE && frame.tris_at.of(a).is_empty();
+                if a != NONE && !unused {
                     // an anchor: how far its projection moved it
                     let shift = self.anchors.shift[a as usize];
                     if shift > tol {
@@ -335,6 +339,7 @@ impl Mesher<'_> {
                     }
                     continue;
                 }
+                // (an anchor no triangle uses is not on the output: measured like any vertex)
                 let q = surf.pos[v as usize];
                 let mut d2 = near_output(q, c, tol2);
                 if d2 > tol2 {
@@ -350,6 +355,11 @@ impl Mesher<'_> {
                             }
                         }
                     }
+                }
+                if d2.is_infinite() {
+                    // no triangle around its cell nor the cells next to it: the region's own
+                    // triangles bound its distance
+                    d2 = self.region_distance2(p, q);
                 }
                 if d2 > tol2 && d2.is_finite() {
                     found.push((d2, v, c));
@@ -439,12 +449,12 @@ impl Mesher<'_> {
         let mut found: Vec<(f64, u32, u32)> = Vec::new();
         for &f in surf.faces_of(p) {
             for &v in &surf.cv[3 * f as usize..3 * f as usize + 3] {
-                // each vertex once (from its first corner), anchors excepted
+                // each vertex once (from its first corner), anchors excepted (but those no
+                // triangle uses: they are not on the output)
                 let c = color[v as usize];
-                if surf.corners_of(v)[0] / 3 != f
-                    || self.anchors.id[v as usize] != NONE
-                    || c == NONE
-                {
+                let a = self.anchors.id[v as usize];
+                let unused = a != NONE && frame.tris_at.of(a).is_empty();
+                if surf.corners_of(v)[0] / 3 != f || (a != NONE && !unused) || c == NONE {
                     continue;
                 }
                 let q = surf.pos[v as usize];
@@ -469,6 +479,72 @@ impl Mesher<'_> {
         self.worst_per_neighbourhood(found, frame)
     }
 
+    /// Squared distance from `q` to the nearest output triangle of patch `p` (infinite when it
+    /// has none).
+    fn region_distance2(&self, p: usize, q: Vec3) -> f64 {
+        let pos = &self.anchors.pos;
+        self.tris[p]
+            .iter()
+            .map(|t| {
+                let [a, b, c] = t.map(|x| pos[x as usize]);
+                TriangleQuery::new(a, b, c).distance2(q)
+            })
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// What takes the anchors for a violation at anchor vertex `v` that no output triangle
+    /// uses: its cell meets fewer than three others (an island in one cell, e.g. at the tip of
+    /// a thin fold), so no input face sees three colours there. Two vertices just outside the
+    /// cell, no anchors, far apart (the one farthest from `v`, then the one farthest from it;
+    /// ties by id), split what surrounds it so that the cell meets three.
+    fn stand_ins(&self, v: u32) -> Vec<u32> {
+        let (surf, color) = (self.surf, &self.coloring.color);
+        let cell = color[v as usize];
+        // the cell, by a walk from its anchor over the vertices of its colour
+        let mut inside = vec![v];
+        let mut outside: Vec<u32> = Vec::new();
+        let mut seen: FastSet<u32> = FastSet::default();
+        seen.insert(v);
+        let mut i = 0;
+        while i < inside.len() {
+            let u = inside[i];
+            i += 1;
+            for &k in surf.corners_of(u) {
+                let f = (k / 3) as usize;
+                for j in 0..3 {
+                    let w = surf.cv[3 * f + j];
+                    if w == NONE || !seen.insert(w) {
+                        continue;
+                    }
+                    if color[w as usize] == cell {
+                        inside.push(w);
+                    } else if !self.is_anchor[w as usize] && !self.flat_middle[w as usize] {
+                        outside.push(w);
+                    }
+                }
+            }
+        }
+        let farthest = |from: Vec3, not: Option<u32>| {
+            outside
+                .iter()
+                .filter(|&&w| Some(w) != not)
+                .map(|&w| {
+                    (
+                        geometry::norm2(geometry::sub(surf.pos[w as usize], from)),
+                        w,
+                    )
+                })
+                .max_by(|x, y| x.0.total_cmp(&y.0).then(y.1.cmp(&x.1)))
+                .map(|b| b.1)
+        };
+        let Some(a) = farthest(surf.pos[v as usize], None) else {
+            return Vec::new();
+        };
+        let mut out = vec![a];
+        out.extend(farthest(surf.pos[a as usize], Some(a)));
+        out
+    }
+
     /// The violations `(d², vertex, cell)` to act on, `(distance, vertex)`: worst first (ties by
     /// vertex id: deterministic), at most one per neighbourhood — a cell that takes an anchor
     /// blocks the cells it shares a triangle with for this round (the violations of a
@@ -483,6 +559,14 @@ impl Mesher<'_> {
         let mut blocked: FastSet<u32> = FastSet::default();
         let mut out = Vec::new();
         for (d2, v, c) in found {
+            let a = self.anchors.id[v as usize];
+            if a != NONE && frame.tris_at.of(a).is_empty() {
+                // an anchor no triangle uses: others around it make its cell count
+                if blocked.insert(c) {
+                    out.extend(self.stand_ins(v).into_iter().map(|w| (d2.sqrt(), w)));
+                }
+                continue;
+            }
             // a violation no anchor can fix (the middle vertex of a zero-area face, an anchor
             // already at its vertex) must not shadow its neighbours round after round
             if !self.actionable(v) {
