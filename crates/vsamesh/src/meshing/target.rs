@@ -184,10 +184,6 @@ impl<'a> TargetInput<'a> {
         let floor = SEARCH_FLOOR * max_deviation;
         let mut threshold = FIRST_THRESHOLD * max_deviation;
         let mut attempts = 0;
-        // the output within the target with the fewest vertices so far, and of those over it
-        // the closest
-        let mut best: Option<TargetMeshing> = None;
-        let mut closest: Option<TargetMeshing> = None;
         // the largest threshold known to overshoot
         let mut over = f64::INFINITY;
         // raising the threshold in a row without fewer vertices
@@ -204,7 +200,9 @@ impl<'a> TargetInput<'a> {
             post_gap: Some(POST_GAP * max_deviation),
             ..options.clone()
         };
-        let t = self.attempt(
+        // the output to keep so far (`TargetMeshing::better_than`): within the target with
+        // the fewest vertices, else the closest to it
+        let mut kept = self.attempt(
             labels,
             proxies,
             &opts,
@@ -214,11 +212,6 @@ impl<'a> TargetInput<'a> {
             attempts,
             on,
         )?;
-        if t.target_met {
-            best = Some(t);
-        } else {
-            closest = Some(t);
-        }
         loop {
             attempts += 1;
             let opts = MeshingOptions {
@@ -239,21 +232,20 @@ impl<'a> TargetInput<'a> {
             // the anchors the threshold decides: without any, a larger one changes nothing
             let r = &t.meshing.refinement;
             let chosen = r.chord_anchors + r.deviation_anchors;
+            let better = t.better_than(&kept);
             let next = if target_met {
                 // within: while well within the target, try a larger threshold (fewer
                 // vertices), below any that overshot
                 let tight = h >= SLACK * max_deviation;
+                // (`better`: fewer vertices than any output within so far)
                 let v = t.meshing.validation.vertices;
-                let fewer = best
-                    .as_ref()
-                    .is_none_or(|b| v < b.meshing.validation.vertices);
-                if fewer && beat.is_none_or(|b| v < b) {
+                if better && beat.is_none_or(|b| v < b) {
                     idle = 0;
                 } else {
                     idle += 1;
                 }
-                if fewer {
-                    best = Some(t);
+                if better {
+                    kept = t;
                 }
                 let mut up = threshold * (0.97 * max_deviation / h.max(f64::MIN_POSITIVE)).min(1.5);
                 if up >= over {
@@ -270,18 +262,19 @@ impl<'a> TargetInput<'a> {
                 over = over.min(threshold);
                 let stalled = last_over.is_some_and(|l| h >= STALLED * l);
                 last_over = Some(h);
-                if closest.as_ref().is_none_or(|c| t.better_than(c)) {
-                    closest = Some(t);
+                if better {
+                    kept = t;
                 }
-                match best.as_ref().filter(|b| b.threshold > 0.0) {
-                    Some(b) => {
-                        let mid = 0.5 * (b.threshold + threshold);
-                        (mid > 1.05 * b.threshold).then_some(mid)
-                    }
-                    None if stalled => None,
+                // (an output over the target is never better than one within)
+                if kept.target_met && kept.threshold > 0.0 {
+                    let mid = 0.5 * (kept.threshold + threshold);
+                    (mid > 1.05 * kept.threshold).then_some(mid)
+                } else if stalled {
+                    None
+                } else {
                     // (at most halved: an overshoot of more than twice the target is not the
                     // threshold's doing alone, and a much smaller one costs many vertices)
-                    None => Some(threshold * (0.95 * max_deviation / h).clamp(0.5, 0.8)),
+                    Some(threshold * (0.95 * max_deviation / h).clamp(0.5, 0.8))
                 }
             };
             match next {
@@ -290,11 +283,7 @@ impl<'a> TargetInput<'a> {
                 _ => break,
             }
         }
-        // the loop makes at least one attempt, so one of the two is set
-        let mut out = best.or(closest).ok_or_else(|| MeshingError::Internal {
-            stage: "deviation target",
-            detail: "no meshing attempt".to_string(),
-        })?;
+        let mut out = kept;
         if out.hausdorff_relative <= floor {
             out.hausdorff_relative = self.measure(&out.meshing, 0.0)?;
         }
