@@ -4,8 +4,9 @@
 //! Data goes to stdout (`--json`) or files; progress and logs go to stderr. Exit codes:
 //! 0 success, 1 internal error (a bug), 2 usage error (bad flags or option values),
 //! 3 input error (unreadable or invalid mesh, weights or labels file), 4 output error (cannot
-//! write), 5 meshing failed. Nothing is printed to stdout on failure, and output files are
-//! written atomically.
+//! write), 5 meshing failed, 141 stdout closed by its reader (e.g. `vsamesh eval A B | head
+//! -1`; silent, as a Unix tool ended by SIGPIPE). Nothing is printed to stdout on failure, and
+//! output files are written atomically.
 
 mod args;
 mod commands;
@@ -75,9 +76,12 @@ fn main() -> ExitCode {
         }
     };
     let quiet = cli.quiet;
-    // A panic is a bug: report it as an internal error, not as a crash with a backtrace.
+    // A panic is a bug: report it as an internal error, not as a crash with a backtrace. But
+    // stdout closed by its reader is not one (`print!` panics on it): end quietly.
     std::panic::set_hook(Box::new(|info| {
-        eprintln!("internal error (please report): {info}");
+        if !closed_stdout(info.payload()) {
+            eprintln!("internal error (please report): {info}");
+        }
     }));
     match pool.install(|| std::panic::catch_unwind(|| commands::run(cli))) {
         Ok(Ok(())) => ExitCode::SUCCESS,
@@ -87,6 +91,24 @@ fn main() -> ExitCode {
             }
             ExitCode::from(e.code())
         }
+        Err(payload) if closed_stdout(payload.as_ref()) => ExitCode::from(CLOSED_STDOUT),
         Err(_) => ExitCode::from(1),
     }
+}
+
+/// Exit code when stdout was closed by its reader: 128 + SIGPIPE, what a shell reports for a
+/// Unix tool that signal ended.
+const CLOSED_STDOUT: u8 = 141;
+
+/// Whether a panic payload is `print!`'s on a stdout whose reader has gone ("failed printing
+/// to stdout: Broken pipe").
+fn closed_stdout(payload: &(dyn std::any::Any + Send)) -> bool {
+    let message = payload
+        .downcast_ref::<String>()
+        .map(String::as_str)
+        .or_else(|| payload.downcast_ref::<&str>().copied())
+        .unwrap_or("");
+    // (the error is the OS's: "Broken pipe (os error 32)" on Linux and macOS)
+    message.starts_with("failed printing to stdout")
+        && message.to_ascii_lowercase().contains("broken pipe")
 }

@@ -617,3 +617,34 @@ fn repair_is_reported_and_labels_map_back_to_input_faces() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Stdout closed by its reader before the data is written (`vsamesh info M --json | head -c
+/// 0`) is not a bug: the command ends quietly with 141, as a Unix tool ended by SIGPIPE, where
+/// `print!`'s panic used to be reported as an internal error (exit 1).
+#[test]
+fn a_closed_stdout_ends_quietly() {
+    for args in [
+        vec!["info", "--json"],
+        vec!["eval", "--json"],
+        vec!["partition", "-k", "6", "--json"],
+    ] {
+        let mesh = support::data("fandisk.obj");
+        let mut all: Vec<&str> = args.clone();
+        all.insert(1, &mesh);
+        if args[0] == "eval" {
+            all.insert(2, &mesh);
+        }
+        let mut child = Command::new(support::EXE)
+            .args(&all)
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        // the reader goes before anything is written: the first write fails
+        drop(child.stdout.take());
+        let out = child.wait_with_output().unwrap();
+        let err = stderr(&out);
+        assert_eq!(out.status.code(), Some(141), "{all:?}: {err}");
+        assert!(err.is_empty(), "{all:?}: {err}");
+    }
+}

@@ -281,14 +281,13 @@ fn repaired_shared_meshes_mesh_validly_and_concisely() {
     // conciseness is a target not met everywhere yet: these runs are over the bound today
     // (all valid). The list must shrink, never grow: a new entry fails, and so does a fixed
     // one (remove it from the list when it is fixed).
-    // The runs left: the dragon (genus 55) at k = 20 with L² needs vertices for its handles
-    // beyond the proxies; the tardis at k = 20 with L² (217 vertices for 200) is there since
-    // the default criterion gives curved regions interior vertices (at the command line's
-    // defaults: 127 → 139 vertices for a Hausdorff distance of 3.88 → 2.54 % of the
-    // diagonal). The same change took 8 runs off the list (the elephant's holes, 3ds Max's
-    // components, fertility, the armadillo and the dragon at k = 20 L²,¹ and k = 50): the
-    // paper's test no longer splits arcs within a quarter of the partition's flatness.
-    const KNOWN_VERBOSE: &[&str] = &["stanford-dragon k=20 l2", "openscad-tardis k=20 l2"];
+    // The run left: the dragon (genus 55) at k = 20 with L² needs vertices for its handles
+    // beyond the proxies. The interior vertices of curved regions took 8 runs off the list
+    // (the elephant's holes, 3ds Max's components, fertility, the armadillo and the dragon at
+    // k = 20 L²,¹ and k = 50: the paper's test no longer splits arcs within a quarter of the
+    // partition's flatness) and put the tardis at k = 20 with L² on it (217 vertices for
+    // 200); measuring the anchors no output triangle uses (5a2650d) took it off again (189).
+    const KNOWN_VERBOSE: &[&str] = &["stanford-dragon k=20 l2"];
     let known: Vec<String> = KNOWN_VERBOSE.iter().map(|s| s.to_string()).collect();
     let mut got = verbose.clone();
     got.sort();
