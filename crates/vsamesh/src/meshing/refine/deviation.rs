@@ -452,9 +452,11 @@ impl Mesher<'_> {
                 // each vertex once (from its first corner), anchors excepted (but those no
                 // triangle uses: they are not on the output)
                 let c = color[v as usize];
+                if surf.corners_of(v)[0] / 3 != f || c == NONE {
+                    continue;
+                }
                 let a = self.anchors.id[v as usize];
-                let unused = a != NONE && frame.tris_at.of(a).is_empty();
-                if surf.corners_of(v)[0] / 3 != f || (a != NONE && !unused) || c == NONE {
+                if a != NONE && !frame.tris_at.of(a).is_empty() {
                     continue;
                 }
                 let q = surf.pos[v as usize];
