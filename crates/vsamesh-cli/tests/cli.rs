@@ -316,6 +316,24 @@ fn eval_json_has_the_documented_keys() {
     assert!(u >= h && u <= 1.02 * h, "{u} vs {h}");
     assert_eq!(bounded["upper_converged"], true);
     assert!(bounded["a_to_b"]["max_upper"].as_f64().unwrap() <= u);
+    // the text report says where each side's farthest sample is, as the JSON's max_at
+    let text = vsamesh(&[
+        "eval",
+        &data("fandisk.obj"),
+        approx.to_str().unwrap(),
+        "--samples",
+        "5000",
+    ]);
+    let text = String::from_utf8(text.stdout).unwrap();
+    let at: Vec<f64> = side["max_at"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    let line = text.lines().find(|l| l.starts_with("A -> B")).unwrap();
+    let shown = format!("at {:.6e} {:.6e} {:.6e})", at[0], at[1], at[2]);
+    assert!(line.contains(&shown), "{line} lacks {shown}");
     let bad = vsamesh(&[
         "eval",
         &data("fandisk.obj"),

@@ -4,7 +4,7 @@ use super::to_json;
 use crate::args::{EvalArgs, MetricArg, SamplingArg};
 use crate::CliError;
 use serde_json::Value;
-use vsamesh::eval::{distortion, hausdorff, parse_labels, DistanceOptions, Sampling};
+use vsamesh::eval::{distortion, hausdorff, parse_labels, DistanceOptions, SampleKind, Sampling};
 use vsamesh::mesh::io::read_mesh;
 use vsamesh::report::{DistanceSummary, DistortionSummary};
 use vsamesh::MetricKind;
@@ -53,11 +53,16 @@ pub fn run(a: &EvalArgs, quiet: bool) -> Result<(), CliError> {
                 );
                 println!("rms        {:.6e} ({:.4} %)", r.rms, 100.0 * r.rms_relative);
                 for (name, s) in [("A -> B", &r.a_to_b), ("B -> A", &r.b_to_a)] {
+                    let [x, y, z] = s.max_at;
+                    let on = match s.max_on {
+                        SampleKind::Edge => "an edge",
+                        SampleKind::Face => "a face",
+                        SampleKind::Vertex => "a vertex",
+                    };
                     println!(
-                        "{name}     max {:.6e} (on a {}), mean {:.6e}, rms {:.6e} \
-                         ({} face, {} edge, {} vertex samples)",
+                        "{name}     max {:.6e} (on {on}, at {x:.6e} {y:.6e} {z:.6e}), mean {:.6e}, \
+                         rms {:.6e} ({} face, {} edge, {} vertex samples)",
                         s.max,
-                        s.max_on.name(),
                         s.mean,
                         s.rms,
                         s.samples,
