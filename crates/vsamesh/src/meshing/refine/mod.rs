@@ -877,6 +877,70 @@ mod tests {
         }
     }
 
+    /// An anchor whose cell lies inside one other cell gets no triangle (the tip of a needle,
+    /// anchored after a vertex at its foot, whose cell takes the whole ring): the deviation
+    /// round measures it like any vertex and anchors two vertices around its cell, after which
+    /// its cell meets three and it is a vertex of the output.
+    #[test]
+    fn an_anchor_no_triangle_uses_is_measured_and_split_around() {
+        let flat = shapes::grid(16);
+        let mut pos = flat.positions().to_vec();
+        let centre = (0..pos.len())
+            .min_by(|&a, &b| {
+                let d = |v: usize| geometry::distance(pos[v], [0.5, 0.5, 0.0]);
+                d(a).total_cmp(&d(b))
+            })
+            .unwrap();
+        // a needle 8 grid steps tall
+        pos[centre][2] = 0.5;
+        let mesh = crate::TriMesh::new(pos, flat.triangles().to_vec()).unwrap();
+        let (surf, planes) = mesher_for(&mesh, 1);
+        let loops = boundary_loops(&surf).unwrap();
+        let input = OnceLock::new();
+        let options = MeshingOptions {
+            chord: ChordCriterion::Deviation { threshold: 0.01 },
+            ..Default::default()
+        };
+        let diagonal = mesh.diagonal();
+        let mut m = Mesher::new(&mesh, &input, &surf, &loops, &planes, &options, diagonal);
+        let all: Vec<usize> = (0..surf.num_patches()).collect();
+        m.retriangulate(&all, &Usage::default());
+        let tip = (0..surf.pos.len() as u32)
+            .find(|&v| surf.pos[v as usize][2] > 0.4)
+            .unwrap();
+        let ring: Vec<u32> = {
+            let cv = &surf.cv;
+            let mut r: Vec<u32> = surf
+                .corners_of(tip)
+                .iter()
+                .flat_map(|&c| (0..3).map(move |i| cv[3 * (c / 3) as usize + i]))
+                .filter(|&w| w != tip)
+                .collect();
+            r.sort_unstable();
+            r.dedup();
+            r
+        };
+        let used = |m: &Mesher, v: u32| {
+            let a = m.anchors.id[v as usize];
+            a != NONE && m.tris.iter().flatten().any(|t| t.contains(&a))
+        };
+        let insert = |m: &mut Mesher, mut new: Vec<u32>| {
+            let (mut reflood, mut moved) = (Vec::new(), Vec::new());
+            m.insert_new(&mut new, &FastSet::default(), &mut reflood, &mut moved);
+            reflood.sort_unstable();
+            reflood.dedup();
+            let usage = Usage::new(&m.tris);
+            m.retriangulate(&reflood, &usage);
+        };
+        insert(&mut m, vec![ring[0], tip]);
+        assert!(!used(&m, tip), "the tip's cell is an island: no triangle");
+        let (new, _) = m.deviation_round(0.01 * diagonal, Measure::BothWays);
+        let around: Vec<u32> = new.iter().copied().filter(|v| ring.contains(v)).collect();
+        assert!(around.len() >= 2, "{new:?} around {ring:?}");
+        insert(&mut m, new);
+        assert!(used(&m, tip), "the tip is a vertex of the output");
+    }
+
     /// A deviation round whose fixes do not make every region valid within the budget is
     /// undone: with no fix round allowed, every round that broke a region is, and the output
     /// stays valid.
