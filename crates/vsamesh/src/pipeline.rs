@@ -125,7 +125,7 @@ pub struct ApproximateOptions {
     /// The meshing.
     pub meshing: MeshingOptions,
     /// Deviation target of the output (fraction of the bounding-box diagonal, > 0): the
-    /// meshing refines until the output is within it ([`extract_mesh_within`]); without
+    /// meshing refines until the output is within it ([`crate::meshing::extract_mesh_within`]); without
     /// `partition.k` and `partition.max_error`, `k` is chosen among [`target_ks`]. Default:
     /// none.
     pub max_deviation: Option<f64>,

@@ -1,6 +1,8 @@
 //! Exact-position lookup of vertices: an open-addressing hash table of vertex ids keyed by the
 //! bits of their coordinates (`-0.0` and `0.0` are one position), for welding. Shared by the
-//! STL reader (corners welded as they are read) and [`repair`](super::repair) (its weld step).
+//! ASCII STL reader (corners welded as they are read) and [`repair`](super::repair) (its weld
+//! step); binary STL, whose corners are all known before welding, uses [`weld_f32`] (the same
+//! numbering, by one parallel sort).
 //!
 //! Linear probing in a power-of-two table kept at most half full, multiplicative hashing of
 //! the three coordinate words (the top bits, which depend on every bit of the key). The ids
@@ -9,6 +11,7 @@
 
 use super::stats::analysis::position_key;
 use crate::geometry::Vec3;
+use rayon::prelude::*;
 
 /// An empty slot.
 const EMPTY: u32 = u32::MAX;
@@ -81,6 +84,51 @@ impl PositionTable {
     }
 }
 
+/// Welds single-precision corners by exact position (`-0.0` and `0.0` are one position): the
+/// vertex id of every corner, ids numbered by first occurrence, and the first corner of each
+/// id — what [`PositionTable`] gives corner by corner, found instead by one parallel sort of
+/// `(position bits, corner)` (binary STL: no probe per corner into a table larger than the
+/// caches). Corners must be fewer than `u32::MAX`.
+pub(crate) fn weld_f32(corners: &[[f32; 3]]) -> (Vec<u32>, Vec<u32>) {
+    let bits = |x: f32| -> u128 {
+        let b = x.to_bits();
+        // -0.0 is 0.0
+        u128::from(if b == 0x8000_0000 { 0 } else { b })
+    };
+    let mut keyed: Vec<u128> = corners
+        .par_iter()
+        .enumerate()
+        .map(|(c, p)| (bits(p[0]) << 96) | (bits(p[1]) << 64) | (bits(p[2]) << 32) | c as u128)
+        .collect();
+    keyed.par_sort_unstable();
+    // every corner's first corner at its position: the first of its run of equal keys
+    let mut first = vec![0u32; corners.len()];
+    let mut run_key = u128::MAX;
+    let mut run_first = 0u32;
+    for &k in &keyed {
+        let (key, c) = (k >> 32, k as u32);
+        if key != run_key {
+            run_key = key;
+            run_first = c;
+        }
+        first[c as usize] = run_first;
+    }
+    drop(keyed);
+    // ids by first occurrence: a corner that is its position's first takes the next id
+    let mut ids = vec![0u32; corners.len()];
+    let mut firsts = Vec::new();
+    for c in 0..corners.len() {
+        let f = first[c] as usize;
+        ids[c] = if f == c {
+            firsts.push(c as u32);
+            (firsts.len() - 1) as u32
+        } else {
+            ids[f]
+        };
+    }
+    (ids, firsts)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -125,5 +173,46 @@ mod tests {
         }
         assert!(stored.len() < 7 * 5 * 3 + 1);
         assert!(table.len == stored.len());
+    }
+
+    /// The sort-based weld of single-precision corners numbers the positions as the table
+    /// does, corner by corner (first occurrence first; `-0.0` with `0.0`).
+    #[test]
+    fn sorted_weld_numbers_positions_as_the_table_does() {
+        let mut x: u64 = 0x9E37_79B9_7F4A_7C15;
+        let mut corners: Vec<[f32; 3]> = Vec::new();
+        for i in 0..20_000 {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            let p = if i % 4 == 0 && !corners.is_empty() {
+                corners[(x % corners.len() as u64) as usize]
+            } else {
+                [
+                    (x % 9) as f32 * 0.1,
+                    ((x >> 8) % 7) as f32,
+                    ((x >> 16) % 5) as f32 - 2.0,
+                ]
+            };
+            let negative = x & 1 << 40 != 0;
+            corners.push(p.map(|c| if negative && c == 0.0 { -0.0 } else { c }));
+        }
+        let (ids, firsts) = weld_f32(&corners);
+        let mut table = PositionTable::with_capacity(0);
+        let mut stored: Vec<Vec3> = Vec::new();
+        let mut want = Vec::new();
+        let mut want_firsts = Vec::new();
+        for (c, p) in corners.iter().enumerate() {
+            let p = p.map(f64::from);
+            let next = stored.len() as u32;
+            want.push(table.get_or_insert(&stored, p, next).unwrap_or_else(|| {
+                stored.push(p);
+                want_firsts.push(c as u32);
+                next
+            }));
+        }
+        assert_eq!(ids, want);
+        assert_eq!(firsts, want_firsts);
+        assert!(firsts.len() < 9 * 7 * 5 + 1);
     }
 }

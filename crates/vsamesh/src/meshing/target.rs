@@ -116,7 +116,7 @@ pub struct Attempt {
     /// Its output vertices.
     pub vertices: usize,
     /// Its measured symmetric Hausdorff distance over the diagonal, or, with `below`, a bound
-    /// above it (the search does not measure below [`SEARCH_FLOOR`] of the target exactly).
+    /// above it (the search does not measure below 0.6 of the target exactly).
     pub hausdorff_relative: f64,
     /// Whether `hausdorff_relative` is a bound.
     pub below: bool,

@@ -9,12 +9,14 @@
 //!
 //! Each corner is welded to the first earlier corner at exactly the same position (`-0.0` and
 //! `0.0` are one position); [`super::LoadedMesh::welded_vertices`] reports how many were merged.
+//! ASCII corners are welded as they are read; binary ones once all are read, by a parallel
+//! sort of their coordinate bits (`weld_f32`: the same numbering).
 //! Facet normals are ignored (they may even be NaN); vertex coordinates must be finite.
 
 use super::text::{self, Lines, NumError, Tokens};
 use super::{Encoding, IoError, Location, RawMesh, MAX_ELEMENTS};
 use crate::geometry::Vec3;
-use crate::mesh::weld::PositionTable;
+use crate::mesh::weld::{weld_f32, PositionTable};
 
 const HEADER: usize = 84;
 const RECORD: usize = 50;
@@ -148,13 +150,13 @@ fn read_binary(bytes: &[u8], name: &str) -> Result<RawMesh, IoError> {
             faces: 0,
         });
     }
-    let mut weld = Welder::new(n);
+    let mut corners: Vec<[f32; 3]> = Vec::with_capacity(3 * n);
     for (t, rec) in bytes[HEADER..HEADER + RECORD * n]
         .chunks_exact(RECORD)
         .enumerate()
     {
         for k in 0..3 {
-            let mut p = [0.0; 3];
+            let mut p = [0.0f32; 3];
             for (d, c) in p.iter_mut().enumerate() {
                 let o = 12 + 12 * k + 4 * d;
                 let v = f32::from_le_bytes([rec[o], rec[o + 1], rec[o + 2], rec[o + 3]]);
@@ -165,13 +167,22 @@ fn read_binary(bytes: &[u8], name: &str) -> Result<RawMesh, IoError> {
                         value: f64::from(v),
                     });
                 }
-                *c = f64::from(v);
+                *c = v;
             }
-            weld.corner(p);
+            corners.push(p);
         }
-        weld.end_triangle();
     }
-    Ok(weld.finish(Encoding::BinaryLittleEndian))
+    // (n ≤ MAX_ELEMENTS: the corners fit u32)
+    let (ids, firsts) = weld_f32(&corners);
+    let mut raw = RawMesh::with_capacity(firsts.len(), n);
+    raw.positions
+        .extend(firsts.iter().map(|&c| corners[c as usize].map(f64::from)));
+    raw.indices = ids;
+    raw.offsets.extend((1..=n).map(|t| (3 * t) as u32));
+    raw.file_vertices = 3 * n;
+    raw.encoding = Encoding::BinaryLittleEndian;
+    raw.welded_vertices = raw.file_vertices - raw.positions.len();
+    Ok(raw)
 }
 
 /// Tokens across lines, with the line each came from.
