@@ -133,6 +133,14 @@ pub(crate) fn weld_f32(corners: &[[f32; 3]]) -> (Vec<u32>, Vec<u32>) {
 mod tests {
     use super::*;
 
+    /// The next value of a xorshift generator (deterministic test data).
+    fn xorshift(x: &mut u64) -> u64 {
+        *x ^= *x << 13;
+        *x ^= *x >> 7;
+        *x ^= *x << 17;
+        *x
+    }
+
     /// The first id at each position, against a brute-force scan; `-0.0` welds with `0.0`;
     /// the table grows from the smallest size on the way.
     #[test]
@@ -140,9 +148,7 @@ mod tests {
         let mut x: u64 = 0x2545_F491_4F6C_DD1D;
         let mut points: Vec<Vec3> = Vec::new();
         for i in 0..5000 {
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
+            xorshift(&mut x);
             let p = if i % 3 == 0 && !points.is_empty() {
                 points[(x % points.len() as u64) as usize]
             } else {
@@ -182,9 +188,7 @@ mod tests {
         let mut x: u64 = 0x9E37_79B9_7F4A_7C15;
         let mut corners: Vec<[f32; 3]> = Vec::new();
         for i in 0..20_000 {
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
+            xorshift(&mut x);
             let p = if i % 4 == 0 && !corners.is_empty() {
                 corners[(x % corners.len() as u64) as usize]
             } else {

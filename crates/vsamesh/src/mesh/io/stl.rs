@@ -174,11 +174,14 @@ fn read_binary(bytes: &[u8], name: &str) -> Result<RawMesh, IoError> {
     }
     // (n ≤ MAX_ELEMENTS: the corners fit u32)
     let (ids, firsts) = weld_f32(&corners);
-    let mut raw = RawMesh::with_capacity(firsts.len(), n);
-    raw.positions
-        .extend(firsts.iter().map(|&c| corners[c as usize].map(f64::from)));
+    // (the weld's ids are the indices: nothing preallocated for them)
+    let mut raw = RawMesh::default();
+    raw.positions = firsts
+        .iter()
+        .map(|&c| corners[c as usize].map(f64::from))
+        .collect();
     raw.indices = ids;
-    raw.offsets.extend((1..=n).map(|t| (3 * t) as u32));
+    raw.offsets = (0..=n).map(|t| (3 * t) as u32).collect();
     raw.file_vertices = 3 * n;
     raw.encoding = Encoding::BinaryLittleEndian;
     raw.welded_vertices = raw.file_vertices - raw.positions.len();

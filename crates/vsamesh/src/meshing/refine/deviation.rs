@@ -112,6 +112,14 @@ struct Frame {
     faces_in: ByAnchor,
 }
 
+impl Frame {
+    /// Whether some output triangle uses anchor `a` (one whose cell meets fewer than three
+    /// others has none, and is not on the output).
+    fn uses(&self, a: u32) -> bool {
+        !self.tris_at.of(a).is_empty()
+    }
+}
+
 impl Mesher<'_> {
     /// One round of deviation refinement at absolute tolerance `tol`: anchors added and pinned
     /// where the output strays from the input. Returns the patches to re-flood and the anchors
@@ -330,8 +338,7 @@ impl Mesher<'_> {
                 }
                 let c = cells[i];
                 let a = self.anchors.id[v as usize];
-                let unused = a != NONE && frame.tris_at.of(a).is_empty();
-                if a != NONE && !unused {
+                if a != NONE && frame.uses(a) {
                     // an anchor: how far its projection moved it
                     let shift = self.anchors.shift[a as usize];
                     if shift > tol {
@@ -456,7 +463,7 @@ impl Mesher<'_> {
                     continue;
                 }
                 let a = self.anchors.id[v as usize];
-                if a != NONE && !frame.tris_at.of(a).is_empty() {
+                if a != NONE && frame.uses(a) {
                     continue;
                 }
                 let q = surf.pos[v as usize];
@@ -562,7 +569,7 @@ impl Mesher<'_> {
         let mut out = Vec::new();
         for (d2, v, c) in found {
             let a = self.anchors.id[v as usize];
-            if a != NONE && frame.tris_at.of(a).is_empty() {
+            if a != NONE && !frame.uses(a) {
                 // an anchor no triangle uses: others around it make its cell count
                 if blocked.insert(c) {
                     out.extend(self.stand_ins(v).into_iter().map(|w| (d2.sqrt(), w)));
