@@ -2,7 +2,7 @@
 //! bits of their coordinates (`-0.0` and `0.0` are one position), for welding. Shared by the
 //! ASCII STL reader (corners welded as they are read) and [`repair`](super::repair) (its weld
 //! step); binary STL, whose corners are all known before welding, uses [`weld_f32`] (the same
-//! numbering, by one parallel sort).
+//! numbering, by a cache of recent positions and a parallel sort).
 //!
 //! Linear probing in a power-of-two table kept at most half full, multiplicative hashing of
 //! the three coordinate words (the top bits, which depend on every bit of the key). The ids
@@ -84,25 +84,54 @@ impl PositionTable {
     }
 }
 
-/// Welds single-precision corners by exact position (`-0.0` and `0.0` are one position): the
-/// vertex id of every corner, ids numbered by first occurrence, and the first corner of each
-/// id — what [`PositionTable`] gives corner by corner, found instead by one parallel sort of
-/// `(position bits, corner)` (binary STL: no probe per corner into a table larger than the
-/// caches). Corners must be fewer than `u32::MAX`.
-pub(crate) fn weld_f32(corners: &[[f32; 3]]) -> (Vec<u32>, Vec<u32>) {
+/// Welds `n` single-precision corners, `position(c)` for corner `c`, by exact position
+/// (`-0.0` and `0.0` are one position): the vertex id of every corner, ids numbered by first
+/// occurrence, and the first corner of each id — what [`PositionTable`] gives corner by
+/// corner, found instead by sorting (binary STL: no probe per corner into a table larger than
+/// the caches). In parallel over blocks of corners, a corner whose position a small cache of
+/// its block's recent corners holds points to that earlier corner (in a mesh's faces, most
+/// corners repeat one a few faces back); the others, keyed `(position bits, corner)`, are
+/// sorted together, and each run of equal positions points to its first corner. `n` must be
+/// below `u32::MAX`.
+pub(crate) fn weld_f32(
+    n: usize,
+    position: impl Fn(usize) -> [f32; 3] + Sync,
+) -> (Vec<u32>, Vec<u32>) {
     let bits = |x: f32| -> u128 {
         let b = x.to_bits();
         // -0.0 is 0.0
         u128::from(if b == 0x8000_0000 { 0 } else { b })
     };
-    let mut keyed: Vec<u128> = corners
-        .par_iter()
+    // per block: an earlier corner at the same position (or the corner itself), and the keys
+    // of the corners the cache did not hold
+    let mut first = vec![0u32; n];
+    let keys: Vec<Vec<u128>> = first
+        .par_chunks_mut(BLOCK)
         .enumerate()
-        .map(|(c, p)| (bits(p[0]) << 96) | (bits(p[1]) << 64) | (bits(p[2]) << 32) | c as u128)
+        .map(|(b, earlier)| {
+            // (empty: no finite position has all bits set)
+            let mut cache = [u128::MAX; CACHE];
+            let mut keys = Vec::new();
+            for (i, e) in earlier.iter_mut().enumerate() {
+                let c = b * BLOCK + i;
+                let p = position(c);
+                let key = (bits(p[0]) << 96) | (bits(p[1]) << 64) | (bits(p[2]) << 32);
+                let slot = &mut cache[cache_slot(key)];
+                if *slot >> 32 == key >> 32 {
+                    *e = *slot as u32;
+                } else {
+                    *e = c as u32;
+                    *slot = key | c as u128;
+                    keys.push(*slot);
+                }
+            }
+            keys
+        })
         .collect();
+    let mut keyed: Vec<u128> = keys.concat();
+    drop(keys);
     keyed.par_sort_unstable();
-    // every corner's first corner at its position: the first of its run of equal keys
-    let mut first = vec![0u32; corners.len()];
+    // every sorted corner's first corner at its position: the first of its run of equal keys
     let mut run_key = u128::MAX;
     let mut run_first = 0u32;
     for &k in &keyed {
@@ -114,10 +143,11 @@ pub(crate) fn weld_f32(corners: &[[f32; 3]]) -> (Vec<u32>, Vec<u32>) {
         first[c as usize] = run_first;
     }
     drop(keyed);
-    // ids by first occurrence: a corner that is its position's first takes the next id
-    let mut ids = vec![0u32; corners.len()];
+    // ids by first occurrence: a corner that is its position's first takes the next id; the
+    // others, the id of an earlier corner at their position
+    let mut ids = vec![0u32; n];
     let mut firsts = Vec::new();
-    for c in 0..corners.len() {
+    for c in 0..n {
         let f = first[c] as usize;
         ids[c] = if f == c {
             firsts.push(c as u32);
@@ -127,6 +157,21 @@ pub(crate) fn weld_f32(corners: &[[f32; 3]]) -> (Vec<u32>, Vec<u32>) {
         };
     }
     (ids, firsts)
+}
+
+/// Corners per block of [`weld_f32`]'s cache pass.
+const BLOCK: usize = 1 << 18;
+
+/// Slots of the cache of recent corners (direct-mapped).
+const CACHE: usize = 1 << 14;
+
+/// The cache slot of a position key (its coordinate bits above bit 32): the top bits of a
+/// multiplicative hash of all of them.
+fn cache_slot(key: u128) -> usize {
+    const K0: u64 = 0x9E37_79B9_7F4A_7C15;
+    const K1: u64 = 0xC2B2_AE3D_27D4_EB4F;
+    let h = ((key >> 32) as u64).wrapping_mul(K0) ^ ((key >> 96) as u64).wrapping_mul(K1);
+    (h >> (64 - CACHE.trailing_zeros())) as usize
 }
 
 #[cfg(test)]
@@ -181,27 +226,30 @@ mod tests {
         assert!(table.len == stored.len());
     }
 
-    /// The sort-based weld of single-precision corners numbers the positions as the table
-    /// does, corner by corner (first occurrence first; `-0.0` with `0.0`).
+    /// The sorted weld of single-precision corners numbers the positions as the table does,
+    /// corner by corner (first occurrence first; `-0.0` with `0.0`): over more than two blocks
+    /// of its cache pass, with more distinct positions than cache slots, and repeats a few
+    /// corners back (cache hits), far back and in earlier blocks (found by the sort).
     #[test]
     fn sorted_weld_numbers_positions_as_the_table_does() {
         let mut x: u64 = 0x9E37_79B9_7F4A_7C15;
         let mut corners: Vec<[f32; 3]> = Vec::new();
-        for i in 0..20_000 {
+        for _ in 0..2 * BLOCK + 1000 {
             xorshift(&mut x);
-            let p = if i % 4 == 0 && !corners.is_empty() {
-                corners[(x % corners.len() as u64) as usize]
-            } else {
-                [
-                    (x % 9) as f32 * 0.1,
-                    ((x >> 8) % 7) as f32,
-                    ((x >> 16) % 5) as f32 - 2.0,
-                ]
+            let n = corners.len() as u64;
+            let p = match x % 4 {
+                0 | 1 if n > 8 => corners[(n - 1 - (x >> 2) % 8) as usize],
+                2 if n > 0 => corners[((x >> 2) % n) as usize],
+                _ => [
+                    ((x >> 2) % 40) as f32 * 0.1,
+                    ((x >> 10) % 37) as f32,
+                    ((x >> 18) % 31) as f32 - 15.0,
+                ],
             };
             let negative = x & 1 << 40 != 0;
             corners.push(p.map(|c| if negative && c == 0.0 { -0.0 } else { c }));
         }
-        let (ids, firsts) = weld_f32(&corners);
+        let (ids, firsts) = weld_f32(corners.len(), |c| corners[c]);
         let mut table = PositionTable::with_capacity(0);
         let mut stored: Vec<Vec3> = Vec::new();
         let mut want = Vec::new();
@@ -217,6 +265,6 @@ mod tests {
         }
         assert_eq!(ids, want);
         assert_eq!(firsts, want_firsts);
-        assert!(firsts.len() < 9 * 7 * 5 + 1);
+        assert!(firsts.len() > 2 * CACHE && firsts.len() <= 40 * 37 * 31);
     }
 }

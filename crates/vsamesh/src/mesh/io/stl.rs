@@ -9,8 +9,8 @@
 //!
 //! Each corner is welded to the first earlier corner at exactly the same position (`-0.0` and
 //! `0.0` are one position); [`super::LoadedMesh::welded_vertices`] reports how many were merged.
-//! ASCII corners are welded as they are read; binary ones once all are read, by a parallel
-//! sort of their coordinate bits (`weld_f32`: the same numbering).
+//! ASCII corners are welded as they are read; binary ones once all are read (`weld_f32`: the
+//! same numbering), by a cache of recent positions and a parallel sort of the rest.
 //! Facet normals are ignored (they may even be NaN); vertex coordinates must be finite.
 
 use super::text::{self, Lines, NumError, Tokens};
@@ -173,7 +173,7 @@ fn read_binary(bytes: &[u8], name: &str) -> Result<RawMesh, IoError> {
         }
     }
     // (n ≤ MAX_ELEMENTS: the corners fit u32)
-    let (ids, firsts) = weld_f32(&corners);
+    let (ids, firsts) = weld_f32(corners.len(), |c| corners[c]);
     // (the weld's ids are the indices: nothing preallocated for them)
     let mut raw = RawMesh::default();
     raw.positions = firsts
