@@ -60,6 +60,7 @@ pub use write::{
 
 use super::{MeshError, TriMesh, MAX_ELEMENTS};
 use crate::geometry::Vec3;
+use rayon::prelude::*;
 use std::fmt;
 use std::path::Path;
 use thiserror::Error;
@@ -567,20 +568,37 @@ impl RawMesh {
                 max: MAX_ELEMENTS as u64,
             });
         }
-        let mut triangles = Vec::with_capacity(self.indices.len().saturating_sub(2 * faces));
-        let mut source_face = Vec::with_capacity(triangles.capacity());
-        let mut triangulator = polygon::Triangulator::new();
-        let mut skipped = 0;
-        for f in 0..faces {
-            let (a, b) = (self.offsets[f] as usize, self.offsets[f + 1] as usize);
-            let poly = &self.indices[a..b];
-            if poly.len() < 3 {
-                skipped += 1;
-                continue;
+        let (triangles, source_face, skipped) = if self.indices.len() == 3 * faces
+            && self
+                .offsets
+                .iter()
+                .enumerate()
+                .all(|(f, &o)| o as usize == 3 * f)
+        {
+            // triangles only (the usual case): each is its own source face
+            let triangles: Vec<[u32; 3]> = self
+                .indices
+                .par_chunks_exact(3)
+                .map(|t| [t[0], t[1], t[2]])
+                .collect();
+            (triangles, (0..faces as u32).collect(), 0)
+        } else {
+            let mut triangles = Vec::with_capacity(self.indices.len().saturating_sub(2 * faces));
+            let mut source_face = Vec::with_capacity(triangles.capacity());
+            let mut triangulator = polygon::Triangulator::new();
+            let mut skipped = 0;
+            for f in 0..faces {
+                let (a, b) = (self.offsets[f] as usize, self.offsets[f + 1] as usize);
+                let poly = &self.indices[a..b];
+                if poly.len() < 3 {
+                    skipped += 1;
+                    continue;
+                }
+                triangulator.triangulate(&self.positions, poly, &mut triangles);
+                source_face.resize(triangles.len(), f as u32);
             }
-            triangulator.triangulate(&self.positions, poly, &mut triangles);
-            source_face.resize(triangles.len(), f as u32);
-        }
+            (triangles, source_face, skipped)
+        };
         if self.positions.is_empty() || triangles.is_empty() {
             return Err(IoError::Empty {
                 file: name.to_owned(),

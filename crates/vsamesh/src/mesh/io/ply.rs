@@ -394,6 +394,11 @@ pub(crate) fn read(bytes: &[u8], name: &str) -> Result<RawMesh, IoError> {
 /// [`read`]; with `attributes`, also the per-vertex normals and colours
 /// ([`RawMesh::normals`], [`RawMesh::colors`]), for point clouds.
 pub(crate) fn read_with(bytes: &[u8], name: &str, attributes: bool) -> Result<RawMesh, IoError> {
+    read_ply(bytes, name, attributes, true)
+}
+
+/// [`read_with`]; `fast` false keeps binary bodies off [`read_fast`] (tests compare the two).
+fn read_ply(bytes: &[u8], name: &str, attributes: bool, fast: bool) -> Result<RawMesh, IoError> {
     let file = || name.to_owned();
     let mut header = parse_header(bytes, name)?;
     assign_roles(&mut header, name, attributes)?;
@@ -465,7 +470,7 @@ pub(crate) fn read_with(bytes: &[u8], name: &str, attributes: bool) -> Result<Ra
         Encoding::Ascii if read_ascii_parallel(&header, body, &mut sink) => {}
         Encoding::Ascii => read_ascii(&header, body, name, &mut sink)?,
         Encoding::BinaryLittleEndian | Encoding::BinaryBigEndian => {
-            read_binary(&header, bytes, name, &mut sink)?
+            read_binary(&header, bytes, name, &mut sink, fast)?
         }
     }
     let mut raw = sink.raw;
@@ -986,7 +991,152 @@ impl Reader<'_> {
     }
 }
 
-fn read_binary(header: &Header, bytes: &[u8], name: &str, sink: &mut Sink) -> Result<(), IoError> {
+/// The fast path of [`read_binary`] for the usual layouts: vertices whose properties are all
+/// scalars, with `float` or `double` coordinates (no point-cloud attributes kept), and faces
+/// with one index list and nothing else. Reads whole elements from `r` while each reads
+/// cleanly and returns how many it read; at the first one it does not (truncated, with a
+/// non-finite value or an index out of range), `r` and `sink` are as before that element and
+/// the general loop takes over, so every error is the general loop's. Any other element: 0.
+fn read_fast(elem: &Element, r: &mut Reader, sink: &mut Sink) -> usize {
+    let count = elem.count as usize;
+    match elem.used {
+        Use::Vertices if sink.raw.normals.is_none() && sink.raw.colors.is_none() => {
+            // (offset in the record, type, coordinate or none) of every value to check
+            let mut checked = Vec::new();
+            let mut size = 0;
+            for prop in &elem.props {
+                let Kind::Scalar(s) = prop.kind else {
+                    return 0;
+                };
+                match (prop.role, s) {
+                    (
+                        Role::Coord(_) | Role::Normal(_) | Role::Color(_),
+                        Scalar::F32 | Scalar::F64,
+                    ) => {
+                        let coord = match prop.role {
+                            Role::Coord(d) => Some(d),
+                            _ => None,
+                        };
+                        checked.push((size, s, coord));
+                    }
+                    (Role::Coord(_) | Role::Normal(_) | Role::Color(_) | Role::Proxy, _) => {
+                        return 0
+                    }
+                    _ => {}
+                }
+                size += s.size();
+            }
+            let big = r.big;
+            for i in 0..count {
+                let Some(rec) = r.bytes.get(r.pos..r.pos + size) else {
+                    return i;
+                };
+                let mut p = [0.0; 3];
+                for &(o, s, coord) in &checked {
+                    let v = if s == Scalar::F32 {
+                        let b = [rec[o], rec[o + 1], rec[o + 2], rec[o + 3]];
+                        f64::from(if big {
+                            f32::from_be_bytes(b)
+                        } else {
+                            f32::from_le_bytes(b)
+                        })
+                    } else {
+                        let b: [u8; 8] = rec[o..o + 8].try_into().unwrap_or_default();
+                        if big {
+                            f64::from_be_bytes(b)
+                        } else {
+                            f64::from_le_bytes(b)
+                        }
+                    };
+                    if !v.is_finite() {
+                        return i;
+                    }
+                    if let Some(d) = coord {
+                        p[d] = v;
+                    }
+                }
+                sink.raw.positions.push(p);
+                r.pos += size;
+            }
+            count
+        }
+        Use::Faces => {
+            let [Property {
+                kind: Kind::List { count: cs, item },
+                role: Role::Indices,
+                ..
+            }] = elem.props.as_slice()
+            else {
+                return 0;
+            };
+            if matches!(cs, Scalar::F32 | Scalar::F64) || matches!(item, Scalar::F32 | Scalar::F64)
+            {
+                return 0;
+            }
+            if *cs == Scalar::U8 && matches!(item, Scalar::I32 | Scalar::U32) && !r.big {
+                // the most common layout, decoded in place
+                let signed = *item == Scalar::I32;
+                let nv = sink.nv as i64;
+                for i in 0..count {
+                    let n = usize::from(r.bytes.get(r.pos).copied().unwrap_or(0));
+                    let Some(list) = r.bytes.get(r.pos + 1..r.pos + 1 + 4 * n) else {
+                        return i;
+                    };
+                    let corners = sink.raw.indices.len();
+                    for b in list.chunks_exact(4) {
+                        let b = [b[0], b[1], b[2], b[3]];
+                        let v = if signed {
+                            i64::from(i32::from_le_bytes(b))
+                        } else {
+                            i64::from(u32::from_le_bytes(b))
+                        };
+                        if v < 0 || v >= nv {
+                            sink.raw.indices.truncate(corners);
+                            return i;
+                        }
+                        sink.raw.indices.push(v as u32);
+                    }
+                    if sink.end_face(0).is_err() {
+                        sink.raw.indices.truncate(corners);
+                        return i;
+                    }
+                    r.pos += 1 + 4 * n;
+                }
+                return count;
+            }
+            for i in 0..count {
+                let (start, corners) = (r.pos, sink.raw.indices.len());
+                let fine = (|| {
+                    let n = r.int(*cs)?;
+                    if n < 0 || (n as u64).saturating_mul(item.size() as u64) > r.left() as u64 {
+                        return None;
+                    }
+                    for _ in 0..n {
+                        let v = r.int(*item)?;
+                        sink.index(v).ok()?;
+                    }
+                    sink.end_face(0).ok()
+                })();
+                if fine.is_none() {
+                    r.pos = start;
+                    sink.raw.indices.truncate(corners);
+                    return i;
+                }
+            }
+            count
+        }
+        _ => 0,
+    }
+}
+
+/// The binary body; `fast` tries [`read_fast`] on each element first.
+fn read_binary(
+    header: &Header,
+    bytes: &[u8],
+    name: &str,
+    sink: &mut Sink,
+    fast: bool,
+) -> Result<(), IoError> {
     let file = || name.to_owned();
     let mut r = Reader {
         bytes,
@@ -1001,7 +1151,12 @@ fn read_binary(header: &Header, bytes: &[u8], name: &str, sink: &mut Sink) -> Re
             sink.start_proxies();
         }
         let count = elem.count as usize;
-        for i in 0..count {
+        let done = if fast {
+            read_fast(elem, &mut r, sink)
+        } else {
+            0
+        };
+        for i in done..count {
             let at = |pos: usize| Location::binary(&elem.name, i, pos);
             let truncated = |pos: usize| IoError::Truncated {
                 file: file(),
@@ -1102,4 +1257,108 @@ fn read_binary(header: &Header, bytes: &[u8], name: &str, sink: &mut Sink) -> Re
         });
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A binary PLY of 5 vertices (`x y z` as `coord`, with a skipped `uchar` between y and
+    /// z) and 3 faces (a quad and two triangles) with the index list `list`.
+    fn binary_ply(big: bool, coord: &str, list: &str) -> Vec<u8> {
+        let encoding = if big { "big" } else { "little" };
+        let mut b = format!(
+            "ply\nformat binary_{encoding}_endian 1.0\nelement vertex 5\nproperty {coord} x\n\
+             property {coord} y\nproperty uchar flags\nproperty {coord} z\nelement face 3\n\
+             property list {list} vertex_indices\nend_header\n"
+        )
+        .into_bytes();
+        let push = |b: &mut Vec<u8>, le: &[u8], be: &[u8]| b.extend(if big { be } else { le });
+        for v in 0..5u8 {
+            for (d, c) in [f64::from(v), f64::from(v % 2), 0.5 * f64::from(v)]
+                .iter()
+                .enumerate()
+            {
+                if coord == "float" {
+                    push(
+                        &mut b,
+                        &(*c as f32).to_le_bytes(),
+                        &(*c as f32).to_be_bytes(),
+                    );
+                } else {
+                    push(&mut b, &c.to_le_bytes(), &c.to_be_bytes());
+                }
+                if d == 1 {
+                    b.push(7);
+                }
+            }
+        }
+        let (count, item) = list.split_once(' ').unwrap_or_default();
+        for face in [&[0u32, 1, 2, 3][..], &[1, 2, 4], &[0, 3, 4]] {
+            match count {
+                "ushort" => push(
+                    &mut b,
+                    &(face.len() as u16).to_le_bytes(),
+                    &(face.len() as u16).to_be_bytes(),
+                ),
+                _ => b.push(face.len() as u8),
+            }
+            for &v in face {
+                if item == "uchar" {
+                    b.push(v as u8);
+                } else {
+                    push(&mut b, &v.to_le_bytes(), &v.to_be_bytes());
+                }
+            }
+        }
+        b
+    }
+
+    fn outcome(r: Result<RawMesh, IoError>) -> String {
+        match r {
+            Ok(m) => format!("{:?} {:?} {:?}", m.positions, m.indices, m.offsets),
+            Err(e) => format!("{e} / {e:?}"),
+        }
+    }
+
+    /// The fast path of the binary reader gives what the general loop gives, value for value
+    /// and error for error: on whole files of several layouts, on every truncation, and with
+    /// every byte of the body set to values that break it (a NaN's or infinity's bytes, an
+    /// index past the vertices, a negative one, a count past the end).
+    #[test]
+    fn the_fast_binary_path_reads_and_fails_as_the_general_loop() {
+        let mut cases = 0;
+        for big in [false, true] {
+            for coord in ["float", "double"] {
+                for list in ["uchar int", "uchar uint", "ushort int", "uchar uchar"] {
+                    let file = binary_ply(big, coord, list);
+                    let body = file
+                        .windows(11)
+                        .position(|w| w == b"end_header\n")
+                        .unwrap_or(0)
+                        + 11;
+                    let mut variants = vec![file.clone()];
+                    for len in body..file.len() {
+                        variants.push(file[..len].to_vec());
+                    }
+                    for at in body..file.len() {
+                        for byte in [0xFF, 0x7F, 0x80, 0x05, 0x63] {
+                            let mut f = file.clone();
+                            f[at] = byte;
+                            variants.push(f);
+                        }
+                    }
+                    for f in &variants {
+                        let fast = outcome(read_ply(f, "t.ply", false, true));
+                        let general = outcome(read_ply(f, "t.ply", false, false));
+                        assert_eq!(fast, general, "{big} {coord} {list}");
+                        cases += 1;
+                    }
+                    let whole = outcome(read_ply(&file, "t.ply", false, true));
+                    assert!(whole.contains("[0, 1, 2, 3, 1, 2, 4, 0, 3, 4]"), "{whole}");
+                }
+            }
+        }
+        assert!(cases > 5000);
+    }
 }
