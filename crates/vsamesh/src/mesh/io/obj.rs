@@ -14,6 +14,89 @@ use super::{Encoding, IoError, Location, RawMesh};
 
 pub(crate) fn read(bytes: &[u8], name: &str) -> Result<RawMesh, IoError> {
     let bytes = text::strip_bom(bytes);
+    match read_parallel(bytes) {
+        Some(raw) => Ok(raw),
+        None => read_serial(bytes, name),
+    }
+}
+
+/// A chunk of [`read_parallel`]: its vertices and faces, and the most a face index exceeds the
+/// chunk's vertices before that face (every index must be within the vertices defined so far,
+/// which a chunk learns only once the chunks before it are counted).
+struct Part {
+    raw: RawMesh,
+    reach: i64,
+}
+
+impl Default for Part {
+    fn default() -> Self {
+        Self {
+            raw: RawMesh::with_capacity(0, 0),
+            reach: i64::MIN,
+        }
+    }
+}
+
+/// Reads the body in parallel chunks ([`text::read_lines_parallel`]) when every `v` line is
+/// one [`text::fast_point`] takes and every face corner is a positive index of a vertex
+/// already defined (`v`, `v/vt`, `v//vn` or `v/vt/vn`); other records are ignored, as by the
+/// serial reader. `None` otherwise (a negative or forward reference, anything malformed):
+/// [`read_serial`] then reads the whole body and reports the error, so results and errors are
+/// those of the serial reader.
+fn read_parallel(bytes: &[u8]) -> Option<RawMesh> {
+    let parts = text::read_lines_parallel(bytes, None, |_, line, part: &mut Part| {
+        let mut toks = text::tokens(text::strip_comment(line));
+        match toks.next() {
+            Some(b"v") => text::fast_point(&mut toks)
+                .map(|p| part.raw.positions.push(p))
+                .is_some(),
+            Some(b"f" | b"fo") => {
+                let local = part.raw.positions.len() as i64;
+                let start = part.raw.indices.len();
+                for tok in toks {
+                    let head = tok.split(|&b| b == b'/').next().unwrap_or_default();
+                    let v = if head.len() <= 10 && head.iter().all(u8::is_ascii_digit) {
+                        text::parse_u64(head).unwrap_or(0)
+                    } else {
+                        0
+                    };
+                    if v == 0 || v > u64::from(u32::MAX) {
+                        part.raw.indices.truncate(start);
+                        return false;
+                    }
+                    part.reach = part.reach.max(v as i64 - local);
+                    part.raw.indices.push((v - 1) as u32);
+                }
+                part.raw.end_face().is_some()
+            }
+            _ => true,
+        }
+    })?;
+    let mut defined = 0i64;
+    for part in &parts {
+        if part.reach > defined {
+            return None;
+        }
+        defined += part.raw.positions.len() as i64;
+    }
+    // every offset must fit u32, as `end_face` checks
+    let corners: usize = parts.iter().map(|p| p.raw.indices.len()).sum();
+    u32::try_from(corners).ok()?;
+    let faces = parts.iter().map(|p| p.raw.num_faces()).sum();
+    let mut raw = RawMesh::with_capacity(defined as usize, faces);
+    raw.encoding = Encoding::Ascii;
+    for part in parts {
+        let base = raw.indices.len() as u32;
+        raw.positions.extend_from_slice(&part.raw.positions);
+        raw.indices.extend_from_slice(&part.raw.indices);
+        raw.offsets
+            .extend(part.raw.offsets[1..].iter().map(|&o| base + o));
+    }
+    Some(raw)
+}
+
+/// The serial reader, line by line (`bytes` without its byte-order mark).
+fn read_serial(bytes: &[u8], name: &str) -> Result<RawMesh, IoError> {
     let err_at = |line: usize| Location::line(line);
     // an OBJ line is at least "v 0 0 0" or "f 1 2 3"
     let mut raw = RawMesh::with_capacity(bytes.len() / 24, bytes.len() / 24);
@@ -138,4 +221,78 @@ fn fast_face(toks: &mut text::Tokens<'_>, raw: &mut RawMesh) -> bool {
         return false;
     }
     true
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn outcome(r: Result<RawMesh, IoError>) -> String {
+        match r {
+            Ok(m) => format!("{:?} {:?} {:?}", m.positions, m.indices, m.offsets),
+            Err(e) => format!("{e} / {e:?}"),
+        }
+    }
+
+    /// A grid OBJ over the parallel threshold: vertex lines between the faces, faces in all
+    /// four corner forms, comments, blank lines, ignored records and CRLF ends.
+    fn grid() -> String {
+        let n = 260;
+        let mut s = String::from("# grid\r\nmtllib x.mtl\r\n");
+        for y in 0..n {
+            for x in 0..n {
+                s += &format!("v {x}.25 {y}.5 {}\r\n", (x * y) % 7);
+            }
+            s += "vt 0 0\r\nvn 0 0 1\r\n\r\n";
+            if y == 0 {
+                continue;
+            }
+            for x in 1..n {
+                let (a, b) = ((y - 1) * n + x, y * n + x);
+                match x % 4 {
+                    0 => s += &format!("f {a} {} {b}\r\n", a + 1),
+                    1 => s += &format!("f {a}/1 {}/1 {b}/1 # c\r\n", a + 1),
+                    2 => s += &format!("g part\r\nf {a}//1 {}//1 {}//1 {b}//1\r\n", a + 1, b + 1),
+                    _ => s += &format!("fo {a}/1/1 {}/1/1 {b}/1/1\r\n", a + 1),
+                }
+            }
+        }
+        s
+    }
+
+    /// The parallel reader gives the serial reader's arrays on the files it takes (extra
+    /// vertex values are ignored by both), and on every file it refuses, the serial reader's
+    /// result or error: a negative index, a forward reference (valid), an index past the end,
+    /// index 0, a bad coordinate, a signed index.
+    #[test]
+    fn the_parallel_reader_reads_as_the_serial_one() {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build();
+        let Ok(pool) = pool else {
+            return;
+        };
+        let clean = grid();
+        assert!(clean.len() > text::PARALLEL_BODY);
+        let mid = clean.len() / 2 + clean[clean.len() / 2..].find("\nf ").unwrap_or(0) + 1;
+        let at_mid = |line: &str| format!("{}{line}\r\n{}", &clean[..mid], &clean[mid..]);
+        let variants = [
+            clean.clone(),
+            at_mid("f -1 -2 -3"),
+            at_mid("f 1 2 60000"),
+            at_mid("f 1 2 99999999"),
+            at_mid("f 0 1 2"),
+            at_mid("v 1 2 x"),
+            at_mid("f +1 2 3"),
+            at_mid("v 1 2 3 1.0"),
+        ];
+        pool.install(|| {
+            assert!(read_parallel(clean.as_bytes()).is_some());
+            for (i, v) in variants.iter().enumerate() {
+                let parallel = outcome(read(v.as_bytes(), "t.obj"));
+                let serial = outcome(read_serial(v.as_bytes(), "t.obj"));
+                assert_eq!(parallel, serial, "variant {i}");
+                let taken = i == 0 || i == variants.len() - 1;
+                assert_eq!(read_parallel(v.as_bytes()).is_some(), taken, "variant {i}");
+            }
+        });
+    }
 }

@@ -223,7 +223,7 @@ pub(crate) fn read(bytes: &[u8], name: &str) -> Result<RawMesh, IoError> {
 /// (a comment, a blank or malformed line, an index out of range, data after the faces): the
 /// serial reader then reads the body and reports the error, so errors are unchanged.
 fn read_parallel(body: &[u8], nv: usize, nf: usize, raw: &mut RawMesh) -> bool {
-    let parts = text::read_lines_parallel(body, nv + nf, |n, line, part: &mut RawMesh| {
+    let parts = text::read_lines_parallel(body, Some(nv + nf), |n, line, part: &mut RawMesh| {
         if part.offsets.is_empty() {
             part.offsets.push(0);
         }

@@ -76,17 +76,18 @@ impl<'a> Iterator for Lines<'a> {
 /// cost more than they save.
 pub const PARALLEL_BODY: usize = 1 << 20;
 
-/// Reads the `lines` lines of `body` in chunks on the rayon threads: the body is cut into one
-/// chunk per thread at line ends, the newlines of each chunk are counted to give the number
-/// (0-based) of its first line, and each chunk's lines go to `read(number, line, part)` (the
-/// line without its `\n` or `\r\n`) into the chunk's own `P`. The parts come back in chunk
-/// order, so a caller that joins them in that order gets the same arrays whatever the number of
-/// chunks. `None` when it does not apply — one thread, a body under [`PARALLEL_BODY`], a line
-/// count that is not `lines` (blank lines, data after the last one, a truncated file) — or
-/// when `read` refuses a line: the caller then reads the body serially, and reports the error.
+/// Reads the `lines` lines of `body` (any number with `None`) in chunks on the rayon threads:
+/// the body is cut into one chunk per thread at line ends, the newlines of each chunk are
+/// counted to give the number (0-based) of its first line, and each chunk's lines go to
+/// `read(number, line, part)` (the line without its `\n` or `\r\n`) into the chunk's own `P`.
+/// The parts come back in chunk order, so a caller that joins them in that order gets the same
+/// arrays whatever the number of chunks. `None` when it does not apply — one thread, a body
+/// under [`PARALLEL_BODY`], a line count that is not `lines` (blank lines, data after the last
+/// one, a truncated file) — or when `read` refuses a line: the caller then reads the body
+/// serially, and reports the error.
 pub fn read_lines_parallel<P: Default + Send>(
     body: &[u8],
-    lines: usize,
+    lines: Option<usize>,
     read: impl Fn(usize, &[u8], &mut P) -> bool + Sync,
 ) -> Option<Vec<P>> {
     use rayon::prelude::*;
@@ -117,7 +118,7 @@ pub fn read_lines_parallel<P: Default + Send>(
     }
     // a last line without a newline counts too
     let open = body.last().is_some_and(|&b| b != b'\n');
-    if total + usize::from(open) != lines {
+    if lines.is_some_and(|n| total + usize::from(open) != n) {
         return None;
     }
     chunks
