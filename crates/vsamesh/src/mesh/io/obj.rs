@@ -82,8 +82,9 @@ fn read_parallel(bytes: &[u8]) -> Option<RawMesh> {
     // every offset must fit u32, as `end_face` checks
     let corners: usize = parts.iter().map(|p| p.raw.indices.len()).sum();
     u32::try_from(corners).ok()?;
-    let faces = parts.iter().map(|p| p.raw.num_faces()).sum();
-    let mut raw = RawMesh::with_capacity(defined as usize, faces);
+    // joined onto the first chunk's arrays (one copy of the others)
+    let mut parts = parts.into_iter();
+    let mut raw = parts.next()?.raw;
     raw.encoding = Encoding::Ascii;
     for part in parts {
         let base = raw.indices.len() as u32;
