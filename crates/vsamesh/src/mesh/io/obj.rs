@@ -28,10 +28,12 @@ struct Part {
     reach: i64,
 }
 
-impl Default for Part {
-    fn default() -> Self {
+impl Part {
+    /// An empty part with room for what `chunk` can hold (an OBJ line is at least "v 0 0 0" or
+    /// "f 1 2 3").
+    fn of(chunk: &[u8]) -> Self {
         Self {
-            raw: RawMesh::with_capacity(0, 0),
+            raw: RawMesh::with_capacity(chunk.len() / 24, chunk.len() / 24),
             reach: i64::MIN,
         }
     }
@@ -44,34 +46,55 @@ impl Default for Part {
 /// [`read_serial`] then reads the whole body and reports the error, so results and errors are
 /// those of the serial reader.
 fn read_parallel(bytes: &[u8]) -> Option<RawMesh> {
-    let parts = text::read_lines_parallel(bytes, None, |_, line, part: &mut Part| {
-        let mut toks = text::tokens(text::strip_comment(line));
-        match toks.next() {
-            Some(b"v") => text::fast_point(&mut toks)
-                .map(|p| part.raw.positions.push(p))
-                .is_some(),
-            Some(b"f" | b"fo") => {
-                let local = part.raw.positions.len() as i64;
-                let start = part.raw.indices.len();
-                for tok in toks {
-                    let head = tok.split(|&b| b == b'/').next().unwrap_or_default();
-                    let v = if head.len() <= 10 && head.iter().all(u8::is_ascii_digit) {
-                        text::parse_u64(head).unwrap_or(0)
-                    } else {
-                        0
-                    };
-                    if v == 0 || v > u64::from(u32::MAX) {
-                        part.raw.indices.truncate(start);
-                        return false;
+    let parts =
+        text::read_lines_parallel_into(bytes, None, Part::of, |_, line, part: &mut Part| {
+            let mut toks = text::tokens(text::strip_comment(line));
+            match toks.next() {
+                Some(b"v") => text::fast_point(&mut toks)
+                    .map(|p| part.raw.positions.push(p))
+                    .is_some(),
+                Some(b"f" | b"fo") => {
+                    let local = part.raw.positions.len() as i64;
+                    let start = part.raw.indices.len();
+                    // plain indices in one pass (the usual `f 1 2 3`), else token by token
+                    let mut plain = toks.clone();
+                    let mut most = 0;
+                    while plain.skip_space() {
+                        match plain.next_u64() {
+                            Some(v) if (1..=u64::from(u32::MAX)).contains(&v) => {
+                                most = most.max(v);
+                                part.raw.indices.push((v - 1) as u32);
+                            }
+                            _ => {
+                                most = 0;
+                                part.raw.indices.truncate(start);
+                                break;
+                            }
+                        }
                     }
-                    part.reach = part.reach.max(v as i64 - local);
-                    part.raw.indices.push((v - 1) as u32);
+                    if most > 0 || part.raw.indices.len() > start {
+                        part.reach = part.reach.max(most as i64 - local);
+                        return part.raw.end_face().is_some();
+                    }
+                    for tok in toks {
+                        let head = tok.split(|&b| b == b'/').next().unwrap_or_default();
+                        let v = if head.len() <= 10 && head.iter().all(u8::is_ascii_digit) {
+                            text::parse_u64(head).unwrap_or(0)
+                        } else {
+                            0
+                        };
+                        if v == 0 || v > u64::from(u32::MAX) {
+                            part.raw.indices.truncate(start);
+                            return false;
+                        }
+                        part.reach = part.reach.max(v as i64 - local);
+                        part.raw.indices.push((v - 1) as u32);
+                    }
+                    part.raw.end_face().is_some()
                 }
-                part.raw.end_face().is_some()
+                _ => true,
             }
-            _ => true,
-        }
-    })?;
+        })?;
     let mut defined = 0i64;
     for part in &parts {
         if part.reach > defined {
@@ -238,7 +261,7 @@ mod tests {
     /// A grid OBJ over the parallel threshold: vertex lines between the faces, faces in all
     /// four corner forms, comments, blank lines, ignored records and CRLF ends.
     fn grid() -> String {
-        let n = 260;
+        let n = 200;
         let mut s = String::from("# grid\r\nmtllib x.mtl\r\n");
         for y in 0..n {
             for x in 0..n {
@@ -261,10 +284,10 @@ mod tests {
         s
     }
 
-    /// The parallel reader gives the serial reader's arrays on the files it takes (extra
-    /// vertex values are ignored by both), and on every file it refuses, the serial reader's
-    /// result or error: a negative index, a forward reference (valid), an index past the end,
-    /// index 0, a bad coordinate, a signed index.
+    /// The parallel reader gives the serial reader's arrays on the files it takes (a `+1`
+    /// index and extra vertex values are read alike by both), and on every file it refuses,
+    /// the serial reader's result or error: a negative index, a forward reference (valid), an
+    /// index past the end, index 0, a bad coordinate.
     #[test]
     fn the_parallel_reader_reads_as_the_serial_one() {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build();
@@ -291,7 +314,7 @@ mod tests {
                 let parallel = outcome(read(v.as_bytes(), "t.obj"));
                 let serial = outcome(read_serial(v.as_bytes(), "t.obj"));
                 assert_eq!(parallel, serial, "variant {i}");
-                let taken = i == 0 || i == variants.len() - 1;
+                let taken = i == 0 || i + 2 >= variants.len();
                 assert_eq!(read_parallel(v.as_bytes()).is_some(), taken, "variant {i}");
             }
         });
