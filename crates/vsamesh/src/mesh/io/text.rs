@@ -90,17 +90,6 @@ pub fn read_lines_parallel<P: Default + Send>(
     lines: Option<usize>,
     read: impl Fn(usize, &[u8], &mut P) -> bool + Sync,
 ) -> Option<Vec<P>> {
-    read_lines_parallel_into(body, lines, |_| P::default(), read)
-}
-
-/// [`read_lines_parallel`] with each chunk's `P` made by `part(chunk)` (room reserved for what
-/// the chunk's bytes can hold saves regrowing the arrays).
-pub fn read_lines_parallel_into<P: Send>(
-    body: &[u8],
-    lines: Option<usize>,
-    part: impl Fn(&[u8]) -> P + Sync,
-    read: impl Fn(usize, &[u8], &mut P) -> bool + Sync,
-) -> Option<Vec<P>> {
     use rayon::prelude::*;
     let threads = rayon::current_num_threads();
     if threads < 2 || body.len() < PARALLEL_BODY {
@@ -136,7 +125,7 @@ pub fn read_lines_parallel_into<P: Send>(
         .par_iter()
         .zip(first)
         .map(|(chunk, first)| {
-            let mut part = part(chunk);
+            let mut part = P::default();
             for (i, (_, line)) in Lines::new(chunk).enumerate() {
                 if !read(first + i, line, &mut part) {
                     return None;
