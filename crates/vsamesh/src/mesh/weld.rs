@@ -109,8 +109,9 @@ pub(crate) fn weld_f32(
         .par_chunks_mut(BLOCK)
         .enumerate()
         .map(|(b, earlier)| {
-            // (empty: no finite position has all bits set)
-            let mut cache = [u128::MAX; CACHE];
+            // (empty: no finite position has all bits set; 256 KiB, on the heap, not on a
+            // worker's stack)
+            let mut cache = vec![u128::MAX; CACHE];
             let mut keys = Vec::new();
             for (i, e) in earlier.iter_mut().enumerate() {
                 let c = b * BLOCK + i;
