@@ -44,54 +44,59 @@ impl Default for Part {
 /// [`read_serial`] then reads the whole body and reports the error, so results and errors are
 /// those of the serial reader.
 fn read_parallel(bytes: &[u8]) -> Option<RawMesh> {
-    let parts = text::read_lines_parallel(bytes, None, |_, line, part: &mut Part| {
-        let mut toks = text::tokens(text::strip_comment(line));
-        match toks.next() {
-            Some(b"v") => text::fast_point(&mut toks)
-                .map(|p| part.raw.positions.push(p))
-                .is_some(),
-            Some(b"f" | b"fo") => {
-                let local = part.raw.positions.len() as i64;
-                let start = part.raw.indices.len();
-                // plain indices in one pass (the usual `f 1 2 3`), else token by token
-                let mut plain = toks.clone();
-                let mut most = 0;
-                while plain.skip_space() {
-                    match plain.next_u64() {
-                        Some(v) if (1..=u64::from(u32::MAX)).contains(&v) => {
-                            most = most.max(v);
-                            part.raw.indices.push((v - 1) as u32);
+    let parts = text::read_lines_parallel(
+        bytes,
+        None,
+        |_| true,
+        |_, line, part: &mut Part| {
+            let mut toks = text::tokens(text::strip_comment(line));
+            match toks.next() {
+                Some(b"v") => text::fast_point(&mut toks)
+                    .map(|p| part.raw.positions.push(p))
+                    .is_some(),
+                Some(b"f" | b"fo") => {
+                    let local = part.raw.positions.len() as i64;
+                    let start = part.raw.indices.len();
+                    // plain indices in one pass (the usual `f 1 2 3`), else token by token
+                    let mut plain = toks.clone();
+                    let mut most = 0;
+                    while plain.skip_space() {
+                        match plain.next_u64() {
+                            Some(v) if (1..=u64::from(u32::MAX)).contains(&v) => {
+                                most = most.max(v);
+                                part.raw.indices.push((v - 1) as u32);
+                            }
+                            _ => {
+                                most = 0;
+                                part.raw.indices.truncate(start);
+                                break;
+                            }
                         }
-                        _ => {
-                            most = 0;
+                    }
+                    if most > 0 || part.raw.indices.len() > start {
+                        part.reach = part.reach.max(most as i64 - local);
+                        return part.raw.end_face().is_some();
+                    }
+                    for tok in toks {
+                        let head = tok.split(|&b| b == b'/').next().unwrap_or_default();
+                        let v = if head.len() <= 10 && head.iter().all(u8::is_ascii_digit) {
+                            text::parse_u64(head).unwrap_or(0)
+                        } else {
+                            0
+                        };
+                        if v == 0 || v > u64::from(u32::MAX) {
                             part.raw.indices.truncate(start);
-                            break;
+                            return false;
                         }
+                        part.reach = part.reach.max(v as i64 - local);
+                        part.raw.indices.push((v - 1) as u32);
                     }
+                    part.raw.end_face().is_some()
                 }
-                if most > 0 || part.raw.indices.len() > start {
-                    part.reach = part.reach.max(most as i64 - local);
-                    return part.raw.end_face().is_some();
-                }
-                for tok in toks {
-                    let head = tok.split(|&b| b == b'/').next().unwrap_or_default();
-                    let v = if head.len() <= 10 && head.iter().all(u8::is_ascii_digit) {
-                        text::parse_u64(head).unwrap_or(0)
-                    } else {
-                        0
-                    };
-                    if v == 0 || v > u64::from(u32::MAX) {
-                        part.raw.indices.truncate(start);
-                        return false;
-                    }
-                    part.reach = part.reach.max(v as i64 - local);
-                    part.raw.indices.push((v - 1) as u32);
-                }
-                part.raw.end_face().is_some()
+                _ => true,
             }
-            _ => true,
-        }
-    })?;
+        },
+    )?;
     let mut defined = 0i64;
     for part in &parts {
         if part.reach > defined {

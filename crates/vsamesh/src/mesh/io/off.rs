@@ -223,25 +223,30 @@ pub(crate) fn read(bytes: &[u8], name: &str) -> Result<RawMesh, IoError> {
 /// (a comment, a blank or malformed line, an index out of range, data after the faces): the
 /// serial reader then reads the body and reports the error, so errors are unchanged.
 fn read_parallel(body: &[u8], nv: usize, nf: usize, raw: &mut RawMesh) -> bool {
-    let parts = text::read_lines_parallel(body, Some(nv + nf), |n, line, part: &mut RawMesh| {
-        if part.offsets.is_empty() {
-            part.offsets.push(0);
-        }
-        // comments are cut by the serial reader only
-        if memchr::memchr(b'#', line).is_some() {
-            return false;
-        }
-        let mut toks = text::tokens(line);
-        if n < nv {
-            let Some(p) = text::fast_point(&mut toks) else {
+    let parts = text::read_lines_parallel(
+        body,
+        Some(nv + nf),
+        |_| true,
+        |n, line, part: &mut RawMesh| {
+            if part.offsets.is_empty() {
+                part.offsets.push(0);
+            }
+            // comments are cut by the serial reader only
+            if memchr::memchr(b'#', line).is_some() {
                 return false;
-            };
-            part.positions.push(p);
-            true
-        } else {
-            fast_face(&mut toks, nv as u64, part)
-        }
-    });
+            }
+            let mut toks = text::tokens(line);
+            if n < nv {
+                let Some(p) = text::fast_point(&mut toks) else {
+                    return false;
+                };
+                part.positions.push(p);
+                true
+            } else {
+                fast_face(&mut toks, nv as u64, part)
+            }
+        },
+    );
     let Some(parts) = parts else {
         return false;
     };

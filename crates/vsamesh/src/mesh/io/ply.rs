@@ -606,8 +606,11 @@ fn read_ascii_parallel(header: &Header, body: &[u8], sink: &mut Sink) -> bool {
     }
     let nv = sink.nv;
     // per chunk: its arrays, and the element of the line read last
-    let parts =
-        text::read_lines_parallel(body, Some(lines), |n, line, part: &mut (Sink, usize)| {
+    let parts = text::read_lines_parallel(
+        body,
+        Some(lines),
+        |_| true,
+        |n, line, part: &mut (Sink, usize)| {
             let (local, e) = part;
             // the element of line n: the last one starting at or before it
             while *e + 1 < layout.len() && layout[*e + 1].2 <= n {
@@ -616,7 +619,8 @@ fn read_ascii_parallel(header: &Header, body: &[u8], sink: &mut Sink) -> bool {
             let (elem, fast, _) = layout[*e];
             local.nv = nv;
             fast.read(elem, line, local)
-        });
+        },
+    );
     let Some(parts) = parts else {
         return false;
     };

@@ -46,7 +46,10 @@ pub(crate) fn read(bytes: &[u8], name: &str) -> Result<RawMesh, IoError> {
     }
     let text = text::strip_bom(bytes);
     if looks_ascii(text) {
-        return read_ascii(text, name);
+        return match read_ascii_parallel(text) {
+            Some(raw) => Ok(raw),
+            None => read_ascii(text, name),
+        };
     }
     if bytes.iter().all(|&b| text::is_space(b)) {
         return Err(IoError::Empty {
@@ -74,17 +77,21 @@ impl Welder {
         }
     }
 
+    /// The id of the position `p` (-0.0 and 0.0 are one position), a new one when it is new.
     #[inline]
-    fn corner(&mut self, p: Vec3) {
-        // -0.0 and 0.0 are one position
+    fn vertex(&mut self, p: Vec3) -> u32 {
         let next = self.raw.positions.len() as u32;
-        let id = match self.map.get_or_insert(&self.raw.positions, p, next) {
-            Some(id) => id,
-            None => {
+        self.map
+            .get_or_insert(&self.raw.positions, p, next)
+            .unwrap_or_else(|| {
                 self.raw.positions.push(p);
                 next
-            }
-        };
+            })
+    }
+
+    #[inline]
+    fn corner(&mut self, p: Vec3) {
+        let id = self.vertex(p);
         self.raw.indices.push(id);
         self.raw.file_vertices += 1;
     }
@@ -222,6 +229,102 @@ impl<'a> Stream<'a> {
     fn skip_line(&mut self) {
         self.toks = text::tokens(b"");
     }
+}
+
+impl Default for Welder {
+    fn default() -> Self {
+        Self::new(0)
+    }
+}
+
+/// A chunk of [`read_ascii_parallel`]: its corners, welded with ids of its own, and the line
+/// it expects next (0 `facet normal`, 1 `outer loop`, 2 to 4 `vertex`, 5 `endloop`,
+/// 6 `endfacet`).
+#[derive(Default)]
+struct Part {
+    weld: Welder,
+    expect: u8,
+}
+
+/// Reads one line of a chunk of facets in the usual layout, one keyword per line (blank lines
+/// anywhere); `false` at anything else, for the serial reader to read.
+#[inline]
+fn read_facet_line(line: &[u8], part: &mut Part) -> bool {
+    let mut toks = text::tokens(line);
+    let Some(first) = toks.next() else {
+        return true;
+    };
+    let read = match (part.expect, first) {
+        (0, b"facet") => toks.next() == Some(b"normal") && normal(&mut toks),
+        (1, b"outer") => toks.next() == Some(b"loop"),
+        (2..=4, b"vertex") => text::fast_point(&mut toks)
+            .map(|p| part.weld.corner(p))
+            .is_some(),
+        (5, b"endloop") => true,
+        (6, b"endfacet") => part.weld.raw.end_face().is_some(),
+        _ => false,
+    };
+    part.expect = (part.expect + 1) % 7;
+    read && toks.next().is_none()
+}
+
+/// Skips a facet normal's three numbers, as the serial reader does (NaN and infinite ones
+/// are allowed; normals are ignored); whether there were three.
+#[inline]
+fn normal(toks: &mut Tokens<'_>) -> bool {
+    let mut fast = toks.clone();
+    if text::fast_point(&mut fast).is_some() {
+        *toks = fast;
+        return true;
+    }
+    (0..3).all(|_| {
+        toks.next()
+            .is_some_and(|t| text::parse_f64(t) != Err(NumError::Bad))
+    })
+}
+
+/// Reads the facets in parallel chunks ([`text::read_lines_parallel`], cut at `facet` lines)
+/// when the file is one solid in the usual layout: the `solid` line, facets of one keyword
+/// per line with finite coordinates (read by [`read_facet_line`]), and `endsolid` on the last
+/// line. Each chunk welds its own corners; the chunks' positions are then welded onto the
+/// first chunk's in order, which numbers them by first occurrence over the file, as
+/// [`read_ascii`] does. `None` otherwise (several solids, another layout, anything malformed):
+/// [`read_ascii`] then reads the file and reports the error, so results and errors are the
+/// serial reader's.
+fn read_ascii_parallel(bytes: &[u8]) -> Option<RawMesh> {
+    // the body: after the `solid` line (checked by the caller), before the last line with a
+    // token, which must start with `endsolid`
+    let start = bytes.iter().position(|&b| !text::is_space(b))?;
+    let body_start = start + memchr::memchr(b'\n', &bytes[start..])? + 1;
+    let end = bytes.iter().rposition(|&b| !text::is_space(b))?;
+    let last = memchr::memrchr(b'\n', &bytes[..end]).map_or(0, |i| i + 1);
+    if last < body_start || text::tokens(&bytes[last..]).next() != Some(b"endsolid") {
+        return None;
+    }
+    let facet = |line: &[u8]| text::tokens(line).next() == Some(b"facet");
+    let parts = text::read_lines_parallel(&bytes[body_start..last], None, facet, |_, l, p| {
+        read_facet_line(l, p)
+    })?;
+    // every chunk ends after a whole facet; the serial reader reports too many triangles
+    let triangles: usize = parts.iter().map(|p| p.weld.raw.num_faces()).sum();
+    if parts.iter().any(|p| p.expect != 0) || triangles == 0 || triangles > MAX_ELEMENTS {
+        return None;
+    }
+    let mut parts = parts.into_iter();
+    let mut weld = parts.next()?.weld;
+    for part in parts {
+        let raw = part.weld.raw;
+        let ids: Vec<u32> = raw.positions.iter().map(|&p| weld.vertex(p)).collect();
+        let base = weld.raw.indices.len() as u32;
+        weld.raw
+            .indices
+            .extend(raw.indices.iter().map(|&i| ids[i as usize]));
+        weld.raw
+            .offsets
+            .extend(raw.offsets[1..].iter().map(|&o| base + o));
+        weld.raw.file_vertices += raw.file_vertices;
+    }
+    Some(weld.finish(Encoding::Ascii))
 }
 
 fn read_ascii(bytes: &[u8], name: &str) -> Result<RawMesh, IoError> {
@@ -391,5 +494,99 @@ fn eof_or(s: &Stream<'_>, name: &str, tok: Option<&[u8]>, what: &str) -> IoError
             at: Location::line(s.line),
             detail: format!("{what}, found {:?}", text::show(t)),
         },
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn outcome(r: Result<RawMesh, IoError>) -> String {
+        match r {
+            Ok(m) => format!(
+                "{:?} {:?} {:?} {} {}",
+                m.positions, m.indices, m.offsets, m.file_vertices, m.welded_vertices
+            ),
+            Err(e) => format!("{e} / {e:?}"),
+        }
+    }
+
+    /// An ASCII STL grid over the parallel threshold, indented, with blank lines, numbers in
+    /// exponent notation, and `-0` and `0` at one position in both halves.
+    fn grid() -> String {
+        let n = 90;
+        let mut s = String::from("solid grid made by hand\n");
+        let p = |x: usize, y: usize| {
+            let z = if (x + y) % 5 == 0 {
+                "-0".to_owned()
+            } else {
+                format!("{}", (x * y) % 7)
+            };
+            format!("{}e-1 {y}.5 {z}", x * 10 + 3)
+        };
+        for y in 0..n {
+            for x in 0..n {
+                for t in [
+                    [p(x, y), p(x + 1, y), p(x, y + 1)],
+                    [p(x + 1, y), p(x + 1, y + 1), p(x, y + 1)],
+                ] {
+                    s += "  facet normal 0 0 1\n    outer loop\n";
+                    for v in t {
+                        s += &format!("      vertex {v}\n");
+                    }
+                    s += "    endloop\n  endfacet\n";
+                }
+            }
+            s += "\n";
+        }
+        s + "endsolid grid\n"
+    }
+
+    /// The parallel reader gives the serial reader's arrays on the files it takes (CRLF ends,
+    /// NaN normals), and on every file it refuses, the serial reader's result or error: a
+    /// facet without a normal, a keyword split over lines, several solids (all valid), a bad
+    /// or NaN coordinate, four vertices, a missing `endsolid`, text after it.
+    #[test]
+    fn the_parallel_reader_reads_as_the_serial_one() {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build();
+        let Ok(pool) = pool else {
+            return;
+        };
+        let clean = grid();
+        assert!(clean.len() > text::PARALLEL_BODY);
+        let mid = clean.len() / 2 + clean[clean.len() / 2..].find("  facet").unwrap_or(0);
+        let at_mid = |text: &str| format!("{}{text}{}", &clean[..mid], &clean[mid..]);
+        let facet = |normal: &str, corners: &[&str]| {
+            let v: String = corners.iter().map(|c| format!("vertex {c}\n")).collect();
+            format!("facet {normal}\nouter loop\n{v}endloop\nendfacet\n")
+        };
+        let variants = [
+            clean.clone(),
+            clean.replace('\n', "\r\n"),
+            at_mid(&facet("normal nan -nan inf", &["0 0 0", "1 0 0", "0 1 0"])),
+            at_mid(&facet("", &["0 0 0", "1 0 0", "0 1 0"])),
+            at_mid(&facet("normal 0 0 1", &["0 0", "0\n1 0 0", "0 1 0"])),
+            at_mid("endsolid grid\nsolid again\n"),
+            at_mid(&facet("normal 0 0 1", &["0 0 0", "1 x 0", "0 1 0"])),
+            at_mid(&facet("normal 0 0 1", &["0 0 0", "1 nan 0", "0 1 0"])),
+            at_mid(&facet(
+                "normal 0 0 1",
+                &["0 0 0", "1 0 0", "0 1 0", "1 1 0"],
+            )),
+            clean.replace("endsolid grid\n", ""),
+            clean.clone() + "solid\n",
+        ];
+        pool.install(|| {
+            for (i, v) in variants.iter().enumerate() {
+                let parallel = outcome(read(v.as_bytes(), "t.stl"));
+                let serial = outcome(read_ascii(v.as_bytes(), "t.stl"));
+                assert_eq!(parallel, serial, "variant {i}");
+                assert_eq!(
+                    read_ascii_parallel(v.as_bytes()).is_some(),
+                    i < 3,
+                    "variant {i}"
+                );
+            }
+        });
     }
 }

@@ -77,7 +77,8 @@ impl<'a> Iterator for Lines<'a> {
 pub const PARALLEL_BODY: usize = 1 << 20;
 
 /// Reads the `lines` lines of `body` (any number with `None`) in chunks on the rayon threads:
-/// the body is cut into one chunk per thread at line ends, the newlines of each chunk are
+/// the body is cut into one chunk per thread at the start of a line `starts` accepts (the
+/// first such line past each even share of the bytes; any line with `|_| true`), the newlines of each chunk are
 /// counted to give the number (0-based) of its first line, and each chunk's lines go to
 /// `read(number, line, part)` (the line without its `\n` or `\r\n`) into the chunk's own `P`.
 /// The parts come back in chunk order, so a caller that joins them in that order gets the same
@@ -88,6 +89,7 @@ pub const PARALLEL_BODY: usize = 1 << 20;
 pub fn read_lines_parallel<P: Default + Send>(
     body: &[u8],
     lines: Option<usize>,
+    starts: impl Fn(&[u8]) -> bool,
     read: impl Fn(usize, &[u8], &mut P) -> bool + Sync,
 ) -> Option<Vec<P>> {
     use rayon::prelude::*;
@@ -97,9 +99,20 @@ pub fn read_lines_parallel<P: Default + Send>(
     }
     let mut cuts = vec![0];
     for k in 1..threads {
-        let at = (body.len() * k / threads).max(*cuts.last().unwrap_or(&0));
-        match memchr::memchr(b'\n', &body[at..]) {
-            Some(i) => cuts.push(at + i + 1),
+        let mut at = (body.len() * k / threads).max(*cuts.last().unwrap_or(&0));
+        // the start of the next line `starts` takes
+        let cut = loop {
+            let Some(i) = memchr::memchr(b'\n', &body[at..]) else {
+                break None;
+            };
+            at += i + 1;
+            let line = &body[at..];
+            if starts(&line[..memchr::memchr(b'\n', line).unwrap_or(line.len())]) {
+                break Some(at);
+            }
+        };
+        match cut {
+            Some(at) => cuts.push(at),
             None => break,
         }
     }
