@@ -9,8 +9,10 @@
 //!
 //! Each corner is welded to the first earlier corner at exactly the same position (`-0.0` and
 //! `0.0` are one position); [`super::LoadedMesh::welded_vertices`] reports how many were merged.
-//! ASCII corners are welded as they are read; binary ones once all are read (`weld_f32`: the
-//! same numbering), by a cache of recent positions and a parallel sort of the rest.
+//! ASCII corners are welded as they are read (a file of one solid in the usual layout, over
+//! 1 MiB: in parallel chunks that weld their own corners, joined in order with the same
+//! numbering); binary ones once all are read (`weld_f32`: the same numbering), by a cache of
+//! recent positions and a parallel sort of the rest.
 //! Facet normals are ignored (they may even be NaN); vertex coordinates must be finite.
 
 use super::text::{self, Lines, NumError, Tokens};
