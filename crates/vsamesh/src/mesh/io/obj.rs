@@ -44,59 +44,7 @@ impl Default for Part {
 /// [`read_serial`] then reads the whole body and reports the error, so results and errors are
 /// those of the serial reader.
 fn read_parallel(bytes: &[u8]) -> Option<RawMesh> {
-    let parts = text::read_lines_parallel(
-        bytes,
-        None,
-        |_| true,
-        |_, line, part: &mut Part| {
-            let mut toks = text::tokens(text::strip_comment(line));
-            match toks.next() {
-                Some(b"v") => text::fast_point(&mut toks)
-                    .map(|p| part.raw.positions.push(p))
-                    .is_some(),
-                Some(b"f" | b"fo") => {
-                    let local = part.raw.positions.len() as i64;
-                    let start = part.raw.indices.len();
-                    // plain indices in one pass (the usual `f 1 2 3`), else token by token
-                    let mut plain = toks.clone();
-                    let mut most = 0;
-                    while plain.skip_space() {
-                        match plain.next_u64() {
-                            Some(v) if (1..=u64::from(u32::MAX)).contains(&v) => {
-                                most = most.max(v);
-                                part.raw.indices.push((v - 1) as u32);
-                            }
-                            _ => {
-                                most = 0;
-                                part.raw.indices.truncate(start);
-                                break;
-                            }
-                        }
-                    }
-                    if most > 0 || part.raw.indices.len() > start {
-                        part.reach = part.reach.max(most as i64 - local);
-                        return part.raw.end_face().is_some();
-                    }
-                    for tok in toks {
-                        let head = tok.split(|&b| b == b'/').next().unwrap_or_default();
-                        let v = if head.len() <= 10 && head.iter().all(u8::is_ascii_digit) {
-                            text::parse_u64(head).unwrap_or(0)
-                        } else {
-                            0
-                        };
-                        if v == 0 || v > u64::from(u32::MAX) {
-                            part.raw.indices.truncate(start);
-                            return false;
-                        }
-                        part.reach = part.reach.max(v as i64 - local);
-                        part.raw.indices.push((v - 1) as u32);
-                    }
-                    part.raw.end_face().is_some()
-                }
-                _ => true,
-            }
-        },
-    )?;
+    let parts = text::read_lines_parallel(bytes, None, |_| true, read_part_line)?;
     let mut defined = 0i64;
     for part in &parts {
         if part.reach > defined {
@@ -119,6 +67,43 @@ fn read_parallel(bytes: &[u8]) -> Option<RawMesh> {
             .extend(part.raw.offsets[1..].iter().map(|&o| base + o));
     }
     Some(raw)
+}
+
+/// Reads one line of a chunk of [`read_parallel`] into `part`; `false` when the serial
+/// reader must read the file.
+fn read_part_line(_: usize, line: &[u8], part: &mut Part) -> bool {
+    let mut toks = text::tokens(text::strip_comment(line));
+    match toks.next() {
+        Some(b"v") => text::fast_point(&mut toks)
+            .map(|p| part.raw.positions.push(p))
+            .is_some(),
+        Some(b"f" | b"fo") => {
+            let local = part.raw.positions.len() as i64;
+            // plain indices in one pass (the usual `f 1 2 3`), else token by token
+            let any = u64::from(u32::MAX);
+            if let Some(most) = fast_face(&mut toks.clone(), &mut part.raw, any) {
+                part.reach = part.reach.max(most as i64 - local);
+                return true;
+            }
+            let start = part.raw.indices.len();
+            for tok in toks {
+                let head = tok.split(|&b| b == b'/').next().unwrap_or_default();
+                let v = if head.len() <= 10 && head.iter().all(u8::is_ascii_digit) {
+                    text::parse_u64(head).unwrap_or(0)
+                } else {
+                    0
+                };
+                if v == 0 || v > u64::from(u32::MAX) {
+                    part.raw.indices.truncate(start);
+                    return false;
+                }
+                part.reach = part.reach.max(v as i64 - local);
+                part.raw.indices.push((v - 1) as u32);
+            }
+            part.raw.end_face().is_some()
+        }
+        _ => true,
+    }
 }
 
 /// The serial reader, line by line (`bytes` without its byte-order mark).
@@ -171,7 +156,8 @@ fn read_serial(bytes: &[u8], name: &str) -> Result<RawMesh, IoError> {
                 raw.positions.push(p);
             }
             b"f" | b"fo" => {
-                if fast_face(&mut toks.clone(), &mut raw) {
+                let defined = raw.positions.len() as u64;
+                if fast_face(&mut toks.clone(), &mut raw, defined).is_some() {
                     continue;
                 }
                 let nv = raw.positions.len() as i64;
@@ -226,27 +212,31 @@ fn read_serial(bytes: &[u8], name: &str) -> Result<RawMesh, IoError> {
     Ok(raw)
 }
 
-/// A face line of plain 1-based indices of vertices already defined (`f 1 2 3`), read in one
-/// pass into `raw`; `false` (and `raw` unchanged) for anything else — `v/vt/vn` corners,
-/// negative or forward references, errors — which the general reader then handles.
+/// A face line of plain 1-based indices up to `bound` (`f 1 2 3`), read in one pass into
+/// `raw`: the largest index (0 for none), or `None` (and `raw` unchanged) for anything else —
+/// `v/vt/vn` corners, negative indices, indices past `bound`, errors — which the general
+/// reader then handles.
 #[inline]
-fn fast_face(toks: &mut text::Tokens<'_>, raw: &mut RawMesh) -> bool {
-    let nv = raw.positions.len() as u64;
+fn fast_face(toks: &mut text::Tokens<'_>, raw: &mut RawMesh, bound: u64) -> Option<u64> {
     let start = raw.indices.len();
+    let mut most = 0;
     while toks.skip_space() {
         match toks.next_u64() {
-            Some(v) if (1..=nv).contains(&v) => raw.indices.push((v - 1) as u32),
+            Some(v) if (1..=bound).contains(&v) => {
+                most = most.max(v);
+                raw.indices.push((v - 1) as u32);
+            }
             _ => {
                 raw.indices.truncate(start);
-                return false;
+                return None;
             }
         }
     }
     if raw.end_face().is_none() {
         raw.indices.truncate(start);
-        return false;
+        return None;
     }
-    true
+    Some(most)
 }
 
 #[cfg(test)]
