@@ -998,7 +998,7 @@ impl Reader<'_> {
 
 /// The fast path of [`read_binary`] for the usual layouts: vertices whose properties are all
 /// scalars, with `float` or `double` coordinates (no point-cloud attributes kept), and faces
-/// with one index list and nothing else. Reads whole elements from `r` while each reads
+/// with one index list (`uchar` counts, 32-bit little-endian indices) and nothing else. Reads whole elements from `r` while each reads
 /// cleanly and returns how many it read; at the first one it does not (truncated, with a
 /// non-finite value or an index out of range), `r` and `sink` are as before that element and
 /// the general loop takes over, so every error is the general loop's. Any other element: 0.
@@ -1038,24 +1038,14 @@ fn read_fast(elem: &Element, r: &mut Reader, sink: &mut Sink) -> usize {
                 };
                 let mut p = [0.0; 3];
                 for &(o, s, coord) in &checked {
-                    let v = if s == Scalar::F32 {
-                        let b = [rec[o], rec[o + 1], rec[o + 2], rec[o + 3]];
-                        f64::from(if big {
-                            f32::from_be_bytes(b)
-                        } else {
-                            f32::from_le_bytes(b)
-                        })
-                    } else {
-                        let b: [u8; 8] = rec[o..o + 8].try_into().unwrap_or_default();
-                        if big {
-                            f64::from_be_bytes(b)
-                        } else {
-                            f64::from_le_bytes(b)
-                        }
+                    let mut value = Reader {
+                        bytes: rec,
+                        pos: o,
+                        big,
                     };
-                    if !v.is_finite() {
+                    let Some(v) = value.f64(s).filter(|v| v.is_finite()) else {
                         return i;
-                    }
+                    };
                     if let Some(d) = coord {
                         p[d] = v;
                     }
@@ -1074,59 +1064,36 @@ fn read_fast(elem: &Element, r: &mut Reader, sink: &mut Sink) -> usize {
             else {
                 return 0;
             };
-            if matches!(cs, Scalar::F32 | Scalar::F64) || matches!(item, Scalar::F32 | Scalar::F64)
-            {
+            // the usual layout, decoded in place: `uchar` counts, 32-bit little-endian indices
+            if *cs != Scalar::U8 || !matches!(item, Scalar::I32 | Scalar::U32) || r.big {
                 return 0;
             }
-            if *cs == Scalar::U8 && matches!(item, Scalar::I32 | Scalar::U32) && !r.big {
-                // the most common layout, decoded in place
-                let signed = *item == Scalar::I32;
-                let nv = sink.nv as i64;
-                for i in 0..count {
-                    let n = usize::from(r.bytes.get(r.pos).copied().unwrap_or(0));
-                    let Some(list) = r.bytes.get(r.pos + 1..r.pos + 1 + 4 * n) else {
-                        return i;
+            let signed = *item == Scalar::I32;
+            let nv = sink.nv as i64;
+            for i in 0..count {
+                let n = usize::from(r.bytes.get(r.pos).copied().unwrap_or(0));
+                let Some(list) = r.bytes.get(r.pos + 1..r.pos + 1 + 4 * n) else {
+                    return i;
+                };
+                let corners = sink.raw.indices.len();
+                for b in list.chunks_exact(4) {
+                    let b = [b[0], b[1], b[2], b[3]];
+                    let v = if signed {
+                        i64::from(i32::from_le_bytes(b))
+                    } else {
+                        i64::from(u32::from_le_bytes(b))
                     };
-                    let corners = sink.raw.indices.len();
-                    for b in list.chunks_exact(4) {
-                        let b = [b[0], b[1], b[2], b[3]];
-                        let v = if signed {
-                            i64::from(i32::from_le_bytes(b))
-                        } else {
-                            i64::from(u32::from_le_bytes(b))
-                        };
-                        if v < 0 || v >= nv {
-                            sink.raw.indices.truncate(corners);
-                            return i;
-                        }
-                        sink.raw.indices.push(v as u32);
-                    }
-                    if sink.end_face(0).is_err() {
+                    if v < 0 || v >= nv {
                         sink.raw.indices.truncate(corners);
                         return i;
                     }
-                    r.pos += 1 + 4 * n;
+                    sink.raw.indices.push(v as u32);
                 }
-                return count;
-            }
-            for i in 0..count {
-                let (start, corners) = (r.pos, sink.raw.indices.len());
-                let fine = (|| {
-                    let n = r.int(*cs)?;
-                    if n < 0 || (n as u64).saturating_mul(item.size() as u64) > r.left() as u64 {
-                        return None;
-                    }
-                    for _ in 0..n {
-                        let v = r.int(*item)?;
-                        sink.index(v).ok()?;
-                    }
-                    sink.end_face(0).ok()
-                })();
-                if fine.is_none() {
-                    r.pos = start;
+                if sink.end_face(0).is_err() {
                     sink.raw.indices.truncate(corners);
                     return i;
                 }
+                r.pos += 1 + 4 * n;
             }
             count
         }
