@@ -102,17 +102,20 @@ pub(crate) fn weld_f32(
         // -0.0 is 0.0
         u128::from(if b == 0x8000_0000 { 0 } else { b })
     };
-    // per block: an earlier corner at the same position (or the corner itself), and the keys
-    // of the corners the cache did not hold
+    // per block: an earlier corner at the same position (or the corner itself), and at the
+    // start of the block's share of `keyed`, the keys of the corners the cache did not hold
+    // (zeroed memory: the pages no key reaches are never touched)
     let mut first = vec![0u32; n];
-    let keys: Vec<Vec<u128>> = first
+    let mut keyed = vec![0u128; n];
+    let counts: Vec<usize> = first
         .par_chunks_mut(BLOCK)
+        .zip(keyed.par_chunks_mut(BLOCK))
         .enumerate()
-        .map(|(b, earlier)| {
+        .map(|(b, (earlier, keys))| {
             // (empty: no finite position has all bits set; 256 KiB, on the heap, not on a
             // worker's stack)
             let mut cache = vec![u128::MAX; CACHE];
-            let mut keys = Vec::new();
+            let mut m = 0;
             for (i, e) in earlier.iter_mut().enumerate() {
                 let c = b * BLOCK + i;
                 let p = position(c);
@@ -123,14 +126,20 @@ pub(crate) fn weld_f32(
                 } else {
                     *e = c as u32;
                     *slot = key | c as u128;
-                    keys.push(*slot);
+                    keys[m] = *slot;
+                    m += 1;
                 }
             }
-            keys
+            m
         })
         .collect();
-    let mut keyed: Vec<u128> = keys.concat();
-    drop(keys);
+    // the blocks' keys moved down into one run
+    let mut len = 0;
+    for (b, &m) in counts.iter().enumerate() {
+        keyed.copy_within(b * BLOCK..b * BLOCK + m, len);
+        len += m;
+    }
+    keyed.truncate(len);
     keyed.par_sort_unstable();
     // every sorted corner's first corner at its position: the first of its run of equal keys
     let mut run_key = u128::MAX;
