@@ -282,14 +282,9 @@ mod tests {
     /// index past the end, index 0, a bad coordinate.
     #[test]
     fn the_parallel_reader_reads_as_the_serial_one() {
-        let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build();
-        let Ok(pool) = pool else {
-            return;
-        };
         let clean = grid();
-        assert!(clean.len() > text::PARALLEL_BODY);
-        let mid = clean.len() / 2 + clean[clean.len() / 2..].find("\nf ").unwrap_or(0) + 1;
-        let at_mid = |line: &str| format!("{}{line}\r\n{}", &clean[..mid], &clean[mid..]);
+        let (put, pool) = text::parallel_test_setup(&clean, "f ");
+        let at_mid = |line: &str| put(&format!("{line}\r\n"));
         let variants = [
             clean.clone(),
             at_mid("f -1 -2 -3"),

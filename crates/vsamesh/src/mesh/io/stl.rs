@@ -550,14 +550,8 @@ mod tests {
     /// or NaN coordinate, four vertices, a missing `endsolid`, text after it.
     #[test]
     fn the_parallel_reader_reads_as_the_serial_one() {
-        let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build();
-        let Ok(pool) = pool else {
-            return;
-        };
         let clean = grid();
-        assert!(clean.len() > text::PARALLEL_BODY);
-        let mid = clean.len() / 2 + clean[clean.len() / 2..].find("  facet").unwrap_or(0);
-        let at_mid = |text: &str| format!("{}{text}{}", &clean[..mid], &clean[mid..]);
+        let (at_mid, pool) = text::parallel_test_setup(&clean, "  facet");
         let facet = |normal: &str, corners: &[&str]| {
             let v: String = corners.iter().map(|c| format!("vertex {c}\n")).collect();
             format!("facet {normal}\nouter loop\n{v}endloop\nendfacet\n")

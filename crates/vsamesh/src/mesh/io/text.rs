@@ -446,6 +446,24 @@ pub fn show(tok: &[u8]) -> String {
     }
 }
 
+/// For the tests of the parallel readers: `clean` (a file over [`PARALLEL_BODY`]) with a text
+/// put in at the first `mark` past its middle, and a pool of two threads to read on.
+#[cfg(test)]
+pub(crate) fn parallel_test_setup<'a>(
+    clean: &'a str,
+    mark: &str,
+) -> (impl Fn(&str) -> String + 'a, rayon::ThreadPool) {
+    assert!(clean.len() > PARALLEL_BODY);
+    let half = clean.len() / 2;
+    let mid = half + clean[half..].find(mark).unwrap();
+    let at_mid = move |text: &str| format!("{}{text}{}", &clean[..mid], &clean[mid..]);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .unwrap();
+    (at_mid, pool)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
