@@ -834,10 +834,12 @@ def report(results):
     lines += ["", f"![distortion vs iteration]({FIG_DISTORTION.name})", "",
               f"![Hausdorff vs vertex count]({FIG_HAUSDORFF.name})", ""]
     lines += PICTURES
-    # the hand-written profiles of the targets not met (kept beside this script)
+    # the hand-written sections (session reports, profiles of the targets not met) are kept
+    # beside this script, so that a regenerated file keeps them: edit them there
     profiles = BENCH / "PROFILES.md"
     if profiles.exists():
-        lines += ["", profiles.read_text().rstrip()]
+        lines += ["", "The sections below are hand-written (bench/PROFILES.md; kept when this "
+                  "file is regenerated).", "", profiles.read_text().rstrip()]
     RESULTS_MD.write_text("\n".join(lines) + "\n")
 
 
