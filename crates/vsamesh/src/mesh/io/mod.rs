@@ -551,6 +551,17 @@ impl RawMesh {
         Some(())
     }
 
+    /// Appends the faces of `part`, a mesh read after this one (by a chunk of a parallel
+    /// reader), each index mapped by `index`; the caller has checked that the corners fit the
+    /// `u32` offsets.
+    #[inline]
+    pub fn append_faces(&mut self, part: &RawMesh, index: impl Fn(u32) -> u32) {
+        let base = self.indices.len() as u32;
+        self.indices.extend(part.indices.iter().map(|&i| index(i)));
+        self.offsets
+            .extend(part.offsets.iter().skip(1).map(|&o| base + o));
+    }
+
     /// Number of faces closed so far.
     pub fn num_faces(&self) -> usize {
         self.offsets.len().saturating_sub(1)

@@ -60,11 +60,8 @@ fn read_parallel(bytes: &[u8]) -> Option<RawMesh> {
     let mut raw = parts.next()?.raw;
     raw.encoding = Encoding::Ascii;
     for part in parts {
-        let base = raw.indices.len() as u32;
         raw.positions.extend_from_slice(&part.raw.positions);
-        raw.indices.extend_from_slice(&part.raw.indices);
-        raw.offsets
-            .extend(part.raw.offsets[1..].iter().map(|&o| base + o));
+        raw.append_faces(&part.raw, |i| i);
     }
     Some(raw)
 }

@@ -256,11 +256,8 @@ fn read_parallel(body: &[u8], nv: usize, nf: usize, raw: &mut RawMesh) -> bool {
         return false;
     }
     for part in parts {
-        let base = raw.indices.len() as u32;
         raw.positions.extend_from_slice(&part.positions);
-        raw.indices.extend_from_slice(&part.indices);
-        raw.offsets
-            .extend(part.offsets.iter().skip(1).map(|&o| base + o));
+        raw.append_faces(&part, |i| i);
     }
     true
 }

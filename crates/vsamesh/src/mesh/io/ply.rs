@@ -631,11 +631,8 @@ fn read_ascii_parallel(header: &Header, body: &[u8], sink: &mut Sink) -> bool {
     }
     let raw = &mut sink.raw;
     for (part, _) in parts {
-        let base = raw.indices.len() as u32;
         raw.positions.extend_from_slice(&part.raw.positions);
-        raw.indices.extend_from_slice(&part.raw.indices);
-        raw.offsets
-            .extend(part.raw.offsets[1..].iter().map(|&o| base + o));
+        raw.append_faces(&part.raw, |i| i);
     }
     true
 }

@@ -317,13 +317,7 @@ fn read_ascii_parallel(bytes: &[u8]) -> Option<RawMesh> {
     for part in parts {
         let raw = part.weld.raw;
         let ids: Vec<u32> = raw.positions.iter().map(|&p| weld.vertex(p)).collect();
-        let base = weld.raw.indices.len() as u32;
-        weld.raw
-            .indices
-            .extend(raw.indices.iter().map(|&i| ids[i as usize]));
-        weld.raw
-            .offsets
-            .extend(raw.offsets[1..].iter().map(|&o| base + o));
+        weld.raw.append_faces(&raw, |i| ids[i as usize]);
         weld.raw.file_vertices += raw.file_vertices;
     }
     Some(weld.finish(Encoding::Ascii))
